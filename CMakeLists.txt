@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.22)
+project(gravifix VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+
+option(GRAVIFIX_WERROR "Treat warnings as errors" OFF)
+option(GRAVIFIX_BUILD_TESTS "Build the Catch2 tests" ON)
+option(GRAVIFIX_BUILD_BENCH "Build the benchmarks (links OpenMesh, CGAL, meshoptimizer as peers)" ON)
+
+add_compile_options(-Wall -Wextra -Wshadow)
+if(GRAVIFIX_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+# Each dependency says which Debian package brings it, so a missing one is obvious.
+macro(gravifix_require pkg debian)
+  find_package(${pkg} ${ARGN} QUIET)
+  if(NOT ${pkg}_FOUND)
+    message(FATAL_ERROR "gravifix: dependency ${pkg} not found. Install the Debian package '${debian}' "
+                        "(scripts/install-deps.sh installs every dependency).")
+  endif()
+endmacro()
+
+gravifix_require(Boost "libboost-dev libboost-iostreams-dev" 1.74 COMPONENTS iostreams)
+gravifix_require(TBB "libtbb-dev")
+gravifix_require(embree "libembree-dev" 3)
+gravifix_require(OpenMesh "libopenmesh-dev")
+find_package(Threads REQUIRED)
+
+add_subdirectory(src/stream)
+add_subdirectory(src/mesh)
+add_subdirectory(src/simplify)
+add_subdirectory(src/cli)
+
+if(GRAVIFIX_BUILD_TESTS)
+  gravifix_require(Catch2 "catch2" 2)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRAVIFIX_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

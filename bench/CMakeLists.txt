@@ -1,0 +1,1 @@
+# Benchmarks (opt-in, not tests). Peers are linked here only.

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Installs every build, test and benchmark dependency of gravifix from Debian's packages.
+set -euo pipefail
+pkgs=(build-essential cmake libboost-dev libboost-iostreams-dev libopenmesh-dev libtbb-dev libembree-dev catch2
+      libcgal-dev libmeshoptimizer-dev time)
+missing=()
+for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}"
+fi

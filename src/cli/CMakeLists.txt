@@ -1,0 +1,7 @@
+add_executable(gravifix
+  main.cpp
+  diagnose_command.cpp
+  report_format.cpp
+)
+target_link_libraries(gravifix PRIVATE gravifix_mesh gravifix_stream)
+set_target_properties(gravifix PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,42 @@
+#pragma once
+// Topology and geometry diagnostics of an indexed triangle mesh, in streaming-friendly passes over
+// flat arrays (sorted packed edge keys, union-find over vertex ids and over face corners), so the
+// 27M-triangle case fits in a few GB.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "../stream/indexed_mesh.hpp"
+
+namespace gravifix {
+
+struct MeshDiagnosis {
+  uint64_t vertices = 0;
+  uint64_t faces = 0;
+  uint64_t shells = 0;                  // connected components of faces through shared vertices
+  uint64_t boundary_edges = 0;          // edges used by exactly one face
+  uint64_t boundary_loops = 0;          // connected groups of boundary edges
+  uint64_t nonmanifold_edges = 0;       // edges used by more than two faces
+  uint64_t nonmanifold_vertices = 0;    // vertices whose faces form more than one edge-connected fan
+  uint64_t inconsistent_edges = 0;      // two-face edges traversed in the same direction by both faces
+  uint64_t degenerate_faces = 0;        // repeated index, or corners exactly collinear (zero area)
+  uint64_t repeated_index_faces = 0;    // of those, faces with a repeated index
+  uint64_t duplicate_vertices = 0;      // vertices whose coordinates equal an earlier vertex's
+  uint64_t duplicate_faces = 0;         // faces whose vertex set equals an earlier face's
+  uint64_t unreferenced_vertices = 0;   // vertices no face uses
+  uint64_t invalid_vertices = 0;        // vertices with a NaN or Inf coordinate
+  int64_t euler_characteristic = 0;     // V - E + F over referenced vertices
+  double area = 0;                      // total area of the faces
+  double bbox_diagonal = 0;             // of the finite vertices
+};
+
+struct StepTiming {
+  std::string step;
+  double seconds = 0;
+};
+
+/// Computes every count of MeshDiagnosis. `timings`, when given, receives one entry per step.
+/// Faces must have in-range indices (the reader drops the others and counts them).
+MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings = nullptr);
+
+}  // namespace gravifix

@@ -1,0 +1,20 @@
+# One Catch2 binary for the fast suite; test files mirror the source files they test.
+file(GLOB GRAVIFIX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(gravifix_tests main.cpp ${GRAVIFIX_TEST_SOURCES})
+target_link_libraries(gravifix_tests PRIVATE gravifix_mesh gravifix_stream Catch2::Catch2)
+target_compile_definitions(gravifix_tests PRIVATE
+  GRAVIFIX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  GRAVIFIX_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
+  GRAVIFIX_BINARY="$<TARGET_FILE:gravifix>")
+add_dependencies(gravifix_tests gravifix)
+
+# CGAL is a test-only oracle for the exact intersection decision.
+find_package(CGAL QUIET)
+if(CGAL_FOUND)
+  add_executable(gravifix_oracle_tests main.cpp oracle/test_intersection_oracle.cpp)
+  target_link_libraries(gravifix_oracle_tests PRIVATE gravifix_mesh gravifix_stream Catch2::Catch2 CGAL::CGAL)
+  add_test(NAME oracle COMMAND gravifix_oracle_tests)
+else()
+  message(WARNING "CGAL (libcgal-dev) not found: the exact-oracle tests are not built")
+endif()
+add_test(NAME unit COMMAND gravifix_tests)
