@@ -1,1 +1,54 @@
-int main(){return 0;}
+// gravifix: turns raw 3D scans of archaeological fragments into analysis-ready meshes.
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "stream/errors.hpp"
+
+namespace {
+
+const char* kUsageText =
+    "usage: gravifix <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  diagnose PATH... [--intersections] [--json|--csv] [--steps] [--strict]\n"
+    "                     one row per PLY scan (folders are searched recursively for *.ply)\n"
+    "  sample OUT.ply [--faces N] [--clean]\n"
+    "                     write the built-in scan-like sample (a terracotta sherd with incisions,\n"
+    "                     native holes and a few defects)\n"
+    "  help               this text\n"
+    "\n"
+    "See docs/cli.md for every option and the exit codes.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace gravifix::cli;
+  if (argc < 2) {
+    std::cerr << kUsageText;
+    return kUsage;
+  }
+  const std::string cmd = argv[1];
+  std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    if (cmd == "diagnose") return diagnose_command(args);
+    if (cmd == "sample") return sample_command(args);
+    if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+      std::cout << kUsageText;
+      return kOk;
+    }
+    std::cerr << "gravifix: unknown command \"" << cmd << "\"\n" << kUsageText;
+    return kUsage;
+  } catch (const gravifix::InputError& e) {
+    std::cerr << "gravifix: error: " << e.what() << "\n";
+    return kInputError;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "gravifix: " << e.what() << "\n";
+    return kUsage;
+  } catch (const std::exception& e) {
+    std::cerr << "gravifix: internal error: " << e.what() << "\n";
+    return kInternal;
+  }
+}

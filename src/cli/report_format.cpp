@@ -1,1 +1,236 @@
-// placeholder: being written
+#include "report_format.hpp"
+
+#include <cstdio>
+#include <iomanip>
+#include <sstream>
+
+namespace gravifix::cli {
+
+namespace {
+
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+std::string fixed(double x, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, x);
+  return b;
+}
+
+std::string extras(const FileDiagnosis& d) {
+  std::vector<std::string> parts;
+  if (!d.other_vertex_properties.empty()) parts.push_back("vertex:" + join(d.other_vertex_properties, ","));
+  if (!d.other_elements.empty()) parts.push_back("elements:" + join(d.other_elements, ","));
+  return join(parts, " ");
+}
+
+// One column of the table and the CSV: a header and how to render a diagnosis.
+struct Column {
+  const char* name;
+  std::string (*value)(const FileDiagnosis&);
+};
+
+#define GRAVIFIX_COUNT(NAME, EXPR) \
+  Column { NAME, [](const FileDiagnosis& d) { return std::to_string(EXPR); } }
+
+const std::vector<Column>& columns() {
+  static const std::vector<Column> c = {
+      {"encoding", [](const FileDiagnosis& d) { return std::string(to_string(d.format)); }},
+      GRAVIFIX_COUNT("vertices", d.header_vertices),
+      GRAVIFIX_COUNT("faces", d.header_faces),
+      {"colour", [](const FileDiagnosis& d) { return std::string(d.has_colors ? "yes" : "no"); }},
+      {"point_cloud", [](const FileDiagnosis& d) { return std::string(d.point_cloud ? "yes" : "no"); }},
+      GRAVIFIX_COUNT("triangles", d.mesh.faces),
+      GRAVIFIX_COUNT("shells", d.mesh.shells),
+      GRAVIFIX_COUNT("boundary_loops", d.mesh.boundary_loops),
+      GRAVIFIX_COUNT("boundary_edges", d.mesh.boundary_edges),
+      GRAVIFIX_COUNT("nonmanifold_edges", d.mesh.nonmanifold_edges),
+      GRAVIFIX_COUNT("nonmanifold_vertices", d.mesh.nonmanifold_vertices),
+      GRAVIFIX_COUNT("inconsistent_edges", d.mesh.inconsistent_edges),
+      GRAVIFIX_COUNT("degenerate_faces", d.mesh.degenerate_faces),
+      GRAVIFIX_COUNT("duplicate_vertices", d.mesh.duplicate_vertices),
+      GRAVIFIX_COUNT("duplicate_faces", d.mesh.duplicate_faces),
+      GRAVIFIX_COUNT("unreferenced_vertices", d.mesh.unreferenced_vertices),
+      GRAVIFIX_COUNT("invalid_vertices", d.mesh.invalid_vertices),
+      GRAVIFIX_COUNT("invalid_faces", d.read.invalid_faces),
+      GRAVIFIX_COUNT("short_faces", d.read.faces_too_short),
+      GRAVIFIX_COUNT("polygons_triangulated", d.read.polygons_triangulated),
+      {"intersecting_pairs",
+       [](const FileDiagnosis& d) { return d.intersections_checked ? std::to_string(d.intersecting_pairs) : "-"; }},
+      {"needs_cleaning", [](const FileDiagnosis& d) { return std::string(d.needs_cleaning() ? "yes" : "no"); }},
+      {"seconds", [](const FileDiagnosis& d) { return fixed(d.total_seconds(), 3); }},
+      {"other", extras},
+  };
+  return c;
+}
+
+// Short headers for the people's table, same order as columns().
+const char* kTableHeaders[] = {"enc",  "V",     "F",     "col",   "pc",    "tris",  "shells", "loops",
+                               "bndE", "nmE",   "nmV",   "flipE", "degen", "dupV",  "dupF",   "unref",
+                               "badV", "badF",  "shortF", "polys", "isect", "clean?", "sec",   "other"};
+
+std::string short_encoding(PlyFormat f) {
+  switch (f) {
+    case PlyFormat::ascii: return "ascii";
+    case PlyFormat::binary_little_endian: return "bin_le";
+    case PlyFormat::binary_big_endian: return "bin_be";
+  }
+  return "?";
+}
+
+struct Totals {
+  std::size_t files = 0, failed = 0, point_clouds = 0, many_shells = 0, need_cleaning = 0, clean = 0;
+};
+
+Totals totals(const std::vector<DiagnoseRow>& rows) {
+  Totals t;
+  for (const auto& r : rows) {
+    ++t.files;
+    if (!r.ok) {
+      ++t.failed;
+      continue;
+    }
+    const auto& d = r.diagnosis;
+    if (d.point_cloud) ++t.point_clouds;
+    else if (d.mesh.shells > 10) ++t.many_shells;
+    else if (d.needs_cleaning()) ++t.need_cleaning;
+    else ++t.clean;
+  }
+  return t;
+}
+
+}  // namespace
+
+std::string json_string(const std::string& s) {
+  std::string o = "\"";
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"': o += "\\\""; break;
+      case '\\': o += "\\\\"; break;
+      case '\n': o += "\\n"; break;
+      case '\r': o += "\\r"; break;
+      case '\t': o += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          char b[8];
+          std::snprintf(b, sizeof b, "\\u%04x", c);
+          o += b;
+        } else {
+          o += static_cast<char>(c);
+        }
+    }
+  }
+  return o + "\"";
+}
+
+void print_table(std::ostream& out, const std::vector<DiagnoseRow>& rows, bool show_steps) {
+  const auto& cols = columns();
+  std::vector<std::vector<std::string>> cells;
+  std::vector<std::string> head = {"file"};
+  for (std::size_t c = 0; c < cols.size(); ++c) head.push_back(kTableHeaders[c]);
+  cells.push_back(head);
+  for (const auto& r : rows) {
+    if (!r.ok) continue;
+    std::vector<std::string> line = {r.path};
+    for (std::size_t c = 0; c < cols.size(); ++c)
+      line.push_back(c == 0 ? short_encoding(r.diagnosis.format) : cols[c].value(r.diagnosis));
+    cells.push_back(line);
+  }
+  std::vector<std::size_t> width(head.size(), 0);
+  for (const auto& line : cells)
+    for (std::size_t c = 0; c < line.size(); ++c) width[c] = std::max(width[c], line[c].size());
+  for (const auto& line : cells) {
+    for (std::size_t c = 0; c < line.size(); ++c) {
+      const bool last = c + 1 == line.size();
+      if (c == 0 || last) out << std::left << std::setw(last ? 0 : static_cast<int>(width[c])) << line[c];
+      else out << std::right << std::setw(static_cast<int>(width[c])) << line[c];
+      if (!last) out << "  ";
+    }
+    out << "\n";
+  }
+  for (const auto& r : rows)
+    if (!r.ok) out << "ERROR " << r.error << "\n";
+  if (show_steps) {
+    out << "\nsteps (seconds):\n";
+    for (const auto& r : rows) {
+      if (!r.ok) continue;
+      out << "  " << r.path << ":";
+      for (const auto& s : r.diagnosis.timings) out << "  " << s.step << " " << fixed(s.seconds, 3);
+      out << "\n";
+    }
+  }
+  if (rows.size() > 1) {
+    Totals t = totals(rows);
+    out << "\ntotals: " << t.files << " files, " << t.failed << " unreadable, " << t.point_clouds
+        << " point clouds, " << t.many_shells << " meshes with more than 10 shells, " << t.need_cleaning
+        << " meshes needing cleaning, " << t.clean << " clean meshes\n";
+  }
+}
+
+void print_json(std::ostream& out, const std::vector<DiagnoseRow>& rows) {
+  out << "{\n  \"files\": [\n";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    out << "    {\"file\": " << json_string(r.path) << ", \"ok\": " << (r.ok ? "true" : "false");
+    if (!r.ok) {
+      out << ", \"error\": " << json_string(r.error) << "}";
+    } else {
+      const auto& d = r.diagnosis;
+      for (const auto& c : columns()) {
+        if (std::string(c.name) == "other") continue;
+        const std::string v = c.value(d);
+        const bool numeric = !v.empty() && (std::isdigit(static_cast<unsigned char>(v[0])) != 0);
+        const bool boolean = v == "yes" || v == "no";
+        out << ", " << json_string(c.name) << ": ";
+        if (boolean) out << (v == "yes" ? "true" : "false");
+        else if (numeric) out << v;
+        else if (v == "-") out << "null";
+        else out << json_string(v);
+      }
+      out << ", \"normals\": " << (d.has_normals ? "true" : "false");
+      out << ", \"double_precision\": " << (d.double_precision ? "true" : "false");
+      out << ", \"euler_characteristic\": " << d.mesh.euler_characteristic;
+      out << ", \"repeated_index_faces\": " << d.mesh.repeated_index_faces;
+      out << ", \"area\": " << d.mesh.area << ", \"bbox_diagonal\": " << d.mesh.bbox_diagonal;
+      if (d.intersections_checked) out << ", \"intersection_candidates\": " << d.intersection_candidates;
+      out << ", \"other_vertex_properties\": [";
+      for (std::size_t k = 0; k < d.other_vertex_properties.size(); ++k)
+        out << (k ? ", " : "") << json_string(d.other_vertex_properties[k]);
+      out << "], \"other_elements\": [";
+      for (std::size_t k = 0; k < d.other_elements.size(); ++k)
+        out << (k ? ", " : "") << json_string(d.other_elements[k]);
+      out << "], \"steps\": [";
+      for (std::size_t k = 0; k < d.timings.size(); ++k)
+        out << (k ? ", " : "") << "{\"step\": " << json_string(d.timings[k].step)
+            << ", \"seconds\": " << fixed(d.timings[k].seconds, 6) << "}";
+      out << "]}";
+    }
+    out << (i + 1 < rows.size() ? ",\n" : "\n");
+  }
+  Totals t = totals(rows);
+  out << "  ],\n  \"totals\": {\"files\": " << t.files << ", \"unreadable\": " << t.failed
+      << ", \"point_clouds\": " << t.point_clouds << ", \"more_than_10_shells\": " << t.many_shells
+      << ", \"need_cleaning\": " << t.need_cleaning << ", \"clean\": " << t.clean << "}\n}\n";
+}
+
+void print_csv(std::ostream& out, const std::vector<DiagnoseRow>& rows) {
+  auto quote = [](const std::string& s) {
+    if (s.find_first_of(",\"\n") == std::string::npos) return s;
+    std::string q = "\"";
+    for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return q + "\"";
+  };
+  out << "file,ok,error";
+  for (const auto& c : columns()) out << "," << c.name;
+  out << "\n";
+  for (const auto& r : rows) {
+    out << quote(r.path) << "," << (r.ok ? "yes" : "no") << "," << quote(r.error);
+    for (const auto& c : columns()) out << "," << (r.ok ? quote(c.value(r.diagnosis)) : "");
+    out << "\n";
+  }
+}
+
+}  // namespace gravifix::cli

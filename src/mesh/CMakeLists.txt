@@ -1,5 +1,6 @@
 add_library(gravifix_mesh
   diagnose.cpp
+  diagnose_file.cpp
   exact_predicates.cpp
   triangle_intersection.cpp
   self_intersections.cpp

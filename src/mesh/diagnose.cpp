@@ -1,1 +1,241 @@
-// placeholder: being written
+#include "diagnose.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+
+#include "exact_predicates.hpp"
+#include "union_find.hpp"
+
+namespace gravifix {
+
+namespace {
+
+class StepClock {
+ public:
+  explicit StepClock(std::vector<StepTiming>* out) : out_(out), t0_(std::chrono::steady_clock::now()) {}
+  void lap(const char* step) {
+    auto t = std::chrono::steady_clock::now();
+    if (out_) out_->push_back({step, std::chrono::duration<double>(t - t0_).count()});
+    t0_ = t;
+  }
+
+ private:
+  std::vector<StepTiming>* out_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+bool repeated_index(const uint32_t* t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }
+
+// One directed half-edge h = 3f + k (from corner k to corner k+1 of face f), keyed by its
+// undirected vertex pair. Packed to 12 bytes: at 27M faces the array is the largest allocation.
+struct __attribute__((packed)) HalfEdge {
+  uint64_t key;  // (min vertex << 32) | max vertex
+  uint32_t he;   // 3 * face + corner
+};
+
+uint32_t next_corner(uint32_t h) { return h % 3 == 2 ? h - 2 : h + 1; }
+
+}  // namespace
+
+MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings) {
+  MeshDiagnosis d;
+  const std::size_t nv = mesh.vertex_count();
+  const std::size_t nf = mesh.face_count();
+  const double* P = mesh.positions.data();
+  const uint32_t* T = mesh.triangles.data();
+  d.vertices = nv;
+  d.faces = nf;
+  StepClock clock(timings);
+
+  // --- vertices: invalid, bounding box, duplicates ---------------------------------------
+  std::vector<uint8_t> finite(nv);
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t v = 0; v < nv; ++v) {
+    const double* p = P + 3 * v;
+    finite[v] = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+    if (!finite[v]) {
+      ++d.invalid_vertices;
+      continue;
+    }
+    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], p[c]), hi[c] = std::max(hi[c], p[c]);
+  }
+  if (d.invalid_vertices < nv)
+    d.bbox_diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  {
+    std::vector<uint32_t> order;
+    order.reserve(nv - d.invalid_vertices);
+    for (std::size_t v = 0; v < nv; ++v)
+      if (finite[v]) order.push_back(static_cast<uint32_t>(v));
+    // Value comparison, so -0.0 and +0.0 are the same coordinate.
+    auto less = [P](uint32_t a, uint32_t b) {
+      const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
+      if (p[0] != q[0]) return p[0] < q[0];
+      if (p[1] != q[1]) return p[1] < q[1];
+      return p[2] < q[2];
+    };
+    tbb::parallel_sort(order.begin(), order.end(), less);
+    for (std::size_t i = 1; i < order.size(); ++i)
+      if (!less(order[i - 1], order[i])) ++d.duplicate_vertices;
+  }
+  clock.lap("duplicate vertices");
+
+  // --- faces: degenerate, area ---------------------------------------------------------------
+  struct FaceSums {
+    uint64_t degenerate = 0, repeated = 0;
+    double area = 0;
+  };
+  FaceSums fs = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, nf, 1 << 14), FaceSums{},
+      [&](const tbb::blocked_range<std::size_t>& r, FaceSums s) {
+        for (std::size_t f = r.begin(); f < r.end(); ++f) {
+          const uint32_t* t = T + 3 * f;
+          if (repeated_index(t)) {
+            ++s.repeated;
+            ++s.degenerate;
+            continue;
+          }
+          const double *a = P + 3 * std::size_t(t[0]), *b = P + 3 * std::size_t(t[1]), *c = P + 3 * std::size_t(t[2]);
+          if (!finite[t[0]] || !finite[t[1]] || !finite[t[2]]) continue;  // counted as invalid vertices
+          if (exact::collinear3d(a, b, c)) {
+            ++s.degenerate;
+            continue;
+          }
+          const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+          const double w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+          const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+          s.area += 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        }
+        return s;
+      },
+      [](FaceSums x, const FaceSums& y) {
+        x.degenerate += y.degenerate;
+        x.repeated += y.repeated;
+        x.area += y.area;
+        return x;
+      });
+  d.degenerate_faces = fs.degenerate;
+  d.repeated_index_faces = fs.repeated;
+  d.area = fs.area;
+  clock.lap("degenerate faces");
+
+  // --- duplicate faces: same vertex set, any winding -------------------------------------------
+  {
+    std::vector<std::array<uint32_t, 3>> keys(nf);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 1 << 14), [&](const auto& r) {
+      for (std::size_t f = r.begin(); f < r.end(); ++f) {
+        std::array<uint32_t, 3> k = {T[3 * f], T[3 * f + 1], T[3 * f + 2]};
+        if (k[0] > k[1]) std::swap(k[0], k[1]);
+        if (k[1] > k[2]) std::swap(k[1], k[2]);
+        if (k[0] > k[1]) std::swap(k[0], k[1]);
+        keys[f] = k;
+      }
+    });
+    tbb::parallel_sort(keys.begin(), keys.end());
+    for (std::size_t i = 1; i < keys.size(); ++i)
+      if (keys[i] == keys[i - 1]) ++d.duplicate_faces;
+  }
+  clock.lap("duplicate faces");
+
+  // --- shells and unreferenced vertices ---------------------------------------------------------
+  std::vector<uint8_t> referenced(nv, 0);
+  {
+    UnionFind uf(nv);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const uint32_t* t = T + 3 * f;
+      referenced[t[0]] = referenced[t[1]] = referenced[t[2]] = 1;
+      uf.unite(t[0], t[1]);
+      uf.unite(t[0], t[2]);
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (!referenced[v]) ++d.unreferenced_vertices;
+      else if (uf.find(static_cast<uint32_t>(v)) == v) ++d.shells;
+    }
+  }
+  clock.lap("shells");
+
+  // --- edges: boundary, non-manifold, orientation; fans for non-manifold vertices ---------------
+  // Faces with a repeated index have no proper edges; they are left out of edge analysis.
+  std::vector<HalfEdge> edges;
+  edges.reserve(3 * (nf - d.repeated_index_faces));
+  for (std::size_t f = 0; f < nf; ++f) {
+    const uint32_t* t = T + 3 * f;
+    if (repeated_index(t)) continue;
+    for (uint32_t k = 0; k < 3; ++k) {
+      uint64_t a = t[k], b = t[(k + 1) % 3];
+      if (a > b) std::swap(a, b);
+      edges.push_back({(a << 32) | b, static_cast<uint32_t>(3 * f + k)});
+    }
+  }
+  tbb::parallel_sort(edges.begin(), edges.end(), [](const HalfEdge& x, const HalfEdge& y) {
+    return x.key != y.key ? x.key < y.key : x.he < y.he;
+  });
+  clock.lap("edge sort");
+
+  UnionFind corners(3 * nf);  // corner c = 3f + k sits at vertex T[c]
+  UnionFind boundary(nv);
+  std::vector<uint8_t> on_boundary(nv, 0);
+  uint64_t edge_count = 0;
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i + 1;
+    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+    const std::size_t n = j - i;
+    ++edge_count;
+    const uint32_t h0 = edges[i].he;
+    if (n == 1) {
+      ++d.boundary_edges;
+      const uint32_t a = T[h0], b = T[next_corner(h0)];
+      on_boundary[a] = on_boundary[b] = 1;
+      boundary.unite(a, b);
+    } else {
+      if (n > 2) ++d.nonmanifold_edges;
+      if (n == 2 && T[h0] == T[edges[i + 1].he]) ++d.inconsistent_edges;
+      // Faces across an edge belong to one fan at each of the edge's two vertices.
+      for (std::size_t k = i + 1; k < j; ++k) {
+        const uint32_t h = edges[k].he;
+        if (T[h] == T[h0]) {
+          corners.unite(h0, h);
+          corners.unite(next_corner(h0), next_corner(h));
+        } else {
+          corners.unite(h0, next_corner(h));
+          corners.unite(next_corner(h0), h);
+        }
+      }
+    }
+    i = j;
+  }
+  std::vector<HalfEdge>().swap(edges);
+  for (std::size_t v = 0; v < nv; ++v)
+    if (on_boundary[v] && boundary.find(static_cast<uint32_t>(v)) == v) ++d.boundary_loops;
+  clock.lap("edges and boundary loops");
+
+  {
+    constexpr uint32_t kNone = UINT32_MAX;
+    std::vector<uint32_t> first_fan(nv, kNone);
+    std::vector<uint8_t> nonmanifold(nv, 0);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const uint32_t* t = T + 3 * f;
+      if (repeated_index(t)) continue;
+      for (uint32_t k = 0; k < 3; ++k) {
+        const uint32_t root = corners.find(static_cast<uint32_t>(3 * f + k));
+        uint32_t& first = first_fan[t[k]];
+        if (first == kNone) first = root;
+        else if (first != root) nonmanifold[t[k]] = 1;
+      }
+    }
+    for (uint8_t x : nonmanifold) d.nonmanifold_vertices += x;
+  }
+  clock.lap("non-manifold vertices");
+
+  d.euler_characteristic = static_cast<int64_t>(nv - d.unreferenced_vertices) - static_cast<int64_t>(edge_count) +
+                           static_cast<int64_t>(nf - d.repeated_index_faces);
+  return d;
+}
+
+}  // namespace gravifix

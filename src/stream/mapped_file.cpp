@@ -1,1 +1,54 @@
-// placeholder: being written
+#include "mapped_file.hpp"
+
+#include <sys/mman.h>
+
+#include <boost/interprocess/file_mapping.hpp>
+#include <boost/interprocess/mapped_region.hpp>
+#include <filesystem>
+#include <system_error>
+
+#include "errors.hpp"
+
+namespace gravifix {
+
+namespace bip = boost::interprocess;
+
+struct MappedFile::Impl {
+  bip::file_mapping mapping;
+  bip::mapped_region region;
+};
+
+MappedFile::MappedFile(const std::string& path) : path_(path) {
+  std::error_code ec;
+  auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw IoError(path + ": cannot open: no such file");
+  if (std::filesystem::is_directory(status)) throw IoError(path + ": cannot open: is a directory");
+  auto bytes = std::filesystem::file_size(path, ec);
+  if (ec) throw IoError(path + ": cannot read its size: " + ec.message());
+  size_ = static_cast<std::size_t>(bytes);
+  if (size_ == 0) return;  // mapping an empty file is an error in mmap; nothing to read anyway
+  try {
+    impl_ = std::make_unique<Impl>();
+    impl_->mapping = bip::file_mapping(path.c_str(), bip::read_only);
+    impl_->region = bip::mapped_region(impl_->mapping, bip::read_only);
+    data_ = static_cast<const char*>(impl_->region.get_address());
+    size_ = impl_->region.get_size();
+  } catch (const bip::interprocess_exception& e) {
+    throw IoError(path + ": cannot map the file: " + e.what());
+  }
+}
+
+MappedFile::~MappedFile() = default;
+
+void MappedFile::advise_sequential(std::size_t offset, std::size_t length) const {
+  if (!data_ || offset >= size_) return;
+  // madvise needs a page-aligned start.
+  const std::size_t page = bip::mapped_region::get_page_size();
+  std::size_t start = offset / page * page;
+  std::size_t end = std::min(size_, offset + length);
+  // Two calls: madvise advice values are alternatives, not flags.
+  ::madvise(const_cast<char*>(data_) + start, end - start, MADV_SEQUENTIAL);
+  ::madvise(const_cast<char*>(data_) + start, end - start, MADV_WILLNEED);
+}
+
+}  // namespace gravifix

@@ -1,1 +1,717 @@
-// placeholder: being written
+#include "ply_reader.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+
+#include "errors.hpp"
+#include "mapped_file.hpp"
+
+namespace gravifix {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Scalar decoding. Binary records are unaligned, so every load goes through memcpy (which the
+// compiler turns into a plain mov).
+
+template <class T>
+T load(const char* p, bool swap) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  if (swap) {
+    if constexpr (sizeof(T) == 2) {
+      auto u = std::bit_cast<uint16_t>(v);
+      v = std::bit_cast<T>(static_cast<uint16_t>(__builtin_bswap16(u)));
+    } else if constexpr (sizeof(T) == 4) {
+      v = std::bit_cast<T>(__builtin_bswap32(std::bit_cast<uint32_t>(v)));
+    } else if constexpr (sizeof(T) == 8) {
+      v = std::bit_cast<T>(__builtin_bswap64(std::bit_cast<uint64_t>(v)));
+    }
+  }
+  return v;
+}
+
+double load_real(const char* p, PlyScalar t, bool swap) {
+  switch (t) {
+    case PlyScalar::int8: return load<int8_t>(p, false);
+    case PlyScalar::uint8: return load<uint8_t>(p, false);
+    case PlyScalar::int16: return load<int16_t>(p, swap);
+    case PlyScalar::uint16: return load<uint16_t>(p, swap);
+    case PlyScalar::int32: return load<int32_t>(p, swap);
+    case PlyScalar::uint32: return load<uint32_t>(p, swap);
+    case PlyScalar::float32: return load<float>(p, swap);
+    case PlyScalar::float64: return load<double>(p, swap);
+  }
+  return 0;
+}
+
+// Integer view of a value; floating types are truncated (only used for list counts and indices,
+// whose types the header check restricts to integers).
+int64_t load_int(const char* p, PlyScalar t, bool swap) {
+  switch (t) {
+    case PlyScalar::int8: return load<int8_t>(p, false);
+    case PlyScalar::uint8: return load<uint8_t>(p, false);
+    case PlyScalar::int16: return load<int16_t>(p, swap);
+    case PlyScalar::uint16: return load<uint16_t>(p, swap);
+    case PlyScalar::int32: return load<int32_t>(p, swap);
+    case PlyScalar::uint32: return load<uint32_t>(p, swap);
+    case PlyScalar::float32: return static_cast<int64_t>(load<float>(p, swap));
+    case PlyScalar::float64: return static_cast<int64_t>(load<double>(p, swap));
+  }
+  return 0;
+}
+
+bool is_float(PlyScalar t) { return t == PlyScalar::float32 || t == PlyScalar::float64; }
+
+uint8_t to_color_byte(double v, PlyScalar t) {
+  if (is_float(t)) {
+    if (!(v > 0)) return 0;  // also NaN
+    if (v >= 1) return 255;
+    return static_cast<uint8_t>(std::lround(v * 255.0));
+  }
+  if (t == PlyScalar::uint16) return static_cast<uint8_t>(std::lround(v / 257.0));
+  return static_cast<uint8_t>(std::clamp(v, 0.0, 255.0));
+}
+
+std::string byte_at(std::size_t offset) { return "byte " + std::to_string(offset); }
+
+// ---------------------------------------------------------------------------------------------
+// Layout of the vertex element: which properties the mesh keeps, at which offsets.
+
+struct Field {
+  int property = -1;  // index in the element, -1 when absent
+  PlyScalar type = PlyScalar::float32;
+  std::size_t offset = 0;  // within a fixed-size record
+};
+
+struct VertexLayout {
+  Field xyz[3];
+  Field rgba[4];
+  Field quality;
+  bool has_normals = false;
+};
+
+Field field_of(const PlyElement& e, std::initializer_list<std::string_view> names) {
+  Field f;
+  for (auto n : names) {
+    int i = e.find(n);
+    if (i < 0) continue;
+    f.property = i;
+    f.type = e.properties[i].type;
+    std::size_t off = 0;
+    for (int k = 0; k < i; ++k) off += scalar_size(e.properties[k].type);
+    f.offset = off;  // meaningful only when no list precedes it; checked by the caller
+    return f;
+  }
+  return f;
+}
+
+VertexLayout vertex_layout(const PlyElement& e, const std::string& file) {
+  VertexLayout L;
+  L.xyz[0] = field_of(e, {"x"});
+  L.xyz[1] = field_of(e, {"y"});
+  L.xyz[2] = field_of(e, {"z"});
+  for (const Field& f : L.xyz) {
+    if (f.property < 0)
+      throw PlyError(file, "header", "element vertex has no x, y and z properties");
+    if (e.properties[f.property].is_list)
+      throw PlyError(file, "header", "vertex coordinates must be scalar properties, not lists");
+  }
+  L.rgba[0] = field_of(e, {"red", "diffuse_red", "r"});
+  L.rgba[1] = field_of(e, {"green", "diffuse_green", "g"});
+  L.rgba[2] = field_of(e, {"blue", "diffuse_blue", "b"});
+  L.rgba[3] = field_of(e, {"alpha", "diffuse_alpha", "a"});
+  if (L.rgba[0].property < 0 || L.rgba[1].property < 0 || L.rgba[2].property < 0)
+    L.rgba[0].property = L.rgba[1].property = L.rgba[2].property = L.rgba[3].property = -1;
+  for (Field& f : L.rgba)
+    if (f.property >= 0 && e.properties[f.property].is_list) f.property = -1;
+  L.quality = field_of(e, {"quality", "scalar_quality"});
+  if (L.quality.property >= 0 && e.properties[L.quality.property].is_list) L.quality.property = -1;
+  L.has_normals = e.find("nx") >= 0 && e.find("ny") >= 0 && e.find("nz") >= 0;
+  return L;
+}
+
+int face_list_property(const PlyElement& e) {
+  int i = e.find("vertex_indices");
+  if (i < 0) i = e.find("vertex_index");
+  return i;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Binary body decoding.
+
+class BinaryBody {
+ public:
+  BinaryBody(const char* data, std::size_t size, const PlyHeader& h, const std::string& file,
+             const ReadOptions& opt, bool from_ascii)
+      : d_(data),
+        size_(size),
+        h_(h),
+        file_(file),
+        opt_(opt),
+        swap_((h.format == PlyFormat::binary_big_endian) != (std::endian::native == std::endian::big)),
+        from_ascii_(from_ascii) {}
+
+  void decode(PlyData& out) {
+    std::size_t pos = h_.body_offset;
+    preflight();
+    for (const PlyElement& e : h_.elements) {
+      if (e.name == "vertex")
+        pos = read_vertices(e, pos, out);
+      else if (e.name == "face")
+        pos = read_faces(e, pos, out);
+      else
+        pos = skip_element(e, pos);
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(std::size_t at, const std::string& what) const {
+    // A body converted from ascii has no meaningful byte offsets for the user.
+    throw PlyError(file_, from_ascii_ ? std::string("body") : byte_at(at), what);
+  }
+
+  void need(std::size_t at, std::size_t bytes, const PlyElement& e, uint64_t record) const {
+    if (bytes > size_ || at > size_ - bytes)
+      fail(at, "body shorter than the header declares: element " + e.name + " record " +
+                   std::to_string(record) + " of " + std::to_string(e.count) + " needs " +
+                   std::to_string(bytes) + " bytes, the file ends at byte " + std::to_string(size_));
+  }
+
+  // Refuses counts that cannot fit in the file before anything is allocated: every record takes
+  // at least the bytes of its scalars and list counts.
+  void preflight() const {
+    std::size_t min_total = 0;
+    std::size_t pos = h_.body_offset;
+    const std::size_t avail = size_ > pos ? size_ - pos : 0;
+    for (const PlyElement& e : h_.elements) {
+      std::size_t rec = 0;
+      for (const auto& p : e.properties) rec += scalar_size(p.is_list ? p.count_type : p.type);
+      if (rec == 0) continue;
+      if (e.count > (avail - std::min(avail, min_total)) / rec)
+        fail(pos + min_total, "body shorter than the header declares: element " + e.name + " declares " +
+                                  std::to_string(e.count) + " records of at least " + std::to_string(rec) +
+                                  " bytes, but only " + std::to_string(avail - std::min(avail, min_total)) +
+                                  " bytes remain in the file");
+      min_total += e.count * rec;
+    }
+  }
+
+  // Walks one record with list properties; returns the offset after it. `offsets` receives the
+  // start of each property (the count, for lists).
+  std::size_t walk_record(const PlyElement& e, std::size_t pos, uint64_t record, std::size_t* offsets) const {
+    for (std::size_t k = 0; k < e.properties.size(); ++k) {
+      const auto& p = e.properties[k];
+      if (offsets) offsets[k] = pos;
+      if (!p.is_list) {
+        need(pos, scalar_size(p.type), e, record);
+        pos += scalar_size(p.type);
+        continue;
+      }
+      std::size_t cs = scalar_size(p.count_type);
+      need(pos, cs, e, record);
+      int64_t n = load_int(d_ + pos, p.count_type, swap_);
+      if (n < 0) fail(pos, "element " + e.name + " record " + std::to_string(record) + ": list " + p.name +
+                               " has a negative length " + std::to_string(n));
+      pos += cs;
+      std::size_t bytes = static_cast<std::size_t>(n) * scalar_size(p.type);
+      need(pos, bytes, e, record);
+      pos += bytes;
+    }
+    return pos;
+  }
+
+  std::size_t skip_element(const PlyElement& e, std::size_t pos) const {
+    if (std::size_t rs = e.fixed_record_size(); rs > 0 || e.properties.empty()) {
+      need(pos, e.count * rs, e, 0);
+      return pos + e.count * rs;
+    }
+    for (uint64_t r = 0; r < e.count; ++r) pos = walk_record(e, pos, r, nullptr);
+    return pos;
+  }
+
+  std::size_t read_vertices(const PlyElement& e, std::size_t pos, PlyData& out) {
+    const VertexLayout L = vertex_layout(e, file_);
+    if (e.count >= std::numeric_limits<uint32_t>::max())
+      fail(pos, "element vertex declares " + std::to_string(e.count) +
+                    " vertices, more than 32-bit face indices can address");
+    const std::size_t n = e.count;
+    IndexedMesh& m = out.mesh;
+    m.double_precision = L.xyz[0].type == PlyScalar::float64 || L.xyz[1].type == PlyScalar::float64 ||
+                         L.xyz[2].type == PlyScalar::float64;
+    m.positions.resize(3 * n);
+    const bool color = L.rgba[0].property >= 0;
+    if (color) m.colors.resize(4 * n);
+    const bool quality = L.quality.property >= 0;
+    if (quality) m.quality.resize(n);
+    out.stats.has_colors = color;
+    out.stats.has_normals = L.has_normals;
+
+    auto decode_one = [&](std::size_t i, const char* rec, const std::size_t* offs) {
+      for (int c = 0; c < 3; ++c) {
+        const Field& f = L.xyz[c];
+        m.positions[3 * i + c] = load_real(rec + (offs ? offs[f.property] : f.offset), f.type, swap_);
+      }
+      if (color) {
+        for (int c = 0; c < 4; ++c) {
+          const Field& f = L.rgba[c];
+          m.colors[4 * i + c] =
+              f.property < 0 ? 255
+                             : to_color_byte(load_real(rec + (offs ? offs[f.property] : f.offset), f.type, swap_),
+                                             f.type);
+        }
+      }
+      if (quality) {
+        const Field& f = L.quality;
+        m.quality[i] = static_cast<float>(load_real(rec + (offs ? offs[f.property] : f.offset), f.type, swap_));
+      }
+    };
+
+    const std::size_t rs = e.fixed_record_size();
+    if (rs > 0) {
+      need(pos, n * rs, e, 0);
+      const char* base = d_ + pos;
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14), [&](const auto& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) decode_one(i, base + i * rs, nullptr);
+      });
+      pos += n * rs;
+    } else {
+      // Offsets are relative to the record start so decode_one can add them to `rec`.
+      std::vector<std::size_t> offs(e.properties.size());
+      for (std::size_t i = 0; i < n; ++i) {
+        std::size_t next = walk_record(e, pos, i, offs.data());
+        for (auto& o : offs) o -= pos;
+        decode_one(i, d_ + pos, offs.data());
+        pos = next;
+      }
+    }
+    uint64_t nonfinite = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (!std::isfinite(m.positions[3 * i]) || !std::isfinite(m.positions[3 * i + 1]) ||
+          !std::isfinite(m.positions[3 * i + 2]))
+        ++nonfinite;
+    out.stats.nonfinite_vertices = nonfinite;
+    vertex_count_ = n;
+    vertices_read_ = true;
+    return pos;
+  }
+
+  // Appends one polygon, fan-triangulated; indices are checked against the vertex count.
+  void emit_polygon(const int64_t* idx, std::size_t n, uint64_t record, std::size_t at, PlyData& out) {
+    if (n < 3) {
+      ++out.stats.faces_too_short;
+      return;
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      if (idx[k] < 0 || static_cast<uint64_t>(idx[k]) >= vertex_count_) {
+        if (opt_.strict_indices)
+          fail(at, "face record " + std::to_string(record) + ": vertex index " + std::to_string(idx[k]) +
+                       " is out of range [0, " + std::to_string(vertex_count_) + ")");
+        ++out.stats.invalid_faces;
+        return;
+      }
+    }
+    if (n > 3) ++out.stats.polygons_triangulated;
+    auto& t = out.mesh.triangles;
+    for (std::size_t k = 1; k + 1 < n; ++k) {
+      t.push_back(static_cast<uint32_t>(idx[0]));
+      t.push_back(static_cast<uint32_t>(idx[k]));
+      t.push_back(static_cast<uint32_t>(idx[k + 1]));
+    }
+  }
+
+  std::size_t read_faces(const PlyElement& e, std::size_t pos, PlyData& out) {
+    out.stats.has_face_element = true;
+    const int li = face_list_property(e);
+    if (li < 0) throw PlyError(file_, "header", "element face has no vertex_indices list property");
+    const PlyProperty& lp = e.properties[li];
+    if (!lp.is_list) throw PlyError(file_, "header", "face property " + lp.name + " must be a list");
+    if (is_float(lp.type))
+      throw PlyError(file_, "header", "face property " + lp.name + " has a floating-point index type");
+    if (!vertices_read_ && e.count > 0)
+      throw PlyError(file_, "header", "element face comes before element vertex (or there is no vertex element)");
+    auto& tri = out.mesh.triangles;
+    tri.reserve(3 * e.count);
+
+    // Fast path for the overwhelmingly common layout: only the index list, uchar count, 32-bit
+    // native-endian indices. Everything else takes the general walk below.
+    const bool fast = e.properties.size() == 1 && lp.count_type == PlyScalar::uint8 &&
+                      (lp.type == PlyScalar::int32 || lp.type == PlyScalar::uint32) && !swap_;
+    int64_t idx_buf[64];
+    std::vector<int64_t> idx_big;
+    if (fast) {
+      const bool is_signed = lp.type == PlyScalar::int32;
+      const uint32_t limit = static_cast<uint32_t>(vertex_count_);
+      for (uint64_t r = 0; r < e.count; ++r) {
+        if (pos >= size_) need(pos, 1, e, r);
+        const uint8_t cnt = static_cast<uint8_t>(d_[pos]);
+        if (cnt == 3 && size_ - pos >= 13) {
+          uint32_t v[3];
+          std::memcpy(v, d_ + pos + 1, 12);
+          // With unsigned comparison a negative int32 index is also >= limit.
+          if (v[0] < limit && v[1] < limit && v[2] < limit) {
+            tri.insert(tri.end(), v, v + 3);
+            pos += 13;
+            continue;
+          }
+          for (int k = 0; k < 3; ++k) idx_buf[k] = is_signed ? int64_t(int32_t(v[k])) : int64_t(v[k]);
+          emit_polygon(idx_buf, 3, r, pos, out);
+          pos += 13;
+          continue;
+        }
+        need(pos + 1, std::size_t(cnt) * 4, e, r);
+        int64_t* idx = cnt <= 64 ? idx_buf : (idx_big.resize(cnt), idx_big.data());
+        for (int k = 0; k < cnt; ++k) idx[k] = load_int(d_ + pos + 1 + 4 * k, lp.type, false);
+        emit_polygon(idx, cnt, r, pos, out);
+        pos += 1 + std::size_t(cnt) * 4;
+      }
+      return pos;
+    }
+
+    std::vector<std::size_t> offs(e.properties.size());
+    const std::size_t is = scalar_size(lp.type);
+    const std::size_t cs = scalar_size(lp.count_type);
+    for (uint64_t r = 0; r < e.count; ++r) {
+      std::size_t next = walk_record(e, pos, r, offs.data());
+      const std::size_t at = offs[li];
+      const std::size_t cnt = static_cast<std::size_t>(load_int(d_ + at, lp.count_type, swap_));
+      int64_t* idx = cnt <= 64 ? idx_buf : (idx_big.resize(cnt), idx_big.data());
+      for (std::size_t k = 0; k < cnt; ++k) idx[k] = load_int(d_ + at + cs + k * is, lp.type, swap_);
+      emit_polygon(idx, cnt, r, at, out);
+      pos = next;
+    }
+    return pos;
+  }
+
+  const char* d_;
+  std::size_t size_;
+  const PlyHeader& h_;
+  const std::string& file_;
+  const ReadOptions& opt_;
+  bool swap_;
+  bool from_ascii_;
+  uint64_t vertex_count_ = 0;
+  bool vertices_read_ = false;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Ascii → binary conversion, shared by the in-memory path (small files) and the spill file (large
+// ones), so there is one decoder for both encodings.
+
+class MemorySink {
+ public:
+  void write(const void* p, std::size_t n) {
+    auto c = static_cast<const char*>(p);
+    buf_.insert(buf_.end(), c, c + n);
+  }
+  std::vector<char>& buffer() { return buf_; }
+
+ private:
+  std::vector<char> buf_;
+};
+
+class FileSink {
+ public:
+  explicit FileSink(const std::string& path) : path_(path), f_(std::fopen(path.c_str(), "wb")) {
+    if (!f_) throw IoError(path + ": cannot create the spill file: " + std::strerror(errno));
+    buf_.reserve(kBuffer);
+  }
+  ~FileSink() {
+    if (f_) std::fclose(f_);
+  }
+  void write(const void* p, std::size_t n) {
+    auto c = static_cast<const char*>(p);
+    buf_.insert(buf_.end(), c, c + n);
+    if (buf_.size() >= kBuffer) flush();
+  }
+  void close() {
+    flush();
+    if (std::fclose(f_) != 0) {
+      f_ = nullptr;
+      throw IoError(path_ + ": cannot write the spill file (disk full?)");
+    }
+    f_ = nullptr;
+  }
+
+ private:
+  void flush() {
+    if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), f_) != buf_.size())
+      throw IoError(path_ + ": cannot write the spill file (disk full?): " + std::strerror(errno));
+    buf_.clear();
+  }
+  static constexpr std::size_t kBuffer = 1 << 20;
+  std::string path_;
+  std::FILE* f_;
+  std::vector<char> buf_;
+};
+
+class AsciiTokens {
+ public:
+  AsciiTokens(const char* begin, const char* end, std::size_t first_line)
+      : p_(begin), end_(end), line_(first_line) {}
+
+  bool next(std::string_view& tok) {
+    while (p_ < end_) {
+      char c = *p_;
+      if (c == '\n') ++line_;
+      else if (c != ' ' && c != '\t' && c != '\r' && c != '\f' && c != '\v') break;
+      ++p_;
+    }
+    if (p_ >= end_) return false;
+    const char* s = p_;
+    while (p_ < end_ && *p_ != ' ' && *p_ != '\n' && *p_ != '\t' && *p_ != '\r') ++p_;
+    tok = std::string_view(s, static_cast<std::size_t>(p_ - s));
+    return true;
+  }
+  std::size_t line() const { return line_; }
+
+ private:
+  const char* p_;
+  const char* end_;
+  std::size_t line_;
+};
+
+template <class Sink>
+class AsciiConverter {
+ public:
+  AsciiConverter(const char* data, std::size_t size, const PlyHeader& h, const std::string& file,
+                 const ReadOptions& opt, Sink& sink)
+      : tokens_(data + h.body_offset, data + size, h.header_lines + 1), h_(h), file_(file), opt_(opt), sink_(sink) {}
+
+  void convert() {
+    const PlyElement* ve = h_.element("vertex");
+    const uint64_t nv = ve ? ve->count : 0;
+    for (const PlyElement& e : h_.elements) {
+      const int li = e.name == "face" ? face_list_property(e) : -1;
+      for (uint64_t r = 0; r < e.count; ++r) {
+        for (std::size_t k = 0; k < e.properties.size(); ++k) {
+          const PlyProperty& p = e.properties[k];
+          if (!p.is_list) {
+            value(p.type, e, r, p.name);
+            continue;
+          }
+          const int64_t n = integer(p.count_type, e, r, p.name);
+          if (n < 0) fail("element " + e.name + " record " + std::to_string(r) + ": list " + p.name +
+                          " has a negative length " + std::to_string(n));
+          const bool check = opt_.strict_indices && static_cast<int>(k) == li;
+          for (int64_t j = 0; j < n; ++j) {
+            if (check) {
+              int64_t v = integer(p.type, e, r, p.name);
+              if (v < 0 || static_cast<uint64_t>(v) >= nv)
+                fail("face record " + std::to_string(r) + ": vertex index " + std::to_string(v) +
+                     " is out of range [0, " + std::to_string(nv) + ")");
+            } else {
+              value(p.type, e, r, p.name);
+            }
+          }
+        }
+      }
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw PlyError(file_, "line " + std::to_string(tokens_.line()), what);
+  }
+
+  std::string_view token(const PlyElement& e, uint64_t r, const std::string& prop) {
+    std::string_view t;
+    if (!tokens_.next(t))
+      fail("unexpected end of file: element " + e.name + " record " + std::to_string(r) + " of " +
+           std::to_string(e.count) + " (property " + prop + ") is missing");
+    return t;
+  }
+
+  template <class T>
+  void put(T v) {
+    sink_.write(&v, sizeof v);
+  }
+
+  // Parses an integer token (an integral float like "3.0" is accepted), checks its range for the
+  // type, writes it, returns it.
+  int64_t integer(PlyScalar type, const PlyElement& e, uint64_t r, const std::string& prop) {
+    std::string_view t = token(e, r, prop);
+    int64_t v = 0;
+    auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || end != t.data() + t.size()) {
+      double d = 0;
+      auto [end2, ec2] = std::from_chars(t.data(), t.data() + t.size(), d);
+      if (ec2 != std::errc() || end2 != t.data() + t.size() || d != std::floor(d) || std::abs(d) > 9e18)
+        fail("expected an integer for property " + prop + " of element " + e.name + " record " +
+             std::to_string(r) + ", found \"" + std::string(t.substr(0, 40)) + "\"");
+      v = static_cast<int64_t>(d);
+    }
+    int64_t lo = 0, hi = 0;
+    switch (type) {
+      case PlyScalar::int8: lo = INT8_MIN, hi = INT8_MAX; break;
+      case PlyScalar::uint8: lo = 0, hi = UINT8_MAX; break;
+      case PlyScalar::int16: lo = INT16_MIN, hi = INT16_MAX; break;
+      case PlyScalar::uint16: lo = 0, hi = UINT16_MAX; break;
+      case PlyScalar::int32: lo = INT32_MIN, hi = INT32_MAX; break;
+      case PlyScalar::uint32: lo = 0, hi = UINT32_MAX; break;
+      default: lo = INT64_MIN, hi = INT64_MAX; break;
+    }
+    if (v < lo || v > hi)
+      fail("value " + std::to_string(v) + " of property " + prop + " of element " + e.name + " record " +
+           std::to_string(r) + " does not fit its type " + std::string(to_string(type)));
+    switch (type) {
+      case PlyScalar::int8: put(static_cast<int8_t>(v)); break;
+      case PlyScalar::uint8: put(static_cast<uint8_t>(v)); break;
+      case PlyScalar::int16: put(static_cast<int16_t>(v)); break;
+      case PlyScalar::uint16: put(static_cast<uint16_t>(v)); break;
+      case PlyScalar::int32: put(static_cast<int32_t>(v)); break;
+      case PlyScalar::uint32: put(static_cast<uint32_t>(v)); break;
+      case PlyScalar::float32: put(static_cast<float>(v)); break;
+      case PlyScalar::float64: put(static_cast<double>(v)); break;
+    }
+    return v;
+  }
+
+  void value(PlyScalar type, const PlyElement& e, uint64_t r, const std::string& prop) {
+    if (!is_float(type)) {
+      integer(type, e, r, prop);
+      return;
+    }
+    std::string_view t = token(e, r, prop);
+    double d = 0;
+    const char* b = t.data();
+    if (!t.empty() && t[0] == '+') ++b;  // from_chars rejects a leading '+', some writers emit it
+    auto [end, ec] = std::from_chars(b, t.data() + t.size(), d);
+    if (ec == std::errc::result_out_of_range) {
+      d = std::strtod(std::string(t).c_str(), nullptr);  // overflow → ±inf, underflow → 0: keep it
+    } else if (ec != std::errc() || end != t.data() + t.size()) {
+      fail("expected a number for property " + prop + " of element " + e.name + " record " +
+           std::to_string(r) + ", found \"" + std::string(t.substr(0, 40)) + "\"");
+    }
+    if (type == PlyScalar::float32) put(static_cast<float>(d));
+    else put(d);
+  }
+
+  AsciiTokens tokens_;
+  const PlyHeader& h_;
+  const std::string& file_;
+  const ReadOptions& opt_;
+  Sink& sink_;
+};
+
+std::string binary_header_text(const PlyHeader& h) {
+  std::string s = "ply\nformat binary_little_endian 1.0\n";
+  for (const auto& c : h.comments) s += "comment " + c + "\n";
+  for (const auto& e : h.elements) {
+    s += "element " + e.name + " " + std::to_string(e.count) + "\n";
+    for (const auto& p : e.properties) {
+      if (p.is_list)
+        s += "property list " + std::string(to_string(p.count_type)) + " " + std::string(to_string(p.type)) + " " +
+             p.name + "\n";
+      else
+        s += "property " + std::string(to_string(p.type)) + " " + p.name + "\n";
+    }
+  }
+  s += "end_header\n";
+  return s;
+}
+
+// The header as the decoder must see it after conversion: same elements, little-endian body.
+PlyHeader converted_header(const PlyHeader& h, std::size_t body_offset) {
+  PlyHeader b = h;
+  b.format = PlyFormat::binary_little_endian;
+  b.body_offset = body_offset;
+  return b;
+}
+
+std::string spill_path(const ReadOptions& opt) {
+  static std::atomic<unsigned> counter{0};
+  std::string dir = opt.temp_dir;
+  if (dir.empty()) {
+    const char* t = std::getenv("TMPDIR");
+    dir = t && *t ? t : "/tmp";
+  }
+  return (std::filesystem::path(dir) /
+          ("gravifix-spill-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".ply"))
+      .string();
+}
+
+// Removes the spill file however the read ends.
+struct FileRemover {
+  std::string path;
+  ~FileRemover() {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+  }
+};
+
+}  // namespace
+
+PlyHeader read_ply_header(const std::string& path) {
+  MappedFile f(path);
+  return parse_ply_header(f.data(), f.size(), path);
+}
+
+PlyData read_ply(const std::string& path, const ReadOptions& options) {
+  MappedFile f(path);
+  PlyData out;
+  out.header = parse_ply_header(f.data(), f.size(), path);
+  out.stats.file_bytes = f.size();
+  f.advise_sequential(out.header.body_offset, f.size());
+
+  if (out.header.format != PlyFormat::ascii) {
+    BinaryBody(f.data(), f.size(), out.header, path, options, false).decode(out);
+    return out;
+  }
+  const std::size_t body_bytes = f.size() - out.header.body_offset;
+  if (body_bytes < options.ascii_spill_bytes) {
+    MemorySink sink;
+    const std::string head = binary_header_text(out.header);
+    sink.write(head.data(), head.size());
+    AsciiConverter<MemorySink>(f.data(), f.size(), out.header, path, options, sink).convert();
+    PlyHeader bh = converted_header(out.header, head.size());
+    BinaryBody(sink.buffer().data(), sink.buffer().size(), bh, path, options, true).decode(out);
+    return out;
+  }
+  FileRemover spill{spill_path(options)};
+  {
+    FileSink sink(spill.path);
+    const std::string head = binary_header_text(out.header);
+    sink.write(head.data(), head.size());
+    AsciiConverter<FileSink>(f.data(), f.size(), out.header, path, options, sink).convert();
+    sink.close();
+  }
+  MappedFile sf(spill.path);
+  PlyHeader bh = parse_ply_header(sf.data(), sf.size(), spill.path);
+  BinaryBody(sf.data(), sf.size(), bh, path, options, true).decode(out);
+  out.stats.spilled = true;
+  return out;
+}
+
+void convert_ascii_to_binary(const std::string& ascii_path, const std::string& binary_path) {
+  MappedFile f(ascii_path);
+  PlyHeader h = parse_ply_header(f.data(), f.size(), ascii_path);
+  if (h.format != PlyFormat::ascii)
+    throw PlyError(ascii_path, "header line 2", "expected an ascii PLY to convert, found " +
+                                                    std::string(to_string(h.format)));
+  ReadOptions opt;
+  // Written under a temporary name and renamed when complete: no half-written output.
+  FileRemover partial{binary_path + ".tmp." + std::to_string(::getpid())};
+  {
+    FileSink sink(partial.path);
+    const std::string head = binary_header_text(h);
+    sink.write(head.data(), head.size());
+    AsciiConverter<FileSink>(f.data(), f.size(), h, ascii_path, opt, sink).convert();
+    sink.close();
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial.path, binary_path, ec);
+  if (ec) throw IoError(binary_path + ": cannot rename the finished output into place: " + ec.message());
+}
+
+}  // namespace gravifix

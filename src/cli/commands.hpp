@@ -1,0 +1,20 @@
+#pragma once
+// The gravifix subcommands. Each takes its arguments (after the subcommand name) and returns the
+// process exit code; library errors are caught in main.
+#include <string>
+#include <vector>
+
+namespace gravifix::cli {
+
+/// Exit codes, documented in docs/cli.md.
+enum ExitCode : int {
+  kOk = 0,
+  kUsage = 1,         // bad command line
+  kInputError = 2,    // at least one input could not be read (others are still reported)
+  kInternal = 3,      // unexpected failure (a bug)
+};
+
+int diagnose_command(const std::vector<std::string>& args);
+int sample_command(const std::vector<std::string>& args);
+
+}  // namespace gravifix::cli

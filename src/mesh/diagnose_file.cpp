@@ -1,0 +1,75 @@
+#include "diagnose_file.hpp"
+
+#include <chrono>
+
+#include "self_intersections.hpp"
+
+namespace gravifix {
+
+namespace {
+
+bool is_known_vertex_property(const std::string& n) {
+  static const char* known[] = {"x",   "y",     "z",    "nx",          "ny",          "nz",         "red",
+                                "green", "blue", "alpha", "diffuse_red", "diffuse_green", "diffuse_blue",
+                                "diffuse_alpha", "quality", "r", "g", "b", "a", "scalar_quality"};
+  for (const char* k : known)
+    if (n == k) return true;
+  return false;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+bool FileDiagnosis::needs_cleaning() const {
+  const MeshDiagnosis& m = mesh;
+  return m.nonmanifold_edges || m.nonmanifold_vertices || m.degenerate_faces || m.duplicate_vertices ||
+         m.duplicate_faces || m.unreferenced_vertices || m.invalid_vertices || read.invalid_faces ||
+         read.faces_too_short || m.shells > 1 || m.inconsistent_edges || intersecting_pairs;
+}
+
+double FileDiagnosis::total_seconds() const {
+  double s = 0;
+  for (const auto& t : timings) s += t.seconds;
+  return s;
+}
+
+FileDiagnosis diagnose_file(const std::string& path, const DiagnoseOptions& options) {
+  FileDiagnosis r;
+  r.path = path;
+  auto t0 = std::chrono::steady_clock::now();
+  PlyData data = read_ply(path, options.read);
+  r.timings.push_back({"read", seconds_since(t0)});
+
+  const PlyHeader& h = data.header;
+  r.format = h.format;
+  if (const PlyElement* v = h.element("vertex")) {
+    r.header_vertices = v->count;
+    for (const auto& p : v->properties)
+      if (!is_known_vertex_property(p.name)) r.other_vertex_properties.push_back(p.name);
+  }
+  const PlyElement* f = h.element("face");
+  r.header_faces = f ? f->count : 0;
+  for (const auto& e : h.elements)
+    if (e.name != "vertex" && e.name != "face") r.other_elements.push_back(e.name);
+  r.read = data.stats;
+  r.has_colors = data.stats.has_colors;
+  r.has_normals = data.stats.has_normals;
+  r.double_precision = data.mesh.double_precision;
+  r.point_cloud = !f || f->count == 0;
+
+  r.mesh = diagnose_mesh(data.mesh, &r.timings);
+  if (options.intersections && !r.point_cloud) {
+    t0 = std::chrono::steady_clock::now();
+    SelfIntersectionResult si = find_self_intersections(data.mesh);
+    r.intersections_checked = true;
+    r.intersecting_pairs = si.pairs.size();
+    r.intersection_candidates = si.candidate_pairs;
+    r.timings.push_back({"self-intersections", seconds_since(t0)});
+  }
+  return r;
+}
+
+}  // namespace gravifix

@@ -1,0 +1,34 @@
+#pragma once
+// Read-only memory mapping of a whole file (Boost.Interprocess). The file is never copied into a
+// buffer: the kernel pages it in on demand, so a 27M-triangle scan costs address space, not RSS
+// beyond what is being read.
+#include <cstddef>
+#include <memory>
+#include <string>
+
+namespace gravifix {
+
+class MappedFile {
+ public:
+  /// Maps `path` read-only. Throws IoError naming the path when it cannot be opened or mapped.
+  explicit MappedFile(const std::string& path);
+  ~MappedFile();
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+
+  const char* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  const std::string& path() const { return path_; }
+
+  /// Hint that [offset, offset+length) will be read front to back soon (madvise).
+  void advise_sequential(std::size_t offset, std::size_t length) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+  std::string path_;
+};
+
+}  // namespace gravifix
