@@ -21,4 +21,9 @@ bool triangles_intersect(const double* p0, const double* p1, const double* p2, c
 /// them separately.
 bool faces_intersect_improperly(const double* positions, const uint32_t a[3], const uint32_t b[3]);
 
+/// faces_intersect_improperly for faces already known to be non-degenerate (three distinct
+/// indices, corners not collinear): skips those checks, for callers that filtered faces once.
+bool faces_intersect_improperly_nondegenerate(const double* positions, const uint32_t a[3],
+                                              const uint32_t b[3]);
+
 }  // namespace gravifix

@@ -1,0 +1,12 @@
+# CMake generated Testfile for 
+# Source directory: /work/main
+# Build directory: /work/main/build-exact
+# 
+# This file includes the relevant testing commands required for 
+# testing this directory and lists subdirectories to be tested as well.
+subdirs("src/stream")
+subdirs("src/mesh")
+subdirs("src/simplify")
+subdirs("src/cli")
+subdirs("tests")
+subdirs("bench")
