@@ -60,7 +60,8 @@ const std::vector<Column>& columns() {
       GRAVIFIX_COUNT("polygons_triangulated", d.read.polygons_triangulated),
       {"intersecting_pairs",
        [](const FileDiagnosis& d) { return d.intersections_checked ? std::to_string(d.intersecting_pairs) : "-"; }},
-      {"needs_cleaning", [](const FileDiagnosis& d) { return std::string(d.needs_cleaning() ? "yes" : "no"); }},
+      {"needs_cleaning",
+       [](const FileDiagnosis& d) { return std::string(d.point_cloud ? "-" : d.needs_cleaning() ? "yes" : "no"); }},
       {"seconds", [](const FileDiagnosis& d) { return fixed(d.total_seconds(), 3); }},
       {"other", extras},
   };

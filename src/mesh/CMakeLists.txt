@@ -2,6 +2,7 @@ add_library(gravifix_mesh
   diagnose.cpp
   diagnose_file.cpp
   exact_predicates.cpp
+  hole_fill.cpp
   triangle_intersection.cpp
   self_intersections.cpp
   scan_sample.cpp

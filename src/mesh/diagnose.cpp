@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "edge_map.hpp"
 #include "exact_predicates.hpp"
 #include "union_find.hpp"
 
@@ -29,17 +30,6 @@ class StepClock {
   std::vector<StepTiming>* out_;
   std::chrono::steady_clock::time_point t0_;
 };
-
-bool repeated_index(const uint32_t* t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }
-
-// One directed half-edge h = 3f + k (from corner k to corner k+1 of face f), keyed by its
-// undirected vertex pair. Packed to 12 bytes: at 27M faces the array is the largest allocation.
-struct __attribute__((packed)) HalfEdge {
-  uint64_t key;  // (min vertex << 32) | max vertex
-  uint32_t he;   // 3 * face + corner
-};
-
-uint32_t next_corner(uint32_t h) { return h % 3 == 2 ? h - 2 : h + 1; }
 
 }  // namespace
 
@@ -96,7 +86,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
       [&](const tbb::blocked_range<std::size_t>& r, FaceSums s) {
         for (std::size_t f = r.begin(); f < r.end(); ++f) {
           const uint32_t* t = T + 3 * f;
-          if (repeated_index(t)) {
+          if (has_repeated_index(t)) {
             ++s.repeated;
             ++s.degenerate;
             continue;
@@ -162,20 +152,9 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
 
   // --- edges: boundary, non-manifold, orientation; fans for non-manifold vertices ---------------
   // Faces with a repeated index have no proper edges; they are left out of edge analysis.
-  std::vector<HalfEdge> edges;
-  edges.reserve(3 * (nf - d.repeated_index_faces));
-  for (std::size_t f = 0; f < nf; ++f) {
-    const uint32_t* t = T + 3 * f;
-    if (repeated_index(t)) continue;
-    for (uint32_t k = 0; k < 3; ++k) {
-      uint64_t a = t[k], b = t[(k + 1) % 3];
-      if (a > b) std::swap(a, b);
-      edges.push_back({(a << 32) | b, static_cast<uint32_t>(3 * f + k)});
-    }
-  }
-  tbb::parallel_sort(edges.begin(), edges.end(), [](const HalfEdge& x, const HalfEdge& y) {
-    return x.key != y.key ? x.key < y.key : x.he < y.he;
-  });
+  EdgeMap edge_map;
+  edge_map.build(mesh.triangles);
+  const auto& edges = edge_map.entries();
   clock.lap("edge sort");
 
   UnionFind corners(3 * nf);  // corner c = 3f + k sits at vertex T[c]
@@ -210,7 +189,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
     }
     i = j;
   }
-  std::vector<HalfEdge>().swap(edges);
+  edge_map.clear();
   for (std::size_t v = 0; v < nv; ++v)
     if (on_boundary[v] && boundary.find(static_cast<uint32_t>(v)) == v) ++d.boundary_loops;
   clock.lap("edges and boundary loops");
@@ -221,7 +200,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
     std::vector<uint8_t> nonmanifold(nv, 0);
     for (std::size_t f = 0; f < nf; ++f) {
       const uint32_t* t = T + 3 * f;
-      if (repeated_index(t)) continue;
+      if (has_repeated_index(t)) continue;
       for (uint32_t k = 0; k < 3; ++k) {
         const uint32_t root = corners.find(static_cast<uint32_t>(3 * f + k));
         uint32_t& first = first_fan[t[k]];

@@ -24,6 +24,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 bool FileDiagnosis::needs_cleaning() const {
+  if (point_cloud) return false;  // nothing to clean: no surface
   const MeshDiagnosis& m = mesh;
   return m.nonmanifold_edges || m.nonmanifold_vertices || m.degenerate_faces || m.duplicate_vertices ||
          m.duplicate_faces || m.unreferenced_vertices || m.invalid_vertices || read.invalid_faces ||

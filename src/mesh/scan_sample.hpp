@@ -1,7 +1,23 @@
 #pragma once
-// A synthetic, scan-like terracotta fragment: a curved, slightly bumpy open shell with thin
-// incisions, per-vertex terracotta colour, native holes, and (optionally) a few typical scan
-// defects. Built by the project's own code so the README's commands work with no data present.
+// A synthetic, scan-like terracotta fragment: a curved, slightly bumpy thick sherd (outer face,
+// inner face and the broken edge joining them) with thin incisions, per-vertex terracotta colour,
+// native holes, and (optionally) a few typical scan defects. Built by the project's own code so the
+// README's commands work with no data present.
+//
+// The sherd is about 120 x 115 mm with a 7 mm wall whatever the resolution; rows and cols only set
+// the sampling density. Every horizontal ring of the closed shell runs along the outer face, across
+// one broken edge, back along the inner face and across the other broken edge:
+//   L = 2 * floor(cols / 2) vertices per ring, T = max(1, round(floor(cols / 2) * 7 / 127)) quads
+//   across the wall, C = floor(cols / 2) - T quads across each face.
+// Without holes and defects the mesh is closed, consistently oriented (outward normals), genus 0:
+//   faces = 2 * rows * L + 4 * T * C  (rings plus the top and bottom broken edges; about
+//   1.055 * 2 * rows * cols), vertices = faces / 2 + 2.
+// Each hole removes the faces around one disk of the outer face (one simple boundary loop). Defects
+// add exactly 14 faces: one reversed duplicate, a zero-area face (split edge, exactly collinear) and a
+// repeated-index face, a fin, a piercing triangle, an 8-triangle floating island; plus a crack of
+// duplicated vertices (zero-width boundary loop). Holes and defects sit in separate slots so they
+// never touch (at rows >= 40 and cols >= 80). Coordinates are rounded to float, so writing the
+// mesh with float coordinates loses nothing.
 #include <cstdint>
 
 #include "../stream/indexed_mesh.hpp"
@@ -9,15 +25,22 @@
 namespace gravifix {
 
 struct ScanSampleOptions {
-  uint32_t rows = 120;        // grid resolution along the sherd's height
-  uint32_t cols = 240;        // grid resolution around the vessel
+  uint32_t rows = 120;        // grid resolution along the sherd's height (at least 16)
+  uint32_t cols = 240;        // grid resolution around one horizontal ring of the shell (at least 32)
   uint32_t holes = 3;         // native holes (unscanned patches) cut into the surface
   bool defects = true;        // add a few defects: duplicate face, degenerate face, fin, piercing
                               // triangle, floating island, duplicate vertices along a crack
   uint64_t seed = 1;
 };
 
-/// Deterministic for the same options. Faces are about 2 * rows * cols.
+/// Deterministic for the same options. Faces are about 2 * rows * cols (formula above).
 IndexedMesh make_scan_sample(const ScanSampleOptions& options = {});
+
+/// Faces of the sample with no holes and no defects: 2 * rows * L + 4 * T * C (see above).
+uint64_t scan_sample_closed_face_count(const ScanSampleOptions& options);
+
+/// Rows and cols (about 1:2, so cells are nearly square) whose sample has close to target_faces
+/// faces; the other fields keep their defaults (holes remove well under 1% of the faces).
+ScanSampleOptions scan_sample_options_for_faces(uint64_t target_faces);
 
 }  // namespace gravifix

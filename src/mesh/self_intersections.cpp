@@ -32,6 +32,19 @@
 #include "exact_predicates.hpp"
 #include "triangle_intersection.hpp"
 
+#ifdef GRAVIFIX_SI_TIMING
+#include <chrono>
+#include <cstdio>
+#define SI_TICK(name)                                                                        \
+  do {                                                                                       \
+    const auto now_ = std::chrono::steady_clock::now();                                      \
+    std::fprintf(stderr, "  %-10s %.3f s\n", name, std::chrono::duration<double>(now_ - tick_).count()); \
+    tick_ = now_;                                                                            \
+  } while (0)
+#else
+#define SI_TICK(name) (void)0
+#endif
+
 namespace gravifix {
 namespace {
 
@@ -125,6 +138,9 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   const uint32_t* tris = mesh.triangles.data();
   const double* pos = mesh.positions.data();
   if (face_count < 2) return result;
+#ifdef GRAVIFIX_SI_TIMING
+  auto tick_ = std::chrono::steady_clock::now();
+#endif
   if (face_count > std::numeric_limits<uint32_t>::max())
     throw std::length_error("find_self_intersections: more than 2^32-1 faces");
 
@@ -149,6 +165,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
     if (usable[f]) prim_face.push_back(static_cast<uint32_t>(f));
   std::vector<uint8_t>().swap(usable);
   const std::size_t prim_count = prim_face.size();
+  SI_TICK("usable");
   if (prim_count < 2) return result;
 
   std::vector<FloatBox> boxes(prim_count);
@@ -166,6 +183,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                       }
                     });
 
+  SI_TICK("boxes");
   // Broad phase.
   CollideContext ctx{&boxes, &prim_face, {}};
   {
@@ -186,10 +204,12 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
     rtcCommitScene(embree.scene);
     if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
       embree_failure(embree.device, "building the BVH");
+    SI_TICK("bvh");
     rtcCollide(embree.scene, embree.scene, collide_callback, &ctx);
     if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
       embree_failure(embree.device, "rtcCollide");
   }
+  SI_TICK("collide");
   std::vector<FloatBox>().swap(boxes);
 
   // Bucket the reported pairs by their smaller face index (counting sort).
@@ -206,6 +226,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
     }
   }
 
+  SI_TICK("bucket");
   // Narrow phase, in fixed chunks of consecutive lower indices so the output order is fixed.
   constexpr std::size_t kChunk = 2048;
   const std::size_t chunk_count = (face_count + kChunk - 1) / kChunk;
@@ -233,6 +254,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                       }
                     });
 
+  SI_TICK("exact");
   std::size_t total = 0;
   for (std::size_t c = 0; c < chunk_count; ++c) {
     total += chunk_pairs[c].size();

@@ -341,11 +341,17 @@ class BinaryBody {
     if (!vertices_read_ && e.count > 0)
       throw PlyError(file_, "header", "element face comes before element vertex (or there is no vertex element)");
     auto& tri = out.mesh.triangles;
-    tri.reserve(3 * e.count);
+    // A triangle record takes at least 13 bytes in the common layout; a file of empty lists must not
+    // make us reserve 12 bytes per file byte.
+    tri.reserve(3 * std::min<uint64_t>(e.count, (size_ - std::min(pos, size_)) / 13 + 1));
+    // The hole-filling mark gravifix writes ("filled"), read back so it survives a round trip.
+    int flag_prop = e.find("filled");
+    if (flag_prop >= 0 && e.properties[flag_prop].is_list) flag_prop = -1;
+    auto& flags = out.mesh.face_flags;
 
     // Fast path for the overwhelmingly common layout: only the index list, uchar count, 32-bit
     // native-endian indices. Everything else takes the general walk below.
-    const bool fast = e.properties.size() == 1 && lp.count_type == PlyScalar::uint8 &&
+    const bool fast = flag_prop < 0 && e.properties.size() == 1 && lp.count_type == PlyScalar::uint8 &&
                       (lp.type == PlyScalar::int32 || lp.type == PlyScalar::uint32) && !swap_;
     int64_t idx_buf[64];
     std::vector<int64_t> idx_big;
@@ -387,7 +393,12 @@ class BinaryBody {
       const std::size_t cnt = static_cast<std::size_t>(load_int(d_ + at, lp.count_type, swap_));
       int64_t* idx = cnt <= 64 ? idx_buf : (idx_big.resize(cnt), idx_big.data());
       for (std::size_t k = 0; k < cnt; ++k) idx[k] = load_int(d_ + at + cs + k * is, lp.type, swap_);
+      const std::size_t before = tri.size();
       emit_polygon(idx, cnt, r, at, out);
+      if (flag_prop >= 0) {
+        const auto flag = static_cast<uint8_t>(load_int(d_ + offs[flag_prop], e.properties[flag_prop].type, swap_));
+        flags.insert(flags.end(), (tri.size() - before) / 3, flag);
+      }
       pos = next;
     }
     return pos;
@@ -517,6 +528,10 @@ class AsciiConverter {
         }
       }
     }
+    std::string_view extra;
+    if (tokens_.next(extra))
+      fail("unexpected value \"" + std::string(extra.substr(0, 40)) +
+           "\" after the last element: the body holds more values than the header declares");
   }
 
  private:

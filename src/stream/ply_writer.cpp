@@ -80,7 +80,7 @@ std::string header_text(const IndexedMesh& m, const WriteOptions& o, const char*
   for (const auto& x : o.extra_vertex_ints) s += "property int " + x.name + "\n";
   s += "element face " + std::to_string(m.face_count()) + "\n";
   s += "property list uchar int vertex_indices\n";
-  if (flags) s += "property uchar flags\n";
+  if (flags) s += "property uchar filled\n";  // not "flags": MeshLab reads that name as its own face flags
   s += "end_header\n";
   return s;
 }

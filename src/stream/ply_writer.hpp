@@ -17,7 +17,7 @@ struct ExtraVertexInt {
 struct WriteOptions {
   bool write_colors = true;          // when the mesh has colours
   bool write_quality = true;         // when the mesh has quality
-  bool write_face_flags = true;      // when the mesh has face flags ("property uchar flags")
+  bool write_face_flags = true;      // when the mesh has face flags ("property uchar filled")
   std::vector<std::string> comments;
   std::vector<ExtraVertexInt> extra_vertex_ints;
 };

@@ -1,0 +1,275 @@
+// Exact triangle-triangle tests, the shared-vertex / shared-edge rules of
+// faces_intersect_improperly, and find_self_intersections on small meshes.
+#include <catch2/catch.hpp>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include "mesh/self_intersections.hpp"
+#include "mesh/triangle_intersection.hpp"
+#include "stream/indexed_mesh.hpp"
+
+namespace {
+
+using gravifix::faces_intersect_improperly;
+using gravifix::find_self_intersections;
+using gravifix::IndexedMesh;
+using gravifix::triangles_intersect;
+
+struct V {
+  double x, y, z;
+};
+
+bool intersect(const V& p0, const V& p1, const V& p2, const V& q0, const V& q1, const V& q2) {
+  const bool r = triangles_intersect(&p0.x, &p1.x, &p2.x, &q0.x, &q1.x, &q2.x);
+  // The answer must not depend on the order of the triangles or of their corners.
+  REQUIRE(triangles_intersect(&q0.x, &q1.x, &q2.x, &p0.x, &p1.x, &p2.x) == r);
+  REQUIRE(triangles_intersect(&p1.x, &p2.x, &p0.x, &q2.x, &q1.x, &q0.x) == r);
+  REQUIRE(triangles_intersect(&q1.x, &q0.x, &q2.x, &p0.x, &p2.x, &p1.x) == r);
+  return r;
+}
+
+// faces_intersect_improperly on a vertex list; checked for symmetry and corner rotation.
+bool improper(const std::vector<V>& verts, std::vector<uint32_t> a, std::vector<uint32_t> b) {
+  const double* pos = &verts[0].x;
+  const bool r = faces_intersect_improperly(pos, a.data(), b.data());
+  REQUIRE(faces_intersect_improperly(pos, b.data(), a.data()) == r);
+  const uint32_t a_rot[3] = {a[1], a[2], a[0]}, b_rot[3] = {b[2], b[0], b[1]};
+  REQUIRE(faces_intersect_improperly(pos, a_rot, b_rot) == r);
+  return r;
+}
+
+IndexedMesh make_mesh(const std::vector<V>& verts, const std::vector<uint32_t>& tris) {
+  IndexedMesh m;
+  for (const V& v : verts) m.positions.insert(m.positions.end(), {v.x, v.y, v.z});
+  m.triangles = tris;
+  return m;
+}
+
+// All pairs, for reference on small meshes.
+std::vector<std::pair<uint32_t, uint32_t>> brute_force(const IndexedMesh& m) {
+  std::vector<std::pair<uint32_t, uint32_t>> out;
+  const auto n = static_cast<uint32_t>(m.face_count());
+  for (uint32_t i = 0; i < n; ++i)
+    for (uint32_t j = i + 1; j < n; ++j)
+      if (faces_intersect_improperly(m.positions.data(), &m.triangles[3 * i], &m.triangles[3 * j]))
+        out.emplace_back(i, j);
+  return out;
+}
+
+// A (n+1) x (n+1) vertex grid on z = height(x, y), two triangles per cell.
+IndexedMesh grid(int n, double (*height)(double, double), double origin_z = 0.0) {
+  IndexedMesh m;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i)
+      m.positions.insert(m.positions.end(), {double(i), double(j), origin_z + height(i, j)});
+  auto id = [n](int i, int j) { return static_cast<uint32_t>(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      m.triangles.insert(m.triangles.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      m.triangles.insert(m.triangles.end(), {id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return m;
+}
+
+double flat(double, double) { return 0.0; }
+double bumpy(double x, double y) { return 0.3 * std::sin(0.9 * x) * std::cos(1.3 * y); }
+
+}  // namespace
+
+TEST_CASE("triangles_intersect: crossing and disjoint", "[intersection]") {
+  const V p0{0, 0, 0}, p1{2, 0, 0}, p2{0, 2, 0};
+  // A vertical triangle in the plane x = 0.5 piercing p.
+  CHECK(intersect(p0, p1, p2, {0.5, -1, -1}, {0.5, -1, 1}, {0.5, 3, 0}));
+  // Parallel plane above, and a distant vertical triangle.
+  CHECK_FALSE(intersect(p0, p1, p2, {0, 0, 1}, {2, 0, 1}, {0, 2, 1}));
+  CHECK_FALSE(intersect(p0, p1, p2, {5, -1, -1}, {5, -1, 1}, {5, 3, 0}));
+  // The plane of q cuts p, but q itself passes beside it (beyond the hypotenuse).
+  CHECK_FALSE(intersect(p0, p1, p2, {1.5, 1.5, -1}, {1.5, 1.5, 1}, {3, 3, 0}));
+  // A triangle standing on edge through the interior of another.
+  CHECK(intersect({0, 0, 0}, {2, 0, 0}, {1, 2, 0}, {1, 1, -1}, {1, 1, 1}, {1, -2, 0}));
+}
+
+TEST_CASE("triangles_intersect: touching counts", "[intersection]") {
+  const V p0{0, 0, 0}, p1{2, 0, 0}, p2{0, 2, 0};
+  // A vertex of q resting on the interior of p.
+  CHECK(intersect(p0, p1, p2, {0.5, 0.5, 0}, {1, 1, 1}, {0, 1, 1}));
+  // ... lifted by a tiny amount: no contact.
+  CHECK_FALSE(intersect(p0, p1, p2, {0.5, 0.5, 1e-30}, {1, 1, 1}, {0, 1, 1}));
+  // Vertex on vertex.
+  CHECK(intersect(p0, p1, p2, {0, 0, 0}, {-1, 0, 1}, {0, -1, 1}));
+  // Vertex exactly on p's hypotenuse x + y = 2, and one ulp outside it.
+  CHECK(intersect(p0, p1, p2, {1, 1, 0}, {1, 1, 1}, {2, 2, 1}));
+  CHECK_FALSE(intersect(p0, p1, p2, {std::nextafter(1.0, 2.0), 1, 0}, {1, 1, 1}, {2, 2, 1}));
+  // Edge against edge at a single point, in different planes.
+  CHECK(intersect(p0, p1, p2, {1, 1, -1}, {1, 1, 1}, {3, 3, 0}));
+  // An edge of q lying in p's plane, inside p; and in p's plane but outside p.
+  CHECK(intersect(p0, p1, p2, {0.5, 0.2, 0}, {0.2, 0.5, 0}, {0.3, 0.3, 1}));
+  CHECK_FALSE(intersect(p0, p1, p2, {3, 0.2, 0}, {0.2, 3, 0}, {1, 1, 1}));
+  // An edge of q lying in p's plane and crossing p's boundary.
+  CHECK(intersect(p0, p1, p2, {-1, 0.5, 0}, {1, 0.5, 0}, {0, 0.5, 1}));
+}
+
+TEST_CASE("triangles_intersect: coplanar", "[intersection]") {
+  const V p0{0, 0, 0}, p1{2, 0, 0}, p2{0, 2, 0};
+  CHECK(intersect(p0, p1, p2, {0.5, 0.5, 0}, {3, 0.5, 0}, {0.5, 3, 0}));     // overlap
+  CHECK(intersect(p0, p1, p2, {1, 1, 0}, {3, 1, 0}, {1, 3, 0}));             // touch at a point
+  CHECK_FALSE(intersect(p0, p1, p2, {1.1, 1.1, 0}, {3, 1.1, 0}, {1.1, 3, 0}));  // disjoint
+  CHECK(intersect(p0, p1, p2, {0.2, 0.2, 0}, {0.5, 0.2, 0}, {0.2, 0.5, 0}));  // contained
+  CHECK(intersect(p0, p1, p2, {-1, -1, 0}, {5, -1, 0}, {-1, 5, 0}));          // containing
+  CHECK(intersect(p0, p1, p2, {2, 0, 0}, {3, 0, 0}, {2, 1, 0}));              // vertex-vertex
+  CHECK(intersect(p0, p1, p2, {1, 0, 0}, {1, -1, 0}, {2, -1, 0}));            // vertex on edge
+  CHECK(intersect(p0, p1, p2, {0.5, 0, 0}, {1.5, 0, 0}, {1, -1, 0}));         // shared edge part
+  CHECK_FALSE(intersect(p0, p1, p2, {0, -0.5, 0}, {2, -0.5, 0}, {1, -1, 0}));  // parallel edges
+  // A tilted common plane x + 2y + 3z = 6 (integer points): exercises the projection choice.
+  const V a{6, 0, 0}, b{0, 3, 0}, c{0, 0, 2};
+  CHECK(intersect(a, b, c, {2, 2, 0}, {0, 0, 2}, {3, 0, 1}));
+  CHECK(intersect(a, b, c, {6, 0, 0}, {8, -1, 0}, {9, 0, -1}));     // vertex-vertex in plane
+  CHECK_FALSE(intersect(a, b, c, {8, -1, 0}, {9, 0, -1}, {6, 3, -2}));  // same plane, outside
+  // A plane containing a coordinate axis direction (projection must avoid the degenerate one).
+  CHECK(intersect({0, 0, 0}, {1, 1, 0}, {0, 0, 1}, {0.5, 0.5, 0.2}, {2, 2, 0.2}, {0.5, 0.5, 3}));
+  CHECK_FALSE(intersect({0, 0, 0}, {1, 1, 0}, {0, 0, 1}, {2, 2, 0}, {3, 3, 0}, {2, 2, 1}));
+}
+
+TEST_CASE("faces_intersect_improperly: shared edge", "[intersection]") {
+  // Vertices 0 and 1 form the shared edge; 2, 3, 4, 5 are candidate opposite corners.
+  const std::vector<V> verts = {{0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, -1, 0},
+                                {0.5, 0, 1}, {0.3, 0.5, 0}, {0.5, 1, 0}};
+  CHECK_FALSE(improper(verts, {0, 1, 2}, {1, 0, 3}));  // flat, opposite sides
+  CHECK_FALSE(improper(verts, {0, 1, 2}, {1, 0, 4}));  // folded 90 degrees
+  CHECK(improper(verts, {0, 1, 2}, {1, 0, 5}));        // folded flat onto each other
+  CHECK(improper(verts, {0, 1, 2}, {0, 1, 5}));        // same, inconsistent orientation
+  CHECK(improper(verts, {0, 1, 2}, {1, 0, 6}));        // opposite corner duplicated (by position)
+}
+
+TEST_CASE("faces_intersect_improperly: shared vertex", "[intersection]") {
+  // Vertex 0 is shared.
+  const std::vector<V> verts = {
+      {0, 0, 0},                  // 0 shared
+      {2, 0, 0},  {0, 2, 0},      // 1, 2: face A in z = 0
+      {-2, 0, 0}, {0, -2, 0},     // 3, 4: coplanar, opposite quadrant
+      {1, 1, 1},  {-1, 1, 1},     // 5, 6: above, only touching at 0
+      {1, 0.5, -1}, {0.5, 1, 1},  // 7, 8: edge 7-8 pierces A's interior
+      {2, -1, 0},  {1, 2, 0},     // 9, 10: coplanar, overlapping sectors
+      {1, 1, 0},  {2, 2, 1},      // 11, 12: 11 on A's opposite edge (touch beyond 0)
+  };
+  CHECK_FALSE(improper(verts, {0, 1, 2}, {0, 3, 4}));  // coplanar, touching only at 0
+  CHECK_FALSE(improper(verts, {0, 1, 2}, {0, 6, 5}));  // above, touching only at 0
+  CHECK(improper(verts, {0, 1, 2}, {0, 7, 8}));        // penetration
+  CHECK(improper(verts, {0, 1, 2}, {0, 9, 10}));       // coplanar overlap
+  CHECK(improper(verts, {0, 1, 2}, {0, 11, 12}));      // touching at a second point
+  // A fan neighbour that shares vertex 0 and lies beside A in the plane: proper.
+  const std::vector<V> fan = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-1, 1, 0}};
+  CHECK_FALSE(improper(fan, {0, 1, 2}, {0, 2, 3}));  // shares an edge
+  const std::vector<V> fan2 = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {-1, 0, 0}};
+  CHECK_FALSE(improper(fan2, {0, 1, 2}, {0, 3, 4}));  // sectors meet only at 0
+}
+
+TEST_CASE("faces_intersect_improperly: no shared index, identical, degenerate", "[intersection]") {
+  const std::vector<V> verts = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 0}, {-1, 0, 1},
+                                {0, -1, 1}, {2, 0, 0}, {0.5, 0.5, 0}};
+  CHECK(improper(verts, {0, 1, 2}, {3, 4, 5}));  // vertex 3 duplicates vertex 0: a contact
+  CHECK(improper(verts, {0, 1, 2}, {0, 1, 2}));  // the same face twice
+  CHECK(improper(verts, {0, 1, 2}, {2, 1, 0}));  // ... with the other orientation
+  CHECK_FALSE(improper(verts, {0, 1, 1}, {0, 1, 2}));  // repeated index
+  CHECK_FALSE(improper(verts, {0, 1, 6}, {0, 1, 2}));  // collinear corners
+  CHECK_FALSE(improper(verts, {0, 6, 1}, {3, 4, 5}));  // collinear, even though touching
+  CHECK_FALSE(improper(verts, {1, 7, 2}, {0, 1, 2}));  // collinear: 7 on edge 1-2
+}
+
+TEST_CASE("find_self_intersections: closed tetrahedron has none", "[intersection]") {
+  const IndexedMesh m = make_mesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}},
+                                  {0, 2, 1, 0, 1, 3, 1, 2, 3, 0, 3, 2});
+  const auto r = find_self_intersections(m);
+  CHECK(r.pairs.empty());
+  CHECK(r.candidate_pairs == 6);
+}
+
+TEST_CASE("find_self_intersections: two crossing triangles", "[intersection]") {
+  const IndexedMesh m = make_mesh({{0, 0, 0}, {2, 0, 0}, {1, 2, 0}, {1, 1, -1}, {1, 1, 1}, {1, -2, 0}},
+                                  {0, 1, 2, 3, 4, 5});
+  const auto r = find_self_intersections(m);
+  REQUIRE(r.pairs.size() == 1);
+  CHECK(r.pairs[0] == std::make_pair(0u, 1u));
+  CHECK(r.candidate_pairs == 1);
+}
+
+TEST_CASE("find_self_intersections: empty, skipped and duplicated faces", "[intersection]") {
+  CHECK(find_self_intersections(IndexedMesh{}).pairs.empty());
+  // Face 1 has an out-of-range index, face 2 a repeated index, face 3 is collinear, face 4
+  // duplicates face 0.
+  const IndexedMesh m = make_mesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0}},
+                                  {0, 1, 2, 0, 1, 99, 0, 0, 2, 0, 1, 3, 2, 0, 1});
+  const auto r = find_self_intersections(m);
+  REQUIRE(r.pairs.size() == 1);
+  CHECK(r.pairs[0] == std::make_pair(0u, 4u));
+}
+
+TEST_CASE("find_self_intersections: smooth and flat grids have none", "[intersection]") {
+  for (auto height : {flat, bumpy}) {
+    const IndexedMesh m = grid(20, height);
+    const auto r = find_self_intersections(m);
+    CHECK(r.pairs.empty());
+    // Every interior face has 12 faces sharing a vertex, all of them candidates.
+    CHECK(r.candidate_pairs >= m.face_count() * 5);
+  }
+}
+
+TEST_CASE("find_self_intersections: a vertex pushed through another sheet", "[intersection]") {
+  // Two parallel 6x6 sheets, z = 0 and z = 1, in one mesh; vertex (3, 3) of the upper sheet is
+  // pushed down to z = -0.5, so the six faces of its fan pierce the lower sheet.
+  IndexedMesh lower = grid(6, flat, 0.0);
+  IndexedMesh upper = grid(6, flat, 1.0);
+  const uint32_t pushed = 3 * 7 + 3;
+  upper.positions[3 * pushed + 2] = -0.5;
+  IndexedMesh m = lower;
+  const auto offset = static_cast<uint32_t>(lower.vertex_count());
+  const auto lower_faces = static_cast<uint32_t>(lower.face_count());
+  m.positions.insert(m.positions.end(), upper.positions.begin(), upper.positions.end());
+  for (uint32_t v : upper.triangles) m.triangles.push_back(v + offset);
+
+  const auto r = find_self_intersections(m);
+  CHECK(r.pairs == brute_force(m));
+  REQUIRE(!r.pairs.empty());
+  // Every pair couples a lower-sheet face with an upper face incident to the pushed vertex.
+  std::vector<bool> upper_hit(m.face_count(), false);
+  for (auto [a, b] : r.pairs) {
+    CHECK(a < lower_faces);
+    CHECK(b >= lower_faces);
+    const uint32_t* t = &m.triangles[3 * b];
+    CHECK((t[0] == pushed + offset || t[1] == pushed + offset || t[2] == pushed + offset));
+    upper_hit[b] = true;
+  }
+  int fan = 0;
+  for (bool h : upper_hit) fan += h;
+  CHECK(fan == 6);  // the vertex has valence 6 in this triangulation
+  // The fan crosses z = 0 along a hexagon whose corners lie on the spokes of lower vertex
+  // (3, 3), a third of the way out (same triangulation, so the spokes line up). Each fan face's
+  // side of the hexagon lies in the lower face of its own sector and touches, at its two ends,
+  // the two neighbouring sectors: 6 x 3 pairs.
+  CHECK(r.pairs.size() == 18);
+}
+
+TEST_CASE("find_self_intersections: folded grid against brute force, deterministic", "[intersection]") {
+  std::mt19937 rng(1);
+  std::uniform_int_distribution<int> jitter(-2, 2);
+  for (int iter = 0; iter < 20; ++iter) {
+    // Vertices on a coarse integer lattice, jittered so that folds, touching and coplanar
+    // overlaps are frequent.
+    IndexedMesh m = grid(8, flat);
+    for (double& c : m.positions) c = c * 2 + jitter(rng);
+    const auto r = find_self_intersections(m);
+    REQUIRE(r.pairs == brute_force(m));
+    const auto again = find_self_intersections(m);
+    CHECK(again.pairs == r.pairs);
+    CHECK(again.candidate_pairs == r.candidate_pairs);
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    const auto serial = find_self_intersections(m);
+    CHECK(serial.pairs == r.pairs);
+    CHECK(serial.candidate_pairs == r.candidate_pairs);
+  }
+}
