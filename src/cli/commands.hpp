@@ -12,9 +12,11 @@ enum ExitCode : int {
   kUsage = 1,         // bad command line
   kInputError = 2,    // at least one input could not be read (others are still reported)
   kInternal = 3,      // unexpected failure (a bug)
+  kNotClean = 4,      // clean wrote its best result, but some check still fails (see the log)
 };
 
 int diagnose_command(const std::vector<std::string>& args);
 int sample_command(const std::vector<std::string>& args);
+int clean_command(const std::vector<std::string>& args);
 
 }  // namespace gravifix::cli

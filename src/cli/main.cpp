@@ -15,6 +15,9 @@ const char* kUsageText =
     "commands:\n"
     "  diagnose PATH... [--intersections] [--json|--csv] [--steps] [--strict]\n"
     "                     one row per PLY scan (folders are searched recursively for *.ply)\n"
+    "  clean SCAN.ply [-o OUT.ply] [--log-json FILE] [--max-iterations N] [--quiet]\n"
+    "                     repair automatically, keeping native holes; writes SCAN_clean.ply and\n"
+    "                     SCAN_clean.log; exit 4 when some check still fails\n"
     "  sample OUT.ply [--faces N] [--clean]\n"
     "                     write the built-in scan-like sample (a terracotta sherd with incisions,\n"
     "                     native holes and a few defects)\n"
@@ -35,6 +38,7 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "diagnose") return diagnose_command(args);
     if (cmd == "sample") return sample_command(args);
+    if (cmd == "clean") return clean_command(args);
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsageText;
       return kOk;

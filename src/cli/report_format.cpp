@@ -1,5 +1,7 @@
 #include "report_format.hpp"
 
+#include "stream/json_text.hpp"
+
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
@@ -104,28 +106,6 @@ Totals totals(const std::vector<DiagnoseRow>& rows) {
 }
 
 }  // namespace
-
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (unsigned char c : s) {
-    switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\r': o += "\\r"; break;
-      case '\t': o += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          char b[8];
-          std::snprintf(b, sizeof b, "\\u%04x", c);
-          o += b;
-        } else {
-          o += static_cast<char>(c);
-        }
-    }
-  }
-  return o + "\"";
-}
 
 void print_table(std::ostream& out, const std::vector<DiagnoseRow>& rows, bool show_steps) {
   const auto& cols = columns();

@@ -20,7 +20,5 @@ void print_table(std::ostream& out, const std::vector<DiagnoseRow>& rows, bool s
 void print_json(std::ostream& out, const std::vector<DiagnoseRow>& rows);
 void print_csv(std::ostream& out, const std::vector<DiagnoseRow>& rows);
 
-/// Escapes a string for a JSON string literal (quotes included).
-std::string json_string(const std::string& s);
 
 }  // namespace gravifix::cli

@@ -1,4 +1,8 @@
 add_library(gravifix_mesh
+  clean.cpp
+  clean_loop.cpp
+  clean_report.cpp
+  clean_stages.cpp
   diagnose.cpp
   diagnose_file.cpp
   exact_predicates.cpp
@@ -6,6 +10,7 @@ add_library(gravifix_mesh
   triangle_intersection.cpp
   self_intersections.cpp
   scan_sample.cpp
+  status_string.cpp
 )
 target_include_directories(gravifix_mesh PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_mesh PUBLIC gravifix_stream PRIVATE embree TBB::tbb)

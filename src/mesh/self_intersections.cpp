@@ -1,20 +1,28 @@
 // Self-intersection search: a float BVH proposes candidate face pairs, exact predicates decide.
 //
-// Broad phase: Embree's BVH-vs-BVH collision query (rtcCollide, Embree 3) on a user geometry whose
-// primitive boxes are the face boxes rounded outward to float. Rounding outward makes every float
-// box contain the exact double box, so the float BVH can only propose too many pairs, never too
-// few; one extra float step on each side keeps faces that merely touch (a shared vertex, a
-// vertex resting on a face) overlapping however Embree compares boxes internally.
-// Narrow phase: faces_intersect_improperly_nondegenerate, which only uses exact orient2d /
-// orient3d signs (Shewchuk 1997 filters with exact expansion fallback), so no intersection is
+// Broad phase: Embree's BVH-vs-BVH collision query (rtcCollide, Embree 3) on a user geometry of
+// all usable faces, collided with itself. Each primitive's box is the face's double box rounded
+// outward to float, plus one more float step on each side: the float box contains the exact
+// box, so the float BVH can only propose too many pairs, never too few, and faces that merely
+// touch (a vertex resting on a face) stay overlapping however Embree compares boxes internally.
+// Narrow phase: faces_intersect_improperly_nondegenerate, built only on exact orient2d /
+// orient3d signs (Shewchuk 1997 filters with an exact expansion fallback), so no intersection is
 // missed or invented by rounding.
 //
-// Embree's collider reports, for every pair of overlapping leaves, all primitive pairs of the two
-// leaves, both (i, j) and (j, i) when a scene is collided with itself. The callback therefore
-// applies the per-primitive box test itself, and the candidates are deduplicated after
-// normalising each pair to (min, max). Deduplication is a bucket sort by the smaller face index:
-// linear time, and the buckets are then decided in parallel in index order, which makes the
-// result sorted and independent of the thread count.
+// The candidate pairs are the unordered pairs of usable faces whose closed double boxes overlap.
+// They split in two kinds, handled differently because of cost, not of meaning:
+//  - faces sharing a vertex index (about three quarters of all candidates on a typical surface,
+//    and always overlapping): enumerated from the vertex -> face incidence, each pair once at
+//    its smallest shared vertex; the BVH reports of such pairs are dropped in the callback.
+//  - all other pairs: taken from the BVH reports. Embree's collider reports, for every pair of
+//    overlapping leaves, all primitive pairs of the two leaves, and when a scene is collided
+//    with itself a pair may come as (i, j), as (j, i) or both. The callback keeps those whose
+//    double boxes overlap, normalised to (min, max); they are deduplicated by a bucket sort on
+//    the smaller face index before the exact test.
+// Not storing the adjacent pairs keeps the transient memory at ~35 bytes per face instead of
+// ~130, which matters on multi-million-face scans. Every stage splits its work into fixed
+// chunks of faces or vertices and the found pairs are sorted at the end, so the result does not
+// depend on the thread count or on the order in which Embree delivers its reports.
 #include "self_intersections.hpp"
 
 #include <embree3/rtcore.h>
@@ -23,6 +31,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -35,11 +44,12 @@
 #ifdef GRAVIFIX_SI_TIMING
 #include <chrono>
 #include <cstdio>
-#define SI_TICK(name)                                                                        \
-  do {                                                                                       \
-    const auto now_ = std::chrono::steady_clock::now();                                      \
-    std::fprintf(stderr, "  %-10s %.3f s\n", name, std::chrono::duration<double>(now_ - tick_).count()); \
-    tick_ = now_;                                                                            \
+#define SI_TICK(name)                                                                         \
+  do {                                                                                        \
+    const auto now_ = std::chrono::steady_clock::now();                                       \
+    std::fprintf(stderr, "  %-12s %.3f s\n", name,                                            \
+                 std::chrono::duration<double>(now_ - tick_).count());                        \
+    tick_ = now_;                                                                             \
   } while (0)
 #else
 #define SI_TICK(name) (void)0
@@ -48,15 +58,12 @@
 namespace gravifix {
 namespace {
 
-struct FloatBox {
-  float lo[3];
-  float hi[3];
-};
+using FacePair = std::pair<uint32_t, uint32_t>;
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr double kFloatMax = std::numeric_limits<float>::max();
 
-// The largest float <= x, one more step down for the touching margin.
+// The largest float <= x, then one more step down for the touching margin.
 inline float round_down(double x) {
   if (x > kFloatMax) return std::numeric_limits<float>::max();
   if (x < -kFloatMax) return -kInf;
@@ -65,7 +72,7 @@ inline float round_down(double x) {
   return std::nextafter(f, -kInf);
 }
 
-// The smallest float >= x, one more step up.
+// The smallest float >= x, then one more step up.
 inline float round_up(double x) {
   if (x < -kFloatMax) return -std::numeric_limits<float>::max();
   if (x > kFloatMax) return kInf;
@@ -74,42 +81,93 @@ inline float round_up(double x) {
   return std::nextafter(f, kInf);
 }
 
-inline bool boxes_overlap(const FloatBox& a, const FloatBox& b) {
-  return a.lo[0] <= b.hi[0] && b.lo[0] <= a.hi[0] && a.lo[1] <= b.hi[1] && b.lo[1] <= a.hi[1] &&
-         a.lo[2] <= b.hi[2] && b.lo[2] <= a.hi[2];
+inline const double* vertex(const double* pos, uint32_t v) { return pos + 3 * std::size_t{v}; }
+
+inline bool share_an_index(const uint32_t* a, const uint32_t* b) {
+  return a[0] == b[0] || a[0] == b[1] || a[0] == b[2] || a[1] == b[0] || a[1] == b[1] ||
+         a[1] == b[2] || a[2] == b[0] || a[2] == b[1] || a[2] == b[2];
 }
 
-struct CollideContext {
-  const std::vector<FloatBox>* boxes;      // per primitive
-  const std::vector<uint32_t>* prim_face;  // primitive -> face index, increasing
-  tbb::enumerable_thread_specific<std::vector<uint64_t>> pairs;  // (min face << 32) | max face
+// Closed double boxes of two faces overlap.
+inline bool face_boxes_overlap(const double* pos, const uint32_t* a, const uint32_t* b) {
+  const double* a0 = vertex(pos, a[0]);
+  const double* a1 = vertex(pos, a[1]);
+  const double* a2 = vertex(pos, a[2]);
+  const double* b0 = vertex(pos, b[0]);
+  const double* b1 = vertex(pos, b[1]);
+  const double* b2 = vertex(pos, b[2]);
+  for (int k = 0; k < 3; ++k) {
+    const double alo = std::min({a0[k], a1[k], a2[k]}), ahi = std::max({a0[k], a1[k], a2[k]});
+    const double blo = std::min({b0[k], b1[k], b2[k]}), bhi = std::max({b0[k], b1[k], b2[k]});
+    if (ahi < blo || bhi < alo) return false;
+  }
+  return true;
+}
+
+// Pairs reported by the BVH, kept per thread in fixed-size blocks so that growing never copies.
+struct PairBlocks {
+  static constexpr std::size_t kBlock = std::size_t{1} << 16;
+  std::vector<std::vector<uint64_t>> blocks;  // (min face << 32) | max face
+  void push(uint64_t key) {
+    if (blocks.empty() || blocks.back().size() == kBlock) {
+      blocks.emplace_back();
+      blocks.back().reserve(kBlock);
+    }
+    blocks.back().push_back(key);
+  }
 };
+
+std::atomic<uint64_t> query_generation{0};
+
+struct CollideContext {
+  const double* pos;
+  const uint32_t* tris;
+  const uint32_t* prim_face;  // primitive -> face index
+  uint64_t generation;        // unique per query, keys the per-thread cache below
+  tbb::enumerable_thread_specific<PairBlocks> pairs;
+};
+
+// enumerable_thread_specific::local() is a hash lookup; Embree calls the collision callback once
+// per reported pair, so the current thread's buffer is cached, keyed by the query generation.
+struct ThreadCache {
+  uint64_t generation = 0;
+  PairBlocks* blocks = nullptr;
+};
+thread_local ThreadCache thread_cache;
 
 void bounds_callback(const RTCBoundsFunctionArguments* args) {
   const auto* ctx = static_cast<const CollideContext*>(args->geometryUserPtr);
-  const FloatBox& b = (*ctx->boxes)[args->primID];
+  const uint32_t* t = ctx->tris + 3 * std::size_t{ctx->prim_face[args->primID]};
+  const double* a = vertex(ctx->pos, t[0]);
+  const double* b = vertex(ctx->pos, t[1]);
+  const double* c = vertex(ctx->pos, t[2]);
   RTCBounds* out = args->bounds_o;
-  out->lower_x = b.lo[0];
-  out->lower_y = b.lo[1];
-  out->lower_z = b.lo[2];
-  out->upper_x = b.hi[0];
-  out->upper_y = b.hi[1];
-  out->upper_z = b.hi[2];
+  out->lower_x = round_down(std::min({a[0], b[0], c[0]}));
+  out->lower_y = round_down(std::min({a[1], b[1], c[1]}));
+  out->lower_z = round_down(std::min({a[2], b[2], c[2]}));
+  out->upper_x = round_up(std::max({a[0], b[0], c[0]}));
+  out->upper_y = round_up(std::max({a[1], b[1], c[1]}));
+  out->upper_z = round_up(std::max({a[2], b[2], c[2]}));
 }
 
-// Called by Embree, possibly from several threads at once, with batches of leaf-pair products.
+// Called by Embree, possibly from several threads at once.
 void collide_callback(void* user, RTCCollision* collisions, unsigned int count) {
   auto* ctx = static_cast<CollideContext*>(user);
-  const std::vector<FloatBox>& boxes = *ctx->boxes;
-  const std::vector<uint32_t>& prim_face = *ctx->prim_face;
-  std::vector<uint64_t>& out = ctx->pairs.local();
+  if (thread_cache.generation != ctx->generation) {
+    thread_cache.blocks = &ctx->pairs.local();
+    thread_cache.generation = ctx->generation;
+  }
+  PairBlocks& out = *thread_cache.blocks;
   for (unsigned int k = 0; k < count; ++k) {
     const unsigned int p0 = collisions[k].primID0;
     const unsigned int p1 = collisions[k].primID1;
-    if (p0 == p1 || !boxes_overlap(boxes[p0], boxes[p1])) continue;
-    const uint64_t f0 = prim_face[p0];
-    const uint64_t f1 = prim_face[p1];
-    out.push_back(f0 < f1 ? (f0 << 32 | f1) : (f1 << 32 | f0));
+    if (p0 == p1) continue;
+    const uint64_t f0 = ctx->prim_face[p0];
+    const uint64_t f1 = ctx->prim_face[p1];
+    const uint32_t* t0 = ctx->tris + 3 * f0;
+    const uint32_t* t1 = ctx->tris + 3 * f1;
+    if (share_an_index(t0, t1) || !face_boxes_overlap(ctx->pos, t0, t1)) continue;
+    out.push(f0 < f1 ? (f0 << 32 | f1) : (f1 << 32 | f0));
   }
 }
 
@@ -129,6 +187,35 @@ struct EmbreeHandles {
   }
 };
 
+void collide(CollideContext& ctx, std::size_t prim_count) {
+  EmbreeHandles embree;
+  embree.device = rtcNewDevice(nullptr);
+  if (!embree.device) embree_failure(nullptr, "rtcNewDevice");
+  embree.scene = rtcNewScene(embree.device);
+  if (!embree.scene) embree_failure(embree.device, "rtcNewScene");
+  rtcSetSceneBuildQuality(embree.scene, RTC_BUILD_QUALITY_MEDIUM);
+  RTCGeometry geometry = rtcNewGeometry(embree.device, RTC_GEOMETRY_TYPE_USER);
+  if (!geometry) embree_failure(embree.device, "rtcNewGeometry");
+  rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned int>(prim_count));
+  rtcSetGeometryUserData(geometry, &ctx);
+  rtcSetGeometryBoundsFunction(geometry, bounds_callback, &ctx);
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometry(embree.scene, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(embree.scene);
+  if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
+    embree_failure(embree.device, "building the BVH");
+  rtcCollide(embree.scene, embree.scene, collide_callback, &ctx);
+  if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
+    embree_failure(embree.device, "rtcCollide");
+}
+
+// Results of one fixed chunk of work.
+struct ChunkResult {
+  std::vector<FacePair> pairs;
+  uint64_t candidates = 0;
+};
+
 }  // namespace
 
 SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
@@ -138,14 +225,14 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   const uint32_t* tris = mesh.triangles.data();
   const double* pos = mesh.positions.data();
   if (face_count < 2) return result;
+  if (face_count > std::numeric_limits<uint32_t>::max())
+    throw std::length_error("find_self_intersections: more than 2^32-1 faces");
 #ifdef GRAVIFIX_SI_TIMING
   auto tick_ = std::chrono::steady_clock::now();
 #endif
-  if (face_count > std::numeric_limits<uint32_t>::max())
-    throw std::length_error("find_self_intersections: more than 2^32-1 faces");
 
   // Faces that can take part: indices in range, three distinct corners, not collinear. The
-  // others can never be reported, so they are kept out of the BVH altogether.
+  // others are never reported, so they stay out of the BVH and of the incidence lists.
   std::vector<uint8_t> usable(face_count, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, face_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
@@ -154,9 +241,8 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                         if (t[0] >= vertex_count || t[1] >= vertex_count || t[2] >= vertex_count)
                           continue;
                         if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
-                        usable[f] = !exact::collinear3d(pos + 3 * std::size_t{t[0]},
-                                                        pos + 3 * std::size_t{t[1]},
-                                                        pos + 3 * std::size_t{t[2]});
+                        usable[f] = !exact::collinear3d(vertex(pos, t[0]), vertex(pos, t[1]),
+                                                        vertex(pos, t[2]));
                       }
                     });
   std::vector<uint32_t> prim_face;
@@ -165,103 +251,109 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
     if (usable[f]) prim_face.push_back(static_cast<uint32_t>(f));
   std::vector<uint8_t>().swap(usable);
   const std::size_t prim_count = prim_face.size();
-  SI_TICK("usable");
   if (prim_count < 2) return result;
+  SI_TICK("usable");
 
-  std::vector<FloatBox> boxes(prim_count);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_count, 4096),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t p = r.begin(); p != r.end(); ++p) {
-                        const uint32_t* t = tris + 3 * std::size_t{prim_face[p]};
-                        const double* a = pos + 3 * std::size_t{t[0]};
-                        const double* b = pos + 3 * std::size_t{t[1]};
-                        const double* c = pos + 3 * std::size_t{t[2]};
-                        for (int k = 0; k < 3; ++k) {
-                          boxes[p].lo[k] = round_down(std::min({a[k], b[k], c[k]}));
-                          boxes[p].hi[k] = round_up(std::max({a[k], b[k], c[k]}));
-                        }
-                      }
-                    });
-
-  SI_TICK("boxes");
-  // Broad phase.
-  CollideContext ctx{&boxes, &prim_face, {}};
-  {
-    EmbreeHandles embree;
-    embree.device = rtcNewDevice(nullptr);
-    if (!embree.device) embree_failure(nullptr, "rtcNewDevice");
-    embree.scene = rtcNewScene(embree.device);
-    if (!embree.scene) embree_failure(embree.device, "rtcNewScene");
-    rtcSetSceneBuildQuality(embree.scene, RTC_BUILD_QUALITY_MEDIUM);
-    RTCGeometry geometry = rtcNewGeometry(embree.device, RTC_GEOMETRY_TYPE_USER);
-    if (!geometry) embree_failure(embree.device, "rtcNewGeometry");
-    rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned int>(prim_count));
-    rtcSetGeometryUserData(geometry, &ctx);
-    rtcSetGeometryBoundsFunction(geometry, bounds_callback, &ctx);
-    rtcCommitGeometry(geometry);
-    rtcAttachGeometry(embree.scene, geometry);
-    rtcReleaseGeometry(geometry);
-    rtcCommitScene(embree.scene);
-    if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
-      embree_failure(embree.device, "building the BVH");
-    SI_TICK("bvh");
-    rtcCollide(embree.scene, embree.scene, collide_callback, &ctx);
-    if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
-      embree_failure(embree.device, "rtcCollide");
-  }
+  // Broad phase: the BVH's reports of pairs without a shared vertex.
+  CollideContext ctx{pos, tris, prim_face.data(), ++query_generation, {}};
+  collide(ctx, prim_count);
   SI_TICK("collide");
-  std::vector<FloatBox>().swap(boxes);
 
-  // Bucket the reported pairs by their smaller face index (counting sort).
+  // Pairs sharing a vertex: vertex -> usable faces, each list in increasing face order.
+  std::vector<uint64_t> incidence_offsets(vertex_count + 1, 0);
+  for (uint32_t f : prim_face)
+    for (int k = 0; k < 3; ++k) ++incidence_offsets[std::size_t{tris[3 * std::size_t{f} + k]} + 1];
+  for (std::size_t v = 0; v < vertex_count; ++v) incidence_offsets[v + 1] += incidence_offsets[v];
+  std::vector<uint32_t> incident(incidence_offsets[vertex_count]);
+  {
+    std::vector<uint64_t> cursor(incidence_offsets.begin(), incidence_offsets.end() - 1);
+    for (uint32_t f : prim_face)
+      for (int k = 0; k < 3; ++k) incident[cursor[tris[3 * std::size_t{f} + k]]++] = f;
+  }
+  std::vector<uint32_t>().swap(prim_face);
+
+  constexpr std::size_t kVertexChunk = 4096;
+  std::vector<ChunkResult> vertex_chunks((vertex_count + kVertexChunk - 1) / kVertexChunk);
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, vertex_chunks.size(), 1),
+      [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t c = r.begin(); c != r.end(); ++c) {
+          ChunkResult& out = vertex_chunks[c];
+          const std::size_t end = std::min(vertex_count, (c + 1) * kVertexChunk);
+          for (std::size_t v = c * kVertexChunk; v < end; ++v) {
+            const uint32_t* first = incident.data() + incidence_offsets[v];
+            const uint32_t* last = incident.data() + incidence_offsets[v + 1];
+            for (const uint32_t* i = first; i != last; ++i) {
+              const uint32_t* a = tris + 3 * std::size_t{*i};
+              for (const uint32_t* j = i + 1; j != last; ++j) {
+                const uint32_t* b = tris + 3 * std::size_t{*j};
+                // Visit the pair once, at its smallest shared vertex.
+                uint32_t smallest = std::numeric_limits<uint32_t>::max();
+                for (int x = 0; x < 3; ++x)
+                  if (a[x] < smallest && (a[x] == b[0] || a[x] == b[1] || a[x] == b[2]))
+                    smallest = a[x];
+                if (smallest != v) continue;
+                ++out.candidates;
+                if (faces_intersect_improperly_nondegenerate(pos, a, b)) out.pairs.emplace_back(*i, *j);
+              }
+            }
+          }
+        }
+      });
+  std::vector<uint32_t>().swap(incident);
+  std::vector<uint64_t>().swap(incidence_offsets);
+  SI_TICK("adjacent");
+
+  // Pairs without a shared vertex: bucket the BVH reports by their smaller face (counting sort).
   std::vector<uint64_t> offsets(face_count + 1, 0);
-  for (const std::vector<uint64_t>& local : ctx.pairs)
-    for (uint64_t key : local) ++offsets[(key >> 32) + 1];
+  for (const PairBlocks& local : ctx.pairs)
+    for (const std::vector<uint64_t>& block : local.blocks)
+      for (uint64_t key : block) ++offsets[(key >> 32) + 1];
   for (std::size_t f = 0; f < face_count; ++f) offsets[f + 1] += offsets[f];
   std::vector<uint32_t> partner(offsets[face_count]);
   {
     std::vector<uint64_t> cursor(offsets.begin(), offsets.end() - 1);
-    for (std::vector<uint64_t>& local : ctx.pairs) {
-      for (uint64_t key : local) partner[cursor[key >> 32]++] = static_cast<uint32_t>(key);
-      std::vector<uint64_t>().swap(local);
+    for (PairBlocks& local : ctx.pairs) {
+      for (std::vector<uint64_t>& block : local.blocks) {
+        for (uint64_t key : block) partner[cursor[key >> 32]++] = static_cast<uint32_t>(key);
+        std::vector<uint64_t>().swap(block);
+      }
     }
   }
-
-  SI_TICK("bucket");
-  // Narrow phase, in fixed chunks of consecutive lower indices so the output order is fixed.
-  constexpr std::size_t kChunk = 2048;
-  const std::size_t chunk_count = (face_count + kChunk - 1) / kChunk;
-  std::vector<std::vector<std::pair<uint32_t, uint32_t>>> chunk_pairs(chunk_count);
-  std::vector<uint64_t> chunk_candidates(chunk_count, 0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunk_count, 1),
+  constexpr std::size_t kFaceChunk = 4096;
+  std::vector<ChunkResult> face_chunks((face_count + kFaceChunk - 1) / kFaceChunk);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, face_chunks.size(), 1),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t c = r.begin(); c != r.end(); ++c) {
-                        const std::size_t end = std::min(face_count, (c + 1) * kChunk);
-                        uint64_t candidates = 0;
-                        for (std::size_t lo = c * kChunk; lo < end; ++lo) {
+                        ChunkResult& out = face_chunks[c];
+                        const std::size_t end = std::min(face_count, (c + 1) * kFaceChunk);
+                        for (std::size_t lo = c * kFaceChunk; lo < end; ++lo) {
                           uint32_t* first = partner.data() + offsets[lo];
                           uint32_t* last = partner.data() + offsets[lo + 1];
                           if (first == last) continue;
                           std::sort(first, last);
                           last = std::unique(first, last);
-                          candidates += static_cast<uint64_t>(last - first);
+                          out.candidates += static_cast<uint64_t>(last - first);
                           const uint32_t* a = tris + 3 * lo;
                           for (const uint32_t* hi = first; hi != last; ++hi)
-                            if (faces_intersect_improperly_nondegenerate(pos, a,
-                                                                         tris + 3 * std::size_t{*hi}))
-                              chunk_pairs[c].emplace_back(static_cast<uint32_t>(lo), *hi);
+                            if (faces_intersect_improperly_nondegenerate(pos, a, tris + 3 * std::size_t{*hi}))
+                              out.pairs.emplace_back(static_cast<uint32_t>(lo), *hi);
                         }
-                        chunk_candidates[c] = candidates;
                       }
                     });
+  SI_TICK("separate");
 
-  SI_TICK("exact");
   std::size_t total = 0;
-  for (std::size_t c = 0; c < chunk_count; ++c) {
-    total += chunk_pairs[c].size();
-    result.candidate_pairs += chunk_candidates[c];
-  }
+  for (const auto* chunks : {&vertex_chunks, &face_chunks})
+    for (const ChunkResult& chunk : *chunks) {
+      total += chunk.pairs.size();
+      result.candidate_pairs += chunk.candidates;
+    }
   result.pairs.reserve(total);
-  for (const auto& pairs : chunk_pairs) result.pairs.insert(result.pairs.end(), pairs.begin(), pairs.end());
+  for (const auto* chunks : {&vertex_chunks, &face_chunks})
+    for (const ChunkResult& chunk : *chunks)
+      result.pairs.insert(result.pairs.end(), chunk.pairs.begin(), chunk.pairs.end());
+  std::sort(result.pairs.begin(), result.pairs.end());
   return result;
 }
 

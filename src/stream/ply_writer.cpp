@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "atomic_write.hpp"
 #include "errors.hpp"
 
 namespace gravifix {
@@ -162,6 +163,16 @@ void write_ply_ascii(const std::string& path, const IndexedMesh& m, const WriteO
     s += "\n";
     f.write(s);
   }
+  f.commit();
+}
+
+}  // namespace gravifix
+
+namespace gravifix {
+
+void write_text_atomic(const std::string& path, const std::string& text) {
+  AtomicFile f(path);
+  f.write(text);
   f.commit();
 }
 

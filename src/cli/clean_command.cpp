@@ -1,0 +1,74 @@
+#include <filesystem>
+#include <iostream>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "mesh/clean.hpp"
+#include "mesh/clean_report.hpp"
+#include "mesh/status_string.hpp"
+#include "stream/atomic_write.hpp"
+#include "stream/errors.hpp"
+#include "stream/ply_reader.hpp"
+#include "stream/ply_writer.hpp"
+
+namespace gravifix::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string default_output(const std::string& input, const std::string& suffix) {
+  fs::path p(input);
+  return (p.parent_path() / (p.stem().string() + suffix + ".ply")).string();
+}
+
+}  // namespace
+
+int clean_command(const std::vector<std::string>& args) {
+  std::string input, output, log_json;
+  CleanOptions opt;
+  bool quiet = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw std::invalid_argument("clean: " + a + " needs a value");
+      return args[++i];
+    };
+    if (a == "-o" || a == "--output") output = value();
+    else if (a == "--log-json") log_json = value();
+    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(std::stoul(value()));
+    else if (a == "--quiet") quiet = true;
+    else if (a.starts_with("-")) throw std::invalid_argument("clean: unknown option " + a);
+    else if (input.empty()) input = a;
+    else throw std::invalid_argument("clean: one input file at a time (use batch for folders)");
+  }
+  if (input.empty()) throw std::invalid_argument("clean: give the PLY file to clean");
+  if (output.empty()) output = default_output(input, "_clean");
+
+  PlyData data = read_ply(input);
+  if (data.mesh.face_count() == 0)
+    throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
+  CleanResult r = clean_mesh(data.mesh, opt);
+  if (data.stats.invalid_faces) {
+    // The reader already dropped faces with bad indices; they count as dropped invalid faces.
+    r.log.invalid_faces_dropped += data.stats.invalid_faces;
+  }
+  WriteOptions wo;
+  wo.comments.push_back("gravifix clean of " + fs::path(input).filename().string());
+  wo.comments.push_back("face property 'filled' = 1 marks faces made by filling holes that cleaning created");
+  write_ply(output, r.mesh, wo);
+  const std::string text = clean_log_text(input, r.log);
+  const fs::path out_path(output);
+  write_text_atomic((out_path.parent_path() / (out_path.stem().string() + ".log")).string(), text);
+  if (!log_json.empty()) write_text_atomic(log_json, clean_log_json(input, r.log));
+  if (!quiet) std::cout << text;
+  else std::cout << clean_status(r.log).str() << "\n";
+  if (!r.log.success) {
+    std::cerr << "gravifix: warning: " << input << ": the result did not pass every check; wrote the best result to "
+              << output << " (see the log for what remains)\n";
+    return kNotClean;
+  }
+  return kOk;
+}
+
+}  // namespace gravifix::cli

@@ -1,0 +1,136 @@
+// The cleaning pipeline driver: stages in order, compaction, and the verification of the result
+// with the same diagnostics `diagnose --intersections` runs.
+#include "clean.hpp"
+
+#include <chrono>
+
+#include "clean_work.hpp"
+#include "self_intersections.hpp"
+
+namespace gravifix {
+
+using namespace clean_detail;
+
+namespace {
+
+class Clock {
+ public:
+  explicit Clock(std::vector<StepTiming>& out) : out_(out), t0_(std::chrono::steady_clock::now()) {}
+  void lap(const char* step) {
+    const auto t = std::chrono::steady_clock::now();
+    out_.push_back({step, std::chrono::duration<double>(t - t0_).count()});
+    t0_ = t;
+  }
+
+ private:
+  std::vector<StepTiming>& out_;
+  std::chrono::steady_clock::time_point t0_;
+};
+
+// Keeps alive faces and the vertices they use, both in their original order, so faces far from
+// any defect come out bit for bit as they went in.
+CleanResult compact(const Work& w, std::vector<uint32_t>& new_id) {
+  CleanResult r;
+  new_id.assign(w.nv(), kNoVertex);
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f])
+      for (int k = 0; k < 3; ++k) new_id[w.T[3 * f + k]] = 0;
+  uint32_t n = 0;
+  for (std::size_t v = 0; v < w.nv(); ++v)
+    if (new_id[v] == 0) new_id[v] = n++;
+    else new_id[v] = kNoVertex;
+  IndexedMesh& m = r.mesh;
+  m.positions.resize(3 * std::size_t(n));
+  if (!w.C.empty()) m.colors.resize(4 * std::size_t(n));
+  if (!w.Q.empty()) m.quality.resize(n);
+  r.original_vertex.resize(n);
+  for (std::size_t v = 0; v < w.nv(); ++v) {
+    const uint32_t id = new_id[v];
+    if (id == kNoVertex) continue;
+    for (int c = 0; c < 3; ++c) m.positions[3 * std::size_t(id) + c] = w.P[3 * v + c];
+    if (!w.C.empty())
+      for (int c = 0; c < 4; ++c) m.colors[4 * std::size_t(id) + c] = w.C[4 * v + c];
+    if (!w.Q.empty()) m.quality[id] = w.Q[v];
+    r.original_vertex[id] = w.origin[v];
+  }
+  for (std::size_t f = 0; f < w.nf(); ++f) {
+    if (!w.alive[f]) continue;
+    for (int k = 0; k < 3; ++k) m.triangles.push_back(new_id[w.T[3 * f + k]]);
+    m.face_flags.push_back(w.filled[f]);
+  }
+  return r;
+}
+
+void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) {
+  CleanLog& log = r.log;
+  log.output = diagnose_mesh(r.mesh);
+  log.output_intersecting_pairs = find_self_intersections(r.mesh).pairs.size();
+  EdgeMap em;
+  em.build(r.mesh.triangles);
+  for (uint64_t k : w.native) {
+    const uint32_t a = new_id[uint32_t(k >> 32)], b = new_id[uint32_t(k)];
+    bool boundary = false;
+    if (a != kNoVertex && b != kNoVertex) {
+      auto [lo, hi] = em.find(a, b);
+      boundary = hi - lo == 1 && r.mesh.triangles[em.entries()[lo].he] == a;
+    }
+    log.native_edges_missing += !boundary;
+  }
+  const MeshDiagnosis& o = log.output;
+  auto note = [&](const char* what, uint64_t n) {
+    if (n) log.remaining.push_back(std::string(what) + "=" + std::to_string(n));
+  };
+  note("nonmanifold_edges", o.nonmanifold_edges);
+  note("nonmanifold_vertices", o.nonmanifold_vertices);
+  note("degenerate_faces", o.degenerate_faces);
+  note("duplicate_vertices", o.duplicate_vertices);
+  note("duplicate_faces", o.duplicate_faces);
+  note("inconsistent_edges", o.inconsistent_edges);
+  note("intersecting_pairs", log.output_intersecting_pairs);
+  note("native_edges_missing", log.native_edges_missing);
+  if (o.shells != 1) log.remaining.push_back("shells=" + std::to_string(o.shells));
+  log.success = log.remaining.empty();
+}
+
+}  // namespace
+
+CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
+  CleanLog log;
+  Clock clock(log.timings);
+  {
+    // Faces with out-of-range indices cannot be diagnosed; they are counted by the weld stage.
+    IndexedMesh valid;
+    valid.positions = input.positions;
+    const std::size_t nv = input.vertex_count();
+    for (std::size_t f = 0; f < input.face_count(); ++f) {
+      const uint32_t* t = &input.triangles[3 * f];
+      if (t[0] < nv && t[1] < nv && t[2] < nv) valid.triangles.insert(valid.triangles.end(), t, t + 3);
+    }
+    log.input = diagnose_mesh(valid);
+    log.input_intersecting_pairs = find_self_intersections(valid).pairs.size();
+  }
+  clock.lap("diagnose input");
+  Work w;
+  load_and_weld(input, w, log);
+  clock.lap("load and weld");
+  repair_topology(w, log);
+  clock.lap("topology");
+  select_component(w, options, log);
+  clock.lap("components");
+  tag_native_boundaries(w, log);
+  clock.lap("tag native boundaries");
+  run_clean_loop(w, options, log);
+  clock.lap("clean loop");
+  std::vector<uint32_t> new_id;
+  CleanResult r = compact(w, new_id);
+  r.mesh.double_precision = input.double_precision;
+  log.unreferenced_vertices_dropped = w.nv() - r.mesh.vertex_count();
+  clock.lap("compact");
+  r.log = std::move(log);
+  const auto t0 = std::chrono::steady_clock::now();
+  verify(w, new_id, r);
+  r.log.timings.push_back({"verify", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+  return r;
+}
+
+}  // namespace gravifix

@@ -1,0 +1,90 @@
+#pragma once
+// The automatic cleaning pipeline (MeshFix's loop, Attene 2010, changed to keep native holes):
+//   weld -> topology -> components -> tag native boundaries -> loop {degenerate, intersections,
+//   fill created holes} -> compact -> verify.
+// The result is verified by the same diagnostics as `diagnose --intersections`, not assumed.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "../stream/indexed_mesh.hpp"
+#include "diagnose.hpp"
+#include "hole_fill.hpp"
+
+namespace gravifix {
+
+struct CleanOptions {
+  uint32_t max_iterations = 10;  // of the degenerate / intersection / fill loop
+  /// Components whose boundary vertices come within this many median edge lengths of the kept
+  /// component's boundary are joined to it by snapping those vertices together.
+  double join_tolerance_edges = 0.25;
+  HoleFillOptions fill;
+};
+
+struct RemovedComponent {
+  uint64_t faces = 0;
+  double area = 0;
+};
+
+struct CleanIteration {
+  uint32_t index = 0;
+  uint64_t degenerate_faces = 0;       // found (zero area / repeated index)
+  uint64_t topology_defects = 0;       // non-manifold edges/vertices and coincident vertices found
+  uint64_t intersecting_pairs = 0;     // found
+  uint64_t faces_removed = 0;          // around the defects above
+  uint64_t holes_filled = 0;           // created holes closed
+  uint64_t faces_added = 0;
+  double seconds = 0;
+};
+
+struct CleanLog {
+  // input
+  MeshDiagnosis input;
+  uint64_t input_intersecting_pairs = 0;
+  // 1. load and weld
+  uint64_t invalid_vertices_dropped = 0;   // NaN/Inf vertices
+  uint64_t invalid_faces_dropped = 0;      // faces using them or out-of-range indices
+  uint64_t vertices_welded = 0;            // merged into an identical earlier vertex
+  uint64_t repeated_index_faces_dropped = 0;
+  uint64_t duplicate_faces_dropped = 0;
+  // 2. topology
+  uint64_t nonmanifold_edge_faces_dropped = 0;
+  uint64_t nonmanifold_vertices_split = 0;  // extra vertex copies made, one per extra fan
+  uint64_t faces_flipped = 0;
+  uint64_t nonorientable_faces_dropped = 0;
+  // 3. components
+  uint64_t components_in = 0;
+  uint64_t components_joined = 0;
+  uint64_t vertices_snapped = 0;
+  double join_tolerance = 0;  // absolute, = join_tolerance_edges * median edge length
+  double median_edge_length = 0;
+  std::vector<RemovedComponent> removed_components;
+  // 4. native boundaries
+  uint64_t native_boundary_edges = 0;
+  uint64_t native_boundary_loops = 0;
+  // 5. loop
+  std::vector<CleanIteration> iterations;
+  uint64_t created_holes_filled = 0;
+  uint64_t filled_faces = 0;
+  // verification of the output
+  MeshDiagnosis output;
+  uint64_t output_intersecting_pairs = 0;
+  uint64_t native_edges_missing = 0;       // native boundary edges that are no longer boundary edges
+  uint64_t unreferenced_vertices_dropped = 0;
+  bool success = false;
+  std::vector<std::string> remaining;      // what the verification still found, one item each
+  std::vector<StepTiming> timings;
+};
+
+struct CleanResult {
+  IndexedMesh mesh;  // face_flags: bit 0 set on faces made by hole filling
+  std::vector<uint32_t> original_vertex;  // input index of every output vertex (kNoVertex: new)
+  CleanLog log;
+};
+
+/// Cleans `input` (which may contain out-of-range indices and NaN vertices). Never throws on bad
+/// geometry: what cannot be fixed within the iterations is listed in log.remaining and
+/// log.success is false.
+CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options = {});
+
+}  // namespace gravifix

@@ -1,0 +1,311 @@
+// Stage 5 of the cleaning pipeline: the loop. Each iteration finds degenerate faces, topological
+// defects and self-intersections, removes them with a small ring of neighbours, and fills every
+// hole that cleaning created — never a native one. MeshFix (Attene 2010) fills every hole here.
+//
+// Which holes are "created" is decided without geometry: the native boundary half-edges were
+// recorded before the loop (stage 4). The fill graph is
+//   { reversed non-native boundary half-edges } ∪ { native half-edges whose face was removed },
+// and its cycles are exactly the outlines of the removed regions: where a removed region touched
+// a native hole, its outline runs along the removed native edges, so the patch restores them as
+// boundary edges and the native hole keeps its outline.
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <unordered_map>
+
+#include "clean_work.hpp"
+#include "exact_predicates.hpp"
+#include "self_intersections.hpp"
+#include "union_find.hpp"
+
+namespace gravifix::clean_detail {
+
+namespace {
+
+// Faces around each vertex, alive faces only, as offsets + packed face ids.
+struct VertexFaces {
+  std::vector<uint32_t> offset, faces;
+  void build(const Work& w) {
+    offset.assign(w.nv() + 1, 0);
+    for (std::size_t f = 0; f < w.nf(); ++f)
+      if (w.alive[f])
+        for (int k = 0; k < 3; ++k) ++offset[w.T[3 * f + k] + 1];
+    for (std::size_t v = 0; v < w.nv(); ++v) offset[v + 1] += offset[v];
+    faces.resize(offset.back());
+    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (std::size_t f = 0; f < w.nf(); ++f)
+      if (w.alive[f])
+        for (int k = 0; k < 3; ++k) faces[fill[w.T[3 * f + k]]++] = static_cast<uint32_t>(f);
+  }
+};
+
+bool is_degenerate(const Work& w, std::size_t f) {
+  const uint32_t* t = &w.T[3 * f];
+  return has_repeated_index(t) || exact::collinear3d(w.pos(t[0]), w.pos(t[1]), w.pos(t[2]));
+}
+
+// Faces with the same vertex set as an earlier alive face (a patch can recreate a face).
+std::vector<uint32_t> duplicate_faces(const Work& w) {
+  std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys;
+  for (std::size_t f = 0; f < w.nf(); ++f) {
+    if (!w.alive[f]) continue;
+    std::array<uint32_t, 3> k = {w.T[3 * f], w.T[3 * f + 1], w.T[3 * f + 2]};
+    std::sort(k.begin(), k.end());
+    keys.push_back({k, static_cast<uint32_t>(f)});
+  }
+  tbb::parallel_sort(keys.begin(), keys.end());
+  std::vector<uint32_t> out;
+  for (std::size_t i = 1; i < keys.size(); ++i)
+    if (keys[i].first == keys[i - 1].first) out.push_back(keys[i].second);
+  return out;
+}
+
+// Faces of the smaller fans at non-manifold vertices.
+std::vector<uint32_t> nonmanifold_vertex_faces(const Work& w) {
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  UnionFind corners(3 * w.nf());
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    const auto& e = em.entries();
+    for (std::size_t k = i + 1; k < j; ++k) {
+      const uint32_t h0 = e[i].he, h = e[k].he;
+      if (w.T[h] == w.T[h0]) {
+        corners.unite(h0, h);
+        corners.unite(next_corner(h0), next_corner(h));
+      } else {
+        corners.unite(h0, next_corner(h));
+        corners.unite(next_corner(h0), h);
+      }
+    }
+  });
+  struct Corner {
+    uint32_t v, root, c;
+    bool operator<(const Corner& o) const { return v != o.v ? v < o.v : root != o.root ? root < o.root : c < o.c; }
+  };
+  std::vector<Corner> cs;
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f])
+      for (uint32_t k = 0; k < 3; ++k) {
+        const uint32_t c = static_cast<uint32_t>(3 * f + k);
+        cs.push_back({w.T[c], corners.find(c), c});
+      }
+  tbb::parallel_sort(cs.begin(), cs.end());
+  std::vector<uint32_t> out;
+  for (std::size_t i = 0; i < cs.size();) {
+    std::size_t j = i;
+    while (j < cs.size() && cs[j].v == cs[i].v) ++j;
+    std::vector<std::pair<std::size_t, std::size_t>> fans;
+    for (std::size_t a = i; a < j;) {
+      std::size_t b = a;
+      while (b < j && cs[b].root == cs[a].root) ++b;
+      fans.push_back({a, b});
+      a = b;
+    }
+    if (fans.size() > 1) {
+      std::size_t main = 0;
+      for (std::size_t k = 1; k < fans.size(); ++k)
+        if (fans[k].second - fans[k].first > fans[main].second - fans[main].first) main = k;
+      for (std::size_t k = 0; k < fans.size(); ++k)
+        if (k != main)
+          for (std::size_t a = fans[k].first; a < fans[k].second; ++a) out.push_back(cs[a].c / 3);
+    }
+    i = j;
+  }
+  return out;
+}
+
+// Faces at referenced vertices that share their coordinates with another referenced vertex (left
+// by vertex splits or fills); the lowest-index copy keeps its faces.
+std::vector<uint32_t> coincident_vertex_faces(const Work& w, const VertexFaces& vf) {
+  std::vector<uint32_t> order;
+  for (uint32_t v = 0; v < w.nv(); ++v)
+    if (vf.offset[v + 1] > vf.offset[v]) order.push_back(v);
+  const double* P = w.P.data();
+  auto less = [P](uint32_t a, uint32_t b) {
+    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
+    if (p[0] != q[0]) return p[0] < q[0];
+    if (p[1] != q[1]) return p[1] < q[1];
+    if (p[2] != q[2]) return p[2] < q[2];
+    return a < b;
+  };
+  tbb::parallel_sort(order.begin(), order.end(), less);
+  std::vector<uint32_t> out;
+  for (std::size_t i = 1; i < order.size(); ++i) {
+    const double *p = P + 3 * std::size_t(order[i - 1]), *q = P + 3 * std::size_t(order[i]);
+    if (p[0] == q[0] && p[1] == q[1] && p[2] == q[2])
+      for (uint32_t k = vf.offset[order[i]]; k < vf.offset[order[i] + 1]; ++k) out.push_back(vf.faces[k]);
+  }
+  return out;
+}
+
+// Self-intersecting pairs among alive faces, as face ids of `w`.
+std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w) {
+  IndexedMesh m;
+  m.positions = w.P;
+  std::vector<uint32_t> id;
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f]) {
+      m.triangles.insert(m.triangles.end(), &w.T[3 * f], &w.T[3 * f] + 3);
+      id.push_back(static_cast<uint32_t>(f));
+    }
+  auto r = find_self_intersections(m);
+  for (auto& [a, b] : r.pairs) a = id[a], b = id[b];
+  return r.pairs;
+}
+
+// Closes every cycle of the fill graph (see the file comment). Returns the number of holes filled.
+uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci) {
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  const auto& e = em.entries();
+  std::vector<std::pair<uint32_t, uint32_t>> g;
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i != 1) return;
+    const uint32_t h = e[i].he, a = w.T[h], b = w.T[next_corner(h)];
+    if (!w.native.count(directed_key(a, b))) g.push_back({b, a});
+  });
+  for (uint64_t k : w.native) {
+    const uint32_t a = uint32_t(k >> 32), b = uint32_t(k);
+    auto [lo, hi] = em.find(a, b);
+    bool present = false;
+    for (std::size_t x = lo; x < hi; ++x) present |= w.T[e[x].he] == a;
+    if (!present) g.push_back({a, b});
+  }
+  std::sort(g.begin(), g.end());
+  g.erase(std::unique(g.begin(), g.end()), g.end());
+  if (g.empty()) return 0;
+
+  std::vector<uint8_t> used(g.size(), 0);
+  auto next_out = [&](uint32_t v) -> std::size_t {
+    auto it = std::lower_bound(g.begin(), g.end(), std::make_pair(v, 0u));
+    for (; it != g.end() && it->first == v; ++it)
+      if (!used[it - g.begin()]) return static_cast<std::size_t>(it - g.begin());
+    return g.size();
+  };
+  auto opposite_of = [&](uint32_t a, uint32_t b) {
+    auto [lo, hi] = em.find(a, b);
+    for (std::size_t x = lo; x < hi; ++x)
+      if (w.T[e[x].he] == b) return w.T[prev_corner(e[x].he)];
+    return kNoVertex;
+  };
+  auto patch = [&](const std::vector<uint32_t>& cycle) {
+    if (cycle.size() < 3) return;
+    HoleLoop loop;
+    loop.vertices = cycle;
+    for (std::size_t i = 0; i < cycle.size(); ++i)
+      loop.opposite.push_back(opposite_of(cycle[i], cycle[(i + 1) % cycle.size()]));
+    for (const auto& t : triangulate_hole(w.P.data(), loop, opt.fill)) {
+      w.add_face(t[0], t[1], t[2], true);
+      ++ci.faces_added;
+    }
+    ++ci.holes_filled;
+  };
+
+  std::vector<uint32_t> path;
+  std::unordered_map<uint32_t, std::size_t> at;  // vertex -> position on the current path
+  for (std::size_t s = 0; s < g.size(); ++s) {
+    if (used[s]) continue;
+    path.assign(1, g[s].first);
+    at.clear();
+    at[g[s].first] = 0;
+    std::size_t edge = s;
+    while (edge < g.size()) {
+      used[edge] = 1;
+      const uint32_t v = g[edge].second;
+      auto hit = at.find(v);
+      if (hit != at.end()) {
+        // Closed a simple cycle: path[p..] back to v. Keep walking from v for the rest.
+        const std::size_t p = hit->second;
+        patch(std::vector<uint32_t>(path.begin() + p, path.end()));
+        for (std::size_t k = p + 1; k < path.size(); ++k) at.erase(path[k]);
+        path.resize(p + 1);
+      } else {
+        at[v] = path.size();
+        path.push_back(v);
+      }
+      edge = next_out(path.back());
+    }
+    // An open chain left over (unbalanced boundary) is not a hole outline; it stays open and the
+    // verification reports it.
+  }
+  return ci.holes_filled;
+}
+
+}  // namespace
+
+void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
+  for (uint32_t iter = 1; iter <= opt.max_iterations; ++iter) {
+    const auto t0 = std::chrono::steady_clock::now();
+    CleanIteration ci;
+    ci.index = iter;
+    keep_largest_component(w, &log.removed_components);
+
+    // a. degenerate faces: removed with their vertex ring, so the hole's outline is not degenerate.
+    std::vector<uint32_t> ring_seeds, edge_seeds, plain;
+    for (std::size_t f = 0; f < w.nf(); ++f)
+      if (w.alive[f] && is_degenerate(w, f)) ring_seeds.push_back(static_cast<uint32_t>(f));
+    ci.degenerate_faces = ring_seeds.size();
+
+    // Topology: duplicates, non-manifold edges and vertices, coincident vertices.
+    plain = duplicate_faces(w);
+    std::vector<uint32_t> nm_dropped;
+    resolve_nonmanifold_edges(w, &nm_dropped);
+    VertexFaces vf;
+    vf.build(w);
+    auto nmv = nonmanifold_vertex_faces(w);
+    auto coincident = coincident_vertex_faces(w, vf);
+    ci.topology_defects = plain.size() + nm_dropped.size() + nmv.size() + coincident.size();
+    plain.insert(plain.end(), nmv.begin(), nmv.end());
+    plain.insert(plain.end(), coincident.begin(), coincident.end());
+
+    // b. self-intersections: both faces, with their edge neighbours the first time and their
+    // vertex ring later, so a patch that keeps meeting the surface gets more room.
+    auto pairs = intersecting_pairs(w);
+    ci.intersecting_pairs = pairs.size();
+    for (auto [a, b] : pairs) {
+      (iter == 1 ? edge_seeds : ring_seeds).push_back(a);
+      (iter == 1 ? edge_seeds : ring_seeds).push_back(b);
+    }
+
+    std::vector<uint8_t> remove(w.nf(), 0);
+    for (uint32_t f : plain) remove[f] = 1;
+    for (uint32_t f : ring_seeds) {
+      remove[f] = 1;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = w.T[3 * f + k];
+        for (uint32_t x = vf.offset[v]; x < vf.offset[v + 1]; ++x) remove[vf.faces[x]] = 1;
+      }
+    }
+    if (!edge_seeds.empty()) {
+      EdgeMap em;
+      em.build(w.T, &w.alive);
+      for (uint32_t f : edge_seeds) {
+        remove[f] = 1;
+        for (int k = 0; k < 3; ++k) {
+          auto [lo, hi] = em.find(w.T[3 * f + k], w.T[3 * f + (k + 1) % 3]);
+          for (std::size_t x = lo; x < hi; ++x) remove[em.entries()[x].he / 3] = 1;
+        }
+      }
+    }
+    for (std::size_t f = 0; f < w.nf(); ++f)
+      if (remove[f] && w.alive[f]) {
+        w.kill(f);
+        ++ci.faces_removed;
+      }
+    ci.faces_removed += nm_dropped.size();
+
+    // c. fill what cleaning opened (also holes opened by earlier stages' removals).
+    fill_created_holes(w, opt, ci);
+    ci.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    log.iterations.push_back(ci);
+    log.created_holes_filled += ci.holes_filled;
+    log.filled_faces += ci.faces_added;
+    const bool found = ci.degenerate_faces || ci.topology_defects || ci.intersecting_pairs;
+    if (!found && ci.holes_filled == 0) break;
+  }
+  keep_largest_component(w, &log.removed_components);
+}
+
+}  // namespace gravifix::clean_detail

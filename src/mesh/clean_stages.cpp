@@ -1,0 +1,455 @@
+// Stages 1-4 of the cleaning pipeline: load and weld, topology, components, native boundaries.
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include "clean_work.hpp"
+#include "union_find.hpp"
+
+namespace gravifix::clean_detail {
+
+namespace {
+
+double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+double face_area(const Work& w, std::size_t f) {
+  const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]), *c = w.pos(w.T[3 * f + 2]);
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  return 0.5 * std::sqrt(dot3(n, n));
+}
+
+// Drops faces with a repeated index and all but the first of faces with the same vertex set.
+void drop_repeated_and_duplicates(Work& w, CleanLog& log) {
+  std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys;
+  keys.reserve(w.nf());
+  for (std::size_t f = 0; f < w.nf(); ++f) {
+    if (!w.alive[f]) continue;
+    const uint32_t* t = &w.T[3 * f];
+    if (has_repeated_index(t)) {
+      w.kill(f);
+      ++log.repeated_index_faces_dropped;
+      continue;
+    }
+    std::array<uint32_t, 3> k = {t[0], t[1], t[2]};
+    std::sort(k.begin(), k.end());
+    keys.push_back({k, static_cast<uint32_t>(f)});
+  }
+  tbb::parallel_sort(keys.begin(), keys.end());
+  for (std::size_t i = 1; i < keys.size(); ++i)
+    if (keys[i].first == keys[i - 1].first) {
+      w.kill(keys[i].second);
+      ++log.duplicate_faces_dropped;
+    }
+}
+
+// Splits every vertex whose faces form several edge-connected fans: the fan with the most corners
+// keeps the vertex, each other fan gets a copy (same position and colour).
+uint64_t split_nonmanifold_vertices(Work& w) {
+  const std::size_t nf = w.nf();
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  UnionFind corners(3 * nf);
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    const auto& e = em.entries();
+    const uint32_t h0 = e[i].he;
+    for (std::size_t k = i + 1; k < j; ++k) {
+      const uint32_t h = e[k].he;
+      if (w.T[h] == w.T[h0]) {
+        corners.unite(h0, h);
+        corners.unite(next_corner(h0), next_corner(h));
+      } else {
+        corners.unite(h0, next_corner(h));
+        corners.unite(next_corner(h0), h);
+      }
+    }
+  });
+  // (vertex, fan root, corner) sorted: runs per vertex, sub-runs per fan.
+  struct Corner {
+    uint32_t v, root, c;
+    bool operator<(const Corner& o) const {
+      return v != o.v ? v < o.v : root != o.root ? root < o.root : c < o.c;
+    }
+  };
+  std::vector<Corner> cs;
+  cs.reserve(3 * nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!w.alive[f] || has_repeated_index(&w.T[3 * f])) continue;
+    for (uint32_t k = 0; k < 3; ++k) {
+      const uint32_t c = static_cast<uint32_t>(3 * f + k);
+      cs.push_back({w.T[c], corners.find(c), c});
+    }
+  }
+  tbb::parallel_sort(cs.begin(), cs.end());
+  uint64_t copies = 0;
+  for (std::size_t i = 0; i < cs.size();) {
+    std::size_t j = i;
+    while (j < cs.size() && cs[j].v == cs[i].v) ++j;
+    // fans of vertex cs[i].v: [i, j) grouped by root
+    std::vector<std::pair<std::size_t, std::size_t>> fans;
+    for (std::size_t a = i; a < j;) {
+      std::size_t b = a;
+      while (b < j && cs[b].root == cs[a].root) ++b;
+      fans.push_back({a, b});
+      a = b;
+    }
+    if (fans.size() > 1) {
+      std::size_t main = 0;
+      for (std::size_t k = 1; k < fans.size(); ++k)
+        if (fans[k].second - fans[k].first > fans[main].second - fans[main].first) main = k;
+      for (std::size_t k = 0; k < fans.size(); ++k) {
+        if (k == main) continue;
+        const uint32_t copy = w.copy_vertex(cs[i].v);
+        ++copies;
+        for (std::size_t a = fans[k].first; a < fans[k].second; ++a) w.T[cs[a].c] = copy;
+      }
+    }
+    i = j;
+  }
+  return copies;
+}
+
+// Makes orientation consistent across every manifold edge, shell by shell, flipping the minority
+// so that most faces keep their winding. A face that would close a non-orientable loop is dropped
+// (this cuts the seam; the hole it leaves is native by the pipeline's order, see docs/clean.md).
+void orient_shells(Work& w, CleanLog& log) {
+  const std::size_t nf = w.nf();
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  std::vector<uint32_t> twin(3 * nf, kNoVertex);
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i != 2) return;
+    const auto& e = em.entries();
+    twin[e[i].he] = e[i + 1].he;
+    twin[e[i + 1].he] = e[i].he;
+  });
+  std::vector<int8_t> flip(nf, -1);  // -1 unvisited, 0 keep, 1 flip
+  std::vector<uint32_t> stack, shell;
+  for (std::size_t seed = 0; seed < nf; ++seed) {
+    if (!w.alive[seed] || flip[seed] >= 0 || has_repeated_index(&w.T[3 * seed])) continue;
+    flip[seed] = 0;
+    stack.assign(1, static_cast<uint32_t>(seed));
+    shell.clear();
+    while (!stack.empty()) {
+      const uint32_t f = stack.back();
+      stack.pop_back();
+      if (!w.alive[f]) continue;
+      shell.push_back(f);
+      for (uint32_t k = 0; k < 3; ++k) {
+        const uint32_t h = 3 * f + k, h2 = twin[h];
+        if (h2 == kNoVertex) continue;
+        const uint32_t g = h2 / 3;
+        if (!w.alive[g]) continue;
+        const bool consistent = w.T[h] != w.T[h2];
+        const int8_t want = static_cast<int8_t>(flip[f] ^ (consistent ? 0 : 1));
+        if (flip[g] < 0) {
+          flip[g] = want;
+          stack.push_back(g);
+        } else if (flip[g] != want) {
+          w.kill(g);
+          ++log.nonorientable_faces_dropped;
+        }
+      }
+    }
+    std::size_t flips = 0;
+    for (uint32_t f : shell) flips += flip[f] == 1;
+    const bool invert = 2 * flips > shell.size();
+    for (uint32_t f : shell) {
+      if (!w.alive[f]) continue;
+      if ((flip[f] == 1) != invert) {
+        std::swap(w.T[3 * f + 1], w.T[3 * f + 2]);
+        ++log.faces_flipped;
+      }
+    }
+  }
+}
+
+double median_edge_length(const Work& w) {
+  std::vector<double> len;
+  const std::size_t nf = w.nf();
+  const std::size_t stride = std::max<std::size_t>(1, nf / 200000);  // a sample is enough for a median
+  for (std::size_t f = 0; f < nf; f += stride) {
+    if (!w.alive[f]) continue;
+    const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]);
+    const double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    len.push_back(std::sqrt(dot3(d, d)));
+  }
+  if (len.empty()) return 0;
+  std::nth_element(len.begin(), len.begin() + len.size() / 2, len.end());
+  return len[len.size() / 2];
+}
+
+struct Components {
+  std::vector<uint32_t> of_face;  // component root per face (kNoVertex for dead faces)
+  std::unordered_map<uint32_t, double> area;
+  std::unordered_map<uint32_t, uint64_t> faces;
+  uint32_t largest = kNoVertex;
+};
+
+Components find_components(const Work& w) {
+  UnionFind uf(w.nv());
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f]) {
+      uf.unite(w.T[3 * f], w.T[3 * f + 1]);
+      uf.unite(w.T[3 * f], w.T[3 * f + 2]);
+    }
+  Components c;
+  c.of_face.assign(w.nf(), kNoVertex);
+  for (std::size_t f = 0; f < w.nf(); ++f) {
+    if (!w.alive[f]) continue;
+    const uint32_t r = uf.find(w.T[3 * f]);
+    c.of_face[f] = r;
+    c.area[r] += face_area(w, f);
+    ++c.faces[r];
+  }
+  for (const auto& [r, a] : c.area)
+    if (c.largest == kNoVertex || a > c.area[c.largest] || (a == c.area[c.largest] && r < c.largest)) c.largest = r;
+  return c;
+}
+
+// Joins components whose boundary comes within `tol` of the largest component's boundary, by
+// snapping their boundary vertices onto the nearest boundary vertex of the largest. Returns the
+// number of vertices snapped.
+uint64_t join_close_components(Work& w, double tol, CleanLog& log) {
+  if (tol <= 0) return 0;
+  Components comp = find_components(w);
+  if (comp.area.size() < 2) return 0;
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  std::vector<uint8_t> main_boundary(w.nv(), 0), other_boundary(w.nv(), 0);
+  std::vector<uint32_t> comp_of_vertex(w.nv(), kNoVertex);
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i != 1) return;
+    const uint32_t h = em.entries()[i].he, f = h / 3;
+    for (uint32_t v : {w.T[h], w.T[next_corner(h)]}) {
+      if (comp.of_face[f] == comp.largest) main_boundary[v] = 1;
+      else other_boundary[v] = 1, comp_of_vertex[v] = comp.of_face[f];
+    }
+  });
+  // Grid hash over the largest component's boundary vertices, cell = tol.
+  auto cell = [tol](const double* p, int dx, int dy, int dz) {
+    const int64_t x = static_cast<int64_t>(std::floor(p[0] / tol)) + dx;
+    const int64_t y = static_cast<int64_t>(std::floor(p[1] / tol)) + dy;
+    const int64_t z = static_cast<int64_t>(std::floor(p[2] / tol)) + dz;
+    return (uint64_t(x) * 73856093u) ^ (uint64_t(y) * 19349663u) ^ (uint64_t(z) * 83492791u);
+  };
+  std::unordered_multimap<uint64_t, uint32_t> grid;
+  for (uint32_t v = 0; v < w.nv(); ++v)
+    if (main_boundary[v]) grid.emplace(cell(w.pos(v), 0, 0, 0), v);
+  std::vector<uint32_t> target(w.nv(), kNoVertex);
+  std::unordered_map<uint32_t, uint64_t> snapped_per_component;
+  for (uint32_t v = 0; v < w.nv(); ++v) {
+    if (!other_boundary[v]) continue;
+    double best = tol * tol;
+    uint32_t best_v = kNoVertex;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          auto [a, b] = grid.equal_range(cell(w.pos(v), dx, dy, dz));
+          for (auto it = a; it != b; ++it) {
+            const double* q = w.pos(it->second);
+            const double* p = w.pos(v);
+            const double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
+            const double d2 = dot3(d, d);
+            if (d2 <= best && (best_v == kNoVertex || d2 < best || it->second < best_v)) best = d2, best_v = it->second;
+          }
+        }
+    if (best_v != kNoVertex) {
+      target[v] = best_v;
+      ++snapped_per_component[comp_of_vertex[v]];
+    }
+  }
+  // A component touching at one or two vertices is not a seam: joining it would make a pinch.
+  constexpr uint64_t kMinSeamVertices = 3;
+  uint64_t snapped = 0;
+  for (auto& [r, n] : snapped_per_component)
+    if (n >= kMinSeamVertices) ++log.components_joined;
+  for (std::size_t f = 0; f < w.nf(); ++f) {
+    if (!w.alive[f]) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = w.T[3 * f + k];
+      if (target[v] != kNoVertex && snapped_per_component[comp_of_vertex[v]] >= kMinSeamVertices)
+        w.T[3 * f + k] = target[v];
+    }
+  }
+  for (uint32_t v = 0; v < w.nv(); ++v)
+    if (target[v] != kNoVertex && snapped_per_component[comp_of_vertex[v]] >= kMinSeamVertices) ++snapped;
+  return snapped;
+}
+
+}  // namespace
+
+void face_normal(const Work& w, std::size_t f, double n[3]) {
+  const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]), *c = w.pos(w.T[3 * f + 2]);
+  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  n[0] = u[1] * v[2] - u[2] * v[1];
+  n[1] = u[2] * v[0] - u[0] * v[2];
+  n[2] = u[0] * v[1] - u[1] * v[0];
+  const double l = std::sqrt(dot3(n, n));
+  if (l > 0) n[0] /= l, n[1] /= l, n[2] /= l;
+}
+
+// Rule: of the faces on a non-manifold edge keep the pair that continues the surface most smoothly
+// — consistently oriented pairs first (they can belong to one oriented sheet), then the largest
+// dot product of normals (the flattest continuation). Fins and second layers fold away from the
+// sheet, so they lose; ties go to the lower face ids for determinism.
+uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped) {
+  uint64_t n_dropped = 0;
+  for (int pass = 0; pass < 4; ++pass) {
+    EdgeMap em;
+    em.build(w.T, &w.alive);
+    std::vector<uint32_t> kill;
+    em.for_each_edge([&](std::size_t i, std::size_t j) {
+      if (j - i <= 2) return;
+      const auto& e = em.entries();
+      double best = -1e300;
+      std::size_t bi = i, bj = i + 1;
+      for (std::size_t a = i; a < j; ++a)
+        for (std::size_t b = a + 1; b < j; ++b) {
+          double na[3], nb[3];
+          face_normal(w, e[a].he / 3, na);
+          face_normal(w, e[b].he / 3, nb);
+          const bool consistent = w.T[e[a].he] != w.T[e[b].he];
+          const double score = consistent ? dot3(na, nb) : -dot3(na, nb) - 4.0;
+          if (score > best) best = score, bi = a, bj = b;
+        }
+      for (std::size_t a = i; a < j; ++a)
+        if (a != bi && a != bj) kill.push_back(e[a].he / 3);
+    });
+    if (kill.empty()) break;
+    std::sort(kill.begin(), kill.end());
+    kill.erase(std::unique(kill.begin(), kill.end()), kill.end());
+    for (uint32_t f : kill)
+      if (w.alive[f]) {
+        w.kill(f);
+        ++n_dropped;
+        if (dropped) dropped->push_back(f);
+      }
+  }
+  return n_dropped;
+}
+
+void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log) {
+  const std::size_t nv = in.vertex_count();
+  w.P = in.positions;
+  w.C = in.colors;
+  w.Q = in.quality;
+  w.origin.resize(nv);
+  std::iota(w.origin.begin(), w.origin.end(), 0u);
+  std::vector<uint8_t> finite(nv);
+  for (std::size_t v = 0; v < nv; ++v) {
+    finite[v] = std::isfinite(w.P[3 * v]) && std::isfinite(w.P[3 * v + 1]) && std::isfinite(w.P[3 * v + 2]);
+    log.invalid_vertices_dropped += !finite[v];
+  }
+  // Identical coordinates (by value: -0.0 == +0.0) map to the lowest index of their group.
+  std::vector<uint32_t> order;
+  order.reserve(nv);
+  for (std::size_t v = 0; v < nv; ++v)
+    if (finite[v]) order.push_back(static_cast<uint32_t>(v));
+  const double* P = w.P.data();
+  auto less = [P](uint32_t a, uint32_t b) {
+    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
+    if (p[0] != q[0]) return p[0] < q[0];
+    if (p[1] != q[1]) return p[1] < q[1];
+    if (p[2] != q[2]) return p[2] < q[2];
+    return a < b;
+  };
+  tbb::parallel_sort(order.begin(), order.end(), less);
+  std::vector<uint32_t> rep(nv);
+  std::iota(rep.begin(), rep.end(), 0u);
+  auto same = [P](uint32_t a, uint32_t b) {
+    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
+    return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
+  };
+  for (std::size_t i = 1; i < order.size(); ++i)
+    if (same(order[i - 1], order[i])) {
+      rep[order[i]] = rep[order[i - 1]];
+      ++log.vertices_welded;
+    }
+  const std::size_t nf = in.face_count();
+  w.T.reserve(in.triangles.size());
+  for (std::size_t f = 0; f < nf; ++f) {
+    const uint32_t* t = &in.triangles[3 * f];
+    if (t[0] >= nv || t[1] >= nv || t[2] >= nv || !finite[t[0]] || !finite[t[1]] || !finite[t[2]]) {
+      ++log.invalid_faces_dropped;
+      continue;
+    }
+    w.add_face(rep[t[0]], rep[t[1]], rep[t[2]], false);
+  }
+  drop_repeated_and_duplicates(w, log);
+}
+
+void repair_topology(Work& w, CleanLog& log) {
+  log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w);
+  log.nonmanifold_vertices_split += split_nonmanifold_vertices(w);
+  orient_shells(w, log);
+}
+
+void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed) {
+  Components comp = find_components(w);
+  if (comp.area.size() < 2) return;
+  std::vector<uint8_t> dropped_vertex(w.nv(), 0);
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f] && comp.of_face[f] != comp.largest) {
+      w.kill(f);
+      for (int k = 0; k < 3; ++k) dropped_vertex[w.T[3 * f + k]] = 1;
+    }
+  if (removed) {
+    std::vector<uint32_t> roots;
+    for (const auto& [r, a] : comp.area)
+      if (r != comp.largest) roots.push_back(r);
+    std::sort(roots.begin(), roots.end(), [&](uint32_t a, uint32_t b) {
+      return comp.area[a] != comp.area[b] ? comp.area[a] > comp.area[b] : a < b;
+    });
+    for (uint32_t r : roots) removed->push_back({comp.faces[r], comp.area[r]});
+  }
+  // Native edges of dropped pieces are gone with them, not holes to restore.
+  std::vector<uint8_t> used(w.nv(), 0);
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f]) used[w.T[3 * f]] = used[w.T[3 * f + 1]] = used[w.T[3 * f + 2]] = 1;
+  for (auto it = w.native.begin(); it != w.native.end();) {
+    const uint32_t a = uint32_t(*it >> 32), b = uint32_t(*it);
+    if ((dropped_vertex[a] && !used[a]) || (dropped_vertex[b] && !used[b])) it = w.native.erase(it);
+    else ++it;
+  }
+}
+
+void select_component(Work& w, const CleanOptions& opt, CleanLog& log) {
+  log.components_in = find_components(w).area.size();
+  log.median_edge_length = median_edge_length(w);
+  log.join_tolerance = opt.join_tolerance_edges * log.median_edge_length;
+  const uint64_t snapped = join_close_components(w, log.join_tolerance, log);
+  if (snapped > 0) {
+    log.vertices_snapped = snapped;
+    // Snapping can make faces collapse, coincide or meet non-manifoldly: run stages 1-2 again.
+    drop_repeated_and_duplicates(w, log);
+    repair_topology(w, log);
+  }
+  keep_largest_component(w, &log.removed_components);
+}
+
+void tag_native_boundaries(Work& w, CleanLog& log) {
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  UnionFind loops(w.nv());
+  std::vector<uint8_t> on(w.nv(), 0);
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i != 1) return;
+    const uint32_t h = em.entries()[i].he;
+    const uint32_t a = w.T[h], b = w.T[next_corner(h)];
+    w.native.insert(directed_key(a, b));
+    on[a] = on[b] = 1;
+    loops.unite(a, b);
+  });
+  log.native_boundary_edges = w.native.size();
+  for (uint32_t v = 0; v < w.nv(); ++v)
+    if (on[v] && loops.find(v) == v) ++log.native_boundary_loops;
+}
+
+}  // namespace gravifix::clean_detail

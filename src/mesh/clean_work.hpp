@@ -1,0 +1,71 @@
+#pragma once
+// Internal state of the cleaning pipeline, shared by its stage files (not a public API).
+// Deletions only mark faces dead; one compaction at the end renumbers, and its remap table is the
+// provenance of every output vertex (style: mark, then compact).
+#include <cstdint>
+#include <unordered_set>
+#include <vector>
+
+#include "clean.hpp"
+#include "edge_map.hpp"
+
+namespace gravifix::clean_detail {
+
+struct Work {
+  std::vector<double> P;         // xyz per vertex; vertices are never deleted before compaction
+  std::vector<uint8_t> C;        // rgba per vertex, or empty
+  std::vector<float> Q;          // quality per vertex, or empty
+  std::vector<uint32_t> origin;  // input index of each vertex (copies made by splits share it)
+  std::vector<uint32_t> T;       // 3 per face
+  std::vector<uint8_t> alive;    // per face: 0 once removed
+  std::vector<uint8_t> filled;   // per face: 1 when made by hole filling
+  /// Native boundary half-edges, keyed (from << 32) | to in the direction of the face that had them.
+  std::unordered_set<uint64_t> native;
+
+  std::size_t nv() const { return P.size() / 3; }
+  std::size_t nf() const { return T.size() / 3; }
+  const double* pos(uint32_t v) const { return &P[3 * std::size_t(v)]; }
+
+  uint32_t copy_vertex(uint32_t v) {
+    const uint32_t id = static_cast<uint32_t>(nv());
+    for (int c = 0; c < 3; ++c) P.push_back(P[3 * std::size_t(v) + c]);
+    if (!C.empty())
+      for (int c = 0; c < 4; ++c) C.push_back(C[4 * std::size_t(v) + c]);
+    if (!Q.empty()) Q.push_back(Q[v]);
+    origin.push_back(origin[v]);
+    return id;
+  }
+  void add_face(uint32_t a, uint32_t b, uint32_t c, bool is_fill) {
+    T.push_back(a);
+    T.push_back(b);
+    T.push_back(c);
+    alive.push_back(1);
+    filled.push_back(is_fill ? 1 : 0);
+  }
+  void kill(std::size_t f) { alive[f] = 0; }
+  uint64_t alive_faces() const {
+    uint64_t n = 0;
+    for (uint8_t a : alive) n += a;
+    return n;
+  }
+};
+
+inline uint64_t directed_key(uint32_t from, uint32_t to) { return (uint64_t(from) << 32) | to; }
+
+// Stage functions, in pipeline order (clean_stages.cpp and clean_loop.cpp).
+void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log);
+void repair_topology(Work& w, CleanLog& log);
+void select_component(Work& w, const CleanOptions& opt, CleanLog& log);
+void tag_native_boundaries(Work& w, CleanLog& log);
+void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log);
+/// Drops faces outside the largest component by area (appending them to `removed` when given)
+/// and forgets native edges whose vertices no longer have faces.
+void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed);
+
+/// Unit normal of face f (zero vector when degenerate).
+void face_normal(const Work& w, std::size_t f, double n[3]);
+/// Drops, on every edge with more than two alive faces, all faces but the pair that best continues
+/// the surface. Returns the number of faces dropped.
+uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped = nullptr);
+
+}  // namespace gravifix::clean_detail
