@@ -116,6 +116,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   repair_topology(w, log);
   clock.lap("topology");
   select_component(w, options, log);
+  resolve_pinches(w, log);
   clock.lap("components");
   tag_native_boundaries(w, log);
   clock.lap("tag native boundaries");

@@ -59,6 +59,8 @@ struct CleanLog {
   double join_tolerance = 0;  // absolute, = join_tolerance_edges * median edge length
   double median_edge_length = 0;
   std::vector<RemovedComponent> removed_components;
+  uint64_t pinch_vertices = 0;          // vertices where a surface touched itself at one point
+  uint64_t pinch_faces_removed = 0;     // faces of the smaller fans there (widening a native hole)
   // 4. native boundaries
   uint64_t native_boundary_edges = 0;
   uint64_t native_boundary_loops = 0;

@@ -116,28 +116,59 @@ std::vector<uint32_t> nonmanifold_vertex_faces(const Work& w) {
   return out;
 }
 
-// Faces at referenced vertices that share their coordinates with another referenced vertex (left
-// by vertex splits or fills); the lowest-index copy keeps its faces.
-std::vector<uint32_t> coincident_vertex_faces(const Work& w, const VertexFaces& vf) {
-  std::vector<uint32_t> order;
-  for (uint32_t v = 0; v < w.nv(); ++v)
-    if (vf.offset[v + 1] > vf.offset[v]) order.push_back(v);
-  const double* P = w.P.data();
-  auto less = [P](uint32_t a, uint32_t b) {
-    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
-    if (p[0] != q[0]) return p[0] < q[0];
-    if (p[1] != q[1]) return p[1] < q[1];
-    if (p[2] != q[2]) return p[2] < q[2];
-    return a < b;
-  };
-  tbb::parallel_sort(order.begin(), order.end(), less);
-  std::vector<uint32_t> out;
-  for (std::size_t i = 1; i < order.size(); ++i) {
-    const double *p = P + 3 * std::size_t(order[i - 1]), *q = P + 3 * std::size_t(order[i]);
-    if (p[0] == q[0] && p[1] == q[1] && p[2] == q[2])
-      for (uint32_t k = vf.offset[order[i]]; k < vf.offset[order[i] + 1]; ++k) out.push_back(vf.faces[k]);
+// True when the faces `fs` around vertex v form one edge-connected fan with no edge at v used by
+// more than two of them (a manifold umbrella, open or closed).
+bool single_manifold_fan(const Work& w, uint32_t v, const std::vector<uint32_t>& fs) {
+  // Each face at v contributes its two edges at v: (v, next) and (v, prev).
+  std::unordered_map<uint32_t, std::vector<std::size_t>> by_other;
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    const uint32_t* t = &w.T[3 * std::size_t(fs[i])];
+    if (has_repeated_index(t)) return false;
+    for (int k = 0; k < 3; ++k)
+      if (t[k] != v) by_other[t[k]].push_back(i);
   }
-  return out;
+  UnionFind uf(fs.size());
+  for (const auto& [x, list] : by_other) {
+    if (list.size() > 2) return false;
+    if (list.size() == 2) uf.unite(static_cast<uint32_t>(list[0]), static_cast<uint32_t>(list[1]));
+  }
+  for (std::size_t i = 1; i < fs.size(); ++i)
+    if (uf.find(static_cast<uint32_t>(i)) != uf.find(0)) return false;
+  return true;
+}
+
+// Merges coincident vertex copies back into the lowest id where the merged umbrella is a single
+// manifold fan (typically after a fill joined the fans that a split had separated).
+void reweld_coincident(Work& w) {
+  auto groups = coincident_groups(w);
+  if (groups.empty()) return;
+  VertexFaces vf;
+  vf.build(w);
+  for (const auto& g : groups) {
+    const uint32_t target = g[0];
+    for (std::size_t k = 1; k < g.size(); ++k) {
+      const uint32_t c = g[k];
+      std::vector<uint32_t> fs;
+      for (uint32_t x = vf.offset[target]; x < vf.offset[target + 1]; ++x)
+        if (w.alive[vf.faces[x]]) fs.push_back(vf.faces[x]);
+      std::vector<uint32_t> moved;
+      for (uint32_t x = vf.offset[c]; x < vf.offset[c + 1]; ++x)
+        if (w.alive[vf.faces[x]]) moved.push_back(vf.faces[x]);
+      // Tentatively rewrite, test, and undo when the umbrella would not be manifold.
+      std::vector<std::pair<std::size_t, uint32_t>> undo;
+      for (uint32_t f : moved)
+        for (int i = 0; i < 3; ++i)
+          if (w.T[3 * std::size_t(f) + i] == c) {
+            undo.push_back({3 * std::size_t(f) + i, c});
+            w.T[3 * std::size_t(f) + i] = target;
+          }
+      fs.insert(fs.end(), moved.begin(), moved.end());
+      if (!single_manifold_fan(w, target, fs))
+        for (auto [i, old] : undo) w.T[i] = old;
+      else
+        vf.build(w);  // adjacency changed; groups are small and rare, so rebuilding is cheap enough
+    }
+  }
 }
 
 // Self-intersecting pairs among alive faces, as face ids of `w`.
@@ -248,17 +279,17 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
       if (w.alive[f] && is_degenerate(w, f)) ring_seeds.push_back(static_cast<uint32_t>(f));
     ci.degenerate_faces = ring_seeds.size();
 
-    // Topology: duplicates, non-manifold edges and vertices, coincident vertices.
+    // Copies at one point that the last fills joined into one umbrella become one vertex again.
+    reweld_coincident(w);
+    // Topology: duplicates, non-manifold edges and vertices.
     plain = duplicate_faces(w);
     std::vector<uint32_t> nm_dropped;
     resolve_nonmanifold_edges(w, &nm_dropped);
     VertexFaces vf;
     vf.build(w);
     auto nmv = nonmanifold_vertex_faces(w);
-    auto coincident = coincident_vertex_faces(w, vf);
-    ci.topology_defects = plain.size() + nm_dropped.size() + nmv.size() + coincident.size();
+    ci.topology_defects = plain.size() + nm_dropped.size() + nmv.size();
     plain.insert(plain.end(), nmv.begin(), nmv.end());
-    plain.insert(plain.end(), coincident.begin(), coincident.end());
 
     // b. self-intersections: both faces, with their edge neighbours the first time and their
     // vertex ring later, so a patch that keeps meeting the surface gets more room.

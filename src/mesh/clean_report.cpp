@@ -54,6 +54,8 @@ std::string clean_log_text(const std::string& input_path, const CleanLog& l) {
     << " vertices snapped); " << l.removed_components.size() << " removed\n";
   for (const auto& c : l.removed_components)
     o << "    removed component: " << c.faces << " faces, area " << c.area << "\n";
+  o << "  pinches: " << l.pinch_vertices << " points where the surface touched itself; " << l.pinch_faces_removed
+    << " faces of the smaller fans removed there (the native hole widens by them)\n";
   o << "4 native boundaries: " << l.native_boundary_edges << " edges in " << l.native_boundary_loops << " loops\n";
   for (const auto& it : l.iterations)
     o << "5 iteration " << it.index << ": found " << it.degenerate_faces << " degenerate faces, "
@@ -90,7 +92,8 @@ std::string clean_log_json(const std::string& input_path, const CleanLog& l) {
     << ", \"nonorientable_faces_dropped\": " << l.nonorientable_faces_dropped << "},\n \"components\": {\"in\": "
     << l.components_in << ", \"median_edge_length\": " << json_number(l.median_edge_length)
     << ", \"join_tolerance\": " << json_number(l.join_tolerance) << ", \"joined\": " << l.components_joined
-    << ", \"vertices_snapped\": " << l.vertices_snapped << ", \"removed\": [";
+    << ", \"vertices_snapped\": " << l.vertices_snapped << ", \"pinch_vertices\": " << l.pinch_vertices
+    << ", \"pinch_faces_removed\": " << l.pinch_faces_removed << ", \"removed\": [";
   for (std::size_t i = 0; i < l.removed_components.size(); ++i)
     o << (i ? ", " : "") << "{\"faces\": " << l.removed_components[i].faces
       << ", \"area\": " << json_number(l.removed_components[i].area) << "}";

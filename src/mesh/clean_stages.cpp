@@ -342,6 +342,7 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log) {
   w.Q = in.quality;
   w.origin.resize(nv);
   std::iota(w.origin.begin(), w.origin.end(), 0u);
+  w.base = w.origin;
   std::vector<uint8_t> finite(nv);
   for (std::size_t v = 0; v < nv; ++v) {
     finite[v] = std::isfinite(w.P[3 * v]) && std::isfinite(w.P[3 * v + 1]) && std::isfinite(w.P[3 * v + 2]);
@@ -383,6 +384,11 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log) {
     w.add_face(rep[t[0]], rep[t[1]], rep[t[2]], false);
   }
   drop_repeated_and_duplicates(w, log);
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i == 1) w.input_boundary.insert(em.entries()[i].key);
+  });
 }
 
 void repair_topology(Work& w, CleanLog& log) {
@@ -435,6 +441,9 @@ void select_component(Work& w, const CleanOptions& opt, CleanLog& log) {
 }
 
 void tag_native_boundaries(Work& w, CleanLog& log) {
+  // Native: a boundary edge now that was already a boundary edge of the welded input (so edges
+  // opened by dropping faces at non-manifold edges are not native and get filled), or one exposed
+  // by widening a native hole at a pinch.
   EdgeMap em;
   em.build(w.T, &w.alive);
   UnionFind loops(w.nv());
@@ -443,6 +452,8 @@ void tag_native_boundaries(Work& w, CleanLog& log) {
     if (j - i != 1) return;
     const uint32_t h = em.entries()[i].he;
     const uint32_t a = w.T[h], b = w.T[next_corner(h)];
+    if (!w.input_boundary.count(edge_key(w.base[a], w.base[b])) && !w.pinch_exposed.count(directed_key(a, b)))
+      return;
     w.native.insert(directed_key(a, b));
     on[a] = on[b] = 1;
     loops.unite(a, b);
@@ -450,6 +461,83 @@ void tag_native_boundaries(Work& w, CleanLog& log) {
   log.native_boundary_edges = w.native.size();
   for (uint32_t v = 0; v < w.nv(); ++v)
     if (on[v] && loops.find(v) == v) ++log.native_boundary_loops;
+}
+
+std::vector<std::vector<uint32_t>> coincident_groups(const Work& w) {
+  std::vector<uint8_t> used(w.nv(), 0);
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f]) used[w.T[3 * f]] = used[w.T[3 * f + 1]] = used[w.T[3 * f + 2]] = 1;
+  std::vector<uint32_t> order;
+  for (uint32_t v = 0; v < w.nv(); ++v)
+    if (used[v]) order.push_back(v);
+  const double* P = w.P.data();
+  auto less = [P](uint32_t a, uint32_t b) {
+    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
+    if (p[0] != q[0]) return p[0] < q[0];
+    if (p[1] != q[1]) return p[1] < q[1];
+    if (p[2] != q[2]) return p[2] < q[2];
+    return a < b;
+  };
+  tbb::parallel_sort(order.begin(), order.end(), less);
+  std::vector<std::vector<uint32_t>> groups;
+  for (std::size_t i = 0; i < order.size();) {
+    std::size_t j = i + 1;
+    auto same = [P](uint32_t a, uint32_t b) {
+      const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
+      return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
+    };
+    while (j < order.size() && same(order[i], order[j])) ++j;
+    if (j - i > 1) groups.emplace_back(order.begin() + i, order.begin() + j);
+    i = j;
+  }
+  return groups;
+}
+
+// A pinch: after splitting, two fans of one surface still meet at one point (two copies at the
+// same coordinates in the kept component). Nothing joins them without inventing surface, so the
+// smaller fan's faces at that point are removed: the native hole they border widens by those
+// faces, and the edges this exposes are native too (they must not be "restored" by filling).
+void resolve_pinches(Work& w, CleanLog& log) {
+  constexpr int kMaxPasses = 8;  // each pass can expose a new pinch one ring further out; rare
+  for (int pass = 0; pass < kMaxPasses; ++pass) {
+    EdgeMap before;
+    before.build(w.T, &w.alive);
+    // A copy that touches a created hole (a boundary edge that was not a boundary in the input) is
+    // left alone: filling that hole joins the fans, and the loop welds the copies back.
+    std::vector<uint8_t> touches_created(w.nv(), 0);
+    before.for_each_edge([&](std::size_t i, std::size_t j) {
+      if (j - i != 1) return;
+      const uint32_t h = before.entries()[i].he, a = w.T[h], b = w.T[next_corner(h)];
+      if (!w.input_boundary.count(edge_key(w.base[a], w.base[b]))) touches_created[a] = touches_created[b] = 1;
+    });
+    std::vector<uint8_t> extra(w.nv(), 0);
+    for (const auto& g : coincident_groups(w)) {
+      bool created = false;
+      for (uint32_t v : g) created |= touches_created[v] != 0;
+      if (created) continue;
+      for (std::size_t k = 1; k < g.size(); ++k) extra[g[k]] = 1;
+      log.pinch_vertices += g.size() - 1;
+    }
+    uint64_t removed = 0;
+    for (std::size_t f = 0; f < w.nf(); ++f)
+      if (w.alive[f] && (extra[w.T[3 * f]] || extra[w.T[3 * f + 1]] || extra[w.T[3 * f + 2]])) {
+        w.kill(f);
+        ++removed;
+      }
+    if (removed == 0) return;
+    log.pinch_faces_removed += removed;
+    EdgeMap after;
+    after.build(w.T, &w.alive);
+    after.for_each_edge([&](std::size_t i, std::size_t j) {
+      if (j - i != 1) return;
+      auto [lo, hi] = before.find(uint32_t(after.entries()[i].key >> 32), uint32_t(after.entries()[i].key));
+      if (hi - lo == 1) return;  // was a boundary edge already
+      const uint32_t h = after.entries()[i].he;
+      w.pinch_exposed.insert(directed_key(w.T[h], w.T[next_corner(h)]));
+    });
+    log.nonmanifold_vertices_split += split_nonmanifold_vertices(w);
+    keep_largest_component(w, &log.removed_components);
+  }
 }
 
 }  // namespace gravifix::clean_detail

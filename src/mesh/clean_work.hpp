@@ -16,11 +16,16 @@ struct Work {
   std::vector<uint8_t> C;        // rgba per vertex, or empty
   std::vector<float> Q;          // quality per vertex, or empty
   std::vector<uint32_t> origin;  // input index of each vertex (copies made by splits share it)
+  std::vector<uint32_t> base;    // welded vertex each vertex stands for (a split copy: its source's)
   std::vector<uint32_t> T;       // 3 per face
   std::vector<uint8_t> alive;    // per face: 0 once removed
   std::vector<uint8_t> filled;   // per face: 1 when made by hole filling
   /// Native boundary half-edges, keyed (from << 32) | to in the direction of the face that had them.
   std::unordered_set<uint64_t> native;
+  /// Undirected boundary edges of the welded input (edge_key of base ids): candidates for native.
+  std::unordered_set<uint64_t> input_boundary;
+  /// Boundary half-edges exposed by widening a native hole at a pinch vertex (also native).
+  std::unordered_set<uint64_t> pinch_exposed;
 
   std::size_t nv() const { return P.size() / 3; }
   std::size_t nf() const { return T.size() / 3; }
@@ -33,6 +38,7 @@ struct Work {
       for (int c = 0; c < 4; ++c) C.push_back(C[4 * std::size_t(v) + c]);
     if (!Q.empty()) Q.push_back(Q[v]);
     origin.push_back(origin[v]);
+    base.push_back(base[v]);
     return id;
   }
   void add_face(uint32_t a, uint32_t b, uint32_t c, bool is_fill) {
@@ -56,6 +62,7 @@ inline uint64_t directed_key(uint32_t from, uint32_t to) { return (uint64_t(from
 void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log);
 void repair_topology(Work& w, CleanLog& log);
 void select_component(Work& w, const CleanOptions& opt, CleanLog& log);
+void resolve_pinches(Work& w, CleanLog& log);
 void tag_native_boundaries(Work& w, CleanLog& log);
 void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log);
 /// Drops faces outside the largest component by area (appending them to `removed` when given)
@@ -67,5 +74,7 @@ void face_normal(const Work& w, std::size_t f, double n[3]);
 /// Drops, on every edge with more than two alive faces, all faces but the pair that best continues
 /// the surface. Returns the number of faces dropped.
 uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped = nullptr);
+/// Groups (ascending ids) of referenced vertices with identical coordinates.
+std::vector<std::vector<uint32_t>> coincident_groups(const Work& w);
 
 }  // namespace gravifix::clean_detail

@@ -100,8 +100,14 @@ class HoleFiller {
   HoleFiller(const double* positions, const HoleLoop& loop, const HoleFillOptions& options)
       : p_(positions), ids_(loop.vertices), max_exact_(std::max<uint32_t>(3, options.max_exact_vertices)) {
     const std::size_t n = ids_.size();
-    existing_edges_.reserve(2 * n);
-    for (std::size_t i = 0; i < n; ++i) existing_edges_.insert(undirected_key(ids_[i], ids_[(i + 1) % n]));
+    // With distinct ids no new edge can repeat an existing one: every piece is a cyclic
+    // subsequence of the loop, so two of its corners joined by a loop edge or an earlier chord are
+    // adjacent in it and never a candidate chord. Only a loop through a vertex twice needs the set.
+    std::vector<uint32_t> sorted(ids_);
+    std::sort(sorted.begin(), sorted.end());
+    repeats_ = std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end();
+    if (repeats_)
+      for (std::size_t i = 0; i < n; ++i) add_existing_edge(ids_[i], ids_[(i + 1) % n]);
   }
 
   std::vector<std::array<uint32_t, 3>> run(const HoleLoop& loop) {
@@ -122,6 +128,13 @@ class HoleFiller {
   }
 
  private:
+  void add_existing_edge(uint32_t a, uint32_t b) {
+    if (repeats_) existing_edges_.insert(undirected_key(a, b));
+  }
+  bool is_existing_edge(uint32_t a, uint32_t b) const {
+    return repeats_ && existing_edges_.count(undirected_key(a, b)) != 0;
+  }
+
   const double* point(uint32_t id) const { return p_ + 3 * static_cast<std::size_t>(id); }
 
   /// Unit normal of triangle (a, b, c) (counter-clockwise), or zero when it is degenerate.
@@ -144,7 +157,7 @@ class HoleFiller {
     }
     const auto [a, b] = choose_split(piece);
     const uint32_t ida = ids_[piece.pos[a]], idb = ids_[piece.pos[b]];
-    existing_edges_.insert(undirected_key(ida, idb));
+    add_existing_edge(ida, idb);
 
     // First part: pos[a..b], closed by the chord b -> a; nothing is known across the chord yet.
     Piece first;
@@ -193,7 +206,7 @@ class HoleFiller {
       const double d2 = dx * dx + dy * dy + dz * dz;
       if (!(d2 < best)) return;
       const uint32_t ia = ids_[piece.pos[a]], ib = ids_[piece.pos[b]];
-      if (ia == ib || existing_edges_.count(undirected_key(ia, ib))) return;
+      if (ia == ib || is_existing_edge(ia, ib)) return;
       best = d2, best_a = a, best_b = b;
     };
     if (n <= kExhaustiveSplit) {
@@ -292,7 +305,7 @@ class HoleFiller {
           }
         }
         // Tier 2 for the chord (i, k) does not depend on the middle vertex: added once here.
-        if (!closing && existing_edges_.count(undirected_key(vi, vk))) best.pen += kDuplicateEdge;
+        if (!closing && is_existing_edge(vi, vk)) best.pen += kDuplicateEdge;
         by_row_[i * n + k] = best;
         by_col_[k * n + i] = best;
         best_[i * n + k] = static_cast<uint32_t>(best_m);
@@ -308,8 +321,8 @@ class HoleFiller {
       stack_.pop_back();
       const std::size_t m = best_[i * n + k];
       out_.push_back({piece.pos[i], piece.pos[m], piece.pos[k]});
-      if (m - i >= 2) stack_.push_back({i, m}), existing_edges_.insert(undirected_key(id(i), id(m)));
-      if (k - m >= 2) stack_.push_back({m, k}), existing_edges_.insert(undirected_key(id(m), id(k)));
+      if (m - i >= 2) stack_.push_back({i, m}), add_existing_edge(id(i), id(m));
+      if (k - m >= 2) stack_.push_back({m, k}), add_existing_edge(id(m), id(k));
     }
   }
 
@@ -318,6 +331,7 @@ class HoleFiller {
   const std::size_t max_exact_;
   // Unordered id pairs no new edge should repeat: loop edges, split chords, chords of finished pieces.
   std::unordered_set<uint64_t> existing_edges_;
+  bool repeats_ = false;  // the loop passes some vertex id more than once
   std::vector<std::array<uint32_t, 3>> out_;  // triangles as loop positions
   // Scratch reused by every piece.
   std::vector<double> coords_;

@@ -31,7 +31,7 @@ constexpr uint32_t kMinCols = 32;
 constexpr double kGrooveHalfWidth = 0.35;  // walls no steeper than ~1.3, so cells on them stay fat
 constexpr double kGrooveDepth = 0.3;
 
-constexpr int kDefectSlots = 7;
+constexpr uint32_t kDefectSlots = 7;
 constexpr uint32_t kDefectFaces = 14;
 constexpr uint32_t kIslandVertices = 9;
 
@@ -186,22 +186,42 @@ struct Groove {
   double z0 = 0, slope = 0, s_mid = 0, amp = 0, wavenumber = 0, phase = 0, s_begin = 0, s_end = 0;
 };
 
+// Holes and defects each get one slot of a coarse grid over the outer face, so none touch.
+// Slot centres span [kSlotLo, kSlotLo + kSlotSpan] of the face and move by up to kSlotJitter of a
+// slot; adjacent centres stay at least kSlotCells grid cells apart, enough for a one-vertex hole
+// beside a crack.
+constexpr double kSlotLo = 0.1, kSlotSpan = 0.8, kSlotJitter = 0.05;
+constexpr double kSlotCells = 6.5;
+
 struct Layout {
   uint32_t rows = 0;    // R: quads along the height
   uint32_t arc = 0;     // C: quads across each face
   uint32_t layers = 0;  // T: quads across the wall on the broken edge
   uint32_t ring = 0;    // L = 2C + 2T vertices around one horizontal ring of the shell
+  uint32_t slots_u = 0, slots_v = 0;
 };
 
 Layout make_layout(const ScanSampleOptions& options) {
   Layout lay;
-  lay.rows = std::max(options.rows, kMinRows);
-  const uint32_t half = std::max(options.cols, kMinCols) / 2;
-  // Split each half ring between face and broken edge in proportion to their widths, so the
-  // broken-edge cells are as square as the face cells.
-  const double layers = std::round(half * kThickness / (kWidth + kThickness));
-  lay.layers = std::max<uint32_t>(1, static_cast<uint32_t>(layers));
-  lay.arc = half - lay.layers;
+  const uint32_t need = options.holes + kDefectSlots;
+  lay.slots_u = 2;
+  lay.slots_v = 1;
+  while (lay.slots_u * lay.slots_v < need) {
+    if (lay.slots_u == lay.slots_v) ++lay.slots_u; else ++lay.slots_v;
+  }
+  const double per_slot = kSlotCells / (kSlotSpan * (1.0 - 2.0 * kSlotJitter));
+  const auto min_rows = static_cast<uint32_t>(std::ceil(per_slot * lay.slots_v));
+  const auto min_arc = static_cast<uint32_t>(std::ceil(per_slot * lay.slots_u));
+  lay.rows = std::max({options.rows, kMinRows, min_rows});
+  uint32_t half = std::max(options.cols, kMinCols) / 2;
+  for (;; ++half) {
+    // Split each half ring between face and broken edge in proportion to their widths, so the
+    // broken-edge cells are as square as the face cells.
+    const double layers = std::round(half * kThickness / (kWidth + kThickness));
+    lay.layers = std::max<uint32_t>(1, static_cast<uint32_t>(layers));
+    lay.arc = half - lay.layers;
+    if (lay.arc >= min_arc) break;
+  }
   lay.ring = 2 * half;
   return lay;
 }
@@ -230,6 +250,7 @@ struct Site {
 struct HoleCut {
   uint32_t r0 = 0, r1 = 0, i0 = 0, i1 = 0;  // quads [r0, r1) x [i0, i1)
   std::vector<uint8_t> cut;                 // two triangles per quad
+  uint32_t touched_r0 = 0, touched_r1 = 0, touched_i0 = 0, touched_i1 = 0;  // corners of cut faces
   bool covers(uint32_t r, uint32_t i) const { return r >= r0 && r < r1 && i >= i0 && i < i1; }
   bool is_cut(uint32_t r, uint32_t i, int t) const {
     return cut[2 * (static_cast<std::size_t>(r - r0) * (i1 - i0) + (i - i0)) + t] != 0;
@@ -532,22 +553,24 @@ uint32_t Generator::append_like(uint32_t colour_from, Vec3 p) {
   return v;
 }
 
-// Holes and defects each get their own slot of a coarse grid over the outer face, so none touch.
+// Grid-vertex boxes (inclusive) that holes and defects occupy.
+struct Box {
+  int64_t r0, r1, i0, i1;
+  bool near(const Box& o, int64_t pad) const {
+    return r0 - pad <= o.r1 && o.r0 <= r1 + pad && i0 - pad <= o.i1 && o.i0 <= i1 + pad;
+  }
+};
+
 void Generator::plan_sites() {
   uint64_t seed_state = options_.seed ^ 0x5CA7C0FFEEull;
   Rng rng(splitmix64(seed_state));
-  const uint32_t need = options_.holes + kDefectSlots;
-  uint32_t su = 2, sv = 1;
-  while (su * sv < need) {
-    if (su == sv) ++su; else ++sv;
-  }
-  const double lo = 0.1, span = 0.8;
-  const double slot_u = span / su, slot_v = span / sv;
+  const uint32_t su = lay_.slots_u, sv = lay_.slots_v;
+  const double slot_u = kSlotSpan / su, slot_v = kSlotSpan / sv;
   std::vector<Site> slots;
   for (uint32_t b = 0; b < sv; ++b) {
     for (uint32_t a = 0; a < su; ++a) {
-      const double u = lo + slot_u * (a + 0.5 + rng.uniform(-0.1, 0.1));
-      const double v = lo + slot_v * (b + 0.5 + rng.uniform(-0.1, 0.1));
+      const double u = kSlotLo + slot_u * (a + 0.5 + rng.uniform(-kSlotJitter, kSlotJitter));
+      const double v = kSlotLo + slot_v * (b + 0.5 + rng.uniform(-kSlotJitter, kSlotJitter));
       Site s;
       s.r = std::clamp<uint32_t>(static_cast<uint32_t>(std::lround(v * lay_.rows)), 3, lay_.rows - 3);
       s.i = std::clamp<uint32_t>(static_cast<uint32_t>(std::lround(u * lay_.arc)), 3, lay_.arc - 3);
@@ -556,12 +579,7 @@ void Generator::plan_sites() {
   }
   for (std::size_t k = slots.size(); k > 1; --k) std::swap(slots[k - 1], slots[rng.below(static_cast<uint32_t>(k))]);
 
-  const double slot_mm = std::min(slot_u * kWidth, slot_v * kHeight);
-  std::size_t next = 0;
-  for (uint32_t h = 0; h < options_.holes; ++h) {
-    const double radius = std::min(std::max(rng.uniform(3.0, 5.5), 1.6 * h_max_), 0.3 * slot_mm);
-    holes_.push_back(cut_hole(slots[next++], radius));
-  }
+  std::size_t next = options_.holes;  // holes take the first slots, placed after the defects
   dup_ = slots[next++];
   zero_ = slots[next++];
   repeat_ = slots[next++];
@@ -572,6 +590,43 @@ void Generator::plan_sites() {
   const uint32_t run = std::max<uint32_t>(4, static_cast<uint32_t>(std::lround(5.0 / h_col_)));
   crack_i0_ = crack_.i > run / 2 + 1 ? crack_.i - run / 2 : 1;
   crack_i1_ = std::min(crack_i0_ + run, lay_.arc - 1);
+
+  // Every vertex a defect uses or changes, with the faces around them (so disjoint boxes share
+  // nothing). Reserved whether or not defects are on, so the holes are the same either way.
+  const auto around = [](Site s, int64_t dr0, int64_t dr1, int64_t di0, int64_t di1) {
+    return Box{int64_t{s.r} + dr0, int64_t{s.r} + dr1, int64_t{s.i} + di0, int64_t{s.i} + di1};
+  };
+  const auto reach = static_cast<int64_t>(std::ceil(3.2 / std::min(h_row_, h_col_)));  // piercing span
+  std::vector<Box> taken = {
+      around(dup_, -1, 2, -1, 2),      around(zero_, -1, 2, -1, 2),  around(repeat_, -1, 1, -1, 2),
+      around(fin_, -1, 2, -1, 1),      around(pierce_, -reach, reach, -reach, reach),
+      around(island_, -1, 1, -1, 1),
+      Box{int64_t{crack_.r} - 1, int64_t{crack_.r} + 1, int64_t{crack_i0_} - 1, int64_t{crack_i1_} + 1}};
+  for (std::size_t a = 0; a < taken.size(); ++a)
+    for (std::size_t b = a + 1; b < taken.size(); ++b)
+      if (taken[a].near(taken[b], 0)) throw std::logic_error("make_scan_sample: defect slots overlap");
+
+  // A hole that would come within a cell of the broken edge, another hole or a defect shrinks
+  // until it fits; the smallest hole is the fan of its centre vertex, which always fits the slots.
+  const double slot_mm = std::min(slot_u * kWidth, slot_v * kHeight);
+  const Box face{2, int64_t{lay_.rows} - 2, 2, int64_t{lay_.arc} - 2};
+  for (uint32_t h = 0; h < options_.holes; ++h) {
+    double radius = std::min(std::max(rng.uniform(3.0, 5.5), 1.6 * h_max_), 0.3 * slot_mm);
+    for (;;) {
+      HoleCut cut = cut_hole(slots[h], radius);
+      const Box box{cut.touched_r0, cut.touched_r1, cut.touched_i0, cut.touched_i1};
+      const bool inside = box.r0 >= face.r0 && box.r1 <= face.r1 && box.i0 >= face.i0 && box.i1 <= face.i1;
+      bool clear = inside;
+      for (const Box& t : taken) clear = clear && !box.near(t, 1);
+      if (clear) {
+        taken.push_back(box);
+        holes_.push_back(std::move(cut));
+        break;
+      }
+      if (radius < 0.1 * h_max_) throw std::logic_error("make_scan_sample: no room for a hole");
+      radius *= 0.75;
+    }
+  }
 }
 
 HoleCut Generator::cut_hole(Site centre, double radius_mm) const {
@@ -642,6 +697,16 @@ HoleCut Generator::cut_hole(Site centre, double radius_mm) const {
       }
     }
     if (!changed) break;
+  }
+  h.touched_r0 = h.touched_i0 = UINT32_MAX;
+  for (std::size_t t = 0; t < tris.size(); ++t) {
+    if (!h.cut[t]) continue;
+    for (uint32_t corner : tris[t]) {
+      h.touched_r0 = std::min(h.touched_r0, h.r0 + corner / vw);
+      h.touched_r1 = std::max(h.touched_r1, h.r0 + corner / vw);
+      h.touched_i0 = std::min(h.touched_i0, h.i0 + corner % vw);
+      h.touched_i1 = std::max(h.touched_i1, h.i0 + corner % vw);
+    }
   }
   return h;
 }
@@ -723,11 +788,13 @@ void Generator::emit_tube() {
     }
     for (uint32_t k = 0; k < L; ++k) {
       const uint32_t kn = k + 1 == L ? 0 : k + 1;
-      const HoleCut* hole = nullptr;
+      // Windows may overlap (their cut faces never do), so a face is cut if any window cuts it.
+      bool cut[2] = {false, false};
       if (k < C)
         for (const HoleCut* h : here)
-          if (h->covers(r, k)) hole = h;
-      if (hole && hole->is_cut(r, k, 0) && hole->is_cut(r, k, 1)) continue;
+          if (h->covers(r, k))
+            for (int t = 0; t < 2; ++t) cut[t] = cut[t] || h->is_cut(r, k, t);
+      if (cut[0] && cut[1]) continue;
       uint32_t a = tube(r, k), b = tube(r, kn);
       // Faces above the crack use the copies, so the run of vertices opens into a slit.
       if (crack_row) {
@@ -738,7 +805,7 @@ void Generator::emit_tube() {
       if (options_.defects && r == zero_.r && k == zero_.i)
         zero_face_ = static_cast<uint32_t>(mesh_.triangles.size() / 3);
       for (int t = 0; t < 2; ++t)
-        if (!hole || !hole->is_cut(r, k, t)) tri(two[t][0], two[t][1], two[t][2]);
+        if (!cut[t]) tri(two[t][0], two[t][1], two[t][2]);
     }
   }
 }

@@ -32,6 +32,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -63,22 +64,32 @@ using FacePair = std::pair<uint32_t, uint32_t>;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr double kFloatMax = std::numeric_limits<float>::max();
 
-// The largest float <= x, then one more step down for the touching margin.
+// The neighbouring floats of a finite float, by stepping its bit pattern (std::nextafter is a
+// library call, and the bounds are computed for every face).
+inline float next_up(float f) {
+  if (f == 0.0f) return std::numeric_limits<float>::denorm_min();
+  const auto bits = std::bit_cast<uint32_t>(f);
+  return std::bit_cast<float>(f > 0.0f ? bits + 1 : bits - 1);
+}
+inline float next_down(float f) { return -next_up(-f); }
+
+// The largest float <= x, then one more step down for the touching margin. Values beyond the
+// float range clamp to the largest float or to infinity, which is still conservative.
 inline float round_down(double x) {
   if (x > kFloatMax) return std::numeric_limits<float>::max();
-  if (x < -kFloatMax) return -kInf;
+  if (x <= -kFloatMax) return -kInf;
   float f = static_cast<float>(x);
-  if (static_cast<double>(f) > x) f = std::nextafter(f, -kInf);
-  return std::nextafter(f, -kInf);
+  if (static_cast<double>(f) > x) f = next_down(f);
+  return next_down(f);
 }
 
 // The smallest float >= x, then one more step up.
 inline float round_up(double x) {
   if (x < -kFloatMax) return -std::numeric_limits<float>::max();
-  if (x > kFloatMax) return kInf;
+  if (x >= kFloatMax) return kInf;
   float f = static_cast<float>(x);
-  if (static_cast<double>(f) < x) f = std::nextafter(f, kInf);
-  return std::nextafter(f, kInf);
+  if (static_cast<double>(f) < x) f = next_up(f);
+  return next_up(f);
 }
 
 inline const double* vertex(const double* pos, uint32_t v) { return pos + 3 * std::size_t{v}; }
@@ -193,7 +204,9 @@ void collide(CollideContext& ctx, std::size_t prim_count) {
   if (!embree.device) embree_failure(nullptr, "rtcNewDevice");
   embree.scene = rtcNewScene(embree.device);
   if (!embree.scene) embree_failure(embree.device, "rtcNewScene");
-  rtcSetSceneBuildQuality(embree.scene, RTC_BUILD_QUALITY_MEDIUM);
+  // The low-quality (Morton) build is about twice as fast to build and, with its larger
+  // leaves, also faster to collide than the SAH build: the BVH is used once.
+  rtcSetSceneBuildQuality(embree.scene, RTC_BUILD_QUALITY_LOW);
   RTCGeometry geometry = rtcNewGeometry(embree.device, RTC_GEOMETRY_TYPE_USER);
   if (!geometry) embree_failure(embree.device, "rtcNewGeometry");
   rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned int>(prim_count));
