@@ -7,9 +7,10 @@
 //      decided by gravifix::exact::collinear3d (no epsilon). This tier is the "infinite" weight of
 //      Liepa's paper made countable, so a degenerate triangle is only chosen when every
 //      triangulation of that (sub)polygon needs one, and then as few as possible;
-//   2. number of new edges that duplicate an edge of the boundary (loop edges and split chords,
-//      compared as unordered vertex-id pairs). Such an edge can only appear when the loop passes a
-//      vertex twice, and it would make that edge non-manifold;
+//   2. number of new edges that repeat an existing edge, compared as unordered vertex-id pairs:
+//      loop edges, split chords and the chords of pieces already triangulated (a DP cannot see
+//      repeats among its own chords). Only a loop through some vertex twice can produce one, and it
+//      would make that edge non-manifold;
 //   3. the largest dihedral angle, i.e. the angle between the unit normals of two triangles sharing
 //      an edge (0 = flat continuation, pi = folded back): between the patch and the existing face
 //      across every loop edge, and between every two patch triangles across an internal edge.
@@ -17,8 +18,13 @@
 //      so the optimum is the same, no acos in the inner loop, and, unlike 1 - dot(u, v), it keeps
 //      full relative precision for small angles, where nearly flat patches are decided;
 //   4. the total area.
-// Tiers 1, 2 and 4 add over sub-polygons and tier 3 takes the maximum, which is what makes the
-// O(n^3) dynamic programming over sub-polygons (i, k) exact (Liepa 2003, eq. 1).
+// The weight of a sub-polygon (i, k) is the minimum over its middle vertex m of the combination of
+// (i, m), (m, k) and triangle (i, m, k): tiers 1, 2 and 4 add, tier 3 takes the maximum, and the
+// triangle's dihedral angles are taken against the stored best triangles of (i, m) and (m, k) or,
+// on loop edges, the existing faces (Liepa 2003, section 3). Tiers 1 and 2 come first and add, so
+// their totals are the true minimum over all triangulations; for tiers 3 and 4 the result is
+// Liepa's recurrence rather than the global optimum, because a sub-polygon's best triangulation is
+// chosen without the triangle its parent will put against its chord.
 //
 // Long loops: a piece with more than max_exact_vertices vertices is cut by one chord (a, b) into two
 // pieces, recursively, until every piece is small enough for the DP. The chord joins the two loop
@@ -28,7 +34,8 @@
 // pairs that are already a boundary edge are not used as chords. Up to kExhaustiveSplit vertices
 // every pair is tried (O(n^2)); beyond that, a grid of about kSplitSamples evenly spaced vertices
 // per side is searched and the best sampled pair is refined in its neighbourhood, so a split costs
-// O(kSplitSamples^2 + (n / kSplitSamples)^2) and a 100k-vertex loop stays fast. The piece cut off
+// O(kSplitSamples^2 + (n / kSplitSamples)^2); the whole fill is then about
+// O(n * max_exact_vertices^2) (about 3-4 s for 100k vertices, dominated by the DPs). The piece cut off
 // first is triangulated first, and its triangle on the chord serves as the "existing face" for the
 // dihedral term of the second piece.
 #include "hole_fill.hpp"

@@ -12,12 +12,16 @@
 // Without holes and defects the mesh is closed, consistently oriented (outward normals), genus 0:
 //   faces = 2 * rows * L + 4 * T * C  (rings plus the top and bottom broken edges; about
 //   1.055 * 2 * rows * cols), vertices = faces / 2 + 2.
+// rows and cols are first raised to 16 and 32, and to about 9 cells per slot of the layout below
+// (3 holes: rows >= 28, cols >= 78); the formulas use the raised values.
 // Each hole removes the faces around one disk of the outer face (one simple boundary loop). Defects
 // add exactly 14 faces: one reversed duplicate, a zero-area face (split edge, exactly collinear) and a
 // repeated-index face, a fin, a piercing triangle, an 8-triangle floating island; plus a crack of
-// duplicated vertices (zero-width boundary loop). Holes and defects sit in separate slots so they
-// never touch (at rows >= 40 and cols >= 80). Coordinates are rounded to float, so writing the
-// mesh with float coordinates loses nothing.
+// duplicated vertices (zero-width boundary loop, and faces touching along it). Holes and defects
+// each sit in their own slot of a coarse grid over the outer face and never share a vertex; a hole
+// that would come within a cell of another or of a defect shrinks (down to the fan of one vertex
+// on very coarse grids). Holes do not depend on `defects`. Coordinates are rounded to float, so
+// writing the mesh with float coordinates loses nothing.
 #include <cstdint>
 
 #include "../stream/indexed_mesh.hpp"
@@ -25,8 +29,8 @@
 namespace gravifix {
 
 struct ScanSampleOptions {
-  uint32_t rows = 120;        // grid resolution along the sherd's height (at least 16)
-  uint32_t cols = 240;        // grid resolution around one horizontal ring of the shell (at least 32)
+  uint32_t rows = 120;        // grid resolution along the sherd's height
+  uint32_t cols = 240;        // grid resolution around one horizontal ring of the shell
   uint32_t holes = 3;         // native holes (unscanned patches) cut into the surface
   bool defects = true;        // add a few defects: duplicate face, degenerate face, fin, piercing
                               // triangle, floating island, duplicate vertices along a crack
@@ -36,11 +40,13 @@ struct ScanSampleOptions {
 /// Deterministic for the same options. Faces are about 2 * rows * cols (formula above).
 IndexedMesh make_scan_sample(const ScanSampleOptions& options = {});
 
-/// Faces of the sample with no holes and no defects: 2 * rows * L + 4 * T * C (see above).
+/// Faces of the closed shell on these options' grid, before holes are cut and defects added:
+/// 2 * rows * L + 4 * T * C (see above).
 uint64_t scan_sample_closed_face_count(const ScanSampleOptions& options);
 
 /// Rows and cols (about 1:2, so cells are nearly square) whose sample has close to target_faces
-/// faces; the other fields keep their defaults (holes remove well under 1% of the faces).
+/// faces; the other fields keep their defaults (holes remove well under 1% of the faces). Targets
+/// below the smallest grid (about 4,600 faces) give the smallest grid.
 ScanSampleOptions scan_sample_options_for_faces(uint64_t target_faces);
 
 }  // namespace gravifix

@@ -99,23 +99,85 @@ inline bool share_an_index(const uint32_t* a, const uint32_t* b) {
          a[1] == b[2] || a[2] == b[0] || a[2] == b[1] || a[2] == b[2];
 }
 
-// Closed double boxes of two faces overlap.
-inline bool face_boxes_overlap(const double* pos, const uint32_t* a, const uint32_t* b) {
-  const double* a0 = vertex(pos, a[0]);
-  const double* a1 = vertex(pos, a[1]);
-  const double* a2 = vertex(pos, a[2]);
-  const double* b0 = vertex(pos, b[0]);
-  const double* b1 = vertex(pos, b[1]);
-  const double* b2 = vertex(pos, b[2]);
+struct FloatBox {
+  float lo[3];
+  float hi[3];
+};
+
+// The face's double box rounded outward to float (see the file comment).
+inline FloatBox face_box(const double* pos, const uint32_t* t) {
+  const double* a = vertex(pos, t[0]);
+  const double* b = vertex(pos, t[1]);
+  const double* c = vertex(pos, t[2]);
+  FloatBox box;
   for (int k = 0; k < 3; ++k) {
-    const double alo = std::min({a0[k], a1[k], a2[k]}), ahi = std::max({a0[k], a1[k], a2[k]});
-    const double blo = std::min({b0[k], b1[k], b2[k]}), bhi = std::max({b0[k], b1[k], b2[k]});
-    if (ahi < blo || bhi < alo) return false;
+    box.lo[k] = round_down(std::min({a[k], b[k], c[k]}));
+    box.hi[k] = round_up(std::max({a[k], b[k], c[k]}));
   }
-  return true;
+  return box;
 }
 
-// Pairs reported by the BVH, kept per thread in fixed-size blocks so that growing never copies.
+inline bool overlap(const FloatBox& a, const FloatBox& b) {
+  return a.lo[0] <= b.hi[0] && b.lo[0] <= a.hi[0] && a.lo[1] <= b.hi[1] && b.lo[1] <= a.hi[1] &&
+         a.lo[2] <= b.hi[2] && b.lo[2] <= a.hi[2];
+}
+
+inline void grow(FloatBox& into, const FloatBox& b) {
+  for (int k = 0; k < 3; ++k) {
+    into.lo[k] = std::min(into.lo[k], b.lo[k]);
+    into.hi[k] = std::max(into.hi[k], b.hi[k]);
+  }
+}
+
+inline float extent(const FloatBox& b) {
+  return std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
+}
+
+// The BVH's primitives are small clusters of consecutive usable faces, not single faces: Embree's
+// build costs about 0.3 us per primitive and its traversal a few ns per reported pair, both of
+// which dominated the whole search with one face per primitive. Consecutive faces of a scan are
+// nearly always neighbours, but nothing relies on it: a face joins the current cluster only if
+// the cluster's box stays compact, so an incoherent face order just yields single-face clusters.
+// Any grouping is correct, because a cluster box contains its faces' boxes.
+constexpr std::size_t kClusterMax = 4;
+constexpr float kClusterSpread = 2.0f;  // cluster extent <= spread * largest member extent
+
+struct Clusters {
+  std::vector<uint32_t> face;      // usable faces in index order ("entries")
+  std::vector<FloatBox> box;       // per entry
+  std::vector<uint32_t> begin;     // cluster c holds entries [begin[c], begin[c + 1])
+  std::vector<FloatBox> cluster;   // per cluster: union of its entries' boxes
+};
+
+void form_clusters(Clusters& c) {
+  const std::size_t n = c.face.size();
+  c.begin.reserve(n / 2 + 2);
+  c.cluster.reserve(n / 2 + 1);
+  FloatBox current = c.box[0];
+  float largest = extent(c.box[0]);
+  std::size_t size = 1;
+  c.begin.push_back(0);
+  for (std::size_t i = 1; i < n; ++i) {
+    FloatBox joined = current;
+    grow(joined, c.box[i]);
+    const float member = std::max(largest, extent(c.box[i]));
+    if (size < kClusterMax && extent(joined) <= kClusterSpread * member) {
+      current = joined;
+      largest = member;
+      ++size;
+      continue;
+    }
+    c.cluster.push_back(current);
+    c.begin.push_back(static_cast<uint32_t>(i));
+    current = c.box[i];
+    largest = extent(c.box[i]);
+    size = 1;
+  }
+  c.cluster.push_back(current);
+  c.begin.push_back(static_cast<uint32_t>(n));
+}
+
+// Pairs found by the broad phase, kept per thread in fixed-size blocks so growing never copies.
 struct PairBlocks {
   static constexpr std::size_t kBlock = std::size_t{1} << 16;
   std::vector<std::vector<uint64_t>> blocks;  // (min face << 32) | max face
@@ -131,54 +193,72 @@ struct PairBlocks {
 std::atomic<uint64_t> query_generation{0};
 
 struct CollideContext {
-  const double* pos;
   const uint32_t* tris;
-  const uint32_t* prim_face;  // primitive -> face index
-  uint64_t generation;        // unique per query, keys the per-thread cache below
+  const Clusters* clusters;
+  uint64_t generation;  // unique per query, keys the per-thread cache below
   tbb::enumerable_thread_specific<PairBlocks> pairs;
 };
 
-// enumerable_thread_specific::local() is a hash lookup; Embree calls the collision callback once
-// per reported pair, so the current thread's buffer is cached, keyed by the query generation.
+// enumerable_thread_specific::local() is a hash lookup and Embree calls the collision callback
+// for every few pairs, so the current thread's buffer is cached, keyed by the query generation.
 struct ThreadCache {
   uint64_t generation = 0;
   PairBlocks* blocks = nullptr;
 };
 thread_local ThreadCache thread_cache;
 
-void bounds_callback(const RTCBoundsFunctionArguments* args) {
-  const auto* ctx = static_cast<const CollideContext*>(args->geometryUserPtr);
-  const uint32_t* t = ctx->tris + 3 * std::size_t{ctx->prim_face[args->primID]};
-  const double* a = vertex(ctx->pos, t[0]);
-  const double* b = vertex(ctx->pos, t[1]);
-  const double* c = vertex(ctx->pos, t[2]);
-  RTCBounds* out = args->bounds_o;
-  out->lower_x = round_down(std::min({a[0], b[0], c[0]}));
-  out->lower_y = round_down(std::min({a[1], b[1], c[1]}));
-  out->lower_z = round_down(std::min({a[2], b[2], c[2]}));
-  out->upper_x = round_up(std::max({a[0], b[0], c[0]}));
-  out->upper_y = round_up(std::max({a[1], b[1], c[1]}));
-  out->upper_z = round_up(std::max({a[2], b[2], c[2]}));
+PairBlocks& local_blocks(CollideContext& ctx) {
+  if (thread_cache.generation != ctx.generation) {
+    thread_cache.blocks = &ctx.pairs.local();
+    thread_cache.generation = ctx.generation;
+  }
+  return *thread_cache.blocks;
 }
 
-// Called by Embree, possibly from several threads at once.
+// Candidates between entries [i0, i1) and [j0, j1) (or, with same_cluster, the pairs i < j of
+// one cluster): boxes overlap and no shared vertex (those pairs come from the incidence lists).
+void expand(const CollideContext& ctx, PairBlocks& out, std::size_t i0, std::size_t i1,
+            std::size_t j0, std::size_t j1, const FloatBox* other, bool same_cluster) {
+  const Clusters& c = *ctx.clusters;
+  for (std::size_t i = i0; i < i1; ++i) {
+    const FloatBox& bi = c.box[i];
+    if (other && !overlap(bi, *other)) continue;
+    const uint64_t f = c.face[i];
+    const uint32_t* tf = ctx.tris + 3 * f;
+    for (std::size_t j = same_cluster ? i + 1 : j0; j < j1; ++j) {
+      if (!overlap(bi, c.box[j])) continue;
+      const uint64_t g = c.face[j];
+      if (share_an_index(tf, ctx.tris + 3 * g)) continue;
+      out.push(f < g ? (f << 32 | g) : (g << 32 | f));
+    }
+  }
+}
+
+void bounds_callback(const RTCBoundsFunctionArguments* args) {
+  const auto* ctx = static_cast<const CollideContext*>(args->geometryUserPtr);
+  const FloatBox& b = ctx->clusters->cluster[args->primID];
+  RTCBounds* out = args->bounds_o;
+  out->lower_x = b.lo[0];
+  out->lower_y = b.lo[1];
+  out->lower_z = b.lo[2];
+  out->upper_x = b.hi[0];
+  out->upper_y = b.hi[1];
+  out->upper_z = b.hi[2];
+}
+
+// Called by Embree, possibly from several threads at once, with pairs of clusters whose boxes
+// may overlap. A cluster paired with itself is never reported (Embree drops equal primIDs when
+// a scene is collided with itself); those pairs are expanded separately.
 void collide_callback(void* user, RTCCollision* collisions, unsigned int count) {
   auto* ctx = static_cast<CollideContext*>(user);
-  if (thread_cache.generation != ctx->generation) {
-    thread_cache.blocks = &ctx->pairs.local();
-    thread_cache.generation = ctx->generation;
-  }
-  PairBlocks& out = *thread_cache.blocks;
+  PairBlocks& out = local_blocks(*ctx);
+  const Clusters& c = *ctx->clusters;
   for (unsigned int k = 0; k < count; ++k) {
-    const unsigned int p0 = collisions[k].primID0;
-    const unsigned int p1 = collisions[k].primID1;
-    if (p0 == p1) continue;
-    const uint64_t f0 = ctx->prim_face[p0];
-    const uint64_t f1 = ctx->prim_face[p1];
-    const uint32_t* t0 = ctx->tris + 3 * f0;
-    const uint32_t* t1 = ctx->tris + 3 * f1;
-    if (share_an_index(t0, t1) || !face_boxes_overlap(ctx->pos, t0, t1)) continue;
-    out.push(f0 < f1 ? (f0 << 32 | f1) : (f1 << 32 | f0));
+    const unsigned int c0 = collisions[k].primID0;
+    const unsigned int c1 = collisions[k].primID1;
+    if (c0 == c1) continue;
+    expand(*ctx, out, c.begin[c0], c.begin[c0 + 1], c.begin[c1], c.begin[c1 + 1], &c.cluster[c1],
+           false);
   }
 }
 
@@ -258,18 +338,38 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                                                         vertex(pos, t[2]));
                       }
                     });
-  std::vector<uint32_t> prim_face;
+  Clusters clusters;
+  std::vector<uint32_t>& prim_face = clusters.face;
   prim_face.reserve(face_count);
   for (std::size_t f = 0; f < face_count; ++f)
     if (usable[f]) prim_face.push_back(static_cast<uint32_t>(f));
   std::vector<uint8_t>().swap(usable);
   const std::size_t prim_count = prim_face.size();
   if (prim_count < 2) return result;
+  clusters.box.resize(prim_count);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_count, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t i = r.begin(); i != r.end(); ++i)
+                        clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]});
+                    });
+  form_clusters(clusters);
   SI_TICK("usable");
 
-  // Broad phase: the BVH's reports of pairs without a shared vertex.
-  CollideContext ctx{pos, tris, prim_face.data(), ++query_generation, {}};
-  collide(ctx, prim_count);
+  // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
+  // the pairs inside each cluster.
+  CollideContext ctx{tris, &clusters, ++query_generation, {}};
+  collide(ctx, clusters.cluster.size());
+  const std::size_t cluster_count = clusters.cluster.size();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      PairBlocks& out = ctx.pairs.local();
+                      for (std::size_t c = r.begin(); c != r.end(); ++c)
+                        expand(ctx, out, clusters.begin[c], clusters.begin[c + 1],
+                               clusters.begin[c], clusters.begin[c + 1], nullptr, true);
+                    });
+  std::vector<FloatBox>().swap(clusters.box);
+  std::vector<FloatBox>().swap(clusters.cluster);
+  std::vector<uint32_t>().swap(clusters.begin);
   SI_TICK("collide");
 
   // Pairs sharing a vertex: vertex -> usable faces, each list in increasing face order.

@@ -180,13 +180,6 @@ bool triangles_intersect_impl(Triangle& p, Triangle& q) {
   return false;
 }
 
-// Closed segment ab meets triangle t (orient3d signs computed here).
-bool segment_meets_triangle(const double* a, const double* b, Triangle& t) {
-  const int sa = orient3d(t.v[0], t.v[1], t.v[2], a);
-  const int sb = orient3d(t.v[0], t.v[1], t.v[2], b);
-  return segment_triangle_3d(a, b, sa, sb, t);
-}
-
 inline bool has_repeated_index(const uint32_t f[3]) {
   return f[0] == f[1] || f[1] == f[2] || f[0] == f[2];
 }
@@ -227,8 +220,16 @@ bool faces_intersect_improperly_nondegenerate(const double* positions, const uin
     // They meet beyond v iff an edge opposite v meets the other face: the ray from v through
     // another common point leaves each face through its opposite edge, and the nearer exit
     // point lies in both faces. Conversely the opposite edges do not contain v.
-    return segment_meets_triangle(ta.v[1], ta.v[2], tb) ||
-           segment_meets_triangle(tb.v[1], tb.v[2], ta);
+    // Cheap exits first (the common case on a surface): when a1 and a2 lie strictly on one side
+    // of B's plane, A touches that plane only at v, so the faces cannot meet elsewhere.
+    const int sa1 = orient3d(tb.v[0], tb.v[1], tb.v[2], ta.v[1]);
+    const int sa2 = orient3d(tb.v[0], tb.v[1], tb.v[2], ta.v[2]);
+    if (strictly_same_side(sa1, sa2)) return false;
+    const int sb1 = orient3d(ta.v[0], ta.v[1], ta.v[2], tb.v[1]);
+    const int sb2 = orient3d(ta.v[0], ta.v[1], ta.v[2], tb.v[2]);
+    if (strictly_same_side(sb1, sb2)) return false;
+    return segment_triangle_3d(ta.v[1], ta.v[2], sa1, sa2, tb) ||
+           segment_triangle_3d(tb.v[1], tb.v[2], sb1, sb2, ta);
   }
 
   // shared == 2: edge (u, v) with opposite corners oa in a and ob in b. Non-coplanar faces meet

@@ -8,6 +8,10 @@
 
 namespace gravifix {
 
+/// Asks for transparent huge pages on a large buffer about to be filled: on a 4M-face read, the
+/// 4 KB page faults of fresh output arrays cost more than decoding (measured: docs/benchmarks.md).
+void advise_huge_pages(void* data, std::size_t bytes);
+
 class MappedFile {
  public:
   /// Maps `path` read-only. Throws IoError naming the path when it cannot be opened or mapped.
@@ -20,7 +24,8 @@ class MappedFile {
   std::size_t size() const { return size_; }
   const std::string& path() const { return path_; }
 
-  /// Hint that [offset, offset+length) will be read front to back soon (madvise).
+  /// Hint that [offset, offset+length) will be read front to back soon (madvise), and map the
+  /// pages that are already in the page cache in one call instead of one fault per 4 KB page.
   void advise_sequential(std::size_t offset, std::size_t length) const;
 
  private:

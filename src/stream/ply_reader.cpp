@@ -249,9 +249,15 @@ class BinaryBody {
     IndexedMesh& m = out.mesh;
     m.double_precision = L.xyz[0].type == PlyScalar::float64 || L.xyz[1].type == PlyScalar::float64 ||
                          L.xyz[2].type == PlyScalar::float64;
-    m.positions.resize(3 * n);
     const bool color = L.rgba[0].property >= 0;
-    if (color) m.colors.resize(4 * n);
+    m.positions.reserve(3 * n);
+    advise_huge_pages(m.positions.data(), 3 * n * sizeof(double));
+    m.positions.resize(3 * n);
+    if (color) {
+      m.colors.reserve(4 * n);
+      advise_huge_pages(m.colors.data(), 4 * n);
+      m.colors.resize(4 * n);
+    }
     const bool quality = L.quality.property >= 0;
     if (quality) m.quality.resize(n);
     out.stats.has_colors = color;
@@ -281,7 +287,26 @@ class BinaryBody {
     if (rs > 0) {
       need(pos, n * rs, e, 0);
       const char* base = d_ + pos;
+      // The common layout (float x y z, then anything, no byte swap) skips the per-value type switch.
+      bool uchar_color = true;
+      for (const Field& f : L.rgba) uchar_color &= f.property < 0 || f.type == PlyScalar::uint8;
+      const bool float_xyz = !swap_ && (!color || uchar_color) && !quality && L.xyz[0].type == PlyScalar::float32 &&
+                             L.xyz[1].type == PlyScalar::float32 && L.xyz[2].type == PlyScalar::float32;
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 14), [&](const auto& r) {
+        if (float_xyz) {
+          double* out_p = m.positions.data();
+          for (std::size_t i = r.begin(); i < r.end(); ++i)
+            for (int c = 0; c < 3; ++c) {
+              float f;
+              std::memcpy(&f, base + i * rs + L.xyz[c].offset, 4);
+              out_p[3 * i + c] = f;
+            }
+          if (color)
+            for (std::size_t i = r.begin(); i < r.end(); ++i)
+              for (int c = 0; c < 4; ++c)
+                m.colors[4 * i + c] = L.rgba[c].property < 0 ? 255 : static_cast<uint8_t>(base[i * rs + L.rgba[c].offset]);
+          return;
+        }
         for (std::size_t i = r.begin(); i < r.end(); ++i) decode_one(i, base + i * rs, nullptr);
       });
       pos += n * rs;
@@ -330,6 +355,33 @@ class BinaryBody {
     }
   }
 
+  // When every face record is "3 i j k" with in-range indices, records sit at a fixed 13-byte
+  // stride and can be decoded in parallel. Returns false (having written nothing) otherwise, and
+  // the sequential path takes over.
+  bool parallel_triangles(const PlyElement& e, std::size_t pos, PlyData& out) const {
+    const std::size_t n = e.count;
+    if (n == 0 || n > (size_ - std::min(pos, size_)) / 13) return false;
+    auto& tri = out.mesh.triangles;
+    tri.resize(3 * n);
+    const char* base = d_ + pos;
+    const uint32_t limit = static_cast<uint32_t>(vertex_count_);
+    std::atomic<bool> regular{true};
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 15), [&](const auto& r) {
+      uint32_t* t = tri.data();
+      bool ok = true;
+      for (std::size_t i = r.begin(); i < r.end() && ok; ++i) {
+        const char* rec = base + 13 * i;
+        uint32_t v[3];
+        std::memcpy(v, rec + 1, 12);
+        ok = rec[0] == 3 && v[0] < limit && v[1] < limit && v[2] < limit;
+        t[3 * i] = v[0], t[3 * i + 1] = v[1], t[3 * i + 2] = v[2];
+      }
+      if (!ok) regular = false;
+    });
+    if (!regular) tri.clear();
+    return regular;
+  }
+
   std::size_t read_faces(const PlyElement& e, std::size_t pos, PlyData& out) {
     out.stats.has_face_element = true;
     const int li = face_list_property(e);
@@ -344,6 +396,7 @@ class BinaryBody {
     // A triangle record takes at least 13 bytes in the common layout; a file of empty lists must not
     // make us reserve 12 bytes per file byte.
     tri.reserve(3 * std::min<uint64_t>(e.count, (size_ - std::min(pos, size_)) / 13 + 1));
+    advise_huge_pages(tri.data(), tri.capacity() * sizeof(uint32_t));
     // The hole-filling mark gravifix writes ("filled"), read back so it survives a round trip.
     int flag_prop = e.find("filled");
     if (flag_prop >= 0 && e.properties[flag_prop].is_list) flag_prop = -1;
@@ -355,6 +408,7 @@ class BinaryBody {
                       (lp.type == PlyScalar::int32 || lp.type == PlyScalar::uint32) && !swap_;
     int64_t idx_buf[64];
     std::vector<int64_t> idx_big;
+    if (fast && parallel_triangles(e, pos, out)) return pos + 13 * e.count;
     if (fast) {
       const bool is_signed = lp.type == PlyScalar::int32;
       const uint32_t limit = static_cast<uint32_t>(vertex_count_);
