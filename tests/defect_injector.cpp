@@ -76,8 +76,13 @@ V3 closest_on_triangle(V3 p, V3 a, V3 b, V3 c) {
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
-/// (a + b) / 2 when it is exact (so the three points are exactly collinear) and, for a float
-/// mesh, representable as float; otherwise false.
+/// x rounded to float and back. Out of line on purpose: GCC 12.2's SLP vectorizer at -O2 drops
+/// the round trip when two of these sit side by side (x and y of a point), leaving x unrounded.
+[[gnu::noinline]] double float_round(double x) { return static_cast<double>(static_cast<float>(x)); }
+bool is_float(double x) { return float_round(x) == x; }
+
+/// (a + b) / 2 when it is exact (so the three points are exactly collinear) and, for a float mesh
+/// whose a and b are floats, representable as float too; otherwise false.
 bool exact_midpoint(double a, double b, bool float_coords, double& m) {
   const double s = a + b;
   if (!std::isfinite(s)) return false;
@@ -85,7 +90,7 @@ bool exact_midpoint(double a, double b, bool float_coords, double& m) {
   if ((a - aa) + (b - bb) != 0) return false;  // two-sum error: the sum was rounded
   m = s * 0.5;
   if (m * 2.0 != s) return false;  // underflow
-  if (float_coords && static_cast<double>(static_cast<float>(m)) != m) return false;
+  if (float_coords && is_float(a) && is_float(b) && !is_float(m)) return false;
   return true;
 }
 
@@ -145,9 +150,9 @@ class Injector {
 
   // --- changes -----------------------------------------------------------------------------
   double store(double x) const {
-    return m_.double_precision || !std::isfinite(x) ? x : static_cast<double>(static_cast<float>(x));
+    return m_.double_precision || !std::isfinite(x) ? x : float_round(x);
   }
-  uint32_t add_vertex(V3 p, uint32_t like, InjectedDefect& d);
+  uint32_t add_vertex(V3 p, uint32_t like, InjectedDefect& d, bool exact = false);
   uint32_t add_face(uint32_t a, uint32_t b, uint32_t c, InjectedDefect& d);
   void set_face(uint32_t f, uint32_t a, uint32_t b, uint32_t c, InjectedDefect& d);
   void remove_face(uint32_t f, InjectedDefect& d);
@@ -191,6 +196,7 @@ class Injector {
   };
   std::vector<InputBad> input_bad_;
   std::vector<InjectedDefect> defects_;
+  std::vector<uint32_t> footprint_;  // original vertices a defect lies at without using them
 };
 
 constexpr uint32_t kPlaceholder = UINT32_MAX;  // the out-of-range corner until finalize
@@ -438,9 +444,11 @@ Patch Injector::disk_patch(const Site& s) {
   return p;
 }
 
-uint32_t Injector::add_vertex(V3 p, uint32_t like, InjectedDefect& d) {
+// `exact`: p is stored as given (a copy of a vertex), else rounded to float for a float mesh.
+uint32_t Injector::add_vertex(V3 p, uint32_t like, InjectedDefect& d, bool exact) {
   const auto v = static_cast<uint32_t>(m_.vertex_count());
-  m_.positions.insert(m_.positions.end(), {store(p.x), store(p.y), store(p.z)});
+  if (exact) m_.positions.insert(m_.positions.end(), {p.x, p.y, p.z});
+  else m_.positions.insert(m_.positions.end(), {store(p.x), store(p.y), store(p.z)});
   if (colors_)
     for (int c = 0; c < 4; ++c) m_.colors.push_back(m_.colors[4 * static_cast<std::size_t>(like) + c]);
   if (quality_) m_.quality.push_back(m_.quality[like]);
@@ -534,7 +542,7 @@ bool Injector::crack(const Site& s, InjectedDefect& d) {
     for (std::size_t j = out; j != in; j = (j + 1) % k) side[i].push_back(faces[j]);
   }
   for (int i = 1; i <= 3; ++i) {
-    const uint32_t copy = add_vertex(pos(path[i]), path[i], d);
+    const uint32_t copy = add_vertex(pos(path[i]), path[i], d, /*exact=*/true);
     for (const uint32_t f : side[i]) {
       uint32_t t[3] = {tri(f)[0], tri(f)[1], tri(f)[2]};
       for (uint32_t& x : t)
@@ -570,7 +578,7 @@ bool Injector::zero_area(const Site& s, InjectedDefect& d) {
       if (!exact_midpoint(pa.x, pb.x, fl, mid.x) || !exact_midpoint(pa.y, pb.y, fl, mid.y) ||
           !exact_midpoint(pa.z, pb.z, fl, mid.z))
         continue;
-      const uint32_t mv = add_vertex(mid, a, d);
+      const uint32_t mv = add_vertex(mid, a, d, /*exact=*/true);
       set_face(f, a, mv, c, d);
       add_face(mv, b, c, d);
       add_face(a, b, mv, d);
@@ -696,6 +704,7 @@ bool Injector::build(DefectKind kind, uint32_t instance, const Site& s, Injected
       const double offset = 0.02 * h;
       for (std::size_t i = 0; i < patch.vertices.size(); ++i)
         copy[i] = add_vertex(pos(patch.vertices[i]) + N * offset, patch.vertices[i], d);
+      footprint_ = patch.vertices;
       auto copy_of = [&](uint32_t v) {
         return copy[static_cast<std::size_t>(std::lower_bound(patch.vertices.begin(), patch.vertices.end(), v) -
                                              patch.vertices.begin())];
@@ -783,7 +792,8 @@ bool Injector::build(DefectKind kind, uint32_t instance, const Site& s, Injected
 
 // Footprint (original faces around every original vertex the defect uses) and extent.
 void Injector::finish_defect(InjectedDefect& d) {
-  std::vector<uint32_t> verts;
+  std::vector<uint32_t> verts = footprint_;  // the site, and e.g. the patch a layer copies
+  verts.push_back(d.site_vertex);
   auto take = [&](uint32_t f) {
     const uint32_t* t = tri(f);
     for (int c = 0; c < 3; ++c)
@@ -813,6 +823,7 @@ void Injector::finish_defect(InjectedDefect& d) {
 bool Injector::pick_site(DefectKind kind, uint32_t instance, InjectedDefect& d) {
   auto try_site = [&](const Site& s) {
     d = InjectedDefect{};
+    footprint_.clear();
     d.kind = kind;
     d.site_vertex = s.v;
     d.center = {s.p.x, s.p.y, s.p.z};

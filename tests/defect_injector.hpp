@@ -15,7 +15,9 @@
 // New geometry is sized by h, the mean length of the site's edges, and kept within about h of
 // the site along the normal (so a wall much thinner than h could be reached: the scan sample's
 // 7 mm wall is safe at every resolution it supports). New coordinates are rounded to float unless
-// mesh.double_precision, so writing the mesh with float coordinates changes nothing. New vertices
+// mesh.double_precision, so writing the mesh with float coordinates changes nothing; the exceptions
+// are stored exactly: crack copies (bit copies of their originals) and the zero-area midpoint (exact
+// in double, and a float too whenever its edge's ends are floats). New vertices
 // copy a neighbour's colour and quality when the mesh has them; new faces get face_flags 0 when
 // the mesh has face flags.
 //
@@ -115,8 +117,9 @@ struct InjectedDefect {
   // Indices in the ORIGINAL mesh:
   std::vector<uint32_t> removed_faces;
   std::vector<uint32_t> removed_vertices;
-  std::vector<uint32_t> original_faces;  // sorted: faces changed or removed, and every face sharing
-                                         // a vertex with the defect (its one-ring)
+  // Sorted: the faces changed or removed, and every face around an original vertex the defect
+  // uses, copies, or hovers over (the site vertex always; a layer's whole source patch).
+  std::vector<uint32_t> original_faces;
   ExpectedEffect effect;
 };
 

@@ -17,7 +17,9 @@ using gravifix::ScanSampleOptions;
 
 namespace {
 
-uint64_t directed(uint32_t a, uint32_t b) { return (static_cast<uint64_t>(a) << 32) | b; }
+uint64_t directed(uint32_t a, uint32_t b) {
+  return (static_cast<uint64_t>(a) << 32) | b;
+}
 
 std::vector<uint64_t> sorted_directed_edges(const IndexedMesh& m) {
   std::vector<uint64_t> edges;
@@ -59,14 +61,17 @@ std::size_t unreferenced(const IndexedMesh& m) {
   return static_cast<std::size_t>(std::count(used.begin(), used.end(), 0));
 }
 
-bool has_repeated_index(const uint32_t* t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }
+bool has_repeated_index(const uint32_t* t) {
+  return t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+}
 
 double signed_volume(const IndexedMesh& m) {
   double six_v = 0;
   for (std::size_t f = 0; f < m.face_count(); ++f) {
     const double* p[3];
     for (int c = 0; c < 3; ++c) p[c] = &m.positions[3 * static_cast<std::size_t>(m.triangles[3 * f + c])];
-    six_v += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) - p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
+    six_v += p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) -
+             p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
              p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0]);
   }
   return six_v / 6.0;
@@ -86,7 +91,8 @@ void check_closed(const IndexedMesh& m) {
   // Each directed edge once and its reverse once: every edge has two faces traversing it oppositely.
   REQUIRE(std::adjacent_find(edges.begin(), edges.end()) == edges.end());
   std::size_t unpaired = 0;
-  for (uint64_t e : edges) unpaired += !contains(edges, directed(static_cast<uint32_t>(e), static_cast<uint32_t>(e >> 32)));
+  for (uint64_t e : edges)
+    unpaired += !contains(edges, directed(static_cast<uint32_t>(e), static_cast<uint32_t>(e >> 32)));
   CHECK(unpaired == 0);
   CHECK(components(m) == 1);
   CHECK(unreferenced(m) == 0);
@@ -117,7 +123,9 @@ TEST_CASE("scan sample without holes or defects is closed and consistently orien
   ScanSampleOptions o;
   o.holes = 0;
   o.defects = false;
-  SECTION("default grid") { check_closed(gravifix::make_scan_sample(o)); }
+  SECTION("default grid") {
+    check_closed(gravifix::make_scan_sample(o));
+  }
   SECTION("odd rows and cols") {
     o.rows = 81;
     o.cols = 163;
@@ -185,7 +193,8 @@ TEST_CASE("scan sample has terracotta colours with opaque alpha", "[sample]") {
   for (std::size_t v = 0; v < m.vertex_count(); ++v) {
     REQUIRE(m.colors[4 * v + 3] == 255);
     for (int c = 0; c < 3; ++c) sum[c] += m.colors[4 * v + c];
-    distinct.insert((uint32_t{m.colors[4 * v]} << 16) | (uint32_t{m.colors[4 * v + 1]} << 8) | m.colors[4 * v + 2]);
+    distinct.insert((uint32_t{m.colors[4 * v]} << 16) | (uint32_t{m.colors[4 * v + 1]} << 8) |
+                    m.colors[4 * v + 2]);
   }
   const double n = static_cast<double>(m.vertex_count());
   const double r = sum[0] / n, g = sum[1] / n, b = sum[2] / n;
@@ -241,7 +250,8 @@ TEST_CASE("scan sample defects are present", "[sample]") {
       u[c] = p[1][c] - p[0][c];
       w[c] = p[2][c] - p[0][c];
     }
-    collinear += u[1] * w[2] - u[2] * w[1] == 0 && u[2] * w[0] - u[0] * w[2] == 0 && u[0] * w[1] - u[1] * w[0] == 0;
+    collinear +=
+        u[1] * w[2] - u[2] * w[1] == 0 && u[2] * w[0] - u[0] * w[2] == 0 && u[0] * w[1] - u[1] * w[0] == 0;
     std::array<uint32_t, 4> k{t[0], t[1], t[2], static_cast<uint32_t>(f)};
     std::sort(k.begin(), k.begin() + 3);
     keyed.push_back(k);
@@ -255,7 +265,8 @@ TEST_CASE("scan sample defects are present", "[sample]") {
     const uint32_t* a = &m.triangles[3 * static_cast<std::size_t>(keyed[i][3])];
     const uint32_t* b = &m.triangles[3 * static_cast<std::size_t>(keyed[i + 1][3])];
     // Reversed winding: b's cyclic order is a's backwards.
-    const bool same = (a[0] == b[0] && a[1] == b[1]) || (a[0] == b[1] && a[1] == b[2]) || (a[0] == b[2] && a[1] == b[0]);
+    const bool same =
+        (a[0] == b[0] && a[1] == b[1]) || (a[0] == b[1] && a[1] == b[2]) || (a[0] == b[2] && a[1] == b[0]);
     reversed_duplicates += !same;
   }
   CHECK(reversed_duplicates == 1);
@@ -280,7 +291,8 @@ TEST_CASE("scan sample defects are present", "[sample]") {
 
   // The crack: vertices sharing exact coordinates.
   std::vector<std::array<double, 3>> pts(m.vertex_count());
-  for (std::size_t v = 0; v < m.vertex_count(); ++v) pts[v] = {m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]};
+  for (std::size_t v = 0; v < m.vertex_count(); ++v)
+    pts[v] = {m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]};
   std::sort(pts.begin(), pts.end());
   const auto copies = static_cast<std::size_t>(pts.end() - std::unique(pts.begin(), pts.end()));
   CHECK(copies >= 3);

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "../stream/mapped_file.hpp"
 #include "edge_map.hpp"
 #include "exact_predicates.hpp"
 #include "union_find.hpp"
@@ -61,6 +62,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
   {
     std::vector<uint32_t> order;
     order.reserve(nv - d.invalid_vertices);
+    advise_huge_pages(order.data(), order.capacity() * sizeof(uint32_t));
     for (std::size_t v = 0; v < nv; ++v)
       if (finite[v]) order.push_back(static_cast<uint32_t>(v));
     // Value comparison, so -0.0 and +0.0 are the same coordinate.
@@ -117,7 +119,10 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
 
   // --- duplicate faces: same vertex set, any winding -------------------------------------------
   {
-    std::vector<std::array<uint32_t, 3>> keys(nf);
+    std::vector<std::array<uint32_t, 3>> keys;
+    keys.reserve(nf);
+    advise_huge_pages(keys.data(), nf * sizeof(keys[0]));
+    keys.resize(nf);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 1 << 14), [&](const auto& r) {
       for (std::size_t f = r.begin(); f < r.end(); ++f) {
         std::array<uint32_t, 3> k = {T[3 * f], T[3 * f + 1], T[3 * f + 2]};

@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include "../stream/mapped_file.hpp"
+
 namespace gravifix {
 
 /// Half-edge h = 3f + k runs from corner k to corner k+1 of face f.
@@ -29,6 +31,7 @@ class EdgeMap {
     entries_.clear();
     const std::size_t nf = T.size() / 3;
     entries_.reserve(3 * nf);
+    advise_huge_pages(entries_.data(), entries_.capacity() * sizeof(HalfEdgeEntry));
     for (std::size_t f = 0; f < nf; ++f) {
       if ((alive && !(*alive)[f]) || has_repeated_index(&T[3 * f])) continue;
       for (uint32_t k = 0; k < 3; ++k)

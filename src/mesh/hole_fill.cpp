@@ -167,12 +167,14 @@ class HoleFiller {
     add_existing_edge(ida, idb);
 
     // First part: pos[a..b], closed by the chord b -> a; nothing is known across the chord yet.
-    Piece first;
-    first.pos.assign(piece.pos.begin() + a, piece.pos.begin() + b + 1);
-    first.opposite.assign(piece.opposite.begin() + a, piece.opposite.begin() + b);
-    first.opposite.push_back(kNoVertex);
     const std::size_t first_begin = out_.size();
-    fill(first);
+    {
+      Piece first;  // scoped: freed before the second part recurses
+      first.pos.assign(piece.pos.begin() + a, piece.pos.begin() + b + 1);
+      first.opposite.assign(piece.opposite.begin() + a, piece.opposite.begin() + b);
+      first.opposite.push_back(kNoVertex);
+      fill(first);
+    }
 
     // The triangle of the first part holding the halfedge b -> a is the face across the chord of
     // the second part, which runs a -> b (orientations agree, as for any loop edge).
@@ -224,12 +226,10 @@ class HoleFiller {
     const std::size_t stride = (n + kSplitSamples - 1) / kSplitSamples;
     for (std::size_t a = 0; a < n; a += stride)
       for (std::size_t b = a + stride; b < n; b += stride) consider(a, b);
-    if (!std::isfinite(best)) {  // no sampled pair admissible (pathological ids): scan everything
-      for (std::size_t a = 0; a < n; ++a)
-        for (std::size_t b = a + 1; b < n; ++b) consider(a, b);
-      return {best_a, best_b};
-    }
-    // Refine around the sampled winner: the true closest pair nearby is at most a stride away.
+    // No admissible sampled pair needs a loop made almost only of repeated ids; the fallback chord
+    // then costs degenerate triangles, while a full scan here would be quadratic in n.
+    if (!std::isfinite(best)) return {best_a, best_b};
+    // Refine around the sampled winner: every pair within one stride of it on both sides.
     const std::size_t ca = best_a, cb = best_b;
     for (std::size_t a = ca - std::min(ca, stride); a <= std::min(n - 1, ca + stride); ++a)
       for (std::size_t b = cb - std::min(cb, stride); b <= std::min(n - 1, cb + stride); ++b)
@@ -271,8 +271,8 @@ class HoleFiller {
           const Cell& l = left[m];
           const Cell& r = right[m];
           // Lower bounds before any geometry: the triangle can only add to the penalty, raise the
-          // angle and add area, so a candidate already behind the best so far is skipped. This
-          // prunes most of the cubic loop.
+          // angle and add area, so a candidate already behind the best so far is skipped before
+          // its normal and the exact test are computed.
           uint64_t pen = l.pen + r.pen;
           if (pen > best.pen) continue;
           double ang = std::max(l.ang, r.ang);
@@ -319,8 +319,8 @@ class HoleFiller {
       }
     }
 
-    // Read the triangles back from the stored middle vertices. The chords become boundary edges
-    // for the pieces still to come, so those do not duplicate them either.
+    // Read the triangles back from the stored middle vertices. The chords become existing edges
+    // for the pieces still to come, so those do not repeat them either.
     stack_.clear();
     stack_.push_back({0, n - 1});
     while (!stack_.empty()) {

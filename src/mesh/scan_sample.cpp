@@ -20,7 +20,7 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 // Fixed physical size (mm): rows/cols change only the sampling, so one seed is one fragment at
 // every resolution and the tests at small sizes speak for the large ones.
-constexpr double kWidth = 120.0;      // outer arc length at kRefRadius
+constexpr double kWidth = 120.0;  // outer arc length at kRefRadius
 constexpr double kHeight = 115.0;
 constexpr double kThickness = 7.0;
 constexpr double kRefRadius = 115.0;
@@ -51,17 +51,16 @@ uint64_t hash3(uint64_t key, uint64_t a, uint64_t b) {
   return splitmix64(s);
 }
 
-double to_unit(uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+double to_unit(uint64_t h) {
+  return static_cast<double>(h >> 11) * 0x1.0p-53;
+}
 
 class Rng {
  public:
   explicit Rng(uint64_t seed) : state_(seed) {}
   double uniform() { return to_unit(splitmix64(state_)); }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  uint32_t below(uint32_t n) {
-    return static_cast<uint32_t>(((splitmix64(state_) >> 32) * n) >> 32);
-  }
-  uint64_t next() { return splitmix64(state_); }
+  uint32_t below(uint32_t n) { return static_cast<uint32_t>(((splitmix64(state_) >> 32) * n) >> 32); }
 
  private:
   uint64_t state_;
@@ -72,9 +71,15 @@ class Rng {
 struct Vec3 {
   double x = 0, y = 0, z = 0;
 };
-Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-Vec3 operator*(Vec3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
+Vec3 operator+(Vec3 a, Vec3 b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+Vec3 operator-(Vec3 a, Vec3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+Vec3 operator*(Vec3 a, double s) {
+  return {a.x * s, a.y * s, a.z * s};
+}
 Vec3 cross(Vec3 a, Vec3 b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
@@ -82,7 +87,9 @@ Vec3 normalized(Vec3 a) {
   const double n = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z);
   return n > 0 ? a * (1.0 / n) : a;
 }
-Vec3 lerp(Vec3 a, Vec3 b, double t) { return a + (b - a) * t; }
+Vec3 lerp(Vec3 a, Vec3 b, double t) {
+  return a + (b - a) * t;
+}
 
 double smoothstep(double e0, double e1, double x) {
   const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
@@ -180,8 +187,8 @@ struct FaceOutline {
   Side bottom, top, left, right;
 };
 
-// An incision's centre line z = z0 + slope * (s - s_mid) + amp * sin(2 pi s / wavelength + phase)
-// for s in [s_begin, s_end], in the outer face's (arc length, height) coordinates.
+// An incision's centre line z = z0 + slope * (s - s_mid) + amp * sin(wavenumber * s + phase) for s
+// in [s_begin, s_end], in the outer face's (arc length, height) coordinates.
 struct Groove {
   double z0 = 0, slope = 0, s_mid = 0, amp = 0, wavenumber = 0, phase = 0, s_begin = 0, s_end = 0;
 };
@@ -207,7 +214,10 @@ Layout make_layout(const ScanSampleOptions& options) {
   lay.slots_u = 2;
   lay.slots_v = 1;
   while (lay.slots_u * lay.slots_v < need) {
-    if (lay.slots_u == lay.slots_v) ++lay.slots_u; else ++lay.slots_v;
+    if (lay.slots_u == lay.slots_v)
+      ++lay.slots_u;
+    else
+      ++lay.slots_v;
   }
   const double per_slot = kSlotCells / (kSlotSpan * (1.0 - 2.0 * kSlotJitter));
   const auto min_rows = static_cast<uint32_t>(std::ceil(per_slot * lay.slots_v));
@@ -232,11 +242,12 @@ uint64_t closed_faces(const Layout& lay) {
 
 // Both triangulations (global emission and the local hole windows) must agree, so the diagonal
 // choice lives in one place. Alternating diagonals keep the cells free of a shear bias.
-bool even_diagonal(uint32_t r, uint32_t k) { return ((r + k) & 1u) == 0; }
+bool even_diagonal(uint32_t r, uint32_t k) {
+  return ((r + k) & 1u) == 0;
+}
 
 // Corners a b c d counter-clockwise; returns the two triangles.
-std::array<std::array<uint32_t, 3>, 2> split_quad(bool even, uint32_t a, uint32_t b, uint32_t c,
-                                                  uint32_t d) {
+std::array<std::array<uint32_t, 3>, 2> split_quad(bool even, uint32_t a, uint32_t b, uint32_t c, uint32_t d) {
   if (even) return {{{a, b, c}, {a, c, d}}};
   return {{{a, b, d}, {b, c, d}}};
 }
@@ -248,8 +259,8 @@ struct Site {
 
 // The faces cut from the outer face around one hole, in a window of quads.
 struct HoleCut {
-  uint32_t r0 = 0, r1 = 0, i0 = 0, i1 = 0;  // quads [r0, r1) x [i0, i1)
-  std::vector<uint8_t> cut;                 // two triangles per quad
+  uint32_t r0 = 0, r1 = 0, i0 = 0, i1 = 0;                                  // quads [r0, r1) x [i0, i1)
+  std::vector<uint8_t> cut;                                                 // two triangles per quad
   uint32_t touched_r0 = 0, touched_r1 = 0, touched_i0 = 0, touched_i1 = 0;  // corners of cut faces
   bool covers(uint32_t r, uint32_t i) const { return r >= r0 && r < r1 && i >= i0 && i < i1; }
   bool is_cut(uint32_t r, uint32_t i, int t) const {
@@ -285,8 +296,8 @@ class Generator {
   // Geometry of the three parts of the shell.
   Sample outer_sample(uint32_t r, uint32_t i) const;
   Sample inner_sample(uint32_t r, uint32_t i) const;
-  Sample edge_sample(const Vec3& outer, const Vec3& inner, double w, const Vec3& rough_dir,
-                     double along_mm, uint64_t tag) const;
+  Sample edge_sample(const Vec3& outer, const Vec3& inner, double w, const Vec3& rough_dir, double along_mm,
+                     uint64_t tag) const;
   double groove_profile(double s, double z) const;
   void face_coordinates(const FaceOutline& f, uint32_t r, uint32_t i, double& s, double& z) const;
   double grain(uint64_t tag, uint64_t a, uint64_t b) const {
@@ -310,7 +321,9 @@ class Generator {
   uint32_t cap(bool top, uint32_t i, uint32_t j) const;
   void append(const Sample& smp);
   uint32_t append_like(uint32_t colour_from, Vec3 p);  // a new vertex with another's colour
-  Vec3 pos(uint32_t v) const { return {mesh_.positions[3ull * v], mesh_.positions[3ull * v + 1], mesh_.positions[3ull * v + 2]}; }
+  Vec3 pos(uint32_t v) const {
+    return {mesh_.positions[3ull * v], mesh_.positions[3ull * v + 1], mesh_.positions[3ull * v + 2]};
+  }
   void set_pos(uint32_t v, Vec3 p);
   void tri(uint32_t a, uint32_t b, uint32_t c) {
     mesh_.triangles.push_back(a);
@@ -347,7 +360,7 @@ class Generator {
   // Defect sites.
   Site dup_, zero_, repeat_, fin_, pierce_, island_, crack_;
   uint32_t crack_i0_ = 0, crack_i1_ = 0;  // crack vertices: columns (crack_i0_, crack_i1_)
-  uint32_t zero_face_ = UINT32_MAX;        // face split by the zero-area defect
+  uint32_t zero_face_ = UINT32_MAX;       // face split by the zero-area defect
 
   IndexedMesh mesh_;
 };
@@ -478,7 +491,8 @@ Sample Generator::outer_sample(uint32_t r, uint32_t i) const {
   const Frame f = vessel(s, z);
   // Incisions stop just short of the broken edge: there the wall's cross-section cells are too
   // thin to take the notch without shearing into slivers.
-  const double edge_mm = std::min({r * h_row_, (lay_.rows - r) * h_row_, i * h_col_, (lay_.arc - i) * h_col_});
+  const double edge_mm =
+      std::min({r * h_row_, (lay_.rows - r) * h_row_, i * h_col_, (lay_.arc - i) * h_col_});
   const double g = groove_profile(s, z) * smoothstep(0.0, crease_fade_, edge_mm);
   // Wheel rilling along the height, two oblique smoothing waves, and fine lumps.
   const double bump = 0.09 * std::sin(kTwoPi * z / 6.5 + phase_[0]) +
@@ -522,7 +536,8 @@ Sample Generator::edge_sample(const Vec3& outer, const Vec3& inner, double w, co
   out.p = lerp(outer, inner, w) + rough_dir * (0.25 * bell * rough_noise_(along_mm, across));
   // Reduced (grey) core of the fabric, as a fracture of low-fired ware shows.
   const double core = smoothstep(0.35, 0.85, bell + 0.15 * core_noise_(along_mm, across));
-  const double jitter = 6.0 * grain(tag, static_cast<uint64_t>(along_mm * 64.0), static_cast<uint64_t>(across * 64.0));
+  const double jitter =
+      6.0 * grain(tag, static_cast<uint64_t>(along_mm * 64.0), static_cast<uint64_t>(across * 64.0));
   out.rgb = lerp(kTerracotta * 1.02, kGreyCore, core) + Vec3{jitter, jitter, jitter};
   return out;
 }
@@ -577,7 +592,8 @@ void Generator::plan_sites() {
       slots.push_back(s);
     }
   }
-  for (std::size_t k = slots.size(); k > 1; --k) std::swap(slots[k - 1], slots[rng.below(static_cast<uint32_t>(k))]);
+  for (std::size_t k = slots.size(); k > 1; --k)
+    std::swap(slots[k - 1], slots[rng.below(static_cast<uint32_t>(k))]);
 
   std::size_t next = options_.holes;  // holes take the first slots, placed after the defects
   dup_ = slots[next++];
@@ -598,8 +614,11 @@ void Generator::plan_sites() {
   };
   const auto reach = static_cast<int64_t>(std::ceil(3.2 / std::min(h_row_, h_col_)));  // piercing span
   std::vector<Box> taken = {
-      around(dup_, -1, 2, -1, 2),      around(zero_, -1, 2, -1, 2),  around(repeat_, -1, 1, -1, 2),
-      around(fin_, -1, 2, -1, 1),      around(pierce_, -reach, reach, -reach, reach),
+      around(dup_, -1, 2, -1, 2),
+      around(zero_, -1, 2, -1, 2),
+      around(repeat_, -1, 1, -1, 2),
+      around(fin_, -1, 2, -1, 1),
+      around(pierce_, -reach, reach, -reach, reach),
       around(island_, -1, 1, -1, 1),
       Box{int64_t{crack_.r} - 1, int64_t{crack_.r} + 1, int64_t{crack_i0_} - 1, int64_t{crack_i1_} + 1}};
   for (std::size_t a = 0; a < taken.size(); ++a)
@@ -738,14 +757,22 @@ void Generator::fill_ring(uint32_t r) {
       ++next_gone;
       continue;
     }
-    if (k == 0) append(o0);
-    else if (k < C) append(outer_sample(r, k));
-    else if (k == C) append(oC);
-    else if (k < C + T) append(edge_sample(oC.p, nC.p, static_cast<double>(k - C) / T, rough_c, z_mm, 3));
-    else if (k == C + T) append(nC);
-    else if (k < 2 * C + T) append(inner_sample(r, 2 * C + T - k));
-    else if (k == 2 * C + T) append(n0);
-    else append(edge_sample(o0.p, n0.p, static_cast<double>(L - k) / T, rough_0, z_mm + 1000.0, 4));
+    if (k == 0)
+      append(o0);
+    else if (k < C)
+      append(outer_sample(r, k));
+    else if (k == C)
+      append(oC);
+    else if (k < C + T)
+      append(edge_sample(oC.p, nC.p, static_cast<double>(k - C) / T, rough_c, z_mm, 3));
+    else if (k == C + T)
+      append(nC);
+    else if (k < 2 * C + T)
+      append(inner_sample(r, 2 * C + T - k));
+    else if (k == 2 * C + T)
+      append(n0);
+    else
+      append(edge_sample(o0.p, n0.p, static_cast<double>(L - k) / T, rough_0, z_mm + 1000.0, 4));
   }
 }
 
@@ -954,7 +981,8 @@ IndexedMesh Generator::build() {
   for (uint32_t r = 0; r <= R; ++r) fill_ring(r);
   fill_caps();
   if (options_.defects)
-    for (uint32_t k = crack_i0_ + 1; k < crack_i1_; ++k) append_like(tube(crack_.r, k), pos(tube(crack_.r, k)));
+    for (uint32_t k = crack_i0_ + 1; k < crack_i1_; ++k)
+      append_like(tube(crack_.r, k), pos(tube(crack_.r, k)));
   emit_tube();
   emit_caps();
   if (options_.defects) add_defects();
@@ -964,7 +992,9 @@ IndexedMesh Generator::build() {
 
 }  // namespace
 
-IndexedMesh make_scan_sample(const ScanSampleOptions& options) { return Generator(options).build(); }
+IndexedMesh make_scan_sample(const ScanSampleOptions& options) {
+  return Generator(options).build();
+}
 
 uint64_t scan_sample_closed_face_count(const ScanSampleOptions& options) {
   return closed_faces(make_layout(options));
@@ -985,7 +1015,10 @@ ScanSampleOptions scan_sample_options_for_faces(uint64_t target_faces) {
   uint32_t lo = kMinCols, hi = std::max<uint32_t>(kMinCols, 4 * options.rows + 64);
   while (lo < hi) {
     const uint32_t mid = lo + (hi - lo) / 2;
-    if (faces_at(mid) < target_faces) lo = mid + 1; else hi = mid;
+    if (faces_at(mid) < target_faces)
+      lo = mid + 1;
+    else
+      hi = mid;
   }
   const auto distance = [&](uint32_t cols) {
     const uint64_t f = faces_at(cols);

@@ -29,11 +29,11 @@
 namespace gravifix {
 
 struct ScanSampleOptions {
-  uint32_t rows = 120;        // grid resolution along the sherd's height
-  uint32_t cols = 240;        // grid resolution around one horizontal ring of the shell
-  uint32_t holes = 3;         // native holes (unscanned patches) cut into the surface
-  bool defects = true;        // add a few defects: duplicate face, degenerate face, fin, piercing
-                              // triangle, floating island, duplicate vertices along a crack
+  uint32_t rows = 120;  // grid resolution along the sherd's height
+  uint32_t cols = 240;  // grid resolution around one horizontal ring of the shell
+  uint32_t holes = 3;   // native holes (unscanned patches) cut into the surface
+  bool defects = true;  // add a few defects: duplicate face, degenerate face, fin, piercing
+                        // triangle, floating island, duplicate vertices along a crack
   uint64_t seed = 1;
 };
 

@@ -64,57 +64,59 @@ int projection_axis(const double* t0, const double* t1, const double* t2) {
   return -1;
 }
 
-// Lexicographic order; along one line it is a linear order compatible with the line's
-// parametrisation, so it can compare positions of collinear points exactly.
-inline bool lex_less(const Point2& a, const Point2& b) {
-  return a.v[0] < b.v[0] || (a.v[0] == b.v[0] && a.v[1] < b.v[1]);
-}
+// The 2D tests below rest on the separating axis theorem for convex polygons, in exact form:
+// two closed convex polygons are disjoint iff the supporting line of an edge of one of them has
+// the other polygon strictly on its outer side. (The Minkowski difference P - Q is a convex
+// polygon with edges parallel to edges of P or Q; the origin lies outside it iff it lies strictly
+// outside one of those edges, which unfolds to the statement above.) A segment counts as a
+// polygon whose two edges lie on its own line. Touching is therefore never mistaken for
+// separation: a point on a line has orientation 0, never the strict outer sign.
 
-// Closed segments ab and cd share a point. Also correct when a segment degenerates to a point.
-bool segments_intersect_2d(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
-  const int o1 = orient(a, b, c);
-  const int o2 = orient(a, b, d);
-  if (o1 * o2 > 0) return false;  // c and d strictly on the same side of line ab
-  const int o3 = orient(c, d, a);
-  const int o4 = orient(c, d, b);
-  if (o3 * o4 > 0) return false;
-  if (o1 == 0 && o2 == 0) {
-    // All four points on one line (or ab is a point lying on line cd): compare intervals.
-    const Point2& ab_lo = lex_less(b, a) ? b : a;
-    const Point2& ab_hi = lex_less(b, a) ? a : b;
-    const Point2& cd_lo = lex_less(d, c) ? d : c;
-    const Point2& cd_hi = lex_less(d, c) ? c : d;
-    return !lex_less(ab_hi, cd_lo) && !lex_less(cd_hi, ab_lo);
-  }
-  // Not collinear: neither segment has the other strictly on one side, so they cross or touch.
+// All of q[0..n) strictly on the side of the directed line ab where orient2d is `side`.
+inline bool all_on_side(const Point2& a, const Point2& b, const Point2* q, int n, int side) {
+  for (int k = 0; k < n; ++k)
+    if (orient(a, b, q[k]) != side) return false;
   return true;
 }
 
-// p lies in the closed non-degenerate triangle t: no two edge orientations strictly disagree.
-bool point_in_triangle_2d(const Point2& p, const Point2 t[3]) {
-  const int s0 = orient(t[0], t[1], p);
-  const int s1 = orient(t[1], t[2], p);
-  if (s0 * s1 < 0) return false;
-  const int s2 = orient(t[2], t[0], p);
-  return s0 * s2 >= 0 && s1 * s2 >= 0;
-}
-
-// Closed segment ab meets the closed non-degenerate triangle t.
-bool segment_triangle_2d(const Point2& a, const Point2& b, const Point2 t[3]) {
-  if (point_in_triangle_2d(a, t) || point_in_triangle_2d(b, t)) return true;
-  return segments_intersect_2d(a, b, t[0], t[1]) || segments_intersect_2d(a, b, t[1], t[2]) ||
-         segments_intersect_2d(a, b, t[2], t[0]);
-}
-
-// Closed non-degenerate triangles p and q share a point: either the boundaries cross, or one
-// triangle contains the other, in which case it contains its vertices.
-bool triangles_intersect_2d(const Point2 p[3], const Point2 q[3]) {
+// Some edge line of the non-degenerate triangle t (orientation o) has q[0..n) strictly outside.
+inline bool separated_by_edge_of(const Point2 t[3], int o, const Point2* q, int n) {
   for (int i = 0; i < 3; ++i)
-    if (point_in_triangle_2d(p[i], q) || point_in_triangle_2d(q[i], p)) return true;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if (segments_intersect_2d(p[i], p[(i + 1) % 3], q[j], q[(j + 1) % 3])) return true;
+    if (all_on_side(t[i], t[(i + 1) % 3], q, n, -o)) return true;
   return false;
+}
+
+// Closed segment ab meets the closed non-degenerate triangle t (also correct when a == b).
+bool segment_triangle_2d(const Point2& a, const Point2& b, const Point2 t[3]) {
+  const Point2 ab[2] = {a, b};
+  if (separated_by_edge_of(t, orient(t[0], t[1], t[2]), ab, 2)) return false;
+  return !all_on_side(a, b, t, 3, 1) && !all_on_side(a, b, t, 3, -1);
+}
+
+// Closed non-degenerate triangles p and q share a point.
+bool triangles_intersect_2d(const Point2 p[3], const Point2 q[3]) {
+  return !separated_by_edge_of(p, orient(p[0], p[1], p[2]), q, 3) &&
+         !separated_by_edge_of(q, orient(q[0], q[1], q[2]), p, 3);
+}
+
+// The ray from v through x lies in the closed cone at v spanned by rays v->y1, v->y2, where
+// o = orient2d(v, y1, y2) != 0 (so the cone is convex, its angle below pi): x is on y2's side of
+// line v y1 (or on it) and on y1's side of line v y2 (or on it). x != v.
+inline bool ray_in_cone(const Point2& v, const Point2& x, const Point2& y1, const Point2& y2,
+                        int o) {
+  return orient(v, y1, x) * o >= 0 && orient(v, x, y2) * o >= 0;
+}
+
+// Coplanar non-degenerate triangles (v, a1, a2) and (v, b1, b2) meet at a point other than v iff
+// their angular sectors at v share more than v: each triangle coincides with its sector near v,
+// and lies inside it. Two convex cones with a common apex share a ray iff a boundary ray of one
+// lies in the other (the boundary rays of the intersection are boundary rays of the cones).
+bool sectors_overlap(const Point2& v, const Point2& a1, const Point2& a2, const Point2& b1,
+                     const Point2& b2) {
+  const int oa = orient(v, a1, a2);
+  const int ob = orient(v, b1, b2);
+  return ray_in_cone(v, a1, b1, b2, ob) || ray_in_cone(v, a2, b1, b2, ob) ||
+         ray_in_cone(v, b1, a1, a2, oa) || ray_in_cone(v, b2, a1, a2, oa);
 }
 
 inline bool strictly_same_side(int s, int t) { return s * t > 0; }
@@ -225,6 +227,14 @@ bool faces_intersect_improperly_nondegenerate(const double* positions, const uin
     const int sa1 = orient3d(tb.v[0], tb.v[1], tb.v[2], ta.v[1]);
     const int sa2 = orient3d(tb.v[0], tb.v[1], tb.v[2], ta.v[2]);
     if (strictly_same_side(sa1, sa2)) return false;
+    if (sa1 == 0 && sa2 == 0) {
+      // A lies in B's plane: the faces are coplanar.
+      const int axis = ta.projection();
+      if (axis < 0) return false;
+      return sectors_overlap(project(ta.v[0], axis), project(ta.v[1], axis),
+                             project(ta.v[2], axis), project(tb.v[1], axis),
+                             project(tb.v[2], axis));
+    }
     const int sb1 = orient3d(ta.v[0], ta.v[1], ta.v[2], tb.v[1]);
     const int sb2 = orient3d(ta.v[0], ta.v[1], ta.v[2], tb.v[2]);
     if (strictly_same_side(sb1, sb2)) return false;

@@ -1,0 +1,550 @@
+// clean_mesh, checked from the outside: every result is re-diagnosed here with diagnose_mesh and
+// find_self_intersections (not trusted from log.output), native holes are compared BY COORDINATES
+// with the input before any defect was injected, faces far from every defect must come out bit for
+// bit, and every output vertex must carry the position and colour of the input vertex it claims
+// to come from (CleanResult::original_vertex).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "defect_injector.hpp"
+#include "mesh/clean.hpp"
+#include "mesh/diagnose.hpp"
+#include "mesh/scan_sample.hpp"
+#include "mesh/self_intersections.hpp"
+#include "mesh/triangle_intersection.hpp"
+#include "stream/ply_reader.hpp"
+
+using gravifix::CleanResult;
+using gravifix::IndexedMesh;
+using gravifix::MeshDiagnosis;
+using namespace gravifix::inject;
+
+namespace {
+
+using Coord = std::array<double, 3>;
+using CoordEdge = std::pair<Coord, Coord>;
+using CoordFace = std::array<Coord, 3>;
+
+Coord coord(const IndexedMesh& m, uint32_t v) {
+  const double* p = &m.positions[3 * std::size_t{v}];
+  return {p[0] + 0.0, p[1] + 0.0, p[2] + 0.0};  // + 0.0: -0 and +0 are the same point
+}
+
+CoordEdge coord_edge(const Coord& a, const Coord& b) { return a < b ? CoordEdge{a, b} : CoordEdge{b, a}; }
+
+bool usable_face(const IndexedMesh& m, std::size_t f) {
+  const uint32_t* t = &m.triangles[3 * f];
+  const std::size_t nv = m.vertex_count();
+  return t[0] < nv && t[1] < nv && t[2] < nv && t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+}
+
+/// Boundary edges (used by exactly one face, by index) as coordinate pairs. Faces with `skip[f]`
+/// set, out-of-range or repeated indices are ignored.
+std::set<CoordEdge> boundary_edges_by_coords(const IndexedMesh& m, const std::vector<uint8_t>* skip = nullptr) {
+  std::map<std::pair<uint32_t, uint32_t>, int> uses;
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    if ((skip && (*skip)[f]) || !usable_face(m, f)) continue;
+    const uint32_t* t = &m.triangles[3 * f];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = t[k], b = t[(k + 1) % 3];
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  }
+  std::set<CoordEdge> out;
+  for (const auto& [e, n] : uses)
+    if (n == 1) out.insert(coord_edge(coord(m, e.first), coord(m, e.second)));
+  return out;
+}
+
+CoordFace sorted_face(const IndexedMesh& m, std::size_t f) {
+  CoordFace c = {coord(m, m.triangles[3 * f]), coord(m, m.triangles[3 * f + 1]), coord(m, m.triangles[3 * f + 2])};
+  std::sort(c.begin(), c.end());
+  return c;
+}
+
+/// The face's corners rotated so the smallest comes first: equal for the same face with the same winding.
+CoordFace oriented_face(const IndexedMesh& m, std::size_t f) {
+  CoordFace c = {coord(m, m.triangles[3 * f]), coord(m, m.triangles[3 * f + 1]), coord(m, m.triangles[3 * f + 2])};
+  std::rotate(c.begin(), std::min_element(c.begin(), c.end()), c.end());
+  return c;
+}
+
+std::set<CoordFace> sorted_faces(const IndexedMesh& m) {
+  std::set<CoordFace> s;
+  for (std::size_t f = 0; f < m.face_count(); ++f) s.insert(sorted_face(m, f));
+  return s;
+}
+
+std::set<CoordFace> oriented_faces(const IndexedMesh& m) {
+  std::set<CoordFace> s;
+  for (std::size_t f = 0; f < m.face_count(); ++f) s.insert(oriented_face(m, f));
+  return s;
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string s;
+  for (const auto& x : items) s += (s.empty() ? "" : ", ") + x;
+  return s.empty() ? "(none)" : s;
+}
+
+/// The output is one clean shell, re-decided here (not read from the log).
+void check_independently_clean(const IndexedMesh& m) {
+  REQUIRE(m.face_count() > 0);
+  for (uint32_t x : m.triangles) REQUIRE(x < m.vertex_count());
+  const MeshDiagnosis d = gravifix::diagnose_mesh(m);
+  CHECK(d.nonmanifold_edges == 0);
+  CHECK(d.nonmanifold_vertices == 0);
+  CHECK(d.degenerate_faces == 0);
+  CHECK(d.duplicate_vertices == 0);
+  CHECK(d.duplicate_faces == 0);
+  CHECK(d.inconsistent_edges == 0);
+  CHECK(d.invalid_vertices == 0);
+  CHECK(d.unreferenced_vertices == 0);
+  CHECK(d.shells == 1);
+  CHECK(gravifix::find_self_intersections(m).pairs.empty());
+  CHECK(m.face_flags.size() == m.face_count());
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+/// Every output vertex has the position (bit for bit), colour and quality of the input vertex
+/// named by original_vertex.
+void check_provenance(const IndexedMesh& in, const CleanResult& r) {
+  const IndexedMesh& out = r.mesh;
+  const std::size_t nv = out.vertex_count();
+  REQUIRE(r.original_vertex.size() == nv);
+  CHECK(out.has_colors() == in.has_colors());
+  if (in.has_colors()) REQUIRE(out.colors.size() == 4 * nv);
+  if (!in.quality.empty()) REQUIRE(out.quality.size() == nv);
+  std::size_t bad_index = 0, bad_position = 0, bad_colour = 0, bad_quality = 0;
+  for (uint32_t v = 0; v < nv; ++v) {
+    const uint32_t o = r.original_vertex[v];
+    if (o == gravifix::kNoVertex) continue;  // a new vertex: nothing to compare with
+    if (o >= in.vertex_count()) {
+      ++bad_index;
+      continue;
+    }
+    for (int k = 0; k < 3; ++k)
+      bad_position += !same_bits(out.positions[3 * std::size_t{v} + k], in.positions[3 * std::size_t{o} + k]);
+    if (in.has_colors())
+      for (int k = 0; k < 4; ++k) bad_colour += out.colors[4 * std::size_t{v} + k] != in.colors[4 * std::size_t{o} + k];
+    if (!in.quality.empty()) bad_quality += !same_bits(out.quality[v], in.quality[o]);
+  }
+  CHECK(bad_index == 0);
+  CHECK(bad_position == 0);
+  CHECK(bad_colour == 0);
+  CHECK(bad_quality == 0);
+}
+
+gravifix::ScanSampleOptions sample_options(uint32_t holes, uint32_t rows, uint64_t seed) {
+  gravifix::ScanSampleOptions o;
+  o.rows = rows;
+  o.cols = 2 * rows;
+  o.holes = holes;
+  o.defects = false;
+  o.seed = seed;
+  return o;
+}
+
+/// Injects `opt` into a clean sample with `holes` native holes, cleans, and checks everything the
+/// issue asks for.
+void check_clean_of_injected(uint32_t holes, uint32_t rows, uint64_t sample_seed, const InjectionOptions& opt) {
+  const IndexedMesh sample = gravifix::make_scan_sample(sample_options(holes, rows, sample_seed));
+  const MeshDiagnosis sample_d = gravifix::diagnose_mesh(sample);
+  REQUIRE(sample_d.boundary_loops == holes);
+  REQUIRE(sample_d.shells == 1);
+  IndexedMesh input = sample;
+  const InjectionReport report = inject_defects(input, opt);
+  REQUIRE(report.all_placed());
+  for (const InjectedDefect& d : report.defects) INFO(defect_kind_name(d.kind) << ": " << d.description);
+
+  // The native boundary: the sample's holes plus those the injector cut (faces removed from the
+  // sample, compared by coordinates so the injector's renumbering does not matter).
+  std::vector<uint8_t> cut(sample.face_count(), 0);
+  for (const InjectedDefect& d : report.defects)
+    if (d.kind == DefectKind::native_hole)
+      for (uint32_t f : d.removed_faces) cut[f] = 1;
+  const std::set<CoordEdge> native = boundary_edges_by_coords(sample, &cut);
+  const uint64_t native_loops = holes + report.placed_count(DefectKind::native_hole);
+  REQUIRE(native.size() >= boundary_edges_by_coords(sample).size());
+
+  const CleanResult r = gravifix::clean_mesh(input);
+  INFO("remaining: " << joined(r.log.remaining));
+  CHECK(r.log.success);
+  CHECK(r.log.remaining.empty());
+  check_independently_clean(r.mesh);
+  check_provenance(input, r);
+
+  // No native hole filled or changed: the same boundary edges by coordinates, the same loop count.
+  const MeshDiagnosis out_d = gravifix::diagnose_mesh(r.mesh);
+  const std::set<CoordEdge> out_boundary = boundary_edges_by_coords(r.mesh);
+  std::size_t lost = 0;
+  for (const CoordEdge& e : native) lost += out_boundary.count(e) == 0;
+  CHECK(lost == 0);
+  CHECK(out_boundary.size() == native.size());  // and no new boundary edge
+  CHECK(out_d.boundary_loops == native_loops);
+  CHECK(r.log.native_edges_missing == 0);
+
+  // Faces far from every defect are kept bit for bit, with their winding.
+  const std::vector<uint8_t> near = near_defect_faces(sample, report, 3 * report.mean_edge);
+  REQUIRE(near.size() == sample.face_count());
+  const std::set<CoordFace> out_sorted = sorted_faces(r.mesh);
+  const std::set<CoordFace> out_oriented = oriented_faces(r.mesh);
+  std::size_t far = 0, missing = 0, reoriented = 0;
+  for (std::size_t f = 0; f < sample.face_count(); ++f) {
+    if (near[f]) continue;
+    ++far;
+    if (!out_sorted.count(sorted_face(sample, f))) ++missing;
+    else if (!out_oriented.count(oriented_face(sample, f))) ++reoriented;
+  }
+  CHECK(far > sample.face_count() / 2);
+  CHECK(missing == 0);
+  CHECK(reoriented == 0);
+  // Faces made by filling are marked, and only a few exist (they patch defect sites, not holes).
+  std::size_t filled = 0;
+  for (uint8_t fl : r.mesh.face_flags) filled += fl & 1;
+  CHECK(filled == r.log.filled_faces);
+  CHECK(filled < sample.face_count() - far + 1);
+}
+
+// ---- Small meshes built in code ------------------------------------------------------------------
+
+/// A closed box over the integer grid on the surface of [0,n]^3 (n >= 2), outward-facing, every
+/// face split along the c00-c11 diagonal of its cell. Coordinates are scaled by `scale`.
+struct Box {
+  IndexedMesh mesh;
+  std::map<std::array<int, 3>, uint32_t> id;
+  uint32_t at(int x, int y, int z) const { return id.at({x, y, z}); }
+};
+
+Box make_box(int n, double scale = 1) {
+  Box b;
+  auto vertex = [&](std::array<int, 3> c) {
+    auto it = b.id.find(c);
+    if (it != b.id.end()) return it->second;
+    const uint32_t v = static_cast<uint32_t>(b.mesh.vertex_count());
+    for (int k = 0; k < 3; ++k) b.mesh.positions.push_back(scale * c[k]);
+    b.id.emplace(c, v);
+    return v;
+  };
+  for (int a = 0; a < 3; ++a)
+    for (int side : {0, n}) {
+      const int u = (a + 1) % 3, w = (a + 2) % 3;
+      for (int p = 0; p < n; ++p)
+        for (int q = 0; q < n; ++q) {
+          auto corner = [&](int du, int dw) {
+            std::array<int, 3> c{};
+            c[a] = side;
+            c[u] = p + du;
+            c[w] = q + dw;
+            return vertex(c);
+          };
+          const uint32_t c00 = corner(0, 0), c10 = corner(1, 0), c11 = corner(1, 1), c01 = corner(0, 1);
+          // (e_u x e_w) = e_a: c00 c10 c11 c01 runs counter-clockwise seen from +a.
+          if (side == n) {
+            b.mesh.triangles.insert(b.mesh.triangles.end(), {c00, c10, c11, c00, c11, c01});
+          } else {
+            b.mesh.triangles.insert(b.mesh.triangles.end(), {c00, c11, c10, c00, c01, c11});
+          }
+        }
+    }
+  return b;
+}
+
+void set_position(IndexedMesh& m, uint32_t v, double x, double y, double z) {
+  m.positions[3 * std::size_t{v}] = x;
+  m.positions[3 * std::size_t{v} + 1] = y;
+  m.positions[3 * std::size_t{v} + 2] = z;
+}
+
+/// The face with exactly these corners (any order and winding), or -1.
+int64_t find_face(const IndexedMesh& m, uint32_t a, uint32_t b, uint32_t c) {
+  std::array<uint32_t, 3> want = {a, b, c};
+  std::sort(want.begin(), want.end());
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    std::array<uint32_t, 3> t = {m.triangles[3 * f], m.triangles[3 * f + 1], m.triangles[3 * f + 2]};
+    std::sort(t.begin(), t.end());
+    if (t == want) return static_cast<int64_t>(f);
+  }
+  return -1;
+}
+
+bool improper(const IndexedMesh& m, int64_t f, int64_t g) {
+  REQUIRE(f >= 0);
+  REQUIRE(g >= 0);
+  return gravifix::faces_intersect_improperly(m.positions.data(), &m.triangles[3 * std::size_t(f)],
+                                              &m.triangles[3 * std::size_t(g)]);
+}
+
+/// Cleans a box whose top was pushed onto its bottom and checks the repair: intersection-free by
+/// the exact test, one closed clean shell, and the four side walls untouched.
+void check_box_repair(const IndexedMesh& input, int n) {
+  const auto pairs_in = gravifix::find_self_intersections(input).pairs;
+  REQUIRE_FALSE(pairs_in.empty());
+  const CleanResult r = gravifix::clean_mesh(input);
+  INFO("remaining: " << joined(r.log.remaining));
+  CHECK(r.log.input_intersecting_pairs == pairs_in.size());
+  CHECK(gravifix::find_self_intersections(r.mesh).pairs.empty());
+  CHECK(r.log.output_intersecting_pairs == 0);
+  CHECK(r.log.success);
+  check_independently_clean(r.mesh);
+  CHECK(gravifix::diagnose_mesh(r.mesh).boundary_edges == 0);  // closed in, closed out
+  check_provenance(input, r);
+  // The side walls (x or y at 0 or n) are far from the damage: kept as they were.
+  const std::set<CoordFace> out = oriented_faces(r.mesh);
+  std::size_t walls = 0, missing = 0;
+  for (std::size_t f = 0; f < input.face_count(); ++f) {
+    bool wall = false;
+    for (int axis = 0; axis < 2; ++axis) {
+      const double c0 = input.positions[3 * std::size_t{input.triangles[3 * f]} + axis];
+      const double c1 = input.positions[3 * std::size_t{input.triangles[3 * f + 1]} + axis];
+      const double c2 = input.positions[3 * std::size_t{input.triangles[3 * f + 2]} + axis];
+      wall |= c0 == c1 && c1 == c2 && (c0 == 0 || c0 == n);
+    }
+    if (!wall) continue;
+    ++walls;
+    missing += out.count(oriented_face(input, f)) == 0;
+  }
+  CHECK(walls == 4 * 2 * std::size_t(n) * std::size_t(n));
+  CHECK(missing == 0);
+}
+
+void check_unchanged(const IndexedMesh& input) {
+  REQUIRE(gravifix::find_self_intersections(input).pairs.empty());
+  const CleanResult r = gravifix::clean_mesh(input);
+  INFO("remaining: " << joined(r.log.remaining));
+  CHECK(r.log.success);
+  CHECK(r.log.input_intersecting_pairs == 0);
+  CHECK(r.log.created_holes_filled == 0);
+  CHECK(r.log.filled_faces == 0);
+  // Same faces in the same order, same vertices in the same order, bit for bit.
+  CHECK(r.mesh.triangles == input.triangles);
+  REQUIRE(r.mesh.positions.size() == input.positions.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < input.positions.size(); ++i) differ += !same_bits(r.mesh.positions[i], input.positions[i]);
+  CHECK(differ == 0);
+  CHECK(std::count(r.mesh.face_flags.begin(), r.mesh.face_flags.end(), 0) ==
+        static_cast<std::ptrdiff_t>(input.face_count()));
+  check_provenance(input, r);
+}
+
+bool shared_data_present() {
+  if (std::filesystem::exists(std::string(GRAVIFIX_SHARED_DATA) + "/README.md")) return true;
+  WARN("shared data folder " << GRAVIFIX_SHARED_DATA << " is absent: real-scan clean tests skipped");
+  return false;
+}
+
+}  // namespace
+
+// ---- 1. Injected defects on a clean sample with native holes -------------------------------------
+
+TEST_CASE("clean: each injected defect kind alone is repaired, native holes and far faces kept", "[clean]") {
+  for (DefectKind kind : all_defect_kinds()) {
+    DYNAMIC_SECTION("kind " << defect_kind_name(kind)) {
+      INFO("kind " << defect_kind_name(kind));
+      check_clean_of_injected(2, 40, 3, InjectionOptions::only(kind, 2, 5));
+    }
+  }
+}
+
+TEST_CASE("clean: every defect kind together is repaired, native holes and far faces kept", "[clean]") {
+  const uint64_t seed = GENERATE(11u, 23u);
+  INFO("injection seed " << seed);
+  check_clean_of_injected(3, 60, 4, InjectionOptions::all(1, seed));
+}
+
+TEST_CASE("clean: the sample's own defects are repaired and its native holes kept", "[clean]") {
+  gravifix::ScanSampleOptions o = sample_options(3, 40, 2);
+  const IndexedMesh clean_sample = gravifix::make_scan_sample(o);
+  o.defects = true;
+  const IndexedMesh input = gravifix::make_scan_sample(o);
+  const CleanResult r = gravifix::clean_mesh(input);
+  INFO("remaining: " << joined(r.log.remaining));
+  CHECK(r.log.success);
+  check_independently_clean(r.mesh);
+  check_provenance(input, r);
+  const std::set<CoordEdge> native = boundary_edges_by_coords(clean_sample);
+  const std::set<CoordEdge> out = boundary_edges_by_coords(r.mesh);
+  std::size_t lost = 0;
+  for (const CoordEdge& e : native) lost += out.count(e) == 0;
+  CHECK(lost == 0);
+  CHECK(gravifix::diagnose_mesh(r.mesh).boundary_loops == 3);
+}
+
+TEST_CASE("clean: a clean sample with native holes comes out unchanged", "[clean]") {
+  check_unchanged(gravifix::make_scan_sample(sample_options(3, 40, 7)));
+}
+
+// ---- 2. Exactness edge cases ---------------------------------------------------------------------
+
+TEST_CASE("clean: faces touching at a single point are separated", "[clean]") {
+  // A top vertex of the box pushed onto the bottom: the apex of the cone it makes lies exactly in
+  // the interior of one bottom face (all coordinates exact in binary).
+  const int n = 4;
+  Box b = make_box(n);
+  set_position(b.mesh, b.at(2, 2, n), 2.25, 2.5, 0);
+  const int64_t bottom = find_face(b.mesh, b.at(2, 2, 0), b.at(3, 3, 0), b.at(2, 3, 0));
+  const int64_t cone = find_face(b.mesh, b.at(2, 2, n), b.at(3, 2, n), b.at(3, 3, n));
+  CHECK(improper(b.mesh, bottom, cone));
+  check_box_repair(b.mesh, n);
+}
+
+TEST_CASE("clean: an edge lying exactly in another triangle is separated", "[clean]") {
+  // Two top vertices joined by a diagonal edge pushed into the interior of one bottom triangle
+  // ((3,3) (4,4) (3,4) of the bottom grid): the edge between them lies in that triangle.
+  const int n = 8;
+  Box b = make_box(n);
+  set_position(b.mesh, b.at(3, 3, n), 3.25, 3.5, 0);
+  set_position(b.mesh, b.at(4, 4, n), 3.5, 3.75, 0);
+  const int64_t bottom = find_face(b.mesh, b.at(3, 3, 0), b.at(4, 4, 0), b.at(3, 4, 0));
+  const int64_t on_edge = find_face(b.mesh, b.at(3, 3, n), b.at(4, 3, n), b.at(4, 4, n));
+  CHECK(improper(b.mesh, bottom, on_edge));
+  check_box_repair(b.mesh, n);
+}
+
+TEST_CASE("clean: coplanar overlapping faces are separated", "[clean]") {
+  // A whole top triangle pushed flat into a bottom triangle: coplanar, contained, opposite normals.
+  const int n = 8;
+  Box b = make_box(n);
+  set_position(b.mesh, b.at(3, 3, n), 3.125, 3.5, 0);
+  set_position(b.mesh, b.at(4, 3, n), 3.375, 3.5, 0);
+  set_position(b.mesh, b.at(4, 4, n), 3.375, 3.75, 0);
+  const int64_t bottom = find_face(b.mesh, b.at(3, 3, 0), b.at(4, 4, 0), b.at(3, 4, 0));
+  const int64_t flat = find_face(b.mesh, b.at(3, 3, n), b.at(4, 3, n), b.at(4, 4, n));
+  CHECK(improper(b.mesh, bottom, flat));
+  check_box_repair(b.mesh, n);
+}
+
+TEST_CASE("clean: faces that only touch at shared vertices and edges come out unchanged", "[clean]") {
+  SECTION("a closed box with sharp creases") { check_unchanged(make_box(4, 0.75).mesh); }
+  SECTION("a flat open sheet (coplanar neighbours, native border)") {
+    IndexedMesh m;
+    const int n = 6;
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) m.positions.insert(m.positions.end(), {0.5 * i, 0.5 * j, 1.0});
+    auto v = [&](int i, int j) { return static_cast<uint32_t>(j * (n + 1) + i); };
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        m.triangles.insert(m.triangles.end(), {v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    m.colors.assign(4 * m.vertex_count(), 0);
+    for (std::size_t k = 0; k < m.colors.size(); ++k) m.colors[k] = static_cast<uint8_t>(k * 7);
+    check_unchanged(m);
+    CHECK(gravifix::diagnose_mesh(m).boundary_loops == 1);
+  }
+  SECTION("a closed pita 2^-30 thick: top and bottom meet only along the shared rim") {
+    // Two 6x6 grids sharing their rim vertices (z = 0): the bottom is flat at z = 0 facing down,
+    // the top's interior vertices sit 2^-30 above. Each rim edge has one top and one bottom face,
+    // at a dihedral angle of almost zero; an epsilon test would call every rim pair intersecting.
+    // Diagonals alternate so that no top face has three rim corners.
+    const int n = 6;
+    const double h = std::ldexp(1.0, -30);
+    IndexedMesh m;
+    std::map<std::array<int, 3>, uint32_t> id;  // (i, j, layer): rim vertices have layer 0 only
+    auto vertex = [&](int i, int j, int layer) {
+      const bool rim = i == 0 || j == 0 || i == n || j == n;
+      const std::array<int, 3> key = {i, j, rim ? 0 : layer};
+      auto it = id.find(key);
+      if (it != id.end()) return it->second;
+      const uint32_t x = static_cast<uint32_t>(m.vertex_count());
+      m.positions.insert(m.positions.end(), {0.25 * i, 0.25 * j, key[2] ? h : 0.0});
+      id.emplace(key, x);
+      return x;
+    };
+    for (int layer : {0, 1})
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const uint32_t c00 = vertex(i, j, layer), c10 = vertex(i + 1, j, layer), c11 = vertex(i + 1, j + 1, layer),
+                         c01 = vertex(i, j + 1, layer);
+          std::array<uint32_t, 6> t = (i + j) % 2 == 0 ? std::array<uint32_t, 6>{c00, c10, c11, c00, c11, c01}
+                                                       : std::array<uint32_t, 6>{c00, c10, c01, c10, c11, c01};
+          if (layer == 0)
+            for (int k = 0; k < 6; k += 3) std::swap(t[k + 1], t[k + 2]);  // the bottom faces down
+          m.triangles.insert(m.triangles.end(), t.begin(), t.end());
+        }
+    const MeshDiagnosis d = gravifix::diagnose_mesh(m);
+    REQUIRE(d.boundary_edges == 0);
+    REQUIRE(d.nonmanifold_edges == 0);
+    REQUIRE(d.inconsistent_edges == 0);
+    REQUIRE(d.degenerate_faces == 0);
+    REQUIRE(d.euler_characteristic == 2);
+    check_unchanged(m);
+  }
+}
+
+// ---- 3. Real scans --------------------------------------------------------------------------------
+
+TEST_CASE("clean: the Stanford bunny keeps its 5 native holes", "[clean][real]") {
+  if (!shared_data_present()) return;
+  const std::string path = std::string(GRAVIFIX_SHARED_DATA) + "/stanford_bunny/reconstruction/bun_zipper.ply";
+  const IndexedMesh in = gravifix::read_ply(path).mesh;
+  const std::set<CoordEdge> native = boundary_edges_by_coords(in);
+  REQUIRE(native.size() == 223);
+  const auto t0 = std::chrono::steady_clock::now();
+  const CleanResult r = gravifix::clean_mesh(in);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  INFO("remaining: " << joined(r.log.remaining) << "; " << seconds << " s");
+  CHECK(r.log.success);
+  check_independently_clean(r.mesh);
+  check_provenance(in, r);
+  const MeshDiagnosis d = gravifix::diagnose_mesh(r.mesh);
+  CHECK(d.boundary_loops == 5);
+  CHECK(d.boundary_edges == 223);
+  CHECK(boundary_edges_by_coords(r.mesh) == native);
+  CHECK(r.log.native_boundary_edges == 223);
+  CHECK(r.log.native_boundary_loops == 5);
+  CHECK(r.log.unreferenced_vertices_dropped == 1113);
+  CHECK(seconds < 5);
+}
+
+TEST_CASE("clean: real scans come out as one clean shell, or say what remains", "[clean][real]") {
+  if (!shared_data_present()) return;
+  const char* files[] = {"meshlab_sample/many_small_holes.ply",
+                         "meshlab_sample/non_manif_hole.ply",
+                         "meshlab_sample/rangemaps/lato000.ply",
+                         "meshlab_sample/rangemaps/lato180.ply",
+                         "stanford_bunny/variants/bun000_triangulated_vcg.ply",
+                         "3dhop/laurana.ply",
+                         "meshlab_sample/Laurana50k.ply"};
+  for (const char* rel : files) {
+    DYNAMIC_SECTION(rel) {
+      const IndexedMesh in = gravifix::read_ply(std::string(GRAVIFIX_SHARED_DATA) + "/" + rel).mesh;
+      const auto t0 = std::chrono::steady_clock::now();
+      const CleanResult r = gravifix::clean_mesh(in);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      INFO(rel << ": remaining: " << joined(r.log.remaining) << "; " << seconds << " s");
+      CHECK(seconds < 5);
+      check_provenance(in, r);
+      if (r.log.success) {
+        check_independently_clean(r.mesh);
+      } else {
+        // Partial: the log must say what, and what it says must be true of the output.
+        WARN(rel << " is partial after clean: " << joined(r.log.remaining));
+        REQUIRE_FALSE(r.log.remaining.empty());
+        const MeshDiagnosis d = gravifix::diagnose_mesh(r.mesh);
+        const uint64_t si = gravifix::find_self_intersections(r.mesh).pairs.size();
+        const bool really_not_clean = d.nonmanifold_edges || d.nonmanifold_vertices || d.degenerate_faces ||
+                                      d.duplicate_vertices || d.duplicate_faces || d.inconsistent_edges || si ||
+                                      d.shells != 1 || r.log.native_edges_missing;
+        CHECK(really_not_clean);
+        CHECK(r.log.output_intersecting_pairs == si);
+        CHECK(r.log.output.shells == d.shells);
+      }
+      // Whatever the outcome, what was native stays open: as many loops as the log says it kept.
+      if (r.log.native_edges_missing == 0)
+        CHECK(gravifix::diagnose_mesh(r.mesh).boundary_loops >= 1);
+    }
+  }
+}
