@@ -273,3 +273,24 @@ TEST_CASE("find_self_intersections: folded grid against brute force, determinist
     CHECK(serial.candidate_pairs == r.candidate_pairs);
   }
 }
+
+TEST_CASE("find_self_intersections: features far below float resolution", "[intersection]") {
+  // Around 12345.678 a float step is ~1e-3; these faces are 1e-7 wide and separated by single
+  // double ulps, so only the conservative float boxes and the exact test keep the answer right.
+  const double o = 12345.678, s = 1e-7;
+  const double touch_x = o + 2 * s;
+  const std::vector<V> verts = {
+      {o, o, o},         {o + s, o, o},     {o, o + s, o},           // 0: in z = o
+      {o + s / 4, o + s / 4, o - s}, {o + s / 4, o + s / 4, o + s}, {o + s, o + s, o},  // 1: pierces 0
+      {touch_x, o, o},   {touch_x + s, o, o}, {touch_x, o + s, o},  // 2: in z = o
+      {touch_x, o, o},   {touch_x - s, o, o + s}, {touch_x - s, o + s, o + s},  // 3: touches 2 at a vertex
+      {std::nextafter(touch_x, 0.0), o + s, o}, {touch_x - s, o + s, o - s},
+      {touch_x - s, o + 2 * s, o},  // 4: one ulp left of face 2's left edge: no contact
+  };
+  std::vector<uint32_t> tris;
+  for (uint32_t v = 0; v < verts.size(); ++v) tris.push_back(v);
+  const IndexedMesh m = make_mesh(verts, tris);
+  const auto r = find_self_intersections(m);
+  CHECK(r.pairs == brute_force(m));
+  CHECK(r.pairs == std::vector<std::pair<uint32_t, uint32_t>>{{0, 1}, {2, 3}});
+}

@@ -375,20 +375,29 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log) {
     }
   const std::size_t nf = in.face_count();
   w.T.reserve(in.triangles.size());
+  std::vector<uint32_t> invalid;
   for (std::size_t f = 0; f < nf; ++f) {
     const uint32_t* t = &in.triangles[3 * f];
-    if (t[0] >= nv || t[1] >= nv || t[2] >= nv || !finite[t[0]] || !finite[t[1]] || !finite[t[2]]) {
+    if (t[0] >= nv || t[1] >= nv || t[2] >= nv) {
       ++log.invalid_faces_dropped;
       continue;
     }
+    if (!finite[t[0]] || !finite[t[1]] || !finite[t[2]]) invalid.push_back(static_cast<uint32_t>(w.nf()));
     w.add_face(rep[t[0]], rep[t[1]], rep[t[2]], false);
   }
   drop_repeated_and_duplicates(w, log);
+  // The input's boundary is taken with the faces at NaN vertices still present: the hole their
+  // removal opens is cleaning's doing, so it must not count as native (it gets filled).
   EdgeMap em;
   em.build(w.T, &w.alive);
   em.for_each_edge([&](std::size_t i, std::size_t j) {
     if (j - i == 1) w.input_boundary.insert(em.entries()[i].key);
   });
+  for (uint32_t f : invalid)
+    if (w.alive[f]) {
+      w.kill(f);
+      ++log.invalid_faces_dropped;
+    }
 }
 
 void repair_topology(Work& w, CleanLog& log) {

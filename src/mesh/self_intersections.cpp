@@ -1,28 +1,31 @@
 // Self-intersection search: a float BVH proposes candidate face pairs, exact predicates decide.
 //
-// Broad phase: Embree's BVH-vs-BVH collision query (rtcCollide, Embree 3) on a user geometry of
-// all usable faces, collided with itself. Each primitive's box is the face's double box rounded
-// outward to float, plus one more float step on each side: the float box contains the exact
-// box, so the float BVH can only propose too many pairs, never too few, and faces that merely
-// touch (a vertex resting on a face) stay overlapping however Embree compares boxes internally.
+// Broad phase: Embree's BVH-vs-BVH collision query (rtcCollide, Embree 3) on a user geometry
+// (RTC_GEOMETRY_TYPE_USER with a bounds callback) covering all usable faces, collided with
+// itself. A face's box is its double box rounded outward to float, plus one more float step on
+// each side: the float box contains the exact box, so the float BVH can only propose too many
+// pairs, never too few, and faces that merely touch (a vertex resting on a face) stay
+// overlapping however Embree compares boxes internally. To keep Embree's per-primitive cost
+// down, each primitive is a small cluster of consecutive faces (see form_clusters).
 // Narrow phase: faces_intersect_improperly_nondegenerate, built only on exact orient2d /
 // orient3d signs (Shewchuk 1997 filters with an exact expansion fallback), so no intersection is
 // missed or invented by rounding.
 //
-// The candidate pairs are the unordered pairs of usable faces whose closed double boxes overlap.
-// They split in two kinds, handled differently because of cost, not of meaning:
-//  - faces sharing a vertex index (about three quarters of all candidates on a typical surface,
-//    and always overlapping): enumerated from the vertex -> face incidence, each pair once at
-//    its smallest shared vertex; the BVH reports of such pairs are dropped in the callback.
-//  - all other pairs: taken from the BVH reports. Embree's collider reports, for every pair of
-//    overlapping leaves, all primitive pairs of the two leaves, and when a scene is collided
-//    with itself a pair may come as (i, j), as (j, i) or both. The callback keeps those whose
-//    double boxes overlap, normalised to (min, max); they are deduplicated by a bucket sort on
-//    the smaller face index before the exact test.
-// Not storing the adjacent pairs keeps the transient memory at ~35 bytes per face instead of
-// ~130, which matters on multi-million-face scans. Every stage splits its work into fixed
-// chunks of faces or vertices and the found pairs are sorted at the end, so the result does not
-// depend on the thread count or on the order in which Embree delivers its reports.
+// The candidate pairs (SelfIntersectionResult::candidate_pairs) are the unordered pairs of
+// usable faces whose float boxes overlap. They come in two kinds, handled differently for cost
+// only:
+//  - faces sharing a vertex index (about three quarters of all candidates on a typical surface;
+//    their boxes always overlap): enumerated from the vertex -> face incidence lists, each pair
+//    once, at its smallest shared vertex. The BVH's reports of such pairs are dropped.
+//  - all other pairs: from the BVH. Embree's collider reports every pair of primitives (here
+//    clusters) whose leaves overlap; when a scene is collided with itself a pair may come as
+//    (i, j), as (j, i) or both, and a cluster is never paired with itself. The callback expands
+//    cluster pairs into face pairs, the pairs inside each cluster are added separately, and all
+//    are normalised to (min, max) and deduplicated by a bucket sort on the smaller face index
+//    before the exact test.
+// Storing only the second kind keeps the transient memory near 35 bytes per face instead of
+// ~130. Every stage splits its work into fixed chunks and the found pairs are sorted at the end,
+// so the result depends neither on the thread count nor on the order of Embree's reports.
 #include "self_intersections.hpp"
 
 #include <embree3/rtcore.h>

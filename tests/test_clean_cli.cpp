@@ -1,0 +1,232 @@
+// `gravifix clean`, run as a process (GRAVIFIX_BINARY) on files in a temporary folder: the files
+// it writes, its exit codes, its messages, and what it leaves behind when the input is bad.
+#include <catch2/catch.hpp>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdint>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "mesh/diagnose.hpp"
+#include "mesh/scan_sample.hpp"
+#include "mesh/self_intersections.hpp"
+#include "mesh/status_string.hpp"
+#include "stream/ply_reader.hpp"
+#include "stream/ply_writer.hpp"
+#include "test_util.hpp"
+
+using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
+
+namespace {
+
+struct Run {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+/// Runs `gravifix <args>` in `cwd`; stdout and stderr go to files in `scratch` (not in cwd, so
+/// cwd's listing shows only what gravifix wrote).
+Run run_gravifix(const std::string& cwd, const std::string& args, const gftest::TempDir& scratch) {
+  const std::string out = scratch.file("stdout.txt"), err = scratch.file("stderr.txt");
+  const std::string cmd = "cd " + quoted(cwd) + " && " + quoted(GRAVIFIX_BINARY) + " " + args + " >" + quoted(out) +
+                          " 2>" + quoted(err);
+  const int status = std::system(cmd.c_str());
+  Run r;
+  REQUIRE(status != -1);
+  REQUIRE(WIFEXITED(status));
+  r.exit_code = WEXITSTATUS(status);
+  r.out = gftest::read_bytes(out);
+  r.err = gftest::read_bytes(err);
+  return r;
+}
+
+gravifix::IndexedMesh sample(bool defects) {
+  gravifix::ScanSampleOptions o;
+  o.rows = 40;
+  o.cols = 80;
+  o.holes = 3;
+  o.defects = defects;
+  o.seed = 5;
+  return gravifix::make_scan_sample(o);
+}
+
+bool has_tmp_file(const std::vector<std::string>& names) {
+  for (const auto& n : names)
+    if (n.find(".tmp") != std::string::npos) return true;
+  return false;
+}
+
+/// The status string on the "status: " line of a text log.
+std::string status_line(const std::string& text) {
+  const std::size_t at = text.find("status: GFX1");
+  if (at == std::string::npos) return "";
+  const std::size_t start = at + std::string("status: ").size();
+  return text.substr(start, text.find('\n', start) - start);
+}
+
+using Coord = std::array<double, 3>;
+
+Coord coord(const gravifix::IndexedMesh& m, std::size_t v) {
+  return {m.positions[3 * v] + 0.0, m.positions[3 * v + 1] + 0.0, m.positions[3 * v + 2] + 0.0};
+}
+
+}  // namespace
+
+TEST_CASE("cli clean: writes X_clean.ply and X_clean.log next to the input", "[cli]") {
+  gftest::TempDir dir, scratch;
+  const gravifix::IndexedMesh in = sample(true);
+  gravifix::write_ply(dir.file("X.ply"), in);
+  const Run r = run_gravifix(dir.path().string(), "clean X.ply", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 0);
+  CHECK(dir.entries() == std::vector<std::string>{"X.ply", "X_clean.log", "X_clean.ply"});
+  CHECK_FALSE(has_tmp_file(dir.entries()));
+
+  // The status line, on stdout and in the log, parses and says clean.
+  const std::string status = status_line(r.out);
+  REQUIRE_FALSE(status.empty());
+  const gravifix::StatusString s = gravifix::parse_status_string(status);
+  CHECK(s.get("result") == "clean");
+  CHECK(s.before_after("shells") == std::pair<uint64_t, uint64_t>{2, 1});
+  const std::string log = gftest::read_bytes(dir.file("X_clean.log"));
+  CHECK(status_line(log) == status);
+  CHECK_THAT(log, Contains("X.ply"));
+  CHECK_THAT(log, Contains("result: clean"));
+
+  // The output: binary little endian, colour, the `filled` face property; readable and clean.
+  const gravifix::PlyHeader h = gravifix::read_ply_header(dir.file("X_clean.ply"));
+  CHECK(h.format == gravifix::PlyFormat::binary_little_endian);
+  REQUIRE(h.element("vertex") != nullptr);
+  REQUIRE(h.element("face") != nullptr);
+  for (const char* p : {"red", "green", "blue"}) CHECK(h.element("vertex")->find(p) >= 0);
+  CHECK(h.element("face")->find("filled") >= 0);
+  const gravifix::PlyData out = gravifix::read_ply(dir.file("X_clean.ply"));
+  REQUIRE(out.mesh.face_count() > 0);
+  CHECK(out.stats.has_colors);
+  REQUIRE(out.mesh.colors.size() == 4 * out.mesh.vertex_count());
+  CHECK(out.mesh.face_flags.size() == out.mesh.face_count());
+  std::size_t filled = 0;
+  for (uint8_t f : out.mesh.face_flags) filled += f & 1;
+  CHECK(filled > 0);                                 // the defects' sites were patched
+  CHECK(filled < out.mesh.face_count() / 20);        // and only they
+  const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(out.mesh);
+  CHECK(d.shells == 1);
+  CHECK(d.boundary_loops == 3);
+  CHECK(d.nonmanifold_edges == 0);
+  CHECK(d.nonmanifold_vertices == 0);
+  CHECK(d.degenerate_faces == 0);
+  CHECK(d.duplicate_vertices == 0);
+  CHECK(d.duplicate_faces == 0);
+  CHECK(d.inconsistent_edges == 0);
+  CHECK(gravifix::find_self_intersections(out.mesh).pairs.empty());
+  CHECK(s.before_after("v").second == out.mesh.vertex_count());
+  CHECK(s.before_after("f").second == out.mesh.face_count());
+  // Every output vertex is an input vertex, with its colour.
+  std::map<Coord, std::array<uint8_t, 4>> colour;
+  for (std::size_t v = 0; v < in.vertex_count(); ++v)
+    colour[coord(in, v)] = {in.colors[4 * v], in.colors[4 * v + 1], in.colors[4 * v + 2], in.colors[4 * v + 3]};
+  std::size_t unknown = 0, recoloured = 0;
+  for (std::size_t v = 0; v < out.mesh.vertex_count(); ++v) {
+    auto it = colour.find(coord(out.mesh, v));
+    if (it == colour.end()) {
+      ++unknown;
+      continue;
+    }
+    for (int k = 0; k < 4; ++k) recoloured += it->second[std::size_t(k)] != out.mesh.colors[4 * v + std::size_t(k)];
+  }
+  CHECK(unknown == 0);
+  CHECK(recoloured == 0);
+}
+
+TEST_CASE("cli clean: -o, --log-json and --quiet", "[cli]") {
+  gftest::TempDir dir, scratch;
+  gravifix::write_ply(dir.file("scan.ply"), sample(false));
+  const Run r = run_gravifix(dir.path().string(), "clean scan.ply -o fixed.ply --log-json report.json --quiet", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 0);
+  CHECK(dir.entries() == std::vector<std::string>{"fixed.log", "fixed.ply", "report.json", "scan.ply"});
+  // --quiet: the status string alone, one line.
+  REQUIRE_FALSE(r.out.empty());
+  CHECK(r.out.back() == '\n');
+  CHECK(r.out.find('\n') == r.out.size() - 1);
+  const std::string status = r.out.substr(0, r.out.size() - 1);
+  CHECK_THAT(status, StartsWith("GFX1;"));
+  CHECK(gravifix::parse_status_string(status).get("result") == "clean");
+  const std::string json = gftest::read_bytes(dir.file("report.json"));
+  CHECK_THAT(json, Contains("\"status\": \"" + status + "\""));
+  CHECK_THAT(json, Contains("\"success\": true"));
+  CHECK_THAT(json, Contains("\"input_file\": \"scan.ply\""));
+  CHECK(status_line(gftest::read_bytes(dir.file("fixed.log"))) == status);
+  CHECK(gravifix::read_ply(dir.file("fixed.ply")).mesh.face_count() > 0);
+}
+
+TEST_CASE("cli clean: a corrupt PLY exits 2, names the file and leaves nothing behind", "[cli]") {
+  gftest::TempDir dir, scratch;
+  SECTION("truncated binary body") {
+    gravifix::write_ply(dir.file("broken.ply"), sample(false));
+    std::string bytes = gftest::read_bytes(dir.file("broken.ply"));
+    bytes.resize(bytes.size() / 2);
+    gftest::write_bytes(dir.file("broken.ply"), bytes);
+  }
+  SECTION("ascii garbage") {
+    gftest::write_bytes(dir.file("broken.ply"),
+                        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                        "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0\n1 0 zero\n0 1 0\n3 0 1 2\n");
+  }
+  SECTION("not a PLY at all") { gftest::write_bytes(dir.file("broken.ply"), "solid cube\nfacet normal 0 0 1\n"); }
+  SECTION("a point cloud (no faces)") {
+    gftest::write_bytes(dir.file("broken.ply"),
+                        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                        "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n");
+  }
+  const Run r = run_gravifix(dir.path().string(), "clean broken.ply", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Contains("broken.ply"));
+  CHECK(dir.entries() == std::vector<std::string>{"broken.ply"});
+  CHECK_FALSE(has_tmp_file(dir.entries()));
+}
+
+TEST_CASE("cli clean: a missing input exits 2 and names it", "[cli]") {
+  gftest::TempDir dir, scratch;
+  const Run r = run_gravifix(dir.path().string(), "clean nowhere.ply", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Contains("nowhere.ply"));
+  CHECK(dir.entries().empty());
+}
+
+TEST_CASE("cli clean: a result that fails a check exits 4 but is still written", "[cli]") {
+  // No loop iterations: the sample's piercing triangle stays, so verification fails.
+  gftest::TempDir dir, scratch;
+  gravifix::write_ply(dir.file("X.ply"), sample(true));
+  const Run r = run_gravifix(dir.path().string(), "clean X.ply --max-iterations 0 --quiet", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 4);
+  CHECK_THAT(r.err, Contains("X.ply"));
+  CHECK(dir.entries() == std::vector<std::string>{"X.ply", "X_clean.log", "X_clean.ply"});
+  const gravifix::StatusString s = gravifix::parse_status_string(r.out.substr(0, r.out.find('\n')));
+  CHECK(s.get("result") == "partial");
+  CHECK_THAT(gftest::read_bytes(dir.file("X_clean.log")), Contains("PARTIAL"));
+  CHECK(gravifix::read_ply(dir.file("X_clean.ply")).mesh.face_count() > 0);
+}
+
+TEST_CASE("cli clean: bad command lines exit 1", "[cli]") {
+  gftest::TempDir dir, scratch;
+  gravifix::write_ply(dir.file("X.ply"), sample(false));
+  CHECK(run_gravifix(dir.path().string(), "clean", scratch).exit_code == 1);
+  CHECK(run_gravifix(dir.path().string(), "clean X.ply --bogus", scratch).exit_code == 1);
+  CHECK(run_gravifix(dir.path().string(), "clean X.ply -o", scratch).exit_code == 1);
+  CHECK(dir.entries() == std::vector<std::string>{"X.ply"});
+}
