@@ -2,3 +2,13 @@
 add_executable(bench_read bench_read.cpp)
 target_link_libraries(bench_read PRIVATE gravifix_mesh gravifix_stream OpenMeshCore)
 target_compile_definitions(bench_read PRIVATE _USE_MATH_DEFINES)
+
+add_executable(bench_clean bench_clean.cpp ${CMAKE_SOURCE_DIR}/tests/defect_injector.cpp)
+target_link_libraries(bench_clean PRIVATE gravifix_mesh gravifix_stream)
+
+find_package(CGAL QUIET)
+if(CGAL_FOUND)
+  add_executable(bench_intersections bench_intersections.cpp)
+  target_link_libraries(bench_intersections PRIVATE gravifix_mesh gravifix_stream CGAL::CGAL TBB::tbb)
+  target_compile_definitions(bench_intersections PRIVATE CGAL_LINKED_WITH_TBB)
+endif()
