@@ -45,6 +45,7 @@
 #include "exact_predicates.hpp"
 #include "triangle_intersection.hpp"
 
+// Build with -DGRAVIFIX_SI_TIMING to print the wall time of each stage to stderr.
 #ifdef GRAVIFIX_SI_TIMING
 #include <chrono>
 #include <cstdio>
@@ -327,8 +328,9 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   auto tick_ = std::chrono::steady_clock::now();
 #endif
 
-  // Faces that can take part: indices in range, three distinct corners, not collinear. The
-  // others are never reported, so they stay out of the BVH and of the incidence lists.
+  // Faces that can take part: indices in range, three distinct corners, finite coordinates, not
+  // collinear. The others are never reported, so they stay out of the BVH and the incidence
+  // lists.
   std::vector<uint8_t> usable(face_count, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, face_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
@@ -337,8 +339,14 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                         if (t[0] >= vertex_count || t[1] >= vertex_count || t[2] >= vertex_count)
                           continue;
                         if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
-                        usable[f] = !exact::collinear3d(vertex(pos, t[0]), vertex(pos, t[1]),
-                                                        vertex(pos, t[2]));
+                        const double* a = vertex(pos, t[0]);
+                        const double* b = vertex(pos, t[1]);
+                        const double* c = vertex(pos, t[2]);
+                        bool finite = true;  // NaN or infinite coordinates: no geometry to test
+                        for (int k = 0; k < 3; ++k)
+                          finite = finite && std::isfinite(a[k]) && std::isfinite(b[k]) &&
+                                   std::isfinite(c[k]);
+                        usable[f] = finite && !exact::collinear3d(a, b, c);
                       }
                     });
   Clusters clusters;

@@ -14,7 +14,10 @@
 //
 // Coplanar configurations are decided in a coordinate plane onto which the common plane
 // projects bijectively: one where the exact orient2d of the projected triangle is non-zero.
-// Dropping a coordinate is exact, so no rounding enters anywhere; there is no epsilon.
+// Dropping a coordinate is exact, so no rounding enters anywhere; there is no epsilon. In 2D,
+// triangle/triangle and segment/triangle use the separating axis theorem in exact form (an edge
+// line with the other shape strictly outside), and coplanar faces sharing a vertex reduce to an
+// overlap test of their angular sectors at that vertex.
 #include "triangle_intersection.hpp"
 
 #include <cmath>

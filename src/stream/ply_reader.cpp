@@ -475,9 +475,16 @@ class BinaryBody {
 
 class MemorySink {
  public:
+  // Binary is rarely larger than its ascii text (a value and its separator take at least as many
+  // characters as bytes, except one-digit doubles): reserving the text size avoids regrowth.
+  explicit MemorySink(std::size_t expected) {
+    buf_.reserve(expected);
+    advise_huge_pages(buf_.data(), expected);
+  }
   void write(const void* p, std::size_t n) {
-    auto c = static_cast<const char*>(p);
-    buf_.insert(buf_.end(), c, c + n);
+    const std::size_t at = buf_.size();
+    buf_.resize(at + n);
+    std::memcpy(buf_.data() + at, p, n);
   }
   std::vector<char>& buffer() { return buf_; }
 
@@ -495,8 +502,9 @@ class FileSink {
     if (f_) std::fclose(f_);
   }
   void write(const void* p, std::size_t n) {
-    auto c = static_cast<const char*>(p);
-    buf_.insert(buf_.end(), c, c + n);
+    const std::size_t at = buf_.size();
+    buf_.resize(at + n);
+    std::memcpy(buf_.data() + at, p, n);
     if (buf_.size() >= kBuffer) flush();
   }
   void close() {
@@ -739,7 +747,7 @@ PlyData read_ply(const std::string& path, const ReadOptions& options) {
   }
   const std::size_t body_bytes = f.size() - out.header.body_offset;
   if (body_bytes < options.ascii_spill_bytes) {
-    MemorySink sink;
+    MemorySink sink(body_bytes + 4096);
     const std::string head = binary_header_text(out.header);
     sink.write(head.data(), head.size());
     AsciiConverter<MemorySink>(f.data(), f.size(), out.header, path, options, sink).convert();

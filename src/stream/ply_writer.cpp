@@ -32,8 +32,9 @@ class AtomicFile {
     }
   }
   void write(const void* p, std::size_t n) {
-    auto c = static_cast<const char*>(p);
-    buf_.insert(buf_.end(), c, c + n);
+    const std::size_t at = buf_.size();
+    buf_.resize(at + n);
+    std::memcpy(buf_.data() + at, p, n);
     if (buf_.size() >= kBuffer) flush();
   }
   void write(const std::string& s) { write(s.data(), s.size()); }
