@@ -24,6 +24,7 @@
 #include "mesh/diagnose.hpp"
 #include "mesh/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
+#include "mesh/status_string.hpp"
 #include "mesh/triangle_intersection.hpp"
 #include "stream/ply_reader.hpp"
 
@@ -103,7 +104,7 @@ std::string joined(const std::vector<std::string>& items) {
 /// The output is one clean shell, re-decided here (not read from the log).
 void check_independently_clean(const IndexedMesh& m) {
   REQUIRE(m.face_count() > 0);
-  for (uint32_t x : m.triangles) REQUIRE(x < m.vertex_count());
+  REQUIRE(std::all_of(m.triangles.begin(), m.triangles.end(), [&](uint32_t x) { return x < m.vertex_count(); }));
   const MeshDiagnosis d = gravifix::diagnose_mesh(m);
   CHECK(d.nonmanifold_edges == 0);
   CHECK(d.nonmanifold_vertices == 0);
@@ -430,6 +431,83 @@ TEST_CASE("clean: coplanar overlapping faces are separated", "[clean]") {
   check_box_repair(b.mesh, n);
 }
 
+TEST_CASE("clean: a tiny native hole whose whole rim is repaired stays open", "[clean]") {
+  // One bottom triangle H = (3,3) (4,4) (3,4) is missing: a native hole of 3 edges. Each of the
+  // three faces around it is touched at an interior point by the apex of a cone made by pushing a
+  // top vertex down, so the repair removes the hole's whole rim. The hole must come back open, with
+  // the same 3 edges (this is what happens on meshlab_sample/Laurana50k.ply, see the real scans).
+  const int n = 8;
+  Box b = make_box(n);
+  const int64_t hole = find_face(b.mesh, b.at(3, 3, 0), b.at(4, 4, 0), b.at(3, 4, 0));
+  REQUIRE(hole >= 0);
+  b.mesh.triangles.erase(b.mesh.triangles.begin() + 3 * hole, b.mesh.triangles.begin() + 3 * hole + 3);
+  const std::set<CoordEdge> native = boundary_edges_by_coords(b.mesh);
+  REQUIRE(native.size() == 3);
+  set_position(b.mesh, b.at(5, 2, n), 3.75, 3.25, 0);  // into (3,3) (4,3) (4,4)
+  set_position(b.mesh, b.at(5, 6, n), 3.75, 4.25, 0);  // into (3,4) (4,4) (4,5)
+  set_position(b.mesh, b.at(2, 5, n), 2.75, 3.25, 0);  // into (2,3) (3,3) (3,4)
+  const int64_t rim[3] = {find_face(b.mesh, b.at(3, 3, 0), b.at(4, 3, 0), b.at(4, 4, 0)),
+                          find_face(b.mesh, b.at(3, 4, 0), b.at(4, 4, 0), b.at(4, 5, 0)),
+                          find_face(b.mesh, b.at(2, 3, 0), b.at(3, 3, 0), b.at(3, 4, 0))};
+  const int64_t cone[3] = {find_face(b.mesh, b.at(5, 2, n), b.at(6, 2, n), b.at(6, 3, n)),
+                           find_face(b.mesh, b.at(5, 6, n), b.at(6, 6, n), b.at(6, 7, n)),
+                           find_face(b.mesh, b.at(2, 5, n), b.at(3, 5, n), b.at(3, 6, n))};
+  for (int k = 0; k < 3; ++k) CHECK(improper(b.mesh, rim[k], cone[k]));
+  const MeshDiagnosis in_d = gravifix::diagnose_mesh(b.mesh);
+  REQUIRE(in_d.boundary_loops == 1);
+  REQUIRE(in_d.nonmanifold_vertices == 0);
+
+  const CleanResult r = gravifix::clean_mesh(b.mesh);
+  INFO("remaining: " << joined(r.log.remaining));
+  CHECK(r.log.success);
+  check_independently_clean(r.mesh);
+  check_provenance(b.mesh, r);
+  CHECK(r.log.native_boundary_edges == 3);
+  CHECK(boundary_edges_by_coords(r.mesh) == native);
+  CHECK(gravifix::diagnose_mesh(r.mesh).boundary_loops == 1);
+  CHECK(r.log.removed_components.empty());
+}
+
+TEST_CASE("clean: a tiny native hole inside a repaired region stays open", "[clean]") {
+  // The same missing bottom triangle H, but now the top vertices (2..5, 2..5) are pushed flat onto
+  // the bottom (shifted by (0.25, 0.5) so no corner lands on a bottom vertex or edge): the pushed
+  // faces overlap, coplanar, every bottom face around H's corners, so the region the repair removes
+  // surrounds H completely. Its outline is then two loops, the outer one and H's rim; H must stay
+  // a hole, not be covered by the patch of the outer loop.
+  // KNOWN FAILING (src/mesh/clean_loop.cpp, fill_created_holes): the fill graph's two cycles are
+  // patched as two separate disks. The outer patch covers H; the inner one (H's rim) becomes a lone
+  // triangle that keep_largest_component then drops, and with it the native edges (so verify()
+  // no longer counts them missing: log.success stays true and the status says native=3/3).
+  const int n = 8;
+  Box b = make_box(n);
+  const int64_t hole = find_face(b.mesh, b.at(3, 3, 0), b.at(4, 4, 0), b.at(3, 4, 0));
+  REQUIRE(hole >= 0);
+  b.mesh.triangles.erase(b.mesh.triangles.begin() + 3 * hole, b.mesh.triangles.begin() + 3 * hole + 3);
+  const std::set<CoordEdge> native = boundary_edges_by_coords(b.mesh);
+  REQUIRE(native.size() == 3);
+  for (int i = 2; i <= 5; ++i)
+    for (int j = 2; j <= 5; ++j) set_position(b.mesh, b.at(i, j, n), i + 0.25, j + 0.5, 0);
+  REQUIRE(gravifix::find_self_intersections(b.mesh).pairs.size() > 0);
+  REQUIRE(gravifix::diagnose_mesh(b.mesh).boundary_loops == 1);
+
+  const CleanResult r = gravifix::clean_mesh(b.mesh);
+  std::string removed;
+  for (const auto& c : r.log.removed_components) removed += std::to_string(c.faces) + " faces; ";
+  INFO("remaining: " << joined(r.log.remaining) << "; removed components: " << removed);
+  CHECK(r.log.success);
+  check_independently_clean(r.mesh);
+  check_provenance(b.mesh, r);
+  CHECK(r.log.native_boundary_edges == 3);
+  const std::set<CoordEdge> out = boundary_edges_by_coords(r.mesh);
+  std::size_t lost = 0;
+  for (const CoordEdge& e : native) lost += out.count(e) == 0;
+  CHECK(lost == 0);
+  CHECK(out.size() == 3);
+  CHECK(gravifix::diagnose_mesh(r.mesh).boundary_loops == 1);
+  // The status string must not claim native edges that the output no longer has.
+  CHECK(gravifix::diagnose_mesh(r.mesh).boundary_edges == r.log.native_boundary_edges - r.log.native_edges_missing);
+}
+
 TEST_CASE("clean: faces that only touch at shared vertices and edges come out unchanged", "[clean]") {
   SECTION("a closed box with sharp creases") { check_unchanged(make_box(4, 0.75).mesh); }
   SECTION("a flat open sheet (coplanar neighbours, native border)") {
@@ -504,10 +582,15 @@ TEST_CASE("clean: the Stanford bunny keeps its 5 native holes", "[clean][real]")
   const MeshDiagnosis d = gravifix::diagnose_mesh(r.mesh);
   CHECK(d.boundary_loops == 5);
   CHECK(d.boundary_edges == 223);
-  CHECK(boundary_edges_by_coords(r.mesh) == native);
+  const bool same_boundary = boundary_edges_by_coords(r.mesh) == native;
+  CHECK(same_boundary);
   CHECK(r.log.native_boundary_edges == 223);
   CHECK(r.log.native_boundary_loops == 5);
   CHECK(r.log.unreferenced_vertices_dropped == 1113);
+  // docs/status-string.md gives the bunny's status string as its first example.
+  CHECK(gravifix::clean_status(r.log).str() ==
+        "GFX1;v=35947>34834;f=69451>69451;shells=1>1;loops=5>5;nme=0>0;nmv=0>0;deg=0>0;dupv=0>0;dupf=0>0;si=0>0;"
+        "flip=0>0;native=223/223;filled=0;dropped=0;iter=1;result=clean");
   CHECK(seconds < 5);
 }
 
@@ -544,20 +627,30 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
         CHECK(r.log.output_intersecting_pairs == si);
         CHECK(r.log.output.shells == d.shells);
       }
-      {
-        const auto inb = boundary_edges_by_coords(in), outb = boundary_edges_by_coords(r.mesh);
+      // What stays open is native: on success, every boundary edge of the output is one of the
+      // native edges the status string says were kept.
+      const MeshDiagnosis out_d = gravifix::diagnose_mesh(r.mesh);
+      if (r.log.success) CHECK(out_d.boundary_edges == r.log.native_boundary_edges - r.log.native_edges_missing);
+      // On a scan that is one shell with no non-manifold edge or vertex and no pinch, every input
+      // boundary edge is native and nothing may take it away (no component to drop, no pinch to widen).
+      // KNOWN FAILING on meshlab_sample/Laurana50k.ply: its 3-edge native hole (vertices 3238 3239
+      // 3251) sits among intersecting faces (6161 6167 6196 49885); the second iteration's ring
+      // removal surrounds it and the fill covers it (see "a tiny native hole inside a repaired
+      // region stays open"): 4 loops / 302 edges in, 3 / 299 out, with log.success and native=302/302.
+      const MeshDiagnosis in_d = gravifix::diagnose_mesh(in);
+      if (in_d.shells == 1 && in_d.nonmanifold_edges == 0 && in_d.nonmanifold_vertices == 0 &&
+          r.log.pinch_vertices == 0) {
+        const std::set<CoordEdge> in_boundary = boundary_edges_by_coords(in);
+        const std::set<CoordEdge> out_boundary = boundary_edges_by_coords(r.mesh);
         std::size_t lost = 0;
-        for (const auto& e : inb) lost += outb.count(e) == 0;
-        WARN("DEBUG " << rel << " in_edges " << inb.size() << " out_edges " << outb.size() << " lost " << lost
-             << " in_loops " << gravifix::diagnose_mesh(in).boundary_loops << " out_loops "
-             << gravifix::diagnose_mesh(r.mesh).boundary_loops << " native " << r.log.native_boundary_edges << "/"
-             << r.log.native_boundary_loops << " removed_comp " << r.log.removed_components.size() << " pinch "
-             << r.log.pinch_faces_removed << " filled " << r.log.created_holes_filled << " iters " << r.log.iterations.size()
-             << " status " << r.log.input_intersecting_pairs);
+        for (const CoordEdge& e : in_boundary) lost += out_boundary.count(e) == 0;
+        CHECK(lost == 0);
+        const bool same_boundary = out_boundary == in_boundary;
+        CHECK(same_boundary);
+        CHECK(out_d.boundary_loops == in_d.boundary_loops);
       }
       // Every one of these scans has native holes: whatever the outcome, they are not all closed.
-      if (r.log.native_edges_missing == 0)
-        CHECK(gravifix::diagnose_mesh(r.mesh).boundary_loops >= 1);
+      CHECK(out_d.boundary_loops >= 1);
     }
   }
 }

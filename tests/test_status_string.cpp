@@ -162,6 +162,23 @@ TEST_CASE("status: clean_status(log).str() round-trips through the parser", "[st
   CHECK(pp.str() == ptext);
 }
 
+TEST_CASE("status: the examples of docs/status-string.md parse", "[status]") {
+  for (const std::string text :
+       {"GFX1;v=35947>34834;f=69451>69451;shells=1>1;loops=5>5;nme=0>0;nmv=0>0;deg=0>0;dupv=0>0;dupf=0>0;si=0>0;"
+        "flip=0>0;native=223/223;filled=0;dropped=0;iter=1;result=clean",
+        "GFX1;v=30306>30287;f=60510>60492;shells=2>1;loops=7>3;nme=4>0;nmv=1>0;deg=2>0;dupv=4>0;dupf=1>0;si=45>0;"
+        "flip=0>0;native=84/84;filled=1;dropped=2;iter=2;result=clean"}) {
+    INFO(text);
+    const StatusString p = parse_status_string(text);
+    CHECK(p.str() == text);
+    CHECK(p.get("result") == "clean");
+    CHECK(p.before_after("si").second == 0);
+  }
+  CHECK(parse_status_string("GFX1;v=35947>34834;f=69451>69451;shells=1>1;loops=5>5;nme=0>0;nmv=0>0;deg=0>0;dupv=0>0;"
+                            "dupf=0>0;si=0>0;flip=0>0;native=223/223;filled=0;dropped=0;iter=1;result=clean")
+            .before_after("v") == Pair{35947, 34834});
+}
+
 TEST_CASE("status: later fields after the clean fields are accepted", "[status]") {
   const std::string text = with_field("", "") + ";simplify=50000>20000";
   const StatusString p = parse_status_string(text);

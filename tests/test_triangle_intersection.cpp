@@ -207,6 +207,13 @@ TEST_CASE("find_self_intersections: empty, skipped and duplicated faces", "[inte
   const auto r = find_self_intersections(m);
   REQUIRE(r.pairs.size() == 1);
   CHECK(r.pairs[0] == std::make_pair(0u, 4u));
+
+  // A face with a NaN coordinate is skipped too.
+  IndexedMesh with_nan = make_mesh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.2, 0.2, -1}, {0.2, 0.2, 1}, {2, 2, 0}},
+                                   {0, 1, 2, 3, 4, 5});
+  CHECK(find_self_intersections(with_nan).pairs.size() == 1);
+  with_nan.positions[3 * 5 + 2] = std::nan("");
+  CHECK(find_self_intersections(with_nan).pairs.empty());
 }
 
 TEST_CASE("find_self_intersections: smooth and flat grids have none", "[intersection]") {

@@ -76,6 +76,7 @@ void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) 
     }
     log.native_edges_missing += !boundary;
   }
+  log.native_edges_missing += w.native_lost;
   const MeshDiagnosis& o = log.output;
   auto note = [&](const char* what, uint64_t n) {
     if (n) log.remaining.push_back(std::string(what) + "=" + std::to_string(n));

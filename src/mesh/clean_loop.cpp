@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <unordered_map>
 
 #include "clean_work.hpp"
@@ -234,6 +235,7 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
     ++ci.holes_filled;
   };
 
+  std::vector<std::vector<uint32_t>> cycles;
   std::vector<uint32_t> path;
   std::unordered_map<uint32_t, std::size_t> at;  // vertex -> position on the current path
   for (std::size_t s = 0; s < g.size(); ++s) {
@@ -249,7 +251,7 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
       if (hit != at.end()) {
         // Closed a simple cycle: path[p..] back to v. Keep walking from v for the rest.
         const std::size_t p = hit->second;
-        patch(std::vector<uint32_t>(path.begin() + p, path.end()));
+        cycles.emplace_back(path.begin() + p, path.end());
         for (std::size_t k = p + 1; k < path.size(); ++k) at.erase(path[k]);
         path.resize(p + 1);
       } else {
@@ -261,6 +263,42 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
     // An open chain left over (unbalanced boundary) is not a hole outline; it stays open and the
     // verification reports it.
   }
+
+  // A cycle made only of removed native edges is the rim of a native hole that the removed
+  // region surrounded completely: that region is a ring, not a disk. It is joined to the nearest
+  // other cycle by a bridge (the polygon runs outer ... a, rim ..., a, outer ...), so one patch
+  // fills the ring and the native rim comes back as boundary edges.
+  auto is_native_rim = [&](const std::vector<uint32_t>& c) {
+    for (std::size_t i = 0; i < c.size(); ++i)
+      if (!w.native.count(directed_key(c[i], c[(i + 1) % c.size()]))) return false;
+    return true;
+  };
+  std::vector<uint8_t> rim(cycles.size());
+  for (std::size_t i = 0; i < cycles.size(); ++i) rim[i] = is_native_rim(cycles[i]);
+  for (std::size_t i = 0; i < cycles.size(); ++i) {
+    if (!rim[i]) continue;
+    double best = INFINITY;
+    std::size_t bo = cycles.size(), bk = 0, bj = 0;
+    for (std::size_t o = 0; o < cycles.size(); ++o) {
+      if (rim[o] || cycles[o].size() < 3) continue;
+      for (std::size_t k = 0; k < cycles[o].size(); ++k)
+        for (std::size_t j = 0; j < cycles[i].size(); ++j) {
+          const double *a = w.pos(cycles[o][k]), *b = w.pos(cycles[i][j]);
+          const double d = (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]);
+          if (d < best) best = d, bo = o, bk = k, bj = j;
+        }
+    }
+    if (bo == cycles.size()) continue;  // nothing to bridge to: leave the rim open, verify reports it
+    const auto& in = cycles[i];
+    auto& out = cycles[bo];
+    std::vector<uint32_t> merged(out.begin(), out.begin() + bk + 1);
+    for (std::size_t j = 0; j <= in.size(); ++j) merged.push_back(in[(bj + j) % in.size()]);
+    merged.insert(merged.end(), out.begin() + bk, out.end());
+    out = std::move(merged);
+    cycles[i].clear();
+  }
+  for (const auto& c : cycles)
+    if (!c.empty()) patch(c);
   return ci.holes_filled;
 }
 

@@ -430,7 +430,10 @@ void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed) {
     if (w.alive[f]) used[w.T[3 * f]] = used[w.T[3 * f + 1]] = used[w.T[3 * f + 2]] = 1;
   for (auto it = w.native.begin(); it != w.native.end();) {
     const uint32_t a = uint32_t(*it >> 32), b = uint32_t(*it);
-    if ((dropped_vertex[a] && !used[a]) || (dropped_vertex[b] && !used[b])) it = w.native.erase(it);
+    if ((dropped_vertex[a] && !used[a]) || (dropped_vertex[b] && !used[b])) {
+      it = w.native.erase(it);
+      ++w.native_lost;
+    }
     else ++it;
   }
 }

@@ -26,6 +26,8 @@ struct Work {
   std::unordered_set<uint64_t> input_boundary;
   /// Boundary half-edges exposed by widening a native hole at a pinch vertex (also native).
   std::unordered_set<uint64_t> pinch_exposed;
+  /// Native half-edges that went with a component dropped during the loop: lost, and reported so.
+  uint64_t native_lost = 0;
 
   std::size_t nv() const { return P.size() / 3; }
   std::size_t nf() const { return T.size() / 3; }

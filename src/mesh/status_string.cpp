@@ -107,8 +107,13 @@ StatusString parse_status_string(const std::string& text) {
   if (s.fields.size() < std::size(kOrder))
     throw StatusParseError("status string ends after " + std::to_string(s.fields.size()) + " fields; expected " +
                            std::to_string(std::size(kOrder)));
-  for (const char* k : {"v", "f", "shells", "loops", "nme", "nmv", "deg", "dupv", "dupf", "si", "flip"})
-    (void)s.before_after(k);
+  for (const char* k : {"v", "f", "shells", "loops", "nme", "nmv", "deg", "dupv", "dupf", "si", "flip"}) {
+    try {
+      (void)s.before_after(k);
+    } catch (const std::invalid_argument& e) {
+      throw StatusParseError(std::string("status string field ") + k + ": " + e.what());
+    }
+  }
   const std::string& r = s.get("result");
   if (r != "clean" && r != "partial") throw StatusParseError("status field result must be clean or partial");
   return s;

@@ -351,7 +351,14 @@ TEST_CASE("oracle: find_self_intersections against PMP::self_intersections", "[o
   long total_pairs = 0;
   for (int iter = 0; iter < 40 * scale(); ++iter) {
     const bool integer = iter % 2 == 0;
-    const gravifix::IndexedMesh m = jittered_grid(10, rng, integer);
+    gravifix::IndexedMesh m = jittered_grid(10, rng, integer);
+    if (iter % 4 >= 2) {
+      // Shuffle the face order: the BVH clusters then degenerate to single faces.
+      for (std::size_t i = m.face_count() - 1; i > 0; --i) {
+        const std::size_t j = std::uniform_int_distribution<std::size_t>(0, i)(rng);
+        for (int k = 0; k < 3; ++k) std::swap(m.triangles[3 * i + k], m.triangles[3 * j + k]);
+      }
+    }
     const auto ours = gravifix::find_self_intersections(m);
     const auto expected = cgal_self_intersections(m);
     INFO("iteration " << iter << (integer ? " (integer lattice)" : " (random doubles)"));
