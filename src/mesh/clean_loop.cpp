@@ -47,52 +47,29 @@ bool is_degenerate(const Work& w, std::size_t f) {
   return has_repeated_index(t) || exact::collinear3d(w.pos(t[0]), w.pos(t[1]), w.pos(t[2]));
 }
 
-// Faces with the same vertex set as an earlier alive face (a patch can recreate a face).
-std::vector<uint32_t> duplicate_faces(const Work& w) {
-  std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys;
-  for (std::size_t f = 0; f < w.nf(); ++f) {
-    if (!w.alive[f]) continue;
-    std::array<uint32_t, 3> k = {w.T[3 * f], w.T[3 * f + 1], w.T[3 * f + 2]};
-    std::sort(k.begin(), k.end());
-    keys.push_back({k, static_cast<uint32_t>(f)});
-  }
-  tbb::parallel_sort(keys.begin(), keys.end());
+// Patch faces with the same vertex set as another alive face. Stage 1 removed the input's
+// duplicates, so only a patch can make one, and it shares all three edges with its twin.
+std::vector<uint32_t> duplicate_faces(const Work& w, const EdgeMap& em) {
   std::vector<uint32_t> out;
-  for (std::size_t i = 1; i < keys.size(); ++i)
-    if (keys[i].first == keys[i - 1].first) out.push_back(keys[i].second);
+  for (std::size_t f = 0; f < w.nf(); ++f) {
+    if (!w.alive[f] || !w.filled[f]) continue;
+    const uint32_t* t = &w.T[3 * f];
+    auto [lo, hi] = em.find(t[0], t[1]);
+    for (std::size_t x = lo; x < hi; ++x) {
+      const uint32_t g = em.entries()[x].he / 3;
+      if (g == f || !w.alive[g]) continue;
+      std::array<uint32_t, 3> a = {t[0], t[1], t[2]}, b = {w.T[3 * g], w.T[3 * g + 1], w.T[3 * g + 2]};
+      std::sort(a.begin(), a.end());
+      std::sort(b.begin(), b.end());
+      if (a == b && (w.filled[g] == 0 || g < f)) out.push_back(static_cast<uint32_t>(f));
+    }
+  }
   return out;
 }
 
 // Faces of the smaller fans at non-manifold vertices.
 std::vector<uint32_t> nonmanifold_vertex_faces(const Work& w) {
-  EdgeMap em;
-  em.build(w.T, &w.alive);
-  UnionFind corners(3 * w.nf());
-  em.for_each_edge([&](std::size_t i, std::size_t j) {
-    const auto& e = em.entries();
-    for (std::size_t k = i + 1; k < j; ++k) {
-      const uint32_t h0 = e[i].he, h = e[k].he;
-      if (w.T[h] == w.T[h0]) {
-        corners.unite(h0, h);
-        corners.unite(next_corner(h0), next_corner(h));
-      } else {
-        corners.unite(h0, next_corner(h));
-        corners.unite(next_corner(h0), h);
-      }
-    }
-  });
-  struct Corner {
-    uint32_t v, root, c;
-    bool operator<(const Corner& o) const { return v != o.v ? v < o.v : root != o.root ? root < o.root : c < o.c; }
-  };
-  std::vector<Corner> cs;
-  for (std::size_t f = 0; f < w.nf(); ++f)
-    if (w.alive[f])
-      for (uint32_t k = 0; k < 3; ++k) {
-        const uint32_t c = static_cast<uint32_t>(3 * f + k);
-        cs.push_back({w.T[c], corners.find(c), c});
-      }
-  tbb::parallel_sort(cs.begin(), cs.end());
+  const std::vector<FanCorner> cs = nonmanifold_fans(w);
   std::vector<uint32_t> out;
   for (std::size_t i = 0; i < cs.size();) {
     std::size_t j = i;
@@ -320,7 +297,11 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     // Copies at one point that the last fills joined into one umbrella become one vertex again.
     reweld_coincident(w);
     // Topology: duplicates, non-manifold edges and vertices.
-    plain = duplicate_faces(w);
+    {
+      EdgeMap em;
+      em.build(w.T, &w.alive);
+      plain = duplicate_faces(w, em);
+    }
     std::vector<uint32_t> nm_dropped;
     resolve_nonmanifold_edges(w, &nm_dropped);
     VertexFaces vf;

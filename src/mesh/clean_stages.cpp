@@ -51,41 +51,7 @@ void drop_repeated_and_duplicates(Work& w, CleanLog& log) {
 // Splits every vertex whose faces form several edge-connected fans: the fan with the most corners
 // keeps the vertex, each other fan gets a copy (same position and colour).
 uint64_t split_nonmanifold_vertices(Work& w) {
-  const std::size_t nf = w.nf();
-  EdgeMap em;
-  em.build(w.T, &w.alive);
-  UnionFind corners(3 * nf);
-  em.for_each_edge([&](std::size_t i, std::size_t j) {
-    const auto& e = em.entries();
-    const uint32_t h0 = e[i].he;
-    for (std::size_t k = i + 1; k < j; ++k) {
-      const uint32_t h = e[k].he;
-      if (w.T[h] == w.T[h0]) {
-        corners.unite(h0, h);
-        corners.unite(next_corner(h0), next_corner(h));
-      } else {
-        corners.unite(h0, next_corner(h));
-        corners.unite(next_corner(h0), h);
-      }
-    }
-  });
-  // (vertex, fan root, corner) sorted: runs per vertex, sub-runs per fan.
-  struct Corner {
-    uint32_t v, root, c;
-    bool operator<(const Corner& o) const {
-      return v != o.v ? v < o.v : root != o.root ? root < o.root : c < o.c;
-    }
-  };
-  std::vector<Corner> cs;
-  cs.reserve(3 * nf);
-  for (std::size_t f = 0; f < nf; ++f) {
-    if (!w.alive[f] || has_repeated_index(&w.T[3 * f])) continue;
-    for (uint32_t k = 0; k < 3; ++k) {
-      const uint32_t c = static_cast<uint32_t>(3 * f + k);
-      cs.push_back({w.T[c], corners.find(c), c});
-    }
-  }
-  tbb::parallel_sort(cs.begin(), cs.end());
+  const std::vector<FanCorner> cs = nonmanifold_fans(w);
   uint64_t copies = 0;
   for (std::size_t i = 0; i < cs.size();) {
     std::size_t j = i;
@@ -284,6 +250,51 @@ uint64_t join_close_components(Work& w, double tol, CleanLog& log) {
 
 }  // namespace
 
+std::vector<FanCorner> nonmanifold_fans(const Work& w) {
+  const std::size_t nf = w.nf();
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  UnionFind corners(3 * nf);  // faces across an edge share a fan at each of its two vertices
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    const auto& e = em.entries();
+    const uint32_t h0 = e[i].he;
+    for (std::size_t k = i + 1; k < j; ++k) {
+      const uint32_t h = e[k].he;
+      if (w.T[h] == w.T[h0]) {
+        corners.unite(h0, h);
+        corners.unite(next_corner(h0), next_corner(h));
+      } else {
+        corners.unite(h0, next_corner(h));
+        corners.unite(next_corner(h0), h);
+      }
+    }
+  });
+  // A linear pass finds the (few) vertices with a second fan; only their corners are sorted.
+  std::vector<uint32_t> first(w.nv(), kNoVertex);
+  std::vector<uint8_t> flagged(w.nv(), 0);
+  bool any = false;
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!w.alive[f] || has_repeated_index(&w.T[3 * f])) continue;
+    for (uint32_t k = 0; k < 3; ++k) {
+      const uint32_t c = static_cast<uint32_t>(3 * f + k), root = corners.find(c);
+      uint32_t& fr = first[w.T[c]];
+      if (fr == kNoVertex) fr = root;
+      else if (fr != root) flagged[w.T[c]] = 1, any = true;
+    }
+  }
+  std::vector<FanCorner> cs;
+  if (!any) return cs;
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!w.alive[f] || has_repeated_index(&w.T[3 * f])) continue;
+    for (uint32_t k = 0; k < 3; ++k) {
+      const uint32_t c = static_cast<uint32_t>(3 * f + k);
+      if (flagged[w.T[c]]) cs.push_back({w.T[c], corners.find(c), c});
+    }
+  }
+  std::sort(cs.begin(), cs.end());
+  return cs;
+}
+
 void face_normal(const Work& w, std::size_t f, double n[3]) {
   const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]), *c = w.pos(w.T[3 * f + 2]);
   const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
@@ -479,9 +490,14 @@ std::vector<std::vector<uint32_t>> coincident_groups(const Work& w) {
   std::vector<uint8_t> used(w.nv(), 0);
   for (std::size_t f = 0; f < w.nf(); ++f)
     if (w.alive[f]) used[w.T[3 * f]] = used[w.T[3 * f + 1]] = used[w.T[3 * f + 2]] = 1;
+  // Stage 1 welded every coincident pair of the input, so only split copies and the vertices
+  // they were copied from can coincide.
+  std::vector<uint8_t> candidate(w.nv(), 0);
+  for (uint32_t v = 0; v < w.nv(); ++v)
+    if (w.base[v] != v) candidate[v] = candidate[w.base[v]] = 1;
   std::vector<uint32_t> order;
   for (uint32_t v = 0; v < w.nv(); ++v)
-    if (used[v]) order.push_back(v);
+    if (used[v] && candidate[v]) order.push_back(v);
   const double* P = w.P.data();
   auto less = [P](uint32_t a, uint32_t b) {
     const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);

@@ -71,6 +71,15 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log);
 /// and forgets native edges whose vertices no longer have faces.
 void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed);
 
+/// A face corner c = 3f + k at vertex v, in the fan (edge-connected set of corners) `root`.
+struct FanCorner {
+  uint32_t v, root, c;
+  bool operator<(const FanCorner& o) const { return v != o.v ? v < o.v : root != o.root ? root < o.root : c < o.c; }
+};
+/// Corners at non-manifold vertices (more than one fan), sorted by (vertex, fan, corner); empty
+/// when every vertex is manifold.
+std::vector<FanCorner> nonmanifold_fans(const Work& w);
+
 /// Unit normal of face f (zero vector when degenerate).
 void face_normal(const Work& w, std::size_t f, double n[3]);
 /// Drops, on every edge with more than two alive faces, all faces but the pair that best continues
