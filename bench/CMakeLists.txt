@@ -2,6 +2,8 @@
 add_executable(bench_read bench_read.cpp)
 target_link_libraries(bench_read PRIVATE gravifix_mesh gravifix_stream OpenMeshCore)
 target_compile_definitions(bench_read PRIVATE _USE_MATH_DEFINES)
+# OpenMesh's own headers trip g++ 12's -Wmaybe-uninitialized (Property.hh); not our code.
+target_compile_options(bench_read PRIVATE -Wno-maybe-uninitialized)
 
 add_executable(bench_clean bench_clean.cpp ${CMAKE_SOURCE_DIR}/tests/defect_injector.cpp)
 target_link_libraries(bench_clean PRIVATE gravifix_mesh gravifix_stream)
