@@ -7,6 +7,7 @@ add_library(gravifix_mesh
   diagnose_file.cpp
   exact_predicates.cpp
   hole_fill.cpp
+  patch_refine.cpp
   triangle_intersection.cpp
   self_intersections.cpp
   scan_sample.cpp

@@ -149,19 +149,96 @@ void reweld_coincident(Work& w) {
   }
 }
 
-// Self-intersecting pairs among alive faces, as face ids of `w`.
-std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w) {
-  IndexedMesh m;
-  m.positions = w.P;
-  std::vector<uint32_t> id;
-  for (std::size_t f = 0; f < w.nf(); ++f)
-    if (w.alive[f]) {
-      m.triangles.insert(m.triangles.end(), &w.T[3 * f], &w.T[3 * f] + 3);
-      id.push_back(static_cast<uint32_t>(f));
+// Self-intersecting pairs among alive faces, as face ids of `w`. Faces below `fresh_from` were
+// all checked against each other by an earlier iteration and removing faces cannot create an
+// intersection, so only pairs with a face at or above `fresh_from` (the last patches) can be new:
+// those faces and every alive face whose box overlaps one of theirs are checked, nothing else.
+std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, std::size_t fresh_from) {
+  struct Box {
+    double lo[3], hi[3];
+  };
+  auto box_of = [&](std::size_t f) {
+    Box b;
+    for (int c = 0; c < 3; ++c) {
+      b.lo[c] = b.hi[c] = w.pos(w.T[3 * f])[c];
+      for (int k = 1; k < 3; ++k) {
+        const double x = w.pos(w.T[3 * f + k])[c];
+        b.lo[c] = std::min(b.lo[c], x), b.hi[c] = std::max(b.hi[c], x);
+      }
     }
+    return b;
+  };
+  std::vector<uint8_t> take(w.nf(), 0);
+  bool everything = fresh_from == 0;
+  if (!everything) {
+    std::vector<Box> fresh;
+    double cell = 0;
+    for (std::size_t f = fresh_from; f < w.nf(); ++f)
+      if (w.alive[f]) {
+        fresh.push_back(box_of(f));
+        take[f] = 1;
+        for (int c = 0; c < 3; ++c) cell = std::max(cell, fresh.back().hi[c] - fresh.back().lo[c]);
+      }
+    if (fresh.empty()) return {};
+    if (!(cell > 0)) cell = 1;
+    // Uniform grid over the fresh boxes (cell = their largest extent, so each spans <= 8 cells).
+    auto key = [cell](double x, double y, double z) {
+      const int64_t i = static_cast<int64_t>(std::floor(x / cell)), j = static_cast<int64_t>(std::floor(y / cell)),
+                    k = static_cast<int64_t>(std::floor(z / cell));
+      return (uint64_t(i) * 73856093u) ^ (uint64_t(j) * 19349663u) ^ (uint64_t(k) * 83492791u);
+    };
+    std::unordered_multimap<uint64_t, uint32_t> grid;
+    for (uint32_t i = 0; i < fresh.size(); ++i) {
+      const Box& b = fresh[i];
+      for (double x = std::floor(b.lo[0] / cell); x <= std::floor(b.hi[0] / cell); ++x)
+        for (double y = std::floor(b.lo[1] / cell); y <= std::floor(b.hi[1] / cell); ++y)
+          for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell); ++z)
+            grid.emplace(key((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell), i);
+    }
+    auto overlaps = [](const Box& a, const Box& b) {
+      for (int c = 0; c < 3; ++c)
+        if (a.hi[c] < b.lo[c] || b.hi[c] < a.lo[c]) return false;
+      return true;
+    };
+    for (std::size_t f = 0; f < fresh_from; ++f) {
+      if (!w.alive[f]) continue;
+      const Box b = box_of(f);
+      const double span = std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
+      if (span > 8 * cell) {  // a face much larger than the patches: check it rather than walk cells
+        take[f] = 1;
+        continue;
+      }
+      for (double x = std::floor(b.lo[0] / cell); x <= std::floor(b.hi[0] / cell) && !take[f]; ++x)
+        for (double y = std::floor(b.lo[1] / cell); y <= std::floor(b.hi[1] / cell) && !take[f]; ++y)
+          for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell) && !take[f]; ++z) {
+            auto [lo, hi] = grid.equal_range(key((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell));
+            for (auto it = lo; it != hi; ++it)
+              if (overlaps(b, fresh[it->second])) {
+                take[f] = 1;
+                break;
+              }
+          }
+    }
+  }
+  IndexedMesh m;
+  std::vector<uint32_t> id, vmap(w.nv(), kNoVertex);
+  for (std::size_t f = 0; f < w.nf(); ++f) {
+    if (!w.alive[f] || (!everything && !take[f])) continue;
+    for (int k = 0; k < 3; ++k) {
+      uint32_t& v = vmap[w.T[3 * f + k]];
+      if (v == kNoVertex) {
+        v = static_cast<uint32_t>(m.positions.size() / 3);
+        m.positions.insert(m.positions.end(), w.pos(w.T[3 * f + k]), w.pos(w.T[3 * f + k]) + 3);
+      }
+      m.triangles.push_back(v);
+    }
+    id.push_back(static_cast<uint32_t>(f));
+  }
   auto r = find_self_intersections(m);
-  for (auto& [a, b] : r.pairs) a = id[a], b = id[b];
-  return r.pairs;
+  std::vector<std::pair<uint32_t, uint32_t>> out;
+  for (auto [a, b] : r.pairs)
+    if (everything || id[a] >= fresh_from || id[b] >= fresh_from) out.push_back({id[a], id[b]});
+  return out;
 }
 
 // Closes every cycle of the fill graph (see the file comment). Returns the number of holes filled.
@@ -282,6 +359,7 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
 }  // namespace
 
 void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
+  std::size_t fresh_from = 0;  // faces from here on were added by the last fill (0: check all)
   for (uint32_t iter = 1; iter <= opt.max_iterations; ++iter) {
     const auto t0 = std::chrono::steady_clock::now();
     CleanIteration ci;
@@ -312,7 +390,7 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
 
     // b. self-intersections: both faces, with their edge neighbours the first time and their
     // vertex ring later, so a patch that keeps meeting the surface gets more room.
-    auto pairs = intersecting_pairs(w);
+    auto pairs = intersecting_pairs(w, fresh_from);
     ci.intersecting_pairs = pairs.size();
     for (auto [a, b] : pairs) {
       (iter == 1 ? edge_seeds : ring_seeds).push_back(a);
@@ -347,6 +425,7 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     ci.faces_removed += nm_dropped.size();
 
     // c. fill what cleaning opened (also holes opened by earlier stages' removals).
+    fresh_from = w.nf();
     fill_created_holes(w, opt, ci);
     ci.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     log.iterations.push_back(ci);

@@ -1,8 +1,7 @@
 #pragma once
 // Undirected edges of a triangle list as a sorted array of half-edges keyed by their vertex pair:
 // the flat replacement for a half-edge structure in whole-mesh passes (diagnose, clean).
-#include <tbb/parallel_sort.h>
-
+#include <algorithm>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -23,26 +22,71 @@ struct __attribute__((packed)) HalfEdgeEntry {
   uint32_t he;   // 3 * face + corner
 };
 
+/// Leaves elements uninitialised on resize: the edge array is overwritten completely right after,
+/// and zeroing 3F packed records showed up at 12% of a clean run.
+template <class T>
+struct UninitialisedAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitialisedAllocator<U>;
+  };
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+
 class EdgeMap {
  public:
+  using Entries = std::vector<HalfEdgeEntry, UninitialisedAllocator<HalfEdgeEntry>>;
+
   /// Builds from faces `T` (3 per face); faces with a repeated index, or with alive[f] == 0 when
   /// `alive` is given, are left out. Entries are sorted by (key, he), so the order is deterministic.
   void build(const std::vector<uint32_t>& T, const std::vector<uint8_t>* alive = nullptr) {
+    // A counting sort on the smaller vertex, then insertion sorts inside each (tiny) bucket: the
+    // same order as sorting by (key, he), several times faster than a comparison sort of 3F
+    // 12-byte records (which was 40% of a clean run).
     entries_.clear();
     const std::size_t nf = T.size() / 3;
-    entries_.reserve(3 * nf);
-    advise_huge_pages(entries_.data(), entries_.capacity() * sizeof(HalfEdgeEntry));
-    for (std::size_t f = 0; f < nf; ++f) {
-      if ((alive && !(*alive)[f]) || has_repeated_index(&T[3 * f])) continue;
-      for (uint32_t k = 0; k < 3; ++k)
-        entries_.push_back({edge_key(T[3 * f + k], T[3 * f + (k + 1) % 3]), static_cast<uint32_t>(3 * f + k)});
-    }
-    tbb::parallel_sort(entries_.begin(), entries_.end(), [](const HalfEdgeEntry& x, const HalfEdgeEntry& y) {
+    auto usable = [&](std::size_t f) { return !(alive && !(*alive)[f]) && !has_repeated_index(&T[3 * f]); };
+    uint32_t nv = 0;
+    for (uint32_t v : T) nv = std::max(nv, v + 1);
+    std::vector<uint32_t> start(std::size_t(nv) + 1, 0);
+    for (std::size_t f = 0; f < nf; ++f)
+      if (usable(f))
+        for (uint32_t k = 0; k < 3; ++k) ++start[std::min(T[3 * f + k], T[3 * f + (k + 1) % 3]) + 1];
+    for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+    entries_.resize(start[nv]);
+    advise_huge_pages(entries_.data(), entries_.size() * sizeof(HalfEdgeEntry));
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f)
+      if (usable(f))
+        for (uint32_t k = 0; k < 3; ++k) {
+          const uint32_t a = T[3 * f + k], b = T[3 * f + (k + 1) % 3];
+          entries_[fill[std::min(a, b)]++] = {edge_key(a, b), static_cast<uint32_t>(3 * f + k)};
+        }
+    auto less = [](const HalfEdgeEntry& x, const HalfEdgeEntry& y) {
       return x.key != y.key ? x.key < y.key : x.he < y.he;
-    });
+    };
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (start[v + 1] - start[v] > 32) {  // a high-valence vertex: insertion sort would be quadratic
+        std::sort(entries_.begin() + start[v], entries_.begin() + start[v + 1], less);
+        continue;
+      }
+      for (std::size_t i = start[v] + 1; i < start[v + 1]; ++i) {
+        const HalfEdgeEntry x = entries_[i];
+        std::size_t j = i;
+        for (; j > start[v] && less(x, entries_[j - 1]); --j) entries_[j] = entries_[j - 1];
+        entries_[j] = x;
+      }
+    }
   }
 
-  const std::vector<HalfEdgeEntry>& entries() const { return entries_; }
+  const Entries& entries() const { return entries_; }
 
   /// [begin, end) of the entries of edge {a, b}.
   std::pair<std::size_t, std::size_t> find(uint32_t a, uint32_t b) const {
@@ -68,10 +112,10 @@ class EdgeMap {
     }
   }
 
-  void clear() { std::vector<HalfEdgeEntry>().swap(entries_); }
+  void clear() { Entries().swap(entries_); }
 
  private:
-  std::vector<HalfEdgeEntry> entries_;
+  Entries entries_;
 };
 
 }  // namespace gravifix

@@ -1,0 +1,78 @@
+#pragma once
+// QEM simplification (Garland & Heckbert, "Surface Simplification Using Quadric Error Metrics",
+// SIGGRAPH 1997) by half-edge collapse: every collapse removes one vertex and keeps the other
+// exactly, so no position, colour or other attribute is ever invented. One collapse sequence runs
+// from the input down to the smallest target and emits a snapshot at each target, so the levels
+// are nested: every vertex of a coarser level is a vertex of each finer level and of the input.
+#include <cstdint>
+#include <vector>
+
+#include "stream/indexed_mesh.hpp"
+
+namespace gravifix {
+
+struct SimplifyOptions {
+  /// Live vertex counts at which a snapshot is emitted, any order (sorted descending inside).
+  /// Targets >= the input's vertex count are skipped (no level is produced for them).
+  std::vector<uint64_t> targets;
+  /// Weight of the constraint quadric of a native boundary edge (the plane through the edge,
+  /// perpendicular to its face), times the squared edge length; face quadrics are weighted by
+  /// area, so 10 makes moving a hole's outline ten times dearer than bending the surface.
+  double boundary_weight = 10.0;
+  /// A collapse is rejected when a surviving face's normal turns by more than this (flips are
+  /// turns of more than 90 degrees).
+  double max_normal_turn_degrees = 60.0;
+  /// Triangle quality 4*sqrt(3)*area / (sum of squared edge lengths), 1 for an equilateral
+  /// triangle, about sqrt(3)*angle for a needle. A collapse is rejected when a moved face ends
+  /// below this and worse than it was (improving an already poor face stays allowed, or a mesh
+  /// with poor triangles could get stuck). 0.05 is a needle of about 1.7 degrees.
+  double min_triangle_quality = 0.05;
+  /// Optional, one flag per input vertex: a locked vertex is never removed (half-edge collapse
+  /// never moves a kept vertex, so locked vertices also never move).
+  const std::vector<uint8_t>* locked = nullptr;
+};
+
+/// Collapses rejected per reason (candidates popped from the queue that failed a check).
+struct SimplifyRejections {
+  uint64_t locked = 0;         // the removed vertex is locked
+  uint64_t boundary = 0;       // a boundary vertex would leave its boundary (interior edge)
+  uint64_t boundary_loop = 0;  // a boundary loop of 3 edges would collapse
+  uint64_t link = 0;           // link condition: the result would be non-manifold / duplicate faces
+  uint64_t normal = 0;         // a face would flip or turn more than max_normal_turn_degrees
+  uint64_t needle = 0;         // a face would become degenerate or a needle
+  uint64_t total() const { return locked + boundary + boundary_loop + link + normal + needle; }
+};
+
+struct SimplifyLevel {
+  uint64_t target = 0;
+  bool reached = false;                 // false: no valid collapse was left above the target
+  IndexedMesh mesh;                     // compacted; colours/quality/face flags copied exactly
+  std::vector<uint32_t> original_index; // per snapshot vertex: its index in the input mesh
+  uint64_t vertices = 0;                // achieved counts (== mesh counts)
+  uint64_t faces = 0;
+  /// Largest quadric cost of a collapse performed so far, in normalised coordinates (bbox
+  /// centred, largest extent 1): an area-weighted sum of squared distances, 0 on planar parts.
+  double max_error = 0;
+  uint64_t collapses = 0;               // performed from the input to this level
+  SimplifyRejections rejections;        // cumulative, from the input to this level
+  double seconds = 0;                   // since simplify_mesh started, snapshot included
+};
+
+struct SimplifyResult {
+  std::vector<SimplifyLevel> levels;  // one per target below the input's vertex count, descending
+  SimplifyRejections rejections;      // over the whole run
+  uint64_t collapses = 0;
+  uint64_t stale_entries = 0;         // queue entries discarded by lazy invalidation
+  double setup_seconds = 0;           // quadrics, adjacency and the initial queue
+  double seconds = 0;
+};
+
+/// Simplifies `mesh` to each target of `options.targets`.
+/// \pre the mesh is a clean manifold triangle mesh (possibly with boundaries): every edge has one
+///      or two faces, every vertex one fan, consistent orientation, no repeated-index faces
+///      (such faces are ignored). Vertices no face uses are dropped from every level.
+/// \pre options.locked, when given, has one entry per vertex.
+/// Deterministic: the same input and options give identical arrays (ties broken by vertex ids).
+SimplifyResult simplify_mesh(const IndexedMesh& mesh, const SimplifyOptions& options);
+
+}  // namespace gravifix
