@@ -71,26 +71,8 @@ std::vector<uint32_t> duplicate_faces(const Work& w, const EdgeMap& em) {
 std::vector<uint32_t> nonmanifold_vertex_faces(const Work& w) {
   const std::vector<FanCorner> cs = nonmanifold_fans(w);
   std::vector<uint32_t> out;
-  for (std::size_t i = 0; i < cs.size();) {
-    std::size_t j = i;
-    while (j < cs.size() && cs[j].v == cs[i].v) ++j;
-    std::vector<std::pair<std::size_t, std::size_t>> fans;
-    for (std::size_t a = i; a < j;) {
-      std::size_t b = a;
-      while (b < j && cs[b].root == cs[a].root) ++b;
-      fans.push_back({a, b});
-      a = b;
-    }
-    if (fans.size() > 1) {
-      std::size_t main = 0;
-      for (std::size_t k = 1; k < fans.size(); ++k)
-        if (fans[k].second - fans[k].first > fans[main].second - fans[main].first) main = k;
-      for (std::size_t k = 0; k < fans.size(); ++k)
-        if (k != main)
-          for (std::size_t a = fans[k].first; a < fans[k].second; ++a) out.push_back(cs[a].c / 3);
-    }
-    i = j;
-  }
+  for (const FanRange& fan : minor_fans(cs))
+    for (std::size_t a = fan.begin; a < fan.end; ++a) out.push_back(cs[a].c / 3);
   return out;
 }
 

@@ -16,6 +16,32 @@ namespace {
 
 double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+// Groups (of two or more, ascending ids) of the given vertices that have identical coordinates,
+// compared by value so -0.0 and +0.0 are the same coordinate.
+std::vector<std::vector<uint32_t>> group_by_position(const double* P, std::vector<uint32_t> ids) {
+  auto at = [P](uint32_t v) { return P + 3 * std::size_t(v); };
+  auto less = [&](uint32_t a, uint32_t b) {
+    const double *p = at(a), *q = at(b);
+    if (p[0] != q[0]) return p[0] < q[0];
+    if (p[1] != q[1]) return p[1] < q[1];
+    if (p[2] != q[2]) return p[2] < q[2];
+    return a < b;
+  };
+  auto same = [&](uint32_t a, uint32_t b) {
+    const double *p = at(a), *q = at(b);
+    return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
+  };
+  tbb::parallel_sort(ids.begin(), ids.end(), less);
+  std::vector<std::vector<uint32_t>> groups;
+  for (std::size_t i = 0; i < ids.size();) {
+    std::size_t j = i + 1;
+    while (j < ids.size() && same(ids[i], ids[j])) ++j;
+    if (j - i > 1) groups.emplace_back(ids.begin() + i, ids.begin() + j);
+    i = j;
+  }
+  return groups;
+}
+
 double face_area(const Work& w, std::size_t f) {
   const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]), *c = w.pos(w.T[3 * f + 2]);
   const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
@@ -53,29 +79,10 @@ void drop_repeated_and_duplicates(Work& w, CleanLog& log) {
 uint64_t split_nonmanifold_vertices(Work& w) {
   const std::vector<FanCorner> cs = nonmanifold_fans(w);
   uint64_t copies = 0;
-  for (std::size_t i = 0; i < cs.size();) {
-    std::size_t j = i;
-    while (j < cs.size() && cs[j].v == cs[i].v) ++j;
-    // fans of vertex cs[i].v: [i, j) grouped by root
-    std::vector<std::pair<std::size_t, std::size_t>> fans;
-    for (std::size_t a = i; a < j;) {
-      std::size_t b = a;
-      while (b < j && cs[b].root == cs[a].root) ++b;
-      fans.push_back({a, b});
-      a = b;
-    }
-    if (fans.size() > 1) {
-      std::size_t main = 0;
-      for (std::size_t k = 1; k < fans.size(); ++k)
-        if (fans[k].second - fans[k].first > fans[main].second - fans[main].first) main = k;
-      for (std::size_t k = 0; k < fans.size(); ++k) {
-        if (k == main) continue;
-        const uint32_t copy = w.copy_vertex(cs[i].v);
-        ++copies;
-        for (std::size_t a = fans[k].first; a < fans[k].second; ++a) w.T[cs[a].c] = copy;
-      }
-    }
-    i = j;
+  for (const FanRange& fan : minor_fans(cs)) {
+    const uint32_t copy = w.copy_vertex(fan.vertex);
+    ++copies;
+    for (std::size_t a = fan.begin; a < fan.end; ++a) w.T[cs[a].c] = copy;
   }
   return copies;
 }
@@ -295,6 +302,28 @@ std::vector<FanCorner> nonmanifold_fans(const Work& w) {
   return cs;
 }
 
+std::vector<FanRange> minor_fans(const std::vector<FanCorner>& cs) {
+  std::vector<FanRange> out;
+  for (std::size_t i = 0; i < cs.size();) {
+    std::size_t j = i;
+    while (j < cs.size() && cs[j].v == cs[i].v) ++j;
+    std::vector<FanRange> fans;  // of vertex cs[i].v: [i, j) grouped by root
+    for (std::size_t a = i; a < j;) {
+      std::size_t b = a;
+      while (b < j && cs[b].root == cs[a].root) ++b;
+      fans.push_back({cs[i].v, a, b});
+      a = b;
+    }
+    std::size_t main = 0;
+    for (std::size_t k = 1; k < fans.size(); ++k)
+      if (fans[k].end - fans[k].begin > fans[main].end - fans[main].begin) main = k;
+    for (std::size_t k = 0; k < fans.size(); ++k)
+      if (k != main) out.push_back(fans[k]);
+    i = j;
+  }
+  return out;
+}
+
 void face_normal(const Work& w, std::size_t f, double n[3]) {
   const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]), *c = w.pos(w.T[3 * f + 2]);
   const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
@@ -364,24 +393,11 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log) {
   order.reserve(nv);
   for (std::size_t v = 0; v < nv; ++v)
     if (finite[v]) order.push_back(static_cast<uint32_t>(v));
-  const double* P = w.P.data();
-  auto less = [P](uint32_t a, uint32_t b) {
-    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
-    if (p[0] != q[0]) return p[0] < q[0];
-    if (p[1] != q[1]) return p[1] < q[1];
-    if (p[2] != q[2]) return p[2] < q[2];
-    return a < b;
-  };
-  tbb::parallel_sort(order.begin(), order.end(), less);
   std::vector<uint32_t> rep(nv);
   std::iota(rep.begin(), rep.end(), 0u);
-  auto same = [P](uint32_t a, uint32_t b) {
-    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
-    return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
-  };
-  for (std::size_t i = 1; i < order.size(); ++i)
-    if (same(order[i - 1], order[i])) {
-      rep[order[i]] = rep[order[i - 1]];
+  for (const auto& g : group_by_position(w.P.data(), std::move(order)))
+    for (std::size_t k = 1; k < g.size(); ++k) {
+      rep[g[k]] = g[0];
       ++log.vertices_welded;
     }
   const std::size_t nf = in.face_count();
@@ -498,27 +514,7 @@ std::vector<std::vector<uint32_t>> coincident_groups(const Work& w) {
   std::vector<uint32_t> order;
   for (uint32_t v = 0; v < w.nv(); ++v)
     if (used[v] && candidate[v]) order.push_back(v);
-  const double* P = w.P.data();
-  auto less = [P](uint32_t a, uint32_t b) {
-    const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
-    if (p[0] != q[0]) return p[0] < q[0];
-    if (p[1] != q[1]) return p[1] < q[1];
-    if (p[2] != q[2]) return p[2] < q[2];
-    return a < b;
-  };
-  tbb::parallel_sort(order.begin(), order.end(), less);
-  std::vector<std::vector<uint32_t>> groups;
-  for (std::size_t i = 0; i < order.size();) {
-    std::size_t j = i + 1;
-    auto same = [P](uint32_t a, uint32_t b) {
-      const double *p = P + 3 * std::size_t(a), *q = P + 3 * std::size_t(b);
-      return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
-    };
-    while (j < order.size() && same(order[i], order[j])) ++j;
-    if (j - i > 1) groups.emplace_back(order.begin() + i, order.begin() + j);
-    i = j;
-  }
-  return groups;
+  return group_by_position(w.P.data(), std::move(order));
 }
 
 // A pinch: after splitting, two fans of one surface still meet at one point (two copies at the

@@ -79,6 +79,13 @@ struct FanCorner {
 /// Corners at non-manifold vertices (more than one fan), sorted by (vertex, fan, corner); empty
 /// when every vertex is manifold.
 std::vector<FanCorner> nonmanifold_fans(const Work& w);
+/// Corners [begin, end) of nonmanifold_fans' output forming one fan of `vertex`.
+struct FanRange {
+  uint32_t vertex;
+  std::size_t begin, end;
+};
+/// Every fan but the largest (most corners; ties: the first) of each non-manifold vertex.
+std::vector<FanRange> minor_fans(const std::vector<FanCorner>& fans);
 
 /// Unit normal of face f (zero vector when degenerate).
 void face_normal(const Work& w, std::size_t f, double n[3]);
