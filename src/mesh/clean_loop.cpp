@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "clean_work.hpp"
 #include "exact_predicates.hpp"
@@ -258,13 +259,25 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
       if (w.T[e[x].he] == b) return w.T[prev_corner(e[x].he)];
     return kNoVertex;
   };
+  VertexFaces vf;
+  vf.build(w);
   auto patch = [&](const std::vector<uint32_t>& cycle) {
     if (cycle.size() < 3) return;
     HoleLoop loop;
     loop.vertices = cycle;
     for (std::size_t i = 0; i < cycle.size(); ++i)
       loop.opposite.push_back(opposite_of(cycle[i], cycle[(i + 1) % cycle.size()]));
-    for (const auto& t : triangulate_hole(w.P.data(), loop, opt.fill)) {
+    // Existing edges between loop vertices (e.g. a native edge next to the hole): a patch chord
+    // there would close a native boundary edge or make an edge non-manifold.
+    std::vector<std::pair<uint32_t, uint32_t>> mesh_edges;
+    std::unordered_set<uint32_t> on_loop(cycle.begin(), cycle.end());
+    for (uint32_t v : on_loop)
+      for (uint32_t x = vf.offset[v]; x < vf.offset[v + 1]; ++x) {
+        const uint32_t* t = &w.T[3 * std::size_t(vf.faces[x])];
+        for (int k = 0; k < 3; ++k)
+          if (t[k] > v && on_loop.count(t[k])) mesh_edges.push_back({v, t[k]});
+      }
+    for (const auto& t : triangulate_hole(w.P.data(), loop, opt.fill, &mesh_edges)) {
       w.add_face(t[0], t[1], t[2], true);
       ++ci.faces_added;
     }

@@ -104,7 +104,8 @@ struct Piece {
 
 class HoleFiller {
  public:
-  HoleFiller(const double* positions, const HoleLoop& loop, const HoleFillOptions& options)
+  HoleFiller(const double* positions, const HoleLoop& loop, const HoleFillOptions& options,
+             const std::vector<std::pair<uint32_t, uint32_t>>* mesh_edges)
       : p_(positions), ids_(loop.vertices), max_exact_(std::max<uint32_t>(3, options.max_exact_vertices)) {
     const std::size_t n = ids_.size();
     // With distinct ids no new edge can repeat an existing one: every piece is a cyclic
@@ -112,9 +113,11 @@ class HoleFiller {
     // adjacent in it and never a candidate chord. Only a loop through a vertex twice needs the set.
     std::vector<uint32_t> sorted(ids_);
     std::sort(sorted.begin(), sorted.end());
-    repeats_ = std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end();
+    repeats_ = std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() || (mesh_edges && !mesh_edges->empty());
     if (repeats_)
       for (std::size_t i = 0; i < n; ++i) add_existing_edge(ids_[i], ids_[(i + 1) % n]);
+    if (mesh_edges)
+      for (const auto& [a, b] : *mesh_edges) add_existing_edge(a, b);
   }
 
   std::vector<std::array<uint32_t, 3>> run(const HoleLoop& loop) {
@@ -351,9 +354,10 @@ class HoleFiller {
 }  // namespace
 
 std::vector<std::array<uint32_t, 3>> triangulate_hole(const double* positions, const HoleLoop& loop,
-                                                      const HoleFillOptions& options) {
+                                                      const HoleFillOptions& options,
+                                                      const std::vector<std::pair<uint32_t, uint32_t>>* mesh_edges) {
   if (loop.vertices.size() < 3) return {};
-  HoleFiller filler(positions, loop, options);
+  HoleFiller filler(positions, loop, options, mesh_edges);
   return filler.run(loop);
 }
 

@@ -7,6 +7,7 @@
 // search stays fast.
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace gravifix {
@@ -31,7 +32,11 @@ inline constexpr uint32_t kNoVertex = UINT32_MAX;
 
 /// Triangles (as vertex ids) of the patch for `loop`, n-2 of them for a loop of n vertices.
 /// `positions` holds xyz per vertex. A loop with fewer than 3 vertices gives no triangles.
-std::vector<std::array<uint32_t, 3>> triangulate_hole(const double* positions, const HoleLoop& loop,
-                                                      const HoleFillOptions& options = {});
+/// `mesh_edges`, when given, lists pairs of loop vertices already joined by an edge of the
+/// surrounding mesh (not a loop edge): a patch edge there would give that edge a third face, so
+/// such chords are avoided like repeated edges (tier 2 of the weight).
+std::vector<std::array<uint32_t, 3>> triangulate_hole(
+    const double* positions, const HoleLoop& loop, const HoleFillOptions& options = {},
+    const std::vector<std::pair<uint32_t, uint32_t>>* mesh_edges = nullptr);
 
 }  // namespace gravifix
