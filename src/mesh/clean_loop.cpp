@@ -124,10 +124,23 @@ void reweld_coincident(Work& w) {
             w.T[3 * std::size_t(f) + i] = target;
           }
       fs.insert(fs.end(), moved.begin(), moved.end());
-      if (!single_manifold_fan(w, target, fs))
+      if (!single_manifold_fan(w, target, fs)) {
         for (auto [i, old] : undo) w.T[i] = old;
-      else
-        vf.build(w);  // adjacency changed; groups are small and rare, so rebuilding is cheap enough
+        continue;
+      }
+      vf.build(w);  // adjacency changed; groups are small and rare, so rebuilding is cheap enough
+      // Native half-edges at the copy now start or end at the target.
+      std::vector<uint64_t> renamed;
+      for (auto it = w.native.begin(); it != w.native.end();) {
+        const uint32_t a = uint32_t(*it >> 32), b = uint32_t(*it);
+        if (a != c && b != c) {
+          ++it;
+          continue;
+        }
+        renamed.push_back(directed_key(a == c ? target : a, b == c ? target : b));
+        it = w.native.erase(it);
+      }
+      w.native.insert(renamed.begin(), renamed.end());
     }
   }
 }
@@ -309,8 +322,9 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
       }
       edge = next_out(path.back());
     }
-    // An open chain left over (unbalanced boundary) is not a hole outline; it stays open and the
-    // verification reports it.
+    // An open chain left over is not a hole outline: the faces around that hole disagree on
+    // orientation (seen on crude decimations with folds, e.g. bun_zipper_res4), so no patch can be
+    // oriented consistently with all of them. It stays open and the verification reports it.
   }
 
   // A cycle made only of removed native edges is the rim of a native hole that the removed
