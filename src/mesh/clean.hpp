@@ -10,6 +10,7 @@
 #include "../stream/indexed_mesh.hpp"
 #include "diagnose.hpp"
 #include "hole_fill.hpp"
+#include "patch_refine.hpp"
 
 namespace gravifix {
 
@@ -19,6 +20,10 @@ struct CleanOptions {
   /// component's boundary are joined to it by snapping those vertices together.
   double join_tolerance_edges = 0.25;
   HoleFillOptions fill;
+  /// Refine each patch so its edge lengths match the surrounding mesh (Liepa 2003); new vertices
+  /// get the average colour of the hole's loop.
+  bool refine = true;
+  PatchRefineOptions refine_options;
 };
 
 struct RemovedComponent {
@@ -34,6 +39,7 @@ struct CleanIteration {
   uint64_t faces_removed = 0;          // around the defects above
   uint64_t holes_filled = 0;           // created holes closed
   uint64_t faces_added = 0;
+  uint64_t vertices_added = 0;         // inside refined patches
   double seconds = 0;
 };
 
@@ -68,6 +74,7 @@ struct CleanLog {
   std::vector<CleanIteration> iterations;
   uint64_t created_holes_filled = 0;
   uint64_t filled_faces = 0;
+  uint64_t filled_vertices = 0;  // vertices added inside patches by refinement
   // verification of the output
   MeshDiagnosis output;
   uint64_t output_intersecting_pairs = 0;

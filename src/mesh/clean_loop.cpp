@@ -290,7 +290,40 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
         for (int k = 0; k < 3; ++k)
           if (t[k] > v && on_loop.count(t[k])) mesh_edges.push_back({v, t[k]});
       }
-    for (const auto& t : triangulate_hole(w.P.data(), loop, opt.fill, &mesh_edges)) {
+    auto tris = triangulate_hole(w.P.data(), loop, opt.fill, &mesh_edges);
+    if (opt.refine && !tris.empty()) {
+      // Scale of a loop vertex: the mean length of its edges in the surrounding mesh.
+      std::vector<double> scale(cycle.size(), 0.0);
+      double color[4] = {0, 0, 0, 0}, quality = 0;
+      for (std::size_t i = 0; i < cycle.size(); ++i) {
+        const uint32_t v = cycle[i];
+        double sum = 0;
+        int n = 0;
+        for (uint32_t x = vf.offset[v]; x < vf.offset[v + 1]; ++x) {
+          const uint32_t* t = &w.T[3 * std::size_t(vf.faces[x])];
+          for (int k = 0; k < 3; ++k) {
+            if (t[k] == v) continue;
+            const double *a = w.pos(v), *b = w.pos(t[k]);
+            sum += std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+            ++n;
+          }
+        }
+        scale[i] = n ? sum / n : 0.0;  // 0: refine_patch uses the mean of the others
+        if (!w.C.empty())
+          for (int c = 0; c < 4; ++c) color[c] += w.C[4 * std::size_t(v) + c];
+        if (!w.Q.empty()) quality += w.Q[v];
+      }
+      const RefinedPatch rp =
+          refine_patch(w.P.data(), static_cast<uint32_t>(w.nv()), cycle, scale, tris, opt.refine_options);
+      uint8_t rgba[4];
+      for (int c = 0; c < 4; ++c) rgba[c] = static_cast<uint8_t>(std::lround(color[c] / double(cycle.size())));
+      for (std::size_t k = 0; k < rp.new_positions.size() / 3; ++k) {
+        w.add_vertex(&rp.new_positions[3 * k], rgba, static_cast<float>(quality / double(cycle.size())));
+        ++ci.vertices_added;
+      }
+      tris = rp.triangles;
+    }
+    for (const auto& t : tris) {
       w.add_face(t[0], t[1], t[2], true);
       ++ci.faces_added;
     }
@@ -440,6 +473,7 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     log.iterations.push_back(ci);
     log.created_holes_filled += ci.holes_filled;
     log.filled_faces += ci.faces_added;
+    log.filled_vertices += ci.vertices_added;
     const bool found = ci.degenerate_faces || ci.topology_defects || ci.intersecting_pairs;
     if (!found && ci.holes_filled == 0) break;
   }

@@ -61,7 +61,7 @@ std::string clean_log_text(const std::string& input_path, const CleanLog& l) {
     o << "5 iteration " << it.index << ": found " << it.degenerate_faces << " degenerate faces, "
       << it.topology_defects << " topology defects, " << it.intersecting_pairs << " intersecting pairs; removed "
       << it.faces_removed << " faces; filled " << it.holes_filled << " created holes with " << it.faces_added
-      << " faces (" << seconds(it.seconds) << ")\n";
+      << " faces and " << it.vertices_added << " new vertices (" << seconds(it.seconds) << ")\n";
   diagnosis_text(o, "output", l.output, l.output_intersecting_pairs);
   o << "native boundary edges kept: " << (l.native_boundary_edges - l.native_edges_missing) << " of "
     << l.native_boundary_edges << "; unreferenced vertices dropped: " << l.unreferenced_vertices_dropped << "\n";
@@ -104,7 +104,8 @@ std::string clean_log_json(const std::string& input_path, const CleanLog& l) {
     o << (i ? ",\n   " : "\n   ") << "{\"index\": " << it.index << ", \"degenerate_faces\": " << it.degenerate_faces
       << ", \"topology_defects\": " << it.topology_defects << ", \"intersecting_pairs\": " << it.intersecting_pairs
       << ", \"faces_removed\": " << it.faces_removed << ", \"holes_filled\": " << it.holes_filled
-      << ", \"faces_added\": " << it.faces_added << ", \"seconds\": " << json_number(it.seconds) << "}";
+      << ", \"faces_added\": " << it.faces_added << ", \"vertices_added\": " << it.vertices_added
+      << ", \"seconds\": " << json_number(it.seconds) << "}";
   }
   o << "],\n \"output\": ";
   diagnosis_json(o, l.output, l.output_intersecting_pairs);

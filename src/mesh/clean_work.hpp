@@ -43,6 +43,16 @@ struct Work {
     base.push_back(base[v]);
     return id;
   }
+  /// A vertex that no input vertex stands for (inside a refined patch).
+  uint32_t add_vertex(const double* p, const uint8_t* rgba, float quality) {
+    const uint32_t id = static_cast<uint32_t>(nv());
+    P.insert(P.end(), p, p + 3);
+    if (!C.empty()) C.insert(C.end(), rgba, rgba + 4);
+    if (!Q.empty()) Q.push_back(quality);
+    origin.push_back(kNoVertex);
+    base.push_back(id);
+    return id;
+  }
   void add_face(uint32_t a, uint32_t b, uint32_t c, bool is_fill) {
     T.push_back(a);
     T.push_back(b);

@@ -12,20 +12,30 @@
 // mesh around the hole is sampled, and the scale blends from the rim inwards.
 //
 // Implementation notes.
-//  - The patch is held as triangles of local vertex ids (loop vertices first, then new ones) and a
-//    hash map from directed edge to half-edge (3 * triangle + corner). The input is checked to be
-//    an oriented manifold in its edges, and splits and flips keep it so, which is what makes a
-//    directed edge name at most one half-edge and its twin the reversed key.
+//  - The patch is held as triangles of local vertex ids (loop vertices first, then new ones) and,
+//    per half-edge (3 * triangle + corner, the edge from that corner to the next), its twin: the
+//    half-edge of the neighbour triangle, or none on the rim. The input is checked to be an
+//    oriented manifold in its edges; splits and flips keep it so and update the twins locally, so
+//    no hash table is touched after setup (with a directed-edge hash map, its cache misses made
+//    a 140k-triangle patch about 5x slower).
+//    Loop edges get no twin, so they are never flipped, even when a loop that passes a vertex twice
+//    runs along the same edge in both directions.
 //  - Relaxing is a worklist of half-edges: a flip pushes the four edges of its quad, whose
 //    Delaunay status is the only one it can change. A stale entry (its triangle changed since)
-//    just tests some edge that is also queued, so the list empties exactly at a fixpoint.
+//    just tests some edge that is also queued, so the list empties at a fixpoint of the test
+//    (up to a flip that was refused because the new edge existed, and whose blocker a later flip
+//    elsewhere removed; the full relaxation after every pass picks those up).
 //  - Locally Delaunay: the angles a at c and b at d opposite edge (a, b) satisfy a + b <= pi. With
 //    a, b in [0, pi] this is sin(a + b) >= 0, i.e. cos(a) sin(b) + sin(a) cos(b) >= 0, which needs
 //    no acos and stays well defined when one triangle is degenerate (sin = 0). The test carries a
 //    relative tolerance so that cocircular quads (every quad of a regular polygon's triangulation)
 //    are left alone instead of being decided by rounding.
+//  - A flip never joins two loop vertices, so one end of the new edge is a new vertex; new vertices
+//    are interior with one closed fan, and walking that fan tells whether the edge already exists.
 //  - On a curved patch the angle criterion does not guarantee that flipping terminates (flips
-//    change the surface), so every relaxation has a flip budget; in the plane it is never reached.
+//    change the surface), so every relaxation has a flip budget. No test reaches it, planar or
+//    curved; if one is reached the relaxation just stops early: the patch stays valid, only less
+//    Delaunay.
 #include "patch_refine.hpp"
 
 #include <algorithm>
@@ -45,7 +55,8 @@ constexpr uint32_t kNone = UINT32_MAX;
 /// the rounding of the test, far below any angle that matters for triangle quality.
 constexpr double kFlipTolerance = 1e-10;
 /// Flip budgets: after one split (its local relaxation; the full relaxation follows the pass) and
-/// per triangle for a full relaxation. Only a cycling curved patch can exhaust them.
+/// per triangle for a full relaxation. A typical split needs a handful of flips and a full
+/// relaxation none, so only flips cycling on a curved patch are expected to exhaust them.
 constexpr std::size_t kSplitFlipBudget = 256;
 constexpr std::size_t kFlipsPerTriangle = 16;
 
@@ -102,13 +113,14 @@ class Refiner {
     for (uint32_t v = 0; v < num_loop_; ++v)
       sigma_[v] = scale_count[v] ? scale_sum[v] / scale_count[v] : fallback;
 
-    for (std::size_t i = 0; i < loop.size(); ++i) {
-      const uint32_t a = loop_local[i], b = loop_local[(i + 1) % loop.size()];
-      if (a != b) loop_edges_.insert(undirected_key(a, b));
-    }
+    std::unordered_set<uint64_t> loop_edges;  // undirected, local ids
+    loop_edges.reserve(2 * loop.size());
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      loop_edges.insert(undirected_key(loop_local[i], loop_local[(i + 1) % loop.size()]));
 
     tri_.reserve(patch.size());
-    half_.reserve(4 * patch.size());
+    std::unordered_map<uint64_t, uint32_t> half;  // directed edge -> half-edge, to find the twins
+    half.reserve(4 * patch.size());
     for (const Tri& t : patch) {
       Tri lt{};
       for (int c = 0; c < 3; ++c) {
@@ -117,10 +129,17 @@ class Refiner {
         lt[c] = it->second;
       }
       if (lt[0] == lt[1] || lt[1] == lt[2] || lt[0] == lt[2]) return false;
-      for (int c = 0; c < 3; ++c)
-        if (half_.count(directed_key(lt[c], lt[(c + 1) % 3]))) return false;
+      const uint32_t base = static_cast<uint32_t>(3 * tri_.size());
+      for (uint32_t c = 0; c < 3; ++c)
+        if (!half.emplace(directed_key(lt[c], lt[(c + 1) % 3]), base + c).second) return false;
       tri_.push_back(lt);
-      link(static_cast<uint32_t>(tri_.size() - 1));
+    }
+    twin_.assign(3 * tri_.size(), kNone);
+    for (uint32_t h = 0; h < twin_.size(); ++h) {
+      const uint32_t a = origin(h), b = dest(h);
+      if (loop_edges.count(undirected_key(a, b))) continue;  // loop edges stay rim edges
+      const auto it = half.find(directed_key(b, a));
+      if (it != half.end()) twin_[h] = it->second;
     }
     return true;
   }
@@ -138,7 +157,12 @@ class Refiner {
         relax(kSplitFlipBudget);
       }
       if (!split_any) break;  // Liepa's step 4: nothing split, so nothing to relax either
-      for (std::size_t h = 3 * tri_.size(); h-- > 0;) stack_.push_back(static_cast<uint32_t>(h));
+      // Steps 5-7: relax every interior edge. This reaches what the local relaxations after the
+      // splits did not: edges of the input triangulation that no split touched, and any
+      // relaxation its budget cut short. One half-edge per edge (the test is symmetric), popped
+      // in increasing order.
+      for (std::size_t h = twin_.size(); h-- > 0;)
+        if (twin_[h] != kNone && twin_[h] > h) stack_.push_back(static_cast<uint32_t>(h));
       relax(kFlipsPerTriangle * tri_.size() + 1024);
     }
   }
@@ -187,15 +211,29 @@ class Refiner {
   const double* p(uint32_t v) const { return &xyz_[3 * static_cast<std::size_t>(v)]; }
   V3 at(uint32_t v) const { return {xyz_[3 * v], xyz_[3 * v + 1], xyz_[3 * v + 2]}; }
 
-  uint32_t find(uint32_t a, uint32_t b) const {
-    const auto it = half_.find(directed_key(a, b));
-    return it == half_.end() ? kNone : it->second;
+  static uint32_t next(uint32_t h) { return h % 3 == 2 ? h - 2 : h + 1; }
+  static uint32_t prev(uint32_t h) { return h % 3 == 0 ? h + 2 : h - 1; }
+  uint32_t origin(uint32_t h) const { return tri_[h / 3][h % 3]; }
+  uint32_t dest(uint32_t h) const { return tri_[h / 3][(h % 3 + 1) % 3]; }
+
+  /// Makes h and g twins (either may be kNone: the other then becomes a rim half-edge).
+  void pair(uint32_t h, uint32_t g) {
+    if (h != kNone) twin_[h] = g;
+    if (g != kNone) twin_[g] = h;
   }
-  void link(uint32_t t) {
-    for (uint32_t c = 0; c < 3; ++c) half_[directed_key(tri_[t][c], tri_[t][(c + 1) % 3])] = 3 * t + c;
-  }
-  void unlink(uint32_t t) {
-    for (uint32_t c = 0; c < 3; ++c) half_.erase(directed_key(tri_[t][c], tri_[t][(c + 1) % 3]));
+
+  /// Whether new vertex v (interior, so its fan is closed) already has an edge to w. `start` is a
+  /// half-edge out of v.
+  bool has_edge(uint32_t start, uint32_t w) const {
+    uint32_t h = start;
+    for (std::size_t guard = 0; guard < tri_.size(); ++guard) {
+      if (dest(h) == w) return true;
+      const uint32_t g = twin_[prev(h)];  // the next half-edge out of v, one triangle over
+      if (g == kNone) return false;       // cannot happen for an interior vertex; stay safe
+      h = g;
+      if (h == start) return false;
+    }
+    return false;
   }
 
   /// Liepa's step 3 for one triangle: split at the centroid if the density test holds and none of
@@ -217,19 +255,23 @@ class Refiner {
     xyz_.insert(xyz_.end(), {c[0], c[1], c[2]});
     global_.push_back(kNone);
     sigma_.push_back(sc);
-    unlink(t);
+    // t = (i, j, v), t1 = (j, k, v), t2 = (k, i, v): each keeps one old edge (with its twin).
+    const uint32_t h = 3 * t, t1 = static_cast<uint32_t>(tri_.size()), h1 = 3 * t1, h2 = h1 + 3;
+    const uint32_t out_jk = twin_[h + 1], out_ki = twin_[h + 2];
     tri_[t] = {i, j, v};
-    link(t);
-    const uint32_t t1 = static_cast<uint32_t>(tri_.size());
     tri_.push_back({j, k, v});
-    link(t1);
     tri_.push_back({k, i, v});
-    link(t1 + 1);
+    twin_.resize(twin_.size() + 6, kNone);
+    pair(h1, out_jk);
+    pair(h2, out_ki);
+    pair(h + 1, h1 + 2);   // j -> v | v -> j
+    pair(h1 + 1, h2 + 2);  // k -> v | v -> k
+    pair(h2 + 1, h + 2);   // i -> v | v -> i
     // The edges to the centroid are Delaunay at birth in the plane (their opposite angles are
     // parts of two angles of the old triangle), so only the old edges are queued, as in the paper.
-    stack_.push_back(3 * t);
-    stack_.push_back(3 * t1);
-    stack_.push_back(3 * (t1 + 1));
+    stack_.push_back(h);
+    stack_.push_back(h1);
+    stack_.push_back(h2);
     return true;
   }
 
@@ -246,16 +288,12 @@ class Refiner {
   /// Flips the edge of half-edge h (triangle (a, b, c) with twin (b, a, d)) into (c, d) when it is
   /// not locally Delaunay and the flip is admissible (see the header); queues the quad's edges.
   bool try_flip(uint32_t h) {
-    const uint32_t t1 = h / 3, q1 = h % 3;
-    const uint32_t a = tri_[t1][q1], b = tri_[t1][(q1 + 1) % 3], c = tri_[t1][(q1 + 2) % 3];
-    if (a < num_loop_ && b < num_loop_ && loop_edges_.count(undirected_key(a, b))) return false;
-    const uint32_t h2 = find(b, a);
-    if (h2 == kNone) return false;  // an edge of the patch's rim that is not a loop edge: leave it
-    const uint32_t t2 = h2 / 3;
-    const uint32_t d = tri_[t2][(h2 % 3 + 2) % 3];
+    const uint32_t g = twin_[h];
+    if (g == kNone) return false;  // a loop edge (or another rim edge): never flipped
+    const uint32_t t1 = h / 3, t2 = g / 3;
+    const uint32_t a = origin(h), b = dest(h), c = origin(prev(h)), d = origin(prev(g));
     if (t1 == t2 || c == d) return false;
     if (c < num_loop_ && d < num_loop_) return false;  // the host mesh may already hold edge (c, d)
-    if (find(c, d) != kNone || find(d, c) != kNone) return false;
 
     const V3 pa = at(a), pb = at(b), pc = at(c), pd = at(d);
     const V3 ca = pa - pc, cb = pb - pc, da = pa - pd, db = pb - pd;
@@ -263,6 +301,9 @@ class Refiner {
     const double cos_d = dot(da, db), sin_d = norm(cross(da, db));  // both times |da| |db|
     const double scale = norm(ca) * norm(cb) * norm(da) * norm(db);
     if (!(cos_c * sin_d + sin_c * cos_d < -kFlipTolerance * scale)) return false;
+    // One of c, d is a new vertex; walk its fan (from c -> a, or from d -> b). After the Delaunay
+    // test because it is the dearer one and almost every tested edge is Delaunay.
+    if (c >= num_loop_ ? has_edge(prev(h), d) : has_edge(prev(g), c)) return false;
 
     if (exact::collinear3d(p(a), p(d), p(c)) || exact::collinear3d(p(d), p(b), p(c))) return false;
     // The new triangles must face the way the quad faces and not fold against each other; in the
@@ -271,16 +312,21 @@ class Refiner {
     const V3 m1 = cross(pd - pa, pc - pa), m2 = cross(pb - pd, pc - pd);
     if (!(dot(m1, n) > 0 && dot(m2, n) > 0 && dot(m1, m2) > 0)) return false;
 
-    unlink(t1);
-    unlink(t2);
+    // t1 = (a, d, c), t2 = (d, b, c); the outer edges keep their twins.
+    const uint32_t out_bc = twin_[next(h)], out_ca = twin_[prev(h)];
+    const uint32_t out_ad = twin_[next(g)], out_db = twin_[prev(g)];
+    const uint32_t h1 = 3 * t1, h2 = 3 * t2;
     tri_[t1] = {a, d, c};
     tri_[t2] = {d, b, c};
-    link(t1);
-    link(t2);
-    stack_.push_back(3 * t1);      // a -> d
-    stack_.push_back(3 * t1 + 2);  // c -> a
-    stack_.push_back(3 * t2);      // d -> b
-    stack_.push_back(3 * t2 + 1);  // b -> c
+    pair(h1, out_ad);
+    pair(h1 + 1, h2 + 2);  // d -> c | c -> d
+    pair(h1 + 2, out_ca);
+    pair(h2, out_db);
+    pair(h2 + 1, out_bc);
+    stack_.push_back(h1);      // a -> d
+    stack_.push_back(h1 + 2);  // c -> a
+    stack_.push_back(h2);      // d -> b
+    stack_.push_back(h2 + 1);  // b -> c
     return true;
   }
 
@@ -288,10 +334,9 @@ class Refiner {
   std::vector<uint32_t> global_;  // global id of each loop vertex (kNone for new ones)
   std::vector<double> sigma_;     // Liepa's scale attribute per local vertex
   uint32_t num_loop_ = 0;
-  std::vector<Tri> tri_;                       // the patch, in local ids
-  std::unordered_map<uint64_t, uint32_t> half_;  // directed edge -> 3 * triangle + corner
-  std::unordered_set<uint64_t> loop_edges_;      // undirected, local ids
-  std::vector<uint32_t> stack_;                  // half-edges to relax
+  std::vector<Tri> tri_;          // the patch, in local ids
+  std::vector<uint32_t> twin_;    // per half-edge 3 * t + c: the opposite half-edge, or kNone
+  std::vector<uint32_t> stack_;   // half-edges to relax
 };
 
 }  // namespace
