@@ -2,6 +2,7 @@ add_executable(gravifix
   main.cpp
   diagnose_command.cpp
   clean_command.cpp
+  compare_command.cpp
   report_format.cpp
 )
 target_link_libraries(gravifix PRIVATE gravifix_mesh gravifix_stream)

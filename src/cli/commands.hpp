@@ -18,5 +18,6 @@ enum ExitCode : int {
 int diagnose_command(const std::vector<std::string>& args);
 int sample_command(const std::vector<std::string>& args);
 int clean_command(const std::vector<std::string>& args);
+int compare_command(const std::vector<std::string>& args);
 
 }  // namespace gravifix::cli

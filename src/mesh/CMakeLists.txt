@@ -11,6 +11,7 @@ add_library(gravifix_mesh
   triangle_intersection.cpp
   self_intersections.cpp
   scan_sample.cpp
+  surface_distance.cpp
   status_string.cpp
 )
 target_include_directories(gravifix_mesh PUBLIC ${CMAKE_SOURCE_DIR}/src)

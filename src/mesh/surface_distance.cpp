@@ -1,0 +1,182 @@
+#include "surface_distance.hpp"
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace gravifix {
+
+namespace {
+
+struct V3 {
+  double x, y, z;
+};
+V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+V3 operator*(double s, V3 a) { return {s * a.x, s * a.y, s * a.z}; }
+double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+// Closest point of triangle abc to p, by the Voronoi regions of the triangle's features
+// (Ericson, Real-Time Collision Detection, 5.1.5).
+V3 closest_on_triangle(V3 p, V3 a, V3 b, V3 c) {
+  const V3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const V3 bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const V3 cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  if (!std::isfinite(denom)) {  // degenerate triangle: the closest of its three edges' points
+    double best = INFINITY;
+    V3 out = a;
+    for (auto [s, t] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
+      const V3 st = t - s;
+      const double l = dot(st, st);
+      const double u = l > 0 ? std::clamp(dot(p - s, st) / l, 0.0, 1.0) : 0.0;
+      const V3 q = s + u * st;
+      const double d = dot(p - q, p - q);
+      if (d < best) best = d, out = q;
+    }
+    return out;
+  }
+  return a + (vb * denom) * ab + (vc * denom) * ac;
+}
+
+struct Surface {
+  const IndexedMesh* mesh;
+  V3 corner(uint32_t f, int k) const {
+    const double* p = &mesh->positions[3 * std::size_t(mesh->triangles[3 * std::size_t(f) + k])];
+    return {p[0], p[1], p[2]};
+  }
+};
+
+struct Query {
+  const Surface* surface;
+  V3 p;
+  double best2 = INFINITY;
+};
+
+float down(double x) {
+  float f = static_cast<float>(x);
+  return f > x ? std::nextafter(f, -INFINITY) : f;
+}
+float up(double x) {
+  float f = static_cast<float>(x);
+  return f < x ? std::nextafter(f, INFINITY) : f;
+}
+
+void bounds(const RTCBoundsFunctionArguments* args) {
+  const Surface* s = static_cast<const Surface*>(args->geometryUserPtr);
+  V3 lo = s->corner(args->primID, 0), hi = lo;
+  for (int k = 1; k < 3; ++k) {
+    const V3 c = s->corner(args->primID, k);
+    lo = {std::min(lo.x, c.x), std::min(lo.y, c.y), std::min(lo.z, c.z)};
+    hi = {std::max(hi.x, c.x), std::max(hi.y, c.y), std::max(hi.z, c.z)};
+  }
+  args->bounds_o->lower_x = down(lo.x), args->bounds_o->lower_y = down(lo.y), args->bounds_o->lower_z = down(lo.z);
+  args->bounds_o->upper_x = up(hi.x), args->bounds_o->upper_y = up(hi.y), args->bounds_o->upper_z = up(hi.z);
+}
+
+bool point_query(RTCPointQueryFunctionArguments* args) {
+  Query* q = static_cast<Query*>(args->userPtr);
+  const Surface& s = *q->surface;
+  const V3 c = closest_on_triangle(q->p, s.corner(args->primID, 0), s.corner(args->primID, 1), s.corner(args->primID, 2));
+  const double d2 = dot(q->p - c, q->p - c);
+  if (d2 < q->best2) {
+    q->best2 = d2;
+    args->query->radius = up(std::sqrt(d2));  // shrink the search, rounded so nothing closer is culled
+    return true;
+  }
+  return false;
+}
+
+DistanceStats stats(const std::vector<double>& d) {
+  DistanceStats s;
+  s.samples = d.size();
+  double sum = 0, sum2 = 0;
+  for (double x : d) s.max = std::max(s.max, x), sum += x, sum2 += x * x;
+  if (!d.empty()) s.mean = sum / d.size(), s.rms = std::sqrt(sum2 / d.size());
+  return s;
+}
+
+std::vector<double> samples_of(const IndexedMesh& m) {
+  std::vector<double> pts(m.positions);
+  for (std::size_t f = 0; f < m.face_count(); ++f)
+    for (int c = 0; c < 3; ++c)
+      pts.push_back((m.positions[3 * std::size_t(m.triangles[3 * f]) + c] + m.positions[3 * std::size_t(m.triangles[3 * f + 1]) + c] +
+                     m.positions[3 * std::size_t(m.triangles[3 * f + 2]) + c]) / 3.0);
+  return pts;
+}
+
+double diagonal(const IndexedMesh& m) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t v = 0; v < m.vertex_count(); ++v)
+    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], m.positions[3 * v + c]), hi[c] = std::max(hi[c], m.positions[3 * v + c]);
+  if (m.vertex_count() == 0) return 0;
+  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+}  // namespace
+
+std::vector<double> distances_to_surface(const IndexedMesh& mesh, const std::vector<double>& points) {
+  const std::size_t n = points.size() / 3;
+  std::vector<double> out(n, INFINITY);
+  if (mesh.face_count() == 0) return out;
+  RTCDevice device = rtcNewDevice(nullptr);
+  if (!device) throw std::runtime_error("Embree: cannot create a device");
+  RTCScene scene = rtcNewScene(device);
+  Surface surface{&mesh};
+  RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(mesh.face_count()));
+  rtcSetGeometryUserData(g, &surface);
+  rtcSetGeometryBoundsFunction(g, bounds, nullptr);
+  rtcSetGeometryPointQueryFunction(g, point_query);
+  rtcCommitGeometry(g);
+  rtcAttachGeometry(scene, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(scene);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      Query q{&surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
+      RTCPointQuery pq;
+      pq.x = static_cast<float>(q.p.x), pq.y = static_cast<float>(q.p.y), pq.z = static_cast<float>(q.p.z);
+      pq.time = 0;
+      pq.radius = std::numeric_limits<float>::infinity();
+      RTCPointQueryContext ctx;
+      rtcInitPointQueryContext(&ctx);
+      rtcPointQuery(scene, &pq, &ctx, nullptr, &q);
+      out[i] = std::sqrt(q.best2);
+    }
+  });
+  rtcReleaseScene(scene);
+  rtcReleaseDevice(device);
+  return out;
+}
+
+SurfaceComparison compare_surfaces(const IndexedMesh& a, const IndexedMesh& b) {
+  SurfaceComparison r;
+  r.diagonal_a = diagonal(a);
+  r.a_to_b = stats(distances_to_surface(b, samples_of(a)));
+  std::vector<double> bd = distances_to_surface(a, samples_of(b));
+  r.b_to_a = stats(bd);
+  bd.resize(b.vertex_count());  // the first samples are B's vertices
+  r.b_vertex_distance = std::move(bd);
+  r.hausdorff = std::max(r.a_to_b.max, r.b_to_a.max);
+  return r;
+}
+
+}  // namespace gravifix
