@@ -14,3 +14,12 @@ if(CGAL_FOUND)
   target_link_libraries(bench_intersections PRIVATE gravifix_mesh gravifix_stream CGAL::CGAL TBB::tbb)
   target_compile_definitions(bench_intersections PRIVATE CGAL_LINKED_WITH_TBB)
 endif()
+
+find_package(meshoptimizer QUIET)
+if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
+  add_executable(bench_simplify bench_simplify.cpp)
+  target_link_libraries(bench_simplify PRIVATE gravifix_simplify gravifix_mesh gravifix_stream OpenMeshCore
+                        OpenMeshTools meshoptimizer::meshoptimizer)
+  target_compile_definitions(bench_simplify PRIVATE _USE_MATH_DEFINES)
+  target_compile_options(bench_simplify PRIVATE -Wno-maybe-uninitialized)
+endif()

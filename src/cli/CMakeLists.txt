@@ -3,7 +3,8 @@ add_executable(gravifix
   diagnose_command.cpp
   clean_command.cpp
   compare_command.cpp
+  simplify_command.cpp
   report_format.cpp
 )
-target_link_libraries(gravifix PRIVATE gravifix_mesh gravifix_stream)
+target_link_libraries(gravifix PRIVATE gravifix_simplify gravifix_mesh gravifix_stream)
 set_target_properties(gravifix PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -19,5 +19,6 @@ int diagnose_command(const std::vector<std::string>& args);
 int sample_command(const std::vector<std::string>& args);
 int clean_command(const std::vector<std::string>& args);
 int compare_command(const std::vector<std::string>& args);
+int simplify_command(const std::vector<std::string>& args);
 
 }  // namespace gravifix::cli

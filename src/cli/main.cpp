@@ -18,6 +18,8 @@ const char* kUsageText =
     "  clean SCAN.ply [-o OUT.ply] [--log-json FILE] [--max-iterations N] [--quiet]\n"
     "                     repair automatically, keeping native holes; writes SCAN_clean.ply and\n"
     "                     SCAN_clean.log; exit 4 when some check still fails\n"
+    "  simplify SCAN_clean.ply [--targets 1000000,100000,50000] [--out DIR] [--min-vertices N]\n"
+    "                     nested QEM levels keeping original vertices: SCAN_1M.ply, SCAN_100K.ply ...\n"
     "  compare A.ply B.ply [--heatmap OUT.ply]\n"
     "                     symmetric Hausdorff, mean and RMS distances, also as % of A's diagonal\n"
     "  sample OUT.ply [--faces N] [--clean]\n"
@@ -42,6 +44,7 @@ int main(int argc, char** argv) {
     if (cmd == "sample") return sample_command(args);
     if (cmd == "clean") return clean_command(args);
     if (cmd == "compare") return compare_command(args);
+    if (cmd == "simplify") return simplify_command(args);
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsageText;
       return kOk;

@@ -1,4 +1,6 @@
-# The QEM simplifier arrives with issue 4 ("gravifix simplify"); until then this module holds no
-# code and the target only fixes the layout and the dependency direction (simplify -> mesh).
-add_library(gravifix_simplify INTERFACE)
-target_link_libraries(gravifix_simplify INTERFACE gravifix_mesh)
+# QEM simplification (issue 4): half-edge collapse to nested levels that keep original vertices.
+add_library(gravifix_simplify
+  qem_simplify.cpp
+)
+target_include_directories(gravifix_simplify PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(gravifix_simplify PUBLIC gravifix_mesh PRIVATE TBB::tbb)

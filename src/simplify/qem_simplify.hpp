@@ -11,6 +11,13 @@
 
 namespace gravifix {
 
+/// Collapse order; both are deterministic and apply the same quadrics and checks.
+/// `greedy` always collapses the globally cheapest valid candidate (an indexed heap).
+/// `passes` (default) takes, in each pass, the candidates under the cost of the cheapest quarter
+/// and collapses them in vertex order: memory is walked in order rather than at random, about
+/// 3x faster than greedy on the 4M-face scan sample at the same max error.
+enum class SimplifyOrder { passes, greedy };
+
 struct SimplifyOptions {
   /// Live vertex counts at which a snapshot is emitted, any order (sorted descending inside).
   /// Targets >= the input's vertex count are skipped (no level is produced for them).
@@ -19,8 +26,8 @@ struct SimplifyOptions {
   /// perpendicular to its face), times the squared edge length; face quadrics are weighted by
   /// area, so 10 makes moving a hole's outline ten times dearer than bending the surface.
   double boundary_weight = 10.0;
-  /// A collapse is rejected when a surviving face's normal turns by more than this (flips are
-  /// turns of more than 90 degrees).
+  /// A collapse is rejected when a surviving face's normal turns by more than this. Flips are
+  /// always rejected, so values above 90 act as 90.
   double max_normal_turn_degrees = 60.0;
   /// Triangle quality 4*sqrt(3)*area / (sum of squared edge lengths), 1 for an equilateral
   /// triangle, about sqrt(3)*angle for a needle. A collapse is rejected when a moved face ends
@@ -30,12 +37,16 @@ struct SimplifyOptions {
   /// Optional, one flag per input vertex: a locked vertex is never removed (half-edge collapse
   /// never moves a kept vertex, so locked vertices also never move).
   const std::vector<uint8_t>* locked = nullptr;
+  SimplifyOrder order = SimplifyOrder::passes;
 };
 
-/// Collapses rejected per reason (candidates popped from the queue that failed a check).
+/// Collapses rejected per reason. `locked` and `boundary` are static rules applied when a
+/// vertex's best collapse is (re)computed: they count evaluations of a locked vertex, and
+/// evaluations where a boundary vertex's cheapest direction was an interior edge. The others
+/// count queue tops that failed the check.
 struct SimplifyRejections {
-  uint64_t locked = 0;         // the removed vertex is locked
-  uint64_t boundary = 0;       // a boundary vertex would leave its boundary (interior edge)
+  uint64_t locked = 0;         // a locked vertex was evaluated (it is never queued)
+  uint64_t boundary = 0;       // a boundary vertex would have left its boundary (interior edge)
   uint64_t boundary_loop = 0;  // a boundary loop of 3 edges would collapse
   uint64_t link = 0;           // link condition: the result would be non-manifold / duplicate faces
   uint64_t normal = 0;         // a face would flip or turn more than max_normal_turn_degrees
@@ -62,7 +73,8 @@ struct SimplifyResult {
   std::vector<SimplifyLevel> levels;  // one per target below the input's vertex count, descending
   SimplifyRejections rejections;      // over the whole run
   uint64_t collapses = 0;
-  uint64_t stale_entries = 0;         // queue entries discarded by lazy invalidation
+  uint64_t passes = 0;                // pass mode: sweeps over the live vertices
+  uint64_t evaluations = 0;           // best-collapse computations of a vertex
   double setup_seconds = 0;           // quadrics, adjacency and the initial queue
   double seconds = 0;
 };
@@ -72,6 +84,7 @@ struct SimplifyResult {
 ///      or two faces, every vertex one fan, consistent orientation, no repeated-index faces
 ///      (such faces are ignored). Vertices no face uses are dropped from every level.
 /// \pre options.locked, when given, has one entry per vertex.
+/// \throw std::length_error when the mesh has 2^32 vertices or corners or more.
 /// Deterministic: the same input and options give identical arrays (ties broken by vertex ids).
 SimplifyResult simplify_mesh(const IndexedMesh& mesh, const SimplifyOptions& options);
 

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Runs bench_simplify for every peer on the same inputs, one process each (own peak RSS).
+# Usage: bench/simplify_peers.sh [SHARED_DATA_DIR]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+data=${1:-../shared/data}
+for peer in gravifix meshopt openmesh; do
+  if [ -f "$data/stanford_bunny/reconstruction/bun_zipper.ply" ]; then
+    build/bench/bench_simplify --peer $peer --input "$data/stanford_bunny/reconstruction/bun_zipper.ply" --target 10000
+  fi
+  build/bench/bench_simplify --peer $peer --faces 4000000 --target 100000
+done

@@ -1,0 +1,1046 @@
+// QEM simplifier: Garland & Heckbert, "Surface Simplification Using Quadric Error Metrics",
+// SIGGRAPH 1997 (area-weighted plane quadrics, greedy minimum-cost edge collapse), restricted to
+// half-edge collapses (the kept vertex stays where it is, as in meshoptimizer's simplifier and
+// OpenMesh's Decimater), with the boundary constraint planes of the same paper (section 6.2).
+//
+// Data layout follows meshoptimizer: flat per-vertex arrays, faces as a flat index list, and
+// vertex->face adjacency as one arena of face ids with per-vertex offset/count/capacity, all sized
+// before the loop (transparent huge pages requested for the large ones).
+//
+// Every vertex u carries its best collapse: the neighbour v minimising Q_u + Q_v evaluated at
+// p_v, over the directions the static rules allow (best_collapse). After each collapse only v, its
+// ring and the neighbours of ring vertices with a pending rejection are re-evaluated
+// (after_collapse), most ring vertices through an exact O(1) shortcut. Two orders consume these:
+//  - greedy: a 4-ary min-heap keyed (float cost, vertex id) with a position index, updated in
+//    place, so nothing goes stale; it always collapses the globally cheapest valid candidate.
+//    It replaced a heap of directed edge candidates with lazy invalidation (version stamps),
+//    which made ~7 stale pops per collapse: 25.8 s -> 11 s on the 4M-face sample.
+//  - passes (default): each pass takes the cost of the k-th cheapest candidate (k = live/4, at
+//    most the distance to the next target) as a threshold and sweeps the vertices in index
+//    order, collapsing those under it whose cost was not changed earlier in the pass. Same
+//    quadrics, checks and one-vertex-per-collapse bookkeeping, but memory is walked in order
+//    instead of at random: 3.9 s vs 11-13 s for greedy from 4M faces to 100K vertices, with the
+//    same max error (5.6e-14). Meshoptimizer's simplifier works the same way. The candidates
+//    of a pass are fixed when it starts; their costs are kept exact throughout.
+// A vertex reordering along a Morton curve was tried for cache locality and measured no gain on
+// the (already row-ordered) scan sample, so vertices keep their input order.
+//
+// A collapse u -> v removes u and the two faces on edge {u, v} (one on a boundary edge); every
+// other face of u gets v in u's corner, so orientation is kept; v keeps its position, colour and
+// index, and Q_v += Q_u. On the fan of u (ring c, a, b, v, x, d):
+//
+//     before                      after
+//     (u, v, b)  (v, u, x)        removed
+//     (u, b, a)  (u, a, c)        (v, b, a)  (v, a, c)
+//     (u, c, d)  (u, d, x)        (v, c, d)  (v, d, x)
+//
+// The link condition guarantees that v was adjacent to none of c, a, d (only to b and x), so
+// no edge gains a third face.
+#include "qem_simplify.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+#include "mesh/union_find.hpp"
+#include "stream/mapped_file.hpp"
+
+namespace gravifix {
+namespace {
+
+constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+
+// Symmetric 4x4 quadric: Q(p) = p^T A p + 2 b^T p + c (the 10 distinct entries).
+struct Quadric {
+  double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0, c = 0;
+
+  /// Adds w * (n.p + d)^2 for the plane n.p + d = 0 (n unit length).
+  void add_plane(double nx, double ny, double nz, double d, double w) {
+    a00 += w * nx * nx; a01 += w * nx * ny; a02 += w * nx * nz;
+    a11 += w * ny * ny; a12 += w * ny * nz; a22 += w * nz * nz;
+    b0 += w * nx * d; b1 += w * ny * d; b2 += w * nz * d;
+    c += w * d * d;
+  }
+  void add(const Quadric& q) {
+    a00 += q.a00; a01 += q.a01; a02 += q.a02; a11 += q.a11; a12 += q.a12; a22 += q.a22;
+    b0 += q.b0; b1 += q.b1; b2 += q.b2; c += q.c;
+  }
+  double eval(const double* p) const {
+    const double x = p[0], y = p[1], z = p[2];
+    return x * (a00 * x + 2 * (a01 * y + a02 * z + b0)) + y * (a11 * y + 2 * (a12 * z + b1)) +
+           z * (a22 * z + 2 * b2) + c;
+  }
+};
+
+// Queue key: the float bits of a cost >= 0 order like the cost, and the vertex id in the low half
+// breaks ties, so keys are unique and the order is deterministic.
+inline uint64_t queue_key(double cost, uint32_t v) {
+  const float c = static_cast<float>(cost);
+  uint32_t bits;
+  std::memcpy(&bits, &c, sizeof bits);
+  return (uint64_t(bits) << 32) | v;
+}
+
+enum class Reject { none, boundary, boundary_loop, link, normal, needle };
+
+inline void sub3(const double* a, const double* b, double* r) {
+  r[0] = a[0] - b[0]; r[1] = a[1] - b[1]; r[2] = a[2] - b[2];
+}
+inline void cross3(const double* a, const double* b, double* r) {
+  r[0] = a[1] * b[2] - a[2] * b[1]; r[1] = a[2] * b[0] - a[0] * b[2]; r[2] = a[0] * b[1] - a[1] * b[0];
+}
+inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// Normal (twice the area vector) and sum of squared edge lengths of triangle (a, b, c).
+inline void triangle_shape(const double* a, const double* b, const double* c, double* n, double& sq) {
+  double ab[3], ac[3], bc[3];
+  sub3(b, a, ab); sub3(c, a, ac); sub3(c, b, bc);
+  cross3(ab, ac, n);
+  sq = dot3(ab, ab) + dot3(ac, ac) + dot3(bc, bc);
+}
+
+// Sizes a working array to n copies of `value`, asking for transparent huge pages before the
+// first touch: the arrays of a 4M-face mesh span ~600 MB, and with 4 KB pages both the page
+// faults and the TLB misses of the (mostly local, but wide) accesses cost a measurable share.
+template <class T>
+void fill_array(std::vector<T>& a, std::size_t n, const T& value) {
+  if (a.capacity() < n) {
+    std::vector<T>().swap(a);
+    a.reserve(n);
+    advise_huge_pages(a.data(), n * sizeof(T));
+  }
+  a.assign(n, value);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+class Simplifier {
+ public:
+  Simplifier(const IndexedMesh& mesh, const SimplifyOptions& options) : in_(mesh), opt_(options) {}
+
+  SimplifyResult run();
+
+ private:
+  // ---- setup ----
+  void build_faces_and_positions();
+  void build_adjacency();
+  void build_quadrics_and_boundary();
+  void build_queue();
+
+  // ---- adjacency arena ----
+  uint32_t* faces_of(uint32_t v) { return &adj_[adj_off_[v]]; }
+  void place_list(uint32_t v, uint32_t u, const std::vector<uint32_t>& list);
+  void compact_arena(std::size_t extra);
+  void remove_face_from(uint32_t w, uint32_t f);
+
+  // ---- queue ----
+  bool best_collapse(uint32_t a);
+  void evaluate(uint32_t a);
+  void publish(uint32_t a);
+  uint32_t ring_position(uint32_t a, uint32_t x);
+  void boundary_ring(uint32_t a);
+  void heap_set(uint32_t v, uint64_t key);
+  void heap_erase(uint32_t v);
+  void sift_up(std::size_t i);
+  void sift_down(std::size_t i);
+  double cost(uint32_t from, uint32_t to) const {
+    const double* p = &P_[3 * std::size_t(to)];
+    return std::max(0.0, Q_[from].eval(p) + self_error_[to]);
+  }
+  void gather_ring(uint32_t v, std::vector<uint32_t>& ring);
+  uint32_t next_tick() {
+    if (tick_ >= kNone - 4) {
+      std::fill(mark_.begin(), mark_.end(), 0u);
+      tick_ = 0;
+    }
+    tick_ += 2;
+    return tick_;
+  }
+
+  // ---- collapse ----
+  Reject check(uint32_t u, uint32_t v, bool& boundary_edge);
+  void collapse(uint32_t u, uint32_t v, bool boundary_edge);
+  void after_collapse(uint32_t u, uint32_t v);
+  bool run_pass(std::size_t pass_size);
+  void init_queue_state();
+  void emit_reached();
+  void emit_final();
+  void reject(uint32_t u, uint32_t v, Reject r);
+  void count(Reject r);
+
+  void snapshot(SimplifyLevel& level);
+
+  const IndexedMesh& in_;
+  const SimplifyOptions& opt_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+
+  uint32_t nv_ = 0, nf_ = 0;
+  std::vector<double> P_;             // normalised positions (bbox centred, largest extent 1)
+  std::vector<uint32_t> T_;           // working corners; a dead face keeps its last corners
+  std::vector<uint8_t> face_alive_;   // 0 once collapsed away (or a repeated-index input face)
+  std::vector<uint8_t> alive_;        // referenced by a live face
+  std::vector<uint8_t> boundary_;     // on a native boundary loop (invariant: never changes)
+  std::vector<uint32_t> loop_;        // boundary loop id (a vertex id) or kNone
+  std::vector<uint32_t> loop_edges_;  // per loop id: its live boundary edge count
+  std::vector<Quadric> Q_;
+  std::vector<double> self_error_;    // Q_[v] at v's own position: the half of every collapse cost
+                                      // onto v that does not depend on the removed vertex
+  std::vector<uint32_t> adj_;         // arena of face ids; v's live faces are
+  std::vector<uint32_t> adj_off_;     //   adj_[adj_off_[v] .. adj_off_[v] + adj_cnt_[v])
+  std::vector<uint32_t> adj_cnt_;
+  std::vector<uint32_t> adj_cap_;     // slot size reserved at adj_off_[v]
+  std::vector<uint32_t> adj_spare_;   // the arena's other half for compaction
+  std::size_t adj_used_ = 0;          // arena entries handed out (slots included)
+  std::vector<uint32_t> best_to_;     // the neighbour a vertex's best collapse keeps, or kNone
+  std::vector<double> best_cost_;     //   and its cost (exact, the queue key rounds it to float)
+  std::vector<uint64_t> rejected_;    // bit i: ring position i was rejected since the ring changed
+  std::vector<uint8_t> was_target_;   // some neighbour's collapse onto this vertex was rejected
+  std::vector<uint32_t> mark_;        // scratch marks compared against tick_
+  uint32_t tick_ = 0;
+  std::vector<uint32_t> batch_;       // scratch marks for after_collapse, against batch_tick_
+  uint32_t batch_tick_ = 0;
+  std::vector<uint32_t> pass_cost_;   // pass mode: float bits of the vertex's best cost, or kNone
+  std::vector<uint32_t> pass_sel_;    // pass mode: scratch for the threshold selection
+  std::vector<uint32_t> pass_cand_;   // pass mode: vertices under the pass threshold, in order
+  std::vector<uint32_t> touched_;     // pass mode: == pass_stamp_ once its cost or faces changed
+  uint32_t pass_stamp_ = 0;           //   during the current pass
+  std::vector<uint32_t> live_list_;   // pass mode: live vertices, increasing (dead ones pruned)
+  std::vector<uint64_t> heap_;        // 4-ary min-heap of queue_key(cost, vertex)
+  std::vector<uint32_t> heap_pos_;    // index in heap_ of a queued vertex, kNone otherwise
+  uint64_t live_vertices_ = 0, live_faces_ = 0;
+  double cos2_turn_ = 0.25;           // squared cosine of the largest allowed normal turn
+  double min_quality2_ = 0;           // (min_triangle_quality / (2 sqrt 3))^2, see check()
+  bool greedy_ = false;
+
+  std::vector<uint32_t> scratch_, ring_, ring_count_, ring2_, ring3_, link_u_, link_v_;
+  std::vector<uint32_t> remap_;
+  std::vector<uint64_t> targets_;     // below the input's vertex count, descending
+  std::size_t next_ = 0;              // first target not yet emitted
+  SimplifyResult result_;
+  double max_error_ = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+void Simplifier::build_faces_and_positions() {
+  nv_ = static_cast<uint32_t>(in_.vertex_count());
+  nf_ = static_cast<uint32_t>(in_.face_count());
+  T_.reserve(in_.triangles.size());
+  advise_huge_pages(T_.data(), in_.triangles.size() * sizeof(uint32_t));
+  T_.assign(in_.triangles.begin(), in_.triangles.end());
+  fill_array(face_alive_, nf_, uint8_t(1));
+  fill_array(alive_, nv_, uint8_t(0));
+  for (uint32_t f = 0; f < nf_; ++f) {
+    const uint32_t* t = &T_[3 * std::size_t(f)];
+    assert(t[0] < nv_ && t[1] < nv_ && t[2] < nv_);
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+      face_alive_[f] = 0;
+      continue;
+    }
+    alive_[t[0]] = alive_[t[1]] = alive_[t[2]] = 1;
+  }
+  live_faces_ = std::count(face_alive_.begin(), face_alive_.end(), uint8_t(1));
+  live_vertices_ = std::count(alive_.begin(), alive_.end(), uint8_t(1));
+
+  // Normalise for conditioning: quadric entries grow with the 4th power of the coordinates, and a
+  // scan sits far from the origin in millimetres; centring and scaling to a unit box keeps the
+  // plane offsets d small, so Q(p) near 0 is not lost in cancellation.
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (uint32_t v = 0; v < nv_; ++v) {
+    if (!alive_[v]) continue;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], in_.positions[3 * std::size_t(v) + k]);
+      hi[k] = std::max(hi[k], in_.positions[3 * std::size_t(v) + k]);
+    }
+  }
+  double centre[3] = {0, 0, 0}, extent = 0;
+  if (live_vertices_ > 0) {
+    for (int k = 0; k < 3; ++k) {
+      centre[k] = 0.5 * (lo[k] + hi[k]);
+      extent = std::max(extent, hi[k] - lo[k]);
+    }
+  }
+  const double scale = extent > 0 ? 1.0 / extent : 1.0;
+  fill_array(P_, 3 * std::size_t(nv_), 0.0);
+  for (std::size_t i = 0; i < P_.size(); ++i) P_[i] = (in_.positions[i] - centre[i % 3]) * scale;
+}
+
+// Slack per vertex slot: the kept vertex of a collapse usually gains two faces (valence
+// 6 + 6 - 4 = 8 on a regular mesh), so two spare entries let most collapses stay in place.
+constexpr uint32_t kSlotSlack = 2;
+
+// Pass mode: the cheapest 1/4 of the live vertices are candidates in a pass. Measured on the
+// 4M-face sample: 1/4 took 65 passes and 4.0 s to 100K vertices, 1/8 took 80 passes and 4.4 s,
+// with the same max error (5.61e-14 vs 5.64e-14); 1/16 was slower still and no better.
+constexpr uint64_t kPassFraction = 4;
+
+void Simplifier::build_adjacency() {
+  fill_array(adj_cnt_, nv_, 0u);
+  for (uint32_t f = 0; f < nf_; ++f)
+    if (face_alive_[f])
+      for (int k = 0; k < 3; ++k) ++adj_cnt_[T_[3 * std::size_t(f) + k]];
+  fill_array(adj_off_, nv_, 0u);
+  fill_array(adj_cap_, nv_, 0u);
+  std::size_t total = 0;
+  for (uint32_t v = 0; v < nv_; ++v) {
+    adj_off_[v] = static_cast<uint32_t>(total);
+    adj_cap_[v] = adj_cnt_[v] ? adj_cnt_[v] + kSlotSlack : 0;
+    total += adj_cap_[v];
+  }
+  if (total + total / 2 >= kNone) throw std::length_error("simplify_mesh: mesh too large for 32-bit adjacency");
+  adj_used_ = total;
+  // Relocated slots are appended. With the slack and the reuse of the removed vertex's slot
+  // (place_list), relocations are rare: 14K entries over 1.9M collapses on the 4M-face sample, so
+  // 1/64 extra is ample; running out only triggers a (linear) compaction.
+  fill_array(adj_, total + total / 64 + 1024, 0u);
+  std::fill(adj_cnt_.begin(), adj_cnt_.end(), 0u);
+  for (uint32_t f = 0; f < nf_; ++f)
+    if (face_alive_[f])
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = T_[3 * std::size_t(f) + k];
+        adj_[adj_off_[v] + adj_cnt_[v]++] = f;
+      }
+}
+
+void Simplifier::compact_arena(std::size_t extra) {
+  std::size_t total = 0;
+  for (uint32_t v = 0; v < nv_; ++v) total += adj_cnt_[v] ? adj_cnt_[v] + kSlotSlack : 0;
+  const std::size_t capacity = std::max(adj_.size(), total + total / 16 + extra + 1024);
+  if (capacity >= kNone) throw std::length_error("simplify_mesh: adjacency arena exceeds 32 bits");
+  std::vector<uint32_t>& fresh = adj_spare_;  // kept between compactions: no new pages each time
+  if (fresh.size() < capacity) fill_array(fresh, capacity, 0u);
+  std::size_t at = 0;
+  for (uint32_t v = 0; v < nv_; ++v) {
+    const uint32_t n = adj_cnt_[v];
+    std::copy_n(&adj_[adj_off_[v]], n, &fresh[at]);
+    adj_off_[v] = static_cast<uint32_t>(at);
+    adj_cap_[v] = n ? n + kSlotSlack : 0;
+    at += adj_cap_[v];
+  }
+  adj_.swap(fresh);
+  adj_used_ = at;
+}
+
+// Stores v's new face list: in v's slot when it fits, else in the removed vertex u's slot (the
+// merged list is about deg v + deg u - 4, so u's slot usually fits and stays nearby in memory),
+// else in a fresh slot at the arena's end.
+void Simplifier::place_list(uint32_t v, uint32_t u, const std::vector<uint32_t>& list) {
+  const uint32_t n = static_cast<uint32_t>(list.size());
+  if (n > adj_cap_[v] && n <= adj_cap_[u]) {
+    adj_off_[v] = adj_off_[u];
+    adj_cap_[v] = adj_cap_[u];
+    adj_cap_[u] = 0;
+  } else if (n > adj_cap_[v]) {
+    if (adj_used_ + n + kSlotSlack > adj_.size()) compact_arena(n + kSlotSlack);
+    adj_off_[v] = static_cast<uint32_t>(adj_used_);
+    adj_cap_[v] = n + kSlotSlack;
+    adj_used_ += adj_cap_[v];
+  }
+  std::copy(list.begin(), list.end(), &adj_[adj_off_[v]]);
+  adj_cnt_[v] = n;
+}
+
+void Simplifier::remove_face_from(uint32_t w, uint32_t f) {
+  uint32_t* a = faces_of(w);
+  const uint32_t n = adj_cnt_[w];
+  // Keep the order (shift, not swap): a vertex's ring positions (the bits of rejected_) then
+  // only move when its own faces change, which is exactly when rejected_ is reset.
+  uint32_t i = 0;
+  while (i < n && a[i] != f) ++i;
+  assert(i < n);
+  for (; i + 1 < n; ++i) a[i] = a[i + 1];
+  adj_cnt_[w] = n - 1;
+}
+
+// Area-weighted face quadrics (Garland & Heckbert section 5: weighting by area makes the error
+// independent of the tessellation density) plus, for every native boundary edge, a constraint
+// plane through the edge and perpendicular to its face (section 6.2), so sliding a hole's
+// outline costs error while sliding along it does not.
+void Simplifier::build_quadrics_and_boundary() {
+  fill_array(Q_, nv_, Quadric{});
+  for (uint32_t f = 0; f < nf_; ++f) {
+    if (!face_alive_[f]) continue;
+    const uint32_t* t = &T_[3 * std::size_t(f)];
+    double n[3], sq;
+    triangle_shape(&P_[3 * std::size_t(t[0])], &P_[3 * std::size_t(t[1])], &P_[3 * std::size_t(t[2])], n, sq);
+    const double len = std::sqrt(dot3(n, n));
+    if (len == 0) continue;
+    const double nx = n[0] / len, ny = n[1] / len, nz = n[2] / len;
+    const double* a = &P_[3 * std::size_t(t[0])];
+    const double d = -(nx * a[0] + ny * a[1] + nz * a[2]);
+    Quadric q;
+    q.add_plane(nx, ny, nz, d, 0.5 * len);
+    for (int k = 0; k < 3; ++k) Q_[t[k]].add(q);
+  }
+
+  fill_array(boundary_, nv_, uint8_t(0));
+  fill_array(mark_, nv_, 0u);
+  fill_array(batch_, nv_, 0u);
+  UnionFind loops(nv_);
+  std::vector<std::pair<uint32_t, uint32_t>> boundary_edges;
+  for (uint32_t a = 0; a < nv_; ++a) {
+    const uint32_t n = adj_cnt_[a];
+    if (!n) continue;
+    const uint32_t* fa = faces_of(a);
+    // Count how often each neighbour appears among a's faces: once means the edge has one face.
+    const uint32_t tick = next_tick();
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t* t = &T_[3 * std::size_t(fa[i])];
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t x = t[k];
+        if (x == a) continue;
+        mark_[x] = (mark_[x] == tick || mark_[x] == tick + 1) ? tick + 1 : tick;
+      }
+    }
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t f = fa[i];
+      const uint32_t* t = &T_[3 * std::size_t(f)];
+      const int k = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
+      const uint32_t b = t[(k + 1) % 3];  // half-edge a -> b of face f
+      if (mark_[b] != tick) continue;     // b is shared by two faces of a: interior edge
+      const double* pa = &P_[3 * std::size_t(a)];
+      const double* pb = &P_[3 * std::size_t(b)];
+      double fn[3], sq, e[3], m[3];
+      triangle_shape(pa, pb, &P_[3 * std::size_t(t[(k + 2) % 3])], fn, sq);
+      sub3(pb, pa, e);
+      cross3(e, fn, m);
+      const double mlen = std::sqrt(dot3(m, m));
+      if (mlen > 0) {
+        const double mx = m[0] / mlen, my = m[1] / mlen, mz = m[2] / mlen;
+        const double d = -(mx * pa[0] + my * pa[1] + mz * pa[2]);
+        Quadric q;
+        q.add_plane(mx, my, mz, d, opt_.boundary_weight * dot3(e, e));
+        Q_[a].add(q);
+        Q_[b].add(q);
+      }
+      boundary_[a] = boundary_[b] = 1;
+      loops.unite(a, b);
+      boundary_edges.emplace_back(a, b);
+    }
+  }
+  fill_array(self_error_, nv_, 0.0);
+  for (uint32_t v = 0; v < nv_; ++v) self_error_[v] = Q_[v].eval(&P_[3 * std::size_t(v)]);
+  fill_array(loop_, nv_, kNone);
+  fill_array(loop_edges_, nv_, 0u);
+  for (uint32_t v = 0; v < nv_; ++v)
+    if (boundary_[v]) loop_[v] = loops.find(v);
+  for (const auto& [a, b] : boundary_edges) ++loop_edges_[loop_[a]];
+}
+
+// The cheapest allowed collapse a -> x over a's ring, skipping rejected ring positions. Static
+// rules are applied here rather than as rejections: a locked vertex is never queued, and a
+// boundary vertex only considers its two boundary edges (any other direction would pull the
+// outline inwards or pinch two boundary stretches together).
+bool Simplifier::best_collapse(uint32_t a) {
+  ++result_.evaluations;
+  if (opt_.locked && (*opt_.locked)[a]) {
+    ++result_.rejections.locked;
+    return false;
+  }
+  const uint32_t* fa = faces_of(a);
+  const uint32_t nfa = adj_cnt_[a];
+  const uint64_t skip = rejected_[a];
+  const Quadric& qa = Q_[a];
+  double best = INFINITY, best_static = INFINITY;
+  uint32_t to = kNone;
+  auto consider = [&](uint32_t x) {
+    const double c = std::max(0.0, qa.eval(&P_[3 * std::size_t(x)]) + self_error_[x]);
+    if (c < best || (c == best && x < to)) {  // lexicographic (cost, id): order-independent
+      best = c;
+      to = x;
+    }
+  };
+  if (!boundary_[a]) {
+    // Interior vertex: its faces form one closed, consistently oriented fan, so the corner after
+    // a in each face visits every neighbour exactly once (ring position = face position). No
+    // marks, no dedupe: this loop is the hot path of the whole simplifier.
+    for (uint32_t i = 0; i < nfa; ++i) {
+      if (i < 64 && ((skip >> i) & 1u)) continue;
+      const uint32_t* t = &T_[3 * std::size_t(fa[i])];
+      consider(t[0] == a ? t[1] : (t[1] == a ? t[2] : t[0]));
+    }
+  } else {
+    boundary_ring(a);
+    for (uint32_t i = 0, n = static_cast<uint32_t>(ring_.size()); i < n; ++i) {
+      if (i < 64 && ((skip >> i) & 1u)) continue;
+      if (ring_count_[i] != 1) {  // interior edge from a boundary vertex: a static rejection
+        best_static = std::min(best_static, cost(a, ring_[i]));
+        continue;
+      }
+      consider(ring_[i]);
+    }
+  }
+  if (best_static < best) ++result_.rejections.boundary;
+  best_to_[a] = to;
+  best_cost_[a] = best;
+  return to != kNone;
+}
+
+// Boundary vertex: ring with multiplicity into ring_ / ring_count_ (a neighbour seen in one face
+// is across a boundary edge), deduplicated by a linear search over the short ring.
+void Simplifier::boundary_ring(uint32_t a) {
+  ring_.clear();
+  ring_count_.clear();
+  const uint32_t* fa = faces_of(a);
+  for (uint32_t i = 0, nfa = adj_cnt_[a]; i < nfa; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fa[i])];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t x = t[k];
+      if (x == a) continue;
+      const auto it = std::find(ring_.begin(), ring_.end(), x);
+      if (it == ring_.end()) {
+        ring_.push_back(x);
+        ring_count_.push_back(1);
+      } else {
+        ++ring_count_[it - ring_.begin()];
+      }
+    }
+  }
+}
+
+// The position of neighbour x in the enumeration of best_collapse (the bit of rejected_).
+uint32_t Simplifier::ring_position(uint32_t a, uint32_t x) {
+  if (boundary_[a]) {
+    boundary_ring(a);
+    return static_cast<uint32_t>(std::find(ring_.begin(), ring_.end(), x) - ring_.begin());
+  }
+  const uint32_t* fa = faces_of(a);
+  for (uint32_t i = 0, nfa = adj_cnt_[a]; i < nfa; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fa[i])];
+    if ((t[0] == a ? t[1] : (t[1] == a ? t[2] : t[0])) == x) return i;
+  }
+  return kNone;
+}
+
+void Simplifier::evaluate(uint32_t a) {
+  if (!alive_[a] || !best_collapse(a)) best_to_[a] = kNone;
+  publish(a);
+}
+
+// Hands a's best collapse to the active queue: the heap, or the pass's cost table.
+void Simplifier::publish(uint32_t a) {
+  const bool none = best_to_[a] == kNone;
+  if (greedy_) {
+    if (none) heap_erase(a); else heap_set(a, queue_key(best_cost_[a], a));
+  } else {
+    pass_cost_[a] = none ? kNone : static_cast<uint32_t>(queue_key(best_cost_[a], a) >> 32);
+  }
+}
+
+void Simplifier::sift_up(std::size_t i) {
+  const uint64_t x = heap_[i];
+  while (i > 0) {
+    const std::size_t p = (i - 1) / 4;
+    if (heap_[p] < x) break;
+    heap_[i] = heap_[p];
+    heap_pos_[uint32_t(heap_[i])] = static_cast<uint32_t>(i);
+    i = p;
+  }
+  heap_[i] = x;
+  heap_pos_[uint32_t(x)] = static_cast<uint32_t>(i);
+}
+
+// 4-ary: half the depth of a binary heap, and the 4 children (32 bytes) share a cache line.
+void Simplifier::sift_down(std::size_t i) {
+  const uint64_t x = heap_[i];
+  const std::size_t n = heap_.size();
+  for (;;) {
+    const std::size_t c = 4 * i + 1;
+    if (c >= n) break;
+    std::size_t m = c;
+    const std::size_t end = std::min(c + 4, n);
+    for (std::size_t j = c + 1; j < end; ++j)
+      if (heap_[j] < heap_[m]) m = j;
+    if (x < heap_[m]) break;
+    heap_[i] = heap_[m];
+    heap_pos_[uint32_t(heap_[i])] = static_cast<uint32_t>(i);
+    i = m;
+  }
+  heap_[i] = x;
+  heap_pos_[uint32_t(x)] = static_cast<uint32_t>(i);
+}
+
+void Simplifier::heap_set(uint32_t v, uint64_t key) {
+  uint32_t i = heap_pos_[v];
+  if (i == kNone) {
+    heap_.push_back(key);
+    sift_up(heap_.size() - 1);
+    return;
+  }
+  const uint64_t old = heap_[i];
+  heap_[i] = key;
+  if (key < old) sift_up(i); else sift_down(i);
+}
+
+void Simplifier::heap_erase(uint32_t v) {
+  const uint32_t i = heap_pos_[v];
+  if (i == kNone) return;
+  heap_pos_[v] = kNone;
+  const uint64_t last = heap_.back();
+  heap_.pop_back();
+  if (i == heap_.size()) return;
+  heap_[i] = last;
+  heap_pos_[uint32_t(last)] = i;
+  sift_up(i);
+  sift_down(heap_pos_[uint32_t(last)]);
+}
+
+void Simplifier::gather_ring(uint32_t v, std::vector<uint32_t>& ring) {
+  ring.clear();
+  const uint32_t tick = next_tick();
+  mark_[v] = tick;
+  const uint32_t* fv = faces_of(v);
+  for (uint32_t i = 0, n = adj_cnt_[v]; i < n; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fv[i])];
+    for (int k = 0; k < 3; ++k)
+      if (mark_[t[k]] != tick) {
+        mark_[t[k]] = tick;
+        ring.push_back(t[k]);
+      }
+  }
+}
+
+// The checks of a collapse u -> v, cheapest first. Sets boundary_edge when {u, v} has one face.
+Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
+  const uint32_t* fu = faces_of(u);
+  const uint32_t nu = adj_cnt_[u];
+  uint32_t shared = 0, opp[2] = {kNone, kNone};
+  for (uint32_t i = 0; i < nu; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fu[i])];
+    if (t[0] == v || t[1] == v || t[2] == v) {
+      if (shared < 2) opp[shared] = t[0] ^ t[1] ^ t[2] ^ u ^ v;
+      ++shared;
+    }
+  }
+  if (shared == 0 || shared > 2) return Reject::link;  // not an edge / non-manifold edge
+  boundary_edge = shared == 1;
+  // A boundary vertex leaving along an interior edge would pull the outline inwards, or (when v
+  // is a boundary vertex too) pinch the surface into a non-manifold vertex.
+  if (boundary_[u] && !boundary_edge) return Reject::boundary;
+  // Each boundary collapse removes one edge of its loop; a loop of 3 would close (or, for a lone
+  // triangle, vanish).
+  if (boundary_edge && loop_edges_[loop_[u]] <= 3) return Reject::boundary_loop;
+
+  // Link condition (Dey et al. 1999; Hoppe 1993): the common neighbours of u and v must be
+  // exactly the opposite corners of the edge's faces, otherwise the collapse glues two sheets.
+  // Rings are short (about 6), so linear searches in two small lists beat marks in a V-sized
+  // array: no random writes, everything stays in L1.
+  const uint32_t* fv = faces_of(v);
+  const uint32_t nvf = adj_cnt_[v];
+  link_v_.clear();
+  for (uint32_t i = 0; i < nvf; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fv[i])];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] != v && t[k] != u) link_v_.push_back(t[k]);
+  }
+  link_u_.clear();
+  uint32_t common = 0;
+  for (uint32_t i = 0; i < nu; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fu[i])];
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t x = t[k];
+      if (x == u || x == v) continue;
+      if (std::find(link_u_.begin(), link_u_.end(), x) != link_u_.end()) continue;
+      link_u_.push_back(x);
+      if (std::find(link_v_.begin(), link_v_.end(), x) != link_v_.end()) ++common;
+    }
+  }
+  if (common != shared) return Reject::link;
+  // Tetrahedron-like case: faces (u, w, x) and (v, w, x) both exist; the collapse would leave
+  // (v, w, x) twice, back to back.
+  if (shared == 2) {
+    auto has_face = [&](const uint32_t* fl, uint32_t n, uint32_t w, uint32_t x) {
+      for (uint32_t i = 0; i < n; ++i) {
+        const uint32_t* t = &T_[3 * std::size_t(fl[i])];
+        const bool hw = t[0] == w || t[1] == w || t[2] == w;
+        const bool hx = t[0] == x || t[1] == x || t[2] == x;
+        if (hw && hx) return true;
+      }
+      return false;
+    };
+    // A face of u with both w and x cannot contain v (w, x, v would make it (u, v, w) or
+    // (u, v, x) with 4 corners), so has_face tests exactly (u, w, x) and (v, w, x).
+    if (has_face(fu, nu, opp[0], opp[1]) && has_face(fv, nvf, opp[0], opp[1])) return Reject::link;
+  }
+
+  // Geometry of each face that moves (u replaced by v): no flip, no large turn, no new needle.
+  const double* pv = &P_[3 * std::size_t(v)];
+  for (uint32_t i = 0; i < nu; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fu[i])];
+    if (t[0] == v || t[1] == v || t[2] == v) continue;  // vanishes
+    const double* p[3];
+    const double* q[3];
+    for (int k = 0; k < 3; ++k) {
+      p[k] = &P_[3 * std::size_t(t[k])];
+      q[k] = t[k] == u ? pv : p[k];
+    }
+    double n0[3], n1[3], sq0, sq1;
+    triangle_shape(p[0], p[1], p[2], n0, sq0);
+    triangle_shape(q[0], q[1], q[2], n1, sq1);
+    // Squared forms throughout (no sqrt on this path): with l = |n|,
+    //   turn:    n0.n1 > cos(turn) l0 l1        <=>  d > 0 and d^2 > cos^2 l0^2 l1^2
+    //   quality: 2 sqrt(3) l / sq < min         <=>  l^2 < (min / (2 sqrt 3))^2 sq^2
+    //   worse:   l1 / sq1 < l0 / sq0            <=>  l1^2 sq0^2 < l0^2 sq1^2
+    const double l0 = dot3(n0, n0), l1 = dot3(n1, n1);
+    if (l1 == 0) return Reject::needle;
+    const double d = dot3(n0, n1);
+    if (l0 > 0 && (d <= 0 || d * d < cos2_turn_ * l0 * l1)) return Reject::normal;
+    if (l1 < min_quality2_ * sq1 * sq1 && l1 * sq0 * sq0 < l0 * sq1 * sq1) return Reject::needle;
+  }
+  return Reject::none;
+}
+
+void Simplifier::collapse(uint32_t u, uint32_t v, bool boundary_edge) {
+  scratch_.clear();
+  const uint32_t* fv = faces_of(v);
+  for (uint32_t i = 0, n = adj_cnt_[v]; i < n; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fv[i])];
+    if (t[0] != u && t[1] != u && t[2] != u) scratch_.push_back(fv[i]);
+  }
+  const uint32_t* fu = faces_of(u);
+  for (uint32_t i = 0, n = adj_cnt_[u]; i < n; ++i) {
+    const uint32_t f = fu[i];
+    uint32_t* t = &T_[3 * std::size_t(f)];
+    if (t[0] == v || t[1] == v || t[2] == v) {
+      face_alive_[f] = 0;
+      --live_faces_;
+      remove_face_from(t[0] ^ t[1] ^ t[2] ^ u ^ v, f);
+    } else {
+      for (int k = 0; k < 3; ++k)
+        if (t[k] == u) t[k] = v;  // corner order, hence orientation, is kept
+      scratch_.push_back(f);
+    }
+  }
+  adj_cnt_[u] = 0;
+  place_list(v, u, scratch_);
+  Q_[v].add(Q_[u]);
+  self_error_[v] = Q_[v].eval(&P_[3 * std::size_t(v)]);
+  alive_[u] = 0;
+  --live_vertices_;
+  if (boundary_edge) --loop_edges_[loop_[v]];
+}
+
+// Re-evaluates every vertex whose best collapse may have changed: v (its quadric changed), each
+// ring vertex (its faces changed, and its collapse onto v costs differently), and the neighbours of
+// ring vertices that had a collapse onto that ring vertex rejected (its faces changed, so the
+// rejection may no longer hold). Vertices further out keep valid entries: their quadrics, their
+// faces and their neighbours' positions are untouched.
+void Simplifier::after_collapse(uint32_t u, uint32_t v) {
+  if (++batch_tick_ == 0) {
+    std::fill(batch_.begin(), batch_.end(), 0u);
+    batch_tick_ = 1;
+  }
+  gather_ring(v, ring2_);
+  batch_[v] = batch_tick_;
+  rejected_[v] = 0;
+  was_target_[v] = 0;
+  evaluate(v);
+  if (!greedy_) touched_[v] = pass_stamp_;
+  for (uint32_t w : ring2_) {
+    batch_[w] = batch_tick_;
+    // Exact shortcut for an interior ring vertex whose best target survives and that had no
+    // rejection: its other candidates' costs are unchanged (their quadrics and positions are), it
+    // lost u and gained (or re-priced) v, so the new best is the old best or v. This saves the
+    // full ring evaluation for most ring vertices and gives bit-identical results.
+    const uint32_t old = best_to_[w];
+    const bool shortcut = !boundary_[w] && rejected_[w] == 0 && old != kNone && old != u && old != v;
+    rejected_[w] = 0;  // ring positions shifted: old rejections no longer address the same edges
+    if (shortcut) {
+      const double c = cost(w, v);
+      if (c < best_cost_[w] || (c == best_cost_[w] && v < old)) {
+        best_cost_[w] = c;
+        best_to_[w] = v;
+        publish(w);
+      }
+    } else {
+      evaluate(w);
+    }
+    if (!greedy_) touched_[w] = pass_stamp_;  // its pass cost was read before this collapse
+  }
+  for (uint32_t w : ring2_) {
+    if (!was_target_[w]) continue;
+    was_target_[w] = 0;
+    gather_ring(w, ring3_);
+    for (uint32_t a : ring3_) {
+      if (batch_[a] == batch_tick_ || !rejected_[a]) continue;
+      batch_[a] = batch_tick_;
+      rejected_[a] = 0;
+      evaluate(a);
+    }
+  }
+}
+
+void Simplifier::count(Reject r) {
+  SimplifyRejections& c = result_.rejections;
+  switch (r) {
+    case Reject::boundary: ++c.boundary; break;
+    case Reject::boundary_loop: ++c.boundary_loop; break;
+    case Reject::link: ++c.link; break;
+    case Reject::normal: ++c.normal; break;
+    case Reject::needle: ++c.needle; break;
+    case Reject::none: break;
+  }
+}
+
+// Mark, then compact: live vertices keep their input order, so the remap table is the provenance.
+void Simplifier::snapshot(SimplifyLevel& level) {
+  IndexedMesh& m = level.mesh;
+  m.double_precision = in_.double_precision;
+  remap_.resize(nv_);
+  level.original_index.clear();
+  level.original_index.reserve(live_vertices_);
+  for (uint32_t v = 0; v < nv_; ++v) {
+    if (!alive_[v]) continue;
+    remap_[v] = static_cast<uint32_t>(level.original_index.size());
+    level.original_index.push_back(v);
+  }
+  const std::size_t n = level.original_index.size();
+  m.positions.resize(3 * n);
+  if (in_.has_colors()) m.colors.resize(4 * n);
+  if (!in_.quality.empty()) m.quality.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t o = level.original_index[i];
+    std::copy_n(&in_.positions[3 * o], 3, &m.positions[3 * i]);
+    if (in_.has_colors()) std::copy_n(&in_.colors[4 * o], 4, &m.colors[4 * i]);
+    if (!in_.quality.empty()) m.quality[i] = in_.quality[o];
+  }
+  m.triangles.clear();
+  m.triangles.reserve(3 * live_faces_);
+  m.face_flags.clear();
+  const bool flags = !in_.face_flags.empty();
+  if (flags) m.face_flags.reserve(live_faces_);
+  for (uint32_t f = 0; f < nf_; ++f) {
+    if (!face_alive_[f]) continue;
+    for (int k = 0; k < 3; ++k) m.triangles.push_back(remap_[T_[3 * std::size_t(f) + k]]);
+    if (flags) m.face_flags.push_back(in_.face_flags[f]);
+  }
+  level.vertices = n;
+  level.faces = m.face_count();
+  level.max_error = max_error_;
+  level.collapses = result_.collapses;
+  level.rejections = result_.rejections;
+  level.seconds = seconds_since(t0_);
+}
+
+void Simplifier::init_queue_state() {
+  fill_array(best_to_, nv_, kNone);
+  fill_array(best_cost_, nv_, double(INFINITY));
+  fill_array(rejected_, nv_, uint64_t(0));
+  fill_array(was_target_, nv_, uint8_t(0));
+}
+
+void Simplifier::build_queue() {
+  init_queue_state();
+  fill_array(heap_pos_, nv_, kNone);
+  heap_.clear();
+  heap_.reserve(live_vertices_);
+  for (uint32_t a = 0; a < nv_; ++a)
+    if (alive_[a] && best_collapse(a)) heap_.push_back(queue_key(best_cost_[a], a));
+  // Floyd's bottom-up heap construction, O(V).
+  for (std::size_t i = 0; i < heap_.size(); ++i) heap_pos_[uint32_t(heap_[i])] = static_cast<uint32_t>(i);
+  for (std::size_t i = heap_.size() / 4 + 1; i-- > 0;)
+    if (i < heap_.size()) sift_down(i);
+}
+
+// Remembers that u -> v failed, so u's next evaluation offers its next-best direction, until u's
+// ring changes (or v's, through was_target_).
+void Simplifier::reject(uint32_t u, uint32_t v, Reject r) {
+  count(r);
+  was_target_[v] = 1;
+  const uint32_t pos = ring_position(u, v);
+  if (pos < 64) {
+    rejected_[u] |= uint64_t(1) << pos;
+    evaluate(u);
+  } else {
+    rejected_[u] = ~uint64_t(0);  // no bit left for the rejection: wait for the ring to change
+    best_to_[u] = kNone;
+    publish(u);
+  }
+}
+
+// One pass of the pass scheme (meshoptimizer-like): evaluate every live vertex in index order,
+// take the cost of the pass_size-th cheapest as the threshold, then sweep the vertices in index
+// order and collapse each one under the threshold whose cost is still current (neither it nor its
+// target was touched by an earlier collapse of this pass). Both sweeps walk memory in order, which
+// is what makes this several times faster than the heap on large meshes: the heap visits the
+// mesh in cost order, i.e. at random, and pays a cache miss for nearly every access.
+// Returns false when no vertex has an allowed collapse left.
+bool Simplifier::run_pass(std::size_t pass_size) {
+  ++result_.passes;
+  ++pass_stamp_;  // clears touched_ for the new pass
+  // Both sweeps walk the live vertices only: past 90% reduction a sweep over all input vertices
+  // would cost more than the collapses themselves.
+  std::erase_if(live_list_, [&](uint32_t a) { return !alive_[a]; });
+  pass_sel_.clear();
+  // Costs are kept current by after_collapse (only the vertices a collapse touched change), so
+  // a pass only gathers them.
+  for (uint32_t a : live_list_)
+    if (pass_cost_[a] != kNone) pass_sel_.push_back(pass_cost_[a]);
+  if (pass_sel_.empty()) return false;
+  const std::size_t k = std::min(pass_size, pass_sel_.size());
+  std::nth_element(pass_sel_.begin(), pass_sel_.begin() + (k - 1), pass_sel_.end());
+  const uint32_t threshold = pass_sel_[k - 1];
+  pass_cand_.clear();
+  for (uint32_t a : live_list_)
+    if (pass_cost_[a] <= threshold) pass_cand_.push_back(a);
+  // Candidates are ~1 in 8 vertices, too sparse for the hardware prefetcher to follow their
+  // faces and corners; a software pipeline fetches the face lists 16 candidates ahead, the
+  // corners 8 ahead and the corner positions 4 ahead (each stage reads what the previous one
+  // fetched). Prefetches have no effect on results.
+  auto fetch_faces = [&](uint32_t a) {
+    const uint32_t* f = faces_of(a);
+    for (uint32_t i = 0, n = adj_cnt_[a]; i < n; ++i) __builtin_prefetch(&T_[3 * std::size_t(f[i])]);
+  };
+  auto fetch_corners = [&](uint32_t a) {
+    const uint32_t* f = faces_of(a);
+    for (uint32_t i = 0, n = adj_cnt_[a]; i < n; ++i)
+      for (int j = 0; j < 3; ++j) __builtin_prefetch(&P_[3 * std::size_t(T_[3 * std::size_t(f[i]) + j])]);
+  };
+  const std::size_t nc = pass_cand_.size();
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (c + 16 < nc) {
+      const uint32_t a = pass_cand_[c + 16];
+      __builtin_prefetch(&adj_[adj_off_[a]]);
+      if (best_to_[a] != kNone) __builtin_prefetch(&adj_[adj_off_[best_to_[a]]]);
+    }
+    if (c + 8 < nc) {
+      const uint32_t a = pass_cand_[c + 8];
+      fetch_faces(a);
+      if (best_to_[a] != kNone) fetch_faces(best_to_[a]);
+    }
+    if (c + 4 < nc) fetch_corners(pass_cand_[c + 4]);
+    const uint32_t u = pass_cand_[c];
+    if (next_ == targets_.size()) break;
+    if (pass_cost_[u] > threshold || touched_[u] == pass_stamp_ || !alive_[u]) continue;
+    const uint32_t v = best_to_[u];
+    if (touched_[v] == pass_stamp_) continue;
+    bool boundary_edge = false;
+    const Reject r = check(u, v, boundary_edge);
+    if (r != Reject::none) {
+      reject(u, v, r);
+      continue;
+    }
+    max_error_ = std::max(max_error_, cost(u, v));
+    collapse(u, v, boundary_edge);
+    pass_cost_[u] = kNone;
+    ++result_.collapses;
+    after_collapse(u, v);
+    emit_reached();
+  }
+  return true;
+}
+
+void Simplifier::emit_reached() {
+  while (next_ < targets_.size() && live_vertices_ <= targets_[next_]) {
+    SimplifyLevel level;
+    level.target = targets_[next_++];
+    level.reached = true;
+    snapshot(level);
+    result_.levels.push_back(std::move(level));
+  }
+}
+
+// Out of valid collapses: the remaining targets get the final state, marked not reached.
+void Simplifier::emit_final() {
+  while (next_ < targets_.size()) {
+    SimplifyLevel level;
+    level.target = targets_[next_++];
+    level.reached = false;
+    snapshot(level);
+    result_.levels.push_back(std::move(level));
+  }
+}
+
+SimplifyResult Simplifier::run() {
+  assert(!opt_.locked || opt_.locked->size() == in_.vertex_count());
+  if (in_.vertex_count() >= kNone || in_.face_count() >= kNone / 3)
+    throw std::length_error("simplify_mesh: more than 2^32 vertices or corners");
+  // Flips are always rejected, so turns beyond 90 degrees act as 90.
+  const double cos_turn = std::max(0.0, std::cos(opt_.max_normal_turn_degrees * std::numbers::pi / 180.0));
+  cos2_turn_ = cos_turn * cos_turn;
+  min_quality2_ = opt_.min_triangle_quality * opt_.min_triangle_quality / 12.0;
+  greedy_ = opt_.order == SimplifyOrder::greedy;
+
+  for (uint64_t t : opt_.targets)
+    if (t < in_.vertex_count()) targets_.push_back(t);
+  std::sort(targets_.begin(), targets_.end(), std::greater<>());
+  targets_.erase(std::unique(targets_.begin(), targets_.end()), targets_.end());
+  if (targets_.empty()) {
+    result_.seconds = seconds_since(t0_);
+    return std::move(result_);
+  }
+
+  build_faces_and_positions();
+  build_adjacency();
+  build_quadrics_and_boundary();
+
+  emit_reached();
+  if (opt_.order == SimplifyOrder::greedy) {
+    build_queue();
+    result_.setup_seconds = seconds_since(t0_);
+    while (next_ < targets_.size() && !heap_.empty()) {
+      const uint32_t u = uint32_t(heap_[0]), v = best_to_[u];
+      bool boundary_edge = false;
+      const Reject r = check(u, v, boundary_edge);
+      if (r != Reject::none) {
+        reject(u, v, r);
+        continue;
+      }
+      max_error_ = std::max(max_error_, cost(u, v));
+      heap_erase(u);
+      collapse(u, v, boundary_edge);
+      ++result_.collapses;
+      after_collapse(u, v);
+      emit_reached();
+    }
+  } else {
+    init_queue_state();
+    fill_array(pass_cost_, nv_, kNone);
+    fill_array(touched_, nv_, 0u);
+    live_list_.clear();
+    live_list_.reserve(live_vertices_);
+    for (uint32_t a = 0; a < nv_; ++a)
+      if (alive_[a]) {
+        live_list_.push_back(a);
+        evaluate(a);
+      }
+    result_.setup_seconds = seconds_since(t0_);
+    std::size_t idle = 0;
+    while (next_ < targets_.size()) {
+      // Pass size: the cheapest 1/kPassFraction of the live vertices are candidates (a collapse
+      // touches ~8 vertices, so fewer actually collapse), never more than the distance to the
+      // next target, so the last collapses before a snapshot are still the cheapest ones.
+      const uint64_t to_go = live_vertices_ - targets_[next_];
+      uint64_t k = std::max<uint64_t>(1, std::min<uint64_t>(to_go, live_vertices_ / kPassFraction));
+      k = std::min<uint64_t>(k << std::min<std::size_t>(idle, 24), nv_);  // all rejected: widen
+      const uint64_t before = result_.collapses, rejected_before = result_.rejections.total();
+      const bool any_candidate = run_pass(static_cast<std::size_t>(k));
+      if (!any_candidate) break;
+      if (result_.collapses == before) {
+        if (result_.rejections.total() == rejected_before) break;
+        ++idle;
+      } else {
+        idle = 0;
+      }
+    }
+  }
+  emit_final();
+  result_.seconds = seconds_since(t0_);
+  return std::move(result_);
+}
+
+}  // namespace
+
+SimplifyResult simplify_mesh(const IndexedMesh& mesh, const SimplifyOptions& options) {
+  Simplifier s(mesh, options);
+  return s.run();
+}
+
+}  // namespace gravifix

@@ -1,0 +1,332 @@
+// Tests for src/simplify/qem_simplify: small hand-built meshes with exact expectations (flat grid,
+// subdivided cube, grid with a hole, locked vertex, tetrahedron) and properties of the levels of
+// a generated scan-like sherd (manifold, intersection-free, original positions and colours,
+// nested, on target, deterministic).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <array>
+#include <cstdint>
+#include <cstring>
+#include <map>
+#include <set>
+#include <vector>
+
+#include "mesh/diagnose.hpp"
+#include "mesh/scan_sample.hpp"
+#include "mesh/self_intersections.hpp"
+#include "simplify/qem_simplify.hpp"
+#include "stream/ply_reader.hpp"
+#include "test_util.hpp"
+
+using gravifix::IndexedMesh;
+using gravifix::simplify_mesh;
+using gravifix::SimplifyOptions;
+using gravifix::SimplifyOrder;
+using gravifix::SimplifyResult;
+
+namespace {
+
+/// An n x n cell grid in the z = 0 plane, 2 counter-clockwise triangles per cell, vertex (i, j)
+/// numbered j * (n + 1) + i; cells for which `skip(i, j)` holds are left out, and vertices no face
+/// uses are then dropped (the others keep their order).
+template <class Skip>
+IndexedMesh grid(uint32_t n, Skip skip) {
+  IndexedMesh full;
+  for (uint32_t j = 0; j <= n; ++j)
+    for (uint32_t i = 0; i <= n; ++i) {
+      full.positions.insert(full.positions.end(), {double(i), double(j), 0.0});
+      full.colors.insert(full.colors.end(), {uint8_t(i), uint8_t(j), uint8_t(7), uint8_t(255)});
+    }
+  for (uint32_t j = 0; j < n; ++j)
+    for (uint32_t i = 0; i < n; ++i) {
+      if (skip(i, j)) continue;
+      const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
+      full.triangles.insert(full.triangles.end(), {a, b, c, a, c, d});
+    }
+  std::vector<uint32_t> id(full.vertex_count(), UINT32_MAX);
+  for (uint32_t v : full.triangles) id[v] = 0;
+  IndexedMesh m;
+  for (std::size_t v = 0; v < id.size(); ++v) {
+    if (id[v] == UINT32_MAX) continue;
+    id[v] = static_cast<uint32_t>(m.vertex_count());
+    m.positions.insert(m.positions.end(), &full.positions[3 * v], &full.positions[3 * v + 3]);
+    m.colors.insert(m.colors.end(), &full.colors[4 * v], &full.colors[4 * v + 4]);
+  }
+  for (uint32_t v : full.triangles) m.triangles.push_back(id[v]);
+  return m;
+}
+IndexedMesh grid(uint32_t n) {
+  return grid(n, [](uint32_t, uint32_t) { return false; });
+}
+
+/// The surface of [0, n]^3 with n x n cells per side, outward-facing triangles.
+IndexedMesh cube(uint32_t n) {
+  IndexedMesh m;
+  std::map<std::array<uint32_t, 3>, uint32_t> ids;
+  auto vid = [&](std::array<uint32_t, 3> p) {
+    auto [it, fresh] = ids.emplace(p, static_cast<uint32_t>(m.vertex_count()));
+    if (fresh) m.positions.insert(m.positions.end(), {double(p[0]), double(p[1]), double(p[2])});
+    return it->second;
+  };
+  // For each axis and side, the two in-face axes ordered so that (e1 x e2) points outward.
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      int e1 = (axis + 1) % 3, e2 = (axis + 2) % 3;
+      if (side == 0) std::swap(e1, e2);
+      for (uint32_t s = 0; s < n; ++s)
+        for (uint32_t t = 0; t < n; ++t) {
+          auto at = [&](uint32_t ds, uint32_t dt) {
+            std::array<uint32_t, 3> p{};
+            p[axis] = side ? n : 0;
+            p[e1] = s + ds;
+            p[e2] = t + dt;
+            return vid(p);
+          };
+          const uint32_t a = at(0, 0), b = at(1, 0), c = at(1, 1), d = at(0, 1);
+          m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
+        }
+    }
+  return m;
+}
+
+IndexedMesh tetrahedron() {
+  IndexedMesh m;
+  m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+  m.triangles = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  return m;
+}
+
+/// Vertices on edges with one face.
+std::set<uint32_t> boundary_vertices(const IndexedMesh& m) {
+  std::map<std::pair<uint32_t, uint32_t>, int> edges;
+  for (std::size_t f = 0; f < m.face_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t a = m.triangles[3 * f + k], b = m.triangles[3 * f + (k + 1) % 3];
+      ++edges[{std::min(a, b), std::max(a, b)}];
+    }
+  std::set<uint32_t> out;
+  for (const auto& [e, n] : edges)
+    if (n == 1) out.insert({e.first, e.second});
+  return out;
+}
+
+void check_clean(const IndexedMesh& m, uint64_t loops) {
+  const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(m);
+  CHECK(d.nonmanifold_edges == 0);
+  CHECK(d.nonmanifold_vertices == 0);
+  CHECK(d.inconsistent_edges == 0);
+  CHECK(d.degenerate_faces == 0);
+  CHECK(d.duplicate_faces == 0);
+  CHECK(d.unreferenced_vertices == 0);
+  CHECK(d.boundary_loops == loops);
+}
+
+/// Every level's vertices are exact copies of the input vertices named by original_index.
+void check_provenance(const IndexedMesh& in, const gravifix::SimplifyLevel& level) {
+  REQUIRE(level.original_index.size() == level.mesh.vertex_count());
+  bool same = true;
+  for (std::size_t i = 0; i < level.original_index.size(); ++i) {
+    const std::size_t o = level.original_index[i];
+    same = same && std::memcmp(&level.mesh.positions[3 * i], &in.positions[3 * o], 3 * sizeof(double)) == 0;
+    if (in.has_colors()) same = same && std::memcmp(&level.mesh.colors[4 * i], &in.colors[4 * o], 4) == 0;
+  }
+  CHECK(same);
+  CHECK(std::is_sorted(level.original_index.begin(), level.original_index.end()));
+}
+
+/// Every test runs both collapse orders.
+SimplifyOrder any_order() {
+  const SimplifyOrder order = GENERATE(SimplifyOrder::passes, SimplifyOrder::greedy);
+  return order;
+}
+const char* order_name(SimplifyOrder o) { return o == SimplifyOrder::greedy ? "greedy" : "passes"; }
+
+}  // namespace
+
+TEST_CASE("a flat grid collapses to few vertices with zero error", "[simplify]") {
+  const IndexedMesh m = grid(16);
+  SimplifyOptions o;
+  o.order = any_order();
+  INFO("order " << order_name(o.order));
+  o.targets = {100, 4};
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 2);
+  CHECK(r.levels[0].reached);
+  CHECK(r.levels[0].vertices == 100);
+  const auto& last = r.levels[1];
+  INFO("vertices " << last.vertices << " faces " << last.faces);
+  // Down to the two triangles of the square, every collapse exactly free (straight boundary
+  // edges carry constraint planes that contain them).
+  CHECK(last.reached);
+  CHECK(last.vertices == 4);
+  CHECK(last.faces == 2);
+  CHECK(last.max_error == 0.0);
+  check_clean(last.mesh, 1);
+  check_provenance(m, last);
+  // The four corners cannot move without error, so they survive.
+  for (uint32_t corner : {0u, 16u, 17u * 16u, 17u * 17u - 1u})
+    CHECK(std::binary_search(last.original_index.begin(), last.original_index.end(), corner));
+}
+
+TEST_CASE("a subdivided cube keeps its 8 corners", "[simplify]") {
+  const IndexedMesh m = cube(6);
+  SimplifyOptions o;
+  o.order = any_order();
+  INFO("order " << order_name(o.order));
+  o.targets = {8};
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 1);
+  const auto& level = r.levels[0];
+  INFO("vertices " << level.vertices);
+  CHECK(level.reached);
+  CHECK(level.vertices == 8);
+  CHECK(level.faces == 12);
+  check_clean(level.mesh, 0);
+  for (std::size_t i = 0; i < level.mesh.vertex_count(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double c = level.mesh.positions[3 * i + k];
+      CHECK((c == 0.0 || c == 6.0));
+    }
+}
+
+TEST_CASE("a grid with a hole keeps the hole's loop", "[simplify]") {
+  // A 4 x 4 cell hole in a 20 x 20 grid, lifted into a gentle bump so the quadrics are not all 0.
+  IndexedMesh m = grid(20, [](uint32_t i, uint32_t j) { return i >= 8 && i < 12 && j >= 8 && j < 12; });
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+    const double x = m.positions[3 * v] - 10, y = m.positions[3 * v + 1] - 10;
+    m.positions[3 * v + 2] = 0.02 * (x * x + y * y);
+  }
+  const std::set<uint32_t> input_boundary = boundary_vertices(m);
+  SimplifyOptions o;
+  o.order = any_order();
+  INFO("order " << order_name(o.order));
+  o.targets = {200, 60};
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 2);
+  for (const auto& level : r.levels) {
+    CHECK(level.reached);
+    check_clean(level.mesh, 2);
+    check_provenance(m, level);
+    // Boundary vertices stay boundary vertices and no new ones appear: the outline only loses
+    // vertices along itself.
+    const std::set<uint32_t> out = boundary_vertices(level.mesh);
+    for (uint32_t b : out) CHECK(input_boundary.count(level.original_index[b]) == 1);
+    for (std::size_t i = 0; i < level.original_index.size(); ++i)
+      if (input_boundary.count(level.original_index[i])) CHECK(out.count(static_cast<uint32_t>(i)) == 1);
+  }
+  // The hole's 4 corners carry the largest boundary-constraint error, so they stay.
+  const auto& idx = r.levels[1].original_index;
+  auto vid_of = [&](double x, double y) {
+    for (std::size_t v = 0; v < m.vertex_count(); ++v)
+      if (m.positions[3 * v] == x && m.positions[3 * v + 1] == y) return static_cast<uint32_t>(v);
+    return UINT32_MAX;
+  };
+  for (auto [x, y] : {std::pair{8.0, 8.0}, {12.0, 8.0}, {12.0, 12.0}, {8.0, 12.0}})
+    CHECK(std::binary_search(idx.begin(), idx.end(), vid_of(x, y)));
+}
+
+TEST_CASE("a locked vertex never disappears", "[simplify]") {
+  const IndexedMesh m = grid(10);
+  std::vector<uint8_t> locked(m.vertex_count(), 0);
+  const uint32_t centre = 5 * 11 + 5, edge = 3;  // an interior vertex and a boundary vertex
+  locked[centre] = locked[edge] = 1;
+  SimplifyOptions o;
+  o.order = any_order();
+  INFO("order " << order_name(o.order));
+  o.targets = {50, 6};
+  o.locked = &locked;
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 2);
+  for (const auto& level : r.levels) {
+    CHECK(std::binary_search(level.original_index.begin(), level.original_index.end(), centre));
+    CHECK(std::binary_search(level.original_index.begin(), level.original_index.end(), edge));
+    check_clean(level.mesh, 1);
+  }
+  CHECK(r.rejections.locked > 0);
+}
+
+TEST_CASE("a tetrahedron cannot be collapsed further", "[simplify]") {
+  const IndexedMesh m = tetrahedron();
+  SimplifyOptions o;
+  o.order = any_order();
+  INFO("order " << order_name(o.order));
+  o.targets = {3, 2, 10};  // 10 >= 4 vertices: skipped
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 2);
+  for (const auto& level : r.levels) {
+    CHECK_FALSE(level.reached);
+    CHECK(level.vertices == 4);
+    CHECK(level.faces == 4);
+    check_clean(level.mesh, 0);
+  }
+  CHECK(r.levels[0].target == 3);
+  CHECK(r.collapses == 0);
+  CHECK(r.rejections.link > 0);
+}
+
+TEST_CASE("scan sample levels are clean, nested, exact and deterministic", "[simplify]") {
+  gravifix::ScanSampleOptions so = gravifix::scan_sample_options_for_faces(40000);
+  so.defects = false;
+  const IndexedMesh m = gravifix::make_scan_sample(so);
+  const gravifix::MeshDiagnosis din = gravifix::diagnose_mesh(m);
+  REQUIRE(din.nonmanifold_edges == 0);
+  SimplifyOptions o;
+  o.order = any_order();
+  INFO("order " << order_name(o.order));
+  o.targets = {10000, 5000};
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 2);
+  for (const auto& level : r.levels) {
+    INFO("target " << level.target << " vertices " << level.vertices);
+    CHECK(level.reached);
+    CHECK(level.vertices >= level.target * 995 / 1000);
+    CHECK(level.vertices <= level.target * 1005 / 1000);
+    check_clean(level.mesh, din.boundary_loops);
+    check_provenance(m, level);
+    const auto si = gravifix::find_self_intersections(level.mesh);
+    CHECK(si.pairs.size() == 0);
+  }
+  CHECK(std::includes(r.levels[0].original_index.begin(), r.levels[0].original_index.end(),
+                      r.levels[1].original_index.begin(), r.levels[1].original_index.end()));
+  CHECK(r.levels[0].max_error <= r.levels[1].max_error);
+
+  const SimplifyResult again = simplify_mesh(m, o);
+  REQUIRE(again.levels.size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    CHECK(again.levels[i].original_index == r.levels[i].original_index);
+    CHECK(again.levels[i].mesh.triangles == r.levels[i].mesh.triangles);
+    CHECK(again.levels[i].mesh.positions == r.levels[i].mesh.positions);
+    CHECK(again.levels[i].mesh.colors == r.levels[i].mesh.colors);
+  }
+}
+
+TEST_CASE("the Stanford bunny simplifies to clean nested levels", "[simplify]") {
+  const std::string path = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
+  if (!std::filesystem::exists(path)) {
+    WARN("shared data not present, skipped: " << path);
+    return;
+  }
+  // 35947 vertices (1113 unreferenced), 69451 faces, 5 holes; manifold and intersection-free.
+  const IndexedMesh m = gravifix::read_ply(path).mesh;
+  const gravifix::MeshDiagnosis din = gravifix::diagnose_mesh(m);
+  REQUIRE(din.nonmanifold_edges == 0);
+  REQUIRE(din.nonmanifold_vertices == 0);
+  SimplifyOptions o;
+  o.order = any_order();
+  INFO("order " << order_name(o.order));
+  o.targets = {10000, 2000};
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 2);
+  for (const auto& level : r.levels) {
+    INFO("target " << level.target);
+    CHECK(level.reached);
+    CHECK(level.vertices == level.target);
+    check_clean(level.mesh, din.boundary_loops);
+    check_provenance(m, level);
+    CHECK(gravifix::find_self_intersections(level.mesh).pairs.empty());
+  }
+  CHECK(std::includes(r.levels[0].original_index.begin(), r.levels[0].original_index.end(),
+                      r.levels[1].original_index.begin(), r.levels[1].original_index.end()));
+}
