@@ -1,0 +1,70 @@
+// `gravifix simplify` and `gravifix compare` as processes: level files, names, the orig_index
+// property, nesting by position, and compare's figures.
+#include <catch2/catch.hpp>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+#include <string>
+
+#include "mesh/scan_sample.hpp"
+#include "stream/ply_reader.hpp"
+#include "stream/ply_writer.hpp"
+#include "test_util.hpp"
+
+using Catch::Matchers::Contains;
+
+namespace {
+
+int run(const std::string& args, std::string* out = nullptr) {
+  const std::string file = std::filesystem::temp_directory_path() / "gravifix-simplify-cli-out.txt";
+  const int rc = std::system((std::string(GRAVIFIX_BINARY) + " " + args + " > " + file + " 2>&1").c_str());
+  if (out) *out = gftest::read_bytes(file);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::set<std::array<double, 3>> positions(const gravifix::IndexedMesh& m) {
+  std::set<std::array<double, 3>> s;
+  for (std::size_t v = 0; v < m.vertex_count(); ++v)
+    s.insert({m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]});
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("simplify CLI: nested levels named by target, with orig_index, colour and exact positions", "[cli]") {
+  gftest::TempDir dir;
+  gravifix::ScanSampleOptions o;
+  o.rows = 60, o.cols = 120, o.defects = false, o.holes = 2;
+  const std::string in = dir.file("frag_clean.ply");
+  gravifix::write_ply(in, gravifix::make_scan_sample(o));
+  const auto clean = gravifix::read_ply(in).mesh;
+
+  std::string log;
+  REQUIRE(run("simplify " + in + " --targets 4000,2000 --min-vertices 0", &log) == 0);
+  CHECK_THAT(log, Contains("level 4K") && Contains("level 2K"));
+  const auto l4 = gravifix::read_ply(dir.file("frag_4K.ply"));
+  const auto l2 = gravifix::read_ply(dir.file("frag_2K.ply"));
+  CHECK(std::filesystem::exists(dir.file("frag_simplify.log")));
+  CHECK(l4.header.element("vertex")->find("orig_index") >= 0);
+  CHECK(l4.mesh.has_colors());
+  CHECK(std::abs(double(l4.mesh.vertex_count()) - 4000) <= 20);
+  CHECK(std::abs(double(l2.mesh.vertex_count()) - 2000) <= 10);
+  const auto all = positions(clean), p4 = positions(l4.mesh), p2 = positions(l2.mesh);
+  for (const auto& p : p4) CHECK(all.count(p) == 1);
+  for (const auto& p : p2) CHECK(p4.count(p) == 1);
+
+  // Targets at or above the input size are skipped; a small input is left alone by default.
+  REQUIRE(run("simplify " + in + " --targets 100000", &log) == 0);
+  CHECK_THAT(log, Contains("not simplified"));
+  CHECK(run("simplify " + in + " --targets 12,x") == 1);
+
+  REQUIRE(run("compare " + in + " " + in, &log) == 0);
+  CHECK_THAT(log, Contains("hausdorff"));
+  REQUIRE(run("compare " + in + " " + dir.file("frag_2K.ply") + " --heatmap " + dir.file("heat.ply"), &log) == 0);
+  const auto heat = gravifix::read_ply(dir.file("heat.ply"));
+  CHECK(heat.mesh.quality.size() == heat.mesh.vertex_count());
+  CHECK(heat.mesh.has_colors());
+}
