@@ -1,0 +1,59 @@
+// Same input and options give the same output, whatever the number of threads: clean and
+// simplify results are compared array by array with 1 and 2 worker threads.
+#include <catch2/catch.hpp>
+#include <tbb/global_control.h>
+
+#include <cstring>
+
+#include "defect_injector.hpp"
+#include "mesh/clean.hpp"
+#include "mesh/scan_sample.hpp"
+#include "simplify/qem_simplify.hpp"
+
+namespace {
+
+gravifix::IndexedMesh defective_sample() {
+  gravifix::ScanSampleOptions o;
+  o.rows = 60, o.cols = 120, o.holes = 2, o.defects = true;
+  auto m = gravifix::make_scan_sample(o);
+  gravifix::inject::inject_defects(m, gravifix::inject::InjectionOptions::all(1, 5));
+  gravifix::inject::drop_out_of_range_faces(m);
+  return m;
+}
+
+struct Outputs {
+  gravifix::IndexedMesh clean;
+  std::vector<gravifix::IndexedMesh> levels;
+};
+
+Outputs run_with_threads(int threads, const gravifix::IndexedMesh& in) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  Outputs o;
+  o.clean = gravifix::clean_mesh(in).mesh;
+  gravifix::SimplifyOptions so;
+  so.targets = {3000, 1500};
+  for (auto& l : gravifix::simplify_mesh(o.clean, so).levels) o.levels.push_back(std::move(l.mesh));
+  return o;
+}
+
+void require_same(const gravifix::IndexedMesh& a, const gravifix::IndexedMesh& b) {
+  REQUIRE(a.positions.size() == b.positions.size());
+  CHECK(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * sizeof(double)) == 0);
+  CHECK(a.triangles == b.triangles);
+  CHECK(a.colors == b.colors);
+  CHECK(a.face_flags == b.face_flags);
+}
+
+}  // namespace
+
+TEST_CASE("clean and simplify give identical arrays with 1 and 2 threads", "[determinism]") {
+  const auto in = defective_sample();
+  const Outputs one = run_with_threads(1, in);
+  const Outputs two = run_with_threads(2, in);
+  const Outputs again = run_with_threads(2, in);
+  require_same(one.clean, two.clean);
+  require_same(two.clean, again.clean);
+  REQUIRE(one.levels.size() == 2);
+  REQUIRE(two.levels.size() == 2);
+  for (std::size_t k = 0; k < one.levels.size(); ++k) require_same(one.levels[k], two.levels[k]);
+}
