@@ -98,6 +98,7 @@ void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) 
 CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   CleanLog log;
   Clock clock(log.timings);
+  Work w;
   {
     // Faces with out-of-range indices cannot be diagnosed; they are counted by the weld stage.
     IndexedMesh valid;
@@ -108,10 +109,12 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       if (t[0] < nv && t[1] < nv && t[2] < nv) valid.triangles.insert(valid.triangles.end(), t, t + 3);
     }
     log.input = diagnose_mesh(valid);
-    log.input_intersecting_pairs = find_self_intersections(valid).pairs.size();
+    SelfIntersectionResult si = find_self_intersections(valid);
+    log.input_intersecting_pairs = si.pairs.size();
+    w.input_pairs = std::move(si.pairs);
+    w.have_input_pairs = true;
   }
   clock.lap("diagnose input");
-  Work w;
   load_and_weld(input, w, log);
   clock.lap("load and weld");
   repair_topology(w, log);

@@ -20,6 +20,7 @@
 #include "clean_work.hpp"
 #include "exact_predicates.hpp"
 #include "self_intersections.hpp"
+#include "triangle_intersection.hpp"
 #include "union_find.hpp"
 
 namespace gravifix::clean_detail {
@@ -145,11 +146,11 @@ void reweld_coincident(Work& w) {
   }
 }
 
-// Self-intersecting pairs among alive faces, as face ids of `w`. Faces below `fresh_from` were
-// all checked against each other by an earlier iteration and removing faces cannot create an
-// intersection, so only pairs with a face at or above `fresh_from` (the last patches) can be new:
-// those faces and every alive face whose box overlaps one of theirs are checked, nothing else.
-std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, std::size_t fresh_from) {
+// Self-intersecting pairs among alive faces, as face ids of `w`, with at least one face marked in
+// `fresh` (all pairs when `fresh` is empty). The other pairs were decided by an earlier search,
+// and removing faces cannot create an intersection: only the fresh faces and the alive faces
+// whose boxes overlap theirs are searched.
+std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, const std::vector<uint8_t>& fresh) {
   struct Box {
     double lo[3], hi[3];
   };
@@ -165,17 +166,18 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, std
     return b;
   };
   std::vector<uint8_t> take(w.nf(), 0);
-  bool everything = fresh_from == 0;
+  const bool everything = fresh.empty();
+  auto is_fresh = [&](std::size_t f) { return f < fresh.size() && fresh[f]; };
   if (!everything) {
-    std::vector<Box> fresh;
+    std::vector<Box> boxes;
     double cell = 0;
-    for (std::size_t f = fresh_from; f < w.nf(); ++f)
-      if (w.alive[f]) {
-        fresh.push_back(box_of(f));
+    for (std::size_t f = 0; f < w.nf(); ++f)
+      if (w.alive[f] && is_fresh(f)) {
+        boxes.push_back(box_of(f));
         take[f] = 1;
-        for (int c = 0; c < 3; ++c) cell = std::max(cell, fresh.back().hi[c] - fresh.back().lo[c]);
+        for (int c = 0; c < 3; ++c) cell = std::max(cell, boxes.back().hi[c] - boxes.back().lo[c]);
       }
-    if (fresh.empty()) return {};
+    if (boxes.empty()) return {};
     if (!(cell > 0)) cell = 1;
     // Uniform grid over the fresh boxes (cell = their largest extent, so each spans <= 8 cells).
     auto key = [cell](double x, double y, double z) {
@@ -184,8 +186,8 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, std
       return (uint64_t(i) * 73856093u) ^ (uint64_t(j) * 19349663u) ^ (uint64_t(k) * 83492791u);
     };
     std::unordered_multimap<uint64_t, uint32_t> grid;
-    for (uint32_t i = 0; i < fresh.size(); ++i) {
-      const Box& b = fresh[i];
+    for (uint32_t i = 0; i < boxes.size(); ++i) {
+      const Box& b = boxes[i];
       for (double x = std::floor(b.lo[0] / cell); x <= std::floor(b.hi[0] / cell); ++x)
         for (double y = std::floor(b.lo[1] / cell); y <= std::floor(b.hi[1] / cell); ++y)
           for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell); ++z)
@@ -196,8 +198,8 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, std
         if (a.hi[c] < b.lo[c] || b.hi[c] < a.lo[c]) return false;
       return true;
     };
-    for (std::size_t f = 0; f < fresh_from; ++f) {
-      if (!w.alive[f]) continue;
+    for (std::size_t f = 0; f < w.nf(); ++f) {
+      if (!w.alive[f] || take[f]) continue;
       const Box b = box_of(f);
       const double span = std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
       if (span > 8 * cell) {  // a face much larger than the patches: check it rather than walk cells
@@ -209,7 +211,7 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, std
           for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell) && !take[f]; ++z) {
             auto [lo, hi] = grid.equal_range(key((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell));
             for (auto it = lo; it != hi; ++it)
-              if (overlaps(b, fresh[it->second])) {
+              if (overlaps(b, boxes[it->second])) {
                 take[f] = 1;
                 break;
               }
@@ -233,7 +235,7 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, std
   auto r = find_self_intersections(m);
   std::vector<std::pair<uint32_t, uint32_t>> out;
   for (auto [a, b] : r.pairs)
-    if (everything || id[a] >= fresh_from || id[b] >= fresh_from) out.push_back({id[a], id[b]});
+    if (everything || is_fresh(id[a]) || is_fresh(id[b])) out.push_back({id[a], id[b]});
   return out;
 }
 
@@ -432,7 +434,28 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
 
     // b. self-intersections: both faces, with their edge neighbours the first time and their
     // vertex ring later, so a patch that keeps meeting the surface gets more room.
-    auto pairs = intersecting_pairs(w, fresh_from);
+    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    if (iter == 1 && w.have_input_pairs) {
+      // The input's search stands for untouched faces: welding only adds shared vertices (which
+      // can only turn an improper pair proper), so re-decide the input's pairs and search again
+      // only around faces re-pointed by splits and snapping.
+      for (auto [a, b] : w.input_pairs)
+        if (w.alive[a] && w.alive[b] && faces_intersect_improperly(w.P.data(), &w.T[3 * std::size_t(a)], &w.T[3 * std::size_t(b)]))
+          pairs.push_back({a, b});
+      std::vector<uint8_t> touched = w.touched;
+      if (std::find(touched.begin(), touched.end(), 1) != touched.end())
+        for (auto pr : intersecting_pairs(w, touched)) pairs.push_back(pr);
+      std::sort(pairs.begin(), pairs.end());
+      pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    } else {
+      std::vector<uint8_t> fresh;
+      if (iter > 1) {
+        fresh.assign(w.nf(), 0);
+        std::fill(fresh.begin() + std::min(fresh_from, w.nf()), fresh.end(), 1);
+        if (fresh_from >= w.nf()) fresh.assign(1, 0);  // nothing new: an empty search, not a full one
+      }
+      pairs = intersecting_pairs(w, fresh);
+    }
     ci.intersecting_pairs = pairs.size();
     for (auto [a, b] : pairs) {
       (iter == 1 ? edge_seeds : ring_seeds).push_back(a);

@@ -82,7 +82,10 @@ uint64_t split_nonmanifold_vertices(Work& w) {
   for (const FanRange& fan : minor_fans(cs)) {
     const uint32_t copy = w.copy_vertex(fan.vertex);
     ++copies;
-    for (std::size_t a = fan.begin; a < fan.end; ++a) w.T[cs[a].c] = copy;
+    for (std::size_t a = fan.begin; a < fan.end; ++a) {
+      w.T[cs[a].c] = copy;
+      w.touch(cs[a].c / 3);
+    }
   }
   return copies;
 }
@@ -247,7 +250,7 @@ uint64_t join_close_components(Work& w, double tol, CleanLog& log) {
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = w.T[3 * f + k];
       if (target[v] != kNoVertex && snapped_per_component[comp_of_vertex[v]] >= kMinSeamVertices)
-        w.T[3 * f + k] = target[v];
+        w.T[3 * f + k] = target[v], w.touch(f);
     }
   }
   for (uint32_t v = 0; v < w.nv(); ++v)

@@ -28,6 +28,17 @@ struct Work {
   std::unordered_set<uint64_t> pinch_exposed;
   /// Native half-edges that went with a component dropped during the loop: lost, and reported so.
   uint64_t native_lost = 0;
+  /// Faces whose corners were re-pointed (vertex splits, snapping) after the input's
+  /// self-intersection search: only pairs with such a face can have changed since.
+  std::vector<uint8_t> touched;
+  /// The input's intersecting pairs (face ids are the same: stage 1 keeps the input's face order
+  /// minus out-of-range faces); the first iteration re-decides them instead of searching again.
+  std::vector<std::pair<uint32_t, uint32_t>> input_pairs;
+  bool have_input_pairs = false;
+  void touch(std::size_t f) {
+    if (touched.size() < nf()) touched.resize(nf(), 0);
+    touched[f] = 1;
+  }
 
   std::size_t nv() const { return P.size() / 3; }
   std::size_t nf() const { return T.size() / 3; }
