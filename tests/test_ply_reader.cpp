@@ -799,3 +799,16 @@ TEST_CASE("bad input: negative or absurd list counts", "[ply][reader][errors]") 
     CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 0.25);
   }
 }
+
+TEST_CASE("reader: a face element declared before the vertex element", "[ply]") {
+  gftest::TempDir dir;
+  const std::string path = dir.file("face_first.ply");
+  gftest::write_bytes(path,
+                      "ply\nformat ascii 1.0\nelement face 2\nproperty list uchar int vertex_indices\n"
+                      "element vertex 4\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+                      "3 0 1 2\n3 0 2 7\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n");
+  const auto d = gravifix::read_ply(path);
+  CHECK(d.mesh.vertex_count() == 4);
+  CHECK(d.mesh.triangles == std::vector<uint32_t>{0, 1, 2});
+  CHECK(d.stats.invalid_faces == 1);  // index 7 is checked against the declared 4 vertices
+}

@@ -165,6 +165,9 @@ class BinaryBody {
   void decode(PlyData& out) {
     std::size_t pos = h_.body_offset;
     preflight();
+    // Indices are checked against the declared vertex count, so a face element may come first.
+    if (const PlyElement* v = h_.element("vertex")) vertex_count_ = v->count;
+    has_vertex_element_ = h_.element("vertex") != nullptr;
     for (const PlyElement& e : h_.elements) {
       if (e.name == "vertex")
         pos = read_vertices(e, pos, out);
@@ -327,7 +330,6 @@ class BinaryBody {
         ++nonfinite;
     out.stats.nonfinite_vertices = nonfinite;
     vertex_count_ = n;
-    vertices_read_ = true;
     return pos;
   }
 
@@ -390,8 +392,8 @@ class BinaryBody {
     if (!lp.is_list) throw PlyError(file_, "header", "face property " + lp.name + " must be a list");
     if (is_float(lp.type))
       throw PlyError(file_, "header", "face property " + lp.name + " has a floating-point index type");
-    if (!vertices_read_ && e.count > 0)
-      throw PlyError(file_, "header", "element face comes before element vertex (or there is no vertex element)");
+    if (!has_vertex_element_ && e.count > 0)
+      throw PlyError(file_, "header", "element face has records but there is no vertex element");
     auto& tri = out.mesh.triangles;
     // A triangle record takes at least 13 bytes in the common layout; a file of empty lists must not
     // make us reserve 12 bytes per file byte.
@@ -466,7 +468,7 @@ class BinaryBody {
   bool swap_;
   bool from_ascii_;
   uint64_t vertex_count_ = 0;
-  bool vertices_read_ = false;
+  bool has_vertex_element_ = false;
 };
 
 // ---------------------------------------------------------------------------------------------
