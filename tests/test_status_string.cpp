@@ -235,3 +235,16 @@ TEST_CASE("status: the parser rejects malformed strings, naming the column or fi
   SECTION("bad result word") { check_rejected(with_field("result", "result=maybe"), "result"); }
   SECTION("fields out of order") { check_rejected(with_field("v", "x=2>1"), "field 1"); }
 }
+
+TEST_CASE("status: simplification level fields follow the clean fields and parse back", "[status]") {
+  const auto f = gravifix::level_status_field("100K", 100000, 199874, 0.00245276, false);
+  CHECK(f.key == "l100k");
+  CHECK(f.value == "100000/199874/0.0025");
+  CHECK(gravifix::level_status_field("50K", 5, 6, 1.5, true).value == "5/6/1.5000/r");
+  const std::string clean =
+      "GFX1;v=35947>34834;f=69451>69451;shells=1>1;loops=5>5;nme=0>0;nmv=0>0;deg=0>0;dupv=0>0;dupf=0>0;"
+      "si=0>0;flip=0>0;native=223/223;filled=0;dropped=0;iter=1;result=clean";
+  const auto s = gravifix::parse_status_string(clean + ";" + f.key + "=" + f.value);
+  CHECK(s.get("l100k") == "100000/199874/0.0025");
+  CHECK(s.before_after("v") == std::pair<uint64_t, uint64_t>{35947, 34834});
+}

@@ -7,6 +7,7 @@
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/self_intersections.hpp"
+#include "mesh/status_string.hpp"
 #include "mesh/surface_distance.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/atomic_write.hpp"
@@ -86,6 +87,7 @@ int simplify_command(const std::vector<std::string>& args) {
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
       << " faces; " << r.collapses << " collapses in " << r.seconds << " s\n";
   bool all_ok = true;
+  std::string fields;
   for (SimplifyLevel& level : r.levels) {
     // Check each level with the clean checks; repair what the collapses broke (rare), keeping
     // original vertices (no refinement, so no new vertex enters a level).
@@ -120,7 +122,11 @@ int simplify_command(const std::vector<std::string>& args) {
         << "; rejections: link " << level.rejections.link << ", normal " << level.rejections.normal << ", needle "
         << level.rejections.needle << ", boundary " << level.rejections.boundary << ", boundary loop "
         << level.rejections.boundary_loop << ", locked " << level.rejections.locked << "; wrote " << out << "\n";
+    const StatusField f = level_status_field(level_name(level.target), level.mesh.vertex_count(),
+                                             level.mesh.face_count(), 100 * cmp.hausdorff / cmp.diagonal_a, repaired);
+    fields += (fields.empty() ? "" : ";") + f.key + "=" + f.value;
   }
+  if (!fields.empty()) log << "status fields: " << fields << "\n";
   if (r.levels.empty()) log << "no target is below the input's vertex count: nothing written\n";
   std::cout << log.str();
   write_text_atomic((fs::path(out_dir) / (stem + "_simplify.log")).string(), log.str());

@@ -1,6 +1,7 @@
 #include "status_string.hpp"
 
 #include <charconv>
+#include <cstdio>
 
 namespace gravifix {
 
@@ -66,6 +67,15 @@ StatusString clean_status(const CleanLog& log) {
   add("iter", std::to_string(log.iterations.size()));
   add("result", log.success ? "clean" : "partial");
   return s;
+}
+
+StatusField level_status_field(const std::string& level_name, uint64_t vertices, uint64_t faces,
+                               double max_error_percent, bool repaired) {
+  std::string key = "l";
+  for (char c : level_name) key += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+  char err[32];
+  std::snprintf(err, sizeof err, "%.4f", max_error_percent);
+  return {key, std::to_string(vertices) + "/" + std::to_string(faces) + "/" + err + (repaired ? "/r" : "")};
 }
 
 StatusString parse_status_string(const std::string& text) {
