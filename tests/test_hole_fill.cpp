@@ -19,6 +19,7 @@
 
 #include "mesh/exact_predicates.hpp"
 #include "mesh/hole_fill.hpp"
+#include "test_geometry.hpp"
 
 using gravifix::HoleFillOptions;
 using gravifix::HoleLoop;
@@ -30,13 +31,10 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-struct V3 {
-  double x, y, z;
-};
-V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-V3 cross(const V3& a, const V3& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-double norm(const V3& a) { return std::sqrt(dot(a, a)); }
+using gftest::V3;
+using gftest::cross;
+using gftest::dot;
+using gftest::norm;
 
 /// Uniform double in [lo, hi) from the raw generator output, which the standard fixes (unlike
 /// std::uniform_real_distribution), so the test data is the same with every standard library.

@@ -17,6 +17,7 @@
 
 #include "mesh/exact_predicates.hpp"
 #include "mesh/hole_fill.hpp"
+#include "test_geometry.hpp"
 #include "mesh/patch_refine.hpp"
 
 using gravifix::HoleLoop;
@@ -31,13 +32,10 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-struct V3 {
-  double x, y, z;
-};
-V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-V3 cross(const V3& a, const V3& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-double norm(const V3& a) { return std::sqrt(dot(a, a)); }
+using gftest::V3;
+using gftest::cross;
+using gftest::dot;
+using gftest::norm;
 
 uint64_t directed(uint32_t a, uint32_t b) { return (static_cast<uint64_t>(a) << 32) | b; }
 uint64_t undirected(uint32_t a, uint32_t b) { return a < b ? directed(a, b) : directed(b, a); }

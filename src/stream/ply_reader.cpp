@@ -41,35 +41,25 @@ T load(const char* p, bool swap) {
   return v;
 }
 
-double load_real(const char* p, PlyScalar t, bool swap) {
+// One value of type `t` as R (floating types truncate when R is an integer: only list counts and
+// indices are read as integers, and the header check restricts those to integer types).
+template <class R>
+R load_as(const char* p, PlyScalar t, bool swap) {
   switch (t) {
-    case PlyScalar::int8: return load<int8_t>(p, false);
-    case PlyScalar::uint8: return load<uint8_t>(p, false);
-    case PlyScalar::int16: return load<int16_t>(p, swap);
-    case PlyScalar::uint16: return load<uint16_t>(p, swap);
-    case PlyScalar::int32: return load<int32_t>(p, swap);
-    case PlyScalar::uint32: return load<uint32_t>(p, swap);
-    case PlyScalar::float32: return load<float>(p, swap);
-    case PlyScalar::float64: return load<double>(p, swap);
+    case PlyScalar::int8: return static_cast<R>(load<int8_t>(p, false));
+    case PlyScalar::uint8: return static_cast<R>(load<uint8_t>(p, false));
+    case PlyScalar::int16: return static_cast<R>(load<int16_t>(p, swap));
+    case PlyScalar::uint16: return static_cast<R>(load<uint16_t>(p, swap));
+    case PlyScalar::int32: return static_cast<R>(load<int32_t>(p, swap));
+    case PlyScalar::uint32: return static_cast<R>(load<uint32_t>(p, swap));
+    case PlyScalar::float32: return static_cast<R>(load<float>(p, swap));
+    case PlyScalar::float64: return static_cast<R>(load<double>(p, swap));
   }
   return 0;
 }
 
-// Integer view of a value; floating types are truncated (only used for list counts and indices,
-// whose types the header check restricts to integers).
-int64_t load_int(const char* p, PlyScalar t, bool swap) {
-  switch (t) {
-    case PlyScalar::int8: return load<int8_t>(p, false);
-    case PlyScalar::uint8: return load<uint8_t>(p, false);
-    case PlyScalar::int16: return load<int16_t>(p, swap);
-    case PlyScalar::uint16: return load<uint16_t>(p, swap);
-    case PlyScalar::int32: return load<int32_t>(p, swap);
-    case PlyScalar::uint32: return load<uint32_t>(p, swap);
-    case PlyScalar::float32: return static_cast<int64_t>(load<float>(p, swap));
-    case PlyScalar::float64: return static_cast<int64_t>(load<double>(p, swap));
-  }
-  return 0;
-}
+double load_real(const char* p, PlyScalar t, bool swap) { return load_as<double>(p, t, swap); }
+int64_t load_int(const char* p, PlyScalar t, bool swap) { return load_as<int64_t>(p, t, swap); }
 
 bool is_float(PlyScalar t) { return t == PlyScalar::float32 || t == PlyScalar::float64; }
 
