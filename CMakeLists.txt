@@ -36,6 +36,7 @@ find_package(Threads REQUIRED)
 add_subdirectory(src/stream)
 add_subdirectory(src/mesh)
 add_subdirectory(src/simplify)
+add_subdirectory(src/pipeline)
 add_subdirectory(src/cli)
 
 if(GRAVIFIX_BUILD_TESTS)

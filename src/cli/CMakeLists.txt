@@ -4,7 +4,8 @@ add_executable(gravifix
   clean_command.cpp
   compare_command.cpp
   simplify_command.cpp
+  run_command.cpp
   report_format.cpp
 )
-target_link_libraries(gravifix PRIVATE gravifix_simplify gravifix_mesh gravifix_stream)
+target_link_libraries(gravifix PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
 set_target_properties(gravifix PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,6 +1,7 @@
 #pragma once
 // The gravifix subcommands. Each takes its arguments (after the subcommand name) and returns the
 // process exit code; library errors are caught in main.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -20,5 +21,9 @@ int sample_command(const std::vector<std::string>& args);
 int clean_command(const std::vector<std::string>& args);
 int compare_command(const std::vector<std::string>& args);
 int simplify_command(const std::vector<std::string>& args);
+int run_command(const std::vector<std::string>& args);
+
+/// "4G", "512M", "100K", "123" -> bytes; throws std::invalid_argument naming `option`.
+uint64_t parse_byte_size(const std::string& text, const std::string& option);
 
 }  // namespace gravifix::cli

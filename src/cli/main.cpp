@@ -20,6 +20,9 @@ const char* kUsageText =
     "                     SCAN_clean.log; exit 4 when some check still fails\n"
     "  simplify SCAN_clean.ply [--targets 1000000,100000,50000] [--out DIR] [--min-vertices N]\n"
     "                     nested QEM levels keeping original vertices: SCAN_1M.ply, SCAN_100K.ply ...\n"
+    "  run SCAN.ply [--out DIR] [--memory-budget 2G] [--threads N] [--targets ...]\n"
+    "                     the whole pipeline in bounded memory: DIR/SCAN_clean.ply, the levels,\n"
+    "                     SCAN.log, SCAN.log.jsonl and SCAN.status; exit 4 when a check still fails\n"
     "  compare A.ply B.ply [--heatmap OUT.ply]\n"
     "                     symmetric Hausdorff, mean and RMS distances, also as % of A's diagonal\n"
     "  sample OUT.ply [--faces N] [--clean]\n"
@@ -45,6 +48,7 @@ int main(int argc, char** argv) {
     if (cmd == "clean") return clean_command(args);
     if (cmd == "compare") return compare_command(args);
     if (cmd == "simplify") return simplify_command(args);
+    if (cmd == "run") return run_command(args);
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsageText;
       return kOk;

@@ -1,0 +1,109 @@
+#include <tbb/global_control.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "pipeline/levels.hpp"
+#include "pipeline/run_pipeline.hpp"
+
+namespace gravifix::cli {
+
+uint64_t parse_byte_size(const std::string& text, const std::string& option) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  uint64_t unit = 1;
+  const std::string suffix = text.substr(used);
+  if (suffix == "K" || suffix == "k") unit = uint64_t(1) << 10;
+  else if (suffix == "M" || suffix == "m") unit = uint64_t(1) << 20;
+  else if (suffix == "G" || suffix == "g") unit = uint64_t(1) << 30;
+  else if (!suffix.empty()) used = 0;
+  if (used == 0 || v <= 0) throw std::invalid_argument(option + ": \"" + text + "\" is not a size (e.g. 4G, 512M)");
+  return static_cast<uint64_t>(v * double(unit));
+}
+
+namespace {
+
+// One line per stage change when stderr is not a terminal; a rewritten line when it is.
+class ProgressDisplay {
+ public:
+  explicit ProgressDisplay(bool enabled) : enabled_(enabled), tty_(isatty(STDERR_FILENO)) {}
+  ~ProgressDisplay() {
+    if (tty_ && printed_) std::fputs("\n", stderr);
+  }
+  void operator()(const RunProgress& p) {
+    if (!enabled_) return;
+    char eta[48] = "";
+    if (p.eta_seconds >= 0) std::snprintf(eta, sizeof eta, ", about %.0f s left", p.eta_seconds);
+    char line[256];
+    std::snprintf(line, sizeof line, "gravifix run: %s %llu/%llu, %.1f s%s", p.stage.c_str(),
+                  static_cast<unsigned long long>(p.done), static_cast<unsigned long long>(p.total),
+                  p.elapsed_seconds, eta);
+    if (tty_) {
+      std::fprintf(stderr, "\r%-100s", line);
+      printed_ = true;
+    } else if (p.stage != last_stage_ || p.done == p.total) {
+      std::fprintf(stderr, "%s\n", line);
+    }
+    last_stage_ = p.stage;
+  }
+
+ private:
+  bool enabled_, tty_;
+  bool printed_ = false;
+  std::string last_stage_;
+};
+
+}  // namespace
+
+int run_command(const std::vector<std::string>& args) {
+  std::string input;
+  RunOptions opt;
+  bool quiet = false;
+  unsigned threads = 0;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw std::invalid_argument("run: " + a + " needs a value");
+      return args[++i];
+    };
+    if (a == "--out" || a == "-o") opt.out_dir = value();
+    else if (a == "--memory-budget") opt.memory_budget = parse_byte_size(value(), "run: --memory-budget");
+    else if (a == "--threads") threads = static_cast<unsigned>(std::stoul(value()));
+    else if (a == "--targets") opt.targets = parse_level_targets(value(), "run");
+    else if (a == "--min-vertices") opt.min_vertices = std::stoull(value());
+    else if (a == "--cluster-faces") opt.cluster_faces = std::stoull(value());
+    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(std::stoul(value()));
+    else if (a == "--temp-dir") opt.temp_dir = value();
+    else if (a == "--no-error") opt.measure_error = false;
+    else if (a == "--quiet") quiet = true;
+    else if (a.starts_with("-")) throw std::invalid_argument("run: unknown option " + a);
+    else if (input.empty()) input = a;
+    else throw std::invalid_argument("run: one input file at a time (use batch for folders)");
+  }
+  if (input.empty()) throw std::invalid_argument("run: give the PLY scan to process");
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+  opt.threads = threads;
+  ProgressDisplay display(!quiet);
+  opt.progress = [&](const RunProgress& p) { display(p); };
+  const RunResult r = run_pipeline(input, opt);
+  if (!quiet) std::cout << r.log_text;
+  else std::cout << r.status << "\n";
+  if (!r.clean_ok || !r.levels_ok) {
+    std::cerr << "gravifix: warning: " << input << ": " << (r.clean_ok ? "a level" : "the clean mesh")
+              << " did not pass every check; the best result was written (see the log for what remains)\n";
+    return kNotClean;
+  }
+  return kOk;
+}
+
+}  // namespace gravifix::cli

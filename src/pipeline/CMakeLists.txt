@@ -1,0 +1,8 @@
+# The whole pipeline (issue 5): partition, per-cluster clean and pre-simplification, stitching,
+# the global QEM pass and the levels. Depends on every other library; the CLI stays thin.
+add_library(gravifix_pipeline
+  levels.cpp
+  run_pipeline.cpp
+)
+target_include_directories(gravifix_pipeline PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(gravifix_pipeline PUBLIC gravifix_simplify gravifix_mesh gravifix_stream PRIVATE TBB::tbb)

@@ -1,0 +1,110 @@
+#include "levels.hpp"
+
+#include <chrono>
+#include <sstream>
+#include <stdexcept>
+
+#include "mesh/clean.hpp"
+#include "mesh/diagnose.hpp"
+#include "mesh/self_intersections.hpp"
+#include "mesh/surface_distance.hpp"
+#include "stream/ply_writer.hpp"
+
+namespace gravifix {
+
+namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+std::string level_name(uint64_t target) {
+  if (target % 1000000 == 0) return std::to_string(target / 1000000) + "M";
+  if (target % 1000 == 0) return std::to_string(target / 1000) + "K";
+  return std::to_string(target);
+}
+
+std::vector<uint64_t> parse_level_targets(const std::string& text, const std::string& command) {
+  std::vector<uint64_t> t;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::size_t used = 0;
+    uint64_t v = 0;
+    try {
+      v = std::stoull(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || v == 0)
+      throw std::invalid_argument(command + ": bad target \"" + item + "\" in --targets");
+    t.push_back(v);
+  }
+  if (t.empty()) throw std::invalid_argument(command + ": --targets is empty");
+  return t;
+}
+
+std::string LevelOutcome::log_line() const {
+  std::ostringstream s;
+  s << "level " << name << ": " << vertices << " vertices, " << faces << " faces" << (reached ? "" : " (target not reached)")
+    << "; max error " << max_error_percent << " % of the diagonal, mean " << mean_error_percent << " %; "
+    << intersecting_pairs_found << " intersecting pairs and " << nonmanifold_found
+    << " non-manifold elements before the check" << (repaired ? ", repaired by the clean loop" : "")
+    << (clean ? "" : ", STILL NOT CLEAN") << "; rejections: link " << rejections.link << ", normal "
+    << rejections.normal << ", needle " << rejections.needle << ", boundary " << rejections.boundary
+    << ", boundary loop " << rejections.boundary_loop << ", locked " << rejections.locked << "; check "
+    << check_seconds << " s, compare " << compare_seconds << " s, write " << write_seconds << " s; wrote " << path;
+  return s.str();
+}
+
+LevelOutcome finish_level(const IndexedMesh& reference, SimplifyLevel& level, const std::string& path,
+                          const std::string& source_name, const std::vector<uint32_t>* index_map) {
+  LevelOutcome o;
+  o.name = level_name(level.target);
+  o.path = path;
+  o.reached = level.reached;
+  o.rejections = level.rejections;
+  auto t0 = std::chrono::steady_clock::now();
+  const MeshDiagnosis d = diagnose_mesh(level.mesh);
+  o.intersecting_pairs_found = find_self_intersections(level.mesh).pairs.size();
+  o.nonmanifold_found = d.nonmanifold_edges + d.nonmanifold_vertices;
+  if (o.nonmanifold_found || d.degenerate_faces || d.duplicate_faces || o.intersecting_pairs_found) {
+    CleanOptions co;
+    co.refine = false;
+    CleanResult c = clean_mesh(level.mesh, co);
+    o.repaired = true;
+    o.clean = c.log.success;
+    std::vector<uint32_t> idx(c.mesh.vertex_count());
+    for (std::size_t v = 0; v < idx.size(); ++v) idx[v] = level.original_index[c.original_vertex[v]];
+    level.original_index = std::move(idx);
+    level.mesh = std::move(c.mesh);
+  }
+  o.check_seconds = since(t0);
+  o.vertices = level.mesh.vertex_count();
+  o.faces = level.mesh.face_count();
+
+  t0 = std::chrono::steady_clock::now();
+  std::vector<int32_t> orig(level.original_index.size());
+  for (std::size_t v = 0; v < orig.size(); ++v) {
+    const uint32_t i = level.original_index[v];
+    orig[v] = static_cast<int32_t>(index_map ? (*index_map)[i] : i);
+  }
+  WriteOptions wo;
+  wo.comments.push_back("gravifix level of " + source_name + " at " + std::to_string(level.target) +
+                        " vertices; orig_index = vertex index in the clean mesh");
+  wo.extra_vertex_ints.push_back({"orig_index", &orig});
+  write_ply(path, level.mesh, wo);
+  o.write_seconds = since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const SurfaceComparison cmp = compare_surfaces(reference, level.mesh);
+  o.max_error_percent = 100 * cmp.hausdorff / cmp.diagonal_a;
+  o.mean_error_percent = 100 * std::max(cmp.a_to_b.mean, cmp.b_to_a.mean) / cmp.diagonal_a;
+  o.compare_seconds = since(t0);
+  o.status = level_status_field(o.name, o.vertices, o.faces, o.max_error_percent, o.repaired);
+  return o;
+}
+
+}  // namespace gravifix

@@ -1,0 +1,45 @@
+#pragma once
+// Finishing one simplification level: the clean checks on the snapshot, a repair with the clean
+// loop when a collapse broke something (no refinement, so every vertex stays an original one), the
+// error against the full-resolution mesh, and the atomic write with `int orig_index`.
+// Shared by `simplify` and `run`, so both write identical levels.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mesh/status_string.hpp"
+#include "simplify/qem_simplify.hpp"
+
+namespace gravifix {
+
+/// 1000000 -> "1M", 100000 -> "100K", 12345 -> "12345".
+std::string level_name(uint64_t target);
+
+/// Parses "1000000,100000,50000"; throws std::invalid_argument naming the bad item.
+std::vector<uint64_t> parse_level_targets(const std::string& text, const std::string& command);
+
+struct LevelOutcome {
+  std::string name;                  // "100K"
+  std::string path;                  // written file
+  uint64_t vertices = 0, faces = 0;
+  bool reached = false;
+  uint64_t intersecting_pairs_found = 0;   // by the check, before any repair
+  uint64_t nonmanifold_found = 0;          // edges + vertices, before any repair
+  bool repaired = false;
+  bool clean = true;                       // the level passes every check (after the repair)
+  double max_error_percent = 0;            // symmetric Hausdorff to the reference, % of its diagonal
+  double mean_error_percent = 0;           // larger of the two mean distances, %
+  double check_seconds = 0, compare_seconds = 0, write_seconds = 0;
+  SimplifyRejections rejections;
+  StatusField status;                      // the level's status-string field
+  std::string log_line() const;
+};
+
+/// Checks and, when needed, repairs `level` in place (its original_index follows the repair),
+/// writes it to `path` with `orig_index` = index in the reference (`index_map`, when given, maps
+/// the level's original_index values to the indices to write), and measures its error against
+/// `reference`.
+LevelOutcome finish_level(const IndexedMesh& reference, SimplifyLevel& level, const std::string& path,
+                          const std::string& source_name, const std::vector<uint32_t>* index_map = nullptr);
+
+}  // namespace gravifix
