@@ -3,6 +3,7 @@
 #include "clean.hpp"
 
 #include <chrono>
+#include <stdexcept>
 
 #include "clean_work.hpp"
 #include "self_intersections.hpp"
@@ -29,7 +30,7 @@ class Clock {
 
 // Keeps alive faces and the vertices they use, both in their original order, so faces far from
 // any defect come out bit for bit as they went in.
-CleanResult compact(const Work& w, std::vector<uint32_t>& new_id) {
+CleanResult compact(const Work& w, const std::vector<uint32_t>& loaded_face, std::vector<uint32_t>& new_id) {
   CleanResult r;
   new_id.assign(w.nv(), kNoVertex);
   for (std::size_t f = 0; f < w.nf(); ++f)
@@ -57,6 +58,7 @@ CleanResult compact(const Work& w, std::vector<uint32_t>& new_id) {
     if (!w.alive[f]) continue;
     for (int k = 0; k < 3; ++k) m.triangles.push_back(new_id[w.T[3 * f + k]]);
     m.face_flags.push_back(w.filled[f]);
+    r.original_face.push_back(f < loaded_face.size() ? loaded_face[f] : kNoVertex);
   }
   return r;
 }
@@ -108,7 +110,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       const uint32_t* t = &input.triangles[3 * f];
       if (t[0] < nv && t[1] < nv && t[2] < nv) valid.triangles.insert(valid.triangles.end(), t, t + 3);
     }
-    log.input = diagnose_mesh(valid);
+    if (options.verify) log.input = diagnose_mesh(valid);
     SelfIntersectionResult si = find_self_intersections(valid);
     log.input_intersecting_pairs = si.pairs.size();
     w.input_pairs = std::move(si.pairs);
@@ -116,6 +118,12 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   }
   clock.lap("diagnose input");
   load_and_weld(input, w, log);
+  if (options.frozen_faces) {
+    // Stage 1 keeps the input's face order when every index is in range (a cluster's always are).
+    if (w.nf() != input.face_count()) throw std::invalid_argument("clean_mesh: frozen faces need in-range indices");
+    w.frozen = *options.frozen_faces;
+  }
+  w.keep_all = options.keep_all_components;
   clock.lap("load and weld");
   repair_topology(w, log);
   clock.lap("topology");
@@ -127,11 +135,20 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   run_clean_loop(w, options, log);
   clock.lap("clean loop");
   std::vector<uint32_t> new_id;
-  CleanResult r = compact(w, new_id);
+  // Stage 1 loads the in-range faces in input order: work face f is the f-th of them.
+  std::vector<uint32_t> loaded_face;
+  loaded_face.reserve(input.face_count());
+  for (std::size_t f = 0; f < input.face_count(); ++f) {
+    const uint32_t* t = &input.triangles[3 * f];
+    const std::size_t nv = input.vertex_count();
+    if (t[0] < nv && t[1] < nv && t[2] < nv) loaded_face.push_back(static_cast<uint32_t>(f));
+  }
+  CleanResult r = compact(w, loaded_face, new_id);
   r.mesh.double_precision = input.double_precision;
   log.unreferenced_vertices_dropped = w.nv() - r.mesh.vertex_count();
   clock.lap("compact");
   r.log = std::move(log);
+  if (!options.verify) return r;
   const auto t0 = std::chrono::steady_clock::now();
   verify(w, new_id, r);
   r.log.timings.push_back({"verify", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});

@@ -24,6 +24,14 @@ struct CleanOptions {
   /// get the average colour of the hole's loop.
   bool refine = true;
   PatchRefineOptions refine_options;
+  /// Cluster mode (`run` on a scan split into clusters): one flag per input face. A frozen face is
+  /// never removed, flipped or re-pointed; a defect that only frozen faces could resolve is left
+  /// for the border band pass. Null: nothing is frozen.
+  const std::vector<uint8_t>* frozen_faces = nullptr;
+  /// Keep every component and join none (a cluster's pieces may connect in another cluster).
+  bool keep_all_components = false;
+  /// Diagnose the input and verify the result. Off for clusters: the stitched result is verified.
+  bool verify = true;
 };
 
 struct RemovedComponent {
@@ -88,6 +96,7 @@ struct CleanLog {
 struct CleanResult {
   IndexedMesh mesh;  // face_flags: bit 0 set on faces made by hole filling
   std::vector<uint32_t> original_vertex;  // input index of every output vertex (kNoVertex: new)
+  std::vector<uint32_t> original_face;    // input index of every output face (kNoVertex: new)
   CleanLog log;
 };
 

@@ -483,7 +483,7 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
       }
     }
     for (std::size_t f = 0; f < w.nf(); ++f)
-      if (remove[f] && w.alive[f]) {
+      if (remove[f] && w.alive[f] && !w.is_frozen(f)) {
         w.kill(f);
         ++ci.faces_removed;
       }
@@ -497,8 +497,9 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     log.created_holes_filled += ci.holes_filled;
     log.filled_faces += ci.faces_added;
     log.filled_vertices += ci.vertices_added;
-    const bool found = ci.degenerate_faces || ci.topology_defects || ci.intersecting_pairs;
-    if (!found && ci.holes_filled == 0) break;
+    // Defects only frozen faces could resolve are found again and again: an iteration that
+    // changed nothing ends the loop (without frozen faces every defect found removes a face).
+    if (ci.faces_removed == 0 && ci.holes_filled == 0) break;
   }
   keep_largest_component(w, &log.removed_components);
 }

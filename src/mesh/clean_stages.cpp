@@ -79,7 +79,14 @@ void drop_repeated_and_duplicates(Work& w, CleanLog& log) {
 uint64_t split_nonmanifold_vertices(Work& w) {
   const std::vector<FanCorner> cs = nonmanifold_fans(w);
   uint64_t copies = 0;
+  std::vector<uint8_t> frozen_at;  // vertices with a frozen face: their fans stay as they are
+  if (!w.frozen.empty()) {
+    frozen_at.assign(w.nv(), 0);
+    for (const FanCorner& fc : cs)
+      if (w.is_frozen(fc.c / 3)) frozen_at[fc.v] = 1;
+  }
   for (const FanRange& fan : minor_fans(cs)) {
+    if (!frozen_at.empty() && frozen_at[fan.vertex]) continue;
     const uint32_t copy = w.copy_vertex(fan.vertex);
     ++copies;
     for (std::size_t a = fan.begin; a < fan.end; ++a) {
@@ -126,17 +133,21 @@ void orient_shells(Work& w, CleanLog& log) {
         if (flip[g] < 0) {
           flip[g] = want;
           stack.push_back(g);
-        } else if (flip[g] != want) {
+        } else if (flip[g] != want && !w.is_frozen(g)) {
           w.kill(g);
           ++log.nonorientable_faces_dropped;
         }
       }
     }
-    std::size_t flips = 0;
-    for (uint32_t f : shell) flips += flip[f] == 1;
-    const bool invert = 2 * flips > shell.size();
+    // Frozen faces (a cluster's border) fix the orientation of their shell: the rest follows them.
+    std::size_t flips = 0, frozen_flips = 0, frozen_count = 0;
     for (uint32_t f : shell) {
-      if (!w.alive[f]) continue;
+      flips += flip[f] == 1;
+      if (w.is_frozen(f)) ++frozen_count, frozen_flips += flip[f] == 1;
+    }
+    const bool invert = frozen_count ? 2 * frozen_flips > frozen_count : 2 * flips > shell.size();
+    for (uint32_t f : shell) {
+      if (!w.alive[f] || w.is_frozen(f)) continue;
       if ((flip[f] == 1) != invert) {
         std::swap(w.T[3 * f + 1], w.T[3 * f + 2]);
         ++log.faces_flipped;
@@ -351,6 +362,8 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped) {
     em.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i <= 2) return;
       const auto& e = em.entries();
+      for (std::size_t a = i; a < j; ++a)
+        if (w.is_frozen(e[a].he / 3)) return;  // left for the border band pass
       double best = -1e300;
       std::size_t bi = i, bj = i + 1;
       for (std::size_t a = i; a < j; ++a)
@@ -437,6 +450,7 @@ void repair_topology(Work& w, CleanLog& log) {
 }
 
 void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed) {
+  if (w.keep_all) return;
   Components comp = find_components(w);
   if (comp.area.size() < 2) return;
   std::vector<uint8_t> dropped_vertex(w.nv(), 0);
@@ -470,6 +484,7 @@ void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed) {
 
 void select_component(Work& w, const CleanOptions& opt, CleanLog& log) {
   log.components_in = find_components(w).area.size();
+  if (w.keep_all) return;
   log.median_edge_length = median_edge_length(w);
   log.join_tolerance = opt.join_tolerance_edges * log.median_edge_length;
   const uint64_t snapped = join_close_components(w, log.join_tolerance, log);
@@ -547,7 +562,7 @@ void resolve_pinches(Work& w, CleanLog& log) {
     }
     uint64_t removed = 0;
     for (std::size_t f = 0; f < w.nf(); ++f)
-      if (w.alive[f] && (extra[w.T[3 * f]] || extra[w.T[3 * f + 1]] || extra[w.T[3 * f + 2]])) {
+      if (w.alive[f] && !w.is_frozen(f) && (extra[w.T[3 * f]] || extra[w.T[3 * f + 1]] || extra[w.T[3 * f + 2]])) {
         w.kill(f);
         ++removed;
       }

@@ -20,6 +20,8 @@ struct Work {
   std::vector<uint32_t> T;       // 3 per face
   std::vector<uint8_t> alive;    // per face: 0 once removed
   std::vector<uint8_t> filled;   // per face: 1 when made by hole filling
+  std::vector<uint8_t> frozen;   // per input face, or empty: never removed, flipped or re-pointed
+  bool keep_all = false;         // CleanOptions::keep_all_components
   /// Native boundary half-edges, keyed (from << 32) | to in the direction of the face that had them.
   std::unordered_set<uint64_t> native;
   /// Undirected boundary edges of the welded input (edge_key of base ids): candidates for native.
@@ -72,6 +74,7 @@ struct Work {
     filled.push_back(is_fill ? 1 : 0);
   }
   void kill(std::size_t f) { alive[f] = 0; }
+  bool is_frozen(std::size_t f) const { return f < frozen.size() && frozen[f]; }
   uint64_t alive_faces() const {
     uint64_t n = 0;
     for (uint8_t a : alive) n += a;

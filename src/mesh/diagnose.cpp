@@ -5,6 +5,7 @@
 #include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -34,8 +35,12 @@ class StepClock {
 
 }  // namespace
 
-MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings) {
+MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings, const DiagnoseScope* scope) {
   MeshDiagnosis d;
+  const std::vector<uint8_t>* cv = scope ? scope->counted_vertex : nullptr;
+  const std::vector<uint8_t>* cf = scope ? scope->counted_face : nullptr;
+  auto vertex_counted = [cv](std::size_t v) { return !cv || (*cv)[v]; };
+  auto face_counted = [cf](std::size_t f) { return !cf || (*cf)[f]; };
   const std::size_t nv = mesh.vertex_count();
   const std::size_t nf = mesh.face_count();
   const double* P = mesh.positions.data();
@@ -72,9 +77,11 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
       if (p[1] != q[1]) return p[1] < q[1];
       return p[2] < q[2];
     };
-    tbb::parallel_sort(order.begin(), order.end(), less);
+    // Ties by id, so "an earlier vertex" is the same one in every cluster that sees the group.
+    tbb::parallel_sort(order.begin(), order.end(),
+                       [&](uint32_t a, uint32_t b) { return less(a, b) || (!less(b, a) && a < b); });
     for (std::size_t i = 1; i < order.size(); ++i)
-      if (!less(order[i - 1], order[i])) ++d.duplicate_vertices;
+      if (!less(order[i - 1], order[i]) && vertex_counted(order[i])) ++d.duplicate_vertices;
   }
   clock.lap("duplicate vertices");
 
@@ -88,6 +95,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
       [&](const tbb::blocked_range<std::size_t>& r, FaceSums s) {
         for (std::size_t f = r.begin(); f < r.end(); ++f) {
           const uint32_t* t = T + 3 * f;
+          if (!face_counted(f)) continue;
           if (has_repeated_index(t)) {
             ++s.repeated;
             ++s.degenerate;
@@ -118,7 +126,17 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
   clock.lap("degenerate faces");
 
   // --- duplicate faces: same vertex set, any winding -------------------------------------------
-  {
+  if (cf) {
+    std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys(nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+      std::array<uint32_t, 3> k = {T[3 * f], T[3 * f + 1], T[3 * f + 2]};
+      std::sort(k.begin(), k.end());
+      keys[f] = {k, static_cast<uint32_t>(f)};
+    }
+    std::sort(keys.begin(), keys.end());
+    for (std::size_t i = 1; i < keys.size(); ++i)
+      if (keys[i].first == keys[i - 1].first && face_counted(keys[i].second)) ++d.duplicate_faces;
+  } else {
     std::vector<std::array<uint32_t, 3>> keys;
     keys.reserve(nf);
     advise_huge_pages(keys.data(), nf * sizeof(keys[0]));
@@ -140,7 +158,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
 
   // --- shells and unreferenced vertices ---------------------------------------------------------
   std::vector<uint8_t> referenced(nv, 0);
-  {
+  if (!scope) {
     UnionFind uf(nv);
     for (std::size_t f = 0; f < nf; ++f) {
       const uint32_t* t = T + 3 * f;
@@ -172,7 +190,11 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
     const std::size_t n = j - i;
     ++edge_count;
     const uint32_t h0 = edges[i].he;
-    if (n == 1) {
+    const bool counted = vertex_counted(std::min(T[h0], T[next_corner(h0)]));
+    if (n == 1 && counted && scope && scope->boundary_edges) scope->boundary_edges->push_back({T[h0], T[next_corner(h0)]});
+    if (!counted) {
+      // Still joins the fans below, which the non-manifold vertex count needs.
+    } else if (n == 1) {
       ++d.boundary_edges;
       const uint32_t a = T[h0], b = T[next_corner(h0)];
       on_boundary[a] = on_boundary[b] = 1;
@@ -180,6 +202,8 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
     } else {
       if (n > 2) ++d.nonmanifold_edges;
       if (n == 2 && T[h0] == T[edges[i + 1].he]) ++d.inconsistent_edges;
+    }
+    if (n > 1) {
       // Faces across an edge belong to one fan at each of the edge's two vertices.
       for (std::size_t k = i + 1; k < j; ++k) {
         const uint32_t h = edges[k].he;
@@ -195,7 +219,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
     i = j;
   }
   edge_map.clear();
-  for (std::size_t v = 0; v < nv; ++v)
+  for (std::size_t v = 0; v < nv && !scope; ++v)
     if (on_boundary[v] && boundary.find(static_cast<uint32_t>(v)) == v) ++d.boundary_loops;
   clock.lap("edges and boundary loops");
 
@@ -213,10 +237,11 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
         else if (first != root) nonmanifold[t[k]] = 1;
       }
     }
-    for (uint8_t x : nonmanifold) d.nonmanifold_vertices += x;
+    for (std::size_t v = 0; v < nv; ++v) d.nonmanifold_vertices += nonmanifold[v] && vertex_counted(v);
   }
   clock.lap("non-manifold vertices");
 
+  if (scope) return d;
   d.euler_characteristic = static_cast<int64_t>(nv - d.unreferenced_vertices) - static_cast<int64_t>(edge_count) +
                            static_cast<int64_t>(nf - d.repeated_index_faces);
   return d;

@@ -35,8 +35,22 @@ struct StepTiming {
   double seconds = 0;
 };
 
+/// Restricts the counts to the part of a mesh one cluster is responsible for (the out-of-core
+/// pipeline counts each element in exactly one cluster, see docs/run.md): a vertex-based count
+/// (duplicate, non-manifold vertices) only for counted vertices, an edge-based count (boundary,
+/// non-manifold, inconsistent edges) only for edges whose lower-id vertex is counted, a face-based
+/// count (degenerate, duplicate faces, area) only for counted faces. Shells, loops, unreferenced
+/// vertices and the Euler characteristic are left 0: they are global and the caller joins them.
+struct DiagnoseScope {
+  const std::vector<uint8_t>* counted_vertex = nullptr;
+  const std::vector<uint8_t>* counted_face = nullptr;
+  /// Receives every counted boundary edge as (from, to) in its face's direction.
+  std::vector<std::pair<uint32_t, uint32_t>>* boundary_edges = nullptr;
+};
+
 /// Computes every count of MeshDiagnosis. `timings`, when given, receives one entry per step.
 /// Faces must have in-range indices (the reader drops the others and counts them).
-MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings = nullptr);
+MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings = nullptr,
+                            const DiagnoseScope* scope = nullptr);
 
 }  // namespace gravifix

@@ -3,6 +3,7 @@ add_library(gravifix_stream
   ply_reader.cpp
   ply_writer.cpp
   mapped_file.cpp
+  mapped_ply.cpp
 )
 target_include_directories(gravifix_stream PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_stream PUBLIC Boost::boost PRIVATE TBB::tbb)

@@ -15,127 +15,15 @@
 
 #include "errors.hpp"
 #include "mapped_file.hpp"
+#include "ply_layout.hpp"
 
 namespace gravifix {
 
+using namespace ply_layout;
+
 namespace {
 
-// ---------------------------------------------------------------------------------------------
-// Scalar decoding. Binary records are unaligned, so every load goes through memcpy (which the
-// compiler turns into a plain mov).
-
-template <class T>
-T load(const char* p, bool swap) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  if (swap) {
-    if constexpr (sizeof(T) == 2) {
-      auto u = std::bit_cast<uint16_t>(v);
-      v = std::bit_cast<T>(static_cast<uint16_t>(__builtin_bswap16(u)));
-    } else if constexpr (sizeof(T) == 4) {
-      v = std::bit_cast<T>(__builtin_bswap32(std::bit_cast<uint32_t>(v)));
-    } else if constexpr (sizeof(T) == 8) {
-      v = std::bit_cast<T>(__builtin_bswap64(std::bit_cast<uint64_t>(v)));
-    }
-  }
-  return v;
-}
-
-// One value of type `t` as R (floating types truncate when R is an integer: only list counts and
-// indices are read as integers, and the header check restricts those to integer types).
-template <class R>
-R load_as(const char* p, PlyScalar t, bool swap) {
-  switch (t) {
-    case PlyScalar::int8: return static_cast<R>(load<int8_t>(p, false));
-    case PlyScalar::uint8: return static_cast<R>(load<uint8_t>(p, false));
-    case PlyScalar::int16: return static_cast<R>(load<int16_t>(p, swap));
-    case PlyScalar::uint16: return static_cast<R>(load<uint16_t>(p, swap));
-    case PlyScalar::int32: return static_cast<R>(load<int32_t>(p, swap));
-    case PlyScalar::uint32: return static_cast<R>(load<uint32_t>(p, swap));
-    case PlyScalar::float32: return static_cast<R>(load<float>(p, swap));
-    case PlyScalar::float64: return static_cast<R>(load<double>(p, swap));
-  }
-  return 0;
-}
-
-double load_real(const char* p, PlyScalar t, bool swap) { return load_as<double>(p, t, swap); }
-int64_t load_int(const char* p, PlyScalar t, bool swap) { return load_as<int64_t>(p, t, swap); }
-
-bool is_float(PlyScalar t) { return t == PlyScalar::float32 || t == PlyScalar::float64; }
-
-uint8_t to_color_byte(double v, PlyScalar t) {
-  if (is_float(t)) {
-    if (!(v > 0)) return 0;  // also NaN
-    if (v >= 1) return 255;
-    return static_cast<uint8_t>(std::lround(v * 255.0));
-  }
-  if (t == PlyScalar::uint16) return static_cast<uint8_t>(std::lround(v / 257.0));
-  return static_cast<uint8_t>(std::clamp(v, 0.0, 255.0));
-}
-
 std::string byte_at(std::size_t offset) { return "byte " + std::to_string(offset); }
-
-// ---------------------------------------------------------------------------------------------
-// Layout of the vertex element: which properties the mesh keeps, at which offsets.
-
-struct Field {
-  int property = -1;  // index in the element, -1 when absent
-  PlyScalar type = PlyScalar::float32;
-  std::size_t offset = 0;  // within a fixed-size record
-};
-
-struct VertexLayout {
-  Field xyz[3];
-  Field rgba[4];
-  Field quality;
-  bool has_normals = false;
-};
-
-Field field_of(const PlyElement& e, std::initializer_list<std::string_view> names) {
-  Field f;
-  for (auto n : names) {
-    int i = e.find(n);
-    if (i < 0) continue;
-    f.property = i;
-    f.type = e.properties[i].type;
-    std::size_t off = 0;
-    for (int k = 0; k < i; ++k) off += scalar_size(e.properties[k].type);
-    f.offset = off;  // meaningful only when no list precedes it; checked by the caller
-    return f;
-  }
-  return f;
-}
-
-VertexLayout vertex_layout(const PlyElement& e, const std::string& file) {
-  VertexLayout L;
-  L.xyz[0] = field_of(e, {"x"});
-  L.xyz[1] = field_of(e, {"y"});
-  L.xyz[2] = field_of(e, {"z"});
-  for (const Field& f : L.xyz) {
-    if (f.property < 0)
-      throw PlyError(file, "header", "element vertex has no x, y and z properties");
-    if (e.properties[f.property].is_list)
-      throw PlyError(file, "header", "vertex coordinates must be scalar properties, not lists");
-  }
-  L.rgba[0] = field_of(e, {"red", "diffuse_red", "r"});
-  L.rgba[1] = field_of(e, {"green", "diffuse_green", "g"});
-  L.rgba[2] = field_of(e, {"blue", "diffuse_blue", "b"});
-  L.rgba[3] = field_of(e, {"alpha", "diffuse_alpha", "a"});
-  if (L.rgba[0].property < 0 || L.rgba[1].property < 0 || L.rgba[2].property < 0)
-    L.rgba[0].property = L.rgba[1].property = L.rgba[2].property = L.rgba[3].property = -1;
-  for (Field& f : L.rgba)
-    if (f.property >= 0 && e.properties[f.property].is_list) f.property = -1;
-  L.quality = field_of(e, {"quality", "scalar_quality"});
-  if (L.quality.property >= 0 && e.properties[L.quality.property].is_list) L.quality.property = -1;
-  L.has_normals = e.find("nx") >= 0 && e.find("ny") >= 0 && e.find("nz") >= 0;
-  return L;
-}
-
-int face_list_property(const PlyElement& e) {
-  int i = e.find("vertex_indices");
-  if (i < 0) i = e.find("vertex_index");
-  return i;
-}
 
 // ---------------------------------------------------------------------------------------------
 // Binary body decoding.

@@ -1,0 +1,195 @@
+#include "mapped_ply.hpp"
+
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <limits>
+#include <vector>
+
+#include "errors.hpp"
+#include "mapped_file.hpp"
+#include "ply_layout.hpp"
+#include "ply_reader.hpp"
+
+namespace gravifix {
+
+using namespace ply_layout;
+
+namespace {
+
+std::string at_byte(std::size_t b) { return "byte " + std::to_string(b); }
+
+}  // namespace
+
+MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : path_(path) {
+  file_ = std::make_unique<MappedFile>(path);
+  header_ = parse_ply_header(file_->data(), file_->size(), path);
+  if (header_.format == PlyFormat::ascii) {
+    namespace fs = std::filesystem;
+    const fs::path dir = temp_dir.empty() ? fs::temp_directory_path() : fs::path(temp_dir);
+    spill_ = (dir / (fs::path(path).stem().string() + ".spill." + std::to_string(::getpid()) + ".ply")).string();
+    file_.reset();
+    convert_ascii_to_binary(path, spill_);
+    file_ = std::make_unique<MappedFile>(spill_);
+    header_ = parse_ply_header(file_->data(), file_->size(), path);
+  }
+  swap_ = header_.format == PlyFormat::binary_big_endian;
+  const int vi = header_.element_index("vertex");
+  if (vi < 0) throw PlyError(path, "header", "no vertex element");
+  face_element_ = header_.element_index("face");
+  has_face_element_ = face_element_ >= 0;
+  // Element offsets: walk the elements before the vertex and face elements.
+  std::size_t pos = header_.body_offset;
+  const char* d = file_->data();
+  const std::size_t size = file_->size();
+  auto need = [&](std::size_t at, std::size_t bytes, const PlyElement& e) {
+    if (at + bytes > size || at + bytes < at)
+      throw PlyError(path, at_byte(size), "body shorter than the header declares (element " + e.name + ")");
+  };
+  for (int k = 0; k < static_cast<int>(header_.elements.size()); ++k) {
+    const PlyElement& e = header_.elements[k];
+    if (k == vi) vertex_begin_ = pos;
+    if (k == face_element_) face_begin_ = pos;
+    if (k == face_element_ && k > vi) break;  // nothing after the faces is needed
+    if (std::size_t rs = e.fixed_record_size(); rs > 0 || e.properties.empty()) {
+      need(pos, e.count * rs, e);
+      pos += e.count * rs;
+      continue;
+    }
+    if (k == vi) throw InputError(path + ": vertex records with list properties are not supported by run");
+    for (uint64_t r = 0; r < e.count; ++r)
+      for (const auto& p : e.properties) {
+        if (!p.is_list) {
+          need(pos, scalar_size(p.type), e);
+          pos += scalar_size(p.type);
+          continue;
+        }
+        need(pos, scalar_size(p.count_type), e);
+        const int64_t n = load_int(d + pos, p.count_type, swap_);
+        if (n < 0) throw PlyError(path, at_byte(pos), "element " + e.name + ": negative list length");
+        pos += scalar_size(p.count_type);
+        need(pos, std::size_t(n) * scalar_size(p.type), e);
+        pos += std::size_t(n) * scalar_size(p.type);
+      }
+    if (k == face_element_ && k > vi) break;
+  }
+  const PlyElement& ve = header_.elements[vi];
+  nv_ = ve.count;
+  if (nv_ >= std::numeric_limits<uint32_t>::max())
+    throw PlyError(path, "header", "more vertices than 32-bit indices can address");
+  vertex_stride_ = ve.fixed_record_size();
+  need(vertex_begin_, nv_ * vertex_stride_, ve);
+  const VertexLayout L = vertex_layout(ve, path);
+  auto copy = [](const ply_layout::Field& f) { return Field{f.property, f.type, f.offset}; };
+  for (int c = 0; c < 3; ++c) xyz_[c] = copy(L.xyz[c]);
+  for (int c = 0; c < 4; ++c) rgba_[c] = copy(L.rgba[c]);
+  q_ = copy(L.quality);
+  color_ = rgba_[0].property >= 0;
+  quality_ = q_.property >= 0;
+  for (const Field& f : xyz_) double_ |= f.type == PlyScalar::float64;
+  if (has_face_element_) {
+    nf_ = header_.elements[face_element_].count;
+    face_list_ = face_list_property(header_.elements[face_element_]);
+    if (face_list_ < 0 || !header_.elements[face_element_].properties[face_list_].is_list)
+      throw PlyError(path, "header", "element face has no vertex_indices list");
+  }
+}
+
+MappedPly::~MappedPly() {
+  file_.reset();
+  if (!spill_.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(spill_, ec);
+  }
+}
+
+uint64_t MappedPly::file_bytes() const { return file_->size(); }
+
+void MappedPly::position(uint64_t v, double p[3]) const {
+  const char* rec = file_->data() + vertex_begin_ + v * vertex_stride_;
+  for (int c = 0; c < 3; ++c) p[c] = load_real(rec + xyz_[c].offset, xyz_[c].type, swap_);
+}
+
+void MappedPly::color(uint64_t v, uint8_t rgba[4]) const {
+  const char* rec = file_->data() + vertex_begin_ + v * vertex_stride_;
+  for (int c = 0; c < 4; ++c)
+    rgba[c] = rgba_[c].property < 0 ? 255
+                                    : to_color_byte(load_real(rec + rgba_[c].offset, rgba_[c].type, swap_), rgba_[c].type);
+}
+
+float MappedPly::quality(uint64_t v) const {
+  const char* rec = file_->data() + vertex_begin_ + v * vertex_stride_;
+  return static_cast<float>(load_real(rec + q_.offset, q_.type, swap_));
+}
+
+FaceStreamStats MappedPly::for_each_triangle_block(
+    const std::function<void(uint64_t, const uint32_t*, std::size_t)>& fn, std::size_t block) const {
+  FaceStreamStats st;
+  if (!has_face_element_) return st;
+  const PlyElement& e = header_.elements[face_element_];
+  const char* d = file_->data();
+  const std::size_t size = file_->size();
+  std::size_t pos = face_begin_;
+  std::vector<uint32_t> tris;
+  tris.reserve(3 * block + 64);
+  std::vector<int64_t> idx;
+  uint64_t first = 0;
+  auto need = [&](std::size_t bytes, uint64_t r) {
+    if (pos + bytes > size || pos + bytes < pos)
+      throw PlyError(path_, at_byte(size), "body ends inside face record " + std::to_string(r));
+  };
+  for (uint64_t r = 0; r < e.count; ++r) {
+    for (int k = 0; k < static_cast<int>(e.properties.size()); ++k) {
+      const PlyProperty& p = e.properties[k];
+      if (!p.is_list) {
+        need(scalar_size(p.type), r);
+        pos += scalar_size(p.type);
+        continue;
+      }
+      need(scalar_size(p.count_type), r);
+      const int64_t n = load_int(d + pos, p.count_type, swap_);
+      if (n < 0) throw PlyError(path_, at_byte(pos), "face record " + std::to_string(r) + ": negative list length");
+      pos += scalar_size(p.count_type);
+      const std::size_t is = scalar_size(p.type);
+      need(std::size_t(n) * is, r);
+      if (k == face_list_) {
+        idx.resize(std::size_t(n));
+        bool ok = n >= 3;
+        for (int64_t i = 0; i < n; ++i) {
+          idx[i] = load_int(d + pos + std::size_t(i) * is, p.type, swap_);
+          ok &= idx[i] >= 0 && uint64_t(idx[i]) < nv_;
+        }
+        if (n < 3) ++st.faces_too_short;
+        else if (!ok) ++st.invalid_faces;
+        else {
+          if (n > 3) ++st.polygons_triangulated;
+          for (int64_t i = 1; i + 1 < n; ++i) {
+            tris.push_back(uint32_t(idx[0]));
+            tris.push_back(uint32_t(idx[i]));
+            tris.push_back(uint32_t(idx[i + 1]));
+          }
+        }
+      }
+      pos += std::size_t(n) * is;
+    }
+    ++st.records;
+    if (tris.size() >= 3 * block) {
+      fn(first, tris.data(), tris.size() / 3);
+      first += tris.size() / 3;
+      tris.clear();
+    }
+  }
+  if (!tris.empty()) fn(first, tris.data(), tris.size() / 3);
+  st.triangles = first + tris.size() / 3;
+  return st;
+}
+
+void MappedPly::release_pages() const {
+  const long page = ::sysconf(_SC_PAGESIZE);
+  const uintptr_t a = reinterpret_cast<uintptr_t>(file_->data());
+  const uintptr_t lo = a & ~uintptr_t(page - 1);
+  ::madvise(reinterpret_cast<void*>(lo), file_->size() + (a - lo), MADV_DONTNEED);
+}
+
+}  // namespace gravifix

@@ -1,0 +1,76 @@
+#pragma once
+// Random access to the vertices and streaming access to the faces of a PLY file that stays on
+// disk: the out-of-core pipeline's input. Vertex records are read in place by stride (binary little
+// or big endian); an ascii file is converted once to a binary spill that lives as long as the view.
+// Memory cost: the pages being read, which release_pages() hands back.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "ply_header.hpp"
+
+namespace gravifix {
+
+class MappedFile;
+
+struct FaceStreamStats {
+  uint64_t records = 0;
+  uint64_t triangles = 0;
+  uint64_t polygons_triangulated = 0;
+  uint64_t faces_too_short = 0;   // fewer than 3 corners
+  uint64_t invalid_faces = 0;     // an index negative or >= the vertex count
+};
+
+class MappedPly {
+ public:
+  /// Maps `path`. An ascii body is first spilled to binary in `temp_dir`. Throws PlyError naming
+  /// the file and position, IoError, or InputError for a vertex element with list properties.
+  MappedPly(const std::string& path, const std::string& temp_dir);
+  ~MappedPly();
+  MappedPly(const MappedPly&) = delete;
+  MappedPly& operator=(const MappedPly&) = delete;
+
+  const std::string& path() const { return path_; }
+  const PlyHeader& header() const { return header_; }
+  uint64_t vertex_count() const { return nv_; }
+  uint64_t face_records() const { return nf_; }
+  bool has_faces() const { return has_face_element_ && nf_ > 0; }
+  bool has_colors() const { return color_; }
+  bool has_quality() const { return quality_; }
+  bool double_precision() const { return double_; }
+  bool spilled() const { return !spill_.empty(); }
+  uint64_t file_bytes() const;
+
+  void position(uint64_t v, double p[3]) const;
+  void color(uint64_t v, uint8_t rgba[4]) const;  // 255 alpha when the file has none
+  float quality(uint64_t v) const;
+
+  /// Streams the faces in file order as triangles (polygons fan-triangulated), `block` records at
+  /// a time: fn(first_triangle_index, tris, count). Faces with an out-of-range index or fewer than
+  /// three corners are counted and skipped. Throws PlyError on a truncated or malformed body.
+  FaceStreamStats for_each_triangle_block(
+      const std::function<void(uint64_t first, const uint32_t* tris, std::size_t n)>& fn,
+      std::size_t block = std::size_t(1) << 20) const;
+
+  /// Gives the mapped pages back (they stay in the page cache), so the resident set of a long
+  /// run does not grow with the input.
+  void release_pages() const;
+
+ private:
+  std::string path_, spill_;
+  std::unique_ptr<MappedFile> file_;
+  PlyHeader header_;
+  uint64_t nv_ = 0, nf_ = 0;
+  bool has_face_element_ = false, color_ = false, quality_ = false, double_ = false, swap_ = false;
+  std::size_t vertex_begin_ = 0, vertex_stride_ = 0, face_begin_ = 0;
+  int face_element_ = -1, face_list_ = -1;
+  struct Field {
+    int property = -1;
+    PlyScalar type = PlyScalar::float32;
+    std::size_t offset = 0;
+  };
+  Field xyz_[3], rgba_[4], q_;
+};
+
+}  // namespace gravifix
