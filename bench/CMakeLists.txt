@@ -23,3 +23,7 @@ if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
   target_compile_definitions(bench_simplify PRIVATE _USE_MATH_DEFINES)
   target_compile_options(bench_simplify PRIVATE -Wno-maybe-uninitialized)
 endif()
+
+# Streams a scan-like PLY of any size straight to disk (no mesh in memory), for the scale runs.
+add_executable(gen_scan gen_scan.cpp)
+target_link_libraries(gen_scan PRIVATE gravifix_stream Threads::Threads)
