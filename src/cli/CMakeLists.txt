@@ -5,6 +5,16 @@ add_executable(gravifix
   compare_command.cpp
   simplify_command.cpp
   run_command.cpp
+  batch_command.cpp
+  batch_child.cpp
+  batch_csv.cpp
+  batch_hash.cpp
+  batch_models.cpp
+  batch_options.cpp
+  batch_progress.cpp
+  batch_row.cpp
+  batch_runner.cpp
+  merge_command.cpp
   report_format.cpp
 )
 target_link_libraries(gravifix PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)

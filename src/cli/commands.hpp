@@ -22,6 +22,8 @@ int clean_command(const std::vector<std::string>& args);
 int compare_command(const std::vector<std::string>& args);
 int simplify_command(const std::vector<std::string>& args);
 int run_command(const std::vector<std::string>& args);
+int batch_command(const std::vector<std::string>& args);
+int merge_command(const std::vector<std::string>& args);
 
 /// "4G", "512M", "100K", "123" -> bytes; throws std::invalid_argument naming `option`.
 uint64_t parse_byte_size(const std::string& text, const std::string& option);

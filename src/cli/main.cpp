@@ -23,6 +23,11 @@ const char* kUsageText =
     "  run SCAN.ply [--out DIR] [--memory-budget 2G] [--threads N] [--targets ...]\n"
     "                     the whole pipeline in bounded memory: DIR/SCAN_clean.ply, the levels,\n"
     "                     SCAN.log, SCAN.log.jsonl and SCAN.status; exit 4 when a check still fails\n"
+    "  batch IN_DIR --out OUT_DIR [--jobs N] [--memory-budget 4G] [--time-limit S] [--shard I/N] ...\n"
+    "                     every *.ply under IN_DIR: diagnose, skip rules, `run` in child processes;\n"
+    "                     OUT_DIR/<model>/ and OUT_DIR/summary.csv, summary.json; resumable\n"
+    "  merge [--out DIR] OUT_DIR...\n"
+    "                     join the shard summaries of one batch into summary.csv and summary.json\n"
     "  compare A.ply B.ply [--heatmap OUT.ply]\n"
     "                     symmetric Hausdorff, mean and RMS distances, also as % of A's diagonal\n"
     "  sample OUT.ply [--faces N] [--clean]\n"
@@ -49,6 +54,8 @@ int main(int argc, char** argv) {
     if (cmd == "compare") return compare_command(args);
     if (cmd == "simplify") return simplify_command(args);
     if (cmd == "run") return run_command(args);
+    if (cmd == "batch") return batch_command(args);
+    if (cmd == "merge") return merge_command(args);
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsageText;
       return kOk;

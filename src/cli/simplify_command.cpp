@@ -57,7 +57,7 @@ int simplify_command(const std::vector<std::string>& args) {
   std::string fields;
   for (SimplifyLevel& level : r.levels) {
     const std::string out = (fs::path(out_dir) / (stem + "_" + level_name(level.target) + ".ply")).string();
-    const LevelOutcome o = finish_level(mesh, level, out, in_path.filename().string());
+    const LevelOutcome o = finish_level(&mesh, level, out, in_path.filename().string());
     log << o.log_line() << "\n";
     if (!o.clean) all_ok = false;
     fields += (fields.empty() ? "" : ";") + o.status.key + "=" + o.status.value;

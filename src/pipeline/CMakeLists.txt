@@ -3,6 +3,13 @@
 add_library(gravifix_pipeline
   levels.cpp
   run_pipeline.cpp
+  kd_cells.cpp
+  chunk_store.cpp
+  partition.cpp
+  cluster_stage.cpp
+  stitch_stage.cpp
+  verify_output.cpp
+  level_error.cpp
 )
 target_include_directories(gravifix_pipeline PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_pipeline PUBLIC gravifix_simplify gravifix_mesh gravifix_stream PRIVATE TBB::tbb)

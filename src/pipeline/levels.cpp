@@ -59,7 +59,13 @@ std::string LevelOutcome::log_line() const {
   return s.str();
 }
 
-LevelOutcome finish_level(const IndexedMesh& reference, SimplifyLevel& level, const std::string& path,
+void LevelOutcome::set_error(double max_percent, double mean_percent) {
+  max_error_percent = max_percent;
+  mean_error_percent = mean_percent;
+  status = level_status_field(name, vertices, faces, max_error_percent, repaired);
+}
+
+LevelOutcome finish_level(const IndexedMesh* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map) {
   LevelOutcome o;
   o.name = level_name(level.target);
@@ -98,12 +104,13 @@ LevelOutcome finish_level(const IndexedMesh& reference, SimplifyLevel& level, co
   write_ply(path, level.mesh, wo);
   o.write_seconds = since(t0);
 
-  t0 = std::chrono::steady_clock::now();
-  const SurfaceComparison cmp = compare_surfaces(reference, level.mesh);
-  o.max_error_percent = 100 * cmp.hausdorff / cmp.diagonal_a;
-  o.mean_error_percent = 100 * std::max(cmp.a_to_b.mean, cmp.b_to_a.mean) / cmp.diagonal_a;
-  o.compare_seconds = since(t0);
-  o.status = level_status_field(o.name, o.vertices, o.faces, o.max_error_percent, o.repaired);
+  if (reference) {
+    t0 = std::chrono::steady_clock::now();
+    const SurfaceComparison cmp = compare_surfaces(*reference, level.mesh);
+    o.compare_seconds = since(t0);
+    o.set_error(100 * cmp.hausdorff / cmp.diagonal_a,
+                100 * std::max(cmp.a_to_b.mean, cmp.b_to_a.mean) / cmp.diagonal_a);
+  }
   return o;
 }
 

@@ -31,15 +31,16 @@ struct LevelOutcome {
   double mean_error_percent = 0;           // larger of the two mean distances, %
   double check_seconds = 0, compare_seconds = 0, write_seconds = 0;
   SimplifyRejections rejections;
-  StatusField status;                      // the level's status-string field
+  StatusField status;                      // the level's status-string field (set with the error)
   std::string log_line() const;
+  void set_error(double max_percent, double mean_percent);
 };
 
 /// Checks and, when needed, repairs `level` in place (its original_index follows the repair),
-/// writes it to `path` with `orig_index` = index in the reference (`index_map`, when given, maps
-/// the level's original_index values to the indices to write), and measures its error against
-/// `reference`.
-LevelOutcome finish_level(const IndexedMesh& reference, SimplifyLevel& level, const std::string& path,
+/// writes it to `path` with `orig_index` = index in the clean mesh (`index_map`, when given, maps
+/// the level's original_index values to those indices), and, when `reference` is given, measures
+/// its error against it (else the caller measures and calls set_error).
+LevelOutcome finish_level(const IndexedMesh* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map = nullptr);
 
 }  // namespace gravifix

@@ -1,20 +1,34 @@
 #include "run_pipeline.hpp"
 
 #include <sys/resource.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
+#include <map>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
+#include "chunk_store.hpp"
+#include "cluster_stage.hpp"
+#include "level_error.hpp"
 #include "levels.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
+#include "mesh/union_find.hpp"
+#include "partition.hpp"
 #include "simplify/qem_simplify.hpp"
+#include "stitch_stage.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 #include "stream/json_text.hpp"
 #include "stream/ply_reader.hpp"
-#include "stream/ply_writer.hpp"
+#include "verify_output.hpp"
 
 namespace gravifix {
 
@@ -31,9 +45,94 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-std::string stem_of(const std::string& input) {
-  std::string s = fs::path(input).stem().string();
-  return s;
+// Planning figures (bytes per face of a cluster in flight: its mesh, the clean loop's work arrays,
+// the intersection search and the pre-simplification), measured on the 4M-face sample: the
+// in-core clean peaks at ~160 B/face, the QEM pass at ~150 B/face; 300 leaves headroom.
+constexpr uint64_t kClusterBytesPerFace = 300;
+// Per input vertex held for the whole run: weld map and owner state in the partition, union-find
+// and output ids in the stitch.
+constexpr uint64_t kBytesPerVertex = 16;
+
+uint64_t count_loops(const std::vector<std::pair<uint32_t, uint32_t>>& edges) {
+  std::vector<uint32_t> ends;
+  for (auto [a, b] : edges) ends.push_back(a), ends.push_back(b);
+  std::sort(ends.begin(), ends.end());
+  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+  UnionFind uf(ends.size());
+  auto at = [&](uint32_t v) { return static_cast<uint32_t>(std::lower_bound(ends.begin(), ends.end(), v) - ends.begin()); };
+  for (auto [a, b] : edges) uf.unite(at(a), at(b));
+  uint64_t n = 0;
+  for (uint32_t i = 0; i < ends.size(); ++i) n += uf.find(i) == i;
+  return n;
+}
+
+void add_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
+  a.boundary_edges += b.boundary_edges;
+  a.nonmanifold_edges += b.nonmanifold_edges;
+  a.nonmanifold_vertices += b.nonmanifold_vertices;
+  a.inconsistent_edges += b.inconsistent_edges;
+  a.degenerate_faces += b.degenerate_faces;
+  a.repeated_index_faces += b.repeated_index_faces;
+  a.duplicate_vertices += b.duplicate_vertices;
+  a.duplicate_faces += b.duplicate_faces;
+  a.area += b.area;
+}
+
+// The clean log of the whole scan, from the clusters', the band's and the stitch's.
+void add_clean_log(CleanLog& total, const CleanLog& c) {
+  total.repeated_index_faces_dropped += c.repeated_index_faces_dropped;
+  total.duplicate_faces_dropped += c.duplicate_faces_dropped;
+  total.nonmanifold_edge_faces_dropped += c.nonmanifold_edge_faces_dropped;
+  total.nonmanifold_vertices_split += c.nonmanifold_vertices_split;
+  total.faces_flipped += c.faces_flipped;
+  total.nonorientable_faces_dropped += c.nonorientable_faces_dropped;
+  total.pinch_vertices += c.pinch_vertices;
+  total.pinch_faces_removed += c.pinch_faces_removed;
+  total.created_holes_filled += c.created_holes_filled;
+  total.filled_faces += c.filled_faces;
+  total.filled_vertices += c.filled_vertices;
+  for (const CleanIteration& it : c.iterations) {
+    if (total.iterations.size() < it.index) total.iterations.resize(it.index);
+    CleanIteration& t = total.iterations[it.index - 1];
+    t.index = it.index;
+    t.degenerate_faces += it.degenerate_faces;
+    t.topology_defects += it.topology_defects;
+    t.intersecting_pairs += it.intersecting_pairs;
+    t.faces_removed += it.faces_removed;
+    t.holes_filled += it.holes_filled;
+    t.faces_added += it.faces_added;
+    t.vertices_added += it.vertices_added;
+    t.seconds += it.seconds;
+  }
+}
+
+std::string byte_text(uint64_t b) {
+  std::ostringstream s;
+  s.precision(3);
+  if (b >= (uint64_t(1) << 30)) s << double(b) / double(uint64_t(1) << 30) << " GiB";
+  else s << double(b) / double(uint64_t(1) << 20) << " MiB";
+  return s.str();
+}
+
+// Refuses a run the temporary folder's disk cannot hold: chunk records (16 B per face, ghosts
+// included, about 1.2x), the stage outputs (full, pre, band: 16 B per face each) and the ascii
+// spill, estimated from the header before anything is written.
+void preflight(const std::string& input, const PlyHeader& h, const fs::path& temp_dir, const fs::path& out_dir) {
+  uint64_t faces = 0, vertices = 0;
+  if (const PlyElement* f = h.element("face")) faces = f->count;
+  if (const PlyElement* v = h.element("vertex")) vertices = v->count;
+  uint64_t need = faces * 16 * 4 + vertices * 8;
+  if (h.format == PlyFormat::ascii) need += vertices * 40 + faces * 13;
+  std::error_code ec;
+  const fs::space_info sp = fs::space(temp_dir, ec);
+  if (!ec && sp.available < need)
+    throw IoError(input + ": the temporary folder " + temp_dir.string() + " has " + byte_text(sp.available) +
+                  " free; this scan needs about " + byte_text(need) + " of temporary files (use --temp-dir)");
+  const uint64_t out_need = faces * 14 + vertices * 28;
+  const fs::space_info so = fs::space(out_dir, ec);
+  if (!ec && so.available < out_need)
+    throw IoError(input + ": the output folder " + out_dir.string() + " has " + byte_text(so.available) +
+                  " free; the clean mesh alone needs about " + byte_text(out_need));
 }
 
 }  // namespace
@@ -44,16 +143,9 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   if (!opt.out_dir.empty() && !fs::is_directory(opt.out_dir))
     throw IoError(opt.out_dir + ": output folder does not exist");
   const fs::path out_dir = opt.out_dir.empty() ? fs::path(input).parent_path() : fs::path(opt.out_dir);
-  const std::string stem = stem_of(input);
-  auto report = [&](const std::string& stage, uint64_t done, uint64_t total) {
-    if (!opt.progress) return;
-    RunProgress p;
-    p.stage = stage;
-    p.done = done;
-    p.total = total;
-    p.elapsed_seconds = since(t_start);
-    opt.progress(p);
-  };
+  const std::string stem = fs::path(input).stem().string();
+  const std::string name = fs::path(input).filename().string();
+  std::vector<StepTiming> timings;
   std::ostringstream log;
   auto json = [&](const std::string& routine, double seconds, const std::string& details) {
     std::ostringstream j;
@@ -63,65 +155,276 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     j << "}";
     r.log_json_lines.push_back(j.str());
   };
+  std::atomic<double> eta{-1};
+  auto report = [&](const std::string& stage, uint64_t done, uint64_t total) {
+    if (!opt.progress) return;
+    RunProgress p;
+    p.stage = stage;
+    p.done = done;
+    p.total = total;
+    p.elapsed_seconds = since(t_start);
+    p.eta_seconds = eta;
+    opt.progress(p);
+  };
 
-  report("read", 0, 1);
+  // --- 1. map ----------------------------------------------------------------------------------------
+  report("map", 0, 1);
   auto t0 = Clock::now();
-  PlyData data = read_ply(input);
-  if (data.mesh.face_count() == 0)
-    throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
-  json("read", since(t0), "\"vertices\": " + std::to_string(data.mesh.vertex_count()) +
-                              ", \"faces\": " + std::to_string(data.mesh.face_count()));
-  log << "gravifix run " << input << "\n";
-  r.clusters = 1;
+  const PlyHeader header = read_ply_header(input);
+  const fs::path temp_parent = opt.temp_dir.empty() ? (out_dir.empty() ? fs::path(".") : out_dir) : fs::path(opt.temp_dir);
+  preflight(input, header, temp_parent, out_dir.empty() ? fs::path(".") : out_dir);
+  TempFolder temp(temp_parent.string(), "." + stem + ".gravifix-run");
+  MappedPly in(input, temp.path());
+  if (!in.has_faces()) throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
+  const unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
+  const uint64_t nv = in.vertex_count(), nf_declared = in.face_records();
+  const uint64_t fixed = nv * kBytesPerVertex;
+  const uint64_t for_clusters = opt.memory_budget > fixed ? (opt.memory_budget - fixed) * 6 / 10 : opt.memory_budget / 4;
+  uint64_t cluster_faces = opt.cluster_faces;
+  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(100000, for_clusters / (threads * kClusterBytesPerFace));
+  const uint32_t clusters = static_cast<uint32_t>(std::max<uint64_t>(1, (nf_declared + cluster_faces - 1) / cluster_faces));
+  const unsigned in_flight = static_cast<unsigned>(std::clamp<uint64_t>(
+      for_clusters / std::max<uint64_t>(1, std::min(cluster_faces, nf_declared) * kClusterBytesPerFace), 1, threads));
+  json("map", since(t0), "\"vertices\": " + std::to_string(nv) + ", \"face_records\": " + std::to_string(nf_declared) +
+                             ", \"spilled\": " + (in.spilled() ? "true" : "false") + ", \"clusters_planned\": " +
+                             std::to_string(clusters) + ", \"cluster_faces\": " + std::to_string(cluster_faces) +
+                             ", \"clusters_in_flight\": " + std::to_string(in_flight) +
+                             ", \"memory_budget\": " + std::to_string(opt.memory_budget));
+  timings.push_back({"map", since(t0)});
 
-  report("clean", 0, 1);
+  // --- 2. partition -----------------------------------------------------------------------------------
+  report("partition", 0, 1);
   t0 = Clock::now();
-  CleanOptions co;
-  co.max_iterations = opt.max_iterations;
-  CleanResult c = clean_mesh(data.mesh, co);
-  c.log.invalid_faces_dropped += data.stats.invalid_faces;
-  data.mesh = IndexedMesh();
-  json("clean", since(t0), "\"log\": " + clean_log_json(input, c.log));
-  log << clean_log_text(input, c.log);
-  r.clean_ok = c.log.success;
+  PartitionOptions po;
+  po.clusters = clusters;
+  po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(uint64_t(16) << 20, opt.memory_budget / 16));
+  Partition part = partition_mesh(in, po, temp.path());
+  in.release_pages();
+  const uint32_t nc = part.cells->cell_count();
+  r.clusters = nc;
+  const PartitionStats& ps = part.stats;
+  json("partition", since(t0),
+       "\"clusters\": " + std::to_string(nc) + ", \"triangles\": " + std::to_string(ps.triangles) +
+           ", \"ghost_records\": " + std::to_string(ps.ghost_records) + ", \"vertices_welded\": " +
+           std::to_string(ps.vertices_welded) + ", \"shells\": " + std::to_string(ps.shells) +
+           ", \"seconds_vertices\": " + json_number(ps.seconds_vertices) + ", \"seconds_weld\": " +
+           json_number(ps.seconds_weld) + ", \"seconds_faces\": " + json_number(ps.seconds_faces));
+  timings.push_back({"partition", since(t0)});
+  log << "gravifix run " << input << ": " << nv << " vertices, " << ps.triangles << " triangles; " << nc
+      << " cluster(s) of about " << (ps.triangles + nc - 1) / nc << " faces (" << ps.ghost_records
+      << " ghost faces), " << in_flight << " in flight, memory budget " << byte_text(opt.memory_budget) << "\n";
 
-  report("write clean", 0, 1);
+  // --- 3. clusters, in parallel -------------------------------------------------------------------------
+  t0 = Clock::now();
+  uint64_t target_max = 0;
+  for (uint64_t t : opt.targets)
+    if (t < nv) target_max = std::max(target_max, t);
+  ClusterPlan plan;
+  plan.single = nc == 1;
+  plan.max_iterations = opt.max_iterations;
+  // The interiors keep enough vertices for the global pass to reach every target with room to
+  // choose (2.5x the largest level); the band stays at full resolution.
+  if (!plan.single && target_max > 0 && nv >= opt.min_vertices)
+    plan.keep_ratio = std::min(1.0, 2.5 * double(target_max) / double(nv));
+  const std::size_t buf = std::max<std::size_t>(1 << 16, po.buffer_bytes / (4 * std::max<uint32_t>(1, nc)));
+  ChunkStore full(temp.path(), "full", nc, buf), pre(temp.path(), "pre", nc, buf), band(temp.path(), "band", nc, buf),
+      rim(temp.path(), "rim", nc, 1 << 16), created(temp.path(), "created", nc, 1 << 16),
+      native(temp.path(), "native", nc, 1 << 16);
+  ClusterStores stores{&full, &pre, &band, &rim, &created, &native};
+  std::vector<ClusterSummary> summaries(nc);
+  std::atomic<uint32_t> done{0};
+  std::mutex progress_lock;
+  report("clusters", 0, nc);
+  tbb::task_arena arena(static_cast<int>(in_flight));
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, nc, 1), [&](const tbb::blocked_range<uint32_t>& range) {
+      for (uint32_t c = range.begin(); c < range.end(); ++c) {
+        summaries[c] = process_cluster(in, part, c, plan, stores);
+        part.chunks->remove(c);
+        const uint32_t d = ++done;
+        const double el = since(t0);
+        // The cluster stage is most of the run; the rest scales with it (measured: ~0.6x).
+        eta = el / d * (nc - d) + 0.6 * el / d * nc;
+        std::lock_guard<std::mutex> lock(progress_lock);
+        report("clusters", d, nc);
+      }
+    });
+  });
+  full.flush(), pre.flush(), band.flush(), rim.flush(), created.flush(), native.flush();
+  in.release_pages();
+  std::vector<uint64_t> created_per_cluster(nc);
+  for (uint32_t c = 0; c < nc; ++c) created_per_cluster[c] = summaries[c].created_vertices;
+  const double cluster_seconds = since(t0);
+  timings.push_back({"clusters", cluster_seconds});
+  for (const ClusterSummary& s : summaries) {
+    std::ostringstream j;
+    j << "\"cluster\": " << s.cluster << ", \"owned_faces\": " << s.owned_faces << ", \"ghost_faces\": " << s.ghost_faces
+      << ", \"frozen_faces\": " << s.frozen_faces << ", \"interior_faces\": " << s.interior_faces
+      << ", \"band_faces\": " << s.band_faces << ", \"created_vertices\": " << s.created_vertices
+      << ", \"rim_vertices\": " << s.rim_vertices << ", \"pre_vertices_in\": " << s.pre_vertices_in
+      << ", \"pre_vertices_out\": " << s.pre_vertices_out << ", \"pre_skipped_not_manifold\": "
+      << (s.pre_skipped_not_manifold ? "true" : "false") << ", \"input_intersecting_pairs\": "
+      << s.input_intersecting_pairs << ", \"seconds_load\": " << json_number(s.seconds_load)
+      << ", \"seconds_diagnose\": " << json_number(s.seconds_diagnose) << ", \"seconds_clean\": "
+      << json_number(s.seconds_clean) << ", \"seconds_simplify\": " << json_number(s.seconds_simplify);
+    json("cluster", s.seconds_load + s.seconds_diagnose + s.seconds_clean + s.seconds_simplify, j.str());
+  }
+  if (nc > 1 || opt.cluster_faces)
+    for (const ClusterSummary& s : summaries)
+      log << "cluster " << s.cluster << ": " << s.owned_faces << " faces + " << s.ghost_faces << " ghosts, "
+          << s.frozen_faces << " frozen; " << s.interior_faces << " interior faces cleaned (" << s.created_vertices
+          << " vertices created), " << s.band_faces << " to the band; pre-simplified " << s.pre_vertices_in << " -> "
+          << s.pre_vertices_out << " vertices" << (s.pre_skipped_not_manifold ? " (skipped: not manifold)" : "")
+          << "; " << s.seconds_load + s.seconds_diagnose + s.seconds_clean + s.seconds_simplify << " s\n";
+  // The input's diagnosis, each element counted once; shells and loops joined globally.
+  CleanLog total;
+  MeshDiagnosis& din = total.input;
+  din.vertices = nv;
+  din.faces = ps.faces.triangles;
+  din.shells = ps.shells;
+  din.invalid_vertices = ps.nonfinite_vertices;
+  std::vector<std::pair<uint32_t, uint32_t>> input_boundary;
+  for (ClusterSummary& s : summaries) {
+    add_counts(din, s.input);
+    total.input_intersecting_pairs += s.input_intersecting_pairs;
+    input_boundary.insert(input_boundary.end(), s.input_boundary.begin(), s.input_boundary.end());
+    s.input_boundary = {};
+    add_clean_log(total, s.clean);
+  }
+  din.duplicate_vertices = ps.vertices_welded;
+  din.boundary_loops = count_loops(input_boundary);
+  input_boundary = {};
+  total.vertices_welded = ps.vertices_welded;
+  total.invalid_vertices_dropped = ps.nonfinite_vertices;
+  total.invalid_faces_dropped = ps.faces.invalid_faces + ps.faces_at_nonfinite;
+  if (plan.single) {
+    const CleanLog& c = summaries[0].clean;
+    total.components_in = c.components_in;
+    total.components_joined = c.components_joined;
+    total.vertices_snapped = c.vertices_snapped;
+    total.join_tolerance = c.join_tolerance;
+    total.median_edge_length = c.median_edge_length;
+    total.removed_components = c.removed_components;
+  }
+  part = Partition();
+
+  // --- 4. band, stitch, write the clean mesh ---------------------------------------------------------------
+  report("band and stitch", 0, 1);
   t0 = Clock::now();
   r.clean_path = (out_dir / (stem + "_clean.ply")).string();
-  WriteOptions wo;
-  wo.comments.push_back("gravifix run: clean mesh of " + fs::path(input).filename().string());
-  wo.comments.push_back("face property 'filled' = 1 marks faces made by filling holes that cleaning created");
-  write_ply(r.clean_path, c.mesh, wo);
-  json("write clean", since(t0), "\"path\": " + json_string(r.clean_path));
+  const std::vector<std::string> comments = {
+      "gravifix run: clean mesh of " + name,
+      "face property 'filled' = 1 marks faces made by filling holes that cleaning created"};
+  StitchResult st = stitch_and_write(in, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
+  add_clean_log(total, st.band_clean);
+  if (!plan.single) total.components_in = st.components;
+  total.removed_components.insert(total.removed_components.end(), st.dropped.begin(), st.dropped.end());
+  json("band", st.seconds_band, "\"faces\": " + std::to_string(st.band_faces) + ", \"rim_vertices\": " +
+                                    std::to_string(st.band_rim_vertices) + ", \"frozen_faces\": " +
+                                    std::to_string(st.band_frozen_faces) + ", \"created_vertices\": " +
+                                    std::to_string(st.band_created_vertices) + ", \"holes_filled\": " +
+                                    std::to_string(st.band_clean.created_holes_filled));
+  json("stitch and write clean", st.seconds_components + st.seconds_write + st.seconds_stitch,
+       "\"components\": " + std::to_string(st.components) + ", \"clean_vertices\": " + std::to_string(st.clean_vertices) +
+           ", \"clean_faces\": " + std::to_string(st.clean_faces) + ", \"stitched_vertices\": " +
+           std::to_string(st.stitched.vertex_count()) + ", \"stitched_faces\": " + std::to_string(st.stitched.face_count()) +
+           ", \"seconds_components\": " + json_number(st.seconds_components) + ", \"seconds_write\": " +
+           json_number(st.seconds_write) + ", \"path\": " + json_string(r.clean_path));
+  timings.push_back({"band", st.seconds_band});
+  timings.push_back({"stitch and write clean", st.seconds_components + st.seconds_write + st.seconds_stitch});
+  if (nc > 1)
+    log << "band: " << st.band_faces << " faces (" << st.band_frozen_faces << " frozen at " << st.band_rim_vertices
+        << " rim vertices) cleaned in " << st.seconds_band << " s, " << st.band_clean.created_holes_filled
+        << " holes filled\n";
+  log << "stitched: " << st.components << " component(s), kept the largest: " << st.clean_vertices << " vertices, "
+      << st.clean_faces << " faces -> " << r.clean_path << "\n";
+  full.flush();  // nothing left to add; the stores' files are removed with the temporary folder
 
-  StatusString status = clean_status(c.log);
-  const IndexedMesh& clean = c.mesh;
-  if (clean.vertex_count() < opt.min_vertices) {
-    log << "clean mesh has " << clean.vertex_count() << " vertices, under " << opt.min_vertices
-        << ": no levels made\n";
+  // --- verify the clean mesh as written ---------------------------------------------------------------------
+  report("verify", 0, 1);
+  t0 = Clock::now();
+  const OutputCheck check = verify_mesh_file(r.clean_path, nc, temp.path(), st.native_edges);
+  total.output = check.diagnosis;
+  total.output_intersecting_pairs = check.intersecting_pairs;
+  total.native_boundary_edges = check.native_edges;
+  total.native_boundary_loops = count_loops(st.native_edges);
+  total.native_edges_missing = check.native_edges_missing;
+  total.unreferenced_vertices_dropped = 0;
+  {
+    const MeshDiagnosis& o = total.output;
+    auto note = [&](const char* what, uint64_t n) {
+      if (n) total.remaining.push_back(std::string(what) + "=" + std::to_string(n));
+    };
+    note("nonmanifold_edges", o.nonmanifold_edges);
+    note("nonmanifold_vertices", o.nonmanifold_vertices);
+    note("degenerate_faces", o.degenerate_faces);
+    note("duplicate_vertices", o.duplicate_vertices);
+    note("duplicate_faces", o.duplicate_faces);
+    note("inconsistent_edges", o.inconsistent_edges);
+    note("intersecting_pairs", total.output_intersecting_pairs);
+    note("native_edges_missing", total.native_edges_missing);
+    if (o.shells != 1) total.remaining.push_back("shells=" + std::to_string(o.shells));
+    total.success = total.remaining.empty();
+  }
+  timings.push_back({"verify", since(t0)});
+  json("verify", since(t0), "\"clusters\": " + std::to_string(check.clusters) + ", \"remaining\": " +
+                                std::to_string(total.remaining.size()));
+  total.timings = timings;
+  r.clean_ok = total.success;
+  json("clean", cluster_seconds + st.seconds_band, "\"log\": " + clean_log_json(input, total));
+  log << clean_log_text(input, total);
+
+  // --- 5. the global QEM pass and the levels ----------------------------------------------------------------
+  StatusString status = clean_status(total);
+  IndexedMesh& S = st.stitched;
+  if (st.clean_vertices < opt.min_vertices) {
+    log << "clean mesh has " << st.clean_vertices << " vertices, under " << opt.min_vertices << ": no levels made\n";
   } else {
     report("simplify", 0, 1);
     t0 = Clock::now();
     SimplifyOptions so;
     so.targets = opt.targets;
-    SimplifyResult s = simplify_mesh(clean, so);
-    json("simplify", since(t0), "\"collapses\": " + std::to_string(s.collapses) +
-                                    ", \"levels\": " + std::to_string(s.levels.size()));
-    log << "simplify: " << s.collapses << " collapses in " << s.seconds << " s\n";
-    for (std::size_t i = 0; i < s.levels.size(); ++i) {
-      SimplifyLevel& level = s.levels[i];
-      report("level " + level_name(level.target), i, s.levels.size());
-      t0 = Clock::now();
+    SimplifyResult sr = simplify_mesh(S, so);
+    json("simplify", since(t0), "\"input_vertices\": " + std::to_string(S.vertex_count()) + ", \"collapses\": " +
+                                    std::to_string(sr.collapses) + ", \"levels\": " + std::to_string(sr.levels.size()));
+    timings.push_back({"simplify", since(t0)});
+    log << "simplify: the stitched mesh (" << S.vertex_count() << " vertices, " << S.face_count() << " faces), "
+        << sr.collapses << " collapses in " << sr.seconds << " s\n";
+    S = IndexedMesh();
+    std::vector<LevelOutcome> outcomes;
+    for (std::size_t i = 0; i < sr.levels.size(); ++i) {
+      SimplifyLevel& level = sr.levels[i];
+      report("level " + level_name(level.target), i, sr.levels.size());
       const std::string path = (out_dir / (stem + "_" + level_name(level.target) + ".ply")).string();
-      const LevelOutcome o = finish_level(clean, level, path, fs::path(input).filename().string());
-      json("level " + o.name, since(t0),
+      outcomes.push_back(finish_level(nullptr, level, path, name, &st.stitched_clean_index));
+      r.level_paths.push_back(path);
+    }
+    if (!sr.levels.empty() && opt.measure_error) {
+      report("measure error", 0, 1);
+      t0 = Clock::now();
+      std::vector<const IndexedMesh*> meshes;
+      for (const SimplifyLevel& l : sr.levels) meshes.push_back(&l.mesh);
+      const std::vector<LevelError> errs = measure_level_errors(r.clean_path, meshes, temp.path());
+      for (std::size_t i = 0; i < outcomes.size(); ++i) {
+        outcomes[i].set_error(errs[i].max_percent(), errs[i].mean_percent());
+        outcomes[i].compare_seconds = since(t0) / double(outcomes.size());
+      }
+      timings.push_back({"measure error", since(t0)});
+      if (!errs.empty())
+        log << "level errors against the clean mesh as written: " << errs[0].clean_samples << " clean samples ("
+            << (errs[0].centroids_sampled ? "vertices and face centroids" : "vertices") << "), in " << since(t0)
+            << " s\n";
+    } else {
+      for (LevelOutcome& o : outcomes) o.set_error(-1, -1);
+    }
+    for (const LevelOutcome& o : outcomes) {
+      json("level " + o.name, o.check_seconds + o.write_seconds + o.compare_seconds,
            "\"vertices\": " + std::to_string(o.vertices) + ", \"faces\": " + std::to_string(o.faces) +
-               ", \"max_error_percent\": " + json_number(o.max_error_percent) +
-               ", \"mean_error_percent\": " + json_number(o.mean_error_percent) +
-               ", \"repaired\": " + (o.repaired ? "true" : "false") + ", \"clean\": " + (o.clean ? "true" : "false"));
+               ", \"max_error_percent\": " + json_number(o.max_error_percent) + ", \"mean_error_percent\": " +
+               json_number(o.mean_error_percent) + ", \"repaired\": " + (o.repaired ? "true" : "false") +
+               ", \"clean\": " + (o.clean ? "true" : "false") + ", \"path\": " + json_string(o.path));
       log << o.log_line() << "\n";
       if (!o.clean) r.levels_ok = false;
-      r.level_paths.push_back(path);
       status.fields.push_back(o.status);
     }
   }
@@ -129,8 +432,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   r.seconds = since(t_start);
   json("run", r.seconds, "\"clusters\": " + std::to_string(r.clusters) + ", \"status\": " + json_string(r.status));
   log << "status: " << r.status << "\n"
-      << "run: " << r.seconds << " s, peak RSS " << peak_rss_bytes() / (1 << 20) << " MiB, " << r.clusters
-      << " cluster(s)\n";
+      << "run: " << r.seconds << " s, peak RSS " << byte_text(peak_rss_bytes()) << ", " << r.clusters << " cluster(s)\n";
   r.log_text = log.str();
   std::string jl;
   for (const auto& l : r.log_json_lines) jl += l + "\n";

@@ -2,6 +2,7 @@
 // Streaming binary little-endian PLY writer. Output goes to "<path>.tmp.<pid>" and is renamed onto
 // `path` only when complete, so a failure never leaves a half-written file under the final name.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,31 @@ struct WriteOptions {
 /// Writes `mesh` as binary little endian PLY: float coordinates (double when
 /// mesh.double_precision), uchar rgba colour when present. Throws IoError.
 void write_ply(const std::string& path, const IndexedMesh& mesh, const WriteOptions& options = {});
+
+/// What a streamed PLY will hold; counts must be known before the first vertex.
+struct PlyLayout {
+  uint64_t vertices = 0, faces = 0;
+  bool double_precision = false, colors = false, quality = false, face_flags = false;
+};
+
+/// The binary writer for meshes that do not fit in memory: vertices, then faces, in order, to a
+/// temporary file renamed by commit() (destruction without commit removes it).
+class PlyStreamWriter {
+ public:
+  PlyStreamWriter(const std::string& path, const PlyLayout& layout, const WriteOptions& options = {});
+  ~PlyStreamWriter();
+  void vertex(const double p[3], const uint8_t* rgba, float quality);
+  void face(const uint32_t v[3], uint8_t flags);
+  /// Throws std::logic_error when the counts differ from the layout's, IoError on a write error.
+  void commit();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  PlyLayout layout_;
+  std::string path_;
+  uint64_t vertices_ = 0, faces_ = 0;
+};
 
 /// Writes ascii PLY (for tests and small exchange files). Same atomic rename.
 void write_ply_ascii(const std::string& path, const IndexedMesh& mesh, const WriteOptions& options = {});

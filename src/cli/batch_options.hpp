@@ -1,0 +1,53 @@
+#pragma once
+// The command line of `gravifix batch`, the options text that a model's record is made for, and the
+// children's command lines with the memory each may use.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gravifix::cli {
+
+struct BatchOptions {
+  std::string in_dir, out_dir;
+  unsigned jobs = 0;                         // 0: one per core
+  uint64_t memory_budget = uint64_t(4) << 30;
+  double time_limit_seconds = 0;             // per child; 0: none
+  uint64_t max_shells = 10;                  // more: skipped as unmerged scans
+  bool require_colour = false;
+  unsigned shard_index = 0, shard_count = 1;
+  // Passed to every `gravifix run`.
+  std::vector<uint64_t> targets = {1000000, 100000, 50000};
+  uint64_t min_vertices = 50000;
+  uint32_t max_iterations = 10;
+  bool measure_error = true;
+  uint64_t cluster_faces = 0;
+  unsigned threads = 0;                      // per child; 0: chosen from the jobs in flight
+  // The batch itself.
+  bool timings = true, quiet = false, rehash = false, redo = false;
+  std::string gravifix;                      // the binary the children run; empty: this one
+};
+
+/// Parses the arguments after `batch`; throws std::invalid_argument for a bad command line.
+BatchOptions parse_batch_options(const std::vector<std::string>& args);
+
+/// What decides a model's outputs and its outcome ("targets=...;min_vertices=...;..."): a record
+/// made under other options is not reused. Resources (jobs, budget, threads, time limit) are not in
+/// it: they change how fast, not what.
+std::string options_text(const BatchOptions& options);
+
+/// "summary" or "summary.shard-I-of-N": the base name of the summary files.
+std::string summary_base_name(const BatchOptions& options);
+
+/// The bytes reserved for (and given as --memory-budget to) a child: an estimate rounded up and
+/// capped at the budget, so a model the budget cannot hold runs alone with all of it. It depends on
+/// the model and the budget only, never on what else runs, so outputs do not depend on scheduling.
+uint64_t diagnose_memory(uint64_t file_bytes, uint64_t budget);
+uint64_t run_memory(uint64_t faces, uint64_t budget);
+
+/// `gravifix diagnose --csv REL` and `gravifix run REL --out STAGING ...`, run in IN_DIR so that
+/// messages name the model by its relative path.
+std::vector<std::string> diagnose_argv(const BatchOptions& options, const std::string& rel);
+std::vector<std::string> run_argv(const BatchOptions& options, const std::string& rel, const std::string& staging,
+                                  uint64_t memory, unsigned threads);
+
+}  // namespace gravifix::cli

@@ -1,0 +1,125 @@
+// `gravifix merge [--out DIR] OUT_DIR...`: joins the summaries of the shards of one batch
+// (summary.shard-I-of-N.csv, in one shared OUT_DIR or in one folder per shard) into the
+// summary.csv and summary.json an unsharded batch would have written: the same rows, sorted by
+// path, the same columns and totals. Every shard must be there exactly once, and every row must
+// have been made with the same options.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <map>
+#include <regex>
+#include <set>
+
+#include "batch_csv.hpp"
+#include "batch_row.hpp"
+#include "commands.hpp"
+#include "stream/atomic_write.hpp"
+#include "stream/errors.hpp"
+
+namespace gravifix::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct SummaryFile {
+  fs::path path;
+  unsigned shard = 0, shards = 1;  // 1: an unsharded (or already merged) summary
+};
+
+// The shard summaries of `dir`, or its summary.csv when it holds no shards.
+std::vector<SummaryFile> summaries_in(const fs::path& dir) {
+  static const std::regex shard_name(R"(summary\.shard-(\d+)-of-(\d+)\.csv)");
+  std::vector<SummaryFile> found;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::smatch m;
+    const std::string name = e.path().filename().string();
+    if (std::regex_match(name, m, shard_name))
+      found.push_back({e.path(), unsigned(std::stoul(m[1])), unsigned(std::stoul(m[2]))});
+  }
+  if (ec) throw IoError(dir.string() + ": cannot list: " + ec.message());
+  if (found.empty() && fs::is_regular_file(dir / "summary.csv")) found.push_back({dir / "summary.csv"});
+  if (found.empty()) throw IoError(dir.string() + ": no batch summary here (summary.csv or summary.shard-I-of-N.csv)");
+  return found;
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path.string() + ": cannot open");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Every shard 0..N-1 of one N, each once.
+void check_shards_complete(const std::vector<SummaryFile>& files) {
+  std::map<unsigned, std::set<unsigned>> seen;  // N -> shards
+  for (const auto& f : files) {
+    if (f.shards == 1) continue;
+    if (!seen[f.shards].insert(f.shard).second)
+      throw InputError("merge: shard " + std::to_string(f.shard) + "/" + std::to_string(f.shards) +
+                       " is given twice (" + f.path.string() + ")");
+  }
+  if (seen.size() > 1) throw InputError("merge: the summaries come from batches split into different numbers of shards");
+  for (const auto& [n, shards] : seen) {
+    std::string missing;
+    for (unsigned i = 0; i < n; ++i)
+      if (!shards.count(i)) missing += (missing.empty() ? "" : ", ") + std::to_string(i) + "/" + std::to_string(n);
+    if (!missing.empty()) throw InputError("merge: missing shard summaries: " + missing);
+  }
+}
+
+}  // namespace
+
+int merge_command(const std::vector<std::string>& args) {
+  std::string out;
+  bool timings = true;
+  std::vector<fs::path> dirs;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--out" || args[i] == "-o") {
+      if (i + 1 >= args.size()) throw std::invalid_argument("merge: --out needs a value");
+      out = args[++i];
+    } else if (args[i] == "--no-timings") {
+      timings = false;
+    } else if (args[i].starts_with("-")) {
+      throw std::invalid_argument("merge: unknown option " + args[i]);
+    } else {
+      dirs.push_back(args[i]);
+    }
+  }
+  if (dirs.empty()) throw std::invalid_argument("merge: give the batch output folder(s) holding shard summaries");
+  if (out.empty()) out = dirs.front().string();
+
+  std::vector<SummaryFile> files;
+  for (const auto& d : dirs)
+    for (auto& f : summaries_in(d)) files.push_back(std::move(f));
+  check_shards_complete(files);
+
+  std::vector<BatchRow> rows;
+  std::map<std::string, std::string> source_of;  // path -> summary file
+  for (const auto& f : files) {
+    const std::string text = read_text(f.path);
+    const std::vector<CsvRecord> head = parse_csv(text.substr(0, text.find('\n') + 1), f.path.string());
+    if (head.empty() || std::find(head[0].begin(), head[0].end(), "run_seconds") == head[0].end()) timings = false;
+    for (auto& r : parse_rows_csv(text, f.path.string())) {
+      auto [at, fresh] = source_of.emplace(r.path, f.path.string());
+      if (!fresh) throw InputError("merge: " + r.path + " is in both " + at->second + " and " + f.path.string());
+      if (!rows.empty() && r.options != rows.front().options)
+        throw InputError("merge: " + f.path.string() + " was made with other options (\"" + r.options + "\", not \"" +
+                         rows.front().options + "\")");
+      rows.push_back(std::move(r));
+    }
+  }
+  sort_rows(rows);
+  const std::string options = rows.empty() ? std::string() : rows.front().options;
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  write_text_atomic((fs::path(out) / "summary.csv").string(), rows_csv(rows, {timings, false}));
+  write_text_atomic((fs::path(out) / "summary.json").string(), rows_json(rows, options, timings));
+  std::cout << "merged " << files.size() << " summaries into " << (fs::path(out) / "summary.csv").string() << " and summary.json ("
+            << rows.size() << " models)\n"
+            << totals_text(batch_totals(rows));
+  return kOk;
+}
+
+}  // namespace gravifix::cli

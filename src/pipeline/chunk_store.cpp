@@ -1,0 +1,115 @@
+#include "chunk_store.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <mutex>
+#include <set>
+
+#include "stream/errors.hpp"
+
+namespace gravifix {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::mutex& registry_mutex() {
+  static std::mutex m;
+  return m;
+}
+std::set<std::string>& registry() {
+  static std::set<std::string> r;
+  return r;
+}
+
+}  // namespace
+
+TempFolder::TempFolder(const std::string& parent, const std::string& prefix) {
+  static std::atomic<uint32_t> serial{0};
+  const fs::path base = parent.empty() ? fs::temp_directory_path() : fs::path(parent);
+  path_ = (base / (prefix + "." + std::to_string(::getpid()) + "." + std::to_string(serial++))).string();
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+  if (!fs::create_directories(path_, ec) || ec)
+    throw IoError(path_ + ": cannot create the temporary folder: " + ec.message());
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  registry().insert(path_);
+}
+
+TempFolder::~TempFolder() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  registry().erase(path_);
+}
+
+void remove_all_temp_folders() noexcept {
+  // Called from a signal handler path in the CLI: best effort, no locking (the process is ending).
+  for (const std::string& p : registry()) {
+    std::error_code ec;
+    fs::remove_all(p, ec);
+  }
+}
+
+ChunkStore::ChunkStore(const std::string& folder, const std::string& name, uint32_t clusters, std::size_t buffer_bytes)
+    : folder_(folder), name_(name), buffer_bytes_(buffer_bytes), buffers_(clusters) {}
+
+ChunkStore::~ChunkStore() {
+  for (uint32_t c = 0; c < clusters(); ++c) {
+    std::error_code ec;
+    fs::remove(file(c), ec);
+  }
+}
+
+std::string ChunkStore::file(uint32_t cluster) const {
+  return (fs::path(folder_) / (name_ + "." + std::to_string(cluster))).string();
+}
+
+void ChunkStore::append(uint32_t cluster, const void* data, std::size_t bytes) {
+  std::vector<char>& b = buffers_[cluster];
+  const char* p = static_cast<const char*>(data);
+  b.insert(b.end(), p, p + bytes);
+  if (b.size() >= buffer_bytes_) flush(cluster);
+}
+
+void ChunkStore::flush(uint32_t cluster) {
+  std::vector<char>& b = buffers_[cluster];
+  if (b.empty()) return;
+  const std::string f = file(cluster);
+  std::FILE* out = std::fopen(f.c_str(), "ab");
+  if (!out) throw IoError(f + ": cannot open a chunk file for writing");
+  const bool ok = std::fwrite(b.data(), 1, b.size(), out) == b.size();
+  const bool closed = std::fclose(out) == 0;
+  if (!ok || !closed) throw IoError(f + ": cannot write a chunk file (disk full?)");
+  written_ += b.size();
+  b.clear();
+  if (b.capacity() > 2 * buffer_bytes_) b.shrink_to_fit();
+}
+
+void ChunkStore::flush() {
+  for (uint32_t c = 0; c < clusters(); ++c) flush(c);
+}
+
+std::vector<char> ChunkStore::read(uint32_t cluster) const {
+  std::vector<char> out;
+  const std::string f = file(cluster);
+  std::FILE* in = std::fopen(f.c_str(), "rb");
+  if (!in) return out;  // nothing was appended
+  std::fseek(in, 0, SEEK_END);
+  const long size = std::ftell(in);
+  std::fseek(in, 0, SEEK_SET);
+  out.resize(static_cast<std::size_t>(size));
+  const bool ok = std::fread(out.data(), 1, out.size(), in) == out.size();
+  std::fclose(in);
+  if (!ok) throw IoError(f + ": cannot read a chunk file back");
+  return out;
+}
+
+void ChunkStore::remove(uint32_t cluster) {
+  std::error_code ec;
+  fs::remove(file(cluster), ec);
+}
+
+}  // namespace gravifix

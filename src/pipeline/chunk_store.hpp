@@ -1,0 +1,57 @@
+#pragma once
+// Append-only record files, one per cluster, in a temporary folder that is removed with the store
+// (also when a stage throws). Records are buffered per cluster and appended in order, so a
+// cluster's file lists its records in the order they were added: deterministic.
+#include <atomic>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace gravifix {
+
+class TempFolder {
+ public:
+  /// Creates a fresh folder under `parent` (or the system temp folder when empty).
+  TempFolder(const std::string& parent, const std::string& prefix);
+  ~TempFolder();
+  TempFolder(const TempFolder&) = delete;
+  TempFolder& operator=(const TempFolder&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// Removes every live TempFolder; called from the Ctrl-C handler of the CLI so an interrupted run
+/// leaves no chunk files behind.
+void remove_all_temp_folders() noexcept;
+
+class ChunkStore {
+ public:
+  /// `name` distinguishes stores sharing a folder; `buffer_bytes` is per cluster.
+  ChunkStore(const std::string& folder, const std::string& name, uint32_t clusters, std::size_t buffer_bytes);
+  ~ChunkStore();
+  ChunkStore(const ChunkStore&) = delete;
+  ChunkStore& operator=(const ChunkStore&) = delete;
+
+  void append(uint32_t cluster, const void* data, std::size_t bytes);
+  /// Writes every buffer out; call before reading.
+  void flush();
+  /// Everything appended to `cluster`, in order.
+  std::vector<char> read(uint32_t cluster) const;
+  /// Deletes a cluster's file once it has been read.
+  void remove(uint32_t cluster);
+  uint32_t clusters() const { return static_cast<uint32_t>(buffers_.size()); }
+  uint64_t bytes_written() const { return written_; }
+
+ private:
+  std::string file(uint32_t cluster) const;
+  void flush(uint32_t cluster);
+  std::string folder_, name_;
+  std::size_t buffer_bytes_;
+  std::vector<std::vector<char>> buffers_;
+  std::atomic<uint64_t> written_{0};
+};
+
+}  // namespace gravifix

@@ -1,0 +1,251 @@
+#include "cluster_stage.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include "mesh/self_intersections.hpp"
+#include "simplify/qem_simplify.hpp"
+
+namespace gravifix {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n) {
+  LocalMesh L;
+  std::vector<uint32_t>& gv = L.global_vertex;
+  gv.reserve(3 * n);
+  for (std::size_t i = 0; i < n; ++i) gv.insert(gv.end(), rec[i].v, rec[i].v + 3);
+  std::sort(gv.begin(), gv.end());
+  gv.erase(std::unique(gv.begin(), gv.end()), gv.end());
+  IndexedMesh& m = L.mesh;
+  m.double_precision = mesh.double_precision();
+  m.positions.resize(3 * gv.size());
+  if (mesh.has_colors()) m.colors.resize(4 * gv.size());
+  if (mesh.has_quality()) m.quality.resize(gv.size());
+  for (std::size_t i = 0; i < gv.size(); ++i) {
+    mesh.position(gv[i], &m.positions[3 * i]);
+    if (mesh.has_colors()) mesh.color(gv[i], &m.colors[4 * i]);
+    if (mesh.has_quality()) m.quality[i] = mesh.quality(gv[i]);
+  }
+  m.triangles.resize(3 * n);
+  L.global_face.resize(n);
+  L.ghost.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k)
+      m.triangles[3 * i + k] = static_cast<uint32_t>(std::lower_bound(gv.begin(), gv.end(), rec[i].v[k]) - gv.begin());
+    L.global_face[i] = rec[i].index();
+    L.ghost[i] = rec[i].ghost() ? 1 : 0;
+  }
+  return L;
+}
+
+std::vector<uint8_t> counted_vertices(const LocalMesh& L) {
+  const std::size_t nv = L.global_vertex.size();
+  std::vector<uint32_t> lowest(nv, UINT32_MAX);
+  std::vector<uint8_t> owned(nv, 0);
+  for (std::size_t f = 0; f < L.global_face.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = L.mesh.triangles[3 * f + k];
+      if (L.global_face[f] < lowest[v]) lowest[v] = L.global_face[f], owned[v] = !L.ghost[f];
+    }
+  return owned;
+}
+
+uint64_t counted_pairs(const LocalMesh& L, const std::vector<std::pair<uint32_t, uint32_t>>& pairs) {
+  uint64_t n = 0;
+  for (auto [a, b] : pairs) n += !L.ghost[L.global_face[a] < L.global_face[b] ? a : b];
+  return n;
+}
+
+ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uint32_t c, const ClusterPlan& plan,
+                               const ClusterStores& out) {
+  ClusterSummary s;
+  s.cluster = c;
+  auto t0 = Clock::now();
+  LocalMesh L;
+  {
+    const std::vector<char> bytes = part.chunks->read(c);
+    L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
+  }
+  const std::size_t nv = L.global_vertex.size(), nf = L.global_face.size();
+  for (uint8_t g : L.ghost) s.ghost_faces += g;
+  s.owned_faces = nf - s.ghost_faces;
+  s.seconds_load = since(t0);
+  if (nf == 0) return s;
+
+  // Frozen: ghosts, and own faces within two rings of a vertex another cluster's faces use.
+  std::vector<uint8_t> shared(nv, 0), near(nv, 0), frozen(nf, 0);
+  for (std::size_t v = 0; v < nv; ++v) shared[v] = part.vertex_owner[L.global_vertex[v]] == kVertexShared;
+  const uint32_t* T = L.mesh.triangles.data();
+  for (std::size_t f = 0; f < nf; ++f)
+    if (shared[T[3 * f]] || shared[T[3 * f + 1]] || shared[T[3 * f + 2]])
+      near[T[3 * f]] = near[T[3 * f + 1]] = near[T[3 * f + 2]] = 1;
+  for (std::size_t f = 0; f < nf; ++f) {
+    frozen[f] = L.ghost[f] || near[T[3 * f]] || near[T[3 * f + 1]] || near[T[3 * f + 2]];
+    s.frozen_faces += frozen[f] && !L.ghost[f];
+  }
+
+  // The input's diagnosis, each element counted in one cluster only.
+  t0 = Clock::now();
+  const std::vector<uint8_t> cv = counted_vertices(L);
+  std::vector<uint8_t> cf(nf);
+  for (std::size_t f = 0; f < nf; ++f) cf[f] = !L.ghost[f];
+  DiagnoseScope scope;
+  scope.counted_vertex = &cv;
+  scope.counted_face = &cf;
+  scope.boundary_edges = &s.input_boundary;
+  s.input = diagnose_mesh(L.mesh, nullptr, &scope);
+  for (auto& [a, b] : s.input_boundary) a = L.global_vertex[a], b = L.global_vertex[b];
+  std::vector<std::pair<uint32_t, uint32_t>> pairs = find_self_intersections(L.mesh).pairs;
+  s.input_intersecting_pairs = counted_pairs(L, pairs);
+  s.seconds_diagnose = since(t0);
+
+  t0 = Clock::now();
+  CleanOptions co;
+  co.max_iterations = plan.max_iterations;
+  co.input_pairs = &pairs;
+  co.verify = false;
+  if (!plan.single) {
+    co.frozen_faces = &frozen;
+    co.keep_all_components = true;
+  }
+  CleanResult r = clean_mesh(L.mesh, co);
+  s.clean = r.log;
+  pairs.clear();
+  pairs.shrink_to_fit();
+  s.seconds_clean = since(t0);
+
+  // Global ids of the result's vertices: its input vertex's id, or a new id for patch vertices
+  // and for split copies (the first result vertex standing for an input vertex keeps its id).
+  const std::size_t rv = r.mesh.vertex_count(), rf = r.mesh.face_count();
+  std::vector<uint32_t> gid(rv);
+  std::vector<uint8_t> taken(nv, 0);
+  std::vector<NewVertex> created;
+  for (std::size_t u = 0; u < rv; ++u) {
+    const uint32_t o = r.original_vertex[u];
+    if (o != kNoVertex && !taken[o]) {
+      taken[o] = 1;
+      gid[u] = L.global_vertex[o];
+      continue;
+    }
+    NewVertex nvx{};
+    std::memcpy(nvx.p, &r.mesh.positions[3 * u], sizeof nvx.p);
+    if (r.mesh.has_colors()) std::memcpy(nvx.rgba, &r.mesh.colors[4 * u], 4);
+    else nvx.rgba[0] = nvx.rgba[1] = nvx.rgba[2] = nvx.rgba[3] = 255;
+    nvx.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
+    gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(created.size());
+    created.push_back(nvx);
+  }
+  s.created_vertices = created.size();
+  if (!created.empty()) out.created->append(c, created.data(), created.size() * sizeof(NewVertex));
+
+  // Native edges this cluster counts (its counted vertex rule on the lower end).
+  {
+    std::vector<uint32_t> pairs_out;
+    for (auto [a, b] : r.native_edges) {
+      const uint32_t oa = r.original_vertex[a], ob = r.original_vertex[b];
+      if (oa == kNoVertex || ob == kNoVertex) continue;
+      const uint32_t lower = L.global_vertex[oa] < L.global_vertex[ob] ? oa : ob;
+      if (!cv[lower]) continue;
+      pairs_out.push_back(gid[a]);
+      pairs_out.push_back(gid[b]);
+    }
+    if (!pairs_out.empty()) out.native->append(c, pairs_out.data(), pairs_out.size() * sizeof(uint32_t));
+  }
+
+  // Split the result into band faces (frozen, unchanged) and the interior.
+  IndexedMesh interior;
+  std::vector<uint32_t> interior_gid;          // per interior vertex
+  std::vector<uint32_t> to_interior(rv, kNoVertex);
+  std::vector<uint8_t> in_band(rv, 0);
+  for (std::size_t f = 0; f < rf; ++f) {
+    const uint32_t o = r.original_face[f];
+    if (o == kNoVertex || !frozen[o]) continue;
+    if (L.ghost[o]) continue;
+    FaceRecord rec{L.global_face[o], {gid[r.mesh.triangles[3 * f]], gid[r.mesh.triangles[3 * f + 1]], gid[r.mesh.triangles[3 * f + 2]]}};
+    out.band->append(c, &rec, sizeof rec);
+    for (int k = 0; k < 3; ++k) in_band[r.mesh.triangles[3 * f + k]] = 1;
+    ++s.band_faces;
+  }
+  std::vector<OutFace> full;
+  for (std::size_t f = 0; f < rf; ++f) {
+    const uint32_t o = r.original_face[f];
+    if (o != kNoVertex && frozen[o]) continue;
+    OutFace of{};
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = r.mesh.triangles[3 * f + k];
+      of.v[k] = gid[u];
+      if (to_interior[u] == kNoVertex) {
+        to_interior[u] = static_cast<uint32_t>(interior_gid.size());
+        interior_gid.push_back(gid[u]);
+        interior.positions.insert(interior.positions.end(), &r.mesh.positions[3 * u], &r.mesh.positions[3 * u] + 3);
+        if (r.mesh.has_colors())
+          interior.colors.insert(interior.colors.end(), &r.mesh.colors[4 * u], &r.mesh.colors[4 * u] + 4);
+        if (!r.mesh.quality.empty()) interior.quality.push_back(r.mesh.quality[u]);
+      }
+      interior.triangles.push_back(to_interior[u]);
+    }
+    of.filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
+    interior.face_flags.push_back(static_cast<uint8_t>(of.filled));
+    full.push_back(of);
+  }
+  s.interior_faces = full.size();
+  if (!full.empty()) out.full->append(c, full.data(), full.size() * sizeof(OutFace));
+
+  std::vector<uint8_t> locked(interior_gid.size(), 0);
+  {
+    std::vector<uint32_t> rim;
+    for (std::size_t u = 0; u < rv; ++u)
+      if (in_band[u] && to_interior[u] != kNoVertex) {
+        locked[to_interior[u]] = 1;
+        rim.push_back(gid[u]);
+      }
+    s.rim_vertices = rim.size();
+    if (!rim.empty()) out.rim->append(c, rim.data(), rim.size() * sizeof(uint32_t));
+  }
+  r = CleanResult();
+
+  // Pre-simplification of the interior, the shared vertices locked.
+  t0 = Clock::now();
+  s.pre_vertices_in = s.pre_vertices_out = interior_gid.size();
+  const uint64_t target = std::max<uint64_t>(
+      s.rim_vertices + 4, static_cast<uint64_t>(plan.keep_ratio * double(interior_gid.size())));
+  bool simplified = false;
+  if (plan.keep_ratio < 1.0 && target < interior_gid.size()) {
+    const MeshDiagnosis d = diagnose_mesh(interior);
+    if (d.nonmanifold_edges || d.nonmanifold_vertices || d.inconsistent_edges) {
+      s.pre_skipped_not_manifold = true;  // QEM needs a manifold; the global pass gets it as is
+    } else {
+      SimplifyOptions so;
+      so.targets = {target};
+      so.locked = &locked;
+      SimplifyResult sr = simplify_mesh(interior, so);
+      if (!sr.levels.empty()) {
+        const SimplifyLevel& lv = sr.levels.front();
+        std::vector<OutFace> pre(lv.mesh.face_count());
+        for (std::size_t f = 0; f < pre.size(); ++f) {
+          for (int k = 0; k < 3; ++k) pre[f].v[k] = interior_gid[lv.original_index[lv.mesh.triangles[3 * f + k]]];
+          pre[f].filled = lv.mesh.face_flags.empty() ? 0 : lv.mesh.face_flags[f];
+        }
+        s.pre_vertices_out = lv.mesh.vertex_count();
+        s.pre_faces = pre.size();
+        if (!pre.empty()) out.pre->append(c, pre.data(), pre.size() * sizeof(OutFace));
+        simplified = true;
+      }
+    }
+  }
+  if (!simplified) {
+    s.pre_faces = full.size();
+    if (!full.empty()) out.pre->append(c, full.data(), full.size() * sizeof(OutFace));
+  }
+  s.seconds_simplify = since(t0);
+  return s;
+}
+
+}  // namespace gravifix

@@ -1,0 +1,95 @@
+#include "kd_cells.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace gravifix {
+
+KdCells::KdCells(std::vector<double> sample, uint32_t cells, const Box3& bounds) {
+  int depth = 0;
+  while ((uint64_t(1) << depth) < cells) ++depth;
+  build(sample, 0, sample.size() / 3, bounds, depth);
+}
+
+uint32_t KdCells::build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, int depth) {
+  const uint32_t id = static_cast<uint32_t>(nodes_.size());
+  nodes_.emplace_back();
+  if (depth == 0 || end - begin < 2) {
+    nodes_[id].cell = static_cast<uint32_t>(leaf_box_.size());
+    leaf_box_.push_back(box);
+    return id;
+  }
+  Box3 sb;
+  for (std::size_t i = begin; i < end; ++i) sb.add(&pts[3 * i]);
+  int axis = 0;
+  for (int c = 1; c < 3; ++c)
+    if (sb.hi[c] - sb.lo[c] > sb.hi[axis] - sb.lo[axis]) axis = c;
+  // Median of the sample along the axis (points as xyz triples: sort an index, then permute).
+  const std::size_t n = end - begin, mid = n / 2;
+  std::vector<std::array<double, 3>> tmp(n);
+  for (std::size_t i = 0; i < n; ++i) tmp[i] = {pts[3 * (begin + i)], pts[3 * (begin + i) + 1], pts[3 * (begin + i) + 2]};
+  std::nth_element(tmp.begin(), tmp.begin() + mid, tmp.end(),
+                   [axis](const auto& a, const auto& b) { return a[axis] < b[axis]; });
+  const double split = tmp[mid][axis];
+  // Points equal to the split go up (cell_of's rule); partition the range that way.
+  auto m = std::partition(tmp.begin(), tmp.end(), [&](const auto& a) { return a[axis] < split; });
+  const std::size_t lower = static_cast<std::size_t>(m - tmp.begin());
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) pts[3 * (begin + i) + c] = tmp[i][c];
+  tmp.clear();
+  tmp.shrink_to_fit();
+  Box3 lo_box = box, hi_box = box;
+  lo_box.hi[axis] = split;
+  hi_box.lo[axis] = split;
+  nodes_[id].axis = axis;
+  nodes_[id].split = split;
+  const uint32_t a = build(pts, begin, begin + lower, lo_box, depth - 1);
+  const uint32_t b = build(pts, begin + lower, end, hi_box, depth - 1);
+  nodes_[id].child[0] = a;
+  nodes_[id].child[1] = b;
+  return id;
+}
+
+uint32_t KdCells::cell_of(const double p[3]) const {
+  uint32_t n = 0;
+  while (nodes_[n].axis >= 0) n = nodes_[n].child[p[nodes_[n].axis] >= nodes_[n].split ? 1 : 0];
+  return nodes_[n].cell;
+}
+
+void KdCells::set_reach(const std::vector<Box3>& extent) {
+  for (Node& nd : nodes_)
+    if (nd.axis < 0) {
+      nd.reach = leaf_box_[nd.cell];
+      if (nd.cell < extent.size() && !extent[nd.cell].empty()) nd.reach.add(extent[nd.cell]);
+    }
+  reach_of(0);
+}
+
+void KdCells::reach_of(uint32_t n) {
+  if (nodes_[n].axis < 0) return;
+  reach_of(nodes_[n].child[0]);
+  reach_of(nodes_[n].child[1]);
+  Box3 r = nodes_[nodes_[n].child[0]].reach;
+  r.add(nodes_[nodes_[n].child[1]].reach);
+  nodes_[n].reach = r;
+}
+
+void KdCells::cells_reaching(const Box3& b, std::vector<uint32_t>& out) const {
+  out.clear();
+  uint32_t stack[128];
+  int top = 0;
+  stack[top++] = 0;
+  while (top) {
+    const Node& nd = nodes_[stack[--top]];
+    if (!nd.reach.overlaps(b)) continue;
+    if (nd.axis < 0) out.push_back(nd.cell);
+    else {
+      stack[top++] = nd.child[0];
+      stack[top++] = nd.child[1];
+    }
+  }
+  std::sort(out.begin(), out.end());
+}
+
+}  // namespace gravifix

@@ -1,0 +1,56 @@
+#pragma once
+// Spatial cells for the out-of-core pipeline: a kd tree of median splits over a sample of vertex
+// positions, so cells hold about the same number of vertices whatever the shape of the scan.
+// Each cell also has a "reach": the union of its own box and the boxes of the faces it owns, which
+// decides where a face must appear as a read-only ghost.
+#include <cstdint>
+#include <vector>
+
+namespace gravifix {
+
+struct Box3 {
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  void add(const double p[3]) {
+    for (int c = 0; c < 3; ++c) lo[c] = p[c] < lo[c] ? p[c] : lo[c], hi[c] = p[c] > hi[c] ? p[c] : hi[c];
+  }
+  void add(const Box3& b) {
+    for (int c = 0; c < 3; ++c) lo[c] = b.lo[c] < lo[c] ? b.lo[c] : lo[c], hi[c] = b.hi[c] > hi[c] ? b.hi[c] : hi[c];
+  }
+  bool empty() const { return lo[0] > hi[0]; }
+  bool overlaps(const Box3& b) const {
+    for (int c = 0; c < 3; ++c)
+      if (hi[c] < b.lo[c] || b.hi[c] < lo[c]) return false;
+    return true;
+  }
+};
+
+class KdCells {
+ public:
+  /// Splits `sample` (xyz per point) at medians of the longest axis, depth = ceil(log2(cells)).
+  KdCells(std::vector<double> sample, uint32_t cells, const Box3& bounds);
+
+  uint32_t cell_count() const { return static_cast<uint32_t>(leaf_box_.size()); }
+  /// The cell holding p (points on a split plane go to the upper side: deterministic).
+  uint32_t cell_of(const double p[3]) const;
+  const Box3& cell_box(uint32_t c) const { return leaf_box_[c]; }
+
+  /// Sets each cell's reach (its box united with `extent[c]`) and the inner nodes' unions.
+  void set_reach(const std::vector<Box3>& extent);
+  /// Cells whose reach overlaps b, ascending, into `out` (cleared first).
+  void cells_reaching(const Box3& b, std::vector<uint32_t>& out) const;
+
+ private:
+  struct Node {
+    int axis = -1;        // -1: leaf
+    double split = 0;
+    uint32_t child[2] = {0, 0};
+    uint32_t cell = 0;    // leaf: its cell id
+    Box3 reach;
+  };
+  std::vector<Node> nodes_;
+  std::vector<Box3> leaf_box_;
+  uint32_t build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, int depth);
+  void reach_of(uint32_t n);
+};
+
+}  // namespace gravifix

@@ -1,0 +1,113 @@
+#include "level_error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "mesh/surface_distance.hpp"
+#include "stream/mapped_ply.hpp"
+
+namespace gravifix {
+
+std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
+                                             const std::string& temp_dir, uint64_t block_faces,
+                                             uint64_t centroid_face_limit) {
+  MappedPly clean(clean_path, temp_dir);
+  const std::size_t nl = levels.size();
+  std::vector<LevelError> out(nl);
+  const bool centroids = clean.face_records() <= centroid_face_limit;
+  // Level face centroids and their running minimum distance to the clean surface.
+  std::vector<std::vector<double>> lc(nl), best(nl);
+  for (std::size_t l = 0; l < nl; ++l) {
+    const IndexedMesh& m = *levels[l];
+    lc[l].resize(3 * m.face_count());
+    for (std::size_t f = 0; f < m.face_count(); ++f)
+      for (int c = 0; c < 3; ++c)
+        lc[l][3 * f + c] = (m.positions[3 * m.triangles[3 * f] + c] + m.positions[3 * m.triangles[3 * f + 1] + c] +
+                            m.positions[3 * m.triangles[3 * f + 2] + c]) / 3.0;
+    best[l].assign(m.face_count(), std::numeric_limits<double>::infinity());
+  }
+  std::vector<double> sum(nl, 0.0);
+  std::vector<uint8_t> seen(clean.vertex_count(), 0);
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  uint64_t samples = 0;
+  std::vector<uint32_t> block;
+  auto process = [&]() {
+    if (block.empty()) return;
+    // The block as a small mesh.
+    std::vector<uint32_t> ids(block);
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    IndexedMesh B;
+    B.positions.resize(3 * ids.size());
+    double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      clean.position(ids[i], &B.positions[3 * i]);
+      for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
+    }
+    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], blo[c]), hi[c] = std::max(hi[c], bhi[c]);
+    B.triangles.resize(block.size());
+    for (std::size_t i = 0; i < block.size(); ++i)
+      B.triangles[i] = static_cast<uint32_t>(std::lower_bound(ids.begin(), ids.end(), block[i]) - ids.begin());
+    // Samples of the clean mesh: vertices seen here first, and the block's face centroids.
+    std::vector<double> pts;
+    for (std::size_t i = 0; i < ids.size(); ++i)
+      if (!seen[ids[i]]) {
+        seen[ids[i]] = 1;
+        pts.insert(pts.end(), &B.positions[3 * i], &B.positions[3 * i] + 3);
+      }
+    if (centroids)
+      for (std::size_t f = 0; f < block.size() / 3; ++f)
+        for (int c = 0; c < 3; ++c)
+          pts.push_back((B.positions[3 * B.triangles[3 * f] + c] + B.positions[3 * B.triangles[3 * f + 1] + c] +
+                         B.positions[3 * B.triangles[3 * f + 2] + c]) / 3.0);
+    samples += pts.size() / 3;
+    for (std::size_t l = 0; l < nl; ++l) {
+      for (double d : distances_to_surface(*levels[l], pts)) {
+        out[l].max = std::max(out[l].max, d);
+        sum[l] += d;
+      }
+      // Level centroids against the block, only where the block could be closer.
+      std::vector<double> q;
+      std::vector<std::size_t> which;
+      for (std::size_t f = 0; f < best[l].size(); ++f) {
+        double d2 = 0;
+        for (int c = 0; c < 3; ++c) {
+          const double x = lc[l][3 * f + c];
+          const double e = x < blo[c] ? blo[c] - x : (x > bhi[c] ? x - bhi[c] : 0.0);
+          d2 += e * e;
+        }
+        if (d2 < best[l][f] * best[l][f]) {
+          q.insert(q.end(), &lc[l][3 * f], &lc[l][3 * f] + 3);
+          which.push_back(f);
+        }
+      }
+      if (q.empty()) continue;
+      const std::vector<double> d = distances_to_surface(B, q);
+      for (std::size_t i = 0; i < which.size(); ++i) best[l][which[i]] = std::min(best[l][which[i]], d[i]);
+    }
+    block.clear();
+  };
+  clean.for_each_triangle_block([&](uint64_t, const uint32_t* t, std::size_t n) {
+    block.insert(block.end(), t, t + 3 * n);
+    if (block.size() >= 3 * block_faces) process();
+  }, 1 << 18);
+  process();
+  clean.release_pages();
+  const double diag = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  for (std::size_t l = 0; l < nl; ++l) {
+    LevelError& e = out[l];
+    e.diagonal = diag;
+    e.clean_samples = samples;
+    e.centroids_sampled = centroids;
+    e.mean_clean_to_level = samples ? sum[l] / double(samples) : 0;
+    double s = 0, m = 0;
+    for (double d : best[l]) s += d, m = std::max(m, d);
+    e.max = std::max(e.max, m);
+    e.level_samples = levels[l]->vertex_count() + best[l].size();  // vertices at distance 0
+    e.mean_level_to_clean = e.level_samples ? s / double(e.level_samples) : 0;
+  }
+  return out;
+}
+
+}  // namespace gravifix

@@ -1,0 +1,33 @@
+#pragma once
+// The error of each level against the clean mesh as written, in bounded memory: the clean file is
+// read in blocks of faces (in file order, which `run` writes cluster by cluster, so blocks are
+// compact in space). Per block: the distance from its samples to each level's surface, and from
+// each level's face centroids to the block's surface (kept as a running minimum; points farther
+// from the block's box than their current minimum are not queried). Level vertices are vertices
+// of the clean mesh: their distance is 0 and they count as samples.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "stream/indexed_mesh.hpp"
+
+namespace gravifix {
+
+struct LevelError {
+  double max = 0;             // symmetric Hausdorff distance
+  double mean_clean_to_level = 0, mean_level_to_clean = 0;
+  double diagonal = 0;        // of the clean mesh's bounding box
+  uint64_t clean_samples = 0, level_samples = 0;
+  bool centroids_sampled = false;  // clean samples include face centroids, not only vertices
+  double max_percent() const { return diagonal > 0 ? 100 * max / diagonal : 0; }
+  double mean_percent() const {
+    return diagonal > 0 ? 100 * std::max(mean_clean_to_level, mean_level_to_clean) / diagonal : 0;
+  }
+};
+
+/// `centroid_face_limit`: clean meshes with at most this many faces also sample face centroids.
+std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
+                                             const std::string& temp_dir, uint64_t block_faces = 2000000,
+                                             uint64_t centroid_face_limit = 5000000);
+
+}  // namespace gravifix

@@ -1,0 +1,209 @@
+#include "partition.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numeric>
+
+#include "mesh/union_find.hpp"
+
+namespace gravifix {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+constexpr std::size_t kBlock = std::size_t(1) << 18;  // triangles decoded at a time
+
+}  // namespace
+
+Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, const std::string& folder) {
+  Partition part;
+  PartitionStats& st = part.stats;
+  const uint64_t nv = mesh.vertex_count();
+  st.vertices = nv;
+  auto t0 = Clock::now();
+
+  // --- vertices: finite flags, bounds, a sample for the kd splits --------------------------------
+  std::vector<uint8_t> finite(nv);
+  std::mutex merge;
+  Box3 bounds;
+  tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv, 1 << 16), [&](const auto& r) {
+    Box3 b;
+    for (uint64_t v = r.begin(); v < r.end(); ++v) {
+      double p[3];
+      mesh.position(v, p);
+      finite[v] = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+      if (finite[v]) b.add(p);
+    }
+    std::lock_guard<std::mutex> lock(merge);
+    bounds.add(b);
+  });
+  for (uint64_t v = 0; v < nv; ++v) st.nonfinite_vertices += !finite[v];
+  part.bounds = bounds;
+  const uint64_t stride = std::max<uint64_t>(1, nv / 1000000);
+  std::vector<double> sample;
+  for (uint64_t v = 0; v < nv; v += stride)
+    if (finite[v]) {
+      double p[3];
+      mesh.position(v, p);
+      sample.insert(sample.end(), p, p + 3);
+    }
+  part.cells = std::make_unique<KdCells>(std::move(sample), std::max<uint32_t>(1, opt.clusters), bounds);
+  const KdCells& kd = *part.cells;
+  const uint32_t nc = kd.cell_count();
+  st.seconds_vertices = since(t0);
+
+  // --- weld: identical coordinates are in the same cell; sort each cell's vertices there --------
+  t0 = Clock::now();
+  std::vector<uint32_t> canon(nv);
+  std::iota(canon.begin(), canon.end(), 0u);
+  if (opt.weld && nv > 0) {
+    std::vector<uint32_t> cell(nv);
+    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv, 1 << 16), [&](const auto& r) {
+      for (uint64_t v = r.begin(); v < r.end(); ++v) {
+        double p[3];
+        mesh.position(v, p);
+        cell[v] = finite[v] ? kd.cell_of(p) : nc;
+      }
+    });
+    std::vector<uint64_t> start(nc + 2, 0);
+    for (uint64_t v = 0; v < nv; ++v) ++start[cell[v] + 1];
+    for (uint32_t c = 0; c <= nc; ++c) start[c + 1] += start[c];
+    std::vector<uint32_t> ids(nv);
+    {
+      std::vector<uint64_t> fill(start.begin(), start.end() - 1);
+      for (uint64_t v = 0; v < nv; ++v) ids[fill[cell[v]]++] = static_cast<uint32_t>(v);
+    }
+    cell.clear();
+    cell.shrink_to_fit();
+    std::atomic<uint64_t> welded{0};
+    tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) {
+      struct Key {
+        double p[3];
+        uint32_t v;
+      };
+      std::vector<Key> keys(start[c + 1] - start[c]);
+      for (std::size_t i = 0; i < keys.size(); ++i) {
+        keys[i].v = ids[start[c] + i];
+        mesh.position(keys[i].v, keys[i].p);
+      }
+      // By value (-0.0 == +0.0), ties by id: each group maps to its lowest id.
+      std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+        for (int k = 0; k < 3; ++k)
+          if (a.p[k] != b.p[k]) return a.p[k] < b.p[k];
+        return a.v < b.v;
+      });
+      uint64_t n = 0;
+      for (std::size_t i = 1; i < keys.size(); ++i)
+        if (keys[i].p[0] == keys[i - 1].p[0] && keys[i].p[1] == keys[i - 1].p[1] && keys[i].p[2] == keys[i - 1].p[2]) {
+          canon[keys[i].v] = canon[keys[i - 1].v];
+          ++n;
+        }
+      welded += n;
+    });
+    st.vertices_welded = welded;
+  }
+  st.seconds_weld = since(t0);
+
+  // --- faces, pass 1: owners, the boxes of owned faces, and which vertices are shared -------------
+  t0 = Clock::now();
+  part.vertex_owner.assign(nv, kVertexUnused);
+  std::vector<Box3> extent(nc);
+  part.owned_faces.assign(nc, 0);
+  struct Placed {
+    uint32_t v[3];
+    uint32_t owner;  // nc: dropped (a corner at a non-finite vertex)
+    Box3 box;
+  };
+  std::vector<Placed> placed;
+  auto place = [&](const uint32_t* tris, std::size_t n) {
+    placed.resize(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 12), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        Placed& q = placed[i];
+        q.box = Box3();
+        bool ok = true;
+        double c[3] = {0, 0, 0};
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t v = canon[tris[3 * i + k]];
+          q.v[k] = v;
+          ok &= finite[v] != 0;
+          double p[3];
+          mesh.position(v, p);
+          q.box.add(p);
+          for (int a = 0; a < 3; ++a) c[a] += p[a];
+        }
+        for (int a = 0; a < 3; ++a) c[a] /= 3;
+        q.owner = ok ? kd.cell_of(c) : nc;
+      }
+    });
+  };
+  UnionFind shells(nv);
+  mesh.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
+    place(tris, n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Placed& q = placed[i];
+      if (q.owner == nc) continue;
+      shells.unite(q.v[0], q.v[1]);
+      shells.unite(q.v[0], q.v[2]);
+      extent[q.owner].add(q.box);
+      ++part.owned_faces[q.owner];
+      for (uint32_t v : q.v) {
+        uint32_t& o = part.vertex_owner[v];
+        if (o == kVertexUnused) o = q.owner;
+        else if (o != q.owner) o = kVertexShared;
+      }
+    }
+  }, kBlock);
+  for (uint64_t v = 0; v < nv; ++v)
+    st.shells += part.vertex_owner[v] != kVertexUnused && shells.find(static_cast<uint32_t>(v)) == v;
+  shells = UnionFind(0);
+  part.cells->set_reach(extent);
+
+  // --- faces, pass 2: records to the owner's chunk and ghosts to every cell reached ---------------
+  const std::size_t per_cluster = std::max<std::size_t>(4096, opt.buffer_bytes / std::max<uint32_t>(1, nc));
+  part.chunks = std::make_unique<ChunkStore>(folder, opt.name, nc, per_cluster);
+  std::vector<std::vector<uint32_t>> reach;
+  uint64_t kept = 0, at_nonfinite = 0;
+  st.faces = mesh.for_each_triangle_block([&](uint64_t first, const uint32_t* tris, std::size_t n) {
+    place(tris, n);
+    reach.resize(n);
+    if (nc > 1)
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 12), [&](const auto& r) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          if (placed[i].owner != nc) kd.cells_reaching(placed[i].box, reach[i]);
+      });
+    for (std::size_t i = 0; i < n; ++i) {
+      const Placed& q = placed[i];
+      if (q.owner == nc) {
+        ++at_nonfinite;
+        continue;
+      }
+      const uint32_t face = static_cast<uint32_t>(first + i);
+      FaceRecord rec{face, {q.v[0], q.v[1], q.v[2]}};
+      part.chunks->append(q.owner, &rec, sizeof rec);
+      ++kept;
+      if (nc == 1) continue;
+      rec.face = face | FaceRecord::kGhost;
+      for (uint32_t c : reach[i])
+        if (c != q.owner) {
+          part.chunks->append(c, &rec, sizeof rec);
+          ++st.ghost_records;
+        }
+    }
+  }, kBlock);
+  part.chunks->flush();
+  st.triangles = kept;
+  st.faces_at_nonfinite = at_nonfinite;
+  if (st.faces.triangles >= FaceRecord::kGhost) throw std::length_error(mesh.path() + ": more than 2^31 triangles");
+  st.seconds_faces = since(t0);
+  return part;
+}
+
+}  // namespace gravifix

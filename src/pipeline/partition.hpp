@@ -1,0 +1,67 @@
+#pragma once
+// Splitting a mapped mesh into clusters (see docs/run.md):
+//   vertices go to the kd cell holding them, so identical coordinates meet and are welded there;
+//   a face goes to the cell of its centroid (its owner);
+//   a face is also a read-only ghost in every other cell whose reach (cell box united with the
+//   boxes of the faces it owns) its box overlaps — so each cluster sees every face sharing a vertex
+//   with its own faces, and every face that could intersect one of them.
+// Memory: 4 bytes per vertex for the weld map and 4 for the owner state, plus the buffers; the
+// face records go to per-cluster chunk files.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "chunk_store.hpp"
+#include "kd_cells.hpp"
+#include "stream/mapped_ply.hpp"
+
+namespace gravifix {
+
+/// One face in a cluster's chunk: its index among the input's triangles and its (welded) global
+/// vertex ids. The top bit of `face` marks a ghost.
+struct FaceRecord {
+  uint32_t face;
+  uint32_t v[3];
+  static constexpr uint32_t kGhost = 0x80000000u;
+  bool ghost() const { return face & kGhost; }
+  uint32_t index() const { return face & ~kGhost; }
+};
+static_assert(sizeof(FaceRecord) == 16);
+
+/// Per-vertex owner state after partitioning.
+constexpr uint32_t kVertexUnused = 0xFFFFFFFFu;  // no face uses it
+constexpr uint32_t kVertexShared = 0xFFFFFFFEu;  // faces of two or more clusters use it
+
+struct PartitionStats {
+  uint64_t vertices = 0;
+  uint64_t nonfinite_vertices = 0;
+  uint64_t vertices_welded = 0;        // merged into an identical lower-id vertex
+  uint64_t triangles = 0;              // kept, after triangulation
+  FaceStreamStats faces;               // what the face stream saw (invalid, too short, polygons)
+  uint64_t faces_at_nonfinite = 0;     // dropped: a corner at a NaN/Inf vertex
+  uint64_t ghost_records = 0;
+  uint64_t shells = 0;                 // components of the kept faces through shared vertices
+  double seconds_vertices = 0, seconds_weld = 0, seconds_faces = 0;
+};
+
+struct Partition {
+  std::unique_ptr<KdCells> cells;
+  Box3 bounds;
+  std::vector<uint32_t> vertex_owner;  // per input vertex: owning cluster, kVertexShared or kVertexUnused
+  std::vector<uint64_t> owned_faces;   // per cluster
+  std::unique_ptr<ChunkStore> chunks;  // FaceRecords per cluster, owned ones and ghosts in face order
+  PartitionStats stats;
+};
+
+struct PartitionOptions {
+  uint32_t clusters = 1;
+  bool weld = true;                    // merge identical coordinates (off to diagnose an output as is)
+  std::size_t buffer_bytes = std::size_t(64) << 20;  // for all chunk buffers together
+  std::string name = "faces";          // chunk file prefix
+};
+
+/// Partitions `mesh` into at most options.clusters clusters; chunk files go to `folder`.
+Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& options, const std::string& folder);
+
+}  // namespace gravifix

@@ -1,0 +1,259 @@
+#include "stitch_stage.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <unordered_map>
+
+#include "mesh/union_find.hpp"
+#include "stream/ply_writer.hpp"
+
+namespace gravifix {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+template <class T>
+std::vector<T> read_all(const ChunkStore& store, uint32_t c) {
+  const std::vector<char> b = store.read(c);
+  std::vector<T> out(b.size() / sizeof(T));
+  if (!out.empty()) std::memcpy(out.data(), b.data(), out.size() * sizeof(T));
+  return out;
+}
+
+}  // namespace
+
+StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterStores& st,
+                              const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
+                              const std::string& clean_path, const std::vector<std::string>& comments) {
+  StitchResult R;
+  const uint64_t nv = in.vertex_count();
+
+  // --- the band ---------------------------------------------------------------------------------
+  auto t0 = Clock::now();
+  std::vector<OutFace> band_out;        // vertex ids: global, or kNewVertex | k among band_created
+  std::vector<NewVertex> band_created;
+  {
+    std::vector<FaceRecord> recs;
+    std::vector<uint32_t> rim;
+    for (uint32_t c = 0; c < nc; ++c) {
+      auto r = read_all<FaceRecord>(*st.band, c);
+      recs.insert(recs.end(), r.begin(), r.end());
+      auto v = read_all<uint32_t>(*st.rim, c);
+      rim.insert(rim.end(), v.begin(), v.end());
+    }
+    std::sort(rim.begin(), rim.end());
+    rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
+    R.band_faces = recs.size();
+    R.band_rim_vertices = rim.size();
+    if (!recs.empty()) {
+      LocalMesh L = local_mesh(in, recs.data(), recs.size());
+      recs.clear();
+      recs.shrink_to_fit();
+      const std::size_t nf = L.global_face.size();
+      std::vector<uint8_t> on_rim(L.global_vertex.size());
+      for (std::size_t v = 0; v < on_rim.size(); ++v)
+        on_rim[v] = std::binary_search(rim.begin(), rim.end(), L.global_vertex[v]);
+      std::vector<uint8_t> frozen(nf);
+      const uint32_t* T = L.mesh.triangles.data();
+      for (std::size_t f = 0; f < nf; ++f) {
+        frozen[f] = on_rim[T[3 * f]] || on_rim[T[3 * f + 1]] || on_rim[T[3 * f + 2]];
+        R.band_frozen_faces += frozen[f];
+      }
+      CleanOptions co;
+      co.max_iterations = max_iterations;
+      co.frozen_faces = &frozen;
+      co.keep_all_components = true;
+      co.verify = false;
+      CleanResult r = clean_mesh(L.mesh, co);
+      R.band_clean = r.log;
+      std::vector<uint32_t> gid(r.mesh.vertex_count());
+      std::vector<uint8_t> taken(L.global_vertex.size(), 0);
+      for (std::size_t u = 0; u < gid.size(); ++u) {
+        const uint32_t o = r.original_vertex[u];
+        if (o != kNoVertex && !taken[o]) {
+          taken[o] = 1;
+          gid[u] = L.global_vertex[o];
+          continue;
+        }
+        NewVertex x{};
+        std::memcpy(x.p, &r.mesh.positions[3 * u], sizeof x.p);
+        if (r.mesh.has_colors()) std::memcpy(x.rgba, &r.mesh.colors[4 * u], 4);
+        else x.rgba[0] = x.rgba[1] = x.rgba[2] = x.rgba[3] = 255;
+        x.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
+        gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(band_created.size());
+        band_created.push_back(x);
+      }
+      band_out.resize(r.mesh.face_count());
+      for (std::size_t f = 0; f < band_out.size(); ++f) {
+        for (int k = 0; k < 3; ++k) band_out[f].v[k] = gid[r.mesh.triangles[3 * f + k]];
+        band_out[f].filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
+      }
+    }
+  }
+  R.band_created_vertices = band_created.size();
+  R.seconds_band = since(t0);
+
+  // --- new vertex ids: after the input's, cluster by cluster, then the band's ------------------------
+  t0 = Clock::now();
+  std::vector<uint64_t> base(nc + 1, 0);
+  std::vector<NewVertex> created;
+  for (uint32_t c = 0; c < nc; ++c) {
+    base[c] = created.size();
+    auto v = read_all<NewVertex>(*st.created, c);
+    if (v.size() != created_per_cluster[c]) throw std::logic_error("run: created-vertex chunk of a cluster is short");
+    created.insert(created.end(), v.begin(), v.end());
+  }
+  base[nc] = created.size();
+  created.insert(created.end(), band_created.begin(), band_created.end());
+  band_created.clear();
+  const uint64_t total = nv + created.size();
+  if (total >= OutFace::kNewVertex) throw std::length_error(in.path() + ": too many vertices for 31-bit ids");
+  auto resolve = [&](uint32_t id, uint32_t c) -> uint32_t {
+    return (id & OutFace::kNewVertex) ? static_cast<uint32_t>(nv + base[c] + (id & ~OutFace::kNewVertex)) : id;
+  };
+  auto position = [&](uint32_t g, double p[3]) {
+    if (g < nv) in.position(g, p);
+    else std::memcpy(p, created[g - nv].p, 3 * sizeof(double));
+  };
+  // Every stage's faces, in output order: cluster interiors, then the band.
+  auto for_each_face = [&](const ChunkStore& store, auto&& fn) {
+    for (uint32_t c = 0; c < nc; ++c)
+      for (const OutFace& f : read_all<OutFace>(store, c)) fn(f, c);
+    for (const OutFace& f : band_out) fn(f, nc);
+  };
+
+  // --- components ---------------------------------------------------------------------------------
+  UnionFind uf(total);
+  for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
+    uf.unite(resolve(f.v[0], c), resolve(f.v[1], c));
+    uf.unite(resolve(f.v[0], c), resolve(f.v[2], c));
+  });
+  std::unordered_map<uint32_t, std::pair<double, uint64_t>> comp;  // root -> (area, faces)
+  for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
+    double p[3][3];
+    for (int k = 0; k < 3; ++k) position(resolve(f.v[k], c), p[k]);
+    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    auto& e = comp[uf.find(resolve(f.v[0], c))];
+    e.first += 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    ++e.second;
+  });
+  R.components = comp.size();
+  uint32_t largest = kNoVertex;
+  for (const auto& [r, e] : comp)
+    if (largest == kNoVertex || e.first > comp[largest].first || (e.first == comp[largest].first && r < largest))
+      largest = r;
+  {
+    std::vector<std::pair<double, uint64_t>> dropped;
+    for (const auto& [r, e] : comp)
+      if (r != largest) dropped.push_back(e);
+    std::sort(dropped.begin(), dropped.end(), [](const auto& a, const auto& b) {
+      return a.first != b.first ? a.first > b.first : a.second > b.second;
+    });
+    for (const auto& [area, faces] : dropped) R.dropped.push_back({faces, area});
+  }
+  std::vector<uint32_t> out_id(total, kNoVertex);
+  for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
+    if (uf.find(resolve(f.v[0], c)) != largest) return;
+    ++R.clean_faces;
+    R.filled_faces += f.filled != 0;
+    for (int k = 0; k < 3; ++k) out_id[resolve(f.v[k], c)] = 0;
+  });
+  for (uint64_t g = 0; g < total; ++g)
+    if (out_id[g] == 0) out_id[g] = static_cast<uint32_t>(R.clean_vertices++);
+  R.seconds_components = since(t0);
+
+  // --- the clean mesh, streamed -----------------------------------------------------------------------
+  t0 = Clock::now();
+  {
+    PlyLayout layout;
+    layout.vertices = R.clean_vertices;
+    layout.faces = R.clean_faces;
+    layout.double_precision = in.double_precision();
+    layout.colors = in.has_colors();
+    layout.quality = in.has_quality();
+    layout.face_flags = true;
+    WriteOptions wo;
+    wo.comments = comments;
+    PlyStreamWriter w(clean_path, layout, wo);
+    for (uint64_t g = 0; g < total; ++g) {
+      if (out_id[g] == kNoVertex) continue;
+      double p[3];
+      uint8_t rgba[4] = {255, 255, 255, 255};
+      float q = 0;
+      if (g < nv) {
+        in.position(g, p);
+        if (layout.colors) in.color(g, rgba);
+        if (layout.quality) q = in.quality(g);
+      } else {
+        const NewVertex& x = created[g - nv];
+        std::memcpy(p, x.p, sizeof p);
+        std::memcpy(rgba, x.rgba, 4);
+        q = x.quality;
+      }
+      w.vertex(p, rgba, q);
+    }
+    for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
+      if (uf.find(resolve(f.v[0], c)) != largest) return;
+      const uint32_t v[3] = {out_id[resolve(f.v[0], c)], out_id[resolve(f.v[1], c)], out_id[resolve(f.v[2], c)]};
+      w.face(v, static_cast<uint8_t>(f.filled));
+    });
+    w.commit();
+  }
+  in.release_pages();
+  R.seconds_write = since(t0);
+
+  // --- native edges in clean ids ---------------------------------------------------------------------
+  for (uint32_t c = 0; c < nc; ++c) {
+    const auto e = read_all<uint32_t>(*st.native, c);
+    for (std::size_t i = 0; i + 1 < e.size(); i += 2) {
+      const uint32_t a = out_id[resolve(e[i], c)], b = out_id[resolve(e[i + 1], c)];
+      if (a != kNoVertex && b != kNoVertex) R.native_edges.push_back({a, b});
+    }
+  }
+  std::sort(R.native_edges.begin(), R.native_edges.end());
+
+  // --- the stitched pre-simplified mesh ---------------------------------------------------------------
+  t0 = Clock::now();
+  std::vector<uint32_t> tris;  // global ids first
+  std::vector<uint8_t> flags;
+  for_each_face(*st.pre, [&](const OutFace& f, uint32_t c) {
+    if (uf.find(resolve(f.v[0], c)) != largest) return;
+    for (int k = 0; k < 3; ++k) tris.push_back(resolve(f.v[k], c));
+    flags.push_back(static_cast<uint8_t>(f.filled));
+  });
+  std::vector<uint32_t> ids(tris);
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  IndexedMesh& S = R.stitched;
+  S.double_precision = in.double_precision();
+  S.positions.resize(3 * ids.size());
+  if (in.has_colors()) S.colors.resize(4 * ids.size());
+  if (in.has_quality()) S.quality.resize(ids.size());
+  R.stitched_clean_index.resize(ids.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const uint32_t g = ids[i];
+    position(g, &S.positions[3 * i]);
+    if (g < nv) {
+      if (in.has_colors()) in.color(g, &S.colors[4 * i]);
+      if (in.has_quality()) S.quality[i] = in.quality(g);
+    } else {
+      if (in.has_colors()) std::memcpy(&S.colors[4 * i], created[g - nv].rgba, 4);
+      if (in.has_quality()) S.quality[i] = created[g - nv].quality;
+    }
+    R.stitched_clean_index[i] = out_id[g];
+  }
+  for (uint32_t& v : tris) v = static_cast<uint32_t>(std::lower_bound(ids.begin(), ids.end(), v) - ids.begin());
+  S.triangles = std::move(tris);
+  S.face_flags = std::move(flags);
+  in.release_pages();
+  R.seconds_stitch = since(t0);
+  return R;
+}
+
+}  // namespace gravifix

@@ -1,0 +1,98 @@
+#include "verify_output.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include "cluster_stage.hpp"
+#include "mesh/self_intersections.hpp"
+#include "mesh/union_find.hpp"
+#include "partition.hpp"
+
+namespace gravifix {
+
+OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const std::string& folder,
+                             const std::vector<std::pair<uint32_t, uint32_t>>& native_edges) {
+  const auto t0 = std::chrono::steady_clock::now();
+  OutputCheck out;
+  MappedPly mesh(path, folder);
+  PartitionOptions po;
+  po.clusters = clusters;
+  po.weld = false;
+  po.name = "verify";
+  Partition part = partition_mesh(mesh, po, folder);
+  const uint32_t nc = part.cells->cell_count();
+  out.clusters = nc;
+  MeshDiagnosis& d = out.diagnosis;
+  d.vertices = mesh.vertex_count();
+  d.faces = part.stats.triangles;
+  std::mutex merge;
+  std::vector<std::pair<uint32_t, uint32_t>> boundary;  // global ids
+  tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) {
+    const std::vector<char> bytes = part.chunks->read(c);
+    const LocalMesh L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
+    if (L.global_face.empty()) return;
+    const std::vector<uint8_t> cv = counted_vertices(L);
+    std::vector<uint8_t> cf(L.ghost.size());
+    for (std::size_t f = 0; f < cf.size(); ++f) cf[f] = !L.ghost[f];
+    std::vector<std::pair<uint32_t, uint32_t>> be;
+    DiagnoseScope scope;
+    scope.counted_vertex = &cv;
+    scope.counted_face = &cf;
+    scope.boundary_edges = &be;
+    const MeshDiagnosis x = diagnose_mesh(L.mesh, nullptr, &scope);
+    const uint64_t si = counted_pairs(L, find_self_intersections(L.mesh).pairs);
+    std::lock_guard<std::mutex> lock(merge);
+    d.boundary_edges += x.boundary_edges;
+    d.nonmanifold_edges += x.nonmanifold_edges;
+    d.nonmanifold_vertices += x.nonmanifold_vertices;
+    d.inconsistent_edges += x.inconsistent_edges;
+    d.degenerate_faces += x.degenerate_faces;
+    d.repeated_index_faces += x.repeated_index_faces;
+    d.duplicate_vertices += x.duplicate_vertices;
+    d.duplicate_faces += x.duplicate_faces;
+    d.area += x.area;
+    out.intersecting_pairs += si;
+    for (auto [a, b] : be) boundary.push_back({L.global_vertex[a], L.global_vertex[b]});
+  });
+  part.chunks.reset();
+  // Global joins: shells over every face, loops over the boundary edges.
+  {
+    UnionFind uf(mesh.vertex_count());
+    mesh.for_each_triangle_block([&](uint64_t, const uint32_t* t, std::size_t n) {
+      for (std::size_t i = 0; i < n; ++i) {
+        uf.unite(t[3 * i], t[3 * i + 1]);
+        uf.unite(t[3 * i], t[3 * i + 2]);
+      }
+    });
+    for (uint64_t v = 0; v < mesh.vertex_count(); ++v) {
+      if (part.vertex_owner[v] == kVertexUnused) ++d.unreferenced_vertices;
+      else if (uf.find(static_cast<uint32_t>(v)) == v) ++d.shells;
+    }
+  }
+  {
+    std::vector<uint32_t> ends;
+    for (auto [a, b] : boundary) ends.push_back(a), ends.push_back(b);
+    std::sort(ends.begin(), ends.end());
+    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+    UnionFind uf(ends.size());
+    auto at = [&](uint32_t v) { return static_cast<uint32_t>(std::lower_bound(ends.begin(), ends.end(), v) - ends.begin()); };
+    for (auto [a, b] : boundary) uf.unite(at(a), at(b));
+    for (uint32_t i = 0; i < ends.size(); ++i) d.boundary_loops += uf.find(i) == i;
+  }
+  d.bbox_diagonal = std::sqrt((part.bounds.hi[0] - part.bounds.lo[0]) * (part.bounds.hi[0] - part.bounds.lo[0]) +
+                              (part.bounds.hi[1] - part.bounds.lo[1]) * (part.bounds.hi[1] - part.bounds.lo[1]) +
+                              (part.bounds.hi[2] - part.bounds.lo[2]) * (part.bounds.hi[2] - part.bounds.lo[2]));
+  d.invalid_vertices = part.stats.nonfinite_vertices;
+  std::sort(boundary.begin(), boundary.end());
+  out.native_edges = native_edges.size();
+  for (const auto& e : native_edges) out.native_edges_missing += !std::binary_search(boundary.begin(), boundary.end(), e);
+  mesh.release_pages();
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace gravifix
