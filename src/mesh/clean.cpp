@@ -2,6 +2,7 @@
 // with the same diagnostics `diagnose --intersections` runs.
 #include "clean.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -59,6 +60,7 @@ CleanResult compact(const Work& w, const std::vector<uint32_t>& loaded_face, std
     for (int k = 0; k < 3; ++k) m.triangles.push_back(new_id[w.T[3 * f + k]]);
     m.face_flags.push_back(w.filled[f]);
     r.original_face.push_back(f < loaded_face.size() ? loaded_face[f] : kNoVertex);
+    if (!w.deferred.empty()) r.face_deferred.push_back(f < w.deferred.size() ? w.deferred[f] : 0);
   }
   return r;
 }
@@ -111,9 +113,13 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       if (t[0] < nv && t[1] < nv && t[2] < nv) valid.triangles.insert(valid.triangles.end(), t, t + 3);
     }
     if (options.verify) log.input = diagnose_mesh(valid);
-    SelfIntersectionResult si = find_self_intersections(valid);
-    log.input_intersecting_pairs = si.pairs.size();
-    w.input_pairs = std::move(si.pairs);
+    if (options.input_pairs) {
+      w.input_pairs = *options.input_pairs;
+    } else {
+      SelfIntersectionResult si = find_self_intersections(valid);
+      w.input_pairs = std::move(si.pairs);
+    }
+    log.input_intersecting_pairs = w.input_pairs.size();
     w.have_input_pairs = true;
   }
   clock.lap("diagnose input");
@@ -144,6 +150,11 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
     if (t[0] < nv && t[1] < nv && t[2] < nv) loaded_face.push_back(static_cast<uint32_t>(f));
   }
   CleanResult r = compact(w, loaded_face, new_id);
+  for (uint64_t k : w.native) {
+    const uint32_t a = new_id[uint32_t(k >> 32)], b = new_id[uint32_t(k)];
+    if (a != kNoVertex && b != kNoVertex) r.native_edges.push_back({a, b});
+  }
+  std::sort(r.native_edges.begin(), r.native_edges.end());
   r.mesh.double_precision = input.double_precision;
   log.unreferenced_vertices_dropped = w.nv() - r.mesh.vertex_count();
   clock.lap("compact");

@@ -30,6 +30,9 @@ struct CleanOptions {
   const std::vector<uint8_t>* frozen_faces = nullptr;
   /// Keep every component and join none (a cluster's pieces may connect in another cluster).
   bool keep_all_components = false;
+  /// The input's self-intersecting face pairs when the caller has them already (a cluster counts
+  /// them for its diagnosis); null: clean searches for them.
+  const std::vector<std::pair<uint32_t, uint32_t>>* input_pairs = nullptr;
   /// Diagnose the input and verify the result. Off for clusters: the stitched result is verified.
   bool verify = true;
 };
@@ -97,6 +100,11 @@ struct CleanResult {
   IndexedMesh mesh;  // face_flags: bit 0 set on faces made by hole filling
   std::vector<uint32_t> original_vertex;  // input index of every output vertex (kNoVertex: new)
   std::vector<uint32_t> original_face;    // input index of every output face (kNoVertex: new)
+  /// Per output face, with frozen faces only: 1 when the face met a frozen face in a defect and
+  /// was left as it is for the pass that can change both (the border band).
+  std::vector<uint8_t> face_deferred;
+  /// The native boundary half-edges (from, to) in output vertex ids, where both ends survive.
+  std::vector<std::pair<uint32_t, uint32_t>> native_edges;
   CleanLog log;
 };
 

@@ -457,11 +457,34 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
       pairs = intersecting_pairs(w, fresh);
     }
     ci.intersecting_pairs = pairs.size();
+    if (!w.frozen.empty()) {
+      // A pair with a frozen face can only be resolved where that face may change: both faces are
+      // handed to the border band as they are (removing one side alone gets refilled into the other).
+      std::vector<std::pair<uint32_t, uint32_t>> free_pairs;
+      for (auto [a, b] : pairs)
+        if (w.is_frozen(a) || w.is_frozen(b)) {
+          if (!w.is_frozen(a)) w.defer(a);
+          if (!w.is_frozen(b)) w.defer(b);
+        } else {
+          free_pairs.push_back({a, b});
+        }
+      pairs.swap(free_pairs);
+    }
     for (auto [a, b] : pairs) {
       (iter == 1 ? edge_seeds : ring_seeds).push_back(a);
       (iter == 1 ? edge_seeds : ring_seeds).push_back(b);
     }
 
+    // A frozen seed cannot go, so removing its neighbours would only be refilled next time:
+    // such defects are left to the pass that owns the face (the border band).
+    if (!w.frozen.empty()) {
+      auto drop_frozen = [&](std::vector<uint32_t>& v) {
+        v.erase(std::remove_if(v.begin(), v.end(), [&](uint32_t f) { return w.is_frozen(f); }), v.end());
+      };
+      drop_frozen(plain);
+      drop_frozen(ring_seeds);
+      drop_frozen(edge_seeds);
+    }
     std::vector<uint8_t> remove(w.nf(), 0);
     for (uint32_t f : plain) remove[f] = 1;
     for (uint32_t f : ring_seeds) {

@@ -22,6 +22,7 @@ struct Work {
   std::vector<uint8_t> filled;   // per face: 1 when made by hole filling
   std::vector<uint8_t> frozen;   // per input face, or empty: never removed, flipped or re-pointed
   bool keep_all = false;         // CleanOptions::keep_all_components
+  std::vector<uint8_t> deferred; // per face, or empty: met a frozen face in a defect, left for the band
   /// Native boundary half-edges, keyed (from << 32) | to in the direction of the face that had them.
   std::unordered_set<uint64_t> native;
   /// Undirected boundary edges of the welded input (edge_key of base ids): candidates for native.
@@ -75,6 +76,10 @@ struct Work {
   }
   void kill(std::size_t f) { alive[f] = 0; }
   bool is_frozen(std::size_t f) const { return f < frozen.size() && frozen[f]; }
+  void defer(std::size_t f) {
+    if (deferred.size() < nf()) deferred.resize(nf(), 0);
+    deferred[f] = 1;
+  }
   uint64_t alive_faces() const {
     uint64_t n = 0;
     for (uint8_t a : alive) n += a;

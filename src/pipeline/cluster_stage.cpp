@@ -16,7 +16,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 }  // namespace
 
-LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n) {
+LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n, const std::vector<NewVertex>* created) {
   LocalMesh L;
   std::vector<uint32_t>& gv = L.global_vertex;
   gv.reserve(3 * n);
@@ -28,7 +28,15 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
   m.positions.resize(3 * gv.size());
   if (mesh.has_colors()) m.colors.resize(4 * gv.size());
   if (mesh.has_quality()) m.quality.resize(gv.size());
+  const uint64_t nv = mesh.vertex_count();
   for (std::size_t i = 0; i < gv.size(); ++i) {
+    if (gv[i] >= nv) {
+      const NewVertex& x = created->at(gv[i] - nv);
+      std::memcpy(&m.positions[3 * i], x.p, sizeof x.p);
+      if (mesh.has_colors()) std::memcpy(&m.colors[4 * i], x.rgba, 4);
+      if (mesh.has_quality()) m.quality[i] = x.quality;
+      continue;
+    }
     mesh.position(gv[i], &m.positions[3 * i]);
     if (mesh.has_colors()) mesh.color(gv[i], &m.colors[4 * i]);
     if (mesh.has_quality()) m.quality[i] = mesh.quality(gv[i]);
@@ -164,19 +172,21 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   std::vector<uint32_t> interior_gid;          // per interior vertex
   std::vector<uint32_t> to_interior(rv, kNoVertex);
   std::vector<uint8_t> in_band(rv, 0);
+  auto to_band = [&](std::size_t f) {
+    const uint32_t o = r.original_face[f];
+    return (o != kNoVertex && frozen[o]) || (!r.face_deferred.empty() && r.face_deferred[f]);
+  };
   for (std::size_t f = 0; f < rf; ++f) {
     const uint32_t o = r.original_face[f];
-    if (o == kNoVertex || !frozen[o]) continue;
-    if (L.ghost[o]) continue;
-    FaceRecord rec{L.global_face[o], {gid[r.mesh.triangles[3 * f]], gid[r.mesh.triangles[3 * f + 1]], gid[r.mesh.triangles[3 * f + 2]]}};
+    if (!to_band(f) || (o != kNoVertex && L.ghost[o])) continue;
+    FaceRecord rec{o != kNoVertex ? L.global_face[o] : 0, {gid[r.mesh.triangles[3 * f]], gid[r.mesh.triangles[3 * f + 1]], gid[r.mesh.triangles[3 * f + 2]]}};
     out.band->append(c, &rec, sizeof rec);
     for (int k = 0; k < 3; ++k) in_band[r.mesh.triangles[3 * f + k]] = 1;
     ++s.band_faces;
   }
   std::vector<OutFace> full;
   for (std::size_t f = 0; f < rf; ++f) {
-    const uint32_t o = r.original_face[f];
-    if (o != kNoVertex && frozen[o]) continue;
+    if (to_band(f)) continue;
     OutFace of{};
     for (int k = 0; k < 3; ++k) {
       const uint32_t u = r.mesh.triangles[3 * f + k];

@@ -33,7 +33,7 @@ struct NewVertex {
 struct ClusterStores {
   ChunkStore* full;      // OutFace: the cleaned interior at full resolution
   ChunkStore* pre;       // OutFace: the pre-simplified interior
-  ChunkStore* band;      // FaceRecord (face index, global ids): frozen faces, unchanged
+  ChunkStore* band;      // FaceRecord (face index, OutFace ids): frozen and deferred faces
   ChunkStore* rim;       // uint32 global ids: vertices shared by the interior and the band
   ChunkStore* created;   // NewVertex
   ChunkStore* native;    // pairs of uint32 global ids: the counted boundary edges of the input
@@ -63,14 +63,16 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
                                const ClusterPlan& plan, const ClusterStores& out);
 
 /// The local mesh of a list of face records: vertices in ascending global id (so the lowest local
-/// id is the lowest global id), positions, colours and quality read from `mesh`.
+/// id is the lowest global id), positions, colours and quality read from `mesh`, or for ids at or
+/// above its vertex count from `created` (vertices the clusters made).
 struct LocalMesh {
   IndexedMesh mesh;
   std::vector<uint32_t> global_vertex;   // per local vertex
   std::vector<uint32_t> global_face;     // per local face (record index, ghost bit cleared)
   std::vector<uint8_t> ghost;            // per local face
 };
-LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* records, std::size_t n);
+LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* records, std::size_t n,
+                     const std::vector<NewVertex>* created = nullptr);
 
 /// Counting rules shared by the input diagnosis and the output verification: a face counts in
 /// its owner; a vertex in the owner of its lowest-indexed face (every face at a vertex is visible

@@ -32,16 +32,33 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
   StitchResult R;
   const uint64_t nv = in.vertex_count();
 
-  // --- the band ---------------------------------------------------------------------------------
+  // --- new vertex ids: after the input's, cluster by cluster, then the band's ------------------------
   auto t0 = Clock::now();
+  std::vector<uint64_t> base(nc + 1, 0);
+  std::vector<NewVertex> created;
+  for (uint32_t c = 0; c < nc; ++c) {
+    base[c] = created.size();
+    auto v = read_all<NewVertex>(*st.created, c);
+    if (v.size() != created_per_cluster[c]) throw std::logic_error("run: created-vertex chunk of a cluster is short");
+    created.insert(created.end(), v.begin(), v.end());
+  }
+  base[nc] = created.size();
+  auto resolve_cluster = [&](uint32_t id, uint32_t c) -> uint32_t {
+    return (id & OutFace::kNewVertex) ? static_cast<uint32_t>(nv + base[c] + (id & ~OutFace::kNewVertex)) : id;
+  };
+
+  // --- the band: every cluster's frozen faces, with the interior faces at its rim as frozen ghosts
+  // (so the band sees whole fans at the rim vertices and can change any band face) ---------------------
   std::vector<OutFace> band_out;        // vertex ids: global, or kNewVertex | k among band_created
   std::vector<NewVertex> band_created;
   {
     std::vector<FaceRecord> recs;
     std::vector<uint32_t> rim;
     for (uint32_t c = 0; c < nc; ++c) {
-      auto r = read_all<FaceRecord>(*st.band, c);
-      recs.insert(recs.end(), r.begin(), r.end());
+      for (FaceRecord f : read_all<FaceRecord>(*st.band, c)) {
+        for (uint32_t& v : f.v) v = resolve_cluster(v, c);
+        recs.push_back(f);
+      }
       auto v = read_all<uint32_t>(*st.rim, c);
       rim.insert(rim.end(), v.begin(), v.end());
     }
@@ -50,22 +67,23 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
     R.band_faces = recs.size();
     R.band_rim_vertices = rim.size();
     if (!recs.empty()) {
-      LocalMesh L = local_mesh(in, recs.data(), recs.size());
+      uint32_t serial = 0;
+      for (FaceRecord& f : recs) f.face = serial++;
+      for (uint32_t c = 0; c < nc && !rim.empty(); ++c)
+        for (const OutFace& f : read_all<OutFace>(*st.full, c)) {
+          if (!std::binary_search(rim.begin(), rim.end(), f.v[0]) && !std::binary_search(rim.begin(), rim.end(), f.v[1]) &&
+              !std::binary_search(rim.begin(), rim.end(), f.v[2]))
+            continue;
+          recs.push_back({serial++ | FaceRecord::kGhost,
+                          {resolve_cluster(f.v[0], c), resolve_cluster(f.v[1], c), resolve_cluster(f.v[2], c)}});
+        }
+      LocalMesh L = local_mesh(in, recs.data(), recs.size(), &created);
       recs.clear();
       recs.shrink_to_fit();
-      const std::size_t nf = L.global_face.size();
-      std::vector<uint8_t> on_rim(L.global_vertex.size());
-      for (std::size_t v = 0; v < on_rim.size(); ++v)
-        on_rim[v] = std::binary_search(rim.begin(), rim.end(), L.global_vertex[v]);
-      std::vector<uint8_t> frozen(nf);
-      const uint32_t* T = L.mesh.triangles.data();
-      for (std::size_t f = 0; f < nf; ++f) {
-        frozen[f] = on_rim[T[3 * f]] || on_rim[T[3 * f + 1]] || on_rim[T[3 * f + 2]];
-        R.band_frozen_faces += frozen[f];
-      }
+      for (uint8_t g : L.ghost) R.band_frozen_faces += g;
       CleanOptions co;
       co.max_iterations = max_iterations;
-      co.frozen_faces = &frozen;
+      co.frozen_faces = &L.ghost;
       co.keep_all_components = true;
       co.verify = false;
       CleanResult r = clean_mesh(L.mesh, co);
@@ -87,34 +105,24 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
         gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(band_created.size());
         band_created.push_back(x);
       }
-      band_out.resize(r.mesh.face_count());
-      for (std::size_t f = 0; f < band_out.size(); ++f) {
-        for (int k = 0; k < 3; ++k) band_out[f].v[k] = gid[r.mesh.triangles[3 * f + k]];
-        band_out[f].filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
+      for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
+        const uint32_t o = r.original_face[f];
+        if (o != kNoVertex && L.ghost[o]) continue;  // an interior face: written with its cluster
+        OutFace of{};
+        for (int k = 0; k < 3; ++k) of.v[k] = gid[r.mesh.triangles[3 * f + k]];
+        of.filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
+        band_out.push_back(of);
       }
     }
   }
   R.band_created_vertices = band_created.size();
   R.seconds_band = since(t0);
-
-  // --- new vertex ids: after the input's, cluster by cluster, then the band's ------------------------
   t0 = Clock::now();
-  std::vector<uint64_t> base(nc + 1, 0);
-  std::vector<NewVertex> created;
-  for (uint32_t c = 0; c < nc; ++c) {
-    base[c] = created.size();
-    auto v = read_all<NewVertex>(*st.created, c);
-    if (v.size() != created_per_cluster[c]) throw std::logic_error("run: created-vertex chunk of a cluster is short");
-    created.insert(created.end(), v.begin(), v.end());
-  }
-  base[nc] = created.size();
   created.insert(created.end(), band_created.begin(), band_created.end());
   band_created.clear();
   const uint64_t total = nv + created.size();
   if (total >= OutFace::kNewVertex) throw std::length_error(in.path() + ": too many vertices for 31-bit ids");
-  auto resolve = [&](uint32_t id, uint32_t c) -> uint32_t {
-    return (id & OutFace::kNewVertex) ? static_cast<uint32_t>(nv + base[c] + (id & ~OutFace::kNewVertex)) : id;
-  };
+  auto resolve = resolve_cluster;
   auto position = [&](uint32_t g, double p[3]) {
     if (g < nv) in.position(g, p);
     else std::memcpy(p, created[g - nv].p, 3 * sizeof(double));
