@@ -38,6 +38,8 @@ std::string read_file_text(const fs::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+std::string models_text(std::size_t n) { return std::to_string(n) + (n == 1 ? " model" : " models"); }
+
 // The child's last "gravifix: ..." line (its error or warning) without the prefix, else its last
 // line: the failure reason. Progress lines ("gravifix run: clean 0/1, ...") are passed over.
 std::string last_message(const std::string& stderr_text) {
@@ -119,7 +121,7 @@ class Batch {
   std::vector<BatchModel> models_;
   std::vector<std::optional<BatchRow>> final_;  // per model, once its row is final in this batch
   std::vector<BatchRow> diagnosed_;             // per model, the row its run starts from
-  std::vector<uint64_t> faces_;                 // per model, triangles from the diagnosis
+  std::vector<uint64_t> faces_;                 // per model, faces declared by its header
   std::unique_ptr<BatchProgress> progress_;
   unsigned cores_ = std::max(1u, std::thread::hardware_concurrency());
 };
@@ -159,7 +161,8 @@ int Batch::run() {
       row.cause = "name_clash";
       row.reason = "same output folder as " + model.clashes_with + "; rename one of them";
       final_[m] = row;
-    } else if (auto record = opt_.redo ? std::nullopt : reusable_record(model, options_, opt_.rehash)) {
+    } else if (auto record = opt_.redo ? std::nullopt
+                                       : reusable_record(model, options_, opt_.rehash, opt_.memory_budget)) {
       final_[m] = *record;
     } else {
       todo.push_back(m);
@@ -192,7 +195,7 @@ bool Batch::diagnose(const std::vector<std::size_t>& todo, std::vector<std::size
     bytes += models_[m].bytes;
   }
   progress_->phase("diagnose", "gravifix batch: diagnosing " + std::to_string(todo.size()) + " of " +
-                                   std::to_string(models_.size()) + " models (the others are settled)",
+                                   models_text(models_.size()) + " (the others are settled)",
                    bytes);
   TaskEvents events;
   events.started = [&](const BatchTask& t) { progress_->started(models_[t.model].rel); };
@@ -242,7 +245,7 @@ void Batch::diagnosed(std::size_t m, const Child& child, const ChildEnd& end, st
     } else {
       row.outcome.clear();
       diagnosed_[m] = row;
-      faces_[m] = field("triangles").empty() ? 0 : std::stoull(field("triangles"));
+      faces_[m] = header_faces(row);
       to_run.push_back(m);
       progress_->finished(model.rel, model.bytes, nullptr, end.seconds);
       return;
@@ -258,6 +261,7 @@ bool Batch::run_models(const std::vector<std::size_t>& todo) {
   uint64_t faces = 0;
   for (std::size_t m : todo) {
     const uint64_t memory = run_memory(faces_[m], opt_.memory_budget);
+    diagnosed_[m].run_memory = memory;
     // A model that needs more than half the budget runs alone: give it every core.
     const unsigned threads = opt_.threads ? opt_.threads
                              : memory * 2 > opt_.memory_budget ? cores_
@@ -268,7 +272,7 @@ bool Batch::run_models(const std::vector<std::size_t>& todo) {
     tasks.push_back({m, memory, std::move(spec)});
     faces += faces_[m];
   }
-  progress_->phase("run", "gravifix batch: running " + std::to_string(todo.size()) + " models", faces);
+  progress_->phase("run", "gravifix batch: running " + models_text(todo.size()), faces);
   TaskEvents events;
   events.started = [&](const BatchTask& t) { progress_->started(models_[t.model].rel); };
   events.stderr_line = [&](const BatchTask& t, const std::string& line) {

@@ -9,6 +9,7 @@
 #include <map>
 
 #include "batch_hash.hpp"
+#include "batch_options.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 
@@ -79,7 +80,8 @@ const std::string& input_hash(BatchModel& model) {
   return model.hash;
 }
 
-std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& options, bool rehash) {
+std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& options, bool rehash,
+                                        uint64_t memory_budget) {
   const fs::path path = fs::path(model.folder) / kRecordName;
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return std::nullopt;
@@ -98,6 +100,7 @@ std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& op
       rows[0].input_bytes != model.bytes)
     return std::nullopt;
   BatchRow& row = rows[0];
+  if (row.outcome == "done" && row.run_memory != run_memory(header_faces(row), memory_budget)) return std::nullopt;
   if (!rehash && row.input_mtime_ns == model.mtime_ns) {
     model.hash = row.input_hash;
     return row;

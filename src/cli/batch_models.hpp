@@ -38,9 +38,12 @@ bool in_shard(const std::string& rel, unsigned index, unsigned count);
 const std::string& input_hash(BatchModel& model);
 
 /// The model's record when it was made for these options and this input: same size and
-/// modification time, or else (or with `rehash`) the same hash. The record is rewritten when only
-/// the time differed (a copied or touched file), so the next quick check succeeds.
-std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& options, bool rehash);
+/// modification time, or else (or with `rehash`) the same hash; for a done model, also with the
+/// memory its run would be given now (`memory_budget`: the run's clusters, so its output bytes,
+/// follow its budget). The record is rewritten when only the time differed (a copied or touched
+/// file), so the next quick check succeeds.
+std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& options, bool rehash,
+                                        uint64_t memory_budget);
 
 /// A row for the model with its input's size, hash and time filled in.
 BatchRow new_row(BatchModel& model, const std::string& options);

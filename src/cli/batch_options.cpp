@@ -116,6 +116,10 @@ uint64_t run_memory(uint64_t faces, uint64_t budget) {
   return std::min(budget, std::max(256 * kMiB, 64 * kMiB + 400 * faces));
 }
 
+uint64_t header_faces(const BatchRow& row) {
+  return row.faces.empty() ? 0 : std::stoull(row.faces);
+}
+
 std::vector<std::string> diagnose_argv(const BatchOptions& o, const std::string& rel) {
   return {o.gravifix, "diagnose", "--csv", as_operand(rel)};
 }

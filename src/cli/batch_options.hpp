@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "batch_row.hpp"
+
 namespace gravifix::cli {
 
 struct BatchOptions {
@@ -43,6 +45,10 @@ std::string summary_base_name(const BatchOptions& options);
 /// the model and the budget only, never on what else runs, so outputs do not depend on scheduling.
 uint64_t diagnose_memory(uint64_t file_bytes, uint64_t budget);
 uint64_t run_memory(uint64_t faces, uint64_t budget);
+
+/// The face count a row's diagnosis read from the header (0 when there is none): what run_memory
+/// is computed from, at the first run and when a rerun checks a record.
+uint64_t header_faces(const BatchRow& row);
 
 /// `gravifix diagnose --csv REL` and `gravifix run REL --out STAGING ...`, run in IN_DIR so that
 /// messages name the model by its relative path.

@@ -130,6 +130,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
     w.frozen = *options.frozen_faces;
   }
   w.keep_all = options.keep_all_components;
+  w.defer_blocked = options.defer_blocked_defects;
   clock.lap("load and weld");
   repair_topology(w, log);
   clock.lap("topology");

@@ -28,6 +28,10 @@ struct CleanOptions {
   /// never removed, flipped or re-pointed; a defect that only frozen faces could resolve is left
   /// for the border band pass. Null: nothing is frozen.
   const std::vector<uint8_t>* frozen_faces = nullptr;
+  /// With frozen faces: a defect whose removal would reach a frozen face is left whole (flagged in
+  /// CleanResult::face_deferred) for a later pass that may change those faces. Off: the free part
+  /// is removed and the frozen part stays (the last pass, the border band, does this).
+  bool defer_blocked_defects = false;
   /// Keep every component and join none (a cluster's pieces may connect in another cluster).
   bool keep_all_components = false;
   /// The input's self-intersecting face pairs when the caller has them already (a cluster counts

@@ -457,18 +457,42 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
       pairs = intersecting_pairs(w, fresh);
     }
     ci.intersecting_pairs = pairs.size();
-    if (!w.frozen.empty()) {
-      // A pair with a frozen face can only be resolved where that face may change: both faces are
-      // handed to the border band as they are (removing one side alone gets refilled into the other).
+    if (w.defer_blocked && !w.frozen.empty()) {
+      // In a cluster, a defect whose removal would reach a frozen face (the cluster's border) cannot
+      // be removed whole here: a patch refilled against what it could not change meets it again.
+      // It goes to the border band as it is, with two more vertex rings so the band has room to
+      // remove all of it (a spike's fan, say). Same for a degenerate face there.
+      auto blocked = [&](uint32_t f) {
+        if (w.is_frozen(f)) return true;
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t v = w.T[3 * std::size_t(f) + k];
+          for (uint32_t x = vf.offset[v]; x < vf.offset[v + 1]; ++x)
+            if (w.is_frozen(vf.faces[x])) return true;
+        }
+        return false;
+      };
+      std::vector<uint32_t> seeds;
       std::vector<std::pair<uint32_t, uint32_t>> free_pairs;
       for (auto [a, b] : pairs)
-        if (w.is_frozen(a) || w.is_frozen(b)) {
-          if (!w.is_frozen(a)) w.defer(a);
-          if (!w.is_frozen(b)) w.defer(b);
-        } else {
-          free_pairs.push_back({a, b});
-        }
+        if (blocked(a) || blocked(b)) seeds.push_back(a), seeds.push_back(b);
+        else free_pairs.push_back({a, b});
       pairs.swap(free_pairs);
+      std::vector<uint32_t> free_degenerate;
+      for (uint32_t f : ring_seeds) (blocked(f) ? seeds : free_degenerate).push_back(f);
+      ring_seeds.swap(free_degenerate);
+      for (int ring = 0; ring < 3 && !seeds.empty(); ++ring) {
+        std::vector<uint32_t> next;
+        for (uint32_t f : seeds) {
+          if (w.is_frozen(f) || (f < w.deferred.size() && w.deferred[f])) continue;
+          w.defer(f);
+          if (ring == 2) continue;
+          for (int k = 0; k < 3; ++k) {
+            const uint32_t v = w.T[3 * std::size_t(f) + k];
+            for (uint32_t x = vf.offset[v]; x < vf.offset[v + 1]; ++x) next.push_back(vf.faces[x]);
+          }
+        }
+        seeds.swap(next);
+      }
     }
     for (auto [a, b] : pairs) {
       (iter == 1 ? edge_seeds : ring_seeds).push_back(a);

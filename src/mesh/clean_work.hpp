@@ -22,6 +22,7 @@ struct Work {
   std::vector<uint8_t> filled;   // per face: 1 when made by hole filling
   std::vector<uint8_t> frozen;   // per input face, or empty: never removed, flipped or re-pointed
   bool keep_all = false;         // CleanOptions::keep_all_components
+  bool defer_blocked = false;    // CleanOptions::defer_blocked_defects
   std::vector<uint8_t> deferred; // per face, or empty: met a frozen face in a defect, left for the band
   /// Native boundary half-edges, keyed (from << 32) | to in the direction of the face that had them.
   std::unordered_set<uint64_t> native;

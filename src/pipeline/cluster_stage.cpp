@@ -122,6 +122,7 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   if (!plan.single) {
     co.frozen_faces = &frozen;
     co.keep_all_components = true;
+    co.defer_blocked_defects = true;
   }
   CleanResult r = clean_mesh(L.mesh, co);
   s.clean = r.log;

@@ -264,7 +264,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       << ", \"rim_vertices\": " << s.rim_vertices << ", \"pre_vertices_in\": " << s.pre_vertices_in
       << ", \"pre_vertices_out\": " << s.pre_vertices_out << ", \"pre_skipped_not_manifold\": "
       << (s.pre_skipped_not_manifold ? "true" : "false") << ", \"input_intersecting_pairs\": "
-      << s.input_intersecting_pairs << ", \"seconds_load\": " << json_number(s.seconds_load)
+      << s.input_intersecting_pairs << ", \"iterations\": " << s.clean.iterations.size()
+      << ", \"holes_filled\": " << s.clean.created_holes_filled << ", \"seconds_load\": " << json_number(s.seconds_load)
       << ", \"seconds_diagnose\": " << json_number(s.seconds_diagnose) << ", \"seconds_clean\": "
       << json_number(s.seconds_clean) << ", \"seconds_simplify\": " << json_number(s.seconds_simplify);
     json("cluster", s.seconds_load + s.seconds_diagnose + s.seconds_clean + s.seconds_simplify, j.str());
@@ -323,7 +324,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
                                     std::to_string(st.band_rim_vertices) + ", \"frozen_faces\": " +
                                     std::to_string(st.band_frozen_faces) + ", \"created_vertices\": " +
                                     std::to_string(st.band_created_vertices) + ", \"holes_filled\": " +
-                                    std::to_string(st.band_clean.created_holes_filled));
+                                    std::to_string(st.band_clean.created_holes_filled) + ", \"iterations\": " +
+                                    std::to_string(st.band_clean.iterations.size()));
   json("stitch and write clean", st.seconds_components + st.seconds_write + st.seconds_stitch,
        "\"components\": " + std::to_string(st.components) + ", \"clean_vertices\": " + std::to_string(st.clean_vertices) +
            ", \"clean_faces\": " + std::to_string(st.clean_faces) + ", \"stitched_vertices\": " +
