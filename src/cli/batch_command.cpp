@@ -40,6 +40,16 @@ std::string read_file_text(const fs::path& path) {
 
 std::string models_text(std::size_t n) { return std::to_string(n) + (n == 1 ? " model" : " models"); }
 
+// "gravifix run: simplify 0/1, 2.5 s" -> "simplify"; "" for other lines.
+std::string run_stage(const std::string& line) {
+  const std::string prefix = "gravifix run: ";
+  if (!line.starts_with(prefix)) return "";
+  const std::size_t comma = line.find(',', prefix.size());
+  const std::string head = line.substr(prefix.size(), comma == std::string::npos ? std::string::npos : comma - prefix.size());
+  const std::size_t space = head.rfind(' ');
+  return space == std::string::npos ? head : head.substr(0, space);
+}
+
 // The child's last "gravifix: ..." line (its error or warning) without the prefix, else its last
 // line: the failure reason. Progress lines ("gravifix run: clean 0/1, ...") are passed over.
 std::string last_message(const std::string& stderr_text) {
@@ -49,23 +59,13 @@ std::string last_message(const std::string& stderr_text) {
     std::size_t end = stderr_text.find_first_of("\r\n", start);
     if (end == std::string::npos) end = stderr_text.size();
     const std::string line = stderr_text.substr(start, end - start);
-    if (!line.empty()) {
+    if (!line.empty() && run_stage(line).empty()) {
       last_any = line;
       if (line.starts_with("gravifix: ")) last_gravifix = line.substr(10);
     }
     start = end + 1;
   }
   return last_gravifix.empty() ? last_any : last_gravifix;
-}
-
-// "gravifix run: simplify 0/1, 2.5 s" -> "simplify"; "" for other lines.
-std::string run_stage(const std::string& line) {
-  const std::string prefix = "gravifix run: ";
-  if (!line.starts_with(prefix)) return "";
-  const std::size_t comma = line.find(',', prefix.size());
-  const std::string head = line.substr(prefix.size(), comma == std::string::npos ? std::string::npos : comma - prefix.size());
-  const std::size_t space = head.rfind(' ');
-  return space == std::string::npos ? head : head.substr(0, space);
 }
 
 // The one row of `gravifix diagnose --csv`, by column name; nullopt when the output is not that.
