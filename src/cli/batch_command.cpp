@@ -303,6 +303,11 @@ void Batch::ran(std::size_t m, const Child& child, const ChildEnd& end) {
   if (done) {
     row.outcome = "done";
     row.status = status;
+    // The diagnosis does not search for self-intersections; the run does, and says so.
+    try {
+      if (parse_status_string(status).before_after("si").first > 0) row.needs_cleaning = "yes";
+    } catch (const std::logic_error&) {  // no `si` field: nothing to add
+    }
     if (end.exit_code == kNotClean) {
       row.cause = "partial";
       row.reason = message.empty() ? "a check still fails (see the log)" : message;

@@ -70,9 +70,12 @@ bool run_tasks(std::vector<BatchTask> tasks, const RunnerLimits& limits, const T
 
     for (std::size_t k = 0; k < running.size();) {
       Running& r = running[k];
-      r.child->drain([&](const std::string& line) {
-        if (events.stderr_line) events.stderr_line(r.task, line);
-      });
+      const auto drain = [&] {
+        r.child->drain([&](const std::string& line) {
+          if (events.stderr_line) events.stderr_line(r.task, line);
+        });
+      };
+      drain();
       if (limits.time_limit_seconds > 0 && !r.child->timed_out && r.child->seconds() >= limits.time_limit_seconds) {
         r.child->timed_out = true;
         r.child->kill_now();
@@ -82,9 +85,7 @@ bool run_tasks(std::vector<BatchTask> tasks, const RunnerLimits& limits, const T
         ++k;
         continue;
       }
-      r.child->drain([&](const std::string& line) {
-        if (events.stderr_line) events.stderr_line(r.task, line);
-      });
+      drain();  // what it wrote just before it ended
       reserved -= r.task.memory;
       if (events.finished) events.finished(r.task, *r.child, end);
       running.erase(running.begin() + std::ptrdiff_t(k));
