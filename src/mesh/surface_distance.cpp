@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <memory>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -132,39 +133,60 @@ double diagonal(const IndexedMesh& m) {
 
 }  // namespace
 
-std::vector<double> distances_to_surface(const IndexedMesh& mesh, const std::vector<double>& points) {
-  const std::size_t n = points.size() / 3;
-  std::vector<double> out(n, INFINITY);
-  if (mesh.face_count() == 0) return out;
-  RTCDevice device = rtcNewDevice(nullptr);
-  if (!device) throw std::runtime_error("Embree: cannot create a device");
-  RTCScene scene = rtcNewScene(device);
-  Surface surface{&mesh};
-  RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+struct SurfaceIndex::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  Surface surface;
+};
+
+SurfaceIndex::SurfaceIndex(const IndexedMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  impl_->surface = Surface{&mesh};
+  if (mesh.face_count() == 0) return;
+  impl_->device = rtcNewDevice(nullptr);
+  if (!impl_->device) throw std::runtime_error("Embree: cannot create a device");
+  impl_->scene = rtcNewScene(impl_->device);
+  RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_USER);
   rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(mesh.face_count()));
-  rtcSetGeometryUserData(g, &surface);
+  rtcSetGeometryUserData(g, &impl_->surface);
   rtcSetGeometryBoundsFunction(g, bounds, nullptr);
   rtcSetGeometryPointQueryFunction(g, point_query);
   rtcCommitGeometry(g);
-  rtcAttachGeometry(scene, g);
+  rtcAttachGeometry(impl_->scene, g);
   rtcReleaseGeometry(g);
-  rtcCommitScene(scene);
+  rtcCommitScene(impl_->scene);
+}
+
+SurfaceIndex::~SurfaceIndex() {
+  if (impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, const std::vector<double>* limit) const {
+  const std::size_t n = points.size() / 3;
+  std::vector<double> out(n, INFINITY);
+  if (!impl_->scene) return out;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
-      Query q{&surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
+      Query q{&impl_->surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
       RTCPointQuery pq;
       pq.x = static_cast<float>(q.p.x), pq.y = static_cast<float>(q.p.y), pq.z = static_cast<float>(q.p.z);
       pq.time = 0;
-      pq.radius = std::numeric_limits<float>::infinity();
+      // A limit prunes the search; the float radius is rounded up so nothing within it is culled
+      // (the box test is on float bounds padded outwards, see bounds()).
+      const double lim = limit ? (*limit)[i] : INFINITY;
+      pq.radius = std::isfinite(lim) ? std::nextafter(up(lim) + up(std::abs(q.p.x) + std::abs(q.p.y) + std::abs(q.p.z)) * 1e-6f, INFINITY)
+                                     : std::numeric_limits<float>::infinity();
       RTCPointQueryContext ctx;
       rtcInitPointQueryContext(&ctx);
-      rtcPointQuery(scene, &pq, &ctx, nullptr, &q);
+      rtcPointQuery(impl_->scene, &pq, &ctx, nullptr, &q);
       out[i] = std::sqrt(q.best2);
     }
   });
-  rtcReleaseScene(scene);
-  rtcReleaseDevice(device);
   return out;
+}
+
+std::vector<double> distances_to_surface(const IndexedMesh& mesh, const std::vector<double>& points) {
+  return SurfaceIndex(mesh).distances(points);
 }
 
 SurfaceComparison compare_surfaces(const IndexedMesh& a, const IndexedMesh& b) {

@@ -4,6 +4,7 @@
 // the other mesh, found with Embree's BVH point query (rtcPointQuery) on conservatively rounded
 // boxes, the distance itself in double precision. Symmetric Hausdorff = max of both directions.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "../stream/indexed_mesh.hpp"
@@ -21,6 +22,22 @@ struct SurfaceComparison {
   double hausdorff = 0;              // max(a_to_b.max, b_to_a.max)
   double diagonal_a = 0;             // bounding-box diagonal of A (for percentages)
   std::vector<double> b_vertex_distance;  // per vertex of B: distance to A's surface
+};
+
+/// A BVH over a surface, built once for many queries. The mesh must outlive the index.
+class SurfaceIndex {
+ public:
+  explicit SurfaceIndex(const IndexedMesh& mesh);
+  ~SurfaceIndex();
+  SurfaceIndex(const SurfaceIndex&) = delete;
+  SurfaceIndex& operator=(const SurfaceIndex&) = delete;
+  /// Closest distance from each point (xyz per point); infinity when there are no faces or, with
+  /// `limit` (one per point), when nothing is within the limit.
+  std::vector<double> distances(const std::vector<double>& points, const std::vector<double>* limit = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Closest distance from every point (xyz per point) to the surface `mesh`; infinity when the

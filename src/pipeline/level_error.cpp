@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include "mesh/surface_distance.hpp"
 #include "stream/mapped_ply.hpp"
@@ -27,6 +28,8 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
                             m.positions[3 * m.triangles[3 * f + 2] + c]) / 3.0;
     best[l].assign(m.face_count(), std::numeric_limits<double>::infinity());
   }
+  std::vector<std::unique_ptr<SurfaceIndex>> index;
+  for (const IndexedMesh* m : levels) index.push_back(std::make_unique<SurfaceIndex>(*m));
   std::vector<double> sum(nl, 0.0);
   std::vector<uint8_t> seen(clean.vertex_count(), 0);
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -62,13 +65,14 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
           pts.push_back((B.positions[3 * B.triangles[3 * f] + c] + B.positions[3 * B.triangles[3 * f + 1] + c] +
                          B.positions[3 * B.triangles[3 * f + 2] + c]) / 3.0);
     samples += pts.size() / 3;
+    const SurfaceIndex block_index(B);
     for (std::size_t l = 0; l < nl; ++l) {
-      for (double d : distances_to_surface(*levels[l], pts)) {
+      for (double d : index[l]->distances(pts)) {
         out[l].max = std::max(out[l].max, d);
         sum[l] += d;
       }
       // Level centroids against the block, only where the block could be closer.
-      std::vector<double> q;
+      std::vector<double> q, limit;
       std::vector<std::size_t> which;
       for (std::size_t f = 0; f < best[l].size(); ++f) {
         double d2 = 0;
@@ -79,11 +83,12 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
         }
         if (d2 < best[l][f] * best[l][f]) {
           q.insert(q.end(), &lc[l][3 * f], &lc[l][3 * f] + 3);
+          limit.push_back(best[l][f]);
           which.push_back(f);
         }
       }
       if (q.empty()) continue;
-      const std::vector<double> d = distances_to_surface(B, q);
+      const std::vector<double> d = block_index.distances(q, &limit);
       for (std::size_t i = 0; i < which.size(); ++i) best[l][which[i]] = std::min(best[l][which[i]], d[i]);
     }
     block.clear();
