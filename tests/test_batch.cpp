@@ -322,6 +322,19 @@ TEST_CASE("batch: a rerun does no work and says so; a changed input is redone, a
   CHECK(rows_by_path(out + "/summary.csv").at("gargo.ply").run_memory == 200u << 20);
   batch(in, out);  // back to the reference's budget: done again with 256 MiB each
 
+  // A skip rule changed: decided again from the records' diagnoses, nothing is diagnosed again and
+  // only the model no longer skipped is run; restored, it is skipped again and its outputs go.
+  const auto gargo_time = fs::last_write_time(out + "/gargo/gargo_clean.ply");
+  const Finished more_shells = batch(in, out, {"--max-shells", "20"});
+  INFO("stderr with --max-shells 20:\n" << more_shells.err);
+  CHECK_THAT(more_shells.err, !Contains("diagnosing") && Contains("running 1 model\n"));
+  check_row(rows_by_path(out + "/summary.csv"), "twelve_shells.ply", "done", "");
+  CHECK(fs::exists(out + "/twelve_shells/twelve_shells_clean.ply"));
+  CHECK(fs::last_write_time(out + "/gargo/gargo_clean.ply") == gargo_time);
+  CHECK_THAT(batch(in, out).err, !Contains("diagnosing") && !Contains("running"));
+  CHECK(gftest::read_bytes(out + "/summary.csv") == gftest::read_bytes(ref.out + "/summary.csv"));
+  CHECK(tree(out + "/twelve_shells") == std::vector<std::string>{".batch-row.csv"});
+
   // Another scan under gargo's name: only that model is diagnosed and run again.
   fs::copy_file(in + "/many_small_holes.ply", in + "/gargo.ply", fs::copy_options::overwrite_existing);
   const Finished changed = batch(in, out);

@@ -110,6 +110,8 @@ class Batch {
   bool diagnose(const std::vector<std::size_t>& todo, std::vector<std::size_t>& to_run);
   bool run_models(const std::vector<std::size_t>& todo);
   void diagnosed(std::size_t m, const Child& child, const ChildEnd& end, std::vector<std::size_t>& to_run);
+  void reconsider(std::size_t m, BatchRow record, std::vector<std::size_t>& to_run);
+  void queue_run(std::size_t m, BatchRow diagnosed, std::vector<std::size_t>& to_run);
   void ran(std::size_t m, const Child& child, const ChildEnd& end);
   void settle(std::size_t m, BatchRow row, bool settled, bool all_staged = false);
   int finish(bool nothing_to_do);
@@ -152,7 +154,7 @@ int Batch::run() {
   diagnosed_.resize(models_.size());
   faces_.resize(models_.size());
 
-  std::vector<std::size_t> todo;
+  std::vector<std::size_t> todo, to_run;  // to diagnose (then maybe run); to run on a recorded diagnosis
   for (std::size_t m = 0; m < models_.size(); ++m) {
     BatchModel& model = models_[m];
     if (!model.clashes_with.empty()) {  // its folder is the other model's: leave it alone
@@ -162,19 +164,20 @@ int Batch::run() {
       row.reason = "same output folder as " + model.clashes_with + "; rename one of them";
       final_[m] = row;
     } else if (auto record = opt_.redo ? std::nullopt
-                                       : reusable_record(model, options_, opt_.rehash, opt_.memory_budget)) {
-      final_[m] = *record;
+                                       : reusable_record(model, run_options_text(opt_), opt_.rehash,
+                                                         opt_.memory_budget)) {
+      reconsider(m, std::move(*record), to_run);
     } else {
       todo.push_back(m);
     }
   }
-  progress_ = std::make_unique<BatchProgress>(!opt_.quiet, models_.size(), models_.size() - todo.size());
-  if (todo.empty()) return finish(true);
+  progress_ = std::make_unique<BatchProgress>(!opt_.quiet, models_.size(),
+                                              models_.size() - todo.size() - to_run.size());
+  if (todo.empty() && to_run.empty()) return finish(true);
 
   for (const char* ext : {".csv", ".json"}) fs::remove(out_dir_ / (summary_base_name(opt_) + ext), ec);
   InterruptGuard interrupts;
-  std::vector<std::size_t> to_run;
-  bool complete = diagnose(todo, to_run) && run_models(to_run);
+  const bool complete = (todo.empty() || diagnose(todo, to_run)) && run_models(to_run);
   if (!complete) {
     const int sig = InterruptGuard::signal_received();
     progress_->note(std::string("gravifix batch: stopped by SIG") + sigabbrev_np(sig) +
@@ -231,28 +234,50 @@ void Batch::diagnosed(std::size_t m, const Child& child, const ChildEnd& end, st
     row.point_cloud = field("point_cloud");
     row.shells = field("shells");
     row.needs_cleaning = field("needs_cleaning");
-    const uint64_t shells = row.shells.empty() ? 0 : std::stoull(row.shells);
-    row.outcome = "skipped";
-    if (row.point_cloud == "yes") {
-      row.cause = "point_cloud";
-      row.reason = "point cloud (no faces): no surface to clean";
-    } else if (shells > opt_.max_shells) {
-      row.cause = "too_many_shells";
-      row.reason = row.shells + " shells, more than " + std::to_string(opt_.max_shells) + " (unmerged scans?)";
-    } else if (opt_.require_colour && row.colour != "yes") {
-      row.cause = "no_colour";
-      row.reason = "no vertex colour (--require-colour)";
+    if (const auto skip = skip_rule(row, opt_)) {
+      row.outcome = "skipped";
+      row.cause = skip->cause;
+      row.reason = skip->reason;
     } else {
-      row.outcome.clear();
-      diagnosed_[m] = row;
-      faces_[m] = header_faces(row);
-      to_run.push_back(m);
+      queue_run(m, std::move(row), to_run);
       progress_->finished(model.rel, model.bytes, nullptr, end.seconds);
       return;
     }
   }
   progress_->finished(model.rel, model.bytes, &row, end.seconds);
   settle(m, std::move(row), settled);
+}
+
+// A record for this input and these run options. This batch's skip rules decide again from its
+// diagnosis, so a change of --max-shells or --require-colour runs no done model again; it only
+// runs a model that was skipped and no longer is, and skips one that now is (its outputs go).
+void Batch::reconsider(std::size_t m, BatchRow record, std::vector<std::size_t>& to_run) {
+  BatchRow row = record;
+  row.options = options_;
+  const auto skip = record.cause == "unreadable" ? std::nullopt : skip_rule(record, opt_);
+  if (skip) {
+    row.outcome = "skipped";
+    row.cause = skip->cause;
+    row.reason = skip->reason;
+    row.status.clear();
+    row.run_seconds = 0;
+    row.run_memory = 0;
+  } else if (record.outcome == "skipped") {
+    queue_run(m, std::move(row), to_run);
+    return;
+  }
+  if (row.outcome != record.outcome || row.reason != record.reason) settle(m, row, true);
+  else if (row.options != record.options) write_record(models_[m], row);
+  final_[m] = std::move(row);
+}
+
+void Batch::queue_run(std::size_t m, BatchRow diagnosed, std::vector<std::size_t>& to_run) {
+  diagnosed.outcome.clear();
+  diagnosed.cause.clear();
+  diagnosed.reason.clear();
+  faces_[m] = header_faces(diagnosed);
+  diagnosed_[m] = std::move(diagnosed);
+  to_run.push_back(m);
 }
 
 bool Batch::run_models(const std::vector<std::size_t>& todo) {
@@ -303,11 +328,6 @@ void Batch::ran(std::size_t m, const Child& child, const ChildEnd& end) {
   if (done) {
     row.outcome = "done";
     row.status = status;
-    // The diagnosis does not search for self-intersections; the run does, and says so.
-    try {
-      if (parse_status_string(status).before_after("si").first > 0) row.needs_cleaning = "yes";
-    } catch (const std::logic_error&) {  // no `si` field: nothing to add
-    }
     if (end.exit_code == kNotClean) {
       row.cause = "partial";
       row.reason = message.empty() ? "a check still fails (see the log)" : message;

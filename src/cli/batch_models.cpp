@@ -80,7 +80,7 @@ const std::string& input_hash(BatchModel& model) {
   return model.hash;
 }
 
-std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& options, bool rehash,
+std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& run_options, bool rehash,
                                         uint64_t memory_budget) {
   const fs::path path = fs::path(model.folder) / kRecordName;
   std::error_code ec;
@@ -96,7 +96,8 @@ std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& op
   } catch (const InputError&) {
     return std::nullopt;  // damaged: the model is simply redone
   }
-  if (rows.size() != 1 || rows[0].path != model.rel || rows[0].options != options ||
+  // options_text puts the run options first: the skip rules after them are decided again.
+  if (rows.size() != 1 || rows[0].path != model.rel || !rows[0].options.starts_with(run_options + ";") ||
       rows[0].input_bytes != model.bytes)
     return std::nullopt;
   BatchRow& row = rows[0];
@@ -108,9 +109,13 @@ std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& op
   if (row.input_hash != input_hash(model)) return std::nullopt;
   if (row.input_mtime_ns != model.mtime_ns) {
     row.input_mtime_ns = model.mtime_ns;
-    write_text_atomic(path.string(), rows_csv({row}, {true, true}));
+    write_record(model, row);
   }
   return row;
+}
+
+void write_record(const BatchModel& model, const BatchRow& row) {
+  write_text_atomic((fs::path(model.folder) / kRecordName).string(), rows_csv({row}, {true, true}));
 }
 
 BatchRow new_row(BatchModel& model, const std::string& options) {
@@ -139,7 +144,7 @@ void publish_model(const BatchModel& model, const BatchRow& row, bool settled, c
       fs::rename(e.path(), folder / e.path().filename());
     }
   }
-  if (settled) write_text_atomic((folder / kRecordName).string(), rows_csv({row}, {true, true}));
+  if (settled) write_record(model, row);
 }
 
 }  // namespace gravifix::cli

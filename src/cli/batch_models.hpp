@@ -37,13 +37,16 @@ bool in_shard(const std::string& rel, unsigned index, unsigned count);
 /// The file's hash, computed on first use. Throws IoError.
 const std::string& input_hash(BatchModel& model);
 
-/// The model's record when it was made for these options and this input: same size and
+/// The model's record when it was made for these run options (run_options_text) and this input: same size and
 /// modification time, or else (or with `rehash`) the same hash; for a done model, also with the
 /// memory its run would be given now (`memory_budget`: the run's clusters, so its output bytes,
 /// follow its budget). The record is rewritten when only the time differed (a copied or touched
 /// file), so the next quick check succeeds.
-std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& options, bool rehash,
+std::optional<BatchRow> reusable_record(BatchModel& model, const std::string& run_options, bool rehash,
                                         uint64_t memory_budget);
+
+/// Rewrites the model's record alone (atomically), leaving its outputs as they are.
+void write_record(const BatchModel& model, const BatchRow& row);
 
 /// A row for the model with its input's size, hash and time filled in.
 BatchRow new_row(BatchModel& model, const std::string& options);

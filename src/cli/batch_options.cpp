@@ -93,11 +93,25 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
   return o;
 }
 
-std::string options_text(const BatchOptions& o) {
+std::string run_options_text(const BatchOptions& o) {
   return "targets=" + targets_text(o.targets) + ";min_vertices=" + std::to_string(o.min_vertices) +
          ";max_iterations=" + std::to_string(o.max_iterations) + ";error=" + (o.measure_error ? "yes" : "no") +
-         ";cluster_faces=" + std::to_string(o.cluster_faces) + ";max_shells=" + std::to_string(o.max_shells) +
+         ";cluster_faces=" + std::to_string(o.cluster_faces);
+}
+
+std::string options_text(const BatchOptions& o) {
+  return run_options_text(o) + ";max_shells=" + std::to_string(o.max_shells) +
          ";require_colour=" + (o.require_colour ? "yes" : "no");
+}
+
+std::optional<SkipDecision> skip_rule(const BatchRow& r, const BatchOptions& o) {
+  if (r.point_cloud == "yes") return SkipDecision{"point_cloud", "point cloud (no faces): no surface to clean"};
+  const uint64_t shells = r.shells.empty() ? 0 : std::stoull(r.shells);
+  if (shells > o.max_shells)
+    return SkipDecision{"too_many_shells",
+                        r.shells + " shells, more than " + std::to_string(o.max_shells) + " (unmerged scans?)"};
+  if (o.require_colour && r.colour != "yes") return SkipDecision{"no_colour", "no vertex colour (--require-colour)"};
+  return std::nullopt;
 }
 
 std::string summary_base_name(const BatchOptions& o) {

@@ -2,6 +2,7 @@
 // The command line of `gravifix batch`, the options text that a model's record is made for, and the
 // children's command lines with the memory each may use.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,10 +33,21 @@ struct BatchOptions {
 /// Parses the arguments after `batch`; throws std::invalid_argument for a bad command line.
 BatchOptions parse_batch_options(const std::vector<std::string>& args);
 
-/// What decides a model's outputs and its outcome ("targets=...;min_vertices=...;..."): a record
-/// made under other options is not reused. Resources (jobs, budget, threads, time limit) are not in
-/// it: they change how fast, not what.
+/// What decides a model's outputs and its outcome, the `options` column: the run options
+/// ("targets=...;min_vertices=...;...;cluster_faces=N"), then ";", then the skip rules
+/// ("max_shells=N;require_colour=yes|no"). A record made under other run options is not reused; a
+/// record made under other skip rules is decided again from its diagnosis. Resources (jobs,
+/// threads, time limit) are in neither: they change how fast, not what; for the budget see
+/// run_memory.
+std::string run_options_text(const BatchOptions& options);
 std::string options_text(const BatchOptions& options);
+
+/// Why the skip rules skip a diagnosed model (point cloud, too many shells, no colour when
+/// required), or nullopt when it is to be run.
+struct SkipDecision {
+  std::string cause, reason;
+};
+std::optional<SkipDecision> skip_rule(const BatchRow& diagnosed, const BatchOptions& options);
 
 /// "summary" or "summary.shard-I-of-N": the base name of the summary files.
 std::string summary_base_name(const BatchOptions& options);

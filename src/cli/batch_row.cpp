@@ -183,11 +183,13 @@ BatchTotals batch_totals(const std::vector<BatchRow>& rows) {
     else if (r.cause == "no_colour") ++t.no_colour;
     else {
       ++t.usable;
-      const bool needed = r.needs_cleaning == "yes";
+      const std::vector<StatusField> fields = status_fields(r);
+      // The diagnosis does not search for self-intersections; the run does (`si=N>...`).
+      const std::string si = status_value(fields, "si");
+      const bool needed = r.needs_cleaning == "yes" || (!si.empty() && !si.starts_with("0>"));
       t.needed_cleaning += needed;
       if (r.outcome == "failed") ++t.usable_failed;
       if (r.outcome != "done") continue;
-      const std::vector<StatusField> fields = status_fields(r);
       const std::string result = status_value(fields, "result");
       t.fixed += needed && result == "clean";
       t.partial += result == "partial";
