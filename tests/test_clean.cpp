@@ -32,6 +32,7 @@ using gravifix::CleanResult;
 using gravifix::IndexedMesh;
 using gravifix::MeshDiagnosis;
 using namespace gravifix::inject;
+using gftest::check_independently_clean;
 
 namespace {
 
@@ -101,23 +102,6 @@ std::string joined(const std::vector<std::string>& items) {
   return s.empty() ? "(none)" : s;
 }
 
-/// The output is one clean shell, re-decided here (not read from the log).
-void check_independently_clean(const IndexedMesh& m) {
-  REQUIRE(m.face_count() > 0);
-  REQUIRE(std::all_of(m.triangles.begin(), m.triangles.end(), [&](uint32_t x) { return x < m.vertex_count(); }));
-  const MeshDiagnosis d = gravifix::diagnose_mesh(m);
-  CHECK(d.nonmanifold_edges == 0);
-  CHECK(d.nonmanifold_vertices == 0);
-  CHECK(d.degenerate_faces == 0);
-  CHECK(d.duplicate_vertices == 0);
-  CHECK(d.duplicate_faces == 0);
-  CHECK(d.inconsistent_edges == 0);
-  CHECK(d.invalid_vertices == 0);
-  CHECK(d.unreferenced_vertices == 0);
-  CHECK(d.shells == 1);
-  CHECK(gravifix::find_self_intersections(m).pairs.empty());
-  CHECK(m.face_flags.size() == m.face_count());
-}
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 

@@ -66,8 +66,9 @@ class Child {
   bool reaped_ = false;
 };
 
-/// Turns SIGINT, SIGTERM and SIGHUP into a flag and a readable pipe (for poll) while it lives, so
-/// the batch can stop its children and remove their half-written work before it exits.
+/// Turns SIGINT, SIGTERM and SIGHUP (those not ignored) into a flag and a readable pipe (for poll)
+/// while it lives, so the batch can stop its children and remove their half-written work before it
+/// exits.
 class InterruptGuard {
  public:
   InterruptGuard();

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <mutex>
 #include <numeric>
+#include <unordered_map>
 
 #include "mesh/union_find.hpp"
 
@@ -144,6 +145,16 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
       }
     });
   };
+  // A kept face: its owner's extent grows, and its vertices learn which clusters use them.
+  auto claim = [&](const Placed& q) {
+    extent[q.owner].add(q.box);
+    ++part.owned_faces[q.owner];
+    for (uint32_t v : q.v) {
+      uint32_t& o = part.vertex_owner[v];
+      if (o == kVertexUnused) o = q.owner;
+      else if (o != q.owner) o = kVertexShared;
+    }
+  };
   UnionFind shells(nv);
   mesh.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
     place(tris, n);
@@ -152,18 +163,52 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
       if (q.owner == nc) continue;
       shells.unite(q.v[0], q.v[1]);
       shells.unite(q.v[0], q.v[2]);
-      extent[q.owner].add(q.box);
-      ++part.owned_faces[q.owner];
-      for (uint32_t v : q.v) {
-        uint32_t& o = part.vertex_owner[v];
-        if (o == kVertexUnused) o = q.owner;
-        else if (o != q.owner) o = kVertexShared;
-      }
+      claim(q);
     }
   }, kBlock);
   for (uint64_t v = 0; v < nv; ++v)
     st.shells += part.vertex_owner[v] != kVertexUnused && shells.find(static_cast<uint32_t>(v)) == v;
-  shells = UnionFind(0);
+  // The largest component by area (ties: the lower root id), when only it is kept.
+  uint32_t keep_root = kVertexUnused;
+  if (opt.keep_largest_component && st.shells > 1) {
+    std::unordered_map<uint32_t, std::pair<uint64_t, double>> comp;
+    mesh.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
+      place(tris, n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const Placed& q = placed[i];
+        if (q.owner == nc) continue;
+        double p[3][3];
+        for (int k = 0; k < 3; ++k) mesh.position(q.v[k], p[k]);
+        const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+        const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+        const double x = u[1] * w[2] - u[2] * w[1], y = u[2] * w[0] - u[0] * w[2], z = u[0] * w[1] - u[1] * w[0];
+        auto& e = comp[shells.find(q.v[0])];
+        ++e.first;
+        e.second += 0.5 * std::sqrt(x * x + y * y + z * z);
+      }
+    }, kBlock);
+    for (const auto& [r, e] : comp)
+      if (keep_root == kVertexUnused || e.second > comp[keep_root].second ||
+          (e.second == comp[keep_root].second && r < keep_root))
+        keep_root = r;
+    for (const auto& [r, e] : comp)
+      if (r != keep_root) st.dropped_components.push_back(e);
+    std::sort(st.dropped_components.begin(), st.dropped_components.end(),
+              [](const auto& a, const auto& b) { return a.second != b.second ? a.second > b.second : a.first > b.first; });
+    // Owner states and extents only of what is kept.
+    std::fill(part.vertex_owner.begin(), part.vertex_owner.end(), kVertexUnused);
+    std::fill(part.owned_faces.begin(), part.owned_faces.end(), 0);
+    std::fill(extent.begin(), extent.end(), Box3());
+    mesh.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
+      place(tris, n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const Placed& q = placed[i];
+        if (q.owner == nc) continue;
+        if (shells.find(q.v[0]) == keep_root) claim(q);
+      }
+    }, kBlock);
+  }
+  auto kept_face = [&](const Placed& q) { return keep_root == kVertexUnused || shells.find(q.v[0]) == keep_root; };
   part.cells->set_reach(extent);
 
   // --- faces, pass 2: records to the owner's chunk and ghosts to every cell reached ---------------
@@ -185,6 +230,7 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
         ++at_nonfinite;
         continue;
       }
+      if (!kept_face(q)) continue;
       const uint32_t face = static_cast<uint32_t>(first + i);
       FaceRecord rec{face, {q.v[0], q.v[1], q.v[2]}};
       part.chunks->append(q.owner, &rec, sizeof rec);
@@ -199,6 +245,7 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
     }
   }, kBlock);
   part.chunks->flush();
+  shells = UnionFind(0);
   st.triangles = kept;
   st.faces_at_nonfinite = at_nonfinite;
   if (st.faces.triangles >= FaceRecord::kGhost) throw std::length_error(mesh.path() + ": more than 2^31 triangles");

@@ -41,7 +41,9 @@ struct PartitionStats {
   FaceStreamStats faces;               // what the face stream saw (invalid, too short, polygons)
   uint64_t faces_at_nonfinite = 0;     // dropped: a corner at a NaN/Inf vertex
   uint64_t ghost_records = 0;
-  uint64_t shells = 0;                 // components of the kept faces through shared vertices
+  uint64_t shells = 0;                 // components of the faces through shared vertices
+  /// With PartitionOptions::keep_largest_component: the other components, (faces, area), largest first.
+  std::vector<std::pair<uint64_t, double>> dropped_components;
   double seconds_vertices = 0, seconds_weld = 0, seconds_faces = 0;
 };
 
@@ -59,6 +61,10 @@ struct PartitionOptions {
   bool weld = true;                    // merge identical coordinates (off to diagnose an output as is)
   std::size_t buffer_bytes = std::size_t(64) << 20;  // for all chunk buffers together
   std::string name = "faces";          // chunk file prefix
+  /// Keep only the largest component by area (after welding). The clusters cannot see whole
+  /// components, so `run` decides this here when it splits a scan; a single cluster's clean does
+  /// it itself (and also joins close components, which split scans do not).
+  bool keep_largest_component = false;
 };
 
 /// Partitions `mesh` into at most options.clusters clusters; chunk files go to `folder`.

@@ -197,6 +197,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   t0 = Clock::now();
   PartitionOptions po;
   po.clusters = clusters;
+  po.keep_largest_component = clusters > 1;
   po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(uint64_t(16) << 20, opt.memory_budget / 16));
   Partition part = partition_mesh(in, po, temp.path());
   in.release_pages();
@@ -298,6 +299,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   total.vertices_welded = ps.vertices_welded;
   total.invalid_vertices_dropped = ps.nonfinite_vertices;
   total.invalid_faces_dropped = ps.faces.invalid_faces + ps.faces_at_nonfinite;
+  for (const auto& [faces, area] : ps.dropped_components) total.removed_components.push_back({faces, area});
   if (plan.single) {
     const CleanLog& c = summaries[0].clean;
     total.components_in = c.components_in;
@@ -305,7 +307,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     total.vertices_snapped = c.vertices_snapped;
     total.join_tolerance = c.join_tolerance;
     total.median_edge_length = c.median_edge_length;
-    total.removed_components = c.removed_components;
+    total.removed_components.insert(total.removed_components.end(), c.removed_components.begin(),
+                                    c.removed_components.end());
   }
   part = Partition();
 
@@ -318,7 +321,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       "face property 'filled' = 1 marks faces made by filling holes that cleaning created"};
   StitchResult st = stitch_and_write(in, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
   add_clean_log(total, st.band_clean);
-  if (!plan.single) total.components_in = st.components;
+  if (!plan.single) total.components_in = ps.shells;
   total.removed_components.insert(total.removed_components.end(), st.dropped.begin(), st.dropped.end());
   json("band", st.seconds_band, "\"faces\": " + std::to_string(st.band_faces) + ", \"rim_vertices\": " +
                                     std::to_string(st.band_rim_vertices) + ", \"frozen_faces\": " +

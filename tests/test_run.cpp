@@ -1,0 +1,267 @@
+// `run`, the out-of-core pipeline, through its library entry point: tiny clusters force cell
+// walls through every part of a scan (and through defects), and the result must meet every clean
+// guarantee, keep the native boundary of the single-cluster run, give levels of about the same
+// error, and be byte-identical for 1 and 2 threads.
+#include <catch2/catch.hpp>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "clean_checks.hpp"
+#include "defect_injector.hpp"
+#include "mesh/diagnose.hpp"
+#include "mesh/scan_sample.hpp"
+#include "mesh/self_intersections.hpp"
+#include "mesh/status_string.hpp"
+#include "pipeline/run_pipeline.hpp"
+#include "stream/errors.hpp"
+#include "stream/ply_reader.hpp"
+#include "stream/ply_writer.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Outcome {
+  gravifix::RunResult result;
+  gravifix::StatusString status;
+  gravifix::PlyData clean;
+  std::string dir;
+};
+
+Outcome run_in(const gftest::TempDir& tmp, const std::string& sub, const std::string& input, uint64_t cluster_faces,
+               std::vector<uint64_t> targets = {}, uint64_t min_vertices = 1000) {
+  const std::string dir = tmp.file(sub);
+  fs::create_directories(dir);
+  gravifix::RunOptions o;
+  o.out_dir = dir;
+  o.cluster_faces = cluster_faces;
+  o.targets = std::move(targets);
+  o.min_vertices = min_vertices;
+  Outcome out;
+  out.result = gravifix::run_pipeline(input, o);
+  out.status = gravifix::parse_status_string(out.result.status);
+  out.clean = gravifix::read_ply(out.result.clean_path);
+  out.dir = dir;
+  return out;
+}
+
+void require_clean(const gravifix::IndexedMesh& m) { gftest::check_independently_clean(m); }
+
+uint64_t loops_out(const Outcome& o) { return o.status.before_after("loops").second; }
+
+double level_error(const Outcome& o, const std::string& key) {
+  const std::string v = o.status.get(key);  // V/F/MAXERR[/r]
+  const auto a = v.find('/'), b = v.find('/', a + 1);
+  return std::stod(v.substr(b + 1));
+}
+
+gravifix::IndexedMesh sample_with_defects(uint64_t faces, uint64_t seed) {
+  gravifix::IndexedMesh m = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(faces));
+  auto opt = gravifix::inject::InjectionOptions::all(2, seed);
+  opt.count(gravifix::inject::DefectKind::out_of_range_index) = 0;
+  opt.count(gravifix::inject::DefectKind::nan_vertex) = 0;
+  gravifix::inject::inject_defects(m, opt);
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("run: tiny clusters on an injected-defect sample meet every guarantee of the single-cluster run", "[run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("sherd.ply");
+  gravifix::write_ply(in, sample_with_defects(120000, 7));
+  const Outcome one = run_in(tmp, "one", in, 0, {15000});
+  const Outcome many = run_in(tmp, "many", in, 2000, {15000});
+  REQUIRE(many.result.clusters >= 32);
+  CHECK(one.result.clusters == 1);
+  CHECK(one.result.clean_ok);
+  CHECK(many.result.clean_ok);
+  require_clean(many.clean.mesh);
+  CHECK(loops_out(many) == loops_out(one));
+  CHECK(many.status.get("native") == one.status.get("native"));
+  CHECK(many.status.get("result") == "clean");
+  // Same accuracy as in core: the level's max error within 5 % (the error is an absolute figure
+  // in % of the diagonal, so compare with a floor for tiny values).
+  const double e1 = level_error(one, "l15k"), em = level_error(many, "l15k");
+  CHECK(em <= e1 * 1.05 + 1e-4);
+}
+
+TEST_CASE("run: real scans through tiny clusters keep their native boundary and stay clean", "[run]") {
+  gftest::TempDir tmp;
+  for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper.ply", "meshlab_sample/Laurana50k.ply",
+                          "3dhop/mesh_vc.ply"}) {
+    const std::string in = gftest::shared_file(rel);
+    if (!fs::exists(in)) {
+      WARN("missing " << in);
+      continue;
+    }
+    INFO(rel);
+    const std::string name = fs::path(rel).stem().string();
+    const Outcome one = run_in(tmp, name + "_one", in, 0, {10000});
+    const Outcome many = run_in(tmp, name + "_many", in, 2000, {10000});
+    CHECK(many.result.clusters > 8);
+    CHECK(many.result.clean_ok == one.result.clean_ok);
+    if (one.result.clean_ok) require_clean(many.clean.mesh);
+    CHECK(loops_out(many) == loops_out(one));
+    CHECK(many.status.get("native") == one.status.get("native"));
+    CHECK(many.clean.mesh.has_colors() == one.clean.mesh.has_colors());
+    if (one.status.fields.size() > 16 && many.status.fields.size() > 16) {
+      const double e1 = level_error(one, "l10k"), em = level_error(many, "l10k");
+      CHECK(em <= e1 * 1.05 + 1e-4);
+    }
+  }
+}
+
+namespace {
+
+// A flat grid [0,1]x[0,1] of n x n quads, two triangles each, z = 0.
+gravifix::IndexedMesh grid(uint32_t n) {
+  gravifix::IndexedMesh m;
+  for (uint32_t j = 0; j <= n; ++j)
+    for (uint32_t i = 0; i <= n; ++i) {
+      m.positions.push_back(double(i) / n);
+      m.positions.push_back(double(j) / n);
+      m.positions.push_back(0.01 * std::sin(7.0 * i / n) * std::cos(5.0 * j / n));
+    }
+  auto id = [n](uint32_t i, uint32_t j) { return j * (n + 1) + i; };
+  for (uint32_t j = 0; j < n; ++j)
+    for (uint32_t i = 0; i < n; ++i) {
+      m.triangles.insert(m.triangles.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      m.triangles.insert(m.triangles.end(), {id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return m;
+}
+
+// Checks a run of `m` in two clusters (the kd split of a square grid is at x = 0.5) against one.
+void check_across_wall(const gravifix::IndexedMesh& m, const char* what) {
+  INFO(what);
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("wall.ply");
+  gravifix::write_ply(in, m);
+  const uint64_t half = m.face_count() / 2 + 1;
+  const Outcome one = run_in(tmp, "one", in, 0, {}, 1u << 30);
+  const Outcome two = run_in(tmp, "two", in, half, {}, 1u << 30);
+  CHECK(two.result.clusters == 2);
+  CHECK(one.result.clean_ok);
+  CHECK(two.result.clean_ok);
+  require_clean(two.clean.mesh);
+  CHECK(loops_out(two) == loops_out(one));
+  CHECK(two.status.get("native") == one.status.get("native"));
+}
+
+}  // namespace
+
+TEST_CASE("run: defects straddling a cell wall", "[run]") {
+  const uint32_t n = 60;  // the wall is the column of vertices at x = 0.5 (i = 30)
+  SECTION("an intersecting pair with one face on each side") {
+    gravifix::IndexedMesh m = grid(n);
+    // A tall thin triangle standing on the left of the wall, leaning over it and piercing down
+    // through a face right of the wall.
+    const uint32_t a = static_cast<uint32_t>(m.vertex_count());
+    m.positions.insert(m.positions.end(), {0.47, 0.50, 0.02, 0.47, 0.52, 0.02, 0.545, 0.51, -0.05});
+    m.triangles.insert(m.triangles.end(), {a, a + 1, a + 2});
+    check_across_wall(m, "intersecting pair");
+  }
+  SECTION("a created hole across the wall (degenerate faces on both sides)") {
+    gravifix::IndexedMesh m = grid(n);
+    // Move the vertex at the wall onto the segment between its left and right neighbours: the
+    // faces around it that span that segment become exactly degenerate, on both sides.
+    const uint32_t v = 30 * (n + 1) + 30, l = v - 1, r = v + 1;
+    for (int c = 0; c < 3; ++c) m.positions[3 * v + c] = 0.5 * (m.positions[3 * l + c] + m.positions[3 * r + c]);
+    check_across_wall(m, "created hole");
+  }
+  SECTION("a duplicate vertex pair across the wall") {
+    gravifix::IndexedMesh m = grid(n);
+    // Faces right of the wall use a copy of each wall vertex in rows 20..40 (a crack on the wall).
+    for (uint32_t j = 20; j <= 40; ++j) {
+      const uint32_t v = j * (n + 1) + 30, copy = static_cast<uint32_t>(m.vertex_count());
+      m.positions.insert(m.positions.end(), {m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]});
+      for (std::size_t f = 0; f < m.face_count(); ++f) {
+        uint32_t* t = &m.triangles[3 * f];
+        const double cx = (m.positions[3 * t[0]] + m.positions[3 * t[1]] + m.positions[3 * t[2]]) / 3;
+        if (cx > 0.5)
+          for (int k = 0; k < 3; ++k)
+            if (t[k] == v) t[k] = copy;
+      }
+    }
+    check_across_wall(m, "duplicate vertices");
+  }
+}
+
+TEST_CASE("run: the output is byte-identical for 1 and 2 threads", "[run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("sherd.ply");
+  gravifix::write_ply(in, sample_with_defects(60000, 3));
+  Outcome a, b;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    a = run_in(tmp, "t1", in, 3000, {8000});
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    b = run_in(tmp, "t2", in, 3000, {8000});
+  }
+  CHECK(a.result.status == b.result.status);
+  for (const char* f : {"sherd_clean.ply", "sherd_8K.ply", "sherd.status"})
+    CHECK(gftest::read_bytes(a.dir + "/" + f) == gftest::read_bytes(b.dir + "/" + f));
+}
+
+TEST_CASE("run: levels are nested, keep original vertices and colours, and carry orig_index", "[run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("sherd.ply");
+  gravifix::write_ply(in, sample_with_defects(80000, 5));
+  const Outcome o = run_in(tmp, "out", in, 4000, {20000, 10000});
+  REQUIRE(o.result.level_paths.size() == 2);
+  const gravifix::IndexedMesh& clean = o.clean.mesh;
+  for (const std::string& path : o.result.level_paths) {
+    INFO(path);
+    // orig_index is read back from the file by a small parser of the header we wrote.
+    const gravifix::PlyData lv = gravifix::read_ply(path);
+    require_clean(lv.mesh);
+    const std::string text = gftest::read_bytes(path);
+    const std::size_t body = text.find("end_header\n") + 11;
+    REQUIRE(text.find("property int orig_index") != std::string::npos);
+    const std::size_t stride = 3 * 4 + (clean.has_colors() ? 4 : 0) + 4;
+    for (std::size_t v = 0; v < lv.mesh.vertex_count(); ++v) {
+      int32_t oi;
+      std::memcpy(&oi, text.data() + body + v * stride + stride - 4, 4);
+      REQUIRE(oi >= 0);
+      REQUIRE(std::size_t(oi) < clean.vertex_count());
+      for (int c = 0; c < 3; ++c) REQUIRE(lv.mesh.positions[3 * v + c] == clean.positions[3 * std::size_t(oi) + c]);
+      if (clean.has_colors())
+        for (int c = 0; c < 4; ++c) REQUIRE(lv.mesh.colors[4 * v + c] == clean.colors[4 * std::size_t(oi) + c]);
+    }
+  }
+}
+
+TEST_CASE("run: bad input fails clearly and leaves nothing behind", "[run][errors]") {
+  gftest::TempDir tmp;
+  const std::string out = tmp.file("out");
+  fs::create_directories(out);
+  gravifix::RunOptions o;
+  o.out_dir = out;
+  SECTION("truncated body") {
+    const std::string in = tmp.file("cut.ply");
+    gravifix::write_ply(in, grid(20));
+    std::string b = gftest::read_bytes(in);
+    b.resize(b.size() - 100);
+    gftest::write_bytes(in, b);
+    CHECK_THROWS_AS(gravifix::run_pipeline(in, o), gravifix::PlyError);
+  }
+  SECTION("a point cloud") {
+    const std::string in = tmp.file("points.ply");
+    gravifix::IndexedMesh m = grid(5);
+    m.triangles.clear();
+    gravifix::write_ply(in, m);
+    CHECK_THROWS_AS(gravifix::run_pipeline(in, o), gravifix::InputError);
+  }
+  CHECK(fs::is_empty(out));  // no outputs, no temporary files, no chunk folder
+}
