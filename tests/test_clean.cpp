@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "clean_checks.hpp"
 #include "defect_injector.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
