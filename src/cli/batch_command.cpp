@@ -197,8 +197,9 @@ bool Batch::diagnose(const std::vector<std::size_t>& todo, std::vector<std::size
                      ChildSpec{diagnose_argv(opt_, models_[m].rel), in_dir_.string(), true, ""}});
     bytes += models_[m].bytes;
   }
-  progress_->phase("diagnose", "gravifix batch: diagnosing " + std::to_string(todo.size()) + " of " +
-                                   models_text(models_.size()) + " (the others are settled)",
+  const std::string others = todo.size() < models_.size() ? " (the others are settled)" : "";
+  progress_->phase("diagnose",
+                   "gravifix batch: diagnosing " + std::to_string(todo.size()) + " of " + models_text(models_.size()) + others,
                    bytes);
   TaskEvents events;
   events.started = [&](const BatchTask& t) { progress_->started(models_[t.model].rel); };
@@ -363,11 +364,11 @@ int Batch::finish(bool nothing_to_do) {
   fs::remove_all(work_dir_, ec);
   const BatchTotals totals = batch_totals(rows);
   if (nothing_to_do)
-    progress_->note("gravifix batch: nothing to do: all " + std::to_string(rows.size()) +
-                    " models are settled for these inputs and options (--redo to do them again)");
+    progress_->note("gravifix batch: nothing to do: " + models_text(rows.size()) +
+                    ", all settled for these inputs and options (--redo to do them again)");
   progress_.reset();
-  std::cout << "wrote " << (out_dir_ / (base + ".csv")).string() << " and " << base << ".json (" << rows.size()
-            << " models)\n"
+  std::cout << "wrote " << (out_dir_ / (base + ".csv")).string() << " and " << base << ".json ("
+            << models_text(rows.size()) << ")\n"
             << totals_text(totals);
   return totals.failed ? kNotClean : kOk;
 }
