@@ -1,5 +1,7 @@
 #include "batch_options.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <stdexcept>
@@ -90,6 +92,8 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
   if (o.jobs == 0) o.jobs = std::max(1u, std::thread::hardware_concurrency());
   if (o.gravifix.empty()) o.gravifix = std::filesystem::read_symlink("/proc/self/exe").string();
   else o.gravifix = std::filesystem::absolute(o.gravifix).string();  // children run in IN_DIR
+  if (::access(o.gravifix.c_str(), X_OK) != 0)  // else every model would fail the same way
+    throw std::invalid_argument("batch: --gravifix " + o.gravifix + " is not an executable file");
   return o;
 }
 
