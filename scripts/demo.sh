@@ -1,17 +1,16 @@
 #!/usr/bin/env bash
 # The main job on the built-in sample: installs dependencies, builds, writes a scan-like sample
-# (a terracotta sherd, ~400K faces, with incisions, native holes and a few defects), diagnoses it
-# with the exact self-intersection search, cleans it, simplifies the clean mesh to nested levels
-# and measures each level's error.
+# (a terracotta sherd, ~400K faces, with incisions, native holes and a few defects) and runs
+# `gravifix run` on it (diagnose, clean, nested levels, log and status string), then checks the
+# clean mesh and one level's error with the independent commands.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh
 mkdir -p sample
 build/gravifix sample sample/sherd.ply --faces 400000
-# diagnose exits 0 when the file was read; the sample's defects are reported, not an error.
-build/gravifix diagnose --intersections --steps sample/sherd.ply
-build/gravifix clean sample/sherd.ply
+# The whole pipeline: diagnose, clean, simplify, report, in bounded memory (docs/run.md).
+build/gravifix run sample/sherd.ply --out sample --targets 100000,50000
+# An independent look at the results: the clean mesh's diagnosis and the 50K level's error map.
 build/gravifix diagnose --intersections sample/sherd_clean.ply
-build/gravifix simplify sample/sherd_clean.ply --targets 100000,50000
 build/gravifix compare sample/sherd_clean.ply sample/sherd_50K.ply --heatmap sample/sherd_50K_error.ply

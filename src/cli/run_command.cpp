@@ -1,13 +1,16 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
 
 #include "commands.hpp"
 #include "pipeline/levels.hpp"
+#include "pipeline/chunk_store.hpp"
 #include "pipeline/run_pipeline.hpp"
 
 namespace gravifix::cli {
@@ -31,6 +34,22 @@ uint64_t parse_byte_size(const std::string& text, const std::string& option) {
 }
 
 namespace {
+
+// Ctrl-C or a kill (SIGTERM): remove the chunk folder and the outputs still under their temporary
+// names ("<path>.tmp.<pid>"), then exit 130. Best effort: the process is ending anyway, and the
+// finished outputs (already renamed) are complete files.
+std::string g_out_dir;
+extern "C" void on_interrupt(int) {
+  gravifix::remove_all_temp_folders();
+  const std::string suffix = ".tmp." + std::to_string(::getpid());
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(g_out_dir.empty() ? "." : g_out_dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+      std::filesystem::remove(e.path(), ec);
+  }
+  ::_exit(130);
+}
 
 // One line per stage change when stderr is not a terminal; a rewritten line when it is.
 class ProgressDisplay {
@@ -93,6 +112,9 @@ int run_command(const std::vector<std::string>& args) {
   std::unique_ptr<tbb::global_control> limit;
   if (threads) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
   opt.threads = threads;
+  g_out_dir = opt.out_dir.empty() ? std::filesystem::path(input).parent_path().string() : opt.out_dir;
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
   ProgressDisplay display(!quiet);
   opt.progress = [&](const RunProgress& p) { display(p); };
   const RunResult r = run_pipeline(input, opt);

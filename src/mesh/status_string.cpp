@@ -73,8 +73,8 @@ StatusField level_status_field(const std::string& level_name, uint64_t vertices,
                                double max_error_percent, bool repaired) {
   std::string key = "l";
   for (char c : level_name) key += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
-  char err[32];
-  std::snprintf(err, sizeof err, "%.4f", max_error_percent);
+  char err[32] = "na";  // not measured (run --no-error)
+  if (max_error_percent >= 0) std::snprintf(err, sizeof err, "%.4f", max_error_percent);
   return {key, std::to_string(vertices) + "/" + std::to_string(faces) + "/" + err + (repaired ? "/r" : "")};
 }
 

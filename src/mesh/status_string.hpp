@@ -39,7 +39,8 @@ StatusString clean_status(const CleanLog& log);
 /// The field of one simplification level, appended after the clean fields: key `l` + the level's
 /// name in lower case (`l100k`), value `VERTICES/FACES/MAXERR` with MAXERR the symmetric
 /// Hausdorff distance to the clean mesh in % of its bounding-box diagonal (4 decimals), and a
-/// trailing `/r` when the level had to be repaired by the clean loop.
+/// trailing `/r` when the level had to be repaired by the clean loop. A negative error (not
+/// measured) is written `na`.
 StatusField level_status_field(const std::string& level_name, uint64_t vertices, uint64_t faces,
                                double max_error_percent, bool repaired);
 

@@ -1,0 +1,106 @@
+// `gravifix run` as a process: what it writes, its exit codes, and what an interrupted run leaves
+// behind (nothing temporary: no chunk folder, no "*.tmp.<pid>" output).
+#include <catch2/catch.hpp>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <thread>
+
+#include "mesh/scan_sample.hpp"
+#include "mesh/status_string.hpp"
+#include "stream/ply_writer.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::set<std::string> listing(const std::string& dir) {
+  std::set<std::string> s;
+  for (const auto& e : fs::directory_iterator(dir)) s.insert(e.path().filename().string());
+  return s;
+}
+
+// Starts `gravifix run ARGS...` with stdout/stderr to /dev/null; returns the child's pid.
+pid_t spawn(const std::vector<std::string>& args) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(GRAVIFIX_BINARY));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    freopen("/dev/null", "w", stdout);
+    freopen("/dev/null", "w", stderr);
+    execv(GRAVIFIX_BINARY, argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  REQUIRE(WIFEXITED(status));
+  return WEXITSTATUS(status);
+}
+
+}  // namespace
+
+TEST_CASE("cli run: writes the clean mesh, the levels, the log, the JSON lines and the status", "[cli][run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), out = tmp.file("out");
+  fs::create_directories(out);
+  gravifix::write_ply(in, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(60000)));
+  CHECK(wait_exit(spawn({"run", in, "--out", out, "--targets", "20000,10000", "--min-vertices", "1000", "--quiet"})) == 0);
+  CHECK(listing(out) == std::set<std::string>{"scan.log", "scan.log.jsonl", "scan.status", "scan_clean.ply",
+                                              "scan_20K.ply", "scan_10K.ply"});
+  const std::string status = gftest::read_bytes(out + "/scan.status");
+  const gravifix::StatusString s = gravifix::parse_status_string(status.substr(0, status.size() - 1));
+  CHECK(s.get("result") == "clean");
+  CHECK(s.get("l20k").substr(0, 6) == "20000/");
+  // Every JSON line names its routine.
+  const std::string jl = gftest::read_bytes(out + "/scan.log.jsonl");
+  CHECK(jl.find("\"routine\": \"partition\"") != std::string::npos);
+  CHECK(jl.find("\"routine\": \"cluster\"") != std::string::npos);
+  CHECK(jl.find("\"routine\": \"level 10K\"") != std::string::npos);
+}
+
+TEST_CASE("cli run: a point cloud exits 2 and writes nothing", "[cli][run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("points.ply"), out = tmp.file("out");
+  fs::create_directories(out);
+  gravifix::IndexedMesh m = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(20000));
+  m.triangles.clear();
+  gravifix::write_ply(in, m);
+  CHECK(wait_exit(spawn({"run", in, "--out", out})) == 2);
+  CHECK(fs::is_empty(out));
+}
+
+TEST_CASE("cli run: Ctrl-C leaves no temporary file and no half-written output", "[cli][run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), out = tmp.file("out");
+  fs::create_directories(out);
+  gravifix::write_ply(in, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(600000)));
+  int interrupted = 0;
+  for (int delay_ms : {150, 600, 1500}) {
+    INFO("interrupted after " << delay_ms << " ms");
+    const pid_t pid = spawn({"run", in, "--out", out, "--cluster-faces", "50000", "--targets", "100000"});
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    kill(pid, SIGINT);
+    const int code = wait_exit(pid);
+    CHECK((code == 130 || code == 0));  // 0: it finished before the signal
+    interrupted += code == 130;
+    for (const std::string& f : listing(out)) {
+      CHECK(f.find(".tmp.") == std::string::npos);
+      CHECK(f.find("gravifix-run") == std::string::npos);
+    }
+    fs::remove_all(out);
+    fs::create_directories(out);
+  }
+  CHECK(interrupted > 0);
+}
