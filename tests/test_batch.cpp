@@ -376,6 +376,29 @@ TEST_CASE("batch: killed midway with SIGKILL, the rerun finishes the rest; outpu
   check_same_outputs(ref.out, out);
 }
 
+TEST_CASE("batch: Ctrl-C (SIGINT) stops the children, removes their work and exits 130", "[batch]") {
+  const Reference& ref = reference();
+  gftest::TempDir dir;
+  const std::string out = dir.file("out"), err = dir.file("stderr");
+  std::vector<std::string> args = {"batch", ref.in, "--out", out, "--jobs", "1"};
+  args.insert(args.end(), kBatchOptions.begin(), kBatchOptions.end());
+  const pid_t pid = start_gravifix(args, dir.file("stdout"), err);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (gftest::read_bytes(err).find("running") == std::string::npos) {
+    REQUIRE(std::chrono::steady_clock::now() < deadline);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // a run child is busy now
+  REQUIRE(kill(pid, SIGINT) == 0);
+  CHECK(exit_code_of(pid) == 130);
+  INFO("stderr:\n" << gftest::read_bytes(err));
+  CHECK_THAT(gftest::read_bytes(err), Contains("stopped by SIGINT"));
+  CHECK(processes_mentioning(out).empty());  // reaped before the batch exited
+  CHECK(tree(out + "/.batch-work") == std::vector<std::string>{"all.lock"});
+  CHECK_FALSE(fs::exists(out + "/summary.csv"));
+  for (const auto& name : tree(out)) CHECK_THAT(name, !Contains(".tmp"));
+}
+
 TEST_CASE("batch: a child that crashes, hangs past the time limit or fails is that model's failure only",
           "[batch]") {
   gftest::TempDir dir;
