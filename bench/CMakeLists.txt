@@ -27,3 +27,9 @@ endif()
 # Streams a scan-like PLY of any size straight to disk (no mesh in memory), for the scale runs.
 add_executable(gen_scan gen_scan.cpp)
 target_link_libraries(gen_scan PRIVATE gravifix_stream Threads::Threads)
+
+# The in-core reference of bench/run_scale.sh: OpenMesh read_mesh + Decimater, no cleaning.
+add_executable(ref_openmesh ref_openmesh.cpp)
+target_link_libraries(ref_openmesh PRIVATE OpenMeshCore OpenMeshTools)
+target_compile_definitions(ref_openmesh PRIVATE _USE_MATH_DEFINES)
+target_compile_options(ref_openmesh PRIVATE -Wno-maybe-uninitialized)
