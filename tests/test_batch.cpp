@@ -212,6 +212,21 @@ void check_same_outputs(const std::string& a, const std::string& b) {
   }
 }
 
+/// Starts a batch of one child at a time over `in` (stdout is dropped, stderr goes to `err`) and
+/// returns once its stderr shows `marker`.
+pid_t start_batch_until(const std::string& in, const std::string& out, const std::string& err,
+                        const std::string& marker) {
+  std::vector<std::string> args = {"batch", in, "--out", out, "--jobs", "1"};
+  args.insert(args.end(), kBatchOptions.begin(), kBatchOptions.end());
+  const pid_t pid = start_gravifix(args, "/dev/null", err);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (gftest::read_bytes(err).find(marker) == std::string::npos) {
+    REQUIRE(std::chrono::steady_clock::now() < deadline);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return pid;
+}
+
 /// Processes whose command line mentions `text` (children left behind would show here).
 std::vector<std::string> processes_mentioning(const std::string& text) {
   std::vector<std::string> found;
@@ -351,15 +366,8 @@ TEST_CASE("batch: killed midway with SIGKILL, the rerun finishes the rest; outpu
   const Reference& ref = reference();
   gftest::TempDir dir;
   const std::string out = dir.file("out"), err = dir.file("stderr");
-  std::vector<std::string> args = {"batch", ref.in, "--out", out, "--jobs", "1"};
-  args.insert(args.end(), kBatchOptions.begin(), kBatchOptions.end());
-  const pid_t pid = start_gravifix(args, dir.file("stdout"), err);
-  // Wait for the first model to be done, then kill the batch while the next one runs.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (gftest::read_bytes(err).find(": done (") == std::string::npos) {
-    REQUIRE(std::chrono::steady_clock::now() < deadline);
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  // The first model is done: kill the batch while the next one runs.
+  const pid_t pid = start_batch_until(ref.in, out, err, ": done (");
   REQUIRE(kill(pid, SIGKILL) == 0);
   CHECK(exit_code_of(pid) == 128 + SIGKILL);
   INFO("stderr of the killed batch:\n" << gftest::read_bytes(err));
@@ -380,14 +388,7 @@ TEST_CASE("batch: Ctrl-C (SIGINT) stops the children, removes their work and exi
   const Reference& ref = reference();
   gftest::TempDir dir;
   const std::string out = dir.file("out"), err = dir.file("stderr");
-  std::vector<std::string> args = {"batch", ref.in, "--out", out, "--jobs", "1"};
-  args.insert(args.end(), kBatchOptions.begin(), kBatchOptions.end());
-  const pid_t pid = start_gravifix(args, dir.file("stdout"), err);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (gftest::read_bytes(err).find("running") == std::string::npos) {
-    REQUIRE(std::chrono::steady_clock::now() < deadline);
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  const pid_t pid = start_batch_until(ref.in, out, err, "gravifix batch: running");
   std::this_thread::sleep_for(std::chrono::milliseconds(100));  // a run child is busy now
   REQUIRE(kill(pid, SIGINT) == 0);
   CHECK(exit_code_of(pid) == 130);
