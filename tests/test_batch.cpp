@@ -101,10 +101,13 @@ gravifix::IndexedMesh tetrahedra(int n) {
   return m;
 }
 
-/// The real scan `shared` when ../shared/data exists, else a generated sample of about `faces`.
+bool have_shared_data() { return fs::exists(gftest::shared_file("README.md")); }
+
+/// The real scan `shared` when ../shared/data exists, else a generated sample of about `faces` (so
+/// the tests that compare two batches still run; the row-by-row expectations need the real ones).
 void put_scan(const fs::path& to, const std::string& shared, uint64_t faces) {
   fs::create_directories(to.parent_path());
-  if (fs::exists(gftest::shared_file(shared))) {
+  if (have_shared_data()) {
     fs::copy_file(gftest::shared_file(shared), to);
     return;
   }
@@ -252,6 +255,10 @@ TEST_CASE("batch: every model gets its row, outcome and reason; the totals; the 
   INFO("stdout:\n" << ref.run.out << "\nstderr:\n" << ref.run.err);
   CHECK(ref.run.exit_code == 4);  // the corrupt and the empty file failed; the others went on
   WARN("uninterrupted batch over the test collection: " << ref.seconds << " s");
+  if (!have_shared_data()) {
+    WARN("shared data folder " << GRAVIFIX_SHARED_DATA << " is absent: the row-by-row checks are skipped");
+    return;
+  }
 
   const auto rows = rows_by_path(ref.out + "/summary.csv");
   std::vector<std::string> paths;
