@@ -30,6 +30,37 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
   }
   std::vector<std::unique_ptr<SurfaceIndex>> index;
   for (const IndexedMesh* m : levels) index.push_back(std::make_unique<SurfaceIndex>(*m));
+  // A first search radius per level (twice its mean edge length, from a sample of faces): almost
+  // every clean sample lies closer than that to the level, and a bounded search visits far fewer
+  // BVH nodes; the few points with nothing inside it are searched again without a bound (exact).
+  std::vector<double> radius(nl, 0.0);
+  for (std::size_t l = 0; l < nl; ++l) {
+    const IndexedMesh& m = *levels[l];
+    double sum = 0;
+    uint64_t n = 0;
+    for (std::size_t f = 0; f < m.face_count(); f += 1 + m.face_count() / 4096, ++n) {
+      const double* a = &m.positions[3 * std::size_t(m.triangles[3 * f])];
+      const double* b = &m.positions[3 * std::size_t(m.triangles[3 * f + 1])];
+      sum += std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    }
+    radius[l] = n ? 2 * sum / double(n) : 0;
+  }
+  auto distances_to_level = [&](std::size_t l, const std::vector<double>& pts) {
+    const std::vector<double> lim(pts.size() / 3, radius[l]);
+    std::vector<double> d = index[l]->distances(pts, radius[l] > 0 ? &lim : nullptr);
+    std::vector<double> again;
+    std::vector<std::size_t> which;
+    for (std::size_t i = 0; i < d.size(); ++i)
+      if (!std::isfinite(d[i])) {
+        again.insert(again.end(), &pts[3 * i], &pts[3 * i] + 3);
+        which.push_back(i);
+      }
+    if (!which.empty()) {
+      const std::vector<double> d2 = index[l]->distances(again);
+      for (std::size_t k = 0; k < which.size(); ++k) d[which[k]] = d2[k];
+    }
+    return d;
+  };
   std::vector<double> sum(nl, 0.0);
   std::vector<uint8_t> seen(clean.vertex_count(), 0);
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -67,7 +98,7 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
     samples += pts.size() / 3;
     const SurfaceIndex block_index(B);
     for (std::size_t l = 0; l < nl; ++l) {
-      for (double d : index[l]->distances(pts)) {
+      for (double d : distances_to_level(l, pts)) {
         out[l].max = std::max(out[l].max, d);
         sum[l] += d;
       }

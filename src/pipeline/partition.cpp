@@ -62,9 +62,10 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
 
   // --- weld: identical coordinates are in the same cell; sort each cell's vertices there --------
   t0 = Clock::now();
-  std::vector<uint32_t> canon(nv);
-  std::iota(canon.begin(), canon.end(), 0u);
+  std::vector<uint32_t> canon;  // weld map; empty: identity (no weld)
   if (opt.weld && nv > 0) {
+    canon.resize(nv);
+    std::iota(canon.begin(), canon.end(), 0u);
     std::vector<uint32_t> cell(nv);
     tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv, 1 << 16), [&](const auto& r) {
       for (uint64_t v = r.begin(); v < r.end(); ++v) {
@@ -132,7 +133,7 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
         bool ok = true;
         double c[3] = {0, 0, 0};
         for (int k = 0; k < 3; ++k) {
-          const uint32_t v = canon[tris[3 * i + k]];
+          const uint32_t v = canon.empty() ? tris[3 * i + k] : canon[tris[3 * i + k]];
           q.v[k] = v;
           ok &= finite[v] != 0;
           double p[3];

@@ -242,6 +242,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       for (uint32_t c = range.begin(); c < range.end(); ++c) {
         summaries[c] = process_cluster(in, part, c, plan, stores);
         part.chunks->remove(c);
+        in.release_pages();  // the vertices it read; others fault in again from the page cache
         const uint32_t d = ++done;
         const double el = since(t0);
         // The cluster stage is most of the run; the rest scales with it (measured: ~0.6x).

@@ -59,20 +59,9 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
     for (auto [a, b] : be) boundary.push_back({L.global_vertex[a], L.global_vertex[b]});
   });
   part.chunks.reset();
-  // Global joins: shells over every face, loops over the boundary edges.
-  {
-    UnionFind uf(mesh.vertex_count());
-    mesh.for_each_triangle_block([&](uint64_t, const uint32_t* t, std::size_t n) {
-      for (std::size_t i = 0; i < n; ++i) {
-        uf.unite(t[3 * i], t[3 * i + 1]);
-        uf.unite(t[3 * i], t[3 * i + 2]);
-      }
-    });
-    for (uint64_t v = 0; v < mesh.vertex_count(); ++v) {
-      if (part.vertex_owner[v] == kVertexUnused) ++d.unreferenced_vertices;
-      else if (uf.find(static_cast<uint32_t>(v)) == v) ++d.shells;
-    }
-  }
+  // Global joins: shells (counted by the partition's pass), loops over the boundary edges.
+  d.shells = part.stats.shells;
+  for (uint64_t v = 0; v < mesh.vertex_count(); ++v) d.unreferenced_vertices += part.vertex_owner[v] == kVertexUnused;
   {
     std::vector<uint32_t> ends;
     for (auto [a, b] : boundary) ends.push_back(a), ends.push_back(b);

@@ -178,6 +178,14 @@ FaceStreamStats MappedPly::for_each_triangle_block(
       fn(first, tris.data(), tris.size() / 3);
       first += tris.size() / 3;
       tris.clear();
+      // The pages read so far go back (they stay in the page cache): the resident set of a pass
+      // stays a few blocks whatever the file size. Vertex pages, read at random, go back now and
+      // then and fault in again from the cache when needed.
+      release_range(face_begin_, pos - face_begin_);
+      if (++blocks_since_vertex_release_ >= 16) {
+        release_range(vertex_begin_, nv_ * vertex_stride_);
+        blocks_since_vertex_release_ = 0;
+      }
     }
   }
   if (!tris.empty()) fn(first, tris.data(), tris.size() / 3);
@@ -185,11 +193,14 @@ FaceStreamStats MappedPly::for_each_triangle_block(
   return st;
 }
 
-void MappedPly::release_pages() const {
-  const long page = ::sysconf(_SC_PAGESIZE);
-  const uintptr_t a = reinterpret_cast<uintptr_t>(file_->data());
-  const uintptr_t lo = a & ~uintptr_t(page - 1);
-  ::madvise(reinterpret_cast<void*>(lo), file_->size() + (a - lo), MADV_DONTNEED);
+void MappedPly::release_range(std::size_t offset, std::size_t bytes) const {
+  const uintptr_t page = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const uintptr_t a = reinterpret_cast<uintptr_t>(file_->data()) + offset;
+  const uintptr_t lo = (a + page - 1) & ~(page - 1);  // whole pages inside the range only
+  const uintptr_t hi = (a + bytes) & ~(page - 1);
+  if (hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
 }
+
+void MappedPly::release_pages() const { release_range(0, file_->size()); }
 
 }  // namespace gravifix
