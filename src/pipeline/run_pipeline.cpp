@@ -156,6 +156,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     r.log_json_lines.push_back(j.str());
   };
   std::atomic<double> eta{-1};
+  double predicted_total = -1;  // set once clusters finish; later stages count down from it
   auto report = [&](const std::string& stage, uint64_t done, uint64_t total) {
     if (!opt.progress) return;
     RunProgress p;
@@ -163,6 +164,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     p.done = done;
     p.total = total;
     p.elapsed_seconds = since(t_start);
+    if (predicted_total > 0 && stage != "clusters") eta = std::max(0.0, predicted_total - p.elapsed_seconds);
     p.eta_seconds = eta;
     opt.progress(p);
   };
@@ -244,10 +246,12 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
         part.chunks->remove(c);
         in.release_pages();  // the vertices it read; others fault in again from the page cache
         const uint32_t d = ++done;
-        const double el = since(t0);
-        // The cluster stage is most of the run; the rest scales with it (measured: ~0.6x).
-        eta = el / d * (nc - d) + 0.6 * el / d * nc;
         std::lock_guard<std::mutex> lock(progress_lock);
+        const double el = since(t0);
+        // After the clusters, the rest of a run took about 1.7x the cluster stage (27M faces,
+        // docs/benchmarks.md): the estimate of the whole run follows from the clusters' pace.
+        predicted_total = (since(t_start) - el) + el / d * nc * 2.7;
+        eta = std::max(0.0, predicted_total - since(t_start));
         report("clusters", d, nc);
       }
     });
