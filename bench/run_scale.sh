@@ -41,16 +41,16 @@ for n in $sizes; do
   measure "gravifix run" "$n" build/gravifix run "$ply" --out "$work/out_$n" --quiet
   cat "$work/last.out"
   # Per-stage times and the peak RSS reached by each (from the run's JSON lines).
-  grep -v '"routine": "cluster"' "$work/out_$n/scan_$n.log.jsonl" |
+  grep '"routine"' "$work/out_$n/scan_$n.log.jsonl" | grep -v '"routine": "cluster"' |
     sed -E 's/.*"routine": "([^"]*)", "seconds": ([0-9.e+-]*), "peak_rss_bytes": ([0-9]*).*/\1,\2,\3/' |
     awk -F, -v n="$n" '{printf "%s,%s,%s,%.0f\n", n, $1, $2, $3/1048576}' >> "$stages"
   if [ "$n" = "$ref_size" ]; then
-    measure "OpenMesh read + Decimater (in core, no cleaning)" "$n" \
+    measure "OpenMesh read + Decimater (in core; no cleaning)" "$n" \
       build/bench/ref_openmesh "$ply" "$work/ref_$n.ply" 100000
     cat "$work/last.out"
   fi
   rm -rf "$work/out_$n"
 done
 python3 bench/plot_scale.py "$csv" -o "$out/run_scale.png" --title "gravifix run: 2 cores, default budget (2 GiB)" \
-  --reference "OpenMesh read + Decimater (in core, no cleaning)" || echo "(no plot: see the message above)"
+  --reference "OpenMesh read + Decimater (in core; no cleaning)" || echo "(no plot: see the message above)"
 echo "results: $csv, $stages, $out/run_scale.png"

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <filesystem>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -68,6 +69,12 @@ TEST_CASE("cli run: writes the clean mesh, the levels, the log, the JSON lines a
   CHECK(jl.find("\"routine\": \"partition\"") != std::string::npos);
   CHECK(jl.find("\"routine\": \"cluster\"") != std::string::npos);
   CHECK(jl.find("\"routine\": \"level 10K\"") != std::string::npos);
+  // JSON lines: every line is one object.
+  std::istringstream lines(jl);
+  for (std::string line; std::getline(lines, line);) {
+    CHECK(line.front() == '{');
+    CHECK(line.back() == '}');
+  }
 }
 
 TEST_CASE("cli run: a point cloud exits 2 and writes nothing", "[cli][run]") {

@@ -381,7 +381,12 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
                                 std::to_string(total.remaining.size()));
   total.timings = timings;
   r.clean_ok = total.success;
-  json("clean", cluster_seconds + st.seconds_band, "\"log\": " + clean_log_json(input, total));
+  {
+    // One JSON object per line: the clean log's own line breaks go (it has no strings with one).
+    std::string cl = clean_log_json(input, total);
+    cl.erase(std::remove(cl.begin(), cl.end(), '\n'), cl.end());
+    json("clean", cluster_seconds + st.seconds_band, "\"log\": " + cl);
+  }
   log << clean_log_text(input, total);
 
   // --- 5. the global QEM pass and the levels ----------------------------------------------------------------
