@@ -52,6 +52,9 @@ constexpr uint64_t kClusterBytesPerFace = 300;
 // Per input vertex held for the whole run: weld map and owner state in the partition, union-find
 // and output ids in the stitch.
 constexpr uint64_t kBytesPerVertex = 16;
+// The global QEM pass, per vertex of the stitched mesh (measured: 1.0 GiB peak for the 2M-vertex
+// stitched mesh of the 4M-face scan, ~500 B per vertex).
+constexpr uint64_t kGlobalBytesPerVertex = 500;
 
 uint64_t count_loops(const std::vector<std::pair<uint32_t, uint32_t>>& edges) {
   std::vector<uint32_t> ends;
@@ -226,9 +229,14 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   plan.single = nc == 1;
   plan.max_iterations = opt.max_iterations;
   // The interiors keep enough vertices for the global pass to reach every target with room to
-  // choose (2.5x the largest level); the band stays at full resolution.
-  if (!plan.single && target_max > 0 && nv >= opt.min_vertices)
-    plan.keep_ratio = std::min(1.0, 2.5 * double(target_max) / double(nv));
+  // choose (2.5x the largest level), as far as the global pass fits 60 % of the budget (it costs
+  // about kGlobalBytesPerVertex), never under 1.1x the largest level; the band stays at full
+  // resolution.
+  if (!plan.single && target_max > 0 && nv >= opt.min_vertices) {
+    const double fits = 0.6 * double(opt.memory_budget) / double(kGlobalBytesPerVertex);
+    const double keep = std::max(1.1 * double(target_max), std::min(2.5 * double(target_max), fits));
+    plan.keep_ratio = std::min(1.0, keep / double(nv));
+  }
   const std::size_t buf = std::max<std::size_t>(1 << 16, po.buffer_bytes / (4 * std::max<uint32_t>(1, nc)));
   ChunkStore full(temp.path(), "full", nc, buf), pre(temp.path(), "pre", nc, buf), band(temp.path(), "band", nc, buf),
       rim(temp.path(), "rim", nc, 1 << 16), created(temp.path(), "created", nc, 1 << 16),
