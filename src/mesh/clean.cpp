@@ -81,9 +81,17 @@ void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) 
     log.native_edges_missing += !boundary;
   }
   log.native_edges_missing += w.native_lost;
-  const MeshDiagnosis& o = log.output;
+  log.remaining = remaining_checks(log.output, log.output_intersecting_pairs, log.native_edges_missing);
+  log.success = log.remaining.empty();
+}
+
+}  // namespace
+
+std::vector<std::string> remaining_checks(const MeshDiagnosis& o, uint64_t intersecting_pairs,
+                                          uint64_t native_edges_missing) {
+  std::vector<std::string> r;
   auto note = [&](const char* what, uint64_t n) {
-    if (n) log.remaining.push_back(std::string(what) + "=" + std::to_string(n));
+    if (n) r.push_back(std::string(what) + "=" + std::to_string(n));
   };
   note("nonmanifold_edges", o.nonmanifold_edges);
   note("nonmanifold_vertices", o.nonmanifold_vertices);
@@ -91,13 +99,11 @@ void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) 
   note("duplicate_vertices", o.duplicate_vertices);
   note("duplicate_faces", o.duplicate_faces);
   note("inconsistent_edges", o.inconsistent_edges);
-  note("intersecting_pairs", log.output_intersecting_pairs);
-  note("native_edges_missing", log.native_edges_missing);
-  if (o.shells != 1) log.remaining.push_back("shells=" + std::to_string(o.shells));
-  log.success = log.remaining.empty();
+  note("intersecting_pairs", intersecting_pairs);
+  note("native_edges_missing", native_edges_missing);
+  if (o.shells != 1) r.push_back("shells=" + std::to_string(o.shells));
+  return r;
 }
-
-}  // namespace
 
 CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   CleanLog log;

@@ -112,6 +112,10 @@ struct CleanResult {
   CleanLog log;
 };
 
+/// What a clean result still fails, one "check=count" item each (empty: every check passed).
+std::vector<std::string> remaining_checks(const MeshDiagnosis& output, uint64_t intersecting_pairs,
+                                          uint64_t native_edges_missing);
+
 /// Cleans `input` (which may contain out-of-range indices and NaN vertices). Never throws on bad
 /// geometry: what cannot be fixed within the iterations is listed in log.remaining and
 /// log.success is false.

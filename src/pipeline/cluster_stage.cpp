@@ -71,6 +71,28 @@ uint64_t counted_pairs(const LocalMesh& L, const std::vector<std::pair<uint32_t,
   return n;
 }
 
+std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
+                                        std::vector<NewVertex>& created) {
+  std::vector<uint32_t> gid(r.mesh.vertex_count());
+  std::vector<uint8_t> taken(global_vertex.size(), 0);
+  for (std::size_t u = 0; u < gid.size(); ++u) {
+    const uint32_t o = r.original_vertex[u];
+    if (o != kNoVertex && !taken[o]) {
+      taken[o] = 1;
+      gid[u] = global_vertex[o];
+      continue;
+    }
+    NewVertex x{};
+    std::memcpy(x.p, &r.mesh.positions[3 * u], sizeof x.p);
+    if (r.mesh.has_colors()) std::memcpy(x.rgba, &r.mesh.colors[4 * u], 4);
+    else x.rgba[0] = x.rgba[1] = x.rgba[2] = x.rgba[3] = 255;
+    x.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
+    gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(created.size());
+    created.push_back(x);
+  }
+  return gid;
+}
+
 ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uint32_t c, const ClusterPlan& plan,
                                const ClusterStores& out) {
   ClusterSummary s;
@@ -130,27 +152,9 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   pairs.shrink_to_fit();
   s.seconds_clean = since(t0);
 
-  // Global ids of the result's vertices: its input vertex's id, or a new id for patch vertices
-  // and for split copies (the first result vertex standing for an input vertex keeps its id).
   const std::size_t rv = r.mesh.vertex_count(), rf = r.mesh.face_count();
-  std::vector<uint32_t> gid(rv);
-  std::vector<uint8_t> taken(nv, 0);
   std::vector<NewVertex> created;
-  for (std::size_t u = 0; u < rv; ++u) {
-    const uint32_t o = r.original_vertex[u];
-    if (o != kNoVertex && !taken[o]) {
-      taken[o] = 1;
-      gid[u] = L.global_vertex[o];
-      continue;
-    }
-    NewVertex nvx{};
-    std::memcpy(nvx.p, &r.mesh.positions[3 * u], sizeof nvx.p);
-    if (r.mesh.has_colors()) std::memcpy(nvx.rgba, &r.mesh.colors[4 * u], 4);
-    else nvx.rgba[0] = nvx.rgba[1] = nvx.rgba[2] = nvx.rgba[3] = 255;
-    nvx.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
-    gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(created.size());
-    created.push_back(nvx);
-  }
+  const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, created);
   s.created_vertices = created.size();
   if (!created.empty()) out.created->append(c, created.data(), created.size() * sizeof(NewVertex));
 

@@ -74,6 +74,12 @@ struct LocalMesh {
 LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* records, std::size_t n,
                      const std::vector<NewVertex>* created = nullptr);
 
+/// Global ids of a clean result's vertices: its input vertex's global id, or kNewVertex | k for
+/// the k-th vertex appended to `created` — patch vertices, and split copies (the first result
+/// vertex standing for an input vertex keeps its id).
+std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
+                                        std::vector<NewVertex>& created);
+
 /// Counting rules shared by the input diagnosis and the output verification: a face counts in
 /// its owner; a vertex in the owner of its lowest-indexed face (every face at a vertex is visible
 /// wherever one of them is owned); a pair of intersecting faces in the owner of the lower one.

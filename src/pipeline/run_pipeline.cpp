@@ -368,22 +368,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   total.native_boundary_loops = count_loops(st.native_edges);
   total.native_edges_missing = check.native_edges_missing;
   total.unreferenced_vertices_dropped = 0;
-  {
-    const MeshDiagnosis& o = total.output;
-    auto note = [&](const char* what, uint64_t n) {
-      if (n) total.remaining.push_back(std::string(what) + "=" + std::to_string(n));
-    };
-    note("nonmanifold_edges", o.nonmanifold_edges);
-    note("nonmanifold_vertices", o.nonmanifold_vertices);
-    note("degenerate_faces", o.degenerate_faces);
-    note("duplicate_vertices", o.duplicate_vertices);
-    note("duplicate_faces", o.duplicate_faces);
-    note("inconsistent_edges", o.inconsistent_edges);
-    note("intersecting_pairs", total.output_intersecting_pairs);
-    note("native_edges_missing", total.native_edges_missing);
-    if (o.shells != 1) total.remaining.push_back("shells=" + std::to_string(o.shells));
-    total.success = total.remaining.empty();
-  }
+  total.remaining = remaining_checks(total.output, total.output_intersecting_pairs, total.native_edges_missing);
+  total.success = total.remaining.empty();
   timings.push_back({"verify", since(t0)});
   json("verify", since(t0), "\"clusters\": " + std::to_string(check.clusters) + ", \"remaining\": " +
                                 std::to_string(total.remaining.size()));

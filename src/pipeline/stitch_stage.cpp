@@ -88,23 +88,7 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
       co.verify = false;
       CleanResult r = clean_mesh(L.mesh, co);
       R.band_clean = r.log;
-      std::vector<uint32_t> gid(r.mesh.vertex_count());
-      std::vector<uint8_t> taken(L.global_vertex.size(), 0);
-      for (std::size_t u = 0; u < gid.size(); ++u) {
-        const uint32_t o = r.original_vertex[u];
-        if (o != kNoVertex && !taken[o]) {
-          taken[o] = 1;
-          gid[u] = L.global_vertex[o];
-          continue;
-        }
-        NewVertex x{};
-        std::memcpy(x.p, &r.mesh.positions[3 * u], sizeof x.p);
-        if (r.mesh.has_colors()) std::memcpy(x.rgba, &r.mesh.colors[4 * u], 4);
-        else x.rgba[0] = x.rgba[1] = x.rgba[2] = x.rgba[3] = 255;
-        x.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
-        gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(band_created.size());
-        band_created.push_back(x);
-      }
+      const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created);
       for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
         const uint32_t o = r.original_face[f];
         if (o != kNoVertex && L.ghost[o]) continue;  // an interior face: written with its cluster
