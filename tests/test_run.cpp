@@ -66,8 +66,7 @@ double level_error(const Outcome& o, const std::string& key) {
 gravifix::IndexedMesh sample_with_defects(uint64_t faces, uint64_t seed) {
   gravifix::IndexedMesh m = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(faces));
   auto opt = gravifix::inject::InjectionOptions::all(2, seed);
-  opt.count(gravifix::inject::DefectKind::out_of_range_index) = 0;
-  opt.count(gravifix::inject::DefectKind::nan_vertex) = 0;
+  opt.count(gravifix::inject::DefectKind::out_of_range_index) = 0;  // not writable as a valid PLY
   gravifix::inject::inject_defects(m, opt);
   return m;
 }

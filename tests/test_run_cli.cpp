@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -29,6 +30,8 @@ std::set<std::string> listing(const std::string& dir) {
 
 // Starts `gravifix run ARGS...` with stdout/stderr to /dev/null; returns the child's pid.
 pid_t spawn(const std::vector<std::string>& args) {
+  std::fflush(stdout);  // or the child would print the parent's buffered output again
+  std::fflush(stderr);
   const pid_t pid = fork();
   if (pid == 0) {
     std::vector<char*> argv;

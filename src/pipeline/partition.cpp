@@ -120,7 +120,8 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   part.owned_faces.assign(nc, 0);
   struct Placed {
     uint32_t v[3];
-    uint32_t owner;  // nc: dropped (a corner at a non-finite vertex)
+    uint32_t owner;  // nc: dropped (no finite corner)
+    bool nonfinite;  // a corner at a NaN/Inf vertex
     Box3 box;
   };
   std::vector<Placed> placed;
@@ -130,19 +131,24 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
       for (std::size_t i = r.begin(); i < r.end(); ++i) {
         Placed& q = placed[i];
         q.box = Box3();
-        bool ok = true;
+        // A corner at a NaN/Inf vertex does not place the face: its finite corners do. The face
+        // goes to the clusters like any other, and their clean removes it and fills the hole
+        // (cleaning's doing, not a native hole), as in core.
+        int finite_corners = 0;
         double c[3] = {0, 0, 0};
         for (int k = 0; k < 3; ++k) {
           const uint32_t v = canon.empty() ? tris[3 * i + k] : canon[tris[3 * i + k]];
           q.v[k] = v;
-          ok &= finite[v] != 0;
+          if (!finite[v]) continue;
+          ++finite_corners;
           double p[3];
           mesh.position(v, p);
           q.box.add(p);
           for (int a = 0; a < 3; ++a) c[a] += p[a];
         }
-        for (int a = 0; a < 3; ++a) c[a] /= 3;
-        q.owner = ok ? kd.cell_of(c) : nc;
+        for (int a = 0; a < 3; ++a) c[a] /= std::max(1, finite_corners);
+        q.nonfinite = finite_corners < 3;
+        q.owner = finite_corners > 0 ? kd.cell_of(c) : nc;
       }
     });
   };
@@ -178,13 +184,14 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
       for (std::size_t i = 0; i < n; ++i) {
         const Placed& q = placed[i];
         if (q.owner == nc) continue;
+        auto& e = comp[shells.find(q.v[0])];
+        ++e.first;
+        if (q.nonfinite) continue;  // no area
         double p[3][3];
         for (int k = 0; k < 3; ++k) mesh.position(q.v[k], p[k]);
         const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
         const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
         const double x = u[1] * w[2] - u[2] * w[1], y = u[2] * w[0] - u[0] * w[2], z = u[0] * w[1] - u[1] * w[0];
-        auto& e = comp[shells.find(q.v[0])];
-        ++e.first;
         e.second += 0.5 * std::sqrt(x * x + y * y + z * z);
       }
     }, kBlock);
@@ -227,11 +234,8 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
       });
     for (std::size_t i = 0; i < n; ++i) {
       const Placed& q = placed[i];
-      if (q.owner == nc) {
-        ++at_nonfinite;
-        continue;
-      }
-      if (!kept_face(q)) continue;
+      at_nonfinite += q.nonfinite;
+      if (q.owner == nc || !kept_face(q)) continue;
       const uint32_t face = static_cast<uint32_t>(first + i);
       FaceRecord rec{face, {q.v[0], q.v[1], q.v[2]}};
       part.chunks->append(q.owner, &rec, sizeof rec);

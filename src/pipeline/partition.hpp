@@ -39,7 +39,7 @@ struct PartitionStats {
   uint64_t vertices_welded = 0;        // merged into an identical lower-id vertex
   uint64_t triangles = 0;              // kept, after triangulation
   FaceStreamStats faces;               // what the face stream saw (invalid, too short, polygons)
-  uint64_t faces_at_nonfinite = 0;     // dropped: a corner at a NaN/Inf vertex
+  uint64_t faces_at_nonfinite = 0;     // with a corner at a NaN/Inf vertex (kept: clean removes them)
   uint64_t ghost_records = 0;
   uint64_t shells = 0;                 // components of the faces through shared vertices
   /// With PartitionOptions::keep_largest_component: the other components, (faces, area), largest first.
