@@ -6,6 +6,7 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -263,4 +264,60 @@ TEST_CASE("run: bad input fails clearly and leaves nothing behind", "[run][error
     CHECK_THROWS_AS(gravifix::run_pipeline(in, o), gravifix::InputError);
   }
   CHECK(fs::is_empty(out));  // no outputs, no temporary files, no chunk folder
+}
+
+TEST_CASE("run: ascii, little- and big-endian encodings of one mesh give the same clean mesh", "[run]") {
+  gftest::TempDir tmp;
+  const gravifix::IndexedMesh m = sample_with_defects(20000, 9);
+  std::vector<std::vector<double>> faces;
+  for (std::size_t f = 0; f < m.face_count(); ++f)
+    faces.push_back({double(m.triangles[3 * f]), double(m.triangles[3 * f + 1]), double(m.triangles[3 * f + 2])});
+  const auto elements = gftest::simple_mesh_elements(m.positions, faces, "double");
+  std::string reference;
+  for (gftest::Enc enc : {gftest::Enc::binary_le, gftest::Enc::binary_be, gftest::Enc::ascii}) {
+    gftest::GenStyle style;
+    style.enc = enc;
+    const std::string name = std::string("enc_") + gftest::format_name(enc);
+    const std::string in = tmp.file(name + ".ply");
+    gftest::write_bytes(in, gftest::make_ply(elements, style));
+    INFO(name);
+    const Outcome o = run_in(tmp, name, in, 1500, {}, 1u << 30);
+    CHECK(o.result.clusters > 4);
+    CHECK(o.result.clean_ok);
+    const std::string bytes = gftest::read_bytes(o.result.clean_path);
+    const std::string body = bytes.substr(bytes.find("end_header\n"));  // the header names the input
+    if (reference.empty()) reference = body;
+    else CHECK(body == reference);
+  }
+}
+
+// Not in the CI suite (hidden tag): many seeds and cluster sizes, for hunting rare cases.
+TEST_CASE("run: stress over seeds and cluster sizes", "[.][stress]") {
+  gftest::TempDir tmp;
+  for (uint64_t seed = 1; seed <= 16; ++seed)
+    for (uint64_t cluster_faces : {1000u, 3000u, 9000u}) {
+      const std::string in = tmp.file("s.ply");
+      gravifix::write_ply(in, sample_with_defects(40000, seed));
+      if (const char* keep = std::getenv("GRAVIFIX_STRESS_KEEP")) gravifix::write_ply(std::string(keep) + "/s" + std::to_string(seed) + ".ply", sample_with_defects(40000, seed));
+      INFO("seed " << seed << ", clusters of " << cluster_faces << " faces");
+      const Outcome o = run_in(tmp, "s" + std::to_string(seed) + "_" + std::to_string(cluster_faces), in, cluster_faces,
+                               {5000});
+      CHECK(o.result.clean_ok);
+      if (!o.result.clean_ok) WARN(o.result.status);
+    }
+}
+
+TEST_CASE("run: injected defects of every kind at several seeds through tiny clusters", "[run]") {
+  gftest::TempDir tmp;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const std::string in = tmp.file("s.ply");
+    gravifix::write_ply(in, sample_with_defects(40000, seed));
+    INFO("seed " << seed);
+    const Outcome one = run_in(tmp, "one" + std::to_string(seed), in, 0, {5000});
+    const Outcome many = run_in(tmp, "many" + std::to_string(seed), in, 1000, {5000});
+    CHECK(many.result.clusters >= 32);
+    CHECK(many.result.clean_ok == one.result.clean_ok);
+    if (many.result.clean_ok) gftest::check_independently_clean(many.clean.mesh);
+    CHECK(many.status.get("native") == one.status.get("native"));
+  }
 }

@@ -402,6 +402,25 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
 
 }  // namespace
 
+void defer_with_rings(Work& w, std::vector<uint32_t> seeds) {
+  if (seeds.empty()) return;
+  VertexFaces vf;
+  vf.build(w);
+  for (int ring = 0; ring < 3 && !seeds.empty(); ++ring) {
+    std::vector<uint32_t> next;
+    for (uint32_t f : seeds) {
+      if (w.is_frozen(f) || (f < w.deferred.size() && w.deferred[f])) continue;
+      w.defer(f);
+      if (ring == 2) continue;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = w.T[3 * std::size_t(f) + k];
+        for (uint32_t x = vf.offset[v]; x < vf.offset[v + 1]; ++x) next.push_back(vf.faces[x]);
+      }
+    }
+    seeds.swap(next);
+  }
+}
+
 void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
   std::size_t fresh_from = 0;  // faces from here on were added by the last fill (0: check all)
   for (uint32_t iter = 1; iter <= opt.max_iterations; ++iter) {
@@ -477,22 +496,12 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
         if (blocked(a) || blocked(b)) seeds.push_back(a), seeds.push_back(b);
         else free_pairs.push_back({a, b});
       pairs.swap(free_pairs);
-      std::vector<uint32_t> free_degenerate;
+      std::vector<uint32_t> free_degenerate, free_plain;
       for (uint32_t f : ring_seeds) (blocked(f) ? seeds : free_degenerate).push_back(f);
       ring_seeds.swap(free_degenerate);
-      for (int ring = 0; ring < 3 && !seeds.empty(); ++ring) {
-        std::vector<uint32_t> next;
-        for (uint32_t f : seeds) {
-          if (w.is_frozen(f) || (f < w.deferred.size() && w.deferred[f])) continue;
-          w.defer(f);
-          if (ring == 2) continue;
-          for (int k = 0; k < 3; ++k) {
-            const uint32_t v = w.T[3 * std::size_t(f) + k];
-            for (uint32_t x = vf.offset[v]; x < vf.offset[v + 1]; ++x) next.push_back(vf.faces[x]);
-          }
-        }
-        seeds.swap(next);
-      }
+      for (uint32_t f : plain) (blocked(f) ? seeds : free_plain).push_back(f);
+      plain.swap(free_plain);
+      defer_with_rings(w, std::move(seeds));
     }
     for (auto [a, b] : pairs) {
       (iter == 1 ? edge_seeds : ring_seeds).push_back(a);

@@ -355,6 +355,7 @@ void face_normal(const Work& w, std::size_t f, double n[3]) {
 // sheet, so they lose; ties go to the lower face ids for determinism.
 uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped) {
   uint64_t n_dropped = 0;
+  std::vector<uint32_t> defer_seeds;
   for (int pass = 0; pass < 4; ++pass) {
     EdgeMap em;
     em.build(w.T, &w.alive);
@@ -362,12 +363,22 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped) {
     em.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i <= 2) return;
       const auto& e = em.entries();
-      for (std::size_t a = i; a < j; ++a)
-        if (w.is_frozen(e[a].he / 3)) return;  // left for the border band pass
+      // With frozen faces on the edge: a cluster hands the edge's other faces to the band; the
+      // band keeps the frozen ones (at most two) and chooses among the rest.
+      std::size_t frozen = 0;
+      for (std::size_t a = i; a < j; ++a) frozen += w.is_frozen(e[a].he / 3);
+      if (frozen && (w.defer_blocked || frozen > 2)) {
+        if (w.defer_blocked)
+          for (std::size_t a = i; a < j; ++a)
+            if (!w.is_frozen(e[a].he / 3)) defer_seeds.push_back(e[a].he / 3);
+        return;
+      }
       double best = -1e300;
       std::size_t bi = i, bj = i + 1;
       for (std::size_t a = i; a < j; ++a)
         for (std::size_t b = a + 1; b < j; ++b) {
+          const std::size_t kept_frozen = w.is_frozen(e[a].he / 3) + w.is_frozen(e[b].he / 3);
+          if (kept_frozen < frozen) continue;  // a frozen face cannot be dropped
           double na[3], nb[3];
           face_normal(w, e[a].he / 3, na);
           face_normal(w, e[b].he / 3, nb);
@@ -380,6 +391,7 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped) {
     });
     if (kill.empty()) break;
     std::sort(kill.begin(), kill.end());
+    kill.erase(std::remove_if(kill.begin(), kill.end(), [&](uint32_t f) { return w.is_frozen(f); }), kill.end());
     kill.erase(std::unique(kill.begin(), kill.end()), kill.end());
     for (uint32_t f : kill)
       if (w.alive[f]) {
@@ -388,6 +400,7 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped) {
         if (dropped) dropped->push_back(f);
       }
   }
+  defer_with_rings(w, std::move(defer_seeds));
   return n_dropped;
 }
 

@@ -117,6 +117,10 @@ struct FanRange {
 /// Every fan but the largest (most corners; ties: the first) of each non-manifold vertex.
 std::vector<FanRange> minor_fans(const std::vector<FanCorner>& fans);
 
+/// Marks `seeds` and two vertex rings around them deferred (frozen faces excepted): a defect left
+/// whole for the pass that may change the frozen faces it touches (the border band).
+void defer_with_rings(Work& w, std::vector<uint32_t> seeds);
+
 /// Unit normal of face f (zero vector when degenerate).
 void face_normal(const Work& w, std::size_t f, double n[3]);
 /// Drops, on every edge with more than two alive faces, all faces but the pair that best continues

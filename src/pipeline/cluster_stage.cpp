@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
+#include <unordered_set>
 
+#include "mesh/edge_map.hpp"
 #include "mesh/self_intersections.hpp"
 #include "simplify/qem_simplify.hpp"
 
@@ -93,17 +96,26 @@ std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<
   return gid;
 }
 
+namespace {
+
+// Whether a vertex of the local mesh has a NaN or Inf coordinate.
+bool has_nonfinite_vertex(const LocalMesh& L) {
+  for (double x : L.mesh.positions)
+    if (!std::isfinite(x)) return true;
+  return false;
+}
+
+}  // namespace
+
 ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uint32_t c, const ClusterPlan& plan,
                                const ClusterStores& out) {
   ClusterSummary s;
   s.cluster = c;
   auto t0 = Clock::now();
   LocalMesh L;
-  {
-    const std::vector<char> bytes = part.chunks->read(c);
-    L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
-  }
-  const std::size_t nv = L.global_vertex.size(), nf = L.global_face.size();
+  std::vector<char> bytes = part.chunks->read(c);
+  L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
+  std::size_t nv = L.global_vertex.size(), nf = L.global_face.size();
   for (uint8_t g : L.ghost) s.ghost_faces += g;
   s.owned_faces = nf - s.ghost_faces;
   s.seconds_load = since(t0);
@@ -123,7 +135,7 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
 
   // The input's diagnosis, each element counted in one cluster only.
   t0 = Clock::now();
-  const std::vector<uint8_t> cv = counted_vertices(L);
+  std::vector<uint8_t> cv = counted_vertices(L);
   std::vector<uint8_t> cf(nf);
   for (std::size_t f = 0; f < nf; ++f) cf[f] = !L.ghost[f];
   DiagnoseScope scope;
@@ -135,6 +147,43 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   std::vector<std::pair<uint32_t, uint32_t>> pairs = find_self_intersections(L.mesh).pairs;
   s.input_intersecting_pairs = counted_pairs(L, pairs);
   s.seconds_diagnose = since(t0);
+
+  std::unordered_set<uint64_t> handed_edges;  // of faces handed over: their edges are not native
+  // A face at a NaN/Inf vertex is removed by every clean that holds it, and the hole refilled: on
+  // the border (frozen, or a ghost) two clusters would both do it. Such a face goes to the band
+  // as it is (once, from its owner), and the cluster goes on without it.
+  if (has_nonfinite_vertex(L)) {
+    const FaceRecord* rec = reinterpret_cast<const FaceRecord*>(bytes.data());
+    std::vector<FaceRecord> keep;
+    std::vector<uint8_t> keep_frozen;
+    bool removed = false;
+    for (std::size_t f = 0; f < nf; ++f) {
+      bool finite = true;
+      for (int k = 0; k < 3; ++k) {
+        const double* p = &L.mesh.positions[3 * std::size_t(L.mesh.triangles[3 * f + k])];
+        finite &= std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+      }
+      if (!finite && frozen[f]) {
+        if (!L.ghost[f]) out.band->append(c, &rec[f], sizeof rec[f]), ++s.band_faces;
+        for (int k = 0; k < 3; ++k) handed_edges.insert(edge_key(rec[f].v[k], rec[f].v[(k + 1) % 3]));
+        removed = true;
+        continue;
+      }
+      keep.push_back(rec[f]);
+      keep_frozen.push_back(frozen[f]);
+    }
+    if (removed) {
+      L = local_mesh(mesh, keep.data(), keep.size());
+      frozen.swap(keep_frozen);
+      nv = L.global_vertex.size();
+      nf = L.global_face.size();
+      T = L.mesh.triangles.data();
+      pairs = find_self_intersections(L.mesh).pairs;
+      cv = counted_vertices(L);  // the native-edge rule below indexes the new local mesh
+    }
+  }
+  bytes.clear();
+  bytes.shrink_to_fit();
 
   t0 = Clock::now();
   CleanOptions co;
@@ -166,6 +215,7 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
       if (oa == kNoVertex || ob == kNoVertex) continue;
       const uint32_t lower = L.global_vertex[oa] < L.global_vertex[ob] ? oa : ob;
       if (!cv[lower]) continue;
+      if (!handed_edges.empty() && handed_edges.count(edge_key(L.global_vertex[oa], L.global_vertex[ob]))) continue;
       pairs_out.push_back(gid[a]);
       pairs_out.push_back(gid[b]);
     }
