@@ -298,6 +298,7 @@ TEST_CASE("run: stress over seeds and cluster sizes", "[.][stress]") {
     for (uint64_t cluster_faces : {1000u, 3000u, 9000u}) {
       const std::string in = tmp.file("s.ply");
       gravifix::write_ply(in, sample_with_defects(40000, seed));
+      // GRAVIFIX_STRESS_KEEP=DIR keeps the inputs, to replay a failure with `gravifix run`.
       if (const char* keep = std::getenv("GRAVIFIX_STRESS_KEEP")) gravifix::write_ply(std::string(keep) + "/s" + std::to_string(seed) + ".ply", sample_with_defects(40000, seed));
       INFO("seed " << seed << ", clusters of " << cluster_faces << " faces");
       const Outcome o = run_in(tmp, "s" + std::to_string(seed) + "_" + std::to_string(cluster_faces), in, cluster_faces,

@@ -356,7 +356,6 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
         << " holes filled\n";
   log << "stitched: " << st.components << " component(s), kept the largest: " << st.clean_vertices << " vertices, "
       << st.clean_faces << " faces -> " << r.clean_path << "\n";
-  full.flush();  // nothing left to add; the stores' files are removed with the temporary folder
 
   // --- verify the clean mesh as written ---------------------------------------------------------------------
   report("verify", 0, 1);
