@@ -7,26 +7,27 @@
 namespace gravifix {
 
 KdCells::KdCells(std::vector<double> sample, uint32_t cells, const Box3& bounds) {
-  int depth = 0;
-  while ((uint64_t(1) << depth) < cells) ++depth;
-  build(sample, 0, sample.size() / 3, bounds, depth);
+  build(sample, 0, sample.size() / 3, bounds, std::max<uint32_t>(1, cells));
 }
 
-uint32_t KdCells::build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, int depth) {
+// Splits into exactly `cells` leaves: the lower side gets cells / 2 of them and the matching
+// quantile of the sample, so cells hold about the same number of vertices for any count (not
+// only powers of two: 37 planned clusters stay 37, and fewer cells mean fewer walls).
+uint32_t KdCells::build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, uint32_t cells) {
   const uint32_t id = static_cast<uint32_t>(nodes_.size());
   nodes_.emplace_back();
-  if (depth == 0 || end - begin < 2) {
+  if (cells <= 1 || end - begin < 2) {
     nodes_[id].cell = static_cast<uint32_t>(leaf_box_.size());
     leaf_box_.push_back(box);
     return id;
   }
+  const uint32_t lower_cells = cells / 2;
   Box3 sb;
   for (std::size_t i = begin; i < end; ++i) sb.add(&pts[3 * i]);
   int axis = 0;
   for (int c = 1; c < 3; ++c)
     if (sb.hi[c] - sb.lo[c] > sb.hi[axis] - sb.lo[axis]) axis = c;
-  // Median of the sample along the axis (points as xyz triples: sort an index, then permute).
-  const std::size_t n = end - begin, mid = n / 2;
+  const std::size_t n = end - begin, mid = static_cast<std::size_t>(uint64_t(n) * lower_cells / cells);
   std::vector<std::array<double, 3>> tmp(n);
   for (std::size_t i = 0; i < n; ++i) tmp[i] = {pts[3 * (begin + i)], pts[3 * (begin + i) + 1], pts[3 * (begin + i) + 2]};
   std::nth_element(tmp.begin(), tmp.begin() + mid, tmp.end(),
@@ -44,8 +45,8 @@ uint32_t KdCells::build(std::vector<double>& pts, std::size_t begin, std::size_t
   hi_box.lo[axis] = split;
   nodes_[id].axis = axis;
   nodes_[id].split = split;
-  const uint32_t a = build(pts, begin, begin + lower, lo_box, depth - 1);
-  const uint32_t b = build(pts, begin + lower, end, hi_box, depth - 1);
+  const uint32_t a = build(pts, begin, begin + lower, lo_box, lower_cells);
+  const uint32_t b = build(pts, begin + lower, end, hi_box, cells - lower_cells);
   nodes_[id].child[0] = a;
   nodes_[id].child[1] = b;
   return id;

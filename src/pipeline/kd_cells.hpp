@@ -1,5 +1,5 @@
 #pragma once
-// Spatial cells for the out-of-core pipeline: a kd tree of median splits over a sample of vertex
+// Spatial cells for the out-of-core pipeline: a kd tree of quantile splits over a sample of vertex
 // positions, so cells hold about the same number of vertices whatever the shape of the scan.
 // Each cell also has a "reach": the union of its own box and the boxes of the faces it owns, which
 // decides where a face must appear as a read-only ghost.
@@ -26,7 +26,7 @@ struct Box3 {
 
 class KdCells {
  public:
-  /// Splits `sample` (xyz per point) at medians of the longest axis, depth = ceil(log2(cells)).
+  /// Splits `sample` (xyz per point) along the longest axis at quantiles into `cells` cells.
   KdCells(std::vector<double> sample, uint32_t cells, const Box3& bounds);
 
   uint32_t cell_count() const { return static_cast<uint32_t>(leaf_box_.size()); }
@@ -49,7 +49,7 @@ class KdCells {
   };
   std::vector<Node> nodes_;
   std::vector<Box3> leaf_box_;
-  uint32_t build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, int depth);
+  uint32_t build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, uint32_t cells);
   void reach_of(uint32_t n);
 };
 

@@ -187,7 +187,9 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const uint64_t for_clusters = opt.memory_budget > fixed ? (opt.memory_budget - fixed) * 6 / 10 : opt.memory_budget / 4;
   uint64_t cluster_faces = opt.cluster_faces;
   if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(100000, for_clusters / (threads * kClusterBytesPerFace));
-  const uint32_t clusters = static_cast<uint32_t>(std::max<uint64_t>(1, (nf_declared + cluster_faces - 1) / cluster_faces));
+  // At most 2^16 clusters (per-cluster buffers and files; tiny --cluster-faces on a big scan).
+  const uint32_t clusters = static_cast<uint32_t>(
+      std::clamp<uint64_t>((nf_declared + cluster_faces - 1) / cluster_faces, 1, uint64_t(1) << 16));
   const unsigned in_flight = static_cast<unsigned>(std::clamp<uint64_t>(
       for_clusters / std::max<uint64_t>(1, std::min(cluster_faces, nf_declared) * kClusterBytesPerFace), 1, threads));
   json("map", since(t0), "\"vertices\": " + std::to_string(nv) + ", \"face_records\": " + std::to_string(nf_declared) +
