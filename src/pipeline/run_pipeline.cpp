@@ -56,18 +56,6 @@ constexpr uint64_t kBytesPerVertex = 16;
 // stitched mesh of the 4M-face scan, ~500 B per vertex).
 constexpr uint64_t kGlobalBytesPerVertex = 500;
 
-uint64_t count_loops(const std::vector<std::pair<uint32_t, uint32_t>>& edges) {
-  std::vector<uint32_t> ends;
-  for (auto [a, b] : edges) ends.push_back(a), ends.push_back(b);
-  std::sort(ends.begin(), ends.end());
-  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
-  UnionFind uf(ends.size());
-  auto at = [&](uint32_t v) { return static_cast<uint32_t>(std::lower_bound(ends.begin(), ends.end(), v) - ends.begin()); };
-  for (auto [a, b] : edges) uf.unite(at(a), at(b));
-  uint64_t n = 0;
-  for (uint32_t i = 0; i < ends.size(); ++i) n += uf.find(i) == i;
-  return n;
-}
 
 void add_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
   a.boundary_edges += b.boundary_edges;
@@ -309,7 +297,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     add_clean_log(total, s.clean);
   }
   din.duplicate_vertices = ps.vertices_welded;
-  din.boundary_loops = count_loops(input_boundary);
+  din.boundary_loops = count_edge_loops(input_boundary);
   input_boundary = {};
   total.vertices_welded = ps.vertices_welded;
   total.invalid_vertices_dropped = ps.nonfinite_vertices;
@@ -366,7 +354,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   total.output = check.diagnosis;
   total.output_intersecting_pairs = check.intersecting_pairs;
   total.native_boundary_edges = check.native_edges;
-  total.native_boundary_loops = count_loops(st.native_edges);
+  total.native_boundary_loops = count_edge_loops(st.native_edges);
   total.native_edges_missing = check.native_edges_missing;
   total.unreferenced_vertices_dropped = 0;
   total.remaining = remaining_checks(total.output, total.output_intersecting_pairs, total.native_edges_missing);

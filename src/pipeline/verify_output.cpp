@@ -14,6 +14,19 @@
 
 namespace gravifix {
 
+uint64_t count_edge_loops(const std::vector<std::pair<uint32_t, uint32_t>>& edges) {
+  std::vector<uint32_t> ends;
+  for (auto [a, b] : edges) ends.push_back(a), ends.push_back(b);
+  std::sort(ends.begin(), ends.end());
+  ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
+  UnionFind uf(ends.size());
+  auto at = [&](uint32_t v) { return static_cast<uint32_t>(std::lower_bound(ends.begin(), ends.end(), v) - ends.begin()); };
+  for (auto [a, b] : edges) uf.unite(at(a), at(b));
+  uint64_t n = 0;
+  for (uint32_t i = 0; i < ends.size(); ++i) n += uf.find(i) == i;
+  return n;
+}
+
 OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const std::string& folder,
                              const std::vector<std::pair<uint32_t, uint32_t>>& native_edges) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -62,16 +75,7 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
   // Global joins: shells (counted by the partition's pass), loops over the boundary edges.
   d.shells = part.stats.shells;
   for (uint64_t v = 0; v < mesh.vertex_count(); ++v) d.unreferenced_vertices += part.vertex_owner[v] == kVertexUnused;
-  {
-    std::vector<uint32_t> ends;
-    for (auto [a, b] : boundary) ends.push_back(a), ends.push_back(b);
-    std::sort(ends.begin(), ends.end());
-    ends.erase(std::unique(ends.begin(), ends.end()), ends.end());
-    UnionFind uf(ends.size());
-    auto at = [&](uint32_t v) { return static_cast<uint32_t>(std::lower_bound(ends.begin(), ends.end(), v) - ends.begin()); };
-    for (auto [a, b] : boundary) uf.unite(at(a), at(b));
-    for (uint32_t i = 0; i < ends.size(); ++i) d.boundary_loops += uf.find(i) == i;
-  }
+  d.boundary_loops = count_edge_loops(boundary);
   d.bbox_diagonal = std::sqrt((part.bounds.hi[0] - part.bounds.lo[0]) * (part.bounds.hi[0] - part.bounds.lo[0]) +
                               (part.bounds.hi[1] - part.bounds.lo[1]) * (part.bounds.hi[1] - part.bounds.lo[1]) +
                               (part.bounds.hi[2] - part.bounds.lo[2]) * (part.bounds.hi[2] - part.bounds.lo[2]));
