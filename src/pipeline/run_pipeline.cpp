@@ -20,7 +20,6 @@
 #include "levels.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
-#include "mesh/union_find.hpp"
 #include "partition.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stitch_stage.hpp"
