@@ -203,7 +203,7 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
 
   const std::size_t rv = r.mesh.vertex_count(), rf = r.mesh.face_count();
   std::vector<NewVertex> created;
-  const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, created);
+  std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, created);
   s.created_vertices = created.size();
   if (!created.empty()) out.created->append(c, created.data(), created.size() * sizeof(NewVertex));
 
@@ -276,13 +276,23 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   }
   r = CleanResult();
 
-  // Pre-simplification of the interior, the shared vertices locked.
+  // Pre-simplification of the interior, the shared vertices locked. What the clean needed goes
+  // first: the QEM pass is the cluster's largest allocation, and two clusters are in flight.
   t0 = Clock::now();
   s.pre_vertices_in = s.pre_vertices_out = interior_gid.size();
   const uint64_t target = std::max<uint64_t>(
       s.rim_vertices + 4, static_cast<uint64_t>(plan.keep_ratio * double(interior_gid.size())));
+  const bool simplify = plan.keep_ratio < 1.0 && target < interior_gid.size();
+  if (!simplify && !full.empty()) out.pre->append(c, full.data(), full.size() * sizeof(OutFace));
+  L = LocalMesh();
+  for (auto* a : {&shared, &near, &frozen, &cv, &cf, &in_band}) std::vector<uint8_t>().swap(*a);
+  std::vector<uint32_t>().swap(to_interior);
+  std::vector<uint32_t>().swap(gid);
+  std::vector<NewVertex>().swap(created);
+  std::vector<OutFace>().swap(full);
+  handed_edges = {};
   bool simplified = false;
-  if (plan.keep_ratio < 1.0 && target < interior_gid.size()) {
+  if (simplify) {
     const MeshDiagnosis d = diagnose_mesh(interior);
     if (d.nonmanifold_edges || d.nonmanifold_vertices || d.inconsistent_edges) {
       s.pre_skipped_not_manifold = true;  // QEM needs a manifold; the global pass gets it as is
@@ -306,8 +316,15 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
     }
   }
   if (!simplified) {
-    s.pre_faces = full.size();
-    if (!full.empty()) out.pre->append(c, full.data(), full.size() * sizeof(OutFace));
+    s.pre_faces = s.interior_faces;
+    if (simplify) {  // not done after all: the interior as it is
+      std::vector<OutFace> pre(interior.face_count());
+      for (std::size_t f = 0; f < pre.size(); ++f) {
+        for (int k = 0; k < 3; ++k) pre[f].v[k] = interior_gid[interior.triangles[3 * f + k]];
+        pre[f].filled = interior.face_flags[f];
+      }
+      if (!pre.empty()) out.pre->append(c, pre.data(), pre.size() * sizeof(OutFace));
+    }
   }
   s.seconds_simplify = since(t0);
   return s;

@@ -8,6 +8,9 @@
 
 namespace gravifix {
 
+/// Most cells a partition makes (cell ids fit 16 bits in its per-vertex arrays).
+constexpr uint32_t kMaxCells = 65536;
+
 struct Box3 {
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   void add(const double p[3]) {

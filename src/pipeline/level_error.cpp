@@ -7,6 +7,7 @@
 
 #include "mesh/surface_distance.hpp"
 #include "stream/mapped_ply.hpp"
+#include "vertex_bits.hpp"
 
 namespace gravifix {
 
@@ -62,7 +63,7 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
     return d;
   };
   std::vector<double> sum(nl, 0.0);
-  std::vector<uint8_t> seen(clean.vertex_count(), 0);
+  VertexBits seen(clean.vertex_count());
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   uint64_t samples = 0;
   std::vector<uint32_t> block;
@@ -87,7 +88,7 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
     std::vector<double> pts;
     for (std::size_t i = 0; i < ids.size(); ++i)
       if (!seen[ids[i]]) {
-        seen[ids[i]] = 1;
+        seen.set(ids[i]);
         pts.insert(pts.end(), &B.positions[3 * i], &B.positions[3 * i] + 3);
       }
     if (centroids)

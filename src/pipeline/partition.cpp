@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <unordered_map>
 
 #include "mesh/union_find.hpp"
+#include "vertex_bits.hpp"
 
 namespace gravifix {
 
@@ -20,6 +22,27 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 constexpr std::size_t kBlock = std::size_t(1) << 18;  // triangles decoded at a time
+
+// Per-vertex exceptions — welded onto another vertex, or at a NaN/Inf coordinate — are few in a
+// scan: a bit per vertex marks them and a sorted list holds the welded ones' targets, instead of a
+// 4-byte map per vertex (120 MB at 30M vertices, held through the whole partition). A scan of
+// unwelded triangles (every vertex a duplicate) costs 8 bytes per welded vertex instead.
+class WeldMap {
+ public:
+  WeldMap() = default;
+  WeldMap(uint64_t n, std::vector<std::pair<uint32_t, uint32_t>> pairs) : marked_(n), pairs_(std::move(pairs)) {
+    std::sort(pairs_.begin(), pairs_.end());
+    for (const auto& [v, to] : pairs_) marked_.set(v);
+  }
+  uint32_t operator()(uint32_t v) const {
+    if (pairs_.empty() || !marked_[v]) return v;
+    return std::lower_bound(pairs_.begin(), pairs_.end(), std::make_pair(v, 0u))->second;
+  }
+
+ private:
+  VertexBits marked_;
+  std::vector<std::pair<uint32_t, uint32_t>> pairs_;  // (welded vertex, the vertex it became)
+};
 
 }  // namespace
 
@@ -31,60 +54,68 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   auto t0 = Clock::now();
 
   // --- vertices: finite flags, bounds, a sample for the kd splits --------------------------------
-  std::vector<uint8_t> finite(nv);
   std::mutex merge;
   Box3 bounds;
+  std::vector<uint64_t> nonfinite_ids;
   tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv, 1 << 16), [&](const auto& r) {
     Box3 b;
+    std::vector<uint64_t> bad;
     for (uint64_t v = r.begin(); v < r.end(); ++v) {
       double p[3];
       mesh.position(v, p);
-      finite[v] = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
-      if (finite[v]) b.add(p);
+      if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) b.add(p);
+      else bad.push_back(v);
     }
     std::lock_guard<std::mutex> lock(merge);
     bounds.add(b);
+    nonfinite_ids.insert(nonfinite_ids.end(), bad.begin(), bad.end());
   });
-  for (uint64_t v = 0; v < nv; ++v) st.nonfinite_vertices += !finite[v];
+  VertexBits nonfinite(nv);
+  for (uint64_t v : nonfinite_ids) nonfinite.set(v);
+  st.nonfinite_vertices = nonfinite_ids.size();
+  std::vector<uint64_t>().swap(nonfinite_ids);
+  auto finite = [&](uint64_t v) { return !nonfinite[v]; };
   part.bounds = bounds;
   const uint64_t stride = std::max<uint64_t>(1, nv / 1000000);
   std::vector<double> sample;
   for (uint64_t v = 0; v < nv; v += stride)
-    if (finite[v]) {
+    if (finite(v)) {
       double p[3];
       mesh.position(v, p);
       sample.insert(sample.end(), p, p + 3);
     }
-  part.cells = std::make_unique<KdCells>(std::move(sample), std::max<uint32_t>(1, opt.clusters), bounds);
+  part.cells = std::make_unique<KdCells>(std::move(sample), std::clamp<uint32_t>(opt.clusters, 1, kMaxCells), bounds);
   const KdCells& kd = *part.cells;
   const uint32_t nc = kd.cell_count();
+  mesh.release_pages();  // the vertex pages, read front to back: the weld reads them cell by cell
   st.seconds_vertices = since(t0);
 
   // --- weld: identical coordinates are in the same cell; sort each cell's vertices there --------
   t0 = Clock::now();
-  std::vector<uint32_t> canon;  // weld map; empty: identity (no weld)
+  WeldMap weld;  // identity when not welding
   if (opt.weld && nv > 0) {
-    canon.resize(nv);
-    std::iota(canon.begin(), canon.end(), 0u);
-    std::vector<uint32_t> cell(nv);
+    static_assert(kMaxCells <= 65536, "cell ids are 16-bit here");
+    std::vector<uint16_t> cell(nv);
     tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv, 1 << 16), [&](const auto& r) {
       for (uint64_t v = r.begin(); v < r.end(); ++v) {
         double p[3];
         mesh.position(v, p);
-        cell[v] = finite[v] ? kd.cell_of(p) : nc;
+        cell[v] = finite(v) ? static_cast<uint16_t>(kd.cell_of(p)) : 0;
       }
     });
-    std::vector<uint64_t> start(nc + 2, 0);
-    for (uint64_t v = 0; v < nv; ++v) ++start[cell[v] + 1];
-    for (uint32_t c = 0; c <= nc; ++c) start[c + 1] += start[c];
-    std::vector<uint32_t> ids(nv);
+    std::vector<uint64_t> start(nc + 1, 0);
+    for (uint64_t v = 0; v < nv; ++v)
+      if (finite(v)) ++start[cell[v] + 1];
+    for (uint32_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+    std::vector<uint32_t> ids(start[nc]);
     {
       std::vector<uint64_t> fill(start.begin(), start.end() - 1);
-      for (uint64_t v = 0; v < nv; ++v) ids[fill[cell[v]]++] = static_cast<uint32_t>(v);
+      for (uint64_t v = 0; v < nv; ++v)
+        if (finite(v)) ids[fill[cell[v]]++] = static_cast<uint32_t>(v);
     }
-    cell.clear();
-    cell.shrink_to_fit();
-    std::atomic<uint64_t> welded{0};
+    std::vector<uint16_t>().swap(cell);
+    mesh.release_pages();
+    std::vector<std::pair<uint32_t, uint32_t>> welded;
     tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) {
       struct Key {
         double p[3];
@@ -101,15 +132,19 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
           if (a.p[k] != b.p[k]) return a.p[k] < b.p[k];
         return a.v < b.v;
       });
-      uint64_t n = 0;
-      for (std::size_t i = 1; i < keys.size(); ++i)
-        if (keys[i].p[0] == keys[i - 1].p[0] && keys[i].p[1] == keys[i - 1].p[1] && keys[i].p[2] == keys[i - 1].p[2]) {
-          canon[keys[i].v] = canon[keys[i - 1].v];
-          ++n;
-        }
-      welded += n;
+      std::vector<std::pair<uint32_t, uint32_t>> found;
+      for (std::size_t i = 1, first = 0; i < keys.size(); ++i) {
+        if (keys[i].p[0] == keys[i - 1].p[0] && keys[i].p[1] == keys[i - 1].p[1] && keys[i].p[2] == keys[i - 1].p[2])
+          found.push_back({keys[i].v, keys[first].v});
+        else
+          first = i;
+      }
+      std::lock_guard<std::mutex> lock(merge);
+      welded.insert(welded.end(), found.begin(), found.end());
     });
-    st.vertices_welded = welded;
+    st.vertices_welded = welded.size();
+    weld = WeldMap(nv, std::move(welded));
+    mesh.release_pages();
   }
   st.seconds_weld = since(t0);
 
@@ -137,9 +172,9 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
         int finite_corners = 0;
         double c[3] = {0, 0, 0};
         for (int k = 0; k < 3; ++k) {
-          const uint32_t v = canon.empty() ? tris[3 * i + k] : canon[tris[3 * i + k]];
+          const uint32_t v = weld(tris[3 * i + k]);
           q.v[k] = v;
-          if (!finite[v]) continue;
+          if (!finite(v)) continue;
           ++finite_corners;
           double p[3];
           mesh.position(v, p);

@@ -21,6 +21,7 @@
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
 #include "partition.hpp"
+#include "stage_peak.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stitch_stage.hpp"
 #include "stream/atomic_write.hpp"
@@ -48,12 +49,16 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 // the intersection search and the pre-simplification), measured on the 4M-face sample: the
 // in-core clean peaks at ~160 B/face, the QEM pass at ~150 B/face; 300 leaves headroom.
 constexpr uint64_t kClusterBytesPerFace = 300;
-// Per input vertex held for the whole run: weld map and owner state in the partition, union-find
-// and output ids in the stitch.
-constexpr uint64_t kBytesPerVertex = 16;
+// Per input vertex held for the whole run: the owner state (4 B) of the partition, with its
+// union-find over shells (4 B) while partitioning and the stitch's union-find and output ids (8 B)
+// later; flags are bits, welds a sparse list.
+constexpr uint64_t kBytesPerVertex = 8;
 // The global QEM pass, per vertex of the stitched mesh (measured: 1.0 GiB peak for the 2M-vertex
 // stitched mesh of the 4M-face scan, ~500 B per vertex).
 constexpr uint64_t kGlobalBytesPerVertex = 500;
+// Verifying the written clean mesh, per face of a cluster in flight (its local mesh, diagnosis and
+// intersection search; measured at 27M faces: ~200 B/face).
+constexpr uint64_t kVerifyBytesPerFace = 200;
 
 
 void add_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
@@ -137,10 +142,12 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const std::string name = fs::path(input).filename().string();
   std::vector<StepTiming> timings;
   std::ostringstream log;
-  auto json = [&](const std::string& routine, double seconds, const std::string& details) {
+  // stage_peak: the routine's own peak resident set (take_stage_peak), 0 to leave it out.
+  auto json = [&](const std::string& routine, double seconds, const std::string& details, uint64_t stage_peak = 0) {
     std::ostringstream j;
     j << "{\"routine\": " << json_string(routine) << ", \"seconds\": " << json_number(seconds)
       << ", \"peak_rss_bytes\": " << peak_rss_bytes();
+    if (stage_peak) j << ", \"stage_peak_rss_bytes\": " << stage_peak;
     if (!details.empty()) j << ", " << details;
     j << "}";
     r.log_json_lines.push_back(j.str());
@@ -161,6 +168,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
 
   // --- 1. map ----------------------------------------------------------------------------------------
   report("map", 0, 1);
+  take_stage_peak();
   auto t0 = Clock::now();
   const PlyHeader header = read_ply_header(input);
   const fs::path temp_parent = opt.temp_dir.empty() ? (out_dir.empty() ? fs::path(".") : out_dir) : fs::path(opt.temp_dir);
@@ -176,14 +184,15 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(100000, for_clusters / (threads * kClusterBytesPerFace));
   // At most 2^16 clusters (per-cluster buffers and files; tiny --cluster-faces on a big scan).
   const uint32_t clusters = static_cast<uint32_t>(
-      std::clamp<uint64_t>((nf_declared + cluster_faces - 1) / cluster_faces, 1, uint64_t(1) << 16));
+      std::clamp<uint64_t>((nf_declared + cluster_faces - 1) / cluster_faces, 1, uint64_t(kMaxCells)));
   const unsigned in_flight = static_cast<unsigned>(std::clamp<uint64_t>(
       for_clusters / std::max<uint64_t>(1, std::min(cluster_faces, nf_declared) * kClusterBytesPerFace), 1, threads));
   json("map", since(t0), "\"vertices\": " + std::to_string(nv) + ", \"face_records\": " + std::to_string(nf_declared) +
                              ", \"spilled\": " + (in.spilled() ? "true" : "false") + ", \"clusters_planned\": " +
                              std::to_string(clusters) + ", \"cluster_faces\": " + std::to_string(cluster_faces) +
                              ", \"clusters_in_flight\": " + std::to_string(in_flight) +
-                             ", \"memory_budget\": " + std::to_string(opt.memory_budget));
+                             ", \"memory_budget\": " + std::to_string(opt.memory_budget),
+       take_stage_peak());
   timings.push_back({"map", since(t0)});
 
   // --- 2. partition -----------------------------------------------------------------------------------
@@ -203,7 +212,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
            ", \"ghost_records\": " + std::to_string(ps.ghost_records) + ", \"vertices_welded\": " +
            std::to_string(ps.vertices_welded) + ", \"shells\": " + std::to_string(ps.shells) +
            ", \"seconds_vertices\": " + json_number(ps.seconds_vertices) + ", \"seconds_weld\": " +
-           json_number(ps.seconds_weld) + ", \"seconds_faces\": " + json_number(ps.seconds_faces));
+           json_number(ps.seconds_weld) + ", \"seconds_faces\": " + json_number(ps.seconds_faces),
+       take_stage_peak());
   timings.push_back({"partition", since(t0)});
   log << "gravifix run " << input << ": " << nv << " vertices, " << ps.triangles << " triangles; " << nc
       << " cluster(s) of about " << (ps.triangles + nc - 1) / nc << " faces (" << ps.ghost_records
@@ -241,6 +251,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       for (uint32_t c = range.begin(); c < range.end(); ++c) {
         summaries[c] = process_cluster(in, part, c, plan, stores);
         part.chunks->remove(c);
+        trim_heap();
         in.release_pages();  // the vertices it read; others fault in again from the page cache
         const uint32_t d = ++done;
         std::lock_guard<std::mutex> lock(progress_lock);
@@ -259,6 +270,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   for (uint32_t c = 0; c < nc; ++c) created_per_cluster[c] = summaries[c].created_vertices;
   const double cluster_seconds = since(t0);
   timings.push_back({"clusters", cluster_seconds});
+  json("clusters", cluster_seconds, "\"clusters\": " + std::to_string(nc) + ", \"in_flight\": " + std::to_string(in_flight),
+       take_stage_peak());
   for (const ClusterSummary& s : summaries) {
     std::ostringstream j;
     j << "\"cluster\": " << s.cluster << ", \"owned_faces\": " << s.owned_faces << ", \"ghost_faces\": " << s.ghost_faces
@@ -313,6 +326,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
                                     c.removed_components.end());
   }
   part = Partition();
+  trim_heap();
 
   // --- 4. band, stitch, write the clean mesh ---------------------------------------------------------------
   report("band and stitch", 0, 1);
@@ -322,6 +336,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       "gravifix run: clean mesh of " + name,
       "face property 'filled' = 1 marks faces made by filling holes that cleaning created"};
   StitchResult st = stitch_and_write(in, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
+  trim_heap();
   add_clean_log(total, st.band_clean);
   if (!plan.single) total.components_in = ps.shells;
   total.removed_components.insert(total.removed_components.end(), st.dropped.begin(), st.dropped.end());
@@ -330,13 +345,15 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
                                     std::to_string(st.band_frozen_faces) + ", \"created_vertices\": " +
                                     std::to_string(st.band_created_vertices) + ", \"holes_filled\": " +
                                     std::to_string(st.band_clean.created_holes_filled) + ", \"iterations\": " +
-                                    std::to_string(st.band_clean.iterations.size()));
+                                    std::to_string(st.band_clean.iterations.size()),
+       st.peak_band);
   json("stitch and write clean", st.seconds_components + st.seconds_write + st.seconds_stitch,
        "\"components\": " + std::to_string(st.components) + ", \"clean_vertices\": " + std::to_string(st.clean_vertices) +
            ", \"clean_faces\": " + std::to_string(st.clean_faces) + ", \"stitched_vertices\": " +
            std::to_string(st.stitched.vertex_count()) + ", \"stitched_faces\": " + std::to_string(st.stitched.face_count()) +
            ", \"seconds_components\": " + json_number(st.seconds_components) + ", \"seconds_write\": " +
-           json_number(st.seconds_write) + ", \"path\": " + json_string(r.clean_path));
+           json_number(st.seconds_write) + ", \"path\": " + json_string(r.clean_path),
+       take_stage_peak());
   timings.push_back({"band", st.seconds_band});
   timings.push_back({"stitch and write clean", st.seconds_components + st.seconds_write + st.seconds_stitch});
   if (nc > 1)
@@ -349,7 +366,13 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   // --- verify the clean mesh as written ---------------------------------------------------------------------
   report("verify", 0, 1);
   t0 = Clock::now();
-  const OutputCheck check = verify_mesh_file(r.clean_path, nc, temp.path(), st.native_edges);
+  // Verification needs less per face than cleaning: as many cells as the clusters had, or more
+  // when the budget's share for clusters in flight asks for more.
+  const uint64_t verify_faces = std::max<uint64_t>(100000, for_clusters / (threads * kVerifyBytesPerFace));
+  const uint32_t verify_cells = opt.cluster_faces ? nc : static_cast<uint32_t>(std::clamp<uint64_t>(
+      (st.clean_faces + verify_faces - 1) / verify_faces, nc, uint64_t(kMaxCells)));
+  const OutputCheck check = verify_mesh_file(r.clean_path, verify_cells, temp.path(), st.native_edges);
+  trim_heap();
   total.output = check.diagnosis;
   total.output_intersecting_pairs = check.intersecting_pairs;
   total.native_boundary_edges = check.native_edges;
@@ -360,7 +383,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   total.success = total.remaining.empty();
   timings.push_back({"verify", since(t0)});
   json("verify", since(t0), "\"clusters\": " + std::to_string(check.clusters) + ", \"remaining\": " +
-                                std::to_string(total.remaining.size()));
+                                std::to_string(total.remaining.size()),
+       take_stage_peak());
   total.timings = timings;
   r.clean_ok = total.success;
   {
@@ -383,17 +407,22 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     so.targets = opt.targets;
     SimplifyResult sr = simplify_mesh(S, so);
     json("simplify", since(t0), "\"input_vertices\": " + std::to_string(S.vertex_count()) + ", \"collapses\": " +
-                                    std::to_string(sr.collapses) + ", \"levels\": " + std::to_string(sr.levels.size()));
+                                    std::to_string(sr.collapses) + ", \"levels\": " + std::to_string(sr.levels.size()),
+         take_stage_peak());
     timings.push_back({"simplify", since(t0)});
     log << "simplify: the stitched mesh (" << S.vertex_count() << " vertices, " << S.face_count() << " faces), "
         << sr.collapses << " collapses in " << sr.seconds << " s\n";
     S = IndexedMesh();
+    trim_heap();
     std::vector<LevelOutcome> outcomes;
+    std::vector<uint64_t> level_peaks;
     for (std::size_t i = 0; i < sr.levels.size(); ++i) {
       SimplifyLevel& level = sr.levels[i];
       report("level " + level_name(level.target), i, sr.levels.size());
       const std::string path = (out_dir / (stem + "_" + level_name(level.target) + ".ply")).string();
       outcomes.push_back(finish_level(nullptr, level, path, name, &st.stitched_clean_index));
+      trim_heap();
+      level_peaks.push_back(take_stage_peak());
       r.level_paths.push_back(path);
     }
     if (!sr.levels.empty() && opt.measure_error) {
@@ -407,6 +436,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
         outcomes[i].compare_seconds = since(t0) / double(outcomes.size());
       }
       timings.push_back({"measure error", since(t0)});
+      json("measure error", since(t0), "\"levels\": " + std::to_string(errs.size()), take_stage_peak());
       if (!errs.empty())
         log << "level errors against the clean mesh as written: " << errs[0].clean_samples << " clean samples ("
             << (errs[0].centroids_sampled ? "vertices and face centroids" : "vertices") << "), in " << since(t0)
@@ -414,12 +444,14 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     } else {
       for (LevelOutcome& o : outcomes) o.set_error(-1, -1);
     }
-    for (const LevelOutcome& o : outcomes) {
+    for (std::size_t i = 0; i < outcomes.size(); ++i) {
+      const LevelOutcome& o = outcomes[i];
       json("level " + o.name, o.check_seconds + o.write_seconds + o.compare_seconds,
            "\"vertices\": " + std::to_string(o.vertices) + ", \"faces\": " + std::to_string(o.faces) +
                ", \"max_error_percent\": " + json_number(o.max_error_percent) + ", \"mean_error_percent\": " +
                json_number(o.mean_error_percent) + ", \"repaired\": " + (o.repaired ? "true" : "false") +
-               ", \"clean\": " + (o.clean ? "true" : "false") + ", \"path\": " + json_string(o.path));
+               ", \"clean\": " + (o.clean ? "true" : "false") + ", \"path\": " + json_string(o.path),
+           level_peaks[i]);
       log << o.log_line() << "\n";
       if (!o.clean) r.levels_ok = false;
       status.fields.push_back(o.status);

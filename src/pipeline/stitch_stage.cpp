@@ -8,6 +8,7 @@
 
 #include "mesh/union_find.hpp"
 #include "stream/ply_writer.hpp"
+#include "stage_peak.hpp"
 
 namespace gravifix {
 
@@ -101,6 +102,8 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
   }
   R.band_created_vertices = band_created.size();
   R.seconds_band = since(t0);
+  R.peak_band = take_stage_peak();
+  trim_heap();
   t0 = Clock::now();
   created.insert(created.end(), band_created.begin(), band_created.end());
   band_created.clear();
@@ -174,6 +177,7 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
     wo.comments = comments;
     PlyStreamWriter w(clean_path, layout, wo);
     for (uint64_t g = 0; g < total; ++g) {
+      if ((g & ((uint64_t(1) << 20) - 1)) == 0) in.release_pages();  // read front to back: keep a few MB
       if (out_id[g] == kNoVertex) continue;
       double p[3];
       uint8_t rgba[4] = {255, 255, 255, 255};
@@ -229,6 +233,7 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
   if (in.has_quality()) S.quality.resize(ids.size());
   R.stitched_clean_index.resize(ids.size());
   for (std::size_t i = 0; i < ids.size(); ++i) {
+    if ((i & ((std::size_t(1) << 20) - 1)) == 0) in.release_pages();
     const uint32_t g = ids[i];
     position(g, &S.positions[3 * i]);
     if (g < nv) {

@@ -25,6 +25,7 @@ struct StitchResult {
   // the global pass's input
   IndexedMesh stitched;
   std::vector<uint32_t> stitched_clean_index;  // per stitched vertex: its index in the clean mesh
+  uint64_t peak_band = 0;  // the band's own peak resident set (take_stage_peak), bytes
   double seconds_band = 0, seconds_components = 0, seconds_write = 0, seconds_stitch = 0;
 };
 

@@ -179,13 +179,11 @@ FaceStreamStats MappedPly::for_each_triangle_block(
       first += tris.size() / 3;
       tris.clear();
       // The pages read so far go back (they stay in the page cache): the resident set of a pass
-      // stays a few blocks whatever the file size. Vertex pages, read at random, go back now and
-      // then and fault in again from the cache when needed.
+      // stays a few blocks whatever the file size. Vertex pages, read at random, go back too and
+      // fault in again from the cache when needed: faces written cluster by cluster reach across
+      // the whole vertex section, so even a few blocks would make it all resident.
       release_range(face_begin_, pos - face_begin_);
-      if (++blocks_since_vertex_release_ >= 16) {
-        release_range(vertex_begin_, nv_ * vertex_stride_);
-        blocks_since_vertex_release_ = 0;
-      }
+      release_range(vertex_begin_, nv_ * vertex_stride_);
     }
   }
   if (!tris.empty()) fn(first, tris.data(), tris.size() / 3);

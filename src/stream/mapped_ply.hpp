@@ -59,7 +59,6 @@ class MappedPly {
 
  private:
   void release_range(std::size_t offset, std::size_t bytes) const;
-  mutable unsigned blocks_since_vertex_release_ = 0;
   std::string path_, spill_;
   std::unique_ptr<MappedFile> file_;
   PlyHeader header_;

@@ -1,0 +1,19 @@
+#pragma once
+// One bit per vertex id: per-vertex flags of a scan of tens of millions of vertices, where a byte
+// each would be the largest array of a stage.
+#include <cstdint>
+#include <vector>
+
+namespace gravifix {
+
+class VertexBits {
+ public:
+  explicit VertexBits(uint64_t n = 0) : words_((n + 63) / 64, 0) {}
+  bool operator[](uint64_t v) const { return (words_[v >> 6] >> (v & 63)) & 1; }
+  void set(uint64_t v) { words_[v >> 6] |= uint64_t(1) << (v & 63); }
+
+ private:
+  std::vector<uint64_t> words_;
+};
+
+}  // namespace gravifix
