@@ -28,6 +28,7 @@
 // so the result depends neither on the thread count nor on the order of Embree's reports.
 #include "self_intersections.hpp"
 
+
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -42,6 +43,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "embree_device.hpp"
 #include "exact_predicates.hpp"
 #include "triangle_intersection.hpp"
 
@@ -272,20 +274,18 @@ void collide_callback(void* user, RTCCollision* collisions, unsigned int count) 
                            std::to_string(static_cast<int>(code)) + ")");
 }
 
-// Owns the Embree objects for the duration of one query.
+// Owns the Embree scene for the duration of one query (the device is the process's).
 struct EmbreeHandles {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   ~EmbreeHandles() {
     if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
   }
 };
 
 void collide(CollideContext& ctx, std::size_t prim_count) {
   EmbreeHandles embree;
-  embree.device = rtcNewDevice(nullptr);
-  if (!embree.device) embree_failure(nullptr, "rtcNewDevice");
+  embree.device = shared_embree_device();
   embree.scene = rtcNewScene(embree.device);
   if (!embree.scene) embree_failure(embree.device, "rtcNewScene");
   // The low-quality (Morton) build is about twice as fast to build and, with its larger

@@ -33,6 +33,9 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
   if (mesh.has_quality()) m.quality.resize(gv.size());
   const uint64_t nv = mesh.vertex_count();
   for (std::size_t i = 0; i < gv.size(); ++i) {
+    // Ids ascend, so the file is read front to back: what is behind goes back every 1M vertices
+    // (the band's vertices span the whole file; its pages would all stay resident).
+    if (i && (i & ((std::size_t(1) << 20) - 1)) == 0) mesh.release_pages();
     if (gv[i] >= nv) {
       const NewVertex& x = created->at(gv[i] - nv);
       std::memcpy(&m.positions[3 * i], x.p, sizeof x.p);

@@ -18,17 +18,16 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
   const std::size_t nl = levels.size();
   std::vector<LevelError> out(nl);
   const bool centroids = clean.face_records() <= centroid_face_limit;
-  // Level face centroids and their running minimum distance to the clean surface.
-  std::vector<std::vector<double>> lc(nl), best(nl);
-  for (std::size_t l = 0; l < nl; ++l) {
+  // Level face centroids (computed where needed, not stored: 24 B per face of the 1M level) and
+  // their running minimum distance to the clean surface.
+  auto centroid = [&](std::size_t l, std::size_t f, double c[3]) {
     const IndexedMesh& m = *levels[l];
-    lc[l].resize(3 * m.face_count());
-    for (std::size_t f = 0; f < m.face_count(); ++f)
-      for (int c = 0; c < 3; ++c)
-        lc[l][3 * f + c] = (m.positions[3 * m.triangles[3 * f] + c] + m.positions[3 * m.triangles[3 * f + 1] + c] +
-                            m.positions[3 * m.triangles[3 * f + 2] + c]) / 3.0;
-    best[l].assign(m.face_count(), std::numeric_limits<double>::infinity());
-  }
+    for (int k = 0; k < 3; ++k)
+      c[k] = (m.positions[3 * m.triangles[3 * f] + k] + m.positions[3 * m.triangles[3 * f + 1] + k] +
+              m.positions[3 * m.triangles[3 * f + 2] + k]) / 3.0;
+  };
+  std::vector<std::vector<double>> best(nl);
+  for (std::size_t l = 0; l < nl; ++l) best[l].assign(levels[l]->face_count(), std::numeric_limits<double>::infinity());
   std::vector<std::unique_ptr<SurfaceIndex>> index;
   for (const IndexedMesh* m : levels) index.push_back(std::make_unique<SurfaceIndex>(*m));
   // A first search radius per level (twice its mean edge length, from a sample of faces): almost
@@ -107,14 +106,15 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
       std::vector<double> q, limit;
       std::vector<std::size_t> which;
       for (std::size_t f = 0; f < best[l].size(); ++f) {
-        double d2 = 0;
+        double d2 = 0, x3[3];
+        centroid(l, f, x3);
         for (int c = 0; c < 3; ++c) {
-          const double x = lc[l][3 * f + c];
+          const double x = x3[c];
           const double e = x < blo[c] ? blo[c] - x : (x > bhi[c] ? x - bhi[c] : 0.0);
           d2 += e * e;
         }
         if (d2 < best[l][f] * best[l][f]) {
-          q.insert(q.end(), &lc[l][3 * f], &lc[l][3 * f] + 3);
+          q.insert(q.end(), x3, x3 + 3);
           limit.push_back(best[l][f]);
           which.push_back(f);
         }

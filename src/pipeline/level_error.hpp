@@ -27,7 +27,7 @@ struct LevelError {
 
 /// `centroid_face_limit`: clean meshes with at most this many faces also sample face centroids.
 std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
-                                             const std::string& temp_dir, uint64_t block_faces = 250000,
+                                             const std::string& temp_dir, uint64_t block_faces = 500000,
                                              uint64_t centroid_face_limit = 1000000);
 
 }  // namespace gravifix

@@ -22,6 +22,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 constexpr std::size_t kBlock = std::size_t(1) << 18;  // triangles decoded at a time
+constexpr uint64_t kVertexSlice = uint64_t(1) << 20;
 
 // Per-vertex exceptions — welded onto another vertex, or at a NaN/Inf coordinate — are few in a
 // scan: a bit per vertex marks them and a sorted list holds the welded ones' targets, instead of a
@@ -57,7 +58,14 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   std::mutex merge;
   Box3 bounds;
   std::vector<uint64_t> nonfinite_ids;
-  tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv, 1 << 16), [&](const auto& r) {
+  // Vertex passes go in slices of 1M vertices, each slice's pages given back after it.
+  auto for_vertex_slices = [&](const auto& body) {
+    for (uint64_t a = 0; a < nv; a += kVertexSlice) {
+      tbb::parallel_for(tbb::blocked_range<uint64_t>(a, std::min(nv, a + kVertexSlice), 1 << 16), body);
+      mesh.release_pages();
+    }
+  };
+  for_vertex_slices([&](const tbb::blocked_range<uint64_t>& r) {
     Box3 b;
     std::vector<uint64_t> bad;
     for (uint64_t v = r.begin(); v < r.end(); ++v) {
@@ -78,16 +86,18 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   part.bounds = bounds;
   const uint64_t stride = std::max<uint64_t>(1, nv / 1000000);
   std::vector<double> sample;
-  for (uint64_t v = 0; v < nv; v += stride)
+  for (uint64_t v = 0, next_release = kVertexSlice; v < nv; v += stride) {
+    if (v >= next_release) mesh.release_pages(), next_release += kVertexSlice;
     if (finite(v)) {
       double p[3];
       mesh.position(v, p);
       sample.insert(sample.end(), p, p + 3);
     }
+  }
   part.cells = std::make_unique<KdCells>(std::move(sample), std::clamp<uint32_t>(opt.clusters, 1, kMaxCells), bounds);
   const KdCells& kd = *part.cells;
   const uint32_t nc = kd.cell_count();
-  mesh.release_pages();  // the vertex pages, read front to back: the weld reads them cell by cell
+  mesh.release_pages();
   st.seconds_vertices = since(t0);
 
   // --- weld: identical coordinates are in the same cell; sort each cell's vertices there --------
@@ -96,7 +106,7 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   if (opt.weld && nv > 0) {
     static_assert(kMaxCells <= 65536, "cell ids are 16-bit here");
     std::vector<uint16_t> cell(nv);
-    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv, 1 << 16), [&](const auto& r) {
+    for_vertex_slices([&](const tbb::blocked_range<uint64_t>& r) {
       for (uint64_t v = r.begin(); v < r.end(); ++v) {
         double p[3];
         mesh.position(v, p);
@@ -139,6 +149,7 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
         else
           first = i;
       }
+      mesh.release_pages();  // the cell's vertices lie all over the file
       std::lock_guard<std::mutex> lock(merge);
       welded.insert(welded.end(), found.begin(), found.end());
     });

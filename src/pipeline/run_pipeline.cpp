@@ -20,6 +20,7 @@
 #include "levels.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
+#include "parked_mesh.hpp"
 #include "partition.hpp"
 #include "stage_peak.hpp"
 #include "simplify/qem_simplify.hpp"
@@ -371,8 +372,13 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const uint64_t verify_faces = std::max<uint64_t>(100000, for_clusters / (threads * kVerifyBytesPerFace));
   const uint32_t verify_cells = opt.cluster_faces ? nc : static_cast<uint32_t>(std::clamp<uint64_t>(
       (st.clean_faces + verify_faces - 1) / verify_faces, nc, uint64_t(kMaxCells)));
+  // The stitched mesh waits on disk meanwhile: verification has the most in flight.
+  const std::string parked = (fs::path(temp.path()) / "stitched.bin").string();
+  park_mesh(st.stitched, parked);
+  trim_heap();
   const OutputCheck check = verify_mesh_file(r.clean_path, verify_cells, temp.path(), st.native_edges);
   trim_heap();
+  st.stitched = unpark_mesh(parked);
   total.output = check.diagnosis;
   total.output_intersecting_pairs = check.intersecting_pairs;
   total.native_boundary_edges = check.native_edges;

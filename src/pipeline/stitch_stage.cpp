@@ -114,10 +114,13 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
     if (g < nv) in.position(g, p);
     else std::memcpy(p, created[g - nv].p, 3 * sizeof(double));
   };
-  // Every stage's faces, in output order: cluster interiors, then the band.
+  // Every stage's faces, in output order: cluster interiors, then the band. The input pages a
+  // cluster's faces read go back after it (its vertices lie all over the file).
   auto for_each_face = [&](const ChunkStore& store, auto&& fn) {
-    for (uint32_t c = 0; c < nc; ++c)
+    for (uint32_t c = 0; c < nc; ++c) {
       for (const OutFace& f : read_all<OutFace>(store, c)) fn(f, c);
+      in.release_pages();
+    }
     for (const OutFace& f : band_out) fn(f, nc);
   };
 
