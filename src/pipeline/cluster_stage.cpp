@@ -32,10 +32,14 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
   if (mesh.has_colors()) m.colors.resize(4 * gv.size());
   if (mesh.has_quality()) m.quality.resize(gv.size());
   const uint64_t nv = mesh.vertex_count();
+  uint64_t next_release = uint64_t(1) << 20;
   for (std::size_t i = 0; i < gv.size(); ++i) {
-    // Ids ascend, so the file is read front to back: what is behind goes back every 1M vertices
-    // (the band's vertices span the whole file; its pages would all stay resident).
-    if (i && (i & ((std::size_t(1) << 20) - 1)) == 0) mesh.release_pages();
+    // Ids ascend, so the file is read front to back: what is behind goes back every 1M vertex ids
+    // (the band's vertices span the whole file, a page each; they would all stay resident).
+    if (gv[i] >= next_release) {
+      mesh.release_pages();
+      next_release = uint64_t(gv[i]) + (uint64_t(1) << 20);
+    }
     if (gv[i] >= nv) {
       const NewVertex& x = created->at(gv[i] - nv);
       std::memcpy(&m.positions[3 * i], x.p, sizeof x.p);

@@ -75,7 +75,8 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
     IndexedMesh B;
     B.positions.resize(3 * ids.size());
     double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (std::size_t i = 0; i < ids.size(); ++i) {
+    for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
+      if (ids[i] >= next_release) clean.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
       clean.position(ids[i], &B.positions[3 * i]);
       for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
     }

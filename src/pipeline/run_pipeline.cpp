@@ -326,6 +326,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     total.removed_components.insert(total.removed_components.end(), c.removed_components.begin(),
                                     c.removed_components.end());
   }
+  const std::unique_ptr<KdCells> cells = std::move(part.cells);
   part = Partition();
   trim_heap();
 
@@ -336,7 +337,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const std::vector<std::string> comments = {
       "gravifix run: clean mesh of " + name,
       "face property 'filled' = 1 marks faces made by filling holes that cleaning created"};
-  StitchResult st = stitch_and_write(in, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
+  StitchResult st = stitch_and_write(in, *cells, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
   trim_heap();
   add_clean_log(total, st.band_clean);
   if (!plan.single) total.components_in = ps.shells;

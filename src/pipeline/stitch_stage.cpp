@@ -27,7 +27,7 @@ std::vector<T> read_all(const ChunkStore& store, uint32_t c) {
 
 }  // namespace
 
-StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterStores& st,
+StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_t nc, const ClusterStores& st,
                               const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
                               const std::string& clean_path, const std::vector<std::string>& comments) {
   StitchResult R;
@@ -51,6 +51,7 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
   // --- the band: every cluster's frozen faces, with the interior faces at its rim as frozen ghosts
   // (so the band sees whole fans at the rim vertices and can change any band face) ---------------------
   std::vector<OutFace> band_out;        // vertex ids: global, or kNewVertex | k among band_created
+  std::vector<uint32_t> band_cell;      // per band_out face: the kd cell of its centroid
   std::vector<NewVertex> band_created;
   {
     std::vector<FaceRecord> recs;
@@ -94,11 +95,34 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
         const uint32_t o = r.original_face[f];
         if (o != kNoVertex && L.ghost[o]) continue;  // an interior face: written with its cluster
         OutFace of{};
-        for (int k = 0; k < 3; ++k) of.v[k] = gid[r.mesh.triangles[3 * f + k]];
+        double centre[3] = {0, 0, 0};
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t u = r.mesh.triangles[3 * f + k];
+          of.v[k] = gid[u];
+          for (int a = 0; a < 3; ++a) centre[a] += r.mesh.positions[3 * std::size_t(u) + a] / 3.0;
+        }
         of.filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
         band_out.push_back(of);
+        band_cell.push_back(std::isfinite(centre[0] + centre[1] + centre[2]) ? cells.cell_of(centre) : 0);
       }
     }
+  }
+  // The band's faces are written with the cell of their centroid, after its interior: the clean
+  // file's faces then follow the cells, and with vertices numbered by first use, a block of faces
+  // reads a compact range of vertices (the band last would reach across the whole file).
+  std::vector<std::size_t> band_start(nc + 1, 0);
+  {
+    std::vector<uint32_t> at(band_out.size());
+    for (std::size_t i = 0; i < at.size(); ++i) at[i] = static_cast<uint32_t>(i);
+    std::stable_sort(at.begin(), at.end(), [&](uint32_t a, uint32_t b) { return band_cell[a] < band_cell[b]; });
+    std::vector<OutFace> sorted(band_out.size());
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      sorted[i] = band_out[at[i]];
+      ++band_start[std::min(band_cell[at[i]], nc - 1) + 1];
+    }
+    band_out.swap(sorted);
+    for (uint32_t c = 0; c < nc; ++c) band_start[c + 1] += band_start[c];
+    std::vector<uint32_t>().swap(band_cell);
   }
   R.band_created_vertices = band_created.size();
   R.seconds_band = since(t0);
@@ -114,14 +138,14 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
     if (g < nv) in.position(g, p);
     else std::memcpy(p, created[g - nv].p, 3 * sizeof(double));
   };
-  // Every stage's faces, in output order: cluster interiors, then the band. The input pages a
-  // cluster's faces read go back after it (its vertices lie all over the file).
+  // Every stage's faces, in output order: cell by cell, its interior then its share of the band.
+  // The input pages a cell's faces read go back after it.
   auto for_each_face = [&](const ChunkStore& store, auto&& fn) {
     for (uint32_t c = 0; c < nc; ++c) {
       for (const OutFace& f : read_all<OutFace>(store, c)) fn(f, c);
+      for (std::size_t i = band_start[c]; i < band_start[c + 1]; ++i) fn(band_out[i], nc);
       in.release_pages();
     }
-    for (const OutFace& f : band_out) fn(f, nc);
   };
 
   // --- components ---------------------------------------------------------------------------------
@@ -155,15 +179,19 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
     });
     for (const auto& [area, faces] : dropped) R.dropped.push_back({faces, area});
   }
+  // Clean vertex ids by first use in the output's face order (see band_start).
   std::vector<uint32_t> out_id(total, kNoVertex);
+  std::vector<uint32_t> order;  // per clean vertex: its global id
   for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
     if (uf.find(resolve(f.v[0], c)) != largest) return;
     ++R.clean_faces;
     R.filled_faces += f.filled != 0;
-    for (int k = 0; k < 3; ++k) out_id[resolve(f.v[k], c)] = 0;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t g = resolve(f.v[k], c);
+      if (out_id[g] == kNoVertex) out_id[g] = static_cast<uint32_t>(order.size()), order.push_back(g);
+    }
   });
-  for (uint64_t g = 0; g < total; ++g)
-    if (out_id[g] == 0) out_id[g] = static_cast<uint32_t>(R.clean_vertices++);
+  R.clean_vertices = order.size();
   R.seconds_components = since(t0);
 
   // --- the clean mesh, streamed -----------------------------------------------------------------------
@@ -179,9 +207,10 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
     WriteOptions wo;
     wo.comments = comments;
     PlyStreamWriter w(clean_path, layout, wo);
-    for (uint64_t g = 0; g < total; ++g) {
-      if ((g & ((uint64_t(1) << 20) - 1)) == 0) in.release_pages();  // read front to back: keep a few MB
-      if (out_id[g] == kNoVertex) continue;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      // Cell by cell, each cell's vertices in a few places of the input: its pages go back often.
+      if ((k & ((std::size_t(1) << 16) - 1)) == 0) in.release_pages();
+      const uint32_t g = order[k];
       double p[3];
       uint8_t rgba[4] = {255, 255, 255, 255};
       float q = 0;
@@ -204,6 +233,7 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
     });
     w.commit();
   }
+  std::vector<uint32_t>().swap(order);
   in.release_pages();
   R.seconds_write = since(t0);
 
@@ -235,9 +265,9 @@ StitchResult stitch_and_write(const MappedPly& in, uint32_t nc, const ClusterSto
   if (in.has_colors()) S.colors.resize(4 * ids.size());
   if (in.has_quality()) S.quality.resize(ids.size());
   R.stitched_clean_index.resize(ids.size());
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    if ((i & ((std::size_t(1) << 20) - 1)) == 0) in.release_pages();
+  for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
     const uint32_t g = ids[i];
+    if (g >= next_release) in.release_pages(), next_release = std::size_t(g) + (std::size_t(1) << 20);  // ids ascend
     position(g, &S.positions[3 * i]);
     if (g < nv) {
       if (in.has_colors()) in.color(g, &S.colors[4 * i]);

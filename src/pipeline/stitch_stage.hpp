@@ -29,7 +29,8 @@ struct StitchResult {
   double seconds_band = 0, seconds_components = 0, seconds_write = 0, seconds_stitch = 0;
 };
 
-StitchResult stitch_and_write(const MappedPly& input, uint32_t clusters, const ClusterStores& stores,
+/// `cells`: the partition's kd cells (cluster c is cell c); the clean file is written cell by cell.
+StitchResult stitch_and_write(const MappedPly& input, const KdCells& cells, uint32_t clusters, const ClusterStores& stores,
                               const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
                               const std::string& clean_path, const std::vector<std::string>& comments);
 
