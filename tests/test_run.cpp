@@ -72,6 +72,28 @@ gravifix::IndexedMesh sample_with_defects(uint64_t faces, uint64_t seed) {
   return m;
 }
 
+// A level is clean, and each of its vertices is the clean-mesh vertex its orig_index names: same
+// position and colour, bit for bit.
+void check_level_vertices(const std::string& path, const gravifix::IndexedMesh& clean) {
+  INFO(path);
+  // orig_index is read back from the file by a small parser of the header we wrote.
+  const gravifix::PlyData lv = gravifix::read_ply(path);
+  require_clean(lv.mesh);
+  const std::string text = gftest::read_bytes(path);
+  const std::size_t body = text.find("end_header\n") + 11;
+  REQUIRE(text.find("property int orig_index") != std::string::npos);
+  const std::size_t stride = 3 * 4 + (clean.has_colors() ? 4 : 0) + 4;
+  for (std::size_t v = 0; v < lv.mesh.vertex_count(); ++v) {
+    int32_t oi;
+    std::memcpy(&oi, text.data() + body + v * stride + stride - 4, 4);
+    REQUIRE(oi >= 0);
+    REQUIRE(std::size_t(oi) < clean.vertex_count());
+    for (int c = 0; c < 3; ++c) REQUIRE(lv.mesh.positions[3 * v + c] == clean.positions[3 * std::size_t(oi) + c]);
+    if (clean.has_colors())
+      for (int c = 0; c < 4; ++c) REQUIRE(lv.mesh.colors[4 * v + c] == clean.colors[4 * std::size_t(oi) + c]);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("run: tiny clusters on an injected-defect sample meet every guarantee of the single-cluster run", "[run]") {
@@ -92,6 +114,29 @@ TEST_CASE("run: tiny clusters on an injected-defect sample meet every guarantee 
   // in % of the diagonal, so compare with a floor for tiny values).
   const double e1 = level_error(one, "l15k"), em = level_error(many, "l15k");
   CHECK(em <= e1 * 1.05 + 1e-4);
+}
+
+TEST_CASE("run: a stitched mesh larger than the plan is reduced piece by piece at the same accuracy", "[run]") {
+  // Tiny clusters leave most of the mesh in the full-resolution band; targets well under it make
+  // the stitched mesh far larger than the global pass's plan (2.5x the largest target).
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("sherd.ply");
+  gravifix::write_ply(in, sample_with_defects(120000, 11));
+  const Outcome one = run_in(tmp, "one", in, 0, {8000, 4000});
+  const Outcome many = run_in(tmp, "many", in, 2000, {8000, 4000});
+  REQUIRE(many.result.clusters >= 32);
+  CHECK(many.result.log_text.find("simplify in pieces") != std::string::npos);
+  CHECK(one.result.log_text.find("simplify in pieces") == std::string::npos);
+  CHECK(many.result.clean_ok);
+  CHECK(many.result.levels_ok);
+  CHECK(many.status.get("native") == one.status.get("native"));
+  for (const std::string key : {"l8k", "l4k"}) {
+    const double e1 = level_error(one, key), em = level_error(many, key);
+    INFO(key << ": one cluster " << e1 << " %, many " << em << " %");
+    CHECK(em <= e1 * 1.05 + 1e-4);
+  }
+  // Every level vertex is a clean-mesh vertex, bit for bit, through the piecewise pass too.
+  for (const std::string& path : many.result.level_paths) check_level_vertices(path, many.clean.mesh);
 }
 
 TEST_CASE("run: real scans through tiny clusters keep their native boundary and stay clean", "[run]") {
@@ -220,26 +265,7 @@ TEST_CASE("run: levels are nested, keep original vertices and colours, and carry
   gravifix::write_ply(in, sample_with_defects(80000, 5));
   const Outcome o = run_in(tmp, "out", in, 4000, {20000, 10000});
   REQUIRE(o.result.level_paths.size() == 2);
-  const gravifix::IndexedMesh& clean = o.clean.mesh;
-  for (const std::string& path : o.result.level_paths) {
-    INFO(path);
-    // orig_index is read back from the file by a small parser of the header we wrote.
-    const gravifix::PlyData lv = gravifix::read_ply(path);
-    require_clean(lv.mesh);
-    const std::string text = gftest::read_bytes(path);
-    const std::size_t body = text.find("end_header\n") + 11;
-    REQUIRE(text.find("property int orig_index") != std::string::npos);
-    const std::size_t stride = 3 * 4 + (clean.has_colors() ? 4 : 0) + 4;
-    for (std::size_t v = 0; v < lv.mesh.vertex_count(); ++v) {
-      int32_t oi;
-      std::memcpy(&oi, text.data() + body + v * stride + stride - 4, 4);
-      REQUIRE(oi >= 0);
-      REQUIRE(std::size_t(oi) < clean.vertex_count());
-      for (int c = 0; c < 3; ++c) REQUIRE(lv.mesh.positions[3 * v + c] == clean.positions[3 * std::size_t(oi) + c]);
-      if (clean.has_colors())
-        for (int c = 0; c < 4; ++c) REQUIRE(lv.mesh.colors[4 * v + c] == clean.colors[4 * std::size_t(oi) + c]);
-    }
-  }
+  for (const std::string& path : o.result.level_paths) check_level_vertices(path, o.clean.mesh);
 }
 
 TEST_CASE("run: bad input fails clearly and leaves nothing behind", "[run][errors]") {

@@ -20,7 +20,7 @@ const char* kUsageText =
     "                     SCAN_clean.log; exit 4 when some check still fails\n"
     "  simplify SCAN_clean.ply [--targets 1000000,100000,50000] [--out DIR] [--min-vertices N]\n"
     "                     nested QEM levels keeping original vertices: SCAN_1M.ply, SCAN_100K.ply ...\n"
-    "  run SCAN.ply [--out DIR] [--memory-budget 2G] [--threads N] [--targets ...]\n"
+    "  run SCAN.ply [--out DIR] [--memory-budget 768M] [--threads N] [--targets ...]\n"
     "                     the whole pipeline in bounded memory: DIR/SCAN_clean.ply, the levels,\n"
     "                     SCAN.log, SCAN.log.jsonl and SCAN.status; exit 4 when a check still fails\n"
     "  batch IN_DIR --out OUT_DIR [--jobs N] [--memory-budget 4G] [--time-limit S] [--shard I/N] ...\n"

@@ -12,6 +12,7 @@ add_library(gravifix_pipeline
   level_error.cpp
   stage_peak.cpp
   parked_mesh.cpp
+  piecewise_simplify.cpp
 )
 target_include_directories(gravifix_pipeline PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_pipeline PUBLIC gravifix_simplify gravifix_mesh gravifix_stream PRIVATE TBB::tbb)

@@ -22,6 +22,7 @@
 #include "mesh/status_string.hpp"
 #include "parked_mesh.hpp"
 #include "partition.hpp"
+#include "piecewise_simplify.hpp"
 #include "stage_peak.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stitch_stage.hpp"
@@ -232,10 +233,12 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   // choose (2.5x the largest level), as far as the global pass fits 60 % of the budget (it costs
   // about kGlobalBytesPerVertex), never under 1.1x the largest level; the band stays at full
   // resolution.
+  uint64_t global_keep = 0;  // vertices the global pass is planned to start from (0: no plan)
   if (!plan.single && target_max > 0 && nv >= opt.min_vertices) {
     const double fits = 0.6 * double(opt.memory_budget) / double(kGlobalBytesPerVertex);
     const double keep = std::max(1.1 * double(target_max), std::min(2.5 * double(target_max), fits));
     plan.keep_ratio = std::min(1.0, keep / double(nv));
+    global_keep = static_cast<uint64_t>(keep);
   }
   const std::size_t buf = std::max<std::size_t>(1 << 16, po.buffer_bytes / (4 * std::max<uint32_t>(1, nc)));
   ChunkStore full(temp.path(), "full", nc, buf), pre(temp.path(), "pre", nc, buf), band(temp.path(), "band", nc, buf),
@@ -408,6 +411,26 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   if (st.clean_vertices < opt.min_vertices) {
     log << "clean mesh has " << st.clean_vertices << " vertices, under " << opt.min_vertices << ": no levels made\n";
   } else {
+    // The band is in the stitched mesh at full resolution, and it grows with the cluster count:
+    // past 1.2x the plan, the stitched mesh is first reduced piece by piece (walls one vertex
+    // line wide), so the global pass holds the planned size whatever the scan's.
+    if (global_keep > 0 && double(S.vertex_count()) > 1.2 * double(global_keep)) {
+      report("simplify in pieces", 0, 1);
+      const uint64_t before = S.vertex_count();
+      PiecewiseResult pw = simplify_in_pieces(S, *cells, global_keep);
+      for (uint32_t& i : pw.original_index) i = st.stitched_clean_index[i];
+      st.stitched_clean_index = std::move(pw.original_index);
+      S = std::move(pw.mesh);
+      trim_heap();
+      json("simplify in pieces", pw.seconds,
+           "\"vertices_in\": " + std::to_string(before) + ", \"vertices_out\": " + std::to_string(S.vertex_count()) +
+               ", \"pieces\": " + std::to_string(pw.pieces) + ", \"pieces_simplified\": " +
+               std::to_string(pw.pieces_simplified) + ", \"pieces_not_manifold\": " + std::to_string(pw.pieces_not_manifold),
+           take_stage_peak());
+      timings.push_back({"simplify in pieces", pw.seconds});
+      log << "simplify in pieces: the stitched mesh " << before << " -> " << S.vertex_count() << " vertices in "
+          << pw.pieces_simplified << " of " << pw.pieces << " pieces, " << pw.seconds << " s\n";
+    }
     report("simplify", 0, 1);
     t0 = Clock::now();
     SimplifyOptions so;

@@ -24,7 +24,7 @@ struct RunProgress {
 struct RunOptions {
   std::string out_dir;
   /// Peak memory the run plans for (bytes). Cluster size and the clusters in flight follow it.
-  uint64_t memory_budget = uint64_t(2) << 30;
+  uint64_t memory_budget = uint64_t(768) << 20;
   unsigned threads = 0;  // 0: every core
   std::vector<uint64_t> targets = {1000000, 100000, 50000};
   uint64_t min_vertices = 50000;  // no level is made for a clean mesh under this many vertices
