@@ -5,7 +5,8 @@
 # In the same script, the in-core reference on one size: OpenMesh read_mesh + Decimater to 100K
 # (bench/ref_openmesh; no cleaning at all). Writes bench-results/run_scale.csv, one line per
 # stage per run in bench-results/run_scale_stages.csv, and the plot bench-results/run_scale.png.
-# Usage: bench/run_scale.sh [SIZES (default "4000000 27000000 60000000")] [REFERENCE_SIZE (27000000)]
+# Usage: bench/run_scale.sh [SIZES (default "4000000 27000000 60000000")] [REFERENCE_SIZE (27000000;
+# "none" skips the 15-minute reference)]
 # Needs about 4x the largest PLY in free disk under $WORK (default /tmp/gravifix-scale).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -51,6 +52,6 @@ for n in $sizes; do
   fi
   rm -rf "$work/out_$n"
 done
-python3 bench/plot_scale.py "$csv" -o "$out/run_scale.png" --title "gravifix run: 2 cores, default budget (2 GiB)" \
+python3 bench/plot_scale.py "$csv" -o "$out/run_scale.png" --title "gravifix run: 2 cores, default budget (768 MiB)" \
   --reference "OpenMesh read + Decimater (in core; no cleaning)" || echo "(no plot: see the message above)"
 echo "results: $csv, $stages, $out/run_scale.png"

@@ -89,7 +89,9 @@ void ChunkStore::flush(uint32_t cluster) {
 }
 
 void ChunkStore::flush() {
-  for (uint32_t c = 0; c < clusters(); ++c) flush(c);
+  // The buffers go too: after a full flush the stage that filled them is over, and a few hundred
+  // clusters' buffers are tens of MB.
+  for (uint32_t c = 0; c < clusters(); ++c) flush(c), std::vector<char>().swap(buffers_[c]);
 }
 
 std::vector<char> ChunkStore::read(uint32_t cluster) const {

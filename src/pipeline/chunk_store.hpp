@@ -36,7 +36,7 @@ class ChunkStore {
   ChunkStore& operator=(const ChunkStore&) = delete;
 
   void append(uint32_t cluster, const void* data, std::size_t bytes);
-  /// Writes every buffer out; call before reading.
+  /// Writes every buffer out and frees them; call before reading.
   void flush();
   /// Everything appended to `cluster`, in order.
   std::vector<char> read(uint32_t cluster) const;

@@ -130,7 +130,7 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
 
   // Frozen: ghosts, and own faces within two rings of a vertex another cluster's faces use.
   std::vector<uint8_t> shared(nv, 0), near(nv, 0), frozen(nf, 0);
-  for (std::size_t v = 0; v < nv; ++v) shared[v] = part.vertex_owner[L.global_vertex[v]] == kVertexShared;
+  for (std::size_t v = 0; v < nv; ++v) shared[v] = part.shared[L.global_vertex[v]];
   const uint32_t* T = L.mesh.triangles.data();
   for (std::size_t f = 0; f < nf; ++f)
     if (shared[T[3 * f]] || shared[T[3 * f + 1]] || shared[T[3 * f + 2]])

@@ -297,6 +297,10 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   }, kBlock);
   part.chunks->flush();
   shells = UnionFind(0);
+  part.shared = VertexBits(nv);
+  for (uint64_t v = 0; v < nv; ++v)
+    if (part.vertex_owner[v] == kVertexShared) part.shared.set(v);
+  if (!opt.keep_vertex_owner) std::vector<uint32_t>().swap(part.vertex_owner);
   st.triangles = kept;
   st.faces_at_nonfinite = at_nonfinite;
   if (st.faces.triangles >= FaceRecord::kGhost) throw std::length_error(mesh.path() + ": more than 2^31 triangles");

@@ -5,8 +5,9 @@
 //   a face is also a read-only ghost in every other cell whose reach (cell box united with the
 //   boxes of the faces it owns) its box overlaps — so each cluster sees every face sharing a vertex
 //   with its own faces, and every face that could intersect one of them.
-// Memory: 4 bytes per vertex for the weld map and 4 for the owner state, plus the buffers; the
-// face records go to per-cluster chunk files.
+// Memory: 4 bytes per vertex for the owner state and 4 for the shells' union-find while it runs
+// (a bit per vertex after it, unless the owner state is kept), welds as a sparse list, plus the
+// buffers; the face records go to per-cluster chunk files.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -14,6 +15,7 @@
 
 #include "chunk_store.hpp"
 #include "kd_cells.hpp"
+#include "vertex_bits.hpp"
 #include "stream/mapped_ply.hpp"
 
 namespace gravifix {
@@ -51,6 +53,8 @@ struct Partition {
   std::unique_ptr<KdCells> cells;
   Box3 bounds;
   std::vector<uint32_t> vertex_owner;  // per input vertex: owning cluster, kVertexShared or kVertexUnused
+                                       // (empty unless PartitionOptions::keep_vertex_owner)
+  VertexBits shared;                   // per input vertex: faces of two or more clusters use it
   std::vector<uint64_t> owned_faces;   // per cluster
   std::unique_ptr<ChunkStore> chunks;  // FaceRecords per cluster, owned ones and ghosts in face order
   PartitionStats stats;
@@ -65,6 +69,8 @@ struct PartitionOptions {
   /// components, so `run` decides this here when it splits a scan; a single cluster's clean does
   /// it itself (and also joins close components, which split scans do not).
   bool keep_largest_component = false;
+  /// Keep the 4-byte owner state per vertex after partitioning; without it only `shared` stays.
+  bool keep_vertex_owner = true;
 };
 
 /// Partitions `mesh` into at most options.clusters clusters; chunk files go to `folder`.

@@ -203,6 +203,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   PartitionOptions po;
   po.clusters = clusters;
   po.keep_largest_component = clusters > 1;
+  po.keep_vertex_owner = false;  // the clusters need only the shared bits
   po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(uint64_t(16) << 20, opt.memory_budget / 16));
   Partition part = partition_mesh(in, po, temp.path());
   in.release_pages();

@@ -9,6 +9,7 @@
 #include "mesh/union_find.hpp"
 #include "stream/ply_writer.hpp"
 #include "stage_peak.hpp"
+#include "vertex_bits.hpp"
 
 namespace gravifix {
 
@@ -179,19 +180,25 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     });
     for (const auto& [area, faces] : dropped) R.dropped.push_back({faces, area});
   }
-  // Clean vertex ids by first use in the output's face order (see band_start).
+  // The kept component as a bit per vertex: the union-find (4 B per vertex) goes before the
+  // output ids (4 B per vertex) come.
+  VertexBits kept(total);
+  for (uint64_t g = 0; g < total; ++g)
+    if (uf.find(static_cast<uint32_t>(g)) == largest) kept.set(g);
+  uf = UnionFind(0);
+  auto kept_face = [&](const OutFace& f, uint32_t c) { return kept[resolve(f.v[0], c)]; };
+  // Clean vertex ids by first use in the output's face order (see band_start); the writer walks
+  // the faces again in the same order and writes each vertex at its first use.
   std::vector<uint32_t> out_id(total, kNoVertex);
-  std::vector<uint32_t> order;  // per clean vertex: its global id
   for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
-    if (uf.find(resolve(f.v[0], c)) != largest) return;
+    if (!kept_face(f, c)) return;
     ++R.clean_faces;
     R.filled_faces += f.filled != 0;
     for (int k = 0; k < 3; ++k) {
       const uint32_t g = resolve(f.v[k], c);
-      if (out_id[g] == kNoVertex) out_id[g] = static_cast<uint32_t>(order.size()), order.push_back(g);
+      if (out_id[g] == kNoVertex) out_id[g] = static_cast<uint32_t>(R.clean_vertices++);
     }
   });
-  R.clean_vertices = order.size();
   R.seconds_components = since(t0);
 
   // --- the clean mesh, streamed -----------------------------------------------------------------------
@@ -207,33 +214,38 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     WriteOptions wo;
     wo.comments = comments;
     PlyStreamWriter w(clean_path, layout, wo);
-    for (std::size_t k = 0; k < order.size(); ++k) {
-      // Cell by cell, each cell's vertices in a few places of the input: its pages go back often.
-      if ((k & ((std::size_t(1) << 16) - 1)) == 0) in.release_pages();
-      const uint32_t g = order[k];
-      double p[3];
-      uint8_t rgba[4] = {255, 255, 255, 255};
-      float q = 0;
-      if (g < nv) {
-        in.position(g, p);
-        if (layout.colors) in.color(g, rgba);
-        if (layout.quality) q = in.quality(g);
-      } else {
-        const NewVertex& x = created[g - nv];
-        std::memcpy(p, x.p, sizeof p);
-        std::memcpy(rgba, x.rgba, 4);
-        q = x.quality;
-      }
-      w.vertex(p, rgba, q);
-    }
+    VertexBits written(total);
+    uint64_t next = 0;
     for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
-      if (uf.find(resolve(f.v[0], c)) != largest) return;
+      if (!kept_face(f, c)) return;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t g = resolve(f.v[k], c);
+        if (written[g]) continue;
+        written.set(g);
+        if (out_id[g] != next++) throw std::logic_error("run: clean vertex order differs between passes");
+        double p[3];
+        uint8_t rgba[4] = {255, 255, 255, 255};
+        float q = 0;
+        if (g < nv) {
+          in.position(g, p);
+          if (layout.colors) in.color(g, rgba);
+          if (layout.quality) q = in.quality(g);
+        } else {
+          const NewVertex& x = created[g - nv];
+          std::memcpy(p, x.p, sizeof p);
+          std::memcpy(rgba, x.rgba, 4);
+          q = x.quality;
+        }
+        w.vertex(p, rgba, q);
+      }
+    });
+    for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
+      if (!kept_face(f, c)) return;
       const uint32_t v[3] = {out_id[resolve(f.v[0], c)], out_id[resolve(f.v[1], c)], out_id[resolve(f.v[2], c)]};
       w.face(v, static_cast<uint8_t>(f.filled));
     });
     w.commit();
   }
-  std::vector<uint32_t>().swap(order);
   in.release_pages();
   R.seconds_write = since(t0);
 
@@ -252,7 +264,7 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   std::vector<uint32_t> tris;  // global ids first
   std::vector<uint8_t> flags;
   for_each_face(*st.pre, [&](const OutFace& f, uint32_t c) {
-    if (uf.find(resolve(f.v[0], c)) != largest) return;
+    if (!kept_face(f, c)) return;
     for (int k = 0; k < 3; ++k) tris.push_back(resolve(f.v[k], c));
     flags.push_back(static_cast<uint8_t>(f.filled));
   });
