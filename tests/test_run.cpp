@@ -330,7 +330,8 @@ TEST_CASE("run: stress over seeds and cluster sizes", "[.][stress]") {
       const Outcome o = run_in(tmp, "s" + std::to_string(seed) + "_" + std::to_string(cluster_faces), in, cluster_faces,
                                {5000});
       CHECK(o.result.clean_ok);
-      if (!o.result.clean_ok) WARN(o.result.status);
+      CHECK(o.result.levels_ok);
+      if (!o.result.clean_ok || !o.result.levels_ok) WARN(o.result.status);
     }
 }
 

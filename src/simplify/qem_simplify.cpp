@@ -151,8 +151,17 @@ class Simplifier {
   void sift_up(std::size_t i);
   void sift_down(std::size_t i);
   double cost(uint32_t from, uint32_t to) const {
-    const double* p = &P_[3 * std::size_t(to)];
-    return std::max(0.0, Q_[from].eval(p) + self_error_[to]);
+    const V3 p = P(to);
+    return std::max(0.0, Q_[from].eval(p.x) + self_error_[to]);
+  }
+  // Normalised position of v, computed from the input on use (bit for bit what a stored copy
+  // held: the same two operations): a stored copy was 24 bytes per vertex, 10 % of the pass.
+  struct V3 {
+    double x[3];
+  };
+  V3 P(uint32_t v) const {
+    const double* q = X_ + 3 * std::size_t(v);
+    return {{(q[0] - centre_[0]) * scale_, (q[1] - centre_[1]) * scale_, (q[2] - centre_[2]) * scale_}};
   }
   void gather_ring(uint32_t v, std::vector<uint32_t>& ring);
   uint32_t next_tick() {
@@ -182,7 +191,8 @@ class Simplifier {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 
   uint32_t nv_ = 0, nf_ = 0;
-  std::vector<double> P_;             // normalised positions (bbox centred, largest extent 1)
+  const double* X_ = nullptr;                  // the input's positions
+  double centre_[3] = {0, 0, 0}, scale_ = 1;  // normalisation: (p - centre) * scale, largest extent 1
   std::vector<uint32_t> T_;           // working corners; a dead face keeps its last corners
   std::vector<uint8_t> face_alive_;   // 0 once collapsed away (or a repeated-index input face)
   std::vector<uint8_t> alive_;        // referenced by a live face
@@ -268,8 +278,9 @@ void Simplifier::build_faces_and_positions() {
     }
   }
   const double scale = extent > 0 ? 1.0 / extent : 1.0;
-  fill_array(P_, 3 * std::size_t(nv_), 0.0);
-  for (std::size_t i = 0; i < P_.size(); ++i) P_[i] = (in_.positions[i] - centre[i % 3]) * scale;
+  for (int k = 0; k < 3; ++k) centre_[k] = centre[k];
+  scale_ = scale;
+  X_ = in_.positions.data();
 }
 
 // Slack per vertex slot: the kept vertex of a collapse usually gains two faces (valence
@@ -369,11 +380,12 @@ void Simplifier::build_quadrics_and_boundary() {
     if (!face_alive_[f]) continue;
     const uint32_t* t = &T_[3 * std::size_t(f)];
     double n[3], sq;
-    triangle_shape(&P_[3 * std::size_t(t[0])], &P_[3 * std::size_t(t[1])], &P_[3 * std::size_t(t[2])], n, sq);
+    const V3 p0 = P(t[0]), p1 = P(t[1]), p2 = P(t[2]);
+    triangle_shape(p0.x, p1.x, p2.x, n, sq);
     const double len = std::sqrt(dot3(n, n));
     if (len == 0) continue;
     const double nx = n[0] / len, ny = n[1] / len, nz = n[2] / len;
-    const double* a = &P_[3 * std::size_t(t[0])];
+    const double* a = p0.x;
     const double d = -(nx * a[0] + ny * a[1] + nz * a[2]);
     Quadric q;
     q.add_plane(nx, ny, nz, d, 0.5 * len);
@@ -405,10 +417,11 @@ void Simplifier::build_quadrics_and_boundary() {
       const int k = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
       const uint32_t b = t[(k + 1) % 3];  // half-edge a -> b of face f
       if (mark_[b] != tick) continue;     // b is shared by two faces of a: interior edge
-      const double* pa = &P_[3 * std::size_t(a)];
-      const double* pb = &P_[3 * std::size_t(b)];
+      const V3 va = P(a), vb = P(b), vc = P(t[(k + 2) % 3]);
+      const double* pa = va.x;
+      const double* pb = vb.x;
       double fn[3], sq, e[3], m[3];
-      triangle_shape(pa, pb, &P_[3 * std::size_t(t[(k + 2) % 3])], fn, sq);
+      triangle_shape(pa, pb, vc.x, fn, sq);
       sub3(pb, pa, e);
       cross3(e, fn, m);
       const double mlen = std::sqrt(dot3(m, m));
@@ -426,7 +439,7 @@ void Simplifier::build_quadrics_and_boundary() {
     }
   }
   fill_array(self_error_, nv_, 0.0);
-  for (uint32_t v = 0; v < nv_; ++v) self_error_[v] = Q_[v].eval(&P_[3 * std::size_t(v)]);
+  for (uint32_t v = 0; v < nv_; ++v) self_error_[v] = Q_[v].eval(P(v).x);
   fill_array(loop_, nv_, kNone);
   fill_array(loop_edges_, nv_, 0u);
   for (uint32_t v = 0; v < nv_; ++v)
@@ -451,7 +464,7 @@ bool Simplifier::best_collapse(uint32_t a) {
   double best = INFINITY, best_static = INFINITY;
   uint32_t to = kNone;
   auto consider = [&](uint32_t x) {
-    const double c = std::max(0.0, qa.eval(&P_[3 * std::size_t(x)]) + self_error_[x]);
+    const double c = std::max(0.0, qa.eval(P(x).x) + self_error_[x]);
     if (c < best || (c == best && x < to)) {  // lexicographic (cost, id): order-independent
       best = c;
       to = x;
@@ -671,14 +684,16 @@ Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
   }
 
   // Geometry of each face that moves (u replaced by v): no flip, no large turn, no new needle.
-  const double* pv = &P_[3 * std::size_t(v)];
+  const V3 vv = P(v);
+  const double* pv = vv.x;
   for (uint32_t i = 0; i < nu; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fu[i])];
     if (t[0] == v || t[1] == v || t[2] == v) continue;  // vanishes
+    const V3 c[3] = {P(t[0]), P(t[1]), P(t[2])};
     const double* p[3];
     const double* q[3];
     for (int k = 0; k < 3; ++k) {
-      p[k] = &P_[3 * std::size_t(t[k])];
+      p[k] = c[k].x;
       q[k] = t[k] == u ? pv : p[k];
     }
     double n0[3], n1[3], sq0, sq1;
@@ -721,7 +736,7 @@ void Simplifier::collapse(uint32_t u, uint32_t v, bool boundary_edge) {
   adj_cnt_[u] = 0;
   place_list(v, u, scratch_);
   Q_[v].add(Q_[u]);
-  self_error_[v] = Q_[v].eval(&P_[3 * std::size_t(v)]);
+  self_error_[v] = Q_[v].eval(P(v).x);
   alive_[u] = 0;
   --live_vertices_;
   if (boundary_edge) --loop_edges_[loop_[v]];
@@ -901,7 +916,7 @@ bool Simplifier::run_pass(std::size_t pass_size) {
   auto fetch_corners = [&](uint32_t a) {
     const uint32_t* f = faces_of(a);
     for (uint32_t i = 0, n = adj_cnt_[a]; i < n; ++i)
-      for (int j = 0; j < 3; ++j) __builtin_prefetch(&P_[3 * std::size_t(T_[3 * std::size_t(f[i]) + j])]);
+      for (int j = 0; j < 3; ++j) __builtin_prefetch(X_ + 3 * std::size_t(T_[3 * std::size_t(f[i]) + j]));
   };
   const std::size_t nc = pass_cand_.size();
   for (std::size_t c = 0; c < nc; ++c) {
