@@ -73,7 +73,7 @@ const std::vector<Column>& columns() {
 // Short headers for the people's table, same order as columns().
 const char* kTableHeaders[] = {"enc",  "V",     "F",     "col",   "pc",    "tris",  "shells", "loops",
                                "bndE", "nmE",   "nmV",   "flipE", "degen", "dupV",  "dupF",   "unref",
-                               "badV", "badF",  "shortF", "polys", "isect", "clean?", "sec",   "other"};
+                               "badV", "badF",  "shortF", "polys", "isect", "fix?",   "sec",   "other"};
 
 std::string short_encoding(PlyFormat f) {
   switch (f) {
