@@ -23,8 +23,8 @@
 #include "parked_mesh.hpp"
 #include "partition.hpp"
 #include "piecewise_simplify.hpp"
-#include "stage_peak.hpp"
 #include "simplify/qem_simplify.hpp"
+#include "stage_peak.hpp"
 #include "stitch_stage.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
@@ -233,7 +233,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   // The interiors keep enough vertices for the global pass to reach every target with room to
   // choose (2.5x the largest level), as far as the global pass fits 60 % of the budget (it costs
   // about kGlobalBytesPerVertex), never under 1.1x the largest level; the band stays at full
-  // resolution.
+  // resolution until the piecewise pass before the global one.
   uint64_t global_keep = 0;  // vertices the global pass is planned to start from (0: no plan)
   if (!plan.single && target_max > 0 && nv >= opt.min_vertices) {
     const double fits = 0.6 * double(opt.memory_budget) / double(kGlobalBytesPerVertex);
