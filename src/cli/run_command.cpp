@@ -1,12 +1,15 @@
+#include <pthread.h>
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 
 #include "commands.hpp"
 #include "pipeline/levels.hpp"
@@ -37,9 +40,14 @@ namespace {
 
 // Ctrl-C or a kill (SIGTERM): remove the chunk folder and the outputs still under their temporary
 // names ("<path>.tmp.<pid>"), then exit 130. Best effort: the process is ending anyway, and the
-// finished outputs (already renamed) are complete files.
+// finished outputs (already renamed) are complete files. The signals are taken by a thread of
+// their own (sigwait), not by a handler: a handler interrupts whatever the thread was doing, and
+// the cleanup allocates — interrupting malloc (or malloc_trim, which holds the heap's lock for
+// milliseconds) deadlocked the process.
 std::string g_out_dir;
-extern "C" void on_interrupt(int) {
+std::atomic<bool> g_interrupted{false};
+
+void clean_up_and_exit() {
   gravifix::remove_all_temp_folders();
   const std::string suffix = ".tmp." + std::to_string(::getpid());
   std::error_code ec;
@@ -49,6 +57,23 @@ extern "C" void on_interrupt(int) {
       std::filesystem::remove(e.path(), ec);
   }
   ::_exit(130);
+}
+
+// Blocks SIGINT and SIGTERM in this thread (and so in every thread created after it) and starts
+// the thread that waits for them.
+void take_interrupts() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::thread([set] {
+    int sig = 0;
+    while (sigwait(&set, &sig) != 0) {
+    }
+    g_interrupted = true;
+    clean_up_and_exit();
+  }).detach();
 }
 
 // One line per stage change when stderr is not a terminal; a rewritten line when it is.
@@ -109,15 +134,22 @@ int run_command(const std::vector<std::string>& args) {
     else throw std::invalid_argument("run: one input file at a time (use batch for folders)");
   }
   if (input.empty()) throw std::invalid_argument("run: give the PLY scan to process");
+  g_out_dir = opt.out_dir.empty() ? std::filesystem::path(input).parent_path().string() : opt.out_dir;
+  take_interrupts();  // before any worker thread exists, so they all inherit the blocked signals
   std::unique_ptr<tbb::global_control> limit;
   if (threads) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
   opt.threads = threads;
-  g_out_dir = opt.out_dir.empty() ? std::filesystem::path(input).parent_path().string() : opt.out_dir;
-  std::signal(SIGINT, on_interrupt);
-  std::signal(SIGTERM, on_interrupt);
   ProgressDisplay display(!quiet);
   opt.progress = [&](const RunProgress& p) { display(p); };
-  const RunResult r = run_pipeline(input, opt);
+  RunResult r;
+  try {
+    r = run_pipeline(input, opt);
+  } catch (...) {
+    // Interrupted: the failure is the cleanup removing the files under the run; the signal
+    // thread ends the process with 130.
+    if (g_interrupted) for (;;) ::pause();
+    throw;
+  }
   if (!quiet) std::cout << r.log_text;
   else std::cout << r.status << "\n";
   if (!r.clean_ok || !r.levels_ok) {
