@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "stream/atomic_write.hpp"
 #include "pipeline/levels.hpp"
 #include "pipeline/chunk_store.hpp"
 #include "pipeline/run_pipeline.hpp"
@@ -48,13 +49,19 @@ std::string g_out_dir;
 std::atomic<bool> g_interrupted{false};
 
 void clean_up_and_exit() {
+  gravifix::refuse_new_outputs();
   gravifix::remove_all_temp_folders();
+  // The run's threads go on until the exit: an output started meanwhile is caught by a later pass
+  // (with the chunk folder gone they soon fail, and wait for the exit).
   const std::string suffix = ".tmp." + std::to_string(::getpid());
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(g_out_dir.empty() ? "." : g_out_dir, ec)) {
-    const std::string n = e.path().filename().string();
-    if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
-      std::filesystem::remove(e.path(), ec);
+  for (int pass = 0; pass < 3; ++pass) {
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(g_out_dir.empty() ? "." : g_out_dir, ec)) {
+      const std::string n = e.path().filename().string();
+      if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+        std::filesystem::remove(e.path(), ec);
+    }
+    ::usleep(20000);
   }
   ::_exit(130);
 }

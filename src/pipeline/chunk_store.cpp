@@ -23,6 +23,10 @@ std::set<std::string>& registry() {
   static std::set<std::string> r;
   return r;
 }
+bool& closing() {  // set by remove_all_temp_folders: no new folder after it
+  static bool c = false;
+  return c;
+}
 
 }  // namespace
 
@@ -31,10 +35,13 @@ TempFolder::TempFolder(const std::string& parent, const std::string& prefix) {
   const fs::path base = parent.empty() ? fs::temp_directory_path() : fs::path(parent);
   path_ = (base / (prefix + "." + std::to_string(::getpid()) + "." + std::to_string(serial++))).string();
   std::error_code ec;
+  // Created and registered under the lock, so an interrupt's cleanup sees every folder or none
+  // is made after it.
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  if (closing()) throw IoError(path_ + ": not created: the process is being interrupted");
   fs::remove_all(path_, ec);
   if (!fs::create_directories(path_, ec) || ec)
     throw IoError(path_ + ": cannot create the temporary folder: " + ec.message());
-  std::lock_guard<std::mutex> lock(registry_mutex());
   registry().insert(path_);
 }
 
@@ -46,11 +53,17 @@ TempFolder::~TempFolder() {
 }
 
 void remove_all_temp_folders() noexcept {
-  // Called from a signal handler path in the CLI: best effort, no locking (the process is ending).
-  for (const std::string& p : registry()) {
-    std::error_code ec;
-    fs::remove_all(p, ec);
-  }
+  // Called by the CLI's interrupt thread while the run's threads go on writing: a removal can
+  // lose the race with a file created meanwhile (the folder is then not empty), so it is retried.
+  std::lock_guard<std::mutex> lock(registry_mutex());
+  closing() = true;
+  for (const std::string& p : registry())
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      std::error_code ec;
+      fs::remove_all(p, ec);
+      if (!fs::exists(p, ec)) break;
+      ::usleep(5000);
+    }
 }
 
 ChunkStore::ChunkStore(const std::string& folder, const std::string& name, uint32_t clusters, std::size_t buffer_bytes)

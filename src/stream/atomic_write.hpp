@@ -6,4 +6,8 @@ namespace gravifix {
 /// Writes `text` to "<path>.tmp.<pid>" and renames it onto `path` when complete. Throws IoError.
 void write_text_atomic(const std::string& path, const std::string& text);
 
+/// From now on every output (PLY or text) refuses to start or to be renamed into place (IoError):
+/// an interrupted `run` removes the temporary outputs it sees, and none may appear after that.
+void refuse_new_outputs() noexcept;
+
 }  // namespace gravifix

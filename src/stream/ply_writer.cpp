@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -14,12 +15,15 @@ namespace gravifix {
 
 namespace {
 
+std::atomic<bool> g_refuse_outputs{false};
+
 // Buffered output to "<path>.tmp.<pid>", renamed onto the final path by commit(). Destruction
 // without commit() removes the temporary file, so an exception leaves nothing behind.
 class AtomicFile {
  public:
   explicit AtomicFile(const std::string& path)
       : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
+    if (g_refuse_outputs) throw IoError(path + ": not written: the process is being interrupted");
     f_ = std::fopen(tmp_.c_str(), "wb");
     if (!f_) throw IoError(path + ": cannot create output file: " + std::strerror(errno));
     buf_.reserve(kBuffer);
@@ -47,6 +51,7 @@ class AtomicFile {
     int rc = std::fclose(f_);
     f_ = nullptr;
     if (rc != 0) throw IoError(path_ + ": cannot write output file (disk full?)");
+    if (g_refuse_outputs) throw IoError(path_ + ": not written: the process is being interrupted");
     std::error_code ec;
     std::filesystem::rename(tmp_, path_, ec);
     if (ec) throw IoError(path_ + ": cannot rename the finished output into place: " + ec.message());
@@ -178,6 +183,8 @@ void write_ply_ascii(const std::string& path, const IndexedMesh& m, const WriteO
 }  // namespace gravifix
 
 namespace gravifix {
+
+void refuse_new_outputs() noexcept { g_refuse_outputs = true; }
 
 void write_text_atomic(const std::string& path, const std::string& text) {
   AtomicFile f(path);
