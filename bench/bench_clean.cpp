@@ -9,6 +9,7 @@
 #include "../tests/defect_injector.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/scan_sample.hpp"
+#include "stream/heap_policy.hpp"
 #include "mesh/status_string.hpp"
 
 int main(int argc, char** argv) {
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
     if (a == "--faces") faces = std::stoull(argv[i + 1]);
     else if (a == "--defects-per-kind") per_kind = static_cast<uint32_t>(std::stoul(argv[i + 1]));
   }
+  gravifix::keep_freed_heap_memory();  // as `gravifix clean` does
   auto opt = gravifix::scan_sample_options_for_faces(faces);
   opt.defects = false;
   gravifix::IndexedMesh m = gravifix::make_scan_sample(opt);

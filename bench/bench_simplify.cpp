@@ -19,6 +19,7 @@
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/scan_sample.hpp"
+#include "stream/heap_policy.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
 #include "simplify/qem_simplify.hpp"
@@ -80,15 +81,21 @@ gravifix::IndexedMesh run_meshopt(const gravifix::IndexedMesh& in, uint64_t targ
   // target (vertices ~ faces / 2 on a closed surface; a few rounds of correction).
   double ratio = double(target) / in.vertex_count();
   gravifix::IndexedMesh best;
-  for (int round = 0; round < 4; ++round) {
+  int round = 0;
+  double first_round_s = 0;
+  for (; round < 4; ++round) {
+    const auto t0 = Clock::now();
     const std::size_t idx_target = std::max<std::size_t>(3, std::size_t(in.triangles.size() * ratio) / 3 * 3);
     const std::size_t n = meshopt_simplify(out.data(), in.triangles.data(), in.triangles.size(), pos.data(),
                                            in.vertex_count(), 3 * sizeof(float), idx_target, 1.0f, 0, nullptr);
+    if (round == 0) first_round_s = std::chrono::duration<double>(Clock::now() - t0).count();
     best = compact(in, std::vector<uint32_t>(out.begin(), out.begin() + n));
     const double got = double(best.vertex_count());
     if (std::abs(got - target) < 0.005 * target) break;
     ratio *= target / got;
   }
+  std::printf("meshopt   %d calls of meshopt_simplify to land on the vertex target; the first took %.2f s\n",
+              std::min(round + 1, 4), first_round_s);
   return best;
 }
 
@@ -104,6 +111,7 @@ int main(int argc, char** argv) {
     else if (a == "--faces") faces = std::stoull(argv[i + 1]);
     else if (a == "--target") target = std::stoull(argv[i + 1]);
   }
+  gravifix::keep_freed_heap_memory();  // as the CLI command does (every peer alike)
   gravifix::IndexedMesh in;
   if (!input.empty()) {
     in = gravifix::clean_mesh(gravifix::read_ply(input).mesh).mesh;  // peers need a clean manifold
@@ -120,6 +128,9 @@ int main(int argc, char** argv) {
     gravifix::SimplifyOptions so;
     so.targets = {target};
     auto r = gravifix::simplify_mesh(in, so);
+    std::printf("gravifix  setup %.2f s, simplify %.2f s, passes %llu, evaluations %llu, collapses %llu\n", r.setup_seconds,
+                r.seconds, static_cast<unsigned long long>(r.passes), static_cast<unsigned long long>(r.evaluations),
+                static_cast<unsigned long long>(r.collapses));
     if (!r.levels.empty()) out = std::move(r.levels[0].mesh);
   } else if (peer == "openmesh") {
     out = run_openmesh(in, target);

@@ -8,6 +8,7 @@
 #include "mesh/status_string.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
+#include "stream/heap_policy.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 
@@ -45,6 +46,7 @@ int clean_command(const std::vector<std::string>& args) {
   if (input.empty()) throw std::invalid_argument("clean: give the PLY file to clean");
   if (output.empty()) output = default_output(input, "_clean");
 
+  keep_freed_heap_memory();  // in core: reuse freed arrays (stream/heap_policy.hpp)
   PlyData data = read_ply(input);
   if (data.mesh.face_count() == 0)
     throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");

@@ -9,6 +9,7 @@
 #include "simplify/qem_simplify.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
+#include "stream/heap_policy.hpp"
 #include "stream/ply_reader.hpp"
 
 namespace gravifix::cli {
@@ -39,6 +40,7 @@ int simplify_command(const std::vector<std::string>& args) {
   std::string stem = in_path.stem().string();
   if (stem.size() > 6 && stem.ends_with("_clean")) stem.resize(stem.size() - 6);
 
+  keep_freed_heap_memory();  // in core: reuse freed arrays (stream/heap_policy.hpp)
   PlyData data = read_ply(input);
   const IndexedMesh& mesh = data.mesh;
   if (mesh.face_count() == 0) throw InputError(input + ": has no faces: nothing to simplify");

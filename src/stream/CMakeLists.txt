@@ -4,6 +4,7 @@ add_library(gravifix_stream
   ply_writer.cpp
   mapped_file.cpp
   mapped_ply.cpp
+  heap_policy.cpp
 )
 target_include_directories(gravifix_stream PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_stream PUBLIC Boost::boost PRIVATE TBB::tbb)
