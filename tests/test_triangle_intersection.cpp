@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <random>
 #include <utility>
 #include <vector>
@@ -279,6 +280,38 @@ TEST_CASE("find_self_intersections: folded grid against brute force, determinist
     CHECK(serial.pairs == r.pairs);
     CHECK(serial.candidate_pairs == r.candidate_pairs);
   }
+}
+
+TEST_CASE("find_self_intersections: vertex fans that wind around twice or fold back", "[intersection]") {
+  // The search skips the exact tests around a vertex whose fan projects one-to-one; these fans
+  // are manifold and consistently oriented but do not, so every pair must still be decided.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> height(-1.0, 1.0), radius(0.5, 2.0);
+  int intersecting_fans = 0;
+  for (int iter = 0; iter < 200; ++iter) {
+    const int n = 3 + iter % 9;
+    const double winding = iter % 4 == 0 ? 1.0 : (iter % 4 == 1 ? 2.0 : (iter % 4 == 2 ? 0.9 : 1.7));
+    const bool closed = iter % 8 < 4;
+    std::vector<V> verts = {{0, 0, 0}};
+    const int ring = closed ? n : n + 1;
+    for (int i = 0; i < ring; ++i) {
+      const double a = 2 * std::numbers::pi * winding * i / n;
+      const double r = radius(rng);
+      verts.push_back({r * std::cos(a), r * std::sin(a), (iter % 3 == 0 ? 0.1 : 1.0) * height(rng)});
+    }
+    if (iter % 5 == 0) verts[1 + iter % ring].z = 0;  // some ring vertices in the centre's plane
+    std::vector<uint32_t> tris;
+    for (int i = 0; i < n; ++i) {
+      tris.insert(tris.end(), {0u, uint32_t(1 + i), uint32_t(1 + (i + 1) % ring)});
+      if (iter % 7 == 3 && i == n / 2) std::swap(tris[tris.size() - 1], tris[tris.size() - 2]);  // flipped face
+    }
+    const IndexedMesh m = make_mesh(verts, tris);
+    const auto expected = brute_force(m);
+    INFO("fan " << iter << ": " << n << " faces, winding " << winding << (closed ? ", closed" : ", open"));
+    REQUIRE(find_self_intersections(m).pairs == expected);
+    intersecting_fans += !expected.empty();
+  }
+  CHECK(intersecting_fans > 20);  // the cases really exercise the pair tests
 }
 
 TEST_CASE("find_self_intersections: features far below float resolution", "[intersection]") {

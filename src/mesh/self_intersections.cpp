@@ -40,6 +40,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -307,6 +308,91 @@ void collide(CollideContext& ctx, std::size_t prim_count) {
     embree_failure(embree.device, "rtcCollide");
 }
 
+// True when no two of the faces around v (`first`..`last`, the usable faces at v) can meet
+// other than in v or in an edge they share, proved without testing pairs: the faces form one
+// consistently oriented fan (closed, or open with a total angle under 2 pi), and its projection
+// on a coordinate plane is one-to-one, i.e. every face projects with the same exact orientation
+// (orient2d, exact) and the wedges at v wind around it once. Then two faces at v can only share
+// points whose projections lie on the projection of their common vertex or edge, and a
+// non-degenerate projection is one-to-one on each face, so those points are the common vertex or
+// edge themselves. On a scan almost every vertex passes, and the pairs around it need no exact
+// test. False (test every pair) whenever the structure is anything else.
+bool fan_projects_one_to_one(const double* pos, const uint32_t* tris, uint32_t v, const uint32_t* first,
+                             const uint32_t* last) {
+  constexpr std::size_t kMaxFan = 32;
+  const std::size_t n = static_cast<std::size_t>(last - first);
+  if (n < 2) return true;
+  if (n > kMaxFan) return false;
+  uint32_t a[kMaxFan], b[kMaxFan];  // face i is (v, a[i], b[i]) in its own winding
+  for (std::size_t i = 0; i < n; ++i) {
+    const uint32_t* t = tris + 3 * std::size_t{first[i]};
+    const int k = t[0] == v ? 0 : (t[1] == v ? 1 : 2);
+    a[i] = t[(k + 1) % 3];
+    b[i] = t[(k + 2) % 3];
+  }
+  // Fan order: each face's b is the next face's a. An open fan starts at the face whose a is no
+  // face's b; a closed one anywhere. Any other structure (two fans, a repeated edge) fails.
+  std::size_t start = 0;
+  bool open = false;
+  for (std::size_t i = 0; i < n && !open; ++i) {
+    bool is_b = false;
+    for (std::size_t j = 0; j < n; ++j) is_b |= b[j] == a[i];
+    if (!is_b) start = i, open = true;
+  }
+  uint32_t order[kMaxFan];
+  bool used[kMaxFan] = {};
+  std::size_t cur = start;
+  for (std::size_t step = 0; step < n; ++step) {
+    if (used[cur]) return false;
+    used[cur] = true;
+    order[step] = static_cast<uint32_t>(cur);
+    if (step + 1 == n) break;
+    std::size_t next = n;
+    for (std::size_t j = 0; j < n; ++j)
+      if (a[j] == b[cur]) {
+        if (next != n) return false;  // the edge (v, b) has more than two faces
+        next = j;
+      }
+    if (next == n) return false;
+    cur = next;
+  }
+  if (!open && b[order[n - 1]] != a[order[0]]) return false;
+  // Projection axis: the largest component of the summed normals (any axis is correct; this
+  // one makes the orientations most likely to agree).
+  const double* pv = vertex(pos, v);
+  double nsum[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* pa = vertex(pos, a[i]);
+    const double* pb = vertex(pos, b[i]);
+    const double e[3] = {pa[0] - pv[0], pa[1] - pv[1], pa[2] - pv[2]};
+    const double f[3] = {pb[0] - pv[0], pb[1] - pv[1], pb[2] - pv[2]};
+    nsum[0] += e[1] * f[2] - e[2] * f[1];
+    nsum[1] += e[2] * f[0] - e[0] * f[2];
+    nsum[2] += e[0] * f[1] - e[1] * f[0];
+  }
+  int axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(nsum[k]) > std::abs(nsum[axis])) axis = k;
+  if (nsum[axis] == 0) return false;
+  const int sign = nsum[axis] > 0 ? 1 : -1;
+  const int x = (axis + 1) % 3, y = (axis + 2) % 3;  // (x, y, axis) is right-handed
+  const double v2[2] = {pv[x], pv[y]};
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* pa = vertex(pos, a[i]);
+    const double* pb = vertex(pos, b[i]);
+    const double a2[2] = {pa[x], pa[y]}, b2[2] = {pb[x], pb[y]};
+    if (exact::orient2d(v2, a2, b2) != sign) return false;
+    // The wedge angle is in (0, pi) exactly; rounding can only misplace a wedge near 0 or pi,
+    // which is clamped, so the sum is within far less than pi of 2 pi times the winding.
+    const double ex = a2[0] - v2[0], ey = a2[1] - v2[1], fx = b2[0] - v2[0], fy = b2[1] - v2[1];
+    const double cross = sign * (ex * fy - ey * fx), dot = ex * fx + ey * fy;
+    total += cross > 0 ? std::atan2(cross, dot) : (dot < 0 ? std::numbers::pi : 0.0);
+  }
+  const double two_pi = 2 * std::numbers::pi;
+  return open ? total < two_pi - 1e-3 : std::abs(total - two_pi) < 1.0;
+}
+
 // Results of one fixed chunk of work.
 struct ChunkResult {
   std::vector<FacePair> pairs;
@@ -395,6 +481,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
       for (int k = 0; k < 3; ++k) incident[cursor[tris[3 * std::size_t{f} + k]]++] = f;
   }
   std::vector<uint32_t>().swap(prim_face);
+  SI_TICK("incidence");
 
   constexpr std::size_t kVertexChunk = 4096;
   std::vector<ChunkResult> vertex_chunks((vertex_count + kVertexChunk - 1) / kVertexChunk);
@@ -407,6 +494,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
           for (std::size_t v = c * kVertexChunk; v < end; ++v) {
             const uint32_t* first = incident.data() + incidence_offsets[v];
             const uint32_t* last = incident.data() + incidence_offsets[v + 1];
+            const bool proper = fan_projects_one_to_one(pos, tris, static_cast<uint32_t>(v), first, last);
             for (const uint32_t* i = first; i != last; ++i) {
               const uint32_t* a = tris + 3 * std::size_t{*i};
               for (const uint32_t* j = i + 1; j != last; ++j) {
@@ -418,7 +506,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                     smallest = a[x];
                 if (smallest != v) continue;
                 ++out.candidates;
-                if (faces_intersect_improperly_nondegenerate(pos, a, b)) out.pairs.emplace_back(*i, *j);
+                if (!proper && faces_intersect_improperly_nondegenerate(pos, a, b)) out.pairs.emplace_back(*i, *j);
               }
             }
           }
