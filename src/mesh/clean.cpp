@@ -2,6 +2,8 @@
 // with the same diagnostics `diagnose --intersections` runs.
 #include "clean.hpp"
 
+#include <tbb/parallel_invoke.h>
+
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
@@ -67,8 +69,8 @@ CleanResult compact(const Work& w, const std::vector<uint32_t>& loaded_face, std
 
 void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) {
   CleanLog& log = r.log;
-  log.output = diagnose_mesh(r.mesh);
-  log.output_intersecting_pairs = find_self_intersections(r.mesh).pairs.size();
+  tbb::parallel_invoke([&] { log.output = diagnose_mesh(r.mesh); },
+                       [&] { log.output_intersecting_pairs = find_self_intersections(r.mesh).pairs.size(); });
   EdgeMap em;
   em.build(r.mesh.triangles);
   for (uint64_t k : w.native) {
@@ -111,20 +113,26 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   Work w;
   {
     // Faces with out-of-range indices cannot be diagnosed; they are counted by the weld stage.
-    IndexedMesh valid;
-    valid.positions = input.positions;
     const std::size_t nv = input.vertex_count();
-    for (std::size_t f = 0; f < input.face_count(); ++f) {
+    auto in_range = [&](std::size_t f) {
       const uint32_t* t = &input.triangles[3 * f];
-      if (t[0] < nv && t[1] < nv && t[2] < nv) valid.triangles.insert(valid.triangles.end(), t, t + 3);
+      return t[0] < nv && t[1] < nv && t[2] < nv;
+    };
+    std::size_t bad = 0;
+    for (std::size_t f = 0; f < input.face_count(); ++f) bad += !in_range(f);
+    IndexedMesh valid_copy;
+    if (bad) {
+      valid_copy.positions = input.positions;
+      for (std::size_t f = 0; f < input.face_count(); ++f)
+        if (in_range(f)) valid_copy.triangles.insert(valid_copy.triangles.end(), &input.triangles[3 * f], &input.triangles[3 * f] + 3);
     }
-    if (options.verify) log.input = diagnose_mesh(valid);
-    if (options.input_pairs) {
-      w.input_pairs = *options.input_pairs;
-    } else {
-      SelfIntersectionResult si = find_self_intersections(valid);
-      w.input_pairs = std::move(si.pairs);
-    }
+    const IndexedMesh& valid = bad ? valid_copy : input;
+    // The two searches are independent and each only partly parallel: run side by side.
+    tbb::parallel_invoke([&] { if (options.verify) log.input = diagnose_mesh(valid); },
+                         [&] {
+                           if (options.input_pairs) w.input_pairs = *options.input_pairs;
+                           else w.input_pairs = find_self_intersections(valid).pairs;
+                         });
     log.input_intersecting_pairs = w.input_pairs.size();
     w.have_input_pairs = true;
   }

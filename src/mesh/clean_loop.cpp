@@ -8,6 +8,8 @@
 // and its cycles are exactly the outlines of the removed regions: where a removed region touched
 // a native hole, its outline runs along the removed native edges, so the patch restores them as
 // boundary edges and the native hole keeps its outline.
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -198,25 +200,28 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
         if (a.hi[c] < b.lo[c] || b.hi[c] < a.lo[c]) return false;
       return true;
     };
-    for (std::size_t f = 0; f < w.nf(); ++f) {
-      if (!w.alive[f] || take[f]) continue;
-      const Box b = box_of(f);
-      const double span = std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
-      if (span > 8 * cell) {  // a face much larger than the patches: check it rather than walk cells
-        take[f] = 1;
-        continue;
+    // Every face against the grid: read-only lookups, each face writes its own flag.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, w.nf(), 16384), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t f = r.begin(); f != r.end(); ++f) {
+        if (!w.alive[f] || take[f]) continue;
+        const Box b = box_of(f);
+        const double span = std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
+        if (span > 8 * cell) {  // a face much larger than the patches: check it rather than walk cells
+          take[f] = 1;
+          continue;
+        }
+        for (double x = std::floor(b.lo[0] / cell); x <= std::floor(b.hi[0] / cell) && !take[f]; ++x)
+          for (double y = std::floor(b.lo[1] / cell); y <= std::floor(b.hi[1] / cell) && !take[f]; ++y)
+            for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell) && !take[f]; ++z) {
+              auto [lo, hi] = grid.equal_range(key((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell));
+              for (auto it = lo; it != hi; ++it)
+                if (overlaps(b, boxes[it->second])) {
+                  take[f] = 1;
+                  break;
+                }
+            }
       }
-      for (double x = std::floor(b.lo[0] / cell); x <= std::floor(b.hi[0] / cell) && !take[f]; ++x)
-        for (double y = std::floor(b.lo[1] / cell); y <= std::floor(b.hi[1] / cell) && !take[f]; ++y)
-          for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell) && !take[f]; ++z) {
-            auto [lo, hi] = grid.equal_range(key((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell));
-            for (auto it = lo; it != hi; ++it)
-              if (overlaps(b, boxes[it->second])) {
-                take[f] = 1;
-                break;
-              }
-          }
-    }
+    });
   }
   IndexedMesh m;
   std::vector<uint32_t> id, vmap(w.nv(), kNoVertex);

@@ -1,4 +1,7 @@
 // Stages 1-4 of the cleaning pipeline: load and weld, topology, components, native boundaries.
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -272,46 +275,63 @@ uint64_t join_close_components(Work& w, double tol, CleanLog& log) {
 }  // namespace
 
 std::vector<FanCorner> nonmanifold_fans(const Work& w) {
-  const std::size_t nf = w.nf();
-  EdgeMap em;
-  em.build(w.T, &w.alive);
-  UnionFind corners(3 * nf);  // faces across an edge share a fan at each of its two vertices
-  em.for_each_edge([&](std::size_t i, std::size_t j) {
-    const auto& e = em.entries();
-    const uint32_t h0 = e[i].he;
-    for (std::size_t k = i + 1; k < j; ++k) {
-      const uint32_t h = e[k].he;
-      if (w.T[h] == w.T[h0]) {
-        corners.unite(h0, h);
-        corners.unite(next_corner(h0), next_corner(h));
-      } else {
-        corners.unite(h0, next_corner(h));
-        corners.unite(next_corner(h0), h);
+  // Corners per vertex by a counting sort (each list in increasing corner order), then each
+  // vertex on its own: its corners are in one fan when their faces are connected through shared
+  // neighbours (two faces at v with a common other vertex x share the edge vx). Local and
+  // parallel: a global union-find over all corners across the edge map cost 4x as much.
+  const std::size_t nf = w.nf(), nv = w.nv();
+  auto usable = [&](std::size_t f) { return w.alive[f] && !has_repeated_index(&w.T[3 * f]); };
+  std::vector<uint32_t> start(nv + 1, 0);
+  for (std::size_t f = 0; f < nf; ++f)
+    if (usable(f))
+      for (int k = 0; k < 3; ++k) ++start[w.T[3 * f + k] + 1];
+  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<uint32_t> corner(start[nv]);
+  {
+    std::vector<uint32_t> cursor(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f)
+      if (usable(f))
+        for (uint32_t k = 0; k < 3; ++k) corner[cursor[w.T[3 * f + k]]++] = static_cast<uint32_t>(3 * f + k);
+  }
+  struct Scratch {
+    std::vector<std::pair<uint32_t, uint32_t>> by_other;  // (other vertex, corner position)
+    std::vector<uint32_t> parent, root;
+    std::vector<FanCorner> found;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
+    Scratch& s = scratch.local();
+    for (std::size_t v = r.begin(); v != r.end(); ++v) {
+      const uint32_t b = start[v], n = start[v + 1] - b;
+      if (n < 2) continue;
+      s.by_other.clear();
+      for (uint32_t i = 0; i < n; ++i) {
+        const uint32_t c = corner[b + i];
+        s.by_other.push_back({w.T[next_corner(c)], i});
+        s.by_other.push_back({w.T[prev_corner(c)], i});
       }
+      std::sort(s.by_other.begin(), s.by_other.end());
+      s.parent.resize(n);
+      for (uint32_t i = 0; i < n; ++i) s.parent[i] = i;
+      auto find = [&](uint32_t i) {
+        while (s.parent[i] != i) i = s.parent[i] = s.parent[s.parent[i]];
+        return i;
+      };
+      uint32_t groups = n;
+      for (std::size_t k = 1; k < s.by_other.size(); ++k)
+        if (s.by_other[k].first == s.by_other[k - 1].first) {
+          const uint32_t x = find(s.by_other[k].second), y = find(s.by_other[k - 1].second);
+          if (x != y) s.parent[std::max(x, y)] = std::min(x, y), --groups;
+        }
+      if (groups == 1) continue;
+      // A fan is named by its smallest corner (the lists are in corner order, and each union
+      // keeps the smaller position as the root).
+      for (uint32_t i = 0; i < n; ++i)
+        s.found.push_back({static_cast<uint32_t>(v), corner[b + find(i)], corner[b + i]});
     }
   });
-  // A linear pass finds the (few) vertices with a second fan; only their corners are sorted.
-  std::vector<uint32_t> first(w.nv(), kNoVertex);
-  std::vector<uint8_t> flagged(w.nv(), 0);
-  bool any = false;
-  for (std::size_t f = 0; f < nf; ++f) {
-    if (!w.alive[f] || has_repeated_index(&w.T[3 * f])) continue;
-    for (uint32_t k = 0; k < 3; ++k) {
-      const uint32_t c = static_cast<uint32_t>(3 * f + k), root = corners.find(c);
-      uint32_t& fr = first[w.T[c]];
-      if (fr == kNoVertex) fr = root;
-      else if (fr != root) flagged[w.T[c]] = 1, any = true;
-    }
-  }
   std::vector<FanCorner> cs;
-  if (!any) return cs;
-  for (std::size_t f = 0; f < nf; ++f) {
-    if (!w.alive[f] || has_repeated_index(&w.T[3 * f])) continue;
-    for (uint32_t k = 0; k < 3; ++k) {
-      const uint32_t c = static_cast<uint32_t>(3 * f + k);
-      if (flagged[w.T[c]]) cs.push_back({w.T[c], corners.find(c), c});
-    }
-  }
+  for (Scratch& s : scratch) cs.insert(cs.end(), s.found.begin(), s.found.end());
   std::sort(cs.begin(), cs.end());
   return cs;
 }
