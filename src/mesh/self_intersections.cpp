@@ -44,6 +44,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "edge_map.hpp"
 #include "embree_device.hpp"
 #include "exact_predicates.hpp"
 #include "triangle_intersection.hpp"
@@ -129,6 +130,12 @@ inline bool overlap(const FloatBox& a, const FloatBox& b) {
          a.lo[2] <= b.hi[2] && b.lo[2] <= a.hi[2];
 }
 
+// overlap() as one expression of non-short-circuit ands (no branches).
+inline bool overlap_flag(const FloatBox& a, const FloatBox& b) {
+  return (a.lo[0] <= b.hi[0]) & (b.lo[0] <= a.hi[0]) & (a.lo[1] <= b.hi[1]) & (b.lo[1] <= a.hi[1]) &
+         (a.lo[2] <= b.hi[2]) & (b.lo[2] <= a.hi[2]);
+}
+
 inline void grow(FloatBox& into, const FloatBox& b) {
   for (int k = 0; k < 3; ++k) {
     into.lo[k] = std::min(into.lo[k], b.lo[k]);
@@ -149,9 +156,14 @@ inline float extent(const FloatBox& b) {
 constexpr std::size_t kClusterMax = 4;
 constexpr float kClusterSpread = 2.0f;  // cluster extent <= spread * largest member extent
 
+// Arrays that are overwritten completely right after allocation: no zero-fill (at 4M faces the
+// fill of these three was a tenth of the search).
+template <class T>
+using Uninitialised = std::vector<T, UninitialisedAllocator<T>>;
+
 struct Clusters {
   std::vector<uint32_t> face;      // usable faces in index order ("entries")
-  std::vector<FloatBox> box;       // per entry
+  Uninitialised<FloatBox> box;     // per entry
   std::vector<uint32_t> begin;     // cluster c holds entries [begin[c], begin[c + 1])
   std::vector<FloatBox> cluster;   // per cluster: union of its entries' boxes
 };
@@ -230,11 +242,16 @@ void expand(const CollideContext& ctx, PairBlocks& out, std::size_t i0, std::siz
   for (std::size_t i = i0; i < i1; ++i) {
     const FloatBox& bi = c.box[i];
     if (other && !overlap(bi, *other)) continue;
+    // The box tests of one entry against the (at most kClusterMax) others, without branches:
+    // their outcomes are unpredictable, and mispredictions were most of this function's time.
+    const std::size_t jb = same_cluster ? i + 1 : j0;
+    uint32_t hits = 0;
+    for (std::size_t j = jb; j < j1; ++j) hits |= uint32_t(overlap_flag(bi, c.box[j])) << (j - jb);
+    if (!hits) continue;
     const uint64_t f = c.face[i];
     const uint32_t* tf = ctx.tris + 3 * f;
-    for (std::size_t j = same_cluster ? i + 1 : j0; j < j1; ++j) {
-      if (!overlap(bi, c.box[j])) continue;
-      const uint64_t g = c.face[j];
+    for (; hits; hits &= hits - 1) {
+      const uint64_t g = c.face[jb + std::countr_zero(hits)];
       if (share_an_index(tf, ctx.tris + 3 * g)) continue;
       out.push(f < g ? (f << 32 | g) : (g << 32 | f));
     }
@@ -303,9 +320,13 @@ void collide(CollideContext& ctx, std::size_t prim_count) {
   rtcCommitScene(embree.scene);
   if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
     embree_failure(embree.device, "building the BVH");
+#ifdef GRAVIFIX_SI_TIMING
+  auto tick_ = std::chrono::steady_clock::now();
+#endif
   rtcCollide(embree.scene, embree.scene, collide_callback, &ctx);
   if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
     embree_failure(embree.device, "rtcCollide");
+  SI_TICK("(traversal)");
 }
 
 // True when no two of the faces around v (`first`..`last`, the usable faces at v) can meet
@@ -339,13 +360,12 @@ bool fan_projects_one_to_one(const double* pos, const uint32_t* tris, uint32_t v
     for (std::size_t j = 0; j < n; ++j) is_b |= b[j] == a[i];
     if (!is_b) start = i, open = true;
   }
-  uint32_t order[kMaxFan];
   bool used[kMaxFan] = {};
-  std::size_t cur = start;
+  std::size_t cur = start, last_face = start;
   for (std::size_t step = 0; step < n; ++step) {
     if (used[cur]) return false;
     used[cur] = true;
-    order[step] = static_cast<uint32_t>(cur);
+    last_face = cur;
     if (step + 1 == n) break;
     std::size_t next = n;
     for (std::size_t j = 0; j < n; ++j)
@@ -356,7 +376,7 @@ bool fan_projects_one_to_one(const double* pos, const uint32_t* tris, uint32_t v
     if (next == n) return false;
     cur = next;
   }
-  if (!open && b[order[n - 1]] != a[order[0]]) return false;
+  if (!open && b[last_face] != a[start]) return false;
   // Projection axis: the largest component of the summed normals (any axis is correct; this
   // one makes the orientations most likely to agree).
   const double* pv = vertex(pos, v);
@@ -377,20 +397,38 @@ bool fan_projects_one_to_one(const double* pos, const uint32_t* tris, uint32_t v
   const int sign = nsum[axis] > 0 ? 1 : -1;
   const int x = (axis + 1) % 3, y = (axis + 2) % 3;  // (x, y, axis) is right-handed
   const double v2[2] = {pv[x], pv[y]};
-  double total = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double* pa = vertex(pos, a[i]);
     const double* pb = vertex(pos, b[i]);
     const double a2[2] = {pa[x], pa[y]}, b2[2] = {pb[x], pb[y]};
     if (exact::orient2d(v2, a2, b2) != sign) return false;
-    // The wedge angle is in (0, pi) exactly; rounding can only misplace a wedge near 0 or pi,
-    // which is clamped, so the sum is within far less than pi of 2 pi times the winding.
-    const double ex = a2[0] - v2[0], ey = a2[1] - v2[1], fx = b2[0] - v2[0], fy = b2[1] - v2[1];
+  }
+  // Every wedge now turns the same way by less than pi, exactly. Closed fan: it winds once iff
+  // exactly one wedge crosses the reference ray from v (direction +x, or -x when the fan turns
+  // clockwise), i.e. goes from the half-plane below it into the half-plane above it, with the
+  // ray itself counted above. Exact: comparisons of coordinates only.
+  // A clockwise fan is mirrored (y negated) to turn counter-clockwise.
+  auto above = [&](uint32_t w) {
+    const double* p = vertex(pos, w);
+    return p[y] != v2[1] ? sign * (p[y] - v2[1]) > 0 : p[x] > v2[0];
+  };
+  if (!open) {
+    std::size_t crossings = 0;
+    for (std::size_t i = 0; i < n; ++i) crossings += !above(a[i]) && above(b[i]);
+    return crossings == 1;
+  }
+  // Open fan (a boundary vertex): the wedges must add up to less than a full turn. The wedge
+  // angles are each in (0, pi) exactly; rounding can only misplace one near 0 or pi, which is
+  // clamped, so the sum is within far less than the margin of the true total.
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* pa = vertex(pos, a[i]);
+    const double* pb = vertex(pos, b[i]);
+    const double ex = pa[x] - v2[0], ey = pa[y] - v2[1], fx = pb[x] - v2[0], fy = pb[y] - v2[1];
     const double cross = sign * (ex * fy - ey * fx), dot = ex * fx + ey * fy;
     total += cross > 0 ? std::atan2(cross, dot) : (dot < 0 ? std::numbers::pi : 0.0);
   }
-  const double two_pi = 2 * std::numbers::pi;
-  return open ? total < two_pi - 1e-3 : std::abs(total - two_pi) < 1.0;
+  return total < 2 * std::numbers::pi - 1e-3;
 }
 
 // Results of one fixed chunk of work.
@@ -435,6 +473,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                         usable[f] = finite && !exact::collinear3d(a, b, c);
                       }
                     });
+  SI_TICK("usable flags");
   Clusters clusters;
   std::vector<uint32_t>& prim_face = clusters.face;
   prim_face.reserve(face_count);
@@ -449,13 +488,15 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i)
                         clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]});
                     });
+  SI_TICK("boxes");
   form_clusters(clusters);
-  SI_TICK("usable");
+  SI_TICK("clusters");
 
   // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
   // the pairs inside each cluster.
   CollideContext ctx{tris, &clusters, ++query_generation, {}};
   collide(ctx, clusters.cluster.size());
+  SI_TICK("rtcCollide");
   const std::size_t cluster_count = clusters.cluster.size();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
@@ -464,7 +505,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                         expand(ctx, out, clusters.begin[c], clusters.begin[c + 1],
                                clusters.begin[c], clusters.begin[c + 1], nullptr, true);
                     });
-  std::vector<FloatBox>().swap(clusters.box);
+  Uninitialised<FloatBox>().swap(clusters.box);
   std::vector<FloatBox>().swap(clusters.cluster);
   std::vector<uint32_t>().swap(clusters.begin);
   SI_TICK("collide");
@@ -474,7 +515,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   for (uint32_t f : prim_face)
     for (int k = 0; k < 3; ++k) ++incidence_offsets[std::size_t{tris[3 * std::size_t{f} + k]} + 1];
   for (std::size_t v = 0; v < vertex_count; ++v) incidence_offsets[v + 1] += incidence_offsets[v];
-  std::vector<uint32_t> incident(incidence_offsets[vertex_count]);
+  Uninitialised<uint32_t> incident(incidence_offsets[vertex_count]);
   {
     std::vector<uint64_t> cursor(incidence_offsets.begin(), incidence_offsets.end() - 1);
     for (uint32_t f : prim_face)
@@ -512,7 +553,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
           }
         }
       });
-  std::vector<uint32_t>().swap(incident);
+  Uninitialised<uint32_t>().swap(incident);
   std::vector<uint64_t>().swap(incidence_offsets);
   SI_TICK("adjacent");
 
@@ -522,7 +563,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
     for (const std::vector<uint64_t>& block : local.blocks)
       for (uint64_t key : block) ++offsets[(key >> 32) + 1];
   for (std::size_t f = 0; f < face_count; ++f) offsets[f + 1] += offsets[f];
-  std::vector<uint32_t> partner(offsets[face_count]);
+  Uninitialised<uint32_t> partner(offsets[face_count]);
   {
     std::vector<uint64_t> cursor(offsets.begin(), offsets.end() - 1);
     for (PairBlocks& local : ctx.pairs) {
