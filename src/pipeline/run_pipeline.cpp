@@ -254,7 +254,9 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, nc, 1), [&](const tbb::blocked_range<uint32_t>& range) {
       for (uint32_t c = range.begin(); c < range.end(); ++c) {
-        summaries[c] = process_cluster(in, part, c, plan, stores);
+        // Isolated: a thread waiting inside the cluster's own parallel loops must not start
+        // another cluster, or more clusters than planned would be in memory at once.
+        tbb::this_task_arena::isolate([&] { summaries[c] = process_cluster(in, part, c, plan, stores); });
         part.chunks->remove(c);
         trim_heap();
         in.release_pages();  // the vertices it read; others fault in again from the page cache

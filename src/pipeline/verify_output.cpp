@@ -1,6 +1,7 @@
 #include "verify_output.hpp"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -44,7 +45,9 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
   d.faces = part.stats.triangles;
   std::mutex merge;
   std::vector<std::pair<uint32_t, uint32_t>> boundary;  // global ids
-  tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) {
+  // Each cell isolated: a thread waiting inside a cell's parallel loops must not start another
+  // cell (the cells in memory at once are what the budget planned).
+  tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) { tbb::this_task_arena::isolate([&] {
     const std::vector<char> bytes = part.chunks->read(c);
     const LocalMesh L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
     if (L.global_face.empty()) return;
@@ -70,7 +73,7 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
     d.area += x.area;
     out.intersecting_pairs += si;
     for (auto [a, b] : be) boundary.push_back({L.global_vertex[a], L.global_vertex[b]});
-  });
+  }); });
   part.chunks.reset();
   // Global joins: shells (counted by the partition's pass), loops over the boundary edges.
   d.shells = part.stats.shells;
