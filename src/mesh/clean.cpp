@@ -3,6 +3,7 @@
 #include "clean.hpp"
 
 #include <tbb/parallel_invoke.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
@@ -111,59 +112,75 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   CleanLog log;
   Clock clock(log.timings);
   Work w;
-  {
-    // Faces with out-of-range indices cannot be diagnosed; they are counted by the weld stage.
-    const std::size_t nv = input.vertex_count();
-    auto in_range = [&](std::size_t f) {
-      const uint32_t* t = &input.triangles[3 * f];
-      return t[0] < nv && t[1] < nv && t[2] < nv;
-    };
-    std::size_t bad = 0;
-    for (std::size_t f = 0; f < input.face_count(); ++f) bad += !in_range(f);
-    IndexedMesh valid_copy;
-    if (bad) {
-      valid_copy.positions = input.positions;
-      for (std::size_t f = 0; f < input.face_count(); ++f)
-        if (in_range(f)) valid_copy.triangles.insert(valid_copy.triangles.end(), &input.triangles[3 * f], &input.triangles[3 * f] + 3);
-    }
-    const IndexedMesh& valid = bad ? valid_copy : input;
-    // The two searches are independent and each only partly parallel: run side by side.
-    tbb::parallel_invoke([&] { if (options.verify) log.input = diagnose_mesh(valid); },
+  // The input's checks (diagnosis and the full intersection search) read only the input, and
+  // nothing before the loop needs them: they run beside stages 1-4, which are mostly serial.
+  // Faces with out-of-range indices cannot be diagnosed; they are counted by the weld stage.
+  const std::size_t nv = input.vertex_count();
+  auto in_range = [&](std::size_t f) {
+    const uint32_t* t = &input.triangles[3 * f];
+    return t[0] < nv && t[1] < nv && t[2] < nv;
+  };
+  std::size_t bad = 0;
+  for (std::size_t f = 0; f < input.face_count(); ++f) bad += !in_range(f);
+  IndexedMesh valid_copy;
+  if (bad) {
+    valid_copy.positions = input.positions;
+    for (std::size_t f = 0; f < input.face_count(); ++f)
+      if (in_range(f)) valid_copy.triangles.insert(valid_copy.triangles.end(), &input.triangles[3 * f], &input.triangles[3 * f] + 3);
+  }
+  const IndexedMesh& valid = bad ? valid_copy : input;
+  MeshDiagnosis input_diagnosis;
+  std::vector<std::pair<uint32_t, uint32_t>> input_pairs;
+  double input_check_seconds = 0;
+  tbb::task_group input_checks;
+  input_checks.run([&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    tbb::parallel_invoke([&] { if (options.verify) input_diagnosis = diagnose_mesh(valid); },
                          [&] {
-                           if (options.input_pairs) w.input_pairs = *options.input_pairs;
-                           else w.input_pairs = find_self_intersections(valid).pairs;
+                           if (options.input_pairs) input_pairs = *options.input_pairs;
+                           else input_pairs = find_self_intersections(valid).pairs;
                          });
-    log.input_intersecting_pairs = w.input_pairs.size();
-    w.have_input_pairs = true;
+    input_check_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  });
+  try {
+    load_and_weld(input, w, log);
+    if (options.frozen_faces) {
+      // Stage 1 keeps the input's face order when every index is in range (a cluster's always are).
+      if (w.nf() != input.face_count()) throw std::invalid_argument("clean_mesh: frozen faces need in-range indices");
+      w.frozen = *options.frozen_faces;
+    }
+    w.keep_all = options.keep_all_components;
+    w.defer_blocked = options.defer_blocked_defects;
+    clock.lap("load and weld");
+    repair_topology(w, log);
+    clock.lap("topology");
+    select_component(w, options, log);
+    resolve_pinches(w, log);
+    clock.lap("components");
+    tag_native_boundaries(w, log);
+    clock.lap("tag native boundaries");
+  } catch (...) {
+    try {
+      input_checks.wait();  // they reference this frame
+    } catch (...) {
+    }
+    throw;
   }
-  clock.lap("diagnose input");
-  load_and_weld(input, w, log);
-  if (options.frozen_faces) {
-    // Stage 1 keeps the input's face order when every index is in range (a cluster's always are).
-    if (w.nf() != input.face_count()) throw std::invalid_argument("clean_mesh: frozen faces need in-range indices");
-    w.frozen = *options.frozen_faces;
-  }
-  w.keep_all = options.keep_all_components;
-  w.defer_blocked = options.defer_blocked_defects;
-  clock.lap("load and weld");
-  repair_topology(w, log);
-  clock.lap("topology");
-  select_component(w, options, log);
-  resolve_pinches(w, log);
-  clock.lap("components");
-  tag_native_boundaries(w, log);
-  clock.lap("tag native boundaries");
+  input_checks.wait();
+  clock.lap("waiting for the input checks");
+  log.timings.insert(log.timings.begin(), StepTiming{"diagnose input (beside stages 1-4)", input_check_seconds});
+  log.input = std::move(input_diagnosis);
+  w.input_pairs = std::move(input_pairs);
+  log.input_intersecting_pairs = w.input_pairs.size();
+  w.have_input_pairs = true;
   run_clean_loop(w, options, log);
   clock.lap("clean loop");
   std::vector<uint32_t> new_id;
   // Stage 1 loads the in-range faces in input order: work face f is the f-th of them.
   std::vector<uint32_t> loaded_face;
   loaded_face.reserve(input.face_count());
-  for (std::size_t f = 0; f < input.face_count(); ++f) {
-    const uint32_t* t = &input.triangles[3 * f];
-    const std::size_t nv = input.vertex_count();
-    if (t[0] < nv && t[1] < nv && t[2] < nv) loaded_face.push_back(static_cast<uint32_t>(f));
-  }
+  for (std::size_t f = 0; f < input.face_count(); ++f)
+    if (in_range(f)) loaded_face.push_back(static_cast<uint32_t>(f));
   CleanResult r = compact(w, loaded_face, new_id);
   for (uint64_t k : w.native) {
     const uint32_t a = new_id[uint32_t(k >> 32)], b = new_id[uint32_t(k)];
