@@ -5,6 +5,7 @@ add_library(gravifix_mesh
   clean_stages.cpp
   diagnose.cpp
   diagnose_file.cpp
+  edge_map.cpp
   embree_device.cpp
   exact_predicates.cpp
   hole_fill.cpp

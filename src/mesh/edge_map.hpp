@@ -46,45 +46,7 @@ class EdgeMap {
 
   /// Builds from faces `T` (3 per face); faces with a repeated index, or with alive[f] == 0 when
   /// `alive` is given, are left out. Entries are sorted by (key, he), so the order is deterministic.
-  void build(const std::vector<uint32_t>& T, const std::vector<uint8_t>* alive = nullptr) {
-    // A counting sort on the smaller vertex, then insertion sorts inside each (tiny) bucket: the
-    // same order as sorting by (key, he), several times faster than a comparison sort of 3F
-    // 12-byte records (which was 40% of a clean run).
-    entries_.clear();
-    const std::size_t nf = T.size() / 3;
-    auto usable = [&](std::size_t f) { return !(alive && !(*alive)[f]) && !has_repeated_index(&T[3 * f]); };
-    uint32_t nv = 0;
-    for (uint32_t v : T) nv = std::max(nv, v + 1);
-    std::vector<uint32_t> start(std::size_t(nv) + 1, 0);
-    for (std::size_t f = 0; f < nf; ++f)
-      if (usable(f))
-        for (uint32_t k = 0; k < 3; ++k) ++start[std::min(T[3 * f + k], T[3 * f + (k + 1) % 3]) + 1];
-    for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-    entries_.resize(start[nv]);
-    advise_huge_pages(entries_.data(), entries_.size() * sizeof(HalfEdgeEntry));
-    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t f = 0; f < nf; ++f)
-      if (usable(f))
-        for (uint32_t k = 0; k < 3; ++k) {
-          const uint32_t a = T[3 * f + k], b = T[3 * f + (k + 1) % 3];
-          entries_[fill[std::min(a, b)]++] = {edge_key(a, b), static_cast<uint32_t>(3 * f + k)};
-        }
-    auto less = [](const HalfEdgeEntry& x, const HalfEdgeEntry& y) {
-      return x.key != y.key ? x.key < y.key : x.he < y.he;
-    };
-    for (std::size_t v = 0; v < nv; ++v) {
-      if (start[v + 1] - start[v] > 32) {  // a high-valence vertex: insertion sort would be quadratic
-        std::sort(entries_.begin() + start[v], entries_.begin() + start[v + 1], less);
-        continue;
-      }
-      for (std::size_t i = start[v] + 1; i < start[v + 1]; ++i) {
-        const HalfEdgeEntry x = entries_[i];
-        std::size_t j = i;
-        for (; j > start[v] && less(x, entries_[j - 1]); --j) entries_[j] = entries_[j - 1];
-        entries_[j] = x;
-      }
-    }
-  }
+  void build(const std::vector<uint32_t>& T, const std::vector<uint8_t>* alive = nullptr);
 
   const Entries& entries() const { return entries_; }
 
