@@ -47,6 +47,7 @@
 #include "edge_map.hpp"
 #include "embree_device.hpp"
 #include "exact_predicates.hpp"
+#include "parallel_bucket.hpp"
 #include "triangle_intersection.hpp"
 
 // Build with -DGRAVIFIX_SI_TIMING to print the wall time of each stage to stderr.
@@ -511,16 +512,12 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   SI_TICK("collide");
 
   // Pairs sharing a vertex: vertex -> usable faces, each list in increasing face order.
-  std::vector<uint64_t> incidence_offsets(vertex_count + 1, 0);
-  for (uint32_t f : prim_face)
-    for (int k = 0; k < 3; ++k) ++incidence_offsets[std::size_t{tris[3 * std::size_t{f} + k]} + 1];
-  for (std::size_t v = 0; v < vertex_count; ++v) incidence_offsets[v + 1] += incidence_offsets[v];
-  Uninitialised<uint32_t> incident(incidence_offsets[vertex_count]);
-  {
-    std::vector<uint64_t> cursor(incidence_offsets.begin(), incidence_offsets.end() - 1);
-    for (uint32_t f : prim_face)
-      for (int k = 0; k < 3; ++k) incident[cursor[tris[3 * std::size_t{f} + k]]++] = f;
-  }
+  Uninitialised<uint32_t> incident;
+  std::vector<uint64_t> incidence_offsets =
+      parallel_bucket<uint64_t>(prim_face.size(), vertex_count, incident, [&](std::size_t i, auto&& emit) {
+        const uint32_t f = prim_face[i];
+        for (int k = 0; k < 3; ++k) emit(tris[3 * std::size_t{f} + k], f);
+      });
   std::vector<uint32_t>().swap(prim_face);
   SI_TICK("incidence");
 
