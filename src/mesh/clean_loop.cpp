@@ -21,6 +21,7 @@
 
 #include "clean_work.hpp"
 #include "exact_predicates.hpp"
+#include "parallel_bucket.hpp"
 #include "self_intersections.hpp"
 #include "triangle_intersection.hpp"
 #include "union_find.hpp"
@@ -30,19 +31,14 @@ namespace gravifix::clean_detail {
 namespace {
 
 // Faces around each vertex, alive faces only, as offsets + packed face ids.
+// Each list in increasing face order.
 struct VertexFaces {
   std::vector<uint32_t> offset, faces;
   void build(const Work& w) {
-    offset.assign(w.nv() + 1, 0);
-    for (std::size_t f = 0; f < w.nf(); ++f)
+    offset = parallel_bucket<uint32_t>(w.nf(), w.nv(), faces, [&](std::size_t f, auto&& emit) {
       if (w.alive[f])
-        for (int k = 0; k < 3; ++k) ++offset[w.T[3 * f + k] + 1];
-    for (std::size_t v = 0; v < w.nv(); ++v) offset[v + 1] += offset[v];
-    faces.resize(offset.back());
-    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
-    for (std::size_t f = 0; f < w.nf(); ++f)
-      if (w.alive[f])
-        for (int k = 0; k < 3; ++k) faces[fill[w.T[3 * f + k]]++] = static_cast<uint32_t>(f);
+        for (int k = 0; k < 3; ++k) emit(w.T[3 * f + k], static_cast<uint32_t>(f));
+    });
   }
 };
 

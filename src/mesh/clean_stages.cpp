@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "clean_work.hpp"
+#include "parallel_bucket.hpp"
 #include "union_find.hpp"
 
 namespace gravifix::clean_detail {
@@ -281,18 +282,11 @@ std::vector<FanCorner> nonmanifold_fans(const Work& w) {
   // parallel: a global union-find over all corners across the edge map cost 4x as much.
   const std::size_t nf = w.nf(), nv = w.nv();
   auto usable = [&](std::size_t f) { return w.alive[f] && !has_repeated_index(&w.T[3 * f]); };
-  std::vector<uint32_t> start(nv + 1, 0);
-  for (std::size_t f = 0; f < nf; ++f)
+  std::vector<uint32_t> corner;
+  const std::vector<uint32_t> start = parallel_bucket<uint32_t>(nf, nv, corner, [&](std::size_t f, auto&& emit) {
     if (usable(f))
-      for (int k = 0; k < 3; ++k) ++start[w.T[3 * f + k] + 1];
-  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-  std::vector<uint32_t> corner(start[nv]);
-  {
-    std::vector<uint32_t> cursor(start.begin(), start.end() - 1);
-    for (std::size_t f = 0; f < nf; ++f)
-      if (usable(f))
-        for (uint32_t k = 0; k < 3; ++k) corner[cursor[w.T[3 * f + k]]++] = static_cast<uint32_t>(3 * f + k);
-  }
+      for (uint32_t k = 0; k < 3; ++k) emit(w.T[3 * f + k], static_cast<uint32_t>(3 * f + k));
+  });
   struct Scratch {
     std::vector<std::pair<uint32_t, uint32_t>> by_other;  // (other vertex, corner position)
     std::vector<uint32_t> parent, root;
