@@ -1,6 +1,8 @@
 // compare's metric: exact point-to-triangle distances through Embree's point query.
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "mesh/scan_sample.hpp"
 #include "mesh/surface_distance.hpp"
 
@@ -61,4 +63,28 @@ TEST_CASE("compare: distance to a triangle's edge and corner regions", "[compare
   CHECK(d[1] == Approx(5.0));
   CHECK(d[2] == Approx(1.0));
   CHECK(d[3] == Approx(std::sqrt(0.5)));
+}
+
+TEST_CASE("compare: a scan far from the origin (georeferenced coordinates) measures the same", "[compare]") {
+  // UTM-like offsets: a float has a step of 0.25 at 4e6, far coarser than the surface's detail.
+  // Offsets and grid are exactly representable, so the two meshes are the same up to translation.
+  const double ox = 512 * 1024.0, oy = 4 * 1024 * 1024.0, oz = 256.0;
+  gravifix::IndexedMesh a = grid(20, 0.0), b = grid(20, 0.0);
+  for (std::size_t v = 0; v < b.vertex_count(); ++v) b.positions[3 * v + 2] = 0.001 * double((v * 7) % 5);  // bumps of 1-4 mm
+  gravifix::IndexedMesh fa = a, fb = b;
+  for (auto* m : {&fa, &fb})
+    for (std::size_t v = 0; v < m->vertex_count(); ++v) {
+      m->positions[3 * v] = m->positions[3 * v] / 64 + ox;
+      m->positions[3 * v + 1] = m->positions[3 * v + 1] / 64 + oy;
+      m->positions[3 * v + 2] += oz;
+    }
+  for (auto* m : {&a, &b})
+    for (std::size_t v = 0; v < m->vertex_count(); ++v) m->positions[3 * v] /= 64, m->positions[3 * v + 1] /= 64;
+  const auto near = gravifix::compare_surfaces(a, b);
+  const auto far = gravifix::compare_surfaces(fa, fb);
+  REQUIRE(near.hausdorff > 0.001);
+  // Same distances up to the rounding of the translated samples (centroids), far below the bumps.
+  CHECK(std::abs(far.hausdorff - near.hausdorff) < 1e-6 * near.hausdorff + 1e-9);
+  CHECK(std::abs(far.a_to_b.mean - near.a_to_b.mean) < 1e-6 * near.a_to_b.mean + 1e-9);
+  CHECK(std::abs(far.b_to_a.mean - near.b_to_a.mean) < 1e-6 * near.b_to_a.mean + 1e-9);
 }

@@ -314,6 +314,29 @@ TEST_CASE("find_self_intersections: vertex fans that wind around twice or fold b
   CHECK(intersecting_fans > 20);  // the cases really exercise the pair tests
 }
 
+TEST_CASE("find_self_intersections: a scan far from the origin (georeferenced) costs and finds the same", "[intersection]") {
+  // At 4e6 a float steps by 0.25: boxes taken in absolute floats would all overlap here (cells of
+  // 1/8), and the candidate pairs would grow with the square of the face count. The offsets are
+  // exactly representable, so the folded grid is the same up to translation and exact predicates
+  // must give the same pairs.
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> jitter(-2, 2);
+  for (int iter = 0; iter < 5; ++iter) {
+    IndexedMesh m = grid(30, flat);
+    for (double& c : m.positions) c = (c * 2 + jitter(rng)) / 16;
+    IndexedMesh far = m;
+    for (std::size_t v = 0; v < far.vertex_count(); ++v) {
+      far.positions[3 * v] += 512 * 1024.0;
+      far.positions[3 * v + 1] += 4 * 1024 * 1024.0;
+      far.positions[3 * v + 2] += 300.0;
+    }
+    const auto near_r = find_self_intersections(m);
+    const auto far_r = find_self_intersections(far);
+    REQUIRE(far_r.pairs == near_r.pairs);
+    CHECK(far_r.candidate_pairs <= near_r.candidate_pairs + near_r.candidate_pairs / 2 + 64);
+  }
+}
+
 TEST_CASE("find_self_intersections: features far below float resolution", "[intersection]") {
   // Around 12345.678 a float step is ~1e-3; these faces are 1e-7 wide and separated by single
   // double ulps, so only the conservative float boxes and the exact test keep the answer right.

@@ -2,8 +2,8 @@
 //
 // Broad phase: Embree's BVH-vs-BVH collision query (rtcCollide, Embree 3) on a user geometry
 // (RTC_GEOMETRY_TYPE_USER with a bounds callback) covering all usable faces, collided with
-// itself. A face's box is its double box rounded outward to float, plus one more float step on
-// each side: the float box contains the exact box, so the float BVH can only propose too many
+// itself. A face's box is its double box (relative to the mesh's centre, see face_box) rounded
+// outward to float, plus one more float step on each side: the float box contains the exact box, so the float BVH can only propose too many
 // pairs, never too few, and faces that merely touch (a vertex resting on a face) stay
 // overlapping however Embree compares boxes internally. To keep Embree's per-primitive cost
 // down, each primitive is a small cluster of consecutive faces (see form_clusters).
@@ -33,6 +33,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <atomic>
@@ -113,15 +114,20 @@ struct FloatBox {
   float hi[3];
 };
 
-// The face's double box rounded outward to float (see the file comment).
-inline FloatBox face_box(const double* pos, const uint32_t* t) {
+// The face's double box, relative to `centre`, rounded outward to float (see the file comment).
+// Relative to the mesh's centre because a float has 24 bits: a scan in georeferenced
+// coordinates (UTM, a site grid: millions of units from the origin) would get boxes a float step
+// wide there, 0.25 units at 4e6, every face's box overlapping all its neighbours' for metres,
+// and the candidate pairs would grow with the square of the face count. The subtraction's
+// double rounding is far below a float step; one more step outward covers it.
+inline FloatBox face_box(const double* pos, const uint32_t* t, const double* centre) {
   const double* a = vertex(pos, t[0]);
   const double* b = vertex(pos, t[1]);
   const double* c = vertex(pos, t[2]);
   FloatBox box;
   for (int k = 0; k < 3; ++k) {
-    box.lo[k] = round_down(std::min({a[k], b[k], c[k]}));
-    box.hi[k] = round_up(std::max({a[k], b[k], c[k]}));
+    box.lo[k] = next_down(round_down(std::min({a[k], b[k], c[k]}) - centre[k]));
+    box.hi[k] = next_up(round_up(std::max({a[k], b[k], c[k]}) - centre[k]));
   }
   return box;
 }
@@ -483,11 +489,31 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   std::vector<uint8_t>().swap(usable);
   const std::size_t prim_count = prim_face.size();
   if (prim_count < 2) return result;
+  // Centre of the usable faces' bounding box (their corners are finite).
+  struct Bounds {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  };
+  const Bounds bounds = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, prim_count, 1 << 14), Bounds{},
+      [&](const tbb::blocked_range<std::size_t>& r, Bounds b) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i)
+          for (int j = 0; j < 3; ++j) {
+            const double* p = vertex(pos, tris[3 * std::size_t{prim_face[i]} + j]);
+            for (int k = 0; k < 3; ++k) b.lo[k] = std::min(b.lo[k], p[k]), b.hi[k] = std::max(b.hi[k], p[k]);
+          }
+        return b;
+      },
+      [](Bounds a, const Bounds& b) {
+        for (int k = 0; k < 3; ++k) a.lo[k] = std::min(a.lo[k], b.lo[k]), a.hi[k] = std::max(a.hi[k], b.hi[k]);
+        return a;
+      });
+  double centre[3];
+  for (int k = 0; k < 3; ++k) centre[k] = 0.5 * bounds.lo[k] + 0.5 * bounds.hi[k];
   clusters.box.resize(prim_count);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i)
-                        clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]});
+                        clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre);
                     });
   SI_TICK("boxes");
   form_clusters(clusters);

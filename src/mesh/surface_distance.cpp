@@ -62,6 +62,10 @@ V3 closest_on_triangle(V3 p, V3 a, V3 b, V3 c) {
 
 struct Surface {
   const IndexedMesh* mesh;
+  // The float BVH works relative to the mesh's centre: a float has 24 bits, and a scan in
+  // georeferenced coordinates (millions of units from the origin) would get boxes and query
+  // points rounded by a good part of a unit there. Distances are computed in double, in place.
+  double centre[3] = {0, 0, 0};
   V3 corner(uint32_t f, int k) const {
     const double* p = &mesh->positions[3 * std::size_t(mesh->triangles[3 * std::size_t(f) + k])];
     return {p[0], p[1], p[2]};
@@ -72,6 +76,7 @@ struct Query {
   const Surface* surface;
   V3 p;
   double best2 = INFINITY;
+  float slack = 0;  // covers the rounding of the query point to float (relative to the centre)
 };
 
 float down(double x) {
@@ -82,6 +87,10 @@ float up(double x) {
   float f = static_cast<float>(x);
   return f < x ? std::nextafter(f, INFINITY) : f;
 }
+// Conservative float bounds of x - c: the subtraction's double rounding is far below the extra
+// float step.
+float down_from(double x, double c) { return std::nextafter(down(x - c), -INFINITY); }
+float up_from(double x, double c) { return std::nextafter(up(x - c), INFINITY); }
 
 void bounds(const RTCBoundsFunctionArguments* args) {
   const Surface* s = static_cast<const Surface*>(args->geometryUserPtr);
@@ -91,8 +100,11 @@ void bounds(const RTCBoundsFunctionArguments* args) {
     lo = {std::min(lo.x, c.x), std::min(lo.y, c.y), std::min(lo.z, c.z)};
     hi = {std::max(hi.x, c.x), std::max(hi.y, c.y), std::max(hi.z, c.z)};
   }
-  args->bounds_o->lower_x = down(lo.x), args->bounds_o->lower_y = down(lo.y), args->bounds_o->lower_z = down(lo.z);
-  args->bounds_o->upper_x = up(hi.x), args->bounds_o->upper_y = up(hi.y), args->bounds_o->upper_z = up(hi.z);
+  const double* c = s->centre;
+  args->bounds_o->lower_x = down_from(lo.x, c[0]), args->bounds_o->lower_y = down_from(lo.y, c[1]);
+  args->bounds_o->lower_z = down_from(lo.z, c[2]);
+  args->bounds_o->upper_x = up_from(hi.x, c[0]), args->bounds_o->upper_y = up_from(hi.y, c[1]);
+  args->bounds_o->upper_z = up_from(hi.z, c[2]);
 }
 
 bool point_query(RTCPointQueryFunctionArguments* args) {
@@ -102,7 +114,9 @@ bool point_query(RTCPointQueryFunctionArguments* args) {
   const double d2 = dot(q->p - c, q->p - c);
   if (d2 < q->best2) {
     q->best2 = d2;
-    args->query->radius = up(std::sqrt(d2));  // shrink the search, rounded so nothing closer is culled
+    // Shrink the search, rounded up and widened by the query point's rounding, so nothing
+    // closer is culled.
+    args->query->radius = std::nextafter(up(std::sqrt(d2)) + q->slack, INFINITY);
     return true;
   }
   return false;
@@ -145,6 +159,15 @@ struct SurfaceIndex::Impl {
 SurfaceIndex::SurfaceIndex(const IndexedMesh& mesh) : impl_(std::make_unique<Impl>()) {
   impl_->surface = Surface{&mesh};
   if (mesh.face_count() == 0) return;
+  {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t v : mesh.triangles)
+      for (int k = 0; k < 3; ++k) {
+        const double x = mesh.positions[3 * std::size_t(v) + k];
+        if (std::isfinite(x)) lo[k] = std::min(lo[k], x), hi[k] = std::max(hi[k], x);
+      }
+    for (int k = 0; k < 3; ++k) impl_->surface.centre[k] = lo[k] <= hi[k] ? 0.5 * lo[k] + 0.5 * hi[k] : 0.0;
+  }
   impl_->device = shared_embree_device();
   impl_->scene = rtcNewScene(impl_->device);
   // Compact layout, low-quality (Morton) build: `run` holds one index per level (2M faces at the
@@ -175,14 +198,18 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       Query q{&impl_->surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
+      const double* c = impl_->surface.centre;
+      const double lx = q.p.x - c[0], ly = q.p.y - c[1], lz = q.p.z - c[2];
       RTCPointQuery pq;
-      pq.x = static_cast<float>(q.p.x), pq.y = static_cast<float>(q.p.y), pq.z = static_cast<float>(q.p.z);
+      pq.x = static_cast<float>(lx), pq.y = static_cast<float>(ly), pq.z = static_cast<float>(lz);
       pq.time = 0;
+      // Rounding the point to float moves it by at most 2^-24 of each coordinate; 1e-6 of their
+      // sum is ample.
+      q.slack = up((std::abs(lx) + std::abs(ly) + std::abs(lz)) * 1e-6);
       // A limit prunes the search; the float radius is rounded up so nothing within it is culled
       // (the box test is on float bounds padded outwards, see bounds()).
       const double lim = limit ? (*limit)[i] : INFINITY;
-      pq.radius = std::isfinite(lim) ? std::nextafter(up(lim) + up(std::abs(q.p.x) + std::abs(q.p.y) + std::abs(q.p.z)) * 1e-6f, INFINITY)
-                                     : std::numeric_limits<float>::infinity();
+      pq.radius = std::isfinite(lim) ? std::nextafter(up(lim) + q.slack, INFINITY) : std::numeric_limits<float>::infinity();
       RTCPointQueryContext ctx;
       rtcInitPointQueryContext(&ctx);
       rtcPointQuery(impl_->scene, &pq, &ctx, nullptr, &q);
