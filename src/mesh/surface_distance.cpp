@@ -196,8 +196,16 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
   std::vector<double> out(n, INFINITY);
   if (!impl_->scene) return out;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
+    // Callers pass points in spatial order (a mesh's vertices, a block's centroids): the previous
+    // point's distance plus the step to this one bounds this one's (triangle inequality through
+    // the previous nearest point), and a small first radius prunes most of the BVH. The result is
+    // the same exact minimum.
+    V3 prev{0, 0, 0};
+    double prev_d = INFINITY;
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       Query q{&impl_->surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
+      const V3 step = q.p - prev;
+      const double bound = (prev_d + std::sqrt(dot(step, step))) * (1 + 1e-9);
       const double* c = impl_->surface.centre;
       const double lx = q.p.x - c[0], ly = q.p.y - c[1], lz = q.p.z - c[2];
       RTCPointQuery pq;
@@ -208,12 +216,13 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
       q.slack = up((std::abs(lx) + std::abs(ly) + std::abs(lz)) * 1e-6);
       // A limit prunes the search; the float radius is rounded up so nothing within it is culled
       // (the box test is on float bounds padded outwards, see bounds()).
-      const double lim = limit ? (*limit)[i] : INFINITY;
+      const double lim = std::min(limit ? (*limit)[i] : INFINITY, bound);
       pq.radius = std::isfinite(lim) ? std::nextafter(up(lim) + q.slack, INFINITY) : std::numeric_limits<float>::infinity();
       RTCPointQueryContext ctx;
       rtcInitPointQueryContext(&ctx);
       rtcPointQuery(impl_->scene, &pq, &ctx, nullptr, &q);
       out[i] = std::sqrt(q.best2);
+      if (std::isfinite(out[i])) prev = q.p, prev_d = out[i];
     }
   });
   return out;
