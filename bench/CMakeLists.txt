@@ -33,3 +33,6 @@ add_executable(ref_openmesh ref_openmesh.cpp)
 target_link_libraries(ref_openmesh PRIVATE OpenMeshCore OpenMeshTools)
 target_compile_definitions(ref_openmesh PRIVATE _USE_MATH_DEFINES)
 target_compile_options(ref_openmesh PRIVATE -Wno-maybe-uninitialized)
+
+# What the first touch of fresh memory costs here (docs/benchmarks.md, the simplify section).
+add_executable(first_touch first_touch.cpp)
