@@ -197,7 +197,7 @@ class Simplifier {
   std::vector<uint8_t> face_alive_;   // 0 once collapsed away (or a repeated-index input face)
   std::vector<uint8_t> alive_;        // referenced by a live face
   std::vector<uint8_t> boundary_;     // on a native boundary loop (invariant: never changes)
-  std::vector<uint32_t> loop_;        // boundary loop id (a vertex id) or kNone
+  std::vector<uint32_t> loop_;        // boundary loop id (dense, 0 .. loops - 1) or kNone
   std::vector<uint32_t> loop_edges_;  // per loop id: its live boundary edge count
   std::vector<Quadric> Q_;
   std::vector<double> self_error_;    // Q_[v] at v's own position: the half of every collapse cost
@@ -440,10 +440,18 @@ void Simplifier::build_quadrics_and_boundary() {
   }
   fill_array(self_error_, nv_, 0.0);
   for (uint32_t v = 0; v < nv_; ++v) self_error_[v] = Q_[v].eval(P(v).x);
+  // Loops numbered densely (by their union-find roots, in order): one edge count per loop rather
+  // than an array over all vertices (4 bytes per vertex, 34 MB at 17M faces).
   fill_array(loop_, nv_, kNone);
-  fill_array(loop_edges_, nv_, 0u);
+  std::vector<uint32_t> roots;
   for (uint32_t v = 0; v < nv_; ++v)
-    if (boundary_[v]) loop_[v] = loops.find(v);
+    if (boundary_[v]) roots.push_back(loops.find(v));
+  std::sort(roots.begin(), roots.end());
+  roots.erase(std::unique(roots.begin(), roots.end()), roots.end());
+  for (uint32_t v = 0; v < nv_; ++v)
+    if (boundary_[v])
+      loop_[v] = static_cast<uint32_t>(std::lower_bound(roots.begin(), roots.end(), loops.find(v)) - roots.begin());
+  loop_edges_.assign(roots.size(), 0u);
   for (const auto& [a, b] : boundary_edges) ++loop_edges_[loop_[a]];
 }
 
