@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <cstring>
+#include <numbers>
 #include <map>
 #include <set>
 #include <vector>
@@ -264,6 +265,44 @@ TEST_CASE("a tetrahedron cannot be collapsed further", "[simplify]") {
   CHECK(r.levels[0].target == 3);
   CHECK(r.collapses == 0);
   CHECK(r.rejections.link > 0);
+}
+
+TEST_CASE("a sphere made of needles (UV rings, 1:40 triangles) reaches its target", "[simplify]") {
+  // Every face is a needle below min_triangle_quality. Judged face by face ("no moved face may
+  // end worse"), nearly every collapse was rejected and this stalled at 13,725 of 16,502 vertices.
+  const uint32_t segments = 1500, rings = 12;
+  IndexedMesh m;
+  m.positions = {0, 0, 1};
+  for (uint32_t r = 1; r < rings; ++r)
+    for (uint32_t s = 0; s < segments; ++s) {
+      const double th = std::numbers::pi * r / rings, ph = 2 * std::numbers::pi * s / segments;
+      m.positions.insert(m.positions.end(), {std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)});
+    }
+  m.positions.insert(m.positions.end(), {0, 0, -1});
+  auto id = [&](uint32_t r, uint32_t s) { return 1 + (r - 1) * segments + s % segments; };
+  const uint32_t south = static_cast<uint32_t>(m.vertex_count() - 1);
+  for (uint32_t s = 0; s < segments; ++s) {
+    m.triangles.insert(m.triangles.end(), {0u, id(1, s), id(1, s + 1)});
+    m.triangles.insert(m.triangles.end(), {south, id(rings - 1, s + 1), id(rings - 1, s)});
+  }
+  for (uint32_t r = 1; r + 1 < rings; ++r)
+    for (uint32_t s = 0; s < segments; ++s) {
+      m.triangles.insert(m.triangles.end(), {id(r, s), id(r + 1, s), id(r, s + 1)});
+      m.triangles.insert(m.triangles.end(), {id(r, s + 1), id(r + 1, s), id(r + 1, s + 1)});
+    }
+  check_clean(m, 0);
+  const SimplifyOrder order = any_order();
+  INFO("order " << order_name(order));
+  SimplifyOptions o;
+  o.targets = {2000};
+  o.order = order;
+  const auto r = gravifix::simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 1);
+  CHECK(r.levels[0].reached);
+  CHECK(r.levels[0].vertices == 2000);
+  check_clean(r.levels[0].mesh, 0);
+  CHECK(gravifix::find_self_intersections(r.levels[0].mesh).pairs.empty());
+  check_provenance(m, r.levels[0]);
 }
 
 TEST_CASE("scan sample levels are clean, nested, exact and deterministic", "[simplify]") {

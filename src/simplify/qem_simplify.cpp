@@ -694,6 +694,7 @@ Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
   // Geometry of each face that moves (u replaced by v): no flip, no large turn, no new needle.
   const V3 vv = P(v);
   const double* pv = vv.x;
+  double worst_before = INFINITY, worst_after = INFINITY;  // squared quality / 12 of the moved faces
   for (uint32_t i = 0; i < nu; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fu[i])];
     if (t[0] == v || t[1] == v || t[2] == v) continue;  // vanishes
@@ -707,16 +708,21 @@ Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
     double n0[3], n1[3], sq0, sq1;
     triangle_shape(p[0], p[1], p[2], n0, sq0);
     triangle_shape(q[0], q[1], q[2], n1, sq1);
-    // Squared forms throughout (no sqrt on this path): with l = |n|,
+    // Squared forms (no sqrt on this path): with l = |n|,
     //   turn:    n0.n1 > cos(turn) l0 l1        <=>  d > 0 and d^2 > cos^2 l0^2 l1^2
-    //   quality: 2 sqrt(3) l / sq < min         <=>  l^2 < (min / (2 sqrt 3))^2 sq^2
-    //   worse:   l1 / sq1 < l0 / sq0            <=>  l1^2 sq0^2 < l0^2 sq1^2
+    //   quality: 2 sqrt(3) l / sq, compared as l^2 / sq^2 against (min / (2 sqrt 3))^2
     const double l0 = dot3(n0, n0), l1 = dot3(n1, n1);
     if (l1 == 0) return Reject::needle;
     const double d = dot3(n0, n1);
     if (l0 > 0 && (d <= 0 || d * d < cos2_turn_ * l0 * l1)) return Reject::normal;
-    if (l1 < min_quality2_ * sq1 * sq1 && l1 * sq0 * sq0 < l0 * sq1 * sq1) return Reject::needle;
+    worst_before = std::min(worst_before, sq0 > 0 ? l0 / (sq0 * sq0) : 0.0);
+    worst_after = std::min(worst_after, l1 / (sq1 * sq1));
   }
+  // Needles: the worst moved face may not end below the threshold and worse than the worst one
+  // was. Judged per face instead ("no face ends worse"), a mesh made of needles (a UV sphere's
+  // rings, stripe-scanner triangulations) could not move at all: almost every collapse worsens one
+  // of its needles, and such a mesh stalled at 96 % of its vertices.
+  if (worst_after < min_quality2_ && worst_after < worst_before) return Reject::needle;
   return Reject::none;
 }
 

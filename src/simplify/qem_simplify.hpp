@@ -30,9 +30,9 @@ struct SimplifyOptions {
   /// always rejected, so values above 90 act as 90.
   double max_normal_turn_degrees = 60.0;
   /// Triangle quality 4*sqrt(3)*area / (sum of squared edge lengths), 1 for an equilateral
-  /// triangle, about sqrt(3)*angle for a needle. A collapse is rejected when a moved face ends
-  /// below this and worse than it was (improving an already poor face stays allowed, or a mesh
-  /// with poor triangles could get stuck). 0.05 is a needle of about 1.7 degrees.
+  /// triangle, about sqrt(3)*angle for a needle. A collapse is rejected when the worst of the faces
+  /// it moves ends below this and worse than the worst of them was (so a mesh made of needles can
+  /// still be simplified as long as it does not get worse). 0.05 is a needle of about 1.7 degrees.
   double min_triangle_quality = 0.05;
   /// Optional, one flag per input vertex: a locked vertex is never removed (half-edge collapse
   /// never moves a kept vertex, so locked vertices also never move).
