@@ -289,7 +289,7 @@ TEST_CASE("batch: every model gets its row, outcome and reason; the totals; the 
   CHECK(fs::is_regular_file(fs::path(ref.out) / "gargo" / "gargo_1K.ply"));
 
   check_row(rows, "point_cloud.ply", "skipped", "point_cloud", "point cloud");
-  check_row(rows, "twelve_shells.ply", "skipped", "too_many_shells", "12 shells, more than 10");
+  check_row(rows, "twelve_shells.ply", "skipped", "too_many_shells", "12 shells (identical coordinates welded), more than 10");
   check_row(rows, "corrupt.ply", "failed", "unreadable", "corrupt.ply: byte");  // the reader's message
   CHECK_THAT(rows.at("corrupt.ply").reason, Contains("shorter"));
   check_row(rows, "empty.ply", "failed", "unreadable", "empty.ply: header line 1: empty file");
@@ -316,6 +316,31 @@ TEST_CASE("batch: every model gets its row, outcome and reason; the totals; the 
   // Nothing half-written, no staging folders left.
   for (const auto& name : tree(ref.out)) CHECK_THAT(name, !Contains(".tmp"));
   CHECK(tree(fs::path(ref.out) / ".batch-work") == std::vector<std::string>{"all.lock"});
+}
+
+TEST_CASE("batch: a triangle soup (every face with its own corners) is one surface, not skipped", "[batch]") {
+  // An STL converted to PLY: 600 faces, 1800 vertices, 600 shells as written, 1 once welded.
+  gravifix::ScanSampleOptions o;
+  o.rows = 10, o.cols = 30, o.defects = false;
+  const gravifix::IndexedMesh m = gravifix::make_scan_sample(o);
+  gravifix::IndexedMesh soup;
+  for (uint32_t v : m.triangles) {
+    soup.positions.insert(soup.positions.end(), &m.positions[3 * std::size_t(v)], &m.positions[3 * std::size_t(v)] + 3);
+    soup.triangles.push_back(static_cast<uint32_t>(soup.triangles.size()));
+  }
+  REQUIRE(soup.face_count() > 10);
+  gftest::TempDir dir;
+  fs::create_directories(dir.file("in"));
+  gravifix::write_ply(dir.file("in") + "/soup.ply", soup);
+  const Finished run = batch(dir.file("in"), dir.file("out"));
+  INFO("stderr:\n" << run.err);
+  const auto rows = rows_by_path(dir.file("out") + "/summary.csv");
+  check_row(rows, "soup.ply", "done", "");
+  CHECK(rows.at("soup.ply").shells == std::to_string(soup.face_count()));
+  // run counts the input after welding (docs/run.md): one shell in, one out, clean.
+  const gravifix::StatusString st = gravifix::parse_status_string(rows.at("soup.ply").status);
+  CHECK(st.before_after("shells") == std::pair<uint64_t, uint64_t>{1, 1});
+  CHECK(st.get("result") == "clean");
 }
 
 TEST_CASE("batch: a rerun does no work and says so; a changed input is redone, a copied one is not", "[batch]") {

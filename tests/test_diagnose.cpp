@@ -450,3 +450,23 @@ TEST_CASE("diagnose: step timings", "[diagnose]") {
   CHECK(with.boundary_edges == without.boundary_edges);
   CHECK(with.euler_characteristic == without.euler_characteristic);
 }
+
+TEST_CASE("diagnose: welded shells count identical coordinates as one vertex", "[diagnose]") {
+  // A unit square as two triangles, written as a soup (each face with its own corners): 2 shells
+  // as written, 1 once the two pairs of identical corners are welded. Plus a separate triangle far
+  // away (one more shell either way) and an unreferenced copy of a corner (it joins nothing).
+  IndexedMesh m;
+  m.positions = {0, 0, 0, 1, 0, 0, 1, 1, 0,  0, 0, 0, 1, 1, 0, 0, 1, 0,  5, 5, 5, 6, 5, 5, 5, 6, 5,  1, 1, 0};
+  m.triangles = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+  const MeshDiagnosis d = diagnose_mesh(m);
+  CHECK(d.shells == 3);
+  CHECK(d.welded_shells == 2);
+  CHECK(d.duplicate_vertices == 3);
+  CHECK(d.unreferenced_vertices == 1);
+  // Welded input: the two counts agree.
+  IndexedMesh w;
+  w.positions = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+  w.triangles = {0, 1, 2, 0, 2, 3};
+  CHECK(diagnose_mesh(w).shells == 1);
+  CHECK(diagnose_mesh(w).welded_shells == 1);
+}

@@ -234,6 +234,7 @@ void Batch::diagnosed(std::size_t m, const Child& child, const ChildEnd& end, st
     row.colour = field("colour");
     row.point_cloud = field("point_cloud");
     row.shells = field("shells");
+    row.welded_shells = field("welded_shells");
     row.needs_cleaning = field("needs_cleaning");
     if (const auto skip = skip_rule(row, opt_)) {
       row.outcome = "skipped";

@@ -110,10 +110,13 @@ std::string options_text(const BatchOptions& o) {
 
 std::optional<SkipDecision> skip_rule(const BatchRow& r, const BatchOptions& o) {
   if (r.point_cloud == "yes") return SkipDecision{"point_cloud", "point cloud (no faces): no surface to clean"};
-  const uint64_t shells = r.shells.empty() ? 0 : std::stoull(r.shells);
+  // Shells as clean sees them, after identical coordinates are welded: a triangle soup (an STL
+  // converted to PLY, every face with its own corners) is one surface, not a face per shell.
+  const std::string& counted = r.welded_shells.empty() ? r.shells : r.welded_shells;
+  const uint64_t shells = counted.empty() ? 0 : std::stoull(counted);
   if (shells > o.max_shells)
-    return SkipDecision{"too_many_shells",
-                        r.shells + " shells, more than " + std::to_string(o.max_shells) + " (unmerged scans?)"};
+    return SkipDecision{"too_many_shells", counted + " shells (identical coordinates welded), more than " +
+                                               std::to_string(o.max_shells) + " (unmerged scans?)"};
   if (o.require_colour && r.colour != "yes") return SkipDecision{"no_colour", "no vertex colour (--require-colour)"};
   return std::nullopt;
 }

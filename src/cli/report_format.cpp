@@ -47,6 +47,7 @@ const std::vector<Column>& columns() {
       {"point_cloud", [](const FileDiagnosis& d) { return std::string(d.point_cloud ? "yes" : "no"); }},
       GRAVIFIX_COUNT("triangles", d.mesh.faces),
       GRAVIFIX_COUNT("shells", d.mesh.shells),
+      GRAVIFIX_COUNT("welded_shells", d.mesh.welded_shells),
       GRAVIFIX_COUNT("boundary_loops", d.mesh.boundary_loops),
       GRAVIFIX_COUNT("boundary_edges", d.mesh.boundary_edges),
       GRAVIFIX_COUNT("nonmanifold_edges", d.mesh.nonmanifold_edges),

@@ -64,6 +64,7 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
   if (d.invalid_vertices < nv)
     d.bbox_diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                                 (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  std::vector<std::pair<uint32_t, uint32_t>> same_position;  // consecutive vertices of one position
   {
     std::vector<uint32_t> order;
     order.reserve(nv - d.invalid_vertices);
@@ -81,7 +82,10 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
     tbb::parallel_sort(order.begin(), order.end(),
                        [&](uint32_t a, uint32_t b) { return less(a, b) || (!less(b, a) && a < b); });
     for (std::size_t i = 1; i < order.size(); ++i)
-      if (!less(order[i - 1], order[i]) && vertex_counted(order[i])) ++d.duplicate_vertices;
+      if (!less(order[i - 1], order[i])) {
+        if (vertex_counted(order[i])) ++d.duplicate_vertices;
+        if (!scope) same_position.push_back({order[i - 1], order[i]});
+      }
   }
   clock.lap("duplicate vertices");
 
@@ -170,7 +174,17 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
       if (!referenced[v]) ++d.unreferenced_vertices;
       else if (uf.find(static_cast<uint32_t>(v)) == v) ++d.shells;
     }
+    // Welded: a root counts when some referenced vertex of its set exists (a set may now also
+    // hold unreferenced copies).
+    for (auto [a, b] : same_position) uf.unite(a, b);
+    std::vector<uint8_t> seen_root(nv, 0);
+    for (std::size_t v = 0; v < nv; ++v)
+      if (referenced[v]) {
+        const uint32_t r = uf.find(static_cast<uint32_t>(v));
+        if (!seen_root[r]) seen_root[r] = 1, ++d.welded_shells;
+      }
   }
+  std::vector<std::pair<uint32_t, uint32_t>>().swap(same_position);
   clock.lap("shells");
 
   // --- edges: boundary, non-manifold, orientation; fans for non-manifold vertices ---------------

@@ -14,6 +14,8 @@ struct MeshDiagnosis {
   uint64_t vertices = 0;
   uint64_t faces = 0;
   uint64_t shells = 0;                  // connected components of faces through shared vertices
+  uint64_t welded_shells = 0;           // the same once vertices with identical coordinates are one
+                                        // (what clean's weld sees: 1 for an unwelded triangle soup)
   uint64_t boundary_edges = 0;          // edges used by exactly one face
   uint64_t boundary_loops = 0;          // connected groups of boundary edges
   uint64_t nonmanifold_edges = 0;       // edges used by more than two faces
