@@ -3,10 +3,13 @@
 #include <catch2/catch.hpp>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -229,4 +232,39 @@ TEST_CASE("cli clean: bad command lines exit 1", "[cli]") {
   CHECK(run_gravifix(dir.path().string(), "clean X.ply --bogus", scratch).exit_code == 1);
   CHECK(run_gravifix(dir.path().string(), "clean X.ply -o", scratch).exit_code == 1);
   CHECK(dir.entries() == std::vector<std::string>{"X.ply"});
+}
+
+TEST_CASE("cli diagnose: the table has a header for every column, the CSV the same columns", "[cli]") {
+  gftest::TempDir dir;
+  const gftest::TempDir scratch;
+  std::filesystem::copy_file(gftest::data_file("bowtie.ply"), dir.file("bowtie.ply"));
+  auto words = [](const std::string& line) {
+    std::vector<std::string> w;
+    std::istringstream in(line);
+    for (std::string x; in >> x;) w.push_back(x);
+    return w;
+  };
+  auto lines = [](const std::string& text) {
+    std::vector<std::string> l;
+    std::istringstream in(text);
+    for (std::string x; std::getline(in, x);) l.push_back(x);
+    return l;
+  };
+  const Run table = run_gravifix(dir.path(), "diagnose bowtie.ply", scratch);
+  INFO(table.out << table.err);
+  REQUIRE(table.exit_code == 0);
+  const auto t = lines(table.out);
+  REQUIRE(t.size() >= 2);
+  // The data row ends with an empty `other` cell here, so it has one word fewer than the header.
+  const auto head = words(t[0]), row = words(t[1]);
+  CHECK(head.front() == "file");
+  CHECK(head.back() == "other");
+  CHECK(row.size() + 1 == head.size());
+  CHECK(std::find(head.begin(), head.end(), "wshells") != head.end());
+  const Run csv = run_gravifix(dir.path(), "diagnose --csv bowtie.ply", scratch);
+  REQUIRE(csv.exit_code == 0);
+  const auto c = lines(csv.out);
+  REQUIRE(c.size() >= 2);
+  // CSV: file, ok, error, then one column per table column after `file`.
+  CHECK(std::count(c[0].begin(), c[0].end(), ',') == static_cast<long>(head.size()) + 1);
 }

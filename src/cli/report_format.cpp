@@ -29,52 +29,49 @@ std::string extras(const FileDiagnosis& d) {
   return join(parts, " ");
 }
 
-// One column of the table and the CSV: a header and how to render a diagnosis.
+// One column of the table and the CSV: its CSV/JSON name, its short header in the people's table
+// (kept together so the two cannot drift apart), and how to render a diagnosis.
 struct Column {
   const char* name;
+  const char* table;
   std::string (*value)(const FileDiagnosis&);
 };
 
-#define GRAVIFIX_COUNT(NAME, EXPR) \
-  Column { NAME, [](const FileDiagnosis& d) { return std::to_string(EXPR); } }
+#define GRAVIFIX_COUNT(NAME, TABLE, EXPR) \
+  Column { NAME, TABLE, [](const FileDiagnosis& d) { return std::to_string(EXPR); } }
 
 const std::vector<Column>& columns() {
   static const std::vector<Column> c = {
-      {"encoding", [](const FileDiagnosis& d) { return std::string(to_string(d.format)); }},
-      GRAVIFIX_COUNT("vertices", d.header_vertices),
-      GRAVIFIX_COUNT("faces", d.header_faces),
-      {"colour", [](const FileDiagnosis& d) { return std::string(d.has_colors ? "yes" : "no"); }},
-      {"point_cloud", [](const FileDiagnosis& d) { return std::string(d.point_cloud ? "yes" : "no"); }},
-      GRAVIFIX_COUNT("triangles", d.mesh.faces),
-      GRAVIFIX_COUNT("shells", d.mesh.shells),
-      GRAVIFIX_COUNT("welded_shells", d.mesh.welded_shells),
-      GRAVIFIX_COUNT("boundary_loops", d.mesh.boundary_loops),
-      GRAVIFIX_COUNT("boundary_edges", d.mesh.boundary_edges),
-      GRAVIFIX_COUNT("nonmanifold_edges", d.mesh.nonmanifold_edges),
-      GRAVIFIX_COUNT("nonmanifold_vertices", d.mesh.nonmanifold_vertices),
-      GRAVIFIX_COUNT("inconsistent_edges", d.mesh.inconsistent_edges),
-      GRAVIFIX_COUNT("degenerate_faces", d.mesh.degenerate_faces),
-      GRAVIFIX_COUNT("duplicate_vertices", d.mesh.duplicate_vertices),
-      GRAVIFIX_COUNT("duplicate_faces", d.mesh.duplicate_faces),
-      GRAVIFIX_COUNT("unreferenced_vertices", d.mesh.unreferenced_vertices),
-      GRAVIFIX_COUNT("invalid_vertices", d.mesh.invalid_vertices),
-      GRAVIFIX_COUNT("invalid_faces", d.read.invalid_faces),
-      GRAVIFIX_COUNT("short_faces", d.read.faces_too_short),
-      GRAVIFIX_COUNT("polygons_triangulated", d.read.polygons_triangulated),
-      {"intersecting_pairs",
+      {"encoding", "enc", [](const FileDiagnosis& d) { return std::string(to_string(d.format)); }},
+      GRAVIFIX_COUNT("vertices", "V", d.header_vertices),
+      GRAVIFIX_COUNT("faces", "F", d.header_faces),
+      {"colour", "col", [](const FileDiagnosis& d) { return std::string(d.has_colors ? "yes" : "no"); }},
+      {"point_cloud", "pc", [](const FileDiagnosis& d) { return std::string(d.point_cloud ? "yes" : "no"); }},
+      GRAVIFIX_COUNT("triangles", "tris", d.mesh.faces),
+      GRAVIFIX_COUNT("shells", "shells", d.mesh.shells),
+      GRAVIFIX_COUNT("welded_shells", "wshells", d.mesh.welded_shells),
+      GRAVIFIX_COUNT("boundary_loops", "loops", d.mesh.boundary_loops),
+      GRAVIFIX_COUNT("boundary_edges", "bndE", d.mesh.boundary_edges),
+      GRAVIFIX_COUNT("nonmanifold_edges", "nmE", d.mesh.nonmanifold_edges),
+      GRAVIFIX_COUNT("nonmanifold_vertices", "nmV", d.mesh.nonmanifold_vertices),
+      GRAVIFIX_COUNT("inconsistent_edges", "flipE", d.mesh.inconsistent_edges),
+      GRAVIFIX_COUNT("degenerate_faces", "degen", d.mesh.degenerate_faces),
+      GRAVIFIX_COUNT("duplicate_vertices", "dupV", d.mesh.duplicate_vertices),
+      GRAVIFIX_COUNT("duplicate_faces", "dupF", d.mesh.duplicate_faces),
+      GRAVIFIX_COUNT("unreferenced_vertices", "unref", d.mesh.unreferenced_vertices),
+      GRAVIFIX_COUNT("invalid_vertices", "badV", d.mesh.invalid_vertices),
+      GRAVIFIX_COUNT("invalid_faces", "badF", d.read.invalid_faces),
+      GRAVIFIX_COUNT("short_faces", "shortF", d.read.faces_too_short),
+      GRAVIFIX_COUNT("polygons_triangulated", "polys", d.read.polygons_triangulated),
+      {"intersecting_pairs", "isect",
        [](const FileDiagnosis& d) { return d.intersections_checked ? std::to_string(d.intersecting_pairs) : "-"; }},
-      {"needs_cleaning",
+      {"needs_cleaning", "fix?",
        [](const FileDiagnosis& d) { return std::string(d.point_cloud ? "-" : d.needs_cleaning() ? "yes" : "no"); }},
-      {"seconds", [](const FileDiagnosis& d) { return fixed(d.total_seconds(), 3); }},
-      {"other", extras},
+      {"seconds", "sec", [](const FileDiagnosis& d) { return fixed(d.total_seconds(), 3); }},
+      {"other", "other", extras},
   };
   return c;
 }
-
-// Short headers for the people's table, same order as columns().
-const char* kTableHeaders[] = {"enc",  "V",     "F",     "col",   "pc",    "tris",  "shells", "loops",
-                               "bndE", "nmE",   "nmV",   "flipE", "degen", "dupV",  "dupF",   "unref",
-                               "badV", "badF",  "shortF", "polys", "isect", "fix?",   "sec",   "other"};
 
 std::string short_encoding(PlyFormat f) {
   switch (f) {
@@ -112,7 +109,7 @@ void print_table(std::ostream& out, const std::vector<DiagnoseRow>& rows, bool s
   const auto& cols = columns();
   std::vector<std::vector<std::string>> cells;
   std::vector<std::string> head = {"file"};
-  for (std::size_t c = 0; c < cols.size(); ++c) head.push_back(kTableHeaders[c]);
+  for (const Column& c : cols) head.push_back(c.table);
   cells.push_back(head);
   for (const auto& r : rows) {
     if (!r.ok) continue;
