@@ -68,3 +68,22 @@ TEST_CASE("simplify CLI: nested levels named by target, with orig_index, colour 
   CHECK(heat.mesh.quality.size() == heat.mesh.vertex_count());
   CHECK(heat.mesh.has_colors());
 }
+
+TEST_CASE("simplify CLI: an input that is not a clean manifold gets a warning, and repaired levels", "[cli]") {
+  gftest::TempDir dir;
+  gravifix::ScanSampleOptions o;
+  o.rows = 60, o.cols = 120;  // with its defects (non-manifold edges, spikes, ...)
+  const gravifix::IndexedMesh m = gravifix::make_scan_sample(o);
+  gravifix::write_ply(dir.file("raw.ply"), m);
+  std::string out;
+  const int rc = run("simplify " + dir.file("raw.ply") + " --targets 3000 --min-vertices 100", &out);
+  INFO(out);
+  CHECK(rc == 0);
+  CHECK_THAT(out, Contains("is not a clean manifold"));
+  CHECK(std::filesystem::exists(dir.file("raw_3K.ply")));
+  // A clean input gets no warning.
+  o.defects = false;
+  gravifix::write_ply(dir.file("ok.ply"), gravifix::make_scan_sample(o));
+  CHECK(run("simplify " + dir.file("ok.ply") + " --targets 3000 --min-vertices 100", &out) == 0);
+  CHECK_THAT(out, !Contains("warning"));
+}

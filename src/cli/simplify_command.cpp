@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "mesh/diagnose.hpp"
 #include "mesh/status_string.hpp"
 #include "pipeline/levels.hpp"
 #include "simplify/qem_simplify.hpp"
@@ -49,10 +50,21 @@ int simplify_command(const std::vector<std::string>& args) {
               << ": not simplified (--min-vertices)\n";
     return kOk;
   }
+  // The simplifier expects a clean manifold (the output of `clean`). On anything else it still
+  // runs and each level is repaired, but the levels then measure against the defects too.
+  const MeshDiagnosis in = diagnose_mesh(mesh);
+  const uint64_t defects = in.nonmanifold_edges + in.nonmanifold_vertices + in.inconsistent_edges + in.degenerate_faces +
+                           in.duplicate_faces;
+  std::ostringstream log;
+  if (defects)
+    log << "warning: " << input << " is not a clean manifold (" << in.nonmanifold_edges << " non-manifold edges, "
+        << in.nonmanifold_vertices << " non-manifold vertices, " << in.inconsistent_edges << " orientation flips, "
+        << in.degenerate_faces << " degenerate and " << in.duplicate_faces
+        << " duplicate faces): each level is repaired, but `gravifix clean` first (or `gravifix run`) gives the "
+           "intended levels\n";
   SimplifyOptions so;
   so.targets = targets;
   SimplifyResult r = simplify_mesh(mesh, so);
-  std::ostringstream log;
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
       << " faces; " << r.collapses << " collapses in " << r.seconds << " s\n";
   bool all_ok = true;
