@@ -289,7 +289,7 @@ std::vector<FanCorner> nonmanifold_fans(const Work& w) {
   });
   struct Scratch {
     std::vector<std::pair<uint32_t, uint32_t>> by_other;  // (other vertex, corner position)
-    std::vector<uint32_t> parent, root;
+    std::vector<uint32_t> parent;
     std::vector<FanCorner> found;
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
