@@ -4,8 +4,11 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <numeric>
 #include <unordered_map>
@@ -21,28 +24,59 @@ namespace {
 double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // Groups (of two or more, ascending ids) of the given vertices that have identical coordinates,
-// compared by value so -0.0 and +0.0 are the same coordinate.
-std::vector<std::vector<uint32_t>> group_by_position(const double* P, std::vector<uint32_t> ids) {
+// compared by value so -0.0 and +0.0 are the same coordinate; the groups in coordinate order.
+// Vertices are bucketed by a hash of their coordinates (a parallel counting sort, ids stay in
+// the given order inside a bucket), and only buckets of two or more are looked into: a sort of all
+// ids by coordinates was a third of stage 1.
+std::vector<std::vector<uint32_t>> group_by_position(const double* P, const std::vector<uint32_t>& ids) {
   auto at = [P](uint32_t v) { return P + 3 * std::size_t(v); };
-  auto less = [&](uint32_t a, uint32_t b) {
-    const double *p = at(a), *q = at(b);
-    if (p[0] != q[0]) return p[0] < q[0];
-    if (p[1] != q[1]) return p[1] < q[1];
-    if (p[2] != q[2]) return p[2] < q[2];
-    return a < b;
-  };
   auto same = [&](uint32_t a, uint32_t b) {
     const double *p = at(a), *q = at(b);
     return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
   };
-  tbb::parallel_sort(ids.begin(), ids.end(), less);
+  std::size_t buckets = 1;
+  while (buckets < ids.size()) buckets <<= 1;
+  const uint64_t mask = buckets - 1;
+  auto bucket_of = [&](uint32_t v) {
+    uint64_t h = 0x9e3779b97f4a7c15ull;
+    for (int c = 0; c < 3; ++c) {
+      const double x = at(v)[c] + 0.0;  // -0.0 + 0.0 is +0.0: equal values hash alike
+      h = (h ^ std::bit_cast<uint64_t>(x)) * 0xff51afd7ed558ccdull;
+      h ^= h >> 32;
+    }
+    return h & mask;
+  };
+  std::vector<uint32_t> bucketed;
+  const std::vector<uint32_t> start = parallel_bucket<uint32_t>(
+      ids.size(), buckets, bucketed, [&](std::size_t i, auto&& emit) { emit(bucket_of(ids[i]), ids[i]); });
+  tbb::enumerable_thread_specific<std::vector<std::vector<uint32_t>>> found;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, buckets, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+    auto& out = found.local();
+    std::vector<uint32_t> rest;
+    for (std::size_t b = r.begin(); b != r.end(); ++b) {
+      if (start[b + 1] - start[b] < 2) continue;
+      rest.assign(bucketed.begin() + start[b], bucketed.begin() + start[b + 1]);
+      while (rest.size() > 1) {  // a bucket holds one or two positions almost always
+        std::vector<uint32_t> group, other;
+        for (uint32_t v : rest) (same(v, rest[0]) ? group : other).push_back(v);
+        if (group.size() > 1) {
+          std::sort(group.begin(), group.end());
+          out.push_back(std::move(group));
+        }
+        rest.swap(other);
+      }
+    }
+  });
   std::vector<std::vector<uint32_t>> groups;
-  for (std::size_t i = 0; i < ids.size();) {
-    std::size_t j = i + 1;
-    while (j < ids.size() && same(ids[i], ids[j])) ++j;
-    if (j - i > 1) groups.emplace_back(ids.begin() + i, ids.begin() + j);
-    i = j;
-  }
+  for (auto& part : found)
+    for (auto& g : part) groups.push_back(std::move(g));
+  auto less = [&](const std::vector<uint32_t>& ga, const std::vector<uint32_t>& gb) {
+    const double *p = at(ga[0]), *q = at(gb[0]);
+    if (p[0] != q[0]) return p[0] < q[0];
+    if (p[1] != q[1]) return p[1] < q[1];
+    return p[2] < q[2];
+  };
+  std::sort(groups.begin(), groups.end(), less);
   return groups;
 }
 
@@ -55,27 +89,46 @@ double face_area(const Work& w, std::size_t f) {
 }
 
 // Drops faces with a repeated index and all but the first of faces with the same vertex set.
+// Duplicates share their smallest vertex, so faces are bucketed by it (in face order) and only
+// compared inside a bucket: parallel, and a global sort of the face keys was half of stage 1.
 void drop_repeated_and_duplicates(Work& w, CleanLog& log) {
-  std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys;
-  keys.reserve(w.nf());
-  for (std::size_t f = 0; f < w.nf(); ++f) {
-    if (!w.alive[f]) continue;
-    const uint32_t* t = &w.T[3 * f];
-    if (has_repeated_index(t)) {
+  for (std::size_t f = 0; f < w.nf(); ++f)
+    if (w.alive[f] && has_repeated_index(&w.T[3 * f])) {
       w.kill(f);
       ++log.repeated_index_faces_dropped;
-      continue;
     }
-    std::array<uint32_t, 3> k = {t[0], t[1], t[2]};
+  auto sorted_key = [&](uint32_t f) {
+    std::array<uint32_t, 3> k = {w.T[3 * std::size_t(f)], w.T[3 * std::size_t(f) + 1], w.T[3 * std::size_t(f) + 2]};
     std::sort(k.begin(), k.end());
-    keys.push_back({k, static_cast<uint32_t>(f)});
-  }
-  tbb::parallel_sort(keys.begin(), keys.end());
-  for (std::size_t i = 1; i < keys.size(); ++i)
-    if (keys[i].first == keys[i - 1].first) {
-      w.kill(keys[i].second);
-      ++log.duplicate_faces_dropped;
-    }
+    return k;
+  };
+  std::vector<uint32_t> by_min;
+  const std::vector<uint32_t> start = parallel_bucket<uint32_t>(w.nf(), w.nv(), by_min, [&](std::size_t f, auto&& emit) {
+    if (!w.alive[f]) return;
+    const uint32_t* t = &w.T[3 * f];
+    emit(std::min({t[0], t[1], t[2]}), static_cast<uint32_t>(f));
+  });
+  // Faces are killed inside their own bucket only, so buckets can be handled in parallel.
+  const uint64_t dropped = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, w.nv(), 1 << 14), uint64_t(0),
+      [&](const tbb::blocked_range<std::size_t>& r, uint64_t n) {
+        std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys;
+        for (std::size_t v = r.begin(); v != r.end(); ++v) {
+          const uint32_t b = start[v], e = start[v + 1];
+          if (e - b < 2) continue;
+          keys.clear();
+          for (uint32_t i = b; i < e; ++i) keys.push_back({sorted_key(by_min[i]), by_min[i]});
+          std::sort(keys.begin(), keys.end());
+          for (std::size_t i = 1; i < keys.size(); ++i)
+            if (keys[i].first == keys[i - 1].first) {
+              w.kill(keys[i].second);
+              ++n;
+            }
+        }
+        return n;
+      },
+      [](uint64_t a, uint64_t b) { return a + b; });
+  log.duplicate_faces_dropped += dropped;
 }
 
 // Splits every vertex whose faces form several edge-connected fans: the fan with the most corners
