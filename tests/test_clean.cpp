@@ -354,6 +354,45 @@ TEST_CASE("clean: every defect kind together is repaired, native holes and far f
   check_clean_of_injected(3, 60, 4, InjectionOptions::all(1, seed));
 }
 
+TEST_CASE("clean: later iterations re-check only what changed, with the result of re-checking everything", "[clean]") {
+  // The loop's iterations after the first look only at the vertices the previous one touched
+  // (CleanOptions::local_rechecks). Same output, bit for bit, as whole-mesh checks, on inputs
+  // whose loops run several iterations and leave holes open.
+  std::vector<std::pair<std::string, IndexedMesh>> inputs;
+  for (uint64_t seed : {11u, 23u, 37u, 41u}) {
+    IndexedMesh m = gravifix::make_scan_sample(sample_options(3, 60, 4));
+    REQUIRE(inject_defects(m, InjectionOptions::all(2, seed)).all_placed());
+    inputs.push_back({"all kinds, seed " + std::to_string(seed), std::move(m)});
+  }
+  {
+    gravifix::ScanSampleOptions o = sample_options(3, 40, 2);
+    o.defects = true;
+    inputs.push_back({"sample defects", gravifix::make_scan_sample(o)});
+  }
+  if (shared_data_present())
+    for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper_res3.ply",
+                            "stanford_bunny/reconstruction/bun_zipper_res4.ply", "meshlab_sample/Laurana50k.ply"})
+      inputs.push_back({rel, gravifix::read_ply(std::string(GRAVIFIX_SHARED_DATA) + "/" + rel).mesh});
+  std::size_t later_iterations_with_work = 0;
+  for (const auto& [name, input] : inputs) {
+    INFO(name);
+    gravifix::CleanOptions whole;
+    whole.local_rechecks = false;
+    const CleanResult a = gravifix::clean_mesh(input);
+    const CleanResult b = gravifix::clean_mesh(input, whole);
+    CHECK(a.mesh.triangles == b.mesh.triangles);
+    CHECK(a.mesh.positions == b.mesh.positions);
+    CHECK(a.mesh.colors == b.mesh.colors);
+    CHECK(a.mesh.face_flags == b.mesh.face_flags);
+    CHECK(a.log.iterations.size() == b.log.iterations.size());
+    CHECK(a.log.created_holes_filled == b.log.created_holes_filled);
+    CHECK(a.log.remaining == b.log.remaining);
+    for (std::size_t i = 1; i < a.log.iterations.size(); ++i)
+      later_iterations_with_work += a.log.iterations[i].faces_removed > 0;
+  }
+  CHECK(later_iterations_with_work > 0);  // the local path was exercised
+}
+
 TEST_CASE("clean: the sample's own defects are repaired and its native holes kept", "[clean]") {
   gravifix::ScanSampleOptions o = sample_options(3, 40, 2);
   const IndexedMesh clean_sample = gravifix::make_scan_sample(o);

@@ -39,6 +39,9 @@ struct CleanOptions {
   const std::vector<std::pair<uint32_t, uint32_t>>* input_pairs = nullptr;
   /// Diagnose the input and verify the result. Off for clusters: the stitched result is verified.
   bool verify = true;
+  /// Loop iterations after the first re-check only where the previous one changed the mesh
+  /// (same result as re-checking everything; off is for tests that show that).
+  bool local_rechecks = true;
 };
 
 struct RemovedComponent {

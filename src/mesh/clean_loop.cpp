@@ -34,9 +34,11 @@ namespace {
 // Each list in increasing face order.
 struct VertexFaces {
   std::vector<uint32_t> offset, faces;
-  void build(const Work& w) {
+  /// Of the faces in `in` (default: the alive faces).
+  void build(const Work& w, const std::vector<uint8_t>* in = nullptr) {
+    const std::vector<uint8_t>& use = in ? *in : w.alive;
     offset = parallel_bucket<uint32_t>(w.nf(), w.nv(), faces, [&](std::size_t f, auto&& emit) {
-      if (w.alive[f])
+      if (use[f])
         for (int k = 0; k < 3; ++k) emit(w.T[3 * f + k], static_cast<uint32_t>(f));
     });
   }
@@ -49,11 +51,13 @@ bool is_degenerate(const Work& w, std::size_t f) {
 
 // Patch faces with the same vertex set as another alive face. Stage 1 removed the input's
 // duplicates, so only a patch can make one, and it shares all three edges with its twin.
-std::vector<uint32_t> duplicate_faces(const Work& w, const EdgeMap& em) {
+// `em` holds the faces at the scope's vertices; a patch face outside it was checked when new.
+std::vector<uint32_t> duplicate_faces(const Work& w, const EdgeMap& em, const Scope& scope) {
   std::vector<uint32_t> out;
   for (std::size_t f = 0; f < w.nf(); ++f) {
     if (!w.alive[f] || !w.filled[f]) continue;
     const uint32_t* t = &w.T[3 * f];
+    if (!scope.has(t[0])) continue;
     auto [lo, hi] = em.find(t[0], t[1]);
     for (std::size_t x = lo; x < hi; ++x) {
       const uint32_t g = em.entries()[x].he / 3;
@@ -67,9 +71,9 @@ std::vector<uint32_t> duplicate_faces(const Work& w, const EdgeMap& em) {
   return out;
 }
 
-// Faces of the smaller fans at non-manifold vertices.
-std::vector<uint32_t> nonmanifold_vertex_faces(const Work& w) {
-  const std::vector<FanCorner> cs = nonmanifold_fans(w);
+// Faces of the smaller fans at non-manifold vertices (of the scope).
+std::vector<uint32_t> nonmanifold_vertex_faces(const Work& w, const Scope& scope) {
+  const std::vector<FanCorner> cs = nonmanifold_fans(w, scope.all ? nullptr : &scope);
   std::vector<uint32_t> out;
   for (const FanRange& fan : minor_fans(cs))
     for (std::size_t a = fan.begin; a < fan.end; ++a) out.push_back(cs[a].c / 3);
@@ -98,8 +102,9 @@ bool single_manifold_fan(const Work& w, uint32_t v, const std::vector<uint32_t>&
 }
 
 // Merges coincident vertex copies back into the lowest id where the merged umbrella is a single
-// manifold fan (typically after a fill joined the fans that a split had separated).
-void reweld_coincident(Work& w) {
+// manifold fan (typically after a fill joined the fans that a split had separated). The faces
+// re-pointed go into `scope`.
+void reweld_coincident(Work& w, Scope& scope) {
   auto groups = coincident_groups(w);
   if (groups.empty()) return;
   VertexFaces vf;
@@ -127,6 +132,7 @@ void reweld_coincident(Work& w) {
         for (auto [i, old] : undo) w.T[i] = old;
         continue;
       }
+      for (uint32_t f : moved) scope.mark_face(w, f);
       vf.build(w);  // adjacency changed; groups are small and rare, so rebuilding is cheap enough
       // Native half-edges at the copy now start or end at the target.
       std::vector<uint64_t> renamed;
@@ -178,19 +184,52 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
     if (boxes.empty()) return {};
     if (!(cell > 0)) cell = 1;
     // Uniform grid over the fresh boxes (cell = their largest extent, so each spans <= 8 cells).
-    auto key = [cell](double x, double y, double z) {
-      const int64_t i = static_cast<int64_t>(std::floor(x / cell)), j = static_cast<int64_t>(std::floor(y / cell)),
-                    k = static_cast<int64_t>(std::floor(z / cell));
+    // Cells by integer index; any monotone rounding works, as long as boxes and faces use the same.
+    const double inv = 1.0 / cell;
+    auto index = [inv](double x) {  // clamped (still monotone) so that no cast overflows
+      return static_cast<int64_t>(std::clamp(std::floor(x * inv), -0x1p62, 0x1p62));
+    };
+    auto key = [](int64_t i, int64_t j, int64_t k) {
       return (uint64_t(i) * 73856093u) ^ (uint64_t(j) * 19349663u) ^ (uint64_t(k) * 83492791u);
     };
-    std::unordered_multimap<uint64_t, uint32_t> grid;
+    // As a sorted array of (cell, box) and an open-addressed set of the occupied cells: the faces
+    // far from every patch, nearly all of them, cost a few probes of a small table (a hashed
+    // multimap lookup per cell made this scan most of a later iteration's time).
+    struct CellBox {
+      uint64_t cell;
+      uint32_t box;
+      bool operator<(const CellBox& o) const { return cell != o.cell ? cell < o.cell : box < o.box; }
+    };
+    std::vector<CellBox> cells;
     for (uint32_t i = 0; i < boxes.size(); ++i) {
       const Box& b = boxes[i];
-      for (double x = std::floor(b.lo[0] / cell); x <= std::floor(b.hi[0] / cell); ++x)
-        for (double y = std::floor(b.lo[1] / cell); y <= std::floor(b.hi[1] / cell); ++y)
-          for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell); ++z)
-            grid.emplace(key((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell), i);
+      for (int64_t x = index(b.lo[0]); x <= index(b.hi[0]); ++x)
+        for (int64_t y = index(b.lo[1]); y <= index(b.hi[1]); ++y)
+          for (int64_t z = index(b.lo[2]); z <= index(b.hi[2]); ++z) cells.push_back({key(x, y, z), i});
     }
+    std::sort(cells.begin(), cells.end());
+    std::size_t capacity = 16;
+    while (capacity < 2 * cells.size()) capacity <<= 1;
+    constexpr uint64_t kEmpty = ~uint64_t(0);  // a cell hashing to it is stored in `spill`
+    std::vector<uint64_t> occupied(capacity, kEmpty);
+    bool spill = false;
+    auto slot = [&](uint64_t k) { return static_cast<std::size_t>((k * 0x9e3779b97f4a7c15ull) >> 20) & (capacity - 1); };
+    for (const CellBox& c : cells) {
+      if (c.cell == kEmpty) {
+        spill = true;
+        continue;
+      }
+      std::size_t i = slot(c.cell);
+      while (occupied[i] != kEmpty && occupied[i] != c.cell) i = (i + 1) & (capacity - 1);
+      occupied[i] = c.cell;
+    }
+    auto is_occupied = [&](uint64_t k) {
+      if (k == kEmpty) return spill;
+      for (std::size_t i = slot(k);; i = (i + 1) & (capacity - 1)) {
+        if (occupied[i] == k) return true;
+        if (occupied[i] == kEmpty) return false;
+      }
+    };
     auto overlaps = [](const Box& a, const Box& b) {
       for (int c = 0; c < 3; ++c)
         if (a.hi[c] < b.lo[c] || b.hi[c] < a.lo[c]) return false;
@@ -206,12 +245,16 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
           take[f] = 1;
           continue;
         }
-        for (double x = std::floor(b.lo[0] / cell); x <= std::floor(b.hi[0] / cell) && !take[f]; ++x)
-          for (double y = std::floor(b.lo[1] / cell); y <= std::floor(b.hi[1] / cell) && !take[f]; ++y)
-            for (double z = std::floor(b.lo[2] / cell); z <= std::floor(b.hi[2] / cell) && !take[f]; ++z) {
-              auto [lo, hi] = grid.equal_range(key((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell));
-              for (auto it = lo; it != hi; ++it)
-                if (overlaps(b, boxes[it->second])) {
+        const int64_t x0 = index(b.lo[0]), x1 = index(b.hi[0]), y0 = index(b.lo[1]), y1 = index(b.hi[1]),
+                      z0 = index(b.lo[2]), z1 = index(b.hi[2]);
+        for (int64_t x = x0; x <= x1 && !take[f]; ++x)
+          for (int64_t y = y0; y <= y1 && !take[f]; ++y)
+            for (int64_t z = z0; z <= z1 && !take[f]; ++z) {
+              const uint64_t k = key(x, y, z);
+              if (!is_occupied(k)) continue;
+              for (auto it = std::lower_bound(cells.begin(), cells.end(), CellBox{k, 0});
+                   it != cells.end() && it->cell == k; ++it)
+                if (overlaps(b, boxes[it->box])) {
                   take[f] = 1;
                   break;
                 }
@@ -240,19 +283,24 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
   return out;
 }
 
-// Closes every cycle of the fill graph (see the file comment). Returns the number of holes filled.
-uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci) {
+// Closes every cycle of the fill graph (see the file comment) at the scope's vertices (every
+// created hole has its outline there). Returns the number of holes filled; the vertices of the
+// outlines left open go into `left_open`.
+uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci, const Scope& scope, Scope& left_open) {
+  const std::vector<uint8_t> in_scope = scope.faces(w);
   EdgeMap em;
-  em.build(w.T, &w.alive);
+  em.build(w.T, &in_scope);
   const auto& e = em.entries();
   std::vector<std::pair<uint32_t, uint32_t>> g;
   em.for_each_edge([&](std::size_t i, std::size_t j) {
     if (j - i != 1) return;
     const uint32_t h = e[i].he, a = w.T[h], b = w.T[next_corner(h)];
+    if (!scope.has(a) && !scope.has(b)) return;  // its other faces may be outside the scope
     if (!w.native.count(directed_key(a, b))) g.push_back({b, a});
   });
   for (uint64_t k : w.native) {
     const uint32_t a = uint32_t(k >> 32), b = uint32_t(k);
+    if (!scope.has(a) && !scope.has(b)) continue;  // untouched since the last check: still there
     auto [lo, hi] = em.find(a, b);
     bool present = false;
     for (std::size_t x = lo; x < hi; ++x) present |= w.T[e[x].he] == a;
@@ -276,9 +324,9 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
     return kNoVertex;
   };
   VertexFaces vf;
-  vf.build(w);
+  vf.build(w, &in_scope);
   auto patch = [&](const std::vector<uint32_t>& cycle) {
-    if (cycle.size() < 3) return;
+    if (cycle.size() < 3) return false;
     HoleLoop loop;
     loop.vertices = cycle;
     for (std::size_t i = 0; i < cycle.size(); ++i)
@@ -294,6 +342,7 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
           if (t[k] > v && on_loop.count(t[k])) mesh_edges.push_back({v, t[k]});
       }
     auto tris = triangulate_hole(w.P.data(), loop, opt.fill, &mesh_edges);
+    if (tris.empty()) return false;
     if (opt.refine && !tris.empty()) {
       // Scale of a loop vertex: the mean length of its edges in the surrounding mesh.
       std::vector<double> scale(cycle.size(), 0.0);
@@ -331,6 +380,7 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
       ++ci.faces_added;
     }
     ++ci.holes_filled;
+    return true;
   };
 
   std::vector<std::vector<uint32_t>> cycles;
@@ -361,6 +411,8 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
     // An open chain left over is not a hole outline: the faces around that hole disagree on
     // orientation (seen on crude decimations with folds, e.g. bun_zipper_res4), so no patch can be
     // oriented consistently with all of them. It stays open and the verification reports it.
+    if (path.size() > 1)
+      for (uint32_t v : path) left_open.mark(v);
   }
 
   // A cycle made only of removed native edges is the rim of a native hole that the removed
@@ -397,7 +449,8 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
     cycles[i].clear();
   }
   for (const auto& c : cycles)
-    if (!c.empty()) patch(c);
+    if (!c.empty() && !patch(c))
+      for (uint32_t v : c) left_open.mark(v);
   return ci.holes_filled;
 }
 
@@ -424,6 +477,10 @@ void defer_with_rings(Work& w, std::vector<uint32_t> seeds) {
 
 void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
   std::size_t fresh_from = 0;  // faces from here on were added by the last fill (0: check all)
+  // The first iteration checks the whole mesh; each later one only where the previous one
+  // removed, added or left open (Scope): vertex positions never change, so a face nothing touched
+  // cannot have become degenerate, duplicate or non-manifold.
+  Scope scope;
   for (uint32_t iter = 1; iter <= opt.max_iterations; ++iter) {
     const auto t0 = std::chrono::steady_clock::now();
     CleanIteration ci;
@@ -432,23 +489,24 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
 
     // a. degenerate faces: removed with their vertex ring, so the hole's outline is not degenerate.
     std::vector<uint32_t> ring_seeds, edge_seeds, plain;
-    for (std::size_t f = 0; f < w.nf(); ++f)
+    for (std::size_t f = scope.all ? 0 : fresh_from; f < w.nf(); ++f)
       if (w.alive[f] && is_degenerate(w, f)) ring_seeds.push_back(static_cast<uint32_t>(f));
     ci.degenerate_faces = ring_seeds.size();
 
     // Copies at one point that the last fills joined into one umbrella become one vertex again.
-    reweld_coincident(w);
+    reweld_coincident(w, scope);
     // Topology: duplicates, non-manifold edges and vertices.
     {
+      const std::vector<uint8_t> in_scope = scope.faces(w);
       EdgeMap em;
-      em.build(w.T, &w.alive);
-      plain = duplicate_faces(w, em);
+      em.build(w.T, &in_scope);
+      plain = duplicate_faces(w, em, scope);
     }
     std::vector<uint32_t> nm_dropped;
-    resolve_nonmanifold_edges(w, &nm_dropped);
+    resolve_nonmanifold_edges(w, &nm_dropped, scope.all ? nullptr : &scope);
     VertexFaces vf;
     vf.build(w);
-    auto nmv = nonmanifold_vertex_faces(w);
+    auto nmv = nonmanifold_vertex_faces(w, scope);
     ci.topology_defects = plain.size() + nm_dropped.size() + nmv.size();
     plain.insert(plain.end(), nmv.begin(), nmv.end());
 
@@ -539,16 +597,26 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
         }
       }
     }
+    Scope next = opt.local_rechecks ? Scope::none() : Scope();
+    for (uint32_t f : nm_dropped) next.mark_face(w, f);
     for (std::size_t f = 0; f < w.nf(); ++f)
       if (remove[f] && w.alive[f] && !w.is_frozen(f)) {
         w.kill(f);
         ++ci.faces_removed;
+        next.mark_face(w, f);
       }
     ci.faces_removed += nm_dropped.size();
 
-    // c. fill what cleaning opened (also holes opened by earlier stages' removals).
+    // c. fill what cleaning opened (also holes opened by earlier stages' removals): at this
+    // iteration's scope and the faces it removed.
     fresh_from = w.nf();
-    fill_created_holes(w, opt, ci);
+    Scope fill_scope = scope;
+    if (!fill_scope.all)
+      for (std::size_t v = 0; v < next.vertex.size(); ++v)
+        if (next.vertex[v]) fill_scope.mark(static_cast<uint32_t>(v));
+    fill_created_holes(w, opt, ci, fill_scope, next);
+    for (std::size_t f = fresh_from; f < w.nf(); ++f) next.mark_face(w, f);
+    scope = std::move(next);
     ci.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     log.iterations.push_back(ci);
     log.created_holes_filled += ci.holes_filled;

@@ -242,17 +242,25 @@ Components find_components(const Work& w) {
       uf.unite(w.T[3 * f], w.T[3 * f + 1]);
       uf.unite(w.T[3 * f], w.T[3 * f + 2]);
     }
+  // Per-root sums in arrays, then maps of the (few) roots: a map update per face was most of the
+  // cost. The areas are summed in face order, as before.
+  std::vector<double> area(w.nv(), 0.0);
+  std::vector<uint64_t> faces(w.nv(), 0);
   Components c;
   c.of_face.assign(w.nf(), kNoVertex);
   for (std::size_t f = 0; f < w.nf(); ++f) {
     if (!w.alive[f]) continue;
     const uint32_t r = uf.find(w.T[3 * f]);
     c.of_face[f] = r;
-    c.area[r] += face_area(w, f);
-    ++c.faces[r];
+    area[r] += face_area(w, f);
+    ++faces[r];
   }
-  for (const auto& [r, a] : c.area)
-    if (c.largest == kNoVertex || a > c.area[c.largest] || (a == c.area[c.largest] && r < c.largest)) c.largest = r;
+  for (uint32_t r = 0; r < w.nv(); ++r) {
+    if (!faces[r]) continue;
+    c.area[r] = area[r];
+    c.faces[r] = faces[r];
+    if (c.largest == kNoVertex || area[r] > area[c.largest]) c.largest = r;  // ties: the lower root
+  }
   return c;
 }
 
@@ -328,7 +336,17 @@ uint64_t join_close_components(Work& w, double tol, CleanLog& log) {
 
 }  // namespace
 
-std::vector<FanCorner> nonmanifold_fans(const Work& w) {
+std::vector<uint8_t> Scope::faces(const Work& w) const {
+  if (all) return w.alive;
+  std::vector<uint8_t> in(w.nf(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, w.nf(), 1 << 15), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t f = r.begin(); f != r.end(); ++f)
+      in[f] = w.alive[f] && (has(w.T[3 * f]) || has(w.T[3 * f + 1]) || has(w.T[3 * f + 2]));
+  });
+  return in;
+}
+
+std::vector<FanCorner> nonmanifold_fans(const Work& w, const Scope* scope) {
   // Corners per vertex by a counting sort (each list in increasing corner order), then each
   // vertex on its own: its corners are in one fan when their faces are connected through shared
   // neighbours (two faces at v with a common other vertex x share the edge vx). Local and
@@ -338,7 +356,8 @@ std::vector<FanCorner> nonmanifold_fans(const Work& w) {
   std::vector<uint32_t> corner;
   const std::vector<uint32_t> start = parallel_bucket<uint32_t>(nf, nv, corner, [&](std::size_t f, auto&& emit) {
     if (usable(f))
-      for (uint32_t k = 0; k < 3; ++k) emit(w.T[3 * f + k], static_cast<uint32_t>(3 * f + k));
+      for (uint32_t k = 0; k < 3; ++k)
+        if (!scope || scope->has(w.T[3 * f + k])) emit(w.T[3 * f + k], static_cast<uint32_t>(3 * f + k));
   });
   struct Scratch {
     std::vector<std::pair<uint32_t, uint32_t>> by_other;  // (other vertex, corner position)
@@ -420,16 +439,18 @@ void face_normal(const Work& w, std::size_t f, double n[3]) {
 // — consistently oriented pairs first (they can belong to one oriented sheet), then the largest
 // dot product of normals (the flattest continuation). Fins and second layers fold away from the
 // sheet, so they lose; ties go to the lower face ids for determinism.
-uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped) {
+uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, const Scope* scope) {
   uint64_t n_dropped = 0;
   std::vector<uint32_t> defer_seeds;
   for (int pass = 0; pass < 4; ++pass) {
     EdgeMap em;
-    em.build(w.T, &w.alive);
+    const std::vector<uint8_t> in_scope = scope ? scope->faces(w) : std::vector<uint8_t>();
+    em.build(w.T, scope ? &in_scope : &w.alive);
     std::vector<uint32_t> kill;
     em.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i <= 2) return;
       const auto& e = em.entries();
+      if (scope && !scope->has(uint32_t(e[i].key >> 32)) && !scope->has(uint32_t(e[i].key))) return;
       // With frozen faces on the edge: a cluster hands the edge's other faces to the band; the
       // band keeps the frozen ones (at most two) and chooses among the rest.
       std::size_t frozen = 0;

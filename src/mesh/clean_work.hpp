@@ -90,6 +90,32 @@ struct Work {
 
 inline uint64_t directed_key(uint32_t from, uint32_t to) { return (uint64_t(from) << 32) | to; }
 
+/// What a loop iteration after the first re-checks: the vertices whose faces changed since the
+/// last complete check (the corners of removed, added and re-pointed faces, and the vertices of
+/// holes left open). Every defect such an iteration can find has a corner there, and a structure
+/// built from the alive faces with a corner at a scope vertex (faces()) is exact at those
+/// vertices: all their faces are in it. An empty scope stands for the whole mesh.
+struct Scope {
+  std::vector<uint8_t> vertex;  // per vertex, grown on demand
+  bool all = true;
+  static Scope none() {
+    Scope s;
+    s.all = false;
+    return s;
+  }
+  bool has(uint32_t v) const { return all || (v < vertex.size() && vertex[v]); }
+  void mark(uint32_t v) {
+    if (all) return;
+    if (v >= vertex.size()) vertex.resize(std::size_t(v) + 1, 0);
+    vertex[v] = 1;
+  }
+  void mark_face(const Work& w, std::size_t f) {
+    for (int k = 0; k < 3; ++k) mark(w.T[3 * f + k]);
+  }
+  /// Per face: alive and (all, or a corner in the scope). The whole-mesh scope gives w.alive.
+  std::vector<uint8_t> faces(const Work& w) const;
+};
+
 // Stage functions, in pipeline order (clean_stages.cpp and clean_loop.cpp).
 void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log);
 void repair_topology(Work& w, CleanLog& log);
@@ -108,7 +134,8 @@ struct FanCorner {
 };
 /// Corners at non-manifold vertices (more than one fan), sorted by (vertex, fan, corner); empty
 /// when every vertex is manifold.
-std::vector<FanCorner> nonmanifold_fans(const Work& w);
+/// With a scope: only its vertices are looked at.
+std::vector<FanCorner> nonmanifold_fans(const Work& w, const Scope* scope = nullptr);
 /// Corners [begin, end) of nonmanifold_fans' output forming one fan of `vertex`.
 struct FanRange {
   uint32_t vertex;
@@ -124,8 +151,8 @@ void defer_with_rings(Work& w, std::vector<uint32_t> seeds);
 /// Unit normal of face f (zero vector when degenerate).
 void face_normal(const Work& w, std::size_t f, double n[3]);
 /// Drops, on every edge with more than two alive faces, all faces but the pair that best continues
-/// the surface. Returns the number of faces dropped.
-uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped = nullptr);
+/// the surface. Returns the number of faces dropped. With a scope: only edges with an end in it.
+uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped = nullptr, const Scope* scope = nullptr);
 /// Groups (ascending ids) of referenced vertices with identical coordinates.
 std::vector<std::vector<uint32_t>> coincident_groups(const Work& w);
 
