@@ -129,19 +129,24 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       if (in_range(f)) valid_copy.triangles.insert(valid_copy.triangles.end(), &input.triangles[3 * f], &input.triangles[3 * f] + 3);
   }
   const IndexedMesh& valid = bad ? valid_copy : input;
+  // Only the loop's first intersection step needs the input's pairs; the diagnosis is only
+  // reported, so it may run on beside the loop too.
   MeshDiagnosis input_diagnosis;
   std::vector<std::pair<uint32_t, uint32_t>> input_pairs;
-  double input_check_seconds = 0;
-  tbb::task_group input_checks;
-  input_checks.run([&] {
+  double diagnosis_seconds = 0, pairs_seconds = 0, waited_seconds = 0;
+  auto timed = [](double& seconds, auto&& body) {
     const auto t0 = std::chrono::steady_clock::now();
-    tbb::parallel_invoke([&] { if (options.verify) input_diagnosis = diagnose_mesh(valid); },
-                         [&] {
-                           if (options.input_pairs) input_pairs = *options.input_pairs;
-                           else input_pairs = find_self_intersections(valid).pairs;
-                         });
-    input_check_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    body();
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  tbb::task_group pairs_task, diagnosis_task;
+  pairs_task.run([&] {
+    timed(pairs_seconds, [&] {
+      if (options.input_pairs) input_pairs = *options.input_pairs;
+      else input_pairs = find_self_intersections(valid).pairs;
+    });
   });
+  if (options.verify) diagnosis_task.run([&] { timed(diagnosis_seconds, [&] { input_diagnosis = diagnose_mesh(valid); }); });
   try {
     load_and_weld(input, w, log);
     if (options.frozen_faces) {
@@ -159,22 +164,28 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
     clock.lap("components");
     tag_native_boundaries(w, log);
     clock.lap("tag native boundaries");
+    w.await_input_pairs = [&] {
+      timed(waited_seconds, [&] { pairs_task.wait(); });
+      w.input_pairs = std::move(input_pairs);
+      w.have_input_pairs = true;
+    };
+    run_clean_loop(w, options, log);
+    if (!w.have_input_pairs) w.await_input_pairs();  // the loop ran no iteration
+    clock.lap("clean loop");
   } catch (...) {
+    try {  // they reference this frame
+      pairs_task.wait();
+    } catch (...) {
+    }
     try {
-      input_checks.wait();  // they reference this frame
+      diagnosis_task.wait();
     } catch (...) {
     }
     throw;
   }
-  input_checks.wait();
-  clock.lap("waiting for the input checks");
-  log.timings.insert(log.timings.begin(), StepTiming{"diagnose input (beside stages 1-4)", input_check_seconds});
-  log.input = std::move(input_diagnosis);
-  w.input_pairs = std::move(input_pairs);
+  log.timings.push_back({"  of which waiting for the input's intersections", waited_seconds});
   log.input_intersecting_pairs = w.input_pairs.size();
-  w.have_input_pairs = true;
-  run_clean_loop(w, options, log);
-  clock.lap("clean loop");
+  log.timings.insert(log.timings.begin(), StepTiming{"input intersections (beside stages 1-4)", pairs_seconds});
   std::vector<uint32_t> new_id;
   // Stage 1 loads the in-range faces in input order: work face f is the f-th of them.
   std::vector<uint32_t> loaded_face;
@@ -190,6 +201,10 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   r.mesh.double_precision = input.double_precision;
   log.unreferenced_vertices_dropped = w.nv() - r.mesh.vertex_count();
   clock.lap("compact");
+  diagnosis_task.wait();
+  clock.lap("waiting for the input's diagnosis");
+  log.input = std::move(input_diagnosis);
+  log.timings.insert(log.timings.begin() + 1, StepTiming{"diagnose input (beside stages 1-5)", diagnosis_seconds});
   r.log = std::move(log);
   if (!options.verify) return r;
   const auto t0 = std::chrono::steady_clock::now();

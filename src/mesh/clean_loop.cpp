@@ -513,6 +513,7 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     // b. self-intersections: both faces, with their edge neighbours the first time and their
     // vertex ring later, so a patch that keeps meeting the surface gets more room.
     std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    if (iter == 1 && w.await_input_pairs) w.await_input_pairs();
     if (iter == 1 && w.have_input_pairs) {
       // The input's search stands for untouched faces: welding only adds shared vertices (which
       // can only turn an improper pair proper), so re-decide the input's pairs and search again

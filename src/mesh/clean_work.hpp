@@ -3,6 +3,7 @@
 // Deletions only mark faces dead; one compaction at the end renumbers, and its remap table is the
 // provenance of every output vertex (style: mark, then compact).
 #include <cstdint>
+#include <functional>
 #include <unordered_set>
 #include <vector>
 
@@ -39,6 +40,8 @@ struct Work {
   /// minus out-of-range faces); the first iteration re-decides them instead of searching again.
   std::vector<std::pair<uint32_t, uint32_t>> input_pairs;
   bool have_input_pairs = false;
+  /// Fills input_pairs (the search runs beside stages 1-4): the loop calls it when it needs them.
+  std::function<void()> await_input_pairs;
   void touch(std::size_t f) {
     if (touched.size() < nf()) touched.resize(nf(), 0);
     touched[f] = 1;
