@@ -21,7 +21,7 @@
 //    clusters) whose leaves overlap; when a scene is collided with itself a pair may come as
 //    (i, j), as (j, i) or both, and a cluster is never paired with itself. The callback expands
 //    cluster pairs into face pairs, the pairs inside each cluster are added separately, and all
-//    are normalised to (min, max) and deduplicated by a bucket sort on the smaller face index
+//    are normalised to (min, max) and deduplicated by sorting them
 //    before the exact test.
 // Storing only the second kind keeps the transient memory near 35 bytes per face instead of
 // ~130. Every stage splits its work into fixed chunks and the found pairs are sorted at the end,
@@ -34,6 +34,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <atomic>
@@ -171,36 +172,56 @@ using Uninitialised = std::vector<T, UninitialisedAllocator<T>>;
 struct Clusters {
   std::vector<uint32_t> face;      // usable faces in index order ("entries")
   Uninitialised<FloatBox> box;     // per entry
-  std::vector<uint32_t> begin;     // cluster c holds entries [begin[c], begin[c + 1])
-  std::vector<FloatBox> cluster;   // per cluster: union of its entries' boxes
+  Uninitialised<uint32_t> begin;   // cluster c holds entries [begin[c], begin[c + 1])
+  Uninitialised<FloatBox> cluster; // per cluster: union of its entries' boxes
 };
 
+// Clusters never span a fixed chunk of entries, so chunks are formed in parallel and the result
+// does not depend on the thread count: one pass counts each chunk's clusters, the second writes
+// them in place (the arrays are large, and a copy would touch their memory twice).
 void form_clusters(Clusters& c) {
   const std::size_t n = c.face.size();
-  c.begin.reserve(n / 2 + 2);
-  c.cluster.reserve(n / 2 + 1);
-  FloatBox current = c.box[0];
-  float largest = extent(c.box[0]);
-  std::size_t size = 1;
-  c.begin.push_back(0);
-  for (std::size_t i = 1; i < n; ++i) {
-    FloatBox joined = current;
-    grow(joined, c.box[i]);
-    const float member = std::max(largest, extent(c.box[i]));
-    if (size < kClusterMax && extent(joined) <= kClusterSpread * member) {
-      current = joined;
-      largest = member;
-      ++size;
-      continue;
+  constexpr std::size_t kChunk = std::size_t(1) << 16;
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  // Calls emit(first entry, box) for each cluster of chunk k, in order; returns their number.
+  auto chunk_clusters = [&](std::size_t k, auto&& emit) {
+    const std::size_t i0 = k * kChunk, i1 = std::min(n, i0 + kChunk);
+    std::size_t count = 0, first = i0, size = 1;
+    FloatBox current = c.box[i0];
+    float largest = extent(c.box[i0]);
+    for (std::size_t i = i0 + 1; i < i1; ++i) {
+      FloatBox joined = current;
+      grow(joined, c.box[i]);
+      const float member = std::max(largest, extent(c.box[i]));
+      if (size < kClusterMax && extent(joined) <= kClusterSpread * member) {
+        current = joined;
+        largest = member;
+        ++size;
+        continue;
+      }
+      emit(count++, first, current);
+      first = i;
+      current = c.box[i];
+      largest = extent(c.box[i]);
+      size = 1;
     }
-    c.cluster.push_back(current);
-    c.begin.push_back(static_cast<uint32_t>(i));
-    current = c.box[i];
-    largest = extent(c.box[i]);
-    size = 1;
-  }
-  c.cluster.push_back(current);
-  c.begin.push_back(static_cast<uint32_t>(n));
+    emit(count++, first, current);
+    return count;
+  };
+  std::vector<std::size_t> start(chunks + 1, 0);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
+    start[k + 1] = chunk_clusters(k, [](std::size_t, std::size_t, const FloatBox&) {});
+  });
+  for (std::size_t k = 0; k < chunks; ++k) start[k + 1] += start[k];
+  c.begin.resize(start[chunks] + 1);
+  c.cluster.resize(start[chunks]);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
+    chunk_clusters(k, [&](std::size_t i, std::size_t first, const FloatBox& box) {
+      c.begin[start[k] + i] = static_cast<uint32_t>(first);
+      c.cluster[start[k] + i] = box;
+    });
+  });
+  c.begin[start[chunks]] = static_cast<uint32_t>(n);
 }
 
 // Pairs found by the broad phase, kept per thread in fixed-size blocks so growing never copies.
@@ -533,8 +554,8 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                                clusters.begin[c], clusters.begin[c + 1], nullptr, true);
                     });
   Uninitialised<FloatBox>().swap(clusters.box);
-  std::vector<FloatBox>().swap(clusters.cluster);
-  std::vector<uint32_t>().swap(clusters.begin);
+  Uninitialised<FloatBox>().swap(clusters.cluster);
+  Uninitialised<uint32_t>().swap(clusters.begin);
   SI_TICK("collide");
 
   // Pairs sharing a vertex: vertex -> usable faces, each list in increasing face order.
@@ -580,40 +601,36 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   std::vector<uint64_t>().swap(incidence_offsets);
   SI_TICK("adjacent");
 
-  // Pairs without a shared vertex: bucket the BVH reports by their smaller face (counting sort).
-  std::vector<uint64_t> offsets(face_count + 1, 0);
+  // Pairs without a shared vertex: the BVH's reports, sorted and deduplicated. They are few (a
+  // quarter of all candidates); arrays indexed by face to bucket them cost more, at first touch,
+  // than sorting the keys.
+  std::size_t reported = 0;
   for (const PairBlocks& local : ctx.pairs)
-    for (const std::vector<uint64_t>& block : local.blocks)
-      for (uint64_t key : block) ++offsets[(key >> 32) + 1];
-  for (std::size_t f = 0; f < face_count; ++f) offsets[f + 1] += offsets[f];
-  Uninitialised<uint32_t> partner(offsets[face_count]);
+    for (const std::vector<uint64_t>& block : local.blocks) reported += block.size();
+  Uninitialised<uint64_t> keys(reported);
   {
-    std::vector<uint64_t> cursor(offsets.begin(), offsets.end() - 1);
-    for (PairBlocks& local : ctx.pairs) {
+    std::size_t at = 0;
+    for (PairBlocks& local : ctx.pairs)
       for (std::vector<uint64_t>& block : local.blocks) {
-        for (uint64_t key : block) partner[cursor[key >> 32]++] = static_cast<uint32_t>(key);
+        std::copy(block.begin(), block.end(), keys.begin() + at);
+        at += block.size();
         std::vector<uint64_t>().swap(block);
       }
-    }
   }
-  constexpr std::size_t kFaceChunk = 4096;
-  std::vector<ChunkResult> face_chunks((face_count + kFaceChunk - 1) / kFaceChunk);
+  tbb::parallel_sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  constexpr std::size_t kPairChunk = 8192;
+  std::vector<ChunkResult> face_chunks((keys.size() + kPairChunk - 1) / kPairChunk);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, face_chunks.size(), 1),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t c = r.begin(); c != r.end(); ++c) {
                         ChunkResult& out = face_chunks[c];
-                        const std::size_t end = std::min(face_count, (c + 1) * kFaceChunk);
-                        for (std::size_t lo = c * kFaceChunk; lo < end; ++lo) {
-                          uint32_t* first = partner.data() + offsets[lo];
-                          uint32_t* last = partner.data() + offsets[lo + 1];
-                          if (first == last) continue;
-                          std::sort(first, last);
-                          last = std::unique(first, last);
-                          out.candidates += static_cast<uint64_t>(last - first);
-                          const uint32_t* a = tris + 3 * lo;
-                          for (const uint32_t* hi = first; hi != last; ++hi)
-                            if (faces_intersect_improperly_nondegenerate(pos, a, tris + 3 * std::size_t{*hi}))
-                              out.pairs.emplace_back(static_cast<uint32_t>(lo), *hi);
+                        const std::size_t end = std::min(keys.size(), (c + 1) * kPairChunk);
+                        out.candidates = end - c * kPairChunk;
+                        for (std::size_t i = c * kPairChunk; i < end; ++i) {
+                          const uint32_t lo = static_cast<uint32_t>(keys[i] >> 32), hi = static_cast<uint32_t>(keys[i]);
+                          if (faces_intersect_improperly_nondegenerate(pos, tris + 3 * std::size_t{lo}, tris + 3 * std::size_t{hi}))
+                            out.pairs.emplace_back(lo, hi);
                         }
                       }
                     });
