@@ -657,10 +657,9 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
       if (r.log.success) CHECK(out_d.boundary_edges == r.log.native_boundary_edges - r.log.native_edges_missing);
       // On a scan that is one shell with no non-manifold edge or vertex and no pinch, every input
       // boundary edge is native and nothing may take it away (no component to drop, no pinch to widen).
-      // KNOWN FAILING on meshlab_sample/Laurana50k.ply: its 3-edge native hole (vertices 3238 3239
-      // 3251) sits among intersecting faces (6161 6167 6196 49885); the second iteration's ring
-      // removal surrounds it and the fill covers it (see "a tiny native hole inside a repaired
-      // region stays open"): 4 loops / 302 edges in, 3 / 299 out, with log.success and native=302/302.
+      // (Laurana50k.ply's 3-edge native hole among intersecting faces is the hard case here: the
+      // loop's ring removal surrounds it, and it must come out open; see "a tiny native hole
+      // inside a repaired region stays open".)
       const MeshDiagnosis in_d = gravifix::diagnose_mesh(in);
       if (in_d.shells == 1 && in_d.nonmanifold_edges == 0 && in_d.nonmanifold_vertices == 0 &&
           r.log.pinch_vertices == 0) {
