@@ -532,6 +532,43 @@ TEST_CASE("clean: a tiny native hole inside a repaired region stays open", "[cle
   CHECK(gravifix::diagnose_mesh(r.mesh).boundary_edges == r.log.native_boundary_edges - r.log.native_edges_missing);
 }
 
+TEST_CASE("clean: a boundary vertex flung far away in the plane is repaired with a patch of bounded size", "[clean]") {
+  // A scanner outlier on the rim: the faces at one corner of a flat 20x20 grid become huge and
+  // overlap the grid. Removing them opens a hole whose outline runs out to the far corner (native
+  // edges, restored by the patch). Refining that patch to the grid's scale once made 11K vertices
+  // for a corner 1e3 away, which met the grid again, larger each iteration (156K intersecting
+  // pairs and 1 GB by the third; 10 GB at 1e10). The patch is now refined at most to the square of
+  // its outline's length.
+  const double far = GENERATE(1e3, 1e6, 1e10);
+  INFO("corner moved to " << far);
+  const uint32_t n = 20;
+  IndexedMesh m;
+  for (uint32_t j = 0; j <= n; ++j)
+    for (uint32_t i = 0; i <= n; ++i) m.positions.insert(m.positions.end(), {double(i), double(j), 0.0});
+  for (uint32_t j = 0; j < n; ++j)
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
+      m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
+    }
+  m.positions[0] = far, m.positions[1] = -far;
+  const auto t0 = std::chrono::steady_clock::now();
+  const CleanResult r = gravifix::clean_mesh(m);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  INFO("remaining: " << joined(r.log.remaining) << "; " << seconds << " s, " << r.mesh.face_count() << " faces");
+  CHECK(seconds < 5);
+  CHECK(r.mesh.face_count() < 4 * m.face_count());
+  if (far < 1e9) {
+    CHECK(r.log.success);
+    check_independently_clean(r.mesh);
+    CHECK(r.log.native_edges_missing == 0);
+  } else {
+    // At 1e10 the patch's triangles are needles from the far corner: partial is allowed, but
+    // the log must say what remains and it must be true.
+    if (!r.log.success) CHECK_FALSE(r.log.remaining.empty());
+    CHECK(r.log.output_intersecting_pairs == gravifix::find_self_intersections(r.mesh).pairs.size());
+  }
+}
+
 TEST_CASE("clean: faces that only touch at shared vertices and edges come out unchanged", "[clean]") {
   SECTION("a closed box with sharp creases") { check_unchanged(make_box(4, 0.75).mesh); }
   SECTION("a flat open sheet (coplanar neighbours, native border)") {

@@ -365,8 +365,18 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
           for (int c = 0; c < 4; ++c) color[c] += w.C[4 * std::size_t(v) + c];
         if (!w.Q.empty()) quality += w.Q[v];
       }
+      // A region of n outline edges at the surrounding scale needs about n^2 / 11 vertices inside
+      // (a disk); more means the outline is far coarser than the scale around it, e.g. a removed
+      // spike whose far corner is on the outline. Refining that to the scale would make a patch
+      // of up to max_new_vertices the size of the spike, which meets the surface the spike met,
+      // again and larger each iteration (seen: 20x20 grid, one vertex moved 1e3 away: 11K new
+      // vertices, then 156K intersecting pairs and 1 GB by the third iteration).
+      PatchRefineOptions refine_options = opt.refine_options;
+      const uint64_t n = cycle.size();
+      refine_options.max_new_vertices =
+          static_cast<uint32_t>(std::min<uint64_t>(refine_options.max_new_vertices, std::max<uint64_t>(64, n * n)));
       const RefinedPatch rp =
-          refine_patch(w.P.data(), static_cast<uint32_t>(w.nv()), cycle, scale, tris, opt.refine_options);
+          refine_patch(w.P.data(), static_cast<uint32_t>(w.nv()), cycle, scale, tris, refine_options);
       uint8_t rgba[4];
       for (int c = 0; c < 4; ++c) rgba[c] = static_cast<uint8_t>(std::lround(color[c] / double(cycle.size())));
       for (std::size_t k = 0; k < rp.new_positions.size() / 3; ++k) {
