@@ -83,15 +83,22 @@ void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) 
     }
     log.native_edges_missing += !boundary;
   }
+  log.open_created_edges = open_created_edges(log.output.boundary_edges, w.native.size(), log.native_edges_missing);
   log.native_edges_missing += w.native_lost;
-  log.remaining = remaining_checks(log.output, log.output_intersecting_pairs, log.native_edges_missing);
+  log.remaining = remaining_checks(log.output, log.output_intersecting_pairs, log.native_edges_missing,
+                                   log.open_created_edges);
   log.success = log.remaining.empty();
 }
 
 }  // namespace
 
+uint64_t open_created_edges(uint64_t boundary_edges, uint64_t native_edges, uint64_t native_edges_missing) {
+  const uint64_t native_present = native_edges - std::min(native_edges, native_edges_missing);
+  return boundary_edges - std::min(boundary_edges, native_present);
+}
+
 std::vector<std::string> remaining_checks(const MeshDiagnosis& o, uint64_t intersecting_pairs,
-                                          uint64_t native_edges_missing) {
+                                          uint64_t native_edges_missing, uint64_t open_created_edges) {
   std::vector<std::string> r;
   auto note = [&](const char* what, uint64_t n) {
     if (n) r.push_back(std::string(what) + "=" + std::to_string(n));
@@ -104,6 +111,7 @@ std::vector<std::string> remaining_checks(const MeshDiagnosis& o, uint64_t inter
   note("inconsistent_edges", o.inconsistent_edges);
   note("intersecting_pairs", intersecting_pairs);
   note("native_edges_missing", native_edges_missing);
+  note("open_created_edges", open_created_edges);
   if (o.shells != 1) r.push_back("shells=" + std::to_string(o.shells));
   return r;
 }

@@ -58,6 +58,9 @@ struct CleanIteration {
   uint64_t holes_filled = 0;           // created holes closed
   uint64_t faces_added = 0;
   uint64_t vertices_added = 0;         // inside refined patches
+  /// Faces of the previous iteration's fill removed again: its patches met the surface in more
+  /// pairs than the defects they replaced, so the loop undid that fill and stopped.
+  uint64_t faces_undone = 0;
   double seconds = 0;
 };
 
@@ -97,6 +100,7 @@ struct CleanLog {
   MeshDiagnosis output;
   uint64_t output_intersecting_pairs = 0;
   uint64_t native_edges_missing = 0;       // native boundary edges that are no longer boundary edges
+  uint64_t open_created_edges = 0;         // boundary edges of the output that are not native (unfilled)
   uint64_t unreferenced_vertices_dropped = 0;
   bool success = false;
   std::vector<std::string> remaining;      // what the verification still found, one item each
@@ -117,7 +121,10 @@ struct CleanResult {
 
 /// What a clean result still fails, one "check=count" item each (empty: every check passed).
 std::vector<std::string> remaining_checks(const MeshDiagnosis& output, uint64_t intersecting_pairs,
-                                          uint64_t native_edges_missing);
+                                          uint64_t native_edges_missing, uint64_t open_created_edges);
+/// Boundary edges of a result that are not native: the output's boundary edges minus the native
+/// edges still on the boundary (each of which is one of them).
+uint64_t open_created_edges(uint64_t boundary_edges, uint64_t native_edges, uint64_t native_edges_missing);
 
 /// Cleans `input` (which may contain out-of-range indices and NaN vertices). Never throws on bad
 /// geometry: what cannot be fixed within the iterations is listed in log.remaining and

@@ -495,6 +495,30 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     const auto t0 = std::chrono::steady_clock::now();
     CleanIteration ci;
     ci.index = iter;
+    // The last fill's patches, searched first: when they meet the surface in more pairs than
+    // the defects they replaced, the loop is not converging (a patch over a removed spike lies
+    // where the spike lay, and refilling what it meets only grows it). That fill is undone, its
+    // holes stay open (the verification reports them) and the loop stops. Otherwise these pairs
+    // are the iteration's (re-decided at its intersection step; nothing in between adds a face).
+    std::vector<std::pair<uint32_t, uint32_t>> patch_pairs;
+    const bool patches_searched = iter > 1 && fresh_from < w.nf();
+    if (patches_searched) {
+      std::vector<uint8_t> fresh(w.nf(), 0);
+      std::fill(fresh.begin() + fresh_from, fresh.end(), 1);
+      patch_pairs = intersecting_pairs(w, fresh);
+      const CleanIteration& last = log.iterations.back();
+      if (patch_pairs.size() > last.intersecting_pairs) {
+        for (std::size_t f = fresh_from; f < w.nf(); ++f)
+          if (w.alive[f]) w.kill(f), ++ci.faces_undone;
+        ci.intersecting_pairs = patch_pairs.size();
+        log.created_holes_filled -= last.holes_filled;
+        log.filled_faces -= last.faces_added;
+        log.filled_vertices -= last.vertices_added;
+        ci.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        log.iterations.push_back(ci);
+        break;
+      }
+    }
     keep_largest_component(w, &log.removed_components);
 
     // a. degenerate faces: removed with their vertex ring, so the hole's outline is not degenerate.
@@ -537,13 +561,14 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
       std::sort(pairs.begin(), pairs.end());
       pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
     } else {
-      std::vector<uint8_t> fresh;
-      if (iter > 1) {
-        fresh.assign(w.nf(), 0);
-        std::fill(fresh.begin() + std::min(fresh_from, w.nf()), fresh.end(), 1);
-        if (fresh_from >= w.nf()) fresh.assign(1, 0);  // nothing new: an empty search, not a full one
-      }
-      pairs = intersecting_pairs(w, fresh);
+      if (patches_searched) {
+        // Faces may have gone and copies been welded since (which only makes pairs proper).
+        for (auto [a, b] : patch_pairs)
+          if (w.alive[a] && w.alive[b] && faces_intersect_improperly(w.P.data(), &w.T[3 * std::size_t(a)], &w.T[3 * std::size_t(b)]))
+            pairs.push_back({a, b});
+      } else if (iter == 1) {
+        pairs = intersecting_pairs(w, {});
+      }  // else nothing new since the last search
     }
     ci.intersecting_pairs = pairs.size();
     if (w.defer_blocked && !w.frozen.empty()) {

@@ -61,7 +61,11 @@ std::string clean_log_text(const std::string& input_path, const CleanLog& l) {
     o << "5 iteration " << it.index << ": found " << it.degenerate_faces << " degenerate faces, "
       << it.topology_defects << " topology defects, " << it.intersecting_pairs << " intersecting pairs; removed "
       << it.faces_removed << " faces; filled " << it.holes_filled << " created holes with " << it.faces_added
-      << " faces and " << it.vertices_added << " new vertices (" << seconds(it.seconds) << ")\n";
+      << " faces and " << it.vertices_added << " new vertices"
+      << (it.faces_undone ? "; not converging: the last fill's " + std::to_string(it.faces_undone) +
+                                " faces removed again, loop stopped"
+                          : std::string())
+      << " (" << seconds(it.seconds) << ")\n";
   diagnosis_text(o, "output", l.output, l.output_intersecting_pairs);
   o << "native boundary edges kept: " << (l.native_boundary_edges - l.native_edges_missing) << " of "
     << l.native_boundary_edges << "; unreferenced vertices dropped: " << l.unreferenced_vertices_dropped << "\n";

@@ -156,10 +156,14 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   s.seconds_diagnose = since(t0);
 
   std::unordered_set<uint64_t> handed_edges;  // of faces handed over: their edges are not native
+  std::unordered_set<uint32_t> handed_corners;  // their finite corners (global ids): band rim
   // A face at a NaN/Inf vertex is removed by every clean that holds it, and the hole refilled: on
-  // the border (frozen, or a ghost) two clusters would both do it. Such a face goes to the band
-  // as it is (once, from its owner), and the cluster goes on without it.
-  if (has_nonfinite_vertex(L)) {
+  // the border (frozen, or a ghost) two clusters would both do it. Every such face goes to the
+  // band as it is (once, from its owner), and the cluster goes on without it: the faces around
+  // one NaN vertex are placed by their finite corners and can fall into different clusters, and
+  // a hole is only closed by a pass that removed all of them (one that removed some left an
+  // outline through the NaN vertex, which no patch can use: seen as an open 3-edge hole).
+  if (!plan.single && has_nonfinite_vertex(L)) {
     const FaceRecord* rec = reinterpret_cast<const FaceRecord*>(bytes.data());
     std::vector<FaceRecord> keep;
     std::vector<uint8_t> keep_frozen;
@@ -170,9 +174,13 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
         const double* p = &L.mesh.positions[3 * std::size_t(L.mesh.triangles[3 * f + k])];
         finite &= std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
       }
-      if (!finite && frozen[f]) {
+      if (!finite) {
         if (!L.ghost[f]) out.band->append(c, &rec[f], sizeof rec[f]), ++s.band_faces;
-        for (int k = 0; k < 3; ++k) handed_edges.insert(edge_key(rec[f].v[k], rec[f].v[(k + 1) % 3]));
+        for (int k = 0; k < 3; ++k) {
+          handed_edges.insert(edge_key(rec[f].v[k], rec[f].v[(k + 1) % 3]));
+          const double* p = &L.mesh.positions[3 * std::size_t(L.mesh.triangles[3 * f + k])];
+          if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) handed_corners.insert(rec[f].v[k]);
+        }
         removed = true;
         continue;
       }
@@ -246,6 +254,11 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
     for (int k = 0; k < 3; ++k) in_band[r.mesh.triangles[3 * f + k]] = 1;
     ++s.band_faces;
   }
+  // The corners of handed faces are on the band's rim: the faces around them go to the band as
+  // ghosts (the hole the band opens is closed against them) and they stay out of pre-simplification.
+  if (!handed_corners.empty())
+    for (std::size_t u = 0; u < rv; ++u)
+      if (!(gid[u] & OutFace::kNewVertex) && handed_corners.count(gid[u])) in_band[u] = 1;
   std::vector<OutFace> full;
   for (std::size_t f = 0; f < rf; ++f) {
     if (to_band(f)) continue;

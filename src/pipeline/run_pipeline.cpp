@@ -98,6 +98,7 @@ void add_clean_log(CleanLog& total, const CleanLog& c) {
     t.faces_removed += it.faces_removed;
     t.holes_filled += it.holes_filled;
     t.faces_added += it.faces_added;
+    t.faces_undone += it.faces_undone;
     t.vertices_added += it.vertices_added;
     t.seconds += it.seconds;
   }
@@ -392,7 +393,10 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   total.native_boundary_loops = count_edge_loops(st.native_edges);
   total.native_edges_missing = check.native_edges_missing;
   total.unreferenced_vertices_dropped = 0;
-  total.remaining = remaining_checks(total.output, total.output_intersecting_pairs, total.native_edges_missing);
+  total.open_created_edges =
+      open_created_edges(total.output.boundary_edges, total.native_boundary_edges, total.native_edges_missing);
+  total.remaining = remaining_checks(total.output, total.output_intersecting_pairs, total.native_edges_missing,
+                                     total.open_created_edges);
   total.success = total.remaining.empty();
   timings.push_back({"verify", since(t0)});
   json("verify", since(t0), "\"clusters\": " + std::to_string(check.clusters) + ", \"remaining\": " +
