@@ -562,10 +562,18 @@ TEST_CASE("clean: a boundary vertex flung far away in the plane is repaired with
     check_independently_clean(r.mesh);
     CHECK(r.log.native_edges_missing == 0);
   } else {
-    // At 1e10 the patch's triangles are needles from the far corner: partial is allowed, but
-    // the log must say what remains and it must be true.
-    if (!r.log.success) CHECK_FALSE(r.log.remaining.empty());
-    CHECK(r.log.output_intersecting_pairs == gravifix::find_self_intersections(r.mesh).pairs.size());
+    // At 1e10 the patch over the removed corner still meets the grid (its triangles are needles
+    // from the far corner): the loop sees it is not converging, undoes that fill and stops. The
+    // corner's faces are gone, no intersection is left, and the open hole is reported.
+    CHECK_FALSE(r.log.success);
+    REQUIRE_FALSE(r.log.iterations.empty());
+    CHECK(r.log.iterations.back().faces_undone > 0);
+    CHECK(r.log.output_intersecting_pairs == 0);
+    CHECK(gravifix::find_self_intersections(r.mesh).pairs.empty());
+    CHECK(r.log.open_created_edges > 0);
+    CHECK(std::find_if(r.log.remaining.begin(), r.log.remaining.end(), [](const std::string& x) {
+            return x.rfind("open_created_edges=", 0) == 0;
+          }) != r.log.remaining.end());
   }
 }
 
