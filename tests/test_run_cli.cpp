@@ -114,3 +114,19 @@ TEST_CASE("cli run: Ctrl-C leaves no temporary file and no half-written output",
   }
   CHECK(interrupted > 0);
 }
+
+TEST_CASE("cli run and simplify: a missing --out folder is made; a missing input makes none", "[cli][run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply");
+  gravifix::write_ply(in, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(20000)));
+  const std::string out = tmp.file("new/deeper");
+  CHECK(wait_exit(spawn({"run", in, "--out", out, "--targets", "5000", "--min-vertices", "1000", "--quiet"})) == 0);
+  CHECK(fs::is_regular_file(out + "/scan_clean.ply"));
+  const std::string levels = tmp.file("levels");
+  CHECK(wait_exit(spawn({"simplify", out + "/scan_clean.ply", "--targets", "5000", "--min-vertices", "1000", "--out", levels})) == 0);
+  CHECK(fs::is_regular_file(levels + "/scan_5K.ply"));
+  CHECK(wait_exit(spawn({"run", tmp.file("absent.ply"), "--out", tmp.file("not_made")})) == 2);
+  CHECK_FALSE(fs::exists(tmp.file("not_made")));
+  CHECK(wait_exit(spawn({"simplify", tmp.file("absent.ply"), "--out", tmp.file("not_made_either")})) == 2);
+  CHECK_FALSE(fs::exists(tmp.file("not_made_either")));
+}

@@ -37,7 +37,13 @@ int simplify_command(const std::vector<std::string>& args) {
   if (input.empty()) throw std::invalid_argument("simplify: give the (clean) PLY file to simplify");
   const fs::path in_path(input);
   if (out_dir.empty()) out_dir = in_path.parent_path().string();
-  if (!out_dir.empty() && !fs::is_directory(out_dir)) throw IoError(out_dir + ": output folder does not exist");
+  if (!out_dir.empty() && !fs::is_directory(out_dir)) {
+    if (!fs::is_regular_file(in_path)) throw IoError(input + ": no such file");  // before making a folder for it
+    std::error_code ec;
+    fs::create_directories(out_dir, ec);  // made when missing, as `batch` does
+    if (ec || !fs::is_directory(out_dir))
+      throw IoError(out_dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+  }
   std::string stem = in_path.stem().string();
   if (stem.size() > 6 && stem.ends_with("_clean")) stem.resize(stem.size() - 6);
 

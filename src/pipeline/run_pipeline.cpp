@@ -138,8 +138,14 @@ void preflight(const std::string& input, const PlyHeader& h, const fs::path& tem
 RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const auto t_start = Clock::now();
   RunResult r;
-  if (!opt.out_dir.empty() && !fs::is_directory(opt.out_dir))
-    throw IoError(opt.out_dir + ": output folder does not exist");
+  if (!opt.out_dir.empty() && !fs::is_directory(opt.out_dir) && fs::is_regular_file(input)) {
+    // Made when missing, as `batch` does (not for an input that is not there: its error comes
+    // when it is opened).
+    std::error_code ec;
+    fs::create_directories(opt.out_dir, ec);
+    if (ec || !fs::is_directory(opt.out_dir))
+      throw IoError(opt.out_dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+  }
   const fs::path out_dir = opt.out_dir.empty() ? fs::path(input).parent_path() : fs::path(opt.out_dir);
   const std::string stem = fs::path(input).stem().string();
   const std::string name = fs::path(input).filename().string();
