@@ -138,7 +138,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   }
   const IndexedMesh& valid = bad ? valid_copy : input;
   // Only the loop's first intersection step needs the input's pairs; the diagnosis is only
-  // reported, so it may run on beside the loop too.
+  // reported, so it runs beside the loop.
   MeshDiagnosis input_diagnosis;
   std::vector<std::pair<uint32_t, uint32_t>> input_pairs;
   double diagnosis_seconds = 0, pairs_seconds = 0, waited_seconds = 0;
@@ -154,7 +154,6 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       else input_pairs = find_self_intersections(valid).pairs;
     });
   });
-  if (options.verify) diagnosis_task.run([&] { timed(diagnosis_seconds, [&] { input_diagnosis = diagnose_mesh(valid); }); });
   try {
     load_and_weld(input, w, log);
     if (options.frozen_faces) {
@@ -176,6 +175,10 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       timed(waited_seconds, [&] { pairs_task.wait(); });
       w.input_pairs = std::move(input_pairs);
       w.have_input_pairs = true;
+      // The diagnosis starts now: until here the search (two threads) and stages 1-4 (one) fill
+      // both cores, and the loop is mostly serial.
+      if (options.verify)
+        diagnosis_task.run([&] { timed(diagnosis_seconds, [&] { input_diagnosis = diagnose_mesh(valid); }); });
     };
     run_clean_loop(w, options, log);
     if (!w.have_input_pairs) w.await_input_pairs();  // the loop ran no iteration
@@ -212,7 +215,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   diagnosis_task.wait();
   clock.lap("waiting for the input's diagnosis");
   log.input = std::move(input_diagnosis);
-  log.timings.insert(log.timings.begin() + 1, StepTiming{"diagnose input (beside stages 1-5)", diagnosis_seconds});
+  log.timings.insert(log.timings.begin() + 1, StepTiming{"diagnose input (beside the loop)", diagnosis_seconds});
   r.log = std::move(log);
   if (!options.verify) return r;
   const auto t0 = std::chrono::steady_clock::now();
