@@ -130,3 +130,24 @@ TEST_CASE("cli run and simplify: a missing --out folder is made; a missing input
   CHECK(wait_exit(spawn({"simplify", tmp.file("absent.ply"), "--out", tmp.file("not_made_either")})) == 2);
   CHECK_FALSE(fs::exists(tmp.file("not_made_either")));
 }
+
+TEST_CASE("cli: negative or malformed counts are a bad command line (exit 1), not wrapped", "[cli][run]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply");
+  gravifix::write_ply(in, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(2000)));
+  const std::string out = tmp.file("out");
+  for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
+           {"run", in, "--out", out, "--threads", "-1"},  // std::stoul wrapped it to 2^64-1: bad_alloc
+           {"run", in, "--out", out, "--cluster-faces", "-1"},
+           {"run", in, "--out", out, "--max-iterations", "-1"},
+           {"run", in, "--out", out, "--targets", "5000,"},
+           {"simplify", in, "--out", out, "--targets", "-5"},
+           {"simplify", in, "--out", out, "--min-vertices", "1e3"},
+           {"clean", in, "-o", tmp.file("c.ply"), "--max-iterations", "-1"},
+           {"sample", tmp.file("s.ply"), "--faces", "-3"}}) {
+    INFO(args[0] << " " << args[args.size() - 2] << " " << args.back());
+    CHECK(wait_exit(spawn(args)) == 1);
+  }
+  CHECK_FALSE(fs::exists(out));
+  CHECK_FALSE(fs::exists(tmp.file("c.ply")));
+}

@@ -60,11 +60,7 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) throw std::invalid_argument("batch: " + a + " needs a value");
       return args[++i];
     };
-    auto count = [&](const std::string& text) {
-      if (text.empty() || !std::all_of(text.begin(), text.end(), ::isdigit))
-        throw std::invalid_argument("batch: " + a + " \"" + text + "\" is not a whole number");
-      return std::stoull(text);
-    };
+    auto count = [&](const std::string& text) { return parse_count(text, "batch: " + a); };
     if (a == "--out" || a == "-o") o.out_dir = value();
     else if (a == "--jobs" || a == "-j") o.jobs = unsigned(std::max<uint64_t>(1, count(value())));
     else if (a == "--memory-budget") o.memory_budget = parse_byte_size(value(), "batch: --memory-budget");

@@ -37,7 +37,7 @@ int clean_command(const std::vector<std::string>& args) {
     };
     if (a == "-o" || a == "--output") output = value();
     else if (a == "--log-json") log_json = value();
-    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(std::stoul(value()));
+    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(parse_count(value(), "clean: --max-iterations", 0, 1000));
     else if (a == "--quiet") quiet = true;
     else if (a.starts_with("-")) throw std::invalid_argument("clean: unknown option " + a);
     else if (input.empty()) input = a;

@@ -27,5 +27,9 @@ int merge_command(const std::vector<std::string>& args);
 
 /// "4G", "512M", "100K", "123" -> bytes; throws std::invalid_argument naming `option`.
 uint64_t parse_byte_size(const std::string& text, const std::string& option);
+/// A whole number of digits only (no sign: std::stoul would wrap "-1") in [min, max]; throws
+/// std::invalid_argument naming `option` otherwise.
+uint64_t parse_count(const std::string& text, const std::string& option, uint64_t min = 0,
+                     uint64_t max = UINT64_MAX);
 
 }  // namespace gravifix::cli

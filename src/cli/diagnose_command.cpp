@@ -98,7 +98,7 @@ int sample_command(const std::vector<std::string>& args) {
   for (std::size_t i = 0; i < args.size(); ++i) {
     const auto& a = args[i];
     if (a == "--faces" && i + 1 < args.size()) {
-      const uint64_t faces = std::stoull(args[++i]);
+      const uint64_t faces = parse_count(args[++i], "sample: --faces", 1, uint64_t(1) << 31);
       const bool defects = opt.defects;
       opt = scan_sample_options_for_faces(faces);
       opt.defects = defects;

@@ -2,6 +2,7 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -35,6 +36,17 @@ uint64_t parse_byte_size(const std::string& text, const std::string& option) {
   else if (!suffix.empty()) used = 0;
   if (used == 0 || v <= 0) throw std::invalid_argument(option + ": \"" + text + "\" is not a size (e.g. 4G, 512M)");
   return static_cast<uint64_t>(v * double(unit));
+}
+
+uint64_t parse_count(const std::string& text, const std::string& option, uint64_t min, uint64_t max) {
+  const bool digits = !text.empty() && text.size() <= 19 && std::all_of(text.begin(), text.end(), [](char c) {
+    return c >= '0' && c <= '9';
+  });
+  const uint64_t v = digits ? std::stoull(text) : 0;
+  if (!digits || v < min || v > max)
+    throw std::invalid_argument(option + ": \"" + text + "\" is not a whole number from " + std::to_string(min) +
+                                (max == UINT64_MAX ? std::string(" up") : " to " + std::to_string(max)));
+  return v;
 }
 
 namespace {
@@ -128,11 +140,11 @@ int run_command(const std::vector<std::string>& args) {
     };
     if (a == "--out" || a == "-o") opt.out_dir = value();
     else if (a == "--memory-budget") opt.memory_budget = parse_byte_size(value(), "run: --memory-budget");
-    else if (a == "--threads") threads = static_cast<unsigned>(std::stoul(value()));
+    else if (a == "--threads") threads = static_cast<unsigned>(parse_count(value(), "run: --threads", 1, 4096));
     else if (a == "--targets") opt.targets = parse_level_targets(value(), "run");
-    else if (a == "--min-vertices") opt.min_vertices = std::stoull(value());
-    else if (a == "--cluster-faces") opt.cluster_faces = std::stoull(value());
-    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(std::stoul(value()));
+    else if (a == "--min-vertices") opt.min_vertices = parse_count(value(), "run: --min-vertices");
+    else if (a == "--cluster-faces") opt.cluster_faces = parse_count(value(), "run: --cluster-faces", 1, 1u << 30);
+    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(parse_count(value(), "run: --max-iterations", 0, 1000));
     else if (a == "--temp-dir") opt.temp_dir = value();
     else if (a == "--no-error") opt.measure_error = false;
     else if (a == "--quiet") quiet = true;

@@ -29,7 +29,7 @@ int simplify_command(const std::vector<std::string>& args) {
     };
     if (a == "--targets") targets = parse_level_targets(value(), "simplify");
     else if (a == "--out") out_dir = value();
-    else if (a == "--min-vertices") min_vertices = std::stoull(value());
+    else if (a == "--min-vertices") min_vertices = parse_count(value(), "simplify: --min-vertices");
     else if (a.starts_with("-")) throw std::invalid_argument("simplify: unknown option " + a);
     else if (input.empty()) input = a;
     else throw std::invalid_argument("simplify: one input file at a time");

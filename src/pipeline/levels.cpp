@@ -1,5 +1,6 @@
 #include "levels.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <sstream>
 #include <stdexcept>
@@ -30,16 +31,16 @@ std::vector<uint64_t> parse_level_targets(const std::string& text, const std::st
   std::vector<uint64_t> t;
   std::stringstream in(text);
   std::string item;
+  // Digits only: std::stoull takes "-5" (and wraps it) and getline drops a trailing empty item.
+  auto bad = [&](const std::string& what) {
+    return std::invalid_argument(command + ": bad target \"" + what + "\" in --targets");
+  };
+  if (!text.empty() && text.back() == ',') throw bad("");
   while (std::getline(in, item, ',')) {
-    std::size_t used = 0;
-    uint64_t v = 0;
-    try {
-      v = std::stoull(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || v == 0)
-      throw std::invalid_argument(command + ": bad target \"" + item + "\" in --targets");
+    const bool digits = !item.empty() && item.size() <= 19 &&
+                        std::all_of(item.begin(), item.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const uint64_t v = digits ? std::stoull(item) : 0;
+    if (v == 0) throw bad(item);
     t.push_back(v);
   }
   if (t.empty()) throw std::invalid_argument(command + ": --targets is empty");
