@@ -577,6 +577,58 @@ TEST_CASE("clean: a boundary vertex flung far away in the plane is repaired with
   }
 }
 
+TEST_CASE("clean: pieces split by a crack are joined where their boundary edges meet, not where single vertices do", "[clean]") {
+  // Two flat grids 0.1 apart (the join tolerance is 0.25 median edges): with the same spacing
+  // their facing boundary edges pair up and the pieces become one; with the right one twice as
+  // fine only every other vertex has a partner, and snapping those once made pinches, removed the
+  // larger piece and stretched the smaller one's outline into a zig-zag (reported clean).
+  auto grid = [](IndexedMesh& m, double x0, double step, uint32_t nx, uint32_t ny) {
+    const uint32_t base = static_cast<uint32_t>(m.vertex_count());
+    for (uint32_t j = 0; j <= ny; ++j)
+      for (uint32_t i = 0; i <= nx; ++i) m.positions.insert(m.positions.end(), {x0 + step * i, step * j, 0.0});
+    for (uint32_t j = 0; j < ny; ++j)
+      for (uint32_t i = 0; i < nx; ++i) {
+        const uint32_t a = base + j * (nx + 1) + i, b = a + 1, c = a + nx + 2, d = a + nx + 1;
+        m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
+      }
+  };
+  SECTION("matching spacing: joined into one piece") {
+    IndexedMesh m;
+    grid(m, 0.0, 1.0, 10, 20);
+    grid(m, 10.1, 1.0, 10, 20);
+    const CleanResult r = gravifix::clean_mesh(m);
+    INFO("remaining: " << joined(r.log.remaining));
+    CHECK(r.log.success);
+    CHECK(r.log.components_joined == 1);
+    CHECK(r.log.vertices_snapped == 21);
+    CHECK(r.log.removed_components.empty());
+    const MeshDiagnosis d = gravifix::diagnose_mesh(r.mesh);
+    CHECK(d.shells == 1);
+    CHECK(d.boundary_loops == 1);
+    CHECK(r.mesh.face_count() == m.face_count());
+    check_independently_clean(r.mesh);
+  }
+  SECTION("spacing 1 against 0.5: not joined, the larger piece kept as it was") {
+    IndexedMesh m;
+    grid(m, 0.0, 1.0, 10, 20);   // area 200
+    grid(m, 10.1, 0.498, 20, 40);  // area 199.2
+    const CleanResult r = gravifix::clean_mesh(m);
+    INFO("remaining: " << joined(r.log.remaining));
+    CHECK(r.log.success);
+    CHECK(r.log.components_joined == 0);
+    CHECK(r.log.vertices_snapped == 0);
+    REQUIRE(r.log.removed_components.size() == 1);
+    CHECK(r.log.removed_components[0].faces == 1600);
+    // The kept piece is the first grid, bit for bit.
+    CHECK(r.mesh.face_count() == 400);
+    CHECK(r.mesh.vertex_count() == 231);
+    std::size_t moved = 0;
+    for (std::size_t i = 0; i < 3 * 231; ++i) moved += !same_bits(r.mesh.positions[i], m.positions[i]);
+    CHECK(moved == 0);
+    CHECK(gravifix::diagnose_mesh(r.mesh).boundary_edges == 60);
+  }
+}
+
 TEST_CASE("clean: faces that only touch at shared vertices and edges come out unchanged", "[clean]") {
   SECTION("a closed box with sharp creases") { check_unchanged(make_box(4, 0.75).mesh); }
   SECTION("a flat open sheet (coplanar neighbours, native border)") {

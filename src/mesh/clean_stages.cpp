@@ -294,7 +294,6 @@ uint64_t join_close_components(Work& w, double tol, CleanLog& log) {
   for (uint32_t v = 0; v < w.nv(); ++v)
     if (main_boundary[v]) grid.emplace(cell(w.pos(v), 0, 0, 0), v);
   std::vector<uint32_t> target(w.nv(), kNoVertex);
-  std::unordered_map<uint32_t, uint64_t> snapped_per_component;
   for (uint32_t v = 0; v < w.nv(); ++v) {
     if (!other_boundary[v]) continue;
     double best = tol * tol;
@@ -311,26 +310,59 @@ uint64_t join_close_components(Work& w, double tol, CleanLog& log) {
             if (d2 <= best && (best_v == kNoVertex || d2 < best || it->second < best_v)) best = d2, best_v = it->second;
           }
         }
-    if (best_v != kNoVertex) {
-      target[v] = best_v;
-      ++snapped_per_component[comp_of_vertex[v]];
-    }
+    target[v] = best_v;
   }
-  // A component touching at one or two vertices is not a seam: joining it would make a pinch.
-  constexpr uint64_t kMinSeamVertices = 3;
-  uint64_t snapped = 0;
-  for (auto& [r, n] : snapped_per_component)
-    if (n >= kMinSeamVertices) ++log.components_joined;
+  // A seam is made of edges: a boundary edge of the other component whose two ends land on the
+  // two ends of a boundary edge of the largest. Only the ends of such edges are snapped; a vertex
+  // that lands near the largest's boundary without its edge doing so would make a pinch, and the
+  // faces around it would be stretched onto the other piece (seen: two grids of 1 and 0.5
+  // spacing 0.1 apart, every other vertex snapped, the seam never closed, the kept piece's
+  // outline a zig-zag).
+  std::vector<uint8_t> on_seam(w.nv(), 0);
+  std::unordered_map<uint32_t, uint64_t> seam_edges;  // per component root
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i != 1) return;
+    const uint32_t h = em.entries()[i].he, a = w.T[h], b = w.T[next_corner(h)];
+    if (!other_boundary[a] || !other_boundary[b] || target[a] == kNoVertex || target[b] == kNoVertex ||
+        target[a] == target[b])
+      return;
+    auto [lo, hi] = em.find(target[a], target[b]);
+    if (hi - lo != 1 || comp.of_face[em.entries()[lo].he / 3] != comp.largest) return;
+    on_seam[a] = on_seam[b] = 1;
+    ++seam_edges[comp.of_face[h / 3]];
+  });
+  // A component touching along one edge is not a seam either: joining it would make a hinge.
+  constexpr uint64_t kMinSeamEdges = 2;
+  auto joins = [&](uint32_t v) {
+    if (!on_seam[v]) return false;
+    auto it = seam_edges.find(comp_of_vertex[v]);
+    return it != seam_edges.end() && it->second >= kMinSeamEdges;
+  };
+  for (auto& [r, n] : seam_edges)
+    if (n >= kMinSeamEdges) ++log.components_joined;
   for (std::size_t f = 0; f < w.nf(); ++f) {
     if (!w.alive[f]) continue;
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = w.T[3 * f + k];
-      if (target[v] != kNoVertex && snapped_per_component[comp_of_vertex[v]] >= kMinSeamVertices)
-        w.T[3 * f + k] = target[v], w.touch(f);
+      if (joins(v)) w.T[3 * f + k] = target[v], w.touch(f);
     }
   }
+  uint64_t snapped = 0;
+  std::unordered_map<uint32_t, uint32_t> renamed;  // base id of a snapped vertex -> its target's
   for (uint32_t v = 0; v < w.nv(); ++v)
-    if (target[v] != kNoVertex && snapped_per_component[comp_of_vertex[v]] >= kMinSeamVertices) ++snapped;
+    if (joins(v)) {
+      ++snapped;
+      renamed.emplace(w.base[v], w.base[target[v]]);
+    }
+  // The input's boundary edges at snapped vertices now end at their targets: the outline moved
+  // by the snap is still the native outline (the seam's own edges become interior).
+  std::vector<uint64_t> moved;
+  for (uint64_t k : w.input_boundary) {
+    const auto a = renamed.find(uint32_t(k >> 32)), b = renamed.find(uint32_t(k));
+    if (a == renamed.end() && b == renamed.end()) continue;
+    moved.push_back(edge_key(a != renamed.end() ? a->second : uint32_t(k >> 32), b != renamed.end() ? b->second : uint32_t(k)));
+  }
+  w.input_boundary.insert(moved.begin(), moved.end());
   return snapped;
 }
 
