@@ -241,6 +241,35 @@ TEST_CASE("run: defects straddling a cell wall", "[run]") {
   }
 }
 
+TEST_CASE("run: a native hole that touches itself at a vertex, through clusters of every size", "[run]") {
+  // Two quads removed corner to corner: one hole whose outline passes its shared corner twice (a
+  // pinch). The clean widens it there by a face. Where that corner sits on a cell wall the band
+  // widens it, after the clusters reported their native edges: the band now decides the native
+  // edges of its own faces (this reported native=86/88, result=partial).
+  const uint32_t n = 20;
+  gravifix::IndexedMesh m = grid(n);
+  std::vector<uint32_t> kept;
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    const std::size_t q = f / 2, i = q % n, j = q / n;
+    if (!((i == 9 && j == 9) || (i == 10 && j == 10))) kept.insert(kept.end(), &m.triangles[3 * f], &m.triangles[3 * f] + 3);
+  }
+  m.triangles = kept;
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("fig8.ply");
+  gravifix::write_ply(in, m);
+  const Outcome one = run_in(tmp, "one", in, 0, {}, 1u << 30);
+  REQUIRE(one.result.clean_ok);
+  REQUIRE(one.result.clusters == 1);
+  for (uint64_t cluster_faces : {60u, 150u, 300u, 500u}) {
+    INFO("clusters of " << cluster_faces << " faces");
+    const Outcome many = run_in(tmp, "c" + std::to_string(cluster_faces), in, cluster_faces, {}, 1u << 30);
+    CHECK(many.result.clusters > 1);
+    CHECK(many.result.clean_ok);
+    CHECK(many.status.get("native") == one.status.get("native"));
+    if (many.result.clean_ok) require_clean(many.clean.mesh);
+  }
+}
+
 TEST_CASE("run: the output is byte-identical for 1 and 2 threads", "[run]") {
   gftest::TempDir tmp;
   const std::string in = tmp.file("sherd.ply");

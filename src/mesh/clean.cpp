@@ -206,9 +206,12 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   CleanResult r = compact(w, loaded_face, new_id);
   for (uint64_t k : w.native) {
     const uint32_t a = new_id[uint32_t(k >> 32)], b = new_id[uint32_t(k)];
-    if (a != kNoVertex && b != kNoVertex) r.native_edges.push_back({a, b});
+    if (a == kNoVertex || b == kNoVertex) continue;
+    r.native_edges.push_back({a, b});
+    if (w.pinch_exposed.count(k)) r.native_exposed.push_back({a, b});
   }
   std::sort(r.native_edges.begin(), r.native_edges.end());
+  std::sort(r.native_exposed.begin(), r.native_exposed.end());
   r.mesh.double_precision = input.double_precision;
   log.unreferenced_vertices_dropped = w.nv() - r.mesh.vertex_count();
   clock.lap("compact");

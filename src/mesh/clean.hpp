@@ -116,6 +116,9 @@ struct CleanResult {
   std::vector<uint8_t> face_deferred;
   /// The native boundary half-edges (from, to) in output vertex ids, where both ends survive.
   std::vector<std::pair<uint32_t, uint32_t>> native_edges;
+  /// Those of native_edges that were exposed by widening a native hole at a pinch (the others
+  /// were boundary edges of the input), sorted.
+  std::vector<std::pair<uint32_t, uint32_t>> native_exposed;
   CleanLog log;
 };
 

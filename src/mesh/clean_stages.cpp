@@ -686,12 +686,35 @@ void resolve_pinches(Work& w, CleanLog& log) {
       if (!w.input_boundary.count(edge_key(w.base[a], w.base[b]))) touches_created[a] = touches_created[b] = 1;
     });
     std::vector<uint8_t> extra(w.nv(), 0);
-    for (const auto& g : coincident_groups(w)) {
-      bool created = false;
-      for (uint32_t v : g) created |= touches_created[v] != 0;
+    const auto groups = coincident_groups(w);
+    // In a cluster, a pinch with a frozen face at it cannot be widened whole here: it goes to the
+    // border band with two vertex rings (defer_blocked_defects), which widens it and decides the
+    // native edges there.
+    std::vector<uint8_t> at_frozen;
+    if (w.defer_blocked && !w.frozen.empty() && !groups.empty()) {
+      at_frozen.assign(w.nv(), 0);
+      for (std::size_t f = 0; f < w.nf(); ++f)
+        if (w.alive[f] && w.is_frozen(f)) at_frozen[w.T[3 * f]] = at_frozen[w.T[3 * f + 1]] = at_frozen[w.T[3 * f + 2]] = 1;
+    }
+    std::vector<uint8_t> defer_at;
+    for (const auto& g : groups) {
+      bool created = false, frozen = false;
+      for (uint32_t v : g) created |= touches_created[v] != 0, frozen |= !at_frozen.empty() && at_frozen[v];
       if (created) continue;
+      if (frozen) {
+        if (defer_at.empty()) defer_at.assign(w.nv(), 0);
+        for (uint32_t v : g) defer_at[v] = 1;
+        continue;
+      }
       for (std::size_t k = 1; k < g.size(); ++k) extra[g[k]] = 1;
       log.pinch_vertices += g.size() - 1;
+    }
+    if (!defer_at.empty()) {
+      std::vector<uint32_t> seeds;
+      for (std::size_t f = 0; f < w.nf(); ++f)
+        if (w.alive[f] && (defer_at[w.T[3 * f]] || defer_at[w.T[3 * f + 1]] || defer_at[w.T[3 * f + 2]]))
+          seeds.push_back(static_cast<uint32_t>(f));
+      defer_with_rings(w, std::move(seeds));
     }
     uint64_t removed = 0;
     for (std::size_t f = 0; f < w.nf(); ++f)
