@@ -683,7 +683,9 @@ void resolve_pinches(Work& w, CleanLog& log) {
     before.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i != 1) return;
       const uint32_t h = before.entries()[i].he, a = w.T[h], b = w.T[next_corner(h)];
-      if (!w.input_boundary.count(edge_key(w.base[a], w.base[b]))) touches_created[a] = touches_created[b] = 1;
+      // (An edge an earlier pass exposed at a pinch is native, not created.)
+      if (!w.input_boundary.count(edge_key(w.base[a], w.base[b])) && !w.pinch_exposed.count(directed_key(a, b)))
+        touches_created[a] = touches_created[b] = 1;
     });
     std::vector<uint8_t> extra(w.nv(), 0);
     const auto groups = coincident_groups(w);
