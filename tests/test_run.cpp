@@ -241,11 +241,34 @@ TEST_CASE("run: defects straddling a cell wall", "[run]") {
   }
 }
 
+TEST_CASE("run: a double-sided sheet (every face twice, both windings) keeps its rim native through clusters", "[run]") {
+  // Its input has no boundary edge at all (each edge has a face of each winding); the rim becomes
+  // the boundary once the duplicates go, and is native as in core.
+  gravifix::IndexedMesh m = grid(20);
+  const std::size_t nf = m.face_count();
+  for (std::size_t f = 0; f < nf; ++f)
+    m.triangles.insert(m.triangles.end(), {m.triangles[3 * f], m.triangles[3 * f + 2], m.triangles[3 * f + 1]});
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("two_sided.ply");
+  gravifix::write_ply(in, m);
+  const Outcome one = run_in(tmp, "one", in, 0, {}, 1u << 30);
+  REQUIRE(one.result.clean_ok);
+  CHECK(one.status.get("native") == "80/80");
+  for (uint64_t cluster_faces : {300u, 1000u}) {
+    INFO("clusters of " << cluster_faces << " faces");
+    const Outcome many = run_in(tmp, "c" + std::to_string(cluster_faces), in, cluster_faces, {}, 1u << 30);
+    CHECK(many.result.clusters > 1);
+    CHECK(many.result.clean_ok);
+    CHECK(many.status.get("native") == one.status.get("native"));
+  }
+}
+
 TEST_CASE("run: a native hole that touches itself at a vertex, through clusters of every size", "[run]") {
   // Two quads removed corner to corner: one hole whose outline passes its shared corner twice (a
   // pinch). The clean widens it there by a face. Where that corner sits on a cell wall the band
-  // widens it, after the clusters reported their native edges: the band now decides the native
-  // edges of its own faces (this reported native=86/88, result=partial).
+  // widens it, after the clusters reported their native edges: the band now takes the removed
+  // faces' edges out of the native list and adds the exposed ones (this reported native=86/88,
+  // result=partial).
   const uint32_t n = 20;
   gravifix::IndexedMesh m = grid(n);
   std::vector<uint32_t> kept;

@@ -212,6 +212,8 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   }
   std::sort(r.native_edges.begin(), r.native_edges.end());
   std::sort(r.native_exposed.begin(), r.native_exposed.end());
+  for (uint32_t f : w.pinch_removed)
+    if (f < loaded_face.size()) r.pinch_removed_faces.push_back(loaded_face[f]);
   r.mesh.double_precision = input.double_precision;
   log.unreferenced_vertices_dropped = w.nv() - r.mesh.vertex_count();
   clock.lap("compact");

@@ -119,6 +119,8 @@ struct CleanResult {
   /// Those of native_edges that were exposed by widening a native hole at a pinch (the others
   /// were boundary edges of the input), sorted.
   std::vector<std::pair<uint32_t, uint32_t>> native_exposed;
+  /// Input faces removed to widen a native hole at a pinch (their native edges went with them).
+  std::vector<uint32_t> pinch_removed_faces;
   CleanLog log;
 };
 

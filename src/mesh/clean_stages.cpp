@@ -722,6 +722,7 @@ void resolve_pinches(Work& w, CleanLog& log) {
     for (std::size_t f = 0; f < w.nf(); ++f)
       if (w.alive[f] && !w.is_frozen(f) && (extra[w.T[3 * f]] || extra[w.T[3 * f + 1]] || extra[w.T[3 * f + 2]])) {
         w.kill(f);
+        w.pinch_removed.push_back(static_cast<uint32_t>(f));
         ++removed;
       }
     if (removed == 0) return;

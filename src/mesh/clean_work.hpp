@@ -31,6 +31,8 @@ struct Work {
   std::unordered_set<uint64_t> input_boundary;
   /// Boundary half-edges exposed by widening a native hole at a pinch vertex (also native).
   std::unordered_set<uint64_t> pinch_exposed;
+  /// Faces removed to widen a native hole at a pinch.
+  std::vector<uint32_t> pinch_removed;
   /// Native half-edges that went with a component dropped during the loop: lost, and reported so.
   uint64_t native_lost = 0;
   /// Faces whose corners were re-pointed (vertex splits, snapping) after the input's

@@ -222,19 +222,10 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   s.created_vertices = created.size();
   if (!created.empty()) out.created->append(c, created.data(), created.size() * sizeof(NewVertex));
 
-  // Native edges this cluster counts (its counted vertex rule on the lower end), but not those of
-  // faces that go to the band: the band decides those (it may widen a native hole at a pinch).
+  // Native edges this cluster counts (its counted vertex rule on the lower end).
   {
-    std::unordered_set<uint64_t> banded;  // directed half-edges of faces going to the band
-    for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
-      const uint32_t o = r.original_face[f];
-      if ((o != kNoVertex && frozen[o]) || (!r.face_deferred.empty() && r.face_deferred[f]))
-        for (int k = 0; k < 3; ++k)
-          banded.insert(uint64_t(r.mesh.triangles[3 * f + k]) << 32 | r.mesh.triangles[3 * f + (k + 1) % 3]);
-    }
     std::vector<uint32_t> pairs_out;
     for (auto [a, b] : r.native_edges) {
-      if (banded.count(uint64_t(a) << 32 | b)) continue;
       const uint32_t oa = r.original_vertex[a], ob = r.original_vertex[b];
       if (oa == kNoVertex || ob == kNoVertex) continue;
       const uint32_t lower = L.global_vertex[oa] < L.global_vertex[ob] ? oa : ob;

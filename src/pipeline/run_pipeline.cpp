@@ -19,7 +19,6 @@
 #include "level_error.hpp"
 #include "levels.hpp"
 #include "mesh/clean_report.hpp"
-#include "mesh/edge_map.hpp"
 #include "mesh/status_string.hpp"
 #include "parked_mesh.hpp"
 #include "partition.hpp"
@@ -325,10 +324,6 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   }
   din.duplicate_vertices = ps.vertices_welded;
   din.boundary_loops = count_edge_loops(input_boundary);
-  std::vector<uint64_t> input_boundary_keys;  // for the band's native edges
-  input_boundary_keys.reserve(input_boundary.size());
-  for (auto [a, b] : input_boundary) input_boundary_keys.push_back(edge_key(a, b));
-  std::sort(input_boundary_keys.begin(), input_boundary_keys.end());
   input_boundary = {};
   total.vertices_welded = ps.vertices_welded;
   total.invalid_vertices_dropped = ps.nonfinite_vertices;
@@ -355,9 +350,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const std::vector<std::string> comments = {
       "gravifix run: clean mesh of " + name,
       "face property 'filled' = 1 marks faces made by filling holes that cleaning created"};
-  StitchResult st = stitch_and_write(in, *cells, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path,
-                                     comments, input_boundary_keys);
-  input_boundary_keys = {};
+  StitchResult st = stitch_and_write(in, *cells, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
   trim_heap();
   add_clean_log(total, st.band_clean);
   if (!plan.single) total.components_in = ps.shells;

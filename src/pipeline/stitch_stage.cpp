@@ -32,8 +32,7 @@ std::vector<T> read_all(const ChunkStore& store, uint32_t c) {
 
 StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_t nc, const ClusterStores& st,
                               const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
-                              const std::string& clean_path, const std::vector<std::string>& comments,
-                              const std::vector<uint64_t>& input_boundary) {
+                              const std::string& clean_path, const std::vector<std::string>& comments) {
   StitchResult R;
   const uint64_t nv = in.vertex_count();
 
@@ -57,7 +56,8 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   std::vector<OutFace> band_out;        // vertex ids: global, or kNewVertex | k among band_created
   std::vector<uint32_t> band_cell;      // per band_out face: the kd cell of its centroid
   std::vector<NewVertex> band_created;
-  std::vector<uint32_t> band_native;    // native half-edges of band faces, ids as in band_out
+  std::vector<uint32_t> band_native;    // native half-edges a pinch exposed in the band, ids as in band_out
+  std::unordered_set<uint64_t> unnative;  // edges (global ids) of faces the band removed at pinches
   {
     std::vector<FaceRecord> recs;
     std::vector<uint32_t> rim;
@@ -96,26 +96,19 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
       CleanResult r = clean_mesh(L.mesh, co);
       R.band_clean = r.log;
       const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created);
-      // The band decides the native edges of its own faces (the clusters leave them out): it may
-      // have widened a native hole at a pinch, which removes native edges and exposes others. Of
-      // its boundary, only the input's boundary edges and the exposed ones are native (a hole a
-      // cluster opened next to a band face is not).
-      {
-        std::unordered_set<uint64_t> own;  // directed half-edges of the band's own faces
-        for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
-          const uint32_t o = r.original_face[f];
-          if (o != kNoVertex && L.ghost[o]) continue;
-          for (int k = 0; k < 3; ++k)
-            own.insert(uint64_t(r.mesh.triangles[3 * f + k]) << 32 | r.mesh.triangles[3 * f + (k + 1) % 3]);
-        }
-        for (auto [a, b] : r.native_edges) {
-          if (!own.count(uint64_t(a) << 32 | b)) continue;
-          const bool exposed = std::binary_search(r.native_exposed.begin(), r.native_exposed.end(), std::make_pair(a, b));
-          const bool input = !(gid[a] & OutFace::kNewVertex) && !(gid[b] & OutFace::kNewVertex) &&
-                             std::binary_search(input_boundary.begin(), input_boundary.end(), edge_key(gid[a], gid[b]));
-          if (exposed || input) band_native.insert(band_native.end(), {gid[a], gid[b]});
-        }
+      // The clusters reported the native edges as they tagged them. The band may have widened a
+      // native hole at a pinch on a wall since: the edges of the faces it removed there are no
+      // longer native, and the edges that exposed are.
+      for (auto [a, b] : r.native_exposed)
+        if (!(gid[a] & OutFace::kNewVertex) && !(gid[b] & OutFace::kNewVertex)) band_native.insert(band_native.end(), {gid[a], gid[b]});
+      for (uint32_t o : r.pinch_removed_faces) {
+        if (L.ghost[o]) continue;
+        for (int k = 0; k < 3; ++k)
+          unnative.insert(edge_key(L.global_vertex[L.mesh.triangles[3 * std::size_t(o) + k]],
+                                   L.global_vertex[L.mesh.triangles[3 * std::size_t(o) + (k + 1) % 3]]));
       }
+      for (auto [a, b] : r.native_edges)  // still native after the band: kept
+        if (!(gid[a] & OutFace::kNewVertex) && !(gid[b] & OutFace::kNewVertex)) unnative.erase(edge_key(gid[a], gid[b]));
       for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
         const uint32_t o = r.original_face[f];
         if (o != kNoVertex && L.ghost[o]) continue;  // an interior face: written with its cluster
@@ -277,11 +270,15 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   for (uint32_t c = 0; c <= nc; ++c) {  // c == nc: the band's
     const auto e = c < nc ? read_all<uint32_t>(*st.native, c) : band_native;
     for (std::size_t i = 0; i + 1 < e.size(); i += 2) {
+      if (c < nc && !unnative.empty() && !(e[i] & OutFace::kNewVertex) && !(e[i + 1] & OutFace::kNewVertex) &&
+          unnative.count(edge_key(e[i], e[i + 1])))
+        continue;
       const uint32_t a = out_id[resolve(e[i], c)], b = out_id[resolve(e[i + 1], c)];
       if (a != kNoVertex && b != kNoVertex) R.native_edges.push_back({a, b});
     }
   }
   std::sort(R.native_edges.begin(), R.native_edges.end());
+  R.native_edges.erase(std::unique(R.native_edges.begin(), R.native_edges.end()), R.native_edges.end());
 
   // --- the stitched pre-simplified mesh ---------------------------------------------------------------
   t0 = Clock::now();

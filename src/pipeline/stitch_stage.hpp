@@ -30,11 +30,8 @@ struct StitchResult {
 };
 
 /// `cells`: the partition's kd cells (cluster c is cell c); the clean file is written cell by cell.
-/// `input_boundary`: the input's boundary edges (edge_key of global ids), sorted; the band reports
-/// the native edges of its own faces, which must be those or exposed at a pinch.
 StitchResult stitch_and_write(const MappedPly& input, const KdCells& cells, uint32_t clusters, const ClusterStores& stores,
                               const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
-                              const std::string& clean_path, const std::vector<std::string>& comments,
-                              const std::vector<uint64_t>& input_boundary);
+                              const std::string& clean_path, const std::vector<std::string>& comments);
 
 }  // namespace gravifix
