@@ -551,6 +551,8 @@ TEST_CASE("clean: a boundary vertex flung far away in the plane is repaired with
       m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
     }
   m.positions[0] = far, m.positions[1] = -far;
+  // Written with double coordinates here; see the float case below.
+  m.double_precision = true;
   const auto t0 = std::chrono::steady_clock::now();
   const CleanResult r = gravifix::clean_mesh(m);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -627,6 +629,31 @@ TEST_CASE("clean: pieces split by a crack are joined where their boundary edges 
     CHECK(moved == 0);
     CHECK(gravifix::diagnose_mesh(r.mesh).boundary_edges == 60);
   }
+}
+
+TEST_CASE("clean: with float output, new vertices are rounded to float before the checks", "[clean]") {
+  // The output is written with the input's precision. A patch vertex made in double and rounded
+  // only on writing once gave a file with 13 intersecting pairs that the verification, run in
+  // double, called clean (the rim outlier above, 1e3 away, float). Now every check sees floats.
+  const uint32_t n = 20;
+  IndexedMesh m;
+  for (uint32_t j = 0; j <= n; ++j)
+    for (uint32_t i = 0; i <= n; ++i) m.positions.insert(m.positions.end(), {double(i), double(j), 0.0});
+  for (uint32_t j = 0; j < n; ++j)
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
+      m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
+    }
+  m.positions[0] = 1e3, m.positions[1] = -1e3;
+  m.double_precision = false;
+  const CleanResult r = gravifix::clean_mesh(m);
+  INFO("remaining: " << joined(r.log.remaining));
+  std::size_t not_float = 0;
+  for (double x : r.mesh.positions) not_float += double(static_cast<float>(x)) != x;
+  CHECK(not_float == 0);
+  CHECK(r.log.output_intersecting_pairs == gravifix::find_self_intersections(r.mesh).pairs.size());
+  if (r.log.success) check_independently_clean(r.mesh);
+  else CHECK_FALSE(r.log.remaining.empty());
 }
 
 TEST_CASE("clean: faces that only touch at shared vertices and edges come out unchanged", "[clean]") {

@@ -154,6 +154,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       else input_pairs = find_self_intersections(valid).pairs;
     });
   });
+  w.float_positions = !input.double_precision;
   try {
     load_and_weld(input, w, log);
     if (options.frozen_faces) {

@@ -33,6 +33,10 @@ struct Work {
   std::unordered_set<uint64_t> pinch_exposed;
   /// Faces removed to widen a native hole at a pinch.
   std::vector<uint32_t> pinch_removed;
+  /// The result is written with float coordinates: new vertices are rounded to float when made,
+  /// so every check sees the geometry the file will hold (a patch vertex rounded only on
+  /// writing made intersections the in-memory verification never saw).
+  bool float_positions = false;
   /// Native half-edges that went with a component dropped during the loop: lost, and reported so.
   uint64_t native_lost = 0;
   /// Faces whose corners were re-pointed (vertex splits, snapping) after the input's
@@ -66,7 +70,7 @@ struct Work {
   /// A vertex that no input vertex stands for (inside a refined patch).
   uint32_t add_vertex(const double* p, const uint8_t* rgba, float quality) {
     const uint32_t id = static_cast<uint32_t>(nv());
-    P.insert(P.end(), p, p + 3);
+    for (int c = 0; c < 3; ++c) P.push_back(float_positions ? double(static_cast<float>(p[c])) : p[c]);
     if (!C.empty()) C.insert(C.end(), rgba, rgba + 4);
     if (!Q.empty()) Q.push_back(quality);
     origin.push_back(kNoVertex);
