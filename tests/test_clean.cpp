@@ -335,7 +335,21 @@ bool shared_data_present() {
   return false;
 }
 
+/// A flat n x n grid of unit quads in z = 0, two triangles each.
+IndexedMesh unit_grid(uint32_t n) {
+  IndexedMesh m;
+  for (uint32_t j = 0; j <= n; ++j)
+    for (uint32_t i = 0; i <= n; ++i) m.positions.insert(m.positions.end(), {double(i), double(j), 0.0});
+  for (uint32_t j = 0; j < n; ++j)
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
+      m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
+    }
+  return m;
+}
+
 }  // namespace
+
 
 // ---- 1. Injected defects on a clean sample with native holes -------------------------------------
 
@@ -541,15 +555,7 @@ TEST_CASE("clean: a boundary vertex flung far away in the plane is repaired with
   // its outline's length.
   const double far = GENERATE(1e3, 1e6, 1e10);
   INFO("corner moved to " << far);
-  const uint32_t n = 20;
-  IndexedMesh m;
-  for (uint32_t j = 0; j <= n; ++j)
-    for (uint32_t i = 0; i <= n; ++i) m.positions.insert(m.positions.end(), {double(i), double(j), 0.0});
-  for (uint32_t j = 0; j < n; ++j)
-    for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
-      m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
-    }
+  IndexedMesh m = unit_grid(20);
   m.positions[0] = far, m.positions[1] = -far;
   // Written with double coordinates here; see the float case below.
   m.double_precision = true;
@@ -635,15 +641,7 @@ TEST_CASE("clean: with float output, new vertices are rounded to float before th
   // The output is written with the input's precision. A patch vertex made in double and rounded
   // only on writing once gave a file with 13 intersecting pairs that the verification, run in
   // double, called clean (the rim outlier above, 1e3 away, float). Now every check sees floats.
-  const uint32_t n = 20;
-  IndexedMesh m;
-  for (uint32_t j = 0; j <= n; ++j)
-    for (uint32_t i = 0; i <= n; ++i) m.positions.insert(m.positions.end(), {double(i), double(j), 0.0});
-  for (uint32_t j = 0; j < n; ++j)
-    for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
-      m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
-    }
+  IndexedMesh m = unit_grid(20);
   m.positions[0] = 1e3, m.positions[1] = -1e3;
   m.double_precision = false;
   const CleanResult r = gravifix::clean_mesh(m);
