@@ -343,7 +343,7 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
       }
     auto tris = triangulate_hole(w.P.data(), loop, opt.fill, &mesh_edges);
     if (tris.empty()) return false;
-    if (opt.refine && !tris.empty()) {
+    if (opt.refine) {
       // Scale of a loop vertex: the mean length of its edges in the surrounding mesh.
       std::vector<double> scale(cycle.size(), 0.0);
       double color[4] = {0, 0, 0, 0}, quality = 0;
