@@ -185,6 +185,18 @@ gravifix::IndexedMesh grid(uint32_t n) {
   return m;
 }
 
+// grid(n) without the quads (i, j) where hole(i, j).
+template <class Hole>
+gravifix::IndexedMesh grid_without(uint32_t n, Hole hole) {
+  gravifix::IndexedMesh m = grid(n);
+  std::vector<uint32_t> kept;
+  for (std::size_t f = 0; f < m.face_count(); ++f)
+    if (!hole(uint32_t(f / 2 % n), uint32_t(f / 2 / n)))
+      kept.insert(kept.end(), &m.triangles[3 * f], &m.triangles[3 * f] + 3);
+  m.triangles = kept;
+  return m;
+}
+
 // Checks a run of `m` in two clusters (the kd split of a square grid is at x = 0.5) against one.
 void check_across_wall(const gravifix::IndexedMesh& m, const char* what) {
   INFO(what);
@@ -269,14 +281,7 @@ TEST_CASE("run: a native hole that touches itself at a vertex, through clusters 
   // widens it, after the clusters reported their native edges: the band now takes the removed
   // faces' edges out of the native list and adds the exposed ones (this reported native=86/88,
   // result=partial).
-  const uint32_t n = 20;
-  gravifix::IndexedMesh m = grid(n);
-  std::vector<uint32_t> kept;
-  for (std::size_t f = 0; f < m.face_count(); ++f) {
-    const std::size_t q = f / 2, i = q % n, j = q / n;
-    if (!((i == 9 && j == 9) || (i == 10 && j == 10))) kept.insert(kept.end(), &m.triangles[3 * f], &m.triangles[3 * f] + 3);
-  }
-  m.triangles = kept;
+  const gravifix::IndexedMesh m = grid_without(20, [](uint32_t i, uint32_t j) { return (i == 9 && j == 9) || (i == 10 && j == 10); });
   gftest::TempDir tmp;
   const std::string in = tmp.file("fig8.ply");
   gravifix::write_ply(in, m);
@@ -288,6 +293,33 @@ TEST_CASE("run: a native hole that touches itself at a vertex, through clusters 
     const Outcome many = run_in(tmp, "c" + std::to_string(cluster_faces), in, cluster_faces, {}, 1u << 30);
     CHECK(many.result.clusters > 1);
     CHECK(many.result.clean_ok);
+    CHECK(many.status.get("native") == one.status.get("native"));
+    if (many.result.clean_ok) require_clean(many.clean.mesh);
+  }
+}
+
+TEST_CASE("run: many pinched native holes on cell walls keep their fans apart", "[run]") {
+  // 49 figure-8 holes (two quads removed corner to corner, every 6 quads): with small clusters
+  // many pinch corners sit on a cell wall, where one fan is an interior face of a cluster (a
+  // frozen ghost in the band) and the other a band face. The band split no vertex with a frozen
+  // face, then removed and refilled the same face every iteration: nmv=9, result=partial at
+  // 100-face clusters. Now the fan with the frozen face keeps the vertex and the other is split
+  // off and widened like in core.
+  const gravifix::IndexedMesh m = grid_without(40, [](uint32_t i, uint32_t j) {
+    return (i % 6 == 2 && j % 6 == 2) || (i % 6 == 3 && j % 6 == 3);
+  });
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("fig8s.ply");
+  gravifix::write_ply(in, m);
+  const Outcome one = run_in(tmp, "one", in, 0, {}, 1u << 30);
+  REQUIRE(one.result.clean_ok);
+  REQUIRE(one.status.get("loops") == "37>37");
+  for (uint64_t cluster_faces : {100u, 300u}) {
+    INFO("clusters of " << cluster_faces << " faces");
+    const Outcome many = run_in(tmp, "c" + std::to_string(cluster_faces), in, cluster_faces, {}, 1u << 30);
+    CHECK(many.result.clusters > 1);
+    CHECK(many.result.clean_ok);
+    CHECK(many.status.get("nmv") == "49>0");
     CHECK(many.status.get("native") == one.status.get("native"));
     if (many.result.clean_ok) require_clean(many.clean.mesh);
   }

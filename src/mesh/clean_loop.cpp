@@ -75,7 +75,9 @@ std::vector<uint32_t> duplicate_faces(const Work& w, const EdgeMap& em, const Sc
 std::vector<uint32_t> nonmanifold_vertex_faces(const Work& w, const Scope& scope) {
   const std::vector<FanCorner> cs = nonmanifold_fans(w, scope.all ? nullptr : &scope);
   std::vector<uint32_t> out;
-  for (const FanRange& fan : minor_fans(cs))
+  // In a cluster every fan at a frozen vertex is a defect to defer (with its rings); in the band
+  // the fan with a frozen face stays and the others go.
+  for (const FanRange& fan : minor_fans(cs, w.defer_blocked ? nullptr : &w))
     for (std::size_t a = fan.begin; a < fan.end; ++a) out.push_back(cs[a].c / 3);
   return out;
 }

@@ -136,13 +136,15 @@ void drop_repeated_and_duplicates(Work& w, CleanLog& log) {
 uint64_t split_nonmanifold_vertices(Work& w) {
   const std::vector<FanCorner> cs = nonmanifold_fans(w);
   uint64_t copies = 0;
-  std::vector<uint8_t> frozen_at;  // vertices with a frozen face: their fans stay as they are
-  if (!w.frozen.empty()) {
+  // In a cluster a vertex with a frozen face keeps its fans: the defect goes to the band whole,
+  // where a copy made here would be a new vertex the clusters' native edges could not name.
+  std::vector<uint8_t> frozen_at;
+  if (w.defer_blocked && !w.frozen.empty()) {
     frozen_at.assign(w.nv(), 0);
     for (const FanCorner& fc : cs)
       if (w.is_frozen(fc.c / 3)) frozen_at[fc.v] = 1;
   }
-  for (const FanRange& fan : minor_fans(cs)) {
+  for (const FanRange& fan : minor_fans(cs, &w)) {
     if (!frozen_at.empty() && frozen_at[fan.vertex]) continue;
     const uint32_t copy = w.copy_vertex(fan.vertex);
     ++copies;
@@ -434,12 +436,13 @@ std::vector<FanCorner> nonmanifold_fans(const Work& w, const Scope* scope) {
   return cs;
 }
 
-std::vector<FanRange> minor_fans(const std::vector<FanCorner>& cs) {
+std::vector<FanRange> minor_fans(const std::vector<FanCorner>& cs, const Work* frozen_of) {
   std::vector<FanRange> out;
+  std::vector<FanRange> fans;
   for (std::size_t i = 0; i < cs.size();) {
     std::size_t j = i;
     while (j < cs.size() && cs[j].v == cs[i].v) ++j;
-    std::vector<FanRange> fans;  // of vertex cs[i].v: [i, j) grouped by root
+    fans.clear();  // of vertex cs[i].v: [i, j) grouped by root
     for (std::size_t a = i; a < j;) {
       std::size_t b = a;
       while (b < j && cs[b].root == cs[a].root) ++b;
@@ -449,8 +452,19 @@ std::vector<FanRange> minor_fans(const std::vector<FanCorner>& cs) {
     std::size_t main = 0;
     for (std::size_t k = 1; k < fans.size(); ++k)
       if (fans[k].end - fans[k].begin > fans[main].end - fans[main].begin) main = k;
-    for (std::size_t k = 0; k < fans.size(); ++k)
-      if (k != main) out.push_back(fans[k]);
+    // A frozen face is never re-pointed or removed, so the fan holding one is the one that stays.
+    // Two such fans: nothing here can separate them (a cluster hands that vertex on whole).
+    std::size_t frozen_fans = 0;
+    if (frozen_of && !frozen_of->frozen.empty())
+      for (std::size_t k = 0; k < fans.size(); ++k)
+        for (std::size_t a = fans[k].begin; a < fans[k].end; ++a)
+          if (frozen_of->is_frozen(cs[a].c / 3)) {
+            if (frozen_fans++ == 0) main = k;
+            break;
+          }
+    if (frozen_fans <= 1)
+      for (std::size_t k = 0; k < fans.size(); ++k)
+        if (k != main) out.push_back(fans[k]);
     i = j;
   }
   return out;

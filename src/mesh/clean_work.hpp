@@ -150,8 +150,10 @@ struct FanRange {
   uint32_t vertex;
   std::size_t begin, end;
 };
-/// Every fan but the largest (most corners; ties: the first) of each non-manifold vertex.
-std::vector<FanRange> minor_fans(const std::vector<FanCorner>& fans);
+/// Every fan but the largest (most corners; ties: the first) of each non-manifold vertex. With
+/// `frozen_of`: at a vertex where one fan holds a frozen face of it, every fan but that one; where
+/// two or more do, none.
+std::vector<FanRange> minor_fans(const std::vector<FanCorner>& fans, const Work* frozen_of = nullptr);
 
 /// Marks `seeds` and two vertex rings around them deferred (frozen faces excepted): a defect left
 /// whole for the pass that may change the frozen faces it touches (the border band).
