@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "clean_work.hpp"
 #include "self_intersections.hpp"
@@ -72,14 +73,39 @@ void verify(const Work& w, const std::vector<uint32_t>& new_id, CleanResult& r) 
   CleanLog& log = r.log;
   tbb::parallel_invoke([&] { log.output = diagnose_mesh(r.mesh); },
                        [&] { log.output_intersecting_pairs = find_self_intersections(r.mesh).pairs.size(); });
-  EdgeMap em;
-  em.build(r.mesh.triangles);
+  // A native edge is still a boundary edge when exactly one usable face of the output has it, from
+  // a to b. Only half-edges between native edges' vertices can be one of them: one pass over the
+  // faces with a bit test each finds them (an edge map of the output cost a tenth of a second).
+  struct Seen {
+    uint32_t faces = 0, from = kNoVertex;
+  };
+  std::unordered_map<uint64_t, Seen> seen;
+  std::vector<uint8_t> on(r.mesh.vertex_count(), 0);
+  for (uint64_t k : w.native) {
+    const uint32_t a = new_id[uint32_t(k >> 32)], b = new_id[uint32_t(k)];
+    if (a == kNoVertex || b == kNoVertex) continue;
+    seen[edge_key(a, b)];
+    on[a] = on[b] = 1;
+  }
+  const uint32_t* T = r.mesh.triangles.data();
+  for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
+    const uint32_t* t = T + 3 * f;
+    if (!(on[t[0]] | on[t[1]] | on[t[2]]) || has_repeated_index(t)) continue;
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t u = t[c], v = t[(c + 1) % 3];
+      if (!on[u] || !on[v]) continue;
+      auto it = seen.find(edge_key(u, v));
+      if (it == seen.end()) continue;
+      ++it->second.faces;
+      it->second.from = u;
+    }
+  }
   for (uint64_t k : w.native) {
     const uint32_t a = new_id[uint32_t(k >> 32)], b = new_id[uint32_t(k)];
     bool boundary = false;
     if (a != kNoVertex && b != kNoVertex) {
-      auto [lo, hi] = em.find(a, b);
-      boundary = hi - lo == 1 && r.mesh.triangles[em.entries()[lo].he] == a;
+      const Seen& s = seen[edge_key(a, b)];
+      boundary = s.faces == 1 && s.from == a;
     }
     log.native_edges_missing += !boundary;
   }

@@ -288,10 +288,15 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
 // Closes every cycle of the fill graph (see the file comment) at the scope's vertices (every
 // created hole has its outline there). Returns the number of holes filled; the vertices of the
 // outlines left open go into `left_open`.
-uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci, const Scope& scope, Scope& left_open) {
+// `whole`: with an all-faces scope, the edge map of the faces alive earlier in the iteration (it
+// only removed faces since), used instead of building one.
+uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci, const Scope& scope, Scope& left_open,
+                            EdgeMap* whole) {
   const std::vector<uint8_t> in_scope = scope.faces(w);
-  EdgeMap em;
-  em.build(w.T, &in_scope);
+  EdgeMap built;
+  if (whole && scope.all) whole->drop_dead(w.alive);
+  else built.build(w.T, &in_scope);
+  const EdgeMap& em = whole && scope.all ? *whole : built;
   const auto& e = em.entries();
   std::vector<std::pair<uint32_t, uint32_t>> g;
   em.for_each_edge([&](std::size_t i, std::size_t j) {
@@ -531,15 +536,20 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
 
     // Copies at one point that the last fills joined into one umbrella become one vertex again.
     reweld_coincident(w, scope);
-    // Topology: duplicates, non-manifold edges and vertices.
-    {
+    // Topology: duplicates, non-manifold edges and vertices. Over the whole mesh one edge map
+    // serves every step of the iteration: from here on it only removes faces until the fill.
+    EdgeMap whole;
+    if (scope.all) {
+      whole.build(w.T, &w.alive);
+      plain = duplicate_faces(w, whole, scope);
+    } else {
       const std::vector<uint8_t> in_scope = scope.faces(w);
       EdgeMap em;
       em.build(w.T, &in_scope);
       plain = duplicate_faces(w, em, scope);
     }
     std::vector<uint32_t> nm_dropped;
-    resolve_nonmanifold_edges(w, &nm_dropped, scope.all ? nullptr : &scope);
+    resolve_nonmanifold_edges(w, &nm_dropped, scope.all ? nullptr : &scope, scope.all ? &whole : nullptr);
     VertexFaces vf;
     vf.build(w);
     auto nmv = nonmanifold_vertex_faces(w, scope);
@@ -625,8 +635,9 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
       }
     }
     if (!edge_seeds.empty()) {
-      EdgeMap em;
-      em.build(w.T, &w.alive);
+      EdgeMap built;  // (the whole map may still list faces dropped since: they are not alive)
+      if (!scope.all) built.build(w.T, &w.alive);
+      const EdgeMap& em = scope.all ? whole : built;
       for (uint32_t f : edge_seeds) {
         remove[f] = 1;
         for (int k = 0; k < 3; ++k) {
@@ -652,7 +663,7 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     if (!fill_scope.all)
       for (std::size_t v = 0; v < next.vertex.size(); ++v)
         if (next.vertex[v]) fill_scope.mark(static_cast<uint32_t>(v));
-    fill_created_holes(w, opt, ci, fill_scope, next);
+    fill_created_holes(w, opt, ci, fill_scope, next, scope.all ? &whole : nullptr);
     for (std::size_t f = fresh_from; f < w.nf(); ++f) next.mark_face(w, f);
     scope = std::move(next);
     ci.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -485,13 +485,17 @@ void face_normal(const Work& w, std::size_t f, double n[3]) {
 // — consistently oriented pairs first (they can belong to one oriented sheet), then the largest
 // dot product of normals (the flattest continuation). Fins and second layers fold away from the
 // sheet, so they lose; ties go to the lower face ids for determinism.
-uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, const Scope* scope) {
+uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, const Scope* scope,
+                                   const EdgeMap* alive_edges) {
   uint64_t n_dropped = 0;
   std::vector<uint32_t> defer_seeds;
   for (int pass = 0; pass < 4; ++pass) {
-    EdgeMap em;
-    const std::vector<uint8_t> in_scope = scope ? scope->faces(w) : std::vector<uint8_t>();
-    em.build(w.T, scope ? &in_scope : &w.alive);
+    EdgeMap built;
+    if (pass > 0 || !alive_edges) {
+      const std::vector<uint8_t> in_scope = scope ? scope->faces(w) : std::vector<uint8_t>();
+      built.build(w.T, scope ? &in_scope : &w.alive);
+    }
+    const EdgeMap& em = pass == 0 && alive_edges ? *alive_edges : built;
     std::vector<uint32_t> kill;
     em.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i <= 2) return;
@@ -689,6 +693,8 @@ std::vector<std::vector<uint32_t>> coincident_groups(const Work& w) {
 void resolve_pinches(Work& w, CleanLog& log) {
   constexpr int kMaxPasses = 8;  // each pass can expose a new pinch one ring further out; rare
   for (int pass = 0; pass < kMaxPasses; ++pass) {
+    const auto groups = coincident_groups(w);
+    if (groups.empty()) return;
     EdgeMap before;
     before.build(w.T, &w.alive);
     // A copy that touches a created hole (a boundary edge that was not a boundary in the input) is
@@ -702,7 +708,6 @@ void resolve_pinches(Work& w, CleanLog& log) {
         touches_created[a] = touches_created[b] = 1;
     });
     std::vector<uint8_t> extra(w.nv(), 0);
-    const auto groups = coincident_groups(w);
     // In a cluster, a pinch with a frozen face at it cannot be widened whole here: it goes to the
     // border band with two vertex rings (defer_blocked_defects), which widens it and decides the
     // native edges there.

@@ -163,7 +163,9 @@ void defer_with_rings(Work& w, std::vector<uint32_t> seeds);
 void face_normal(const Work& w, std::size_t f, double n[3]);
 /// Drops, on every edge with more than two alive faces, all faces but the pair that best continues
 /// the surface. Returns the number of faces dropped. With a scope: only edges with an end in it.
-uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped = nullptr, const Scope* scope = nullptr);
+/// `alive_edges`: the alive faces' edge map when the caller has it (no scope only).
+uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped = nullptr, const Scope* scope = nullptr,
+                                   const EdgeMap* alive_edges = nullptr);
 /// Groups (ascending ids) of referenced vertices with identical coordinates.
 std::vector<std::vector<uint32_t>> coincident_groups(const Work& w);
 

@@ -50,6 +50,14 @@ class EdgeMap {
 
   const Entries& entries() const { return entries_; }
 
+  /// Leaves out the entries of faces with alive[f] == 0 (as build would, if no face kept in the
+  /// map changed its vertices since): faster than building again when a pass only removed faces.
+  void drop_dead(const std::vector<uint8_t>& alive) {
+    entries_.erase(std::remove_if(entries_.begin(), entries_.end(),
+                                  [&](const HalfEdgeEntry& e) { return !alive[e.he / 3]; }),
+                   entries_.end());
+  }
+
   /// [begin, end) of the entries of edge {a, b}.
   std::pair<std::size_t, std::size_t> find(uint32_t a, uint32_t b) const {
     const uint64_t k = edge_key(a, b);
