@@ -182,7 +182,8 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   });
   w.float_positions = !input.double_precision;
   try {
-    load_and_weld(input, w, log);
+    EdgeMap stage_edges;  // built by stage 1, reused by stage 2
+    load_and_weld(input, w, log, &stage_edges);
     if (options.frozen_faces) {
       // Stage 1 keeps the input's face order when every index is in range (a cluster's always are).
       if (w.nf() != input.face_count()) throw std::invalid_argument("clean_mesh: frozen faces need in-range indices");
@@ -191,12 +192,13 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
     w.keep_all = options.keep_all_components;
     w.defer_blocked = options.defer_blocked_defects;
     clock.lap("load and weld");
-    repair_topology(w, log);
+    repair_topology(w, log, &stage_edges);
+    stage_edges.clear();
     clock.lap("topology");
     select_component(w, options, log);
     resolve_pinches(w, log);
     clock.lap("components");
-    tag_native_boundaries(w, log);
+    tag_native_boundaries(w, log, &stage_edges);
     clock.lap("tag native boundaries");
     w.await_input_pairs = [&] {
       timed(waited_seconds, [&] { pairs_task.wait(); });
@@ -207,7 +209,8 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
       if (options.verify)
         diagnosis_task.run([&] { timed(diagnosis_seconds, [&] { input_diagnosis = diagnose_mesh(valid); }); });
     };
-    run_clean_loop(w, options, log);
+    run_clean_loop(w, options, log, &stage_edges);
+    stage_edges.clear();
     if (!w.have_input_pairs) w.await_input_pairs();  // the loop ran no iteration
     clock.lap("clean loop");
   } catch (...) {

@@ -105,10 +105,11 @@ bool single_manifold_fan(const Work& w, uint32_t v, const std::vector<uint32_t>&
 
 // Merges coincident vertex copies back into the lowest id where the merged umbrella is a single
 // manifold fan (typically after a fill joined the fans that a split had separated). The faces
-// re-pointed go into `scope`.
-void reweld_coincident(Work& w, Scope& scope) {
+// re-pointed go into `scope`; true when there were any.
+bool reweld_coincident(Work& w, Scope& scope) {
   auto groups = coincident_groups(w);
-  if (groups.empty()) return;
+  if (groups.empty()) return false;
+  bool rewelded = false;
   VertexFaces vf;
   vf.build(w);
   for (const auto& g : groups) {
@@ -135,6 +136,7 @@ void reweld_coincident(Work& w, Scope& scope) {
         continue;
       }
       for (uint32_t f : moved) scope.mark_face(w, f);
+      rewelded = true;
       vf.build(w);  // adjacency changed; groups are small and rare, so rebuilding is cheap enough
       // Native half-edges at the copy now start or end at the target.
       std::vector<uint64_t> renamed;
@@ -150,6 +152,7 @@ void reweld_coincident(Work& w, Scope& scope) {
       w.native.insert(renamed.begin(), renamed.end());
     }
   }
+  return rewelded;
 }
 
 // Self-intersecting pairs among alive faces, as face ids of `w`, with at least one face marked in
@@ -492,7 +495,7 @@ void defer_with_rings(Work& w, std::vector<uint32_t> seeds) {
   }
 }
 
-void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
+void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log, EdgeMap* alive_edges) {
   std::size_t fresh_from = 0;  // faces from here on were added by the last fill (0: check all)
   // The first iteration checks the whole mesh; each later one only where the previous one
   // removed, added or left open (Scope): vertex positions never change, so a face nothing touched
@@ -535,12 +538,17 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log) {
     ci.degenerate_faces = ring_seeds.size();
 
     // Copies at one point that the last fills joined into one umbrella become one vertex again.
-    reweld_coincident(w, scope);
+    const bool rewelded = reweld_coincident(w, scope);
     // Topology: duplicates, non-manifold edges and vertices. Over the whole mesh one edge map
     // serves every step of the iteration: from here on it only removes faces until the fill.
     EdgeMap whole;
     if (scope.all) {
-      whole.build(w.T, &w.alive);
+      if (iter == 1 && alive_edges && !rewelded) {
+        whole = std::move(*alive_edges);
+        whole.drop_dead(w.alive);
+      } else {
+        whole.build(w.T, &w.alive);
+      }
       plain = duplicate_faces(w, whole, scope);
     } else {
       const std::vector<uint8_t> in_scope = scope.faces(w);

@@ -159,10 +159,11 @@ uint64_t split_nonmanifold_vertices(Work& w) {
 // Makes orientation consistent across every manifold edge, shell by shell, flipping the minority
 // so that most faces keep their winding. A face that would close a non-orientable loop is dropped
 // (this cuts the seam; the hole it leaves is native by the pipeline's order, see docs/clean.md).
-void orient_shells(Work& w, CleanLog& log) {
+void orient_shells(Work& w, CleanLog& log, const EdgeMap* alive_edges) {
   const std::size_t nf = w.nf();
-  EdgeMap em;
-  em.build(w.T, &w.alive);
+  EdgeMap built;
+  if (!alive_edges) built.build(w.T, &w.alive);
+  const EdgeMap& em = alive_edges ? *alive_edges : built;
   std::vector<uint32_t> twin(3 * nf, kNoVertex);
   em.for_each_edge([&](std::size_t i, std::size_t j) {
     if (j - i != 2) return;
@@ -542,7 +543,7 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, cons
   return n_dropped;
 }
 
-void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log) {
+void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log, EdgeMap* edges_out) {
   const std::size_t nv = in.vertex_count();
   w.P = in.positions;
   w.C = in.colors;
@@ -592,12 +593,17 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log) {
       w.kill(f);
       ++log.invalid_faces_dropped;
     }
+  if (edges_out) *edges_out = std::move(em);
 }
 
-void repair_topology(Work& w, CleanLog& log) {
-  log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w);
-  log.nonmanifold_vertices_split += split_nonmanifold_vertices(w);
-  orient_shells(w, log);
+void repair_topology(Work& w, CleanLog& log, EdgeMap* alive_edges) {
+  // The map holds while faces are only removed (dead entries dropped); a split re-points faces.
+  if (alive_edges) alive_edges->drop_dead(w.alive);
+  log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w, nullptr, nullptr, alive_edges);
+  const uint64_t copies = split_nonmanifold_vertices(w);
+  log.nonmanifold_vertices_split += copies;
+  if (alive_edges && copies == 0) alive_edges->drop_dead(w.alive);
+  orient_shells(w, log, copies == 0 ? alive_edges : nullptr);
 }
 
 void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed) {
@@ -648,7 +654,7 @@ void select_component(Work& w, const CleanOptions& opt, CleanLog& log) {
   keep_largest_component(w, &log.removed_components);
 }
 
-void tag_native_boundaries(Work& w, CleanLog& log) {
+void tag_native_boundaries(Work& w, CleanLog& log, EdgeMap* edges_out) {
   // Native: a boundary edge now that was already a boundary edge of the welded input (so edges
   // opened by dropping faces at non-manifold edges are not native and get filled), or one exposed
   // by widening a native hole at a pinch.
@@ -669,6 +675,7 @@ void tag_native_boundaries(Work& w, CleanLog& log) {
   log.native_boundary_edges = w.native.size();
   for (uint32_t v = 0; v < w.nv(); ++v)
     if (on[v] && loops.find(v) == v) ++log.native_boundary_loops;
+  if (edges_out) *edges_out = std::move(em);
 }
 
 std::vector<std::vector<uint32_t>> coincident_groups(const Work& w) {

@@ -126,12 +126,18 @@ struct Scope {
 };
 
 // Stage functions, in pipeline order (clean_stages.cpp and clean_loop.cpp).
-void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log);
-void repair_topology(Work& w, CleanLog& log);
+/// `edges_out`: the edge map it built (of the faces alive before it dropped those at NaN
+/// vertices), for repair_topology.
+void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log, EdgeMap* edges_out = nullptr);
+/// `alive_edges`: an edge map of the alive faces' vertices as they are (it may list faces that
+/// died since); used and updated instead of building one.
+void repair_topology(Work& w, CleanLog& log, EdgeMap* alive_edges = nullptr);
 void select_component(Work& w, const CleanOptions& opt, CleanLog& log);
 void resolve_pinches(Work& w, CleanLog& log);
-void tag_native_boundaries(Work& w, CleanLog& log);
-void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log);
+/// `edges_out`: the alive faces' edge map it built, for the loop.
+void tag_native_boundaries(Work& w, CleanLog& log, EdgeMap* edges_out = nullptr);
+/// `alive_edges`: as repair_topology's, used by the first iteration when no face was re-pointed.
+void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log, EdgeMap* alive_edges = nullptr);
 /// Drops faces outside the largest component by area (appending them to `removed` when given)
 /// and forgets native edges whose vertices no longer have faces.
 void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed);
