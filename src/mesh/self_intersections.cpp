@@ -30,6 +30,9 @@
 
 
 #include <embree3/rtcore.h>
+#ifdef __SSE__
+#include <immintrin.h>
+#endif
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -133,17 +136,6 @@ inline FloatBox face_box(const double* pos, const uint32_t* t, const double* cen
   return box;
 }
 
-inline bool overlap(const FloatBox& a, const FloatBox& b) {
-  return a.lo[0] <= b.hi[0] && b.lo[0] <= a.hi[0] && a.lo[1] <= b.hi[1] && b.lo[1] <= a.hi[1] &&
-         a.lo[2] <= b.hi[2] && b.lo[2] <= a.hi[2];
-}
-
-// overlap() as one expression of non-short-circuit ands (no branches).
-inline bool overlap_flag(const FloatBox& a, const FloatBox& b) {
-  return (a.lo[0] <= b.hi[0]) & (b.lo[0] <= a.hi[0]) & (a.lo[1] <= b.hi[1]) & (b.lo[1] <= a.hi[1]) &
-         (a.lo[2] <= b.hi[2]) & (b.lo[2] <= a.hi[2]);
-}
-
 inline void grow(FloatBox& into, const FloatBox& b) {
   for (int k = 0; k < 3; ++k) {
     into.lo[k] = std::min(into.lo[k], b.lo[k]);
@@ -169,12 +161,61 @@ constexpr float kClusterSpread = 2.0f;  // cluster extent <= spread * largest me
 template <class T>
 using Uninitialised = std::vector<T, UninitialisedAllocator<T>>;
 
-struct Clusters {
-  std::vector<uint32_t> face;      // usable faces in index order ("entries")
-  Uninitialised<FloatBox> box;     // per entry
-  Uninitialised<uint32_t> begin;   // cluster c holds entries [begin[c], begin[c + 1])
-  Uninitialised<FloatBox> cluster; // per cluster: union of its entries' boxes
+// A cluster's member boxes side by side (one float lane per member), so one entry's box is tested
+// against all of them in a few vector instructions. Lanes past the cluster's size hold an empty
+// box (lo = +inf, hi = -inf), which overlaps nothing.
+struct alignas(16) MemberBoxes {
+  float lo[3][kClusterMax];
+  float hi[3][kClusterMax];
 };
+
+struct Clusters {
+  std::vector<uint32_t> face;        // usable faces in index order ("entries")
+  Uninitialised<FloatBox> box;       // per entry (until the members are formed)
+  Uninitialised<uint32_t> begin;     // cluster c holds entries [begin[c], begin[c + 1])
+  Uninitialised<FloatBox> cluster;   // per cluster: union of its entries' boxes
+  Uninitialised<MemberBoxes> members;  // per cluster
+};
+
+// Fills `members` from the entry boxes and frees those.
+void form_members(Clusters& c) {
+  const std::size_t n = c.cluster.size();
+  c.members.resize(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      MemberBoxes& m = c.members[k];
+      for (std::size_t s = 0; s < kClusterMax; ++s) {
+        const std::size_t i = c.begin[k] + s;
+        const bool in = i < c.begin[k + 1];
+        for (int a = 0; a < 3; ++a) {
+          m.lo[a][s] = in ? c.box[i].lo[a] : kInf;
+          m.hi[a][s] = in ? c.box[i].hi[a] : -kInf;
+        }
+      }
+    }
+  });
+  Uninitialised<FloatBox>().swap(c.box);
+}
+
+// Bit s set when member s of `m` overlaps the box (lo, hi).
+inline uint32_t member_hits(const MemberBoxes& m, const float lo[3], const float hi[3]) {
+  static_assert(kClusterMax == 4, "one SSE register per coordinate");
+#ifdef __SSE__
+  __m128 ok = _mm_and_ps(_mm_cmple_ps(_mm_load_ps(m.lo[0]), _mm_set1_ps(hi[0])),
+                         _mm_cmple_ps(_mm_set1_ps(lo[0]), _mm_load_ps(m.hi[0])));
+  for (int a = 1; a < 3; ++a)
+    ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmple_ps(_mm_load_ps(m.lo[a]), _mm_set1_ps(hi[a])),
+                                   _mm_cmple_ps(_mm_set1_ps(lo[a]), _mm_load_ps(m.hi[a]))));
+  return static_cast<uint32_t>(_mm_movemask_ps(ok));
+#else
+  uint32_t hits = 0;
+  for (std::size_t s = 0; s < kClusterMax; ++s)
+    hits |= uint32_t((m.lo[0][s] <= hi[0]) & (lo[0] <= m.hi[0][s]) & (m.lo[1][s] <= hi[1]) &
+                     (lo[1] <= m.hi[1][s]) & (m.lo[2][s] <= hi[2]) & (lo[2] <= m.hi[2][s]))
+            << s;
+  return hits;
+#endif
+}
 
 // Clusters never span a fixed chunk of entries, so chunks are formed in parallel and the result
 // does not depend on the thread count: one pass counts each chunk's clusters, the second writes
@@ -262,24 +303,25 @@ PairBlocks& local_blocks(CollideContext& ctx) {
   return *thread_cache.blocks;
 }
 
-// Candidates between entries [i0, i1) and [j0, j1) (or, with same_cluster, the pairs i < j of
-// one cluster): boxes overlap and no shared vertex (those pairs come from the incidence lists).
-void expand(const CollideContext& ctx, PairBlocks& out, std::size_t i0, std::size_t i1,
-            std::size_t j0, std::size_t j1, const FloatBox* other, bool same_cluster) {
+// Candidates between the members of clusters c0 and c1 (or, with c0 == c1, the pairs of members
+// s < t of one cluster): boxes overlap and no shared vertex (those pairs come from the incidence
+// lists). The box tests go without branches: their outcomes are unpredictable, and
+// mispredictions were most of this function's time.
+void expand(const CollideContext& ctx, PairBlocks& out, std::size_t c0, std::size_t c1) {
   const Clusters& c = *ctx.clusters;
-  for (std::size_t i = i0; i < i1; ++i) {
-    const FloatBox& bi = c.box[i];
-    if (other && !overlap(bi, *other)) continue;
-    // The box tests of one entry against the (at most kClusterMax) others, without branches:
-    // their outcomes are unpredictable, and mispredictions were most of this function's time.
-    const std::size_t jb = same_cluster ? i + 1 : j0;
-    uint32_t hits = 0;
-    for (std::size_t j = jb; j < j1; ++j) hits |= uint32_t(overlap_flag(bi, c.box[j])) << (j - jb);
+  const MemberBoxes& a = c.members[c0];
+  const MemberBoxes& b = c.members[c1];
+  const std::size_t i0 = c.begin[c0], n0 = c.begin[c0 + 1] - i0, j0 = c.begin[c1];
+  for (std::size_t s = 0; s < n0; ++s) {
+    const float lo[3] = {a.lo[0][s], a.lo[1][s], a.lo[2][s]};
+    const float hi[3] = {a.hi[0][s], a.hi[1][s], a.hi[2][s]};
+    uint32_t hits = member_hits(b, lo, hi);
+    if (c0 == c1) hits &= ~((2u << s) - 1);  // members after s only
     if (!hits) continue;
-    const uint64_t f = c.face[i];
+    const uint64_t f = c.face[i0 + s];
     const uint32_t* tf = ctx.tris + 3 * f;
     for (; hits; hits &= hits - 1) {
-      const uint64_t g = c.face[jb + std::countr_zero(hits)];
+      const uint64_t g = c.face[j0 + std::countr_zero(hits)];
       if (share_an_index(tf, ctx.tris + 3 * g)) continue;
       out.push(f < g ? (f << 32 | g) : (g << 32 | f));
     }
@@ -304,13 +346,11 @@ void bounds_callback(const RTCBoundsFunctionArguments* args) {
 void collide_callback(void* user, RTCCollision* collisions, unsigned int count) {
   auto* ctx = static_cast<CollideContext*>(user);
   PairBlocks& out = local_blocks(*ctx);
-  const Clusters& c = *ctx->clusters;
   for (unsigned int k = 0; k < count; ++k) {
     const unsigned int c0 = collisions[k].primID0;
     const unsigned int c1 = collisions[k].primID1;
     if (c0 == c1) continue;
-    expand(*ctx, out, c.begin[c0], c.begin[c0 + 1], c.begin[c1], c.begin[c1 + 1], &c.cluster[c1],
-           false);
+    expand(*ctx, out, c0, c1);
   }
 }
 
@@ -538,6 +578,7 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                     });
   SI_TICK("boxes");
   form_clusters(clusters);
+  form_members(clusters);
   SI_TICK("clusters");
 
   // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
@@ -549,11 +590,9 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       PairBlocks& out = ctx.pairs.local();
-                      for (std::size_t c = r.begin(); c != r.end(); ++c)
-                        expand(ctx, out, clusters.begin[c], clusters.begin[c + 1],
-                               clusters.begin[c], clusters.begin[c + 1], nullptr, true);
+                      for (std::size_t c = r.begin(); c != r.end(); ++c) expand(ctx, out, c, c);
                     });
-  Uninitialised<FloatBox>().swap(clusters.box);
+  Uninitialised<MemberBoxes>().swap(clusters.members);
   Uninitialised<FloatBox>().swap(clusters.cluster);
   Uninitialised<uint32_t>().swap(clusters.begin);
   SI_TICK("collide");
