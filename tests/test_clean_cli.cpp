@@ -151,6 +151,40 @@ TEST_CASE("cli clean: writes X_clean.ply and X_clean.log next to the input", "[c
   CHECK(recoloured == 0);
 }
 
+TEST_CASE("cli clean and run: 32-bit integer coordinates are written exactly as double", "[cli]") {
+  // x = 2^24 + 1 has no float: written as float it became 2^24, two vertices coincided and two
+  // faces collapsed in the file while the in-memory checks said clean.
+  gftest::TempDir dir, scratch;
+  std::string ply = "ply\nformat ascii 1.0\nelement vertex 6\nproperty int x\nproperty int y\nproperty int z\n"
+                    "element face 4\nproperty list uchar int vertex_indices\nend_header\n";
+  const int x0 = 16777216;
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 3; ++i) ply += std::to_string(x0 + i) + " " + std::to_string(j) + " 0\n";
+  ply += "3 0 1 4\n3 0 4 3\n3 1 2 5\n3 1 5 4\n";
+  gftest::write_bytes(dir.file("I.ply"), ply);
+  const Run c = run_gravifix(dir.path().string(), "clean I.ply --quiet", scratch);
+  INFO("stdout:\n" << c.out << "\nstderr:\n" << c.err);
+  CHECK(c.exit_code == 0);
+  const Run r = run_gravifix(dir.path().string(), "run I.ply --out R --quiet --min-vertices 3", scratch);
+  INFO("run stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 0);
+  for (const std::string& path : {dir.file("I_clean.ply"), dir.file("R/I_clean.ply")}) {
+    INFO(path);
+    const gravifix::PlyHeader h = gravifix::read_ply_header(path);
+    REQUIRE(h.element("vertex") != nullptr);
+    CHECK(h.element("vertex")->properties[0].type == gravifix::PlyScalar::float64);
+    const gravifix::PlyData out = gravifix::read_ply(path);
+    REQUIRE(out.mesh.vertex_count() == 6);
+    std::vector<double> xs;
+    for (std::size_t v = 0; v < 6; ++v) xs.push_back(out.mesh.positions[3 * v]);
+    std::sort(xs.begin(), xs.end());
+    CHECK(xs == std::vector<double>{x0, x0, x0 + 1.0, x0 + 1.0, x0 + 2.0, x0 + 2.0});
+    const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(out.mesh);
+    CHECK(d.duplicate_vertices == 0);
+    CHECK(d.degenerate_faces == 0);
+  }
+}
+
 TEST_CASE("cli clean: -o, --log-json and --quiet", "[cli]") {
   gftest::TempDir dir, scratch;
   gravifix::write_ply(dir.file("scan.ply"), sample(false));

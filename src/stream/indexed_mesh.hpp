@@ -12,7 +12,7 @@ struct IndexedMesh {
   std::vector<float> quality;       // one per vertex, or empty
   std::vector<uint32_t> triangles;  // 3 vertex indices per face, counter-clockwise as in the file
   std::vector<uint8_t> face_flags;  // one per face, or empty (bit 0: face made by hole filling)
-  bool double_precision = false;    // the file stored coordinates as double: write them back as double
+  bool double_precision = false;    // the file's coordinates need double (double, int32, uint32): write them as double
 
   std::size_t vertex_count() const { return positions.size() / 3; }
   std::size_t face_count() const { return triangles.size() / 3; }

@@ -87,7 +87,7 @@ MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : pat
   q_ = copy(L.quality);
   color_ = rgba_[0].property >= 0;
   quality_ = q_.property >= 0;
-  for (const Field& f : xyz_) double_ |= f.type == PlyScalar::float64;
+  double_ = L.double_coordinates();
   if (has_face_element_) {
     nf_ = header_.elements[face_element_].count;
     face_list_ = face_list_property(header_.elements[face_element_]);

@@ -83,6 +83,14 @@ struct VertexLayout {
   Field rgba[4];
   Field quality;
   bool has_normals = false;
+  /// Whether the coordinates must be written back as double: a float holds every value of the 8-
+  /// and 16-bit integer types exactly, but not every double, int32 or uint32 value (16777217 does
+  /// not survive), and a written coordinate that moved is a result nobody checked.
+  bool double_coordinates() const {
+    for (const Field& f : xyz)
+      if (f.type == PlyScalar::float64 || f.type == PlyScalar::int32 || f.type == PlyScalar::uint32) return true;
+    return false;
+  }
 };
 
 inline Field field_of(const PlyElement& e, std::initializer_list<std::string_view> names) {

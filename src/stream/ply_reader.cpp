@@ -128,8 +128,7 @@ class BinaryBody {
                     " vertices, more than 32-bit face indices can address");
     const std::size_t n = e.count;
     IndexedMesh& m = out.mesh;
-    m.double_precision = L.xyz[0].type == PlyScalar::float64 || L.xyz[1].type == PlyScalar::float64 ||
-                         L.xyz[2].type == PlyScalar::float64;
+    m.double_precision = L.double_coordinates();
     const bool color = L.rgba[0].property >= 0;
     m.positions.reserve(3 * n);
     advise_huge_pages(m.positions.data(), 3 * n * sizeof(double));
