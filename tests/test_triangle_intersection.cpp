@@ -337,6 +337,26 @@ TEST_CASE("find_self_intersections: a scan far from the origin (georeferenced) c
   }
 }
 
+TEST_CASE("find_self_intersections: huge and tiny scales find the same pairs", "[intersection]") {
+  // Scaling by a power of two is exact, so the pairs must not change. At 2^66 (~7e19) Embree's
+  // float traversal overflowed and lost most pairs (24 of 298 found on a probe's mesh at 1e20).
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> jitter(-2, 2);
+  for (int iter = 0; iter < 3; ++iter) {
+    IndexedMesh m = grid(30, flat);
+    for (double& c : m.positions) c = (c * 2 + jitter(rng)) / 16;
+    const auto base = find_self_intersections(m);
+    REQUIRE_FALSE(base.pairs.empty());
+    for (int e : {66, 100, -100}) {
+      INFO("scaled by 2^" << e);
+      IndexedMesh scaled = m;
+      for (double& c : scaled.positions) c = std::ldexp(c, e);
+      const auto r = find_self_intersections(scaled);
+      CHECK(r.pairs == base.pairs);
+    }
+  }
+}
+
 TEST_CASE("find_self_intersections: features far below float resolution", "[intersection]") {
   // Around 12345.678 a float step is ~1e-3; these faces are 1e-7 wide and separated by single
   // double ulps, so only the conservative float boxes and the exact test keep the answer right.

@@ -118,20 +118,22 @@ struct FloatBox {
   float hi[3];
 };
 
-// The face's double box, relative to `centre`, rounded outward to float (see the file comment).
-// Relative to the mesh's centre because a float has 24 bits: a scan in georeferenced
-// coordinates (UTM, a site grid: millions of units from the origin) would get boxes a float step
-// wide there, 0.25 units at 4e6, every face's box overlapping all its neighbours' for metres,
-// and the candidate pairs would grow with the square of the face count. The subtraction's
-// double rounding is far below a float step; one more step outward covers it.
-inline FloatBox face_box(const double* pos, const uint32_t* t, const double* centre) {
+// The face's double box, relative to `centre` and scaled by `scale` (a power of two), rounded
+// outward to float (see the file comment). Relative to the mesh's centre because a float has 24
+// bits: a scan in georeferenced coordinates (UTM, a site grid: millions of units from the origin)
+// would get boxes a float step wide there, 0.25 units at 4e6, every face's box overlapping all
+// its neighbours' for metres, and the candidate pairs would grow with the square of the face
+// count. Scaled so the mesh spans about one unit because Embree's traversal squares and sums
+// float extents: at 1e19 they overflow and pairs were lost. The subtraction's double rounding is
+// far below a float step; one more step outward covers it; the scaling is exact.
+inline FloatBox face_box(const double* pos, const uint32_t* t, const double* centre, double scale) {
   const double* a = vertex(pos, t[0]);
   const double* b = vertex(pos, t[1]);
   const double* c = vertex(pos, t[2]);
   FloatBox box;
   for (int k = 0; k < 3; ++k) {
-    box.lo[k] = next_down(round_down(std::min({a[k], b[k], c[k]}) - centre[k]));
-    box.hi[k] = next_up(round_up(std::max({a[k], b[k], c[k]}) - centre[k]));
+    box.lo[k] = next_down(round_down((std::min({a[k], b[k], c[k]}) - centre[k]) * scale));
+    box.hi[k] = next_up(round_up((std::max({a[k], b[k], c[k]}) - centre[k]) * scale));
   }
   return box;
 }
@@ -568,13 +570,18 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
         for (int k = 0; k < 3; ++k) a.lo[k] = std::min(a.lo[k], b.lo[k]), a.hi[k] = std::max(a.hi[k], b.hi[k]);
         return a;
       });
-  double centre[3];
-  for (int k = 0; k < 3; ++k) centre[k] = 0.5 * bounds.lo[k] + 0.5 * bounds.hi[k];
+  double centre[3], extent = 0;
+  for (int k = 0; k < 3; ++k) {
+    centre[k] = 0.5 * bounds.lo[k] + 0.5 * bounds.hi[k];
+    extent = std::max(extent, bounds.hi[k] - bounds.lo[k]);
+  }
+  // 2^-e with 2^e >= the extent: exact in double, and overlaps are invariant under it.
+  const double scale = extent > 0 && std::isfinite(extent) ? std::ldexp(1.0, -std::ilogb(extent) - 1) : 1.0;
   clusters.box.resize(prim_count);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i)
-                        clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre);
+                        clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale);
                     });
   SI_TICK("boxes");
   form_clusters(clusters);
