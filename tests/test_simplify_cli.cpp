@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <set>
@@ -86,4 +87,70 @@ TEST_CASE("simplify CLI: an input that is not a clean manifold gets a warning, a
   gravifix::write_ply(dir.file("ok.ply"), gravifix::make_scan_sample(o));
   CHECK(run("simplify " + dir.file("ok.ply") + " --targets 3000 --min-vertices 100", &out) == 0);
   CHECK_THAT(out, !Contains("warning"));
+}
+
+namespace {
+
+// A closed plate: two bumpy n x n grids `thickness` apart, joined along the rim.
+gravifix::IndexedMesh thin_plate(uint32_t n, double thickness) {
+  gravifix::IndexedMesh m;
+  for (int side = 0; side < 2; ++side)
+    for (uint32_t i = 0; i < n; ++i)
+      for (uint32_t j = 0; j < n; ++j) {
+        const double x = double(i) / (n - 1), y = double(j) / (n - 1);
+        const double z = 0.05 * std::sin(7 * x) * std::cos(5 * y) + 0.02 * std::sin(23 * x + 3 * y);
+        m.positions.insert(m.positions.end(), {x, y, z - side * thickness});
+      }
+  const uint32_t bottom = n * n;
+  auto id = [n](uint32_t i, uint32_t j) { return i * n + j; };
+  for (uint32_t i = 0; i + 1 < n; ++i)
+    for (uint32_t j = 0; j + 1 < n; ++j) {
+      const uint32_t a = id(i, j), b = id(i + 1, j), c = id(i + 1, j + 1), d = id(i, j + 1);
+      m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
+      m.triangles.insert(m.triangles.end(), {bottom + a, bottom + c, bottom + b, bottom + a, bottom + d, bottom + c});
+    }
+  std::vector<uint32_t> rim;  // counter-clockwise seen from the top
+  for (uint32_t i = 0; i + 1 < n; ++i) rim.push_back(id(i, 0));
+  for (uint32_t j = 0; j + 1 < n; ++j) rim.push_back(id(n - 1, j));
+  for (uint32_t i = n - 1; i > 0; --i) rim.push_back(id(i, n - 1));
+  for (uint32_t j = n - 1; j > 0; --j) rim.push_back(id(0, j));
+  for (std::size_t k = 0; k < rim.size(); ++k) {
+    const uint32_t a = rim[k], b = rim[(k + 1) % rim.size()];
+    m.triangles.insert(m.triangles.end(), {b, a, a + bottom, b, a + bottom, b + bottom});
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("simplify CLI: levels below a repaired level are made from it and stay nested", "[cli]") {
+  // Collapses through a thin plate make its sides meet; the level check repairs that by removing
+  // faces and vertices, and the coarser levels of the same collapse sequence still held some of
+  // the removed vertices (found on a probe's plate: a 20-vertex level with 3 vertices that the
+  // 22-vertex level did not have; and on the real gargo scan through `run`).
+  std::size_t repaired = 0;
+  for (double thickness : {0.002, 0.005, 0.01}) {
+    INFO("thickness " << thickness);
+    gftest::TempDir dir;
+    const std::string in = dir.file("plate.ply");
+    gravifix::write_ply(in, thin_plate(20, thickness));
+    std::string log;
+    const int rc = run("simplify " + in + " --targets 60,25,22,20 --min-vertices 5 --out " + dir.file("L"), &log);
+    INFO(log);
+    CHECK((rc == 0 || rc == 4));
+    std::size_t pos = 0;
+    while ((pos = log.find("repaired by the clean loop", pos)) != std::string::npos) ++repaired, ++pos;
+    auto finer = positions(gravifix::read_ply(in).mesh);
+    for (const char* name : {"plate_60.ply", "plate_25.ply", "plate_22.ply", "plate_20.ply"}) {
+      INFO(name);
+      const std::string path = dir.file("L") + "/" + name;
+      REQUIRE(std::filesystem::exists(path));
+      const auto level = positions(gravifix::read_ply(path).mesh);
+      std::size_t outside = 0;
+      for (const auto& p : level) outside += finer.count(p) == 0;
+      CHECK(outside == 0);
+      finer = level;
+    }
+  }
+  CHECK(repaired > 0);  // the case this is about happened
 }

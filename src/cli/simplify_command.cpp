@@ -75,9 +75,11 @@ int simplify_command(const std::vector<std::string>& args) {
       << " faces; " << r.collapses << " collapses in " << r.seconds << " s\n";
   bool all_ok = true;
   std::string fields;
-  for (SimplifyLevel& level : r.levels) {
+  for (std::size_t i = 0; i < r.levels.size(); ++i) {
+    SimplifyLevel& level = r.levels[i];
     const std::string out = (fs::path(out_dir) / (stem + "_" + level_name(level.target) + ".ply")).string();
     const LevelOutcome o = finish_level(&mesh, level, out, in_path.filename().string());
+    if (o.repaired) remake_levels_below(r.levels, i, so);
     log << o.log_line() << "\n";
     if (!o.clean) all_ok = false;
     fields += (fields.empty() ? "" : ";") + o.status.key + "=" + o.status.value;

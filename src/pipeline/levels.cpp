@@ -115,4 +115,37 @@ LevelOutcome finish_level(const IndexedMesh* reference, SimplifyLevel& level, co
   return o;
 }
 
+void remake_levels_below(std::vector<SimplifyLevel>& levels, std::size_t k, const SimplifyOptions& options) {
+  if (k + 1 >= levels.size()) return;
+  const SimplifyLevel& base = levels[k];
+  SimplifyOptions so = options;
+  so.targets.clear();
+  for (std::size_t i = k + 1; i < levels.size(); ++i) so.targets.push_back(levels[i].target);
+  so.locked = nullptr;
+  SimplifyResult r = simplify_mesh(base.mesh, so);
+  std::size_t j = 0;
+  for (std::size_t i = k + 1; i < levels.size(); ++i) {
+    const uint64_t target = levels[i].target;
+    SimplifyLevel next;
+    if (j < r.levels.size() && r.levels[j].target == target) {
+      next = std::move(r.levels[j++]);
+      for (uint32_t& o : next.original_index) o = base.original_index[o];
+      next.collapses += base.collapses;
+      next.max_error = std::max(next.max_error, base.max_error);
+    } else {
+      next.mesh = base.mesh;
+      next.original_index = base.original_index;
+      next.vertices = base.mesh.vertex_count();
+      next.faces = base.mesh.face_count();
+      next.collapses = base.collapses;
+      next.max_error = base.max_error;
+      next.target = target;
+      next.reached = false;
+    }
+    next.rejections = levels[i].rejections;
+    next.seconds = levels[i].seconds;
+    levels[i] = std::move(next);
+  }
+}
+
 }  // namespace gravifix

@@ -43,4 +43,10 @@ struct LevelOutcome {
 LevelOutcome finish_level(const IndexedMesh* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map = nullptr);
 
+/// After finish_level repaired levels[k], the coarser levels of the same collapse sequence may
+/// hold vertices the repair removed: they are made again from the repaired level (one sequence,
+/// `options` with its targets replaced), so every level stays nested in the next finer one. A
+/// target the repaired level is already at or below becomes a copy of it (not reached).
+void remake_levels_below(std::vector<SimplifyLevel>& levels, std::size_t k, const SimplifyOptions& options);
+
 }  // namespace gravifix

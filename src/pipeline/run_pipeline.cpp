@@ -464,6 +464,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       report("level " + level_name(level.target), i, sr.levels.size());
       const std::string path = (out_dir / (stem + "_" + level_name(level.target) + ".ply")).string();
       outcomes.push_back(finish_level(nullptr, level, path, name, &st.stitched_clean_index));
+      if (outcomes.back().repaired) remake_levels_below(sr.levels, i, so);
       trim_heap();
       level_peaks.push_back(take_stage_peak());
       r.level_paths.push_back(path);
