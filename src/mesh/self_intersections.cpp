@@ -173,30 +173,29 @@ struct alignas(16) MemberBoxes {
 
 struct Clusters {
   std::vector<uint32_t> face;        // usable faces in index order ("entries")
-  Uninitialised<FloatBox> box;       // per entry (until the members are formed)
+  Uninitialised<FloatBox> box;       // per entry, until the clusters are formed
   Uninitialised<uint32_t> begin;     // cluster c holds entries [begin[c], begin[c + 1])
-  Uninitialised<FloatBox> cluster;   // per cluster: union of its entries' boxes
   Uninitialised<MemberBoxes> members;  // per cluster
+  std::size_t count() const { return begin.size() - 1; }
 };
 
-// Fills `members` from the entry boxes and frees those.
-void form_members(Clusters& c) {
-  const std::size_t n = c.cluster.size();
+// Frees the entry boxes, then fills `members` with the same boxes computed again (cheaper than
+// holding both arrays at once: they are the search's largest).
+template <class BoxOf>
+void form_members(Clusters& c, BoxOf&& box_of) {
+  Uninitialised<FloatBox>().swap(c.box);
+  const std::size_t n = c.count();
   c.members.resize(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t k = r.begin(); k != r.end(); ++k) {
       MemberBoxes& m = c.members[k];
       for (std::size_t s = 0; s < kClusterMax; ++s) {
         const std::size_t i = c.begin[k] + s;
-        const bool in = i < c.begin[k + 1];
-        for (int a = 0; a < 3; ++a) {
-          m.lo[a][s] = in ? c.box[i].lo[a] : kInf;
-          m.hi[a][s] = in ? c.box[i].hi[a] : -kInf;
-        }
+        const FloatBox b = i < c.begin[k + 1] ? box_of(i) : FloatBox{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}};
+        for (int a = 0; a < 3; ++a) m.lo[a][s] = b.lo[a], m.hi[a][s] = b.hi[a];
       }
     }
   });
-  Uninitialised<FloatBox>().swap(c.box);
 }
 
 // Bit s set when member s of `m` overlaps the box (lo, hi).
@@ -257,11 +256,9 @@ void form_clusters(Clusters& c) {
   });
   for (std::size_t k = 0; k < chunks; ++k) start[k + 1] += start[k];
   c.begin.resize(start[chunks] + 1);
-  c.cluster.resize(start[chunks]);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
-    chunk_clusters(k, [&](std::size_t i, std::size_t first, const FloatBox& box) {
+    chunk_clusters(k, [&](std::size_t i, std::size_t first, const FloatBox&) {
       c.begin[start[k] + i] = static_cast<uint32_t>(first);
-      c.cluster[start[k] + i] = box;
     });
   });
   c.begin[start[chunks]] = static_cast<uint32_t>(n);
@@ -332,14 +329,19 @@ void expand(const CollideContext& ctx, PairBlocks& out, std::size_t c0, std::siz
 
 void bounds_callback(const RTCBoundsFunctionArguments* args) {
   const auto* ctx = static_cast<const CollideContext*>(args->geometryUserPtr);
-  const FloatBox& b = ctx->clusters->cluster[args->primID];
+  const MemberBoxes& m = ctx->clusters->members[args->primID];
+  float lo[3], hi[3];  // the union of the members (empty lanes do not count)
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::min(std::min(m.lo[a][0], m.lo[a][1]), std::min(m.lo[a][2], m.lo[a][3]));
+    hi[a] = std::max(std::max(m.hi[a][0], m.hi[a][1]), std::max(m.hi[a][2], m.hi[a][3]));
+  }
   RTCBounds* out = args->bounds_o;
-  out->lower_x = b.lo[0];
-  out->lower_y = b.lo[1];
-  out->lower_z = b.lo[2];
-  out->upper_x = b.hi[0];
-  out->upper_y = b.hi[1];
-  out->upper_z = b.hi[2];
+  out->lower_x = lo[0];
+  out->lower_y = lo[1];
+  out->lower_z = lo[2];
+  out->upper_x = hi[0];
+  out->upper_y = hi[1];
+  out->upper_z = hi[2];
 }
 
 // Called by Embree, possibly from several threads at once, with pairs of clusters whose boxes
@@ -585,22 +587,21 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
                     });
   SI_TICK("boxes");
   form_clusters(clusters);
-  form_members(clusters);
+  form_members(clusters, [&](std::size_t i) { return face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale); });
   SI_TICK("clusters");
 
   // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
   // the pairs inside each cluster.
   CollideContext ctx{tris, &clusters, ++query_generation, {}};
-  collide(ctx, clusters.cluster.size());
+  collide(ctx, clusters.count());
   SI_TICK("rtcCollide");
-  const std::size_t cluster_count = clusters.cluster.size();
+  const std::size_t cluster_count = clusters.count();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       PairBlocks& out = ctx.pairs.local();
                       for (std::size_t c = r.begin(); c != r.end(); ++c) expand(ctx, out, c, c);
                     });
   Uninitialised<MemberBoxes>().swap(clusters.members);
-  Uninitialised<FloatBox>().swap(clusters.cluster);
   Uninitialised<uint32_t>().swap(clusters.begin);
   SI_TICK("collide");
 
