@@ -36,3 +36,9 @@ target_compile_options(ref_openmesh PRIVATE -Wno-maybe-uninitialized)
 
 # What the first touch of fresh memory costs here (docs/benchmarks.md, the simplify section).
 add_executable(first_touch first_touch.cpp)
+
+# Where a level's simplification error sits (bench/simplify_probe.cpp).
+if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
+  add_executable(simplify_probe simplify_probe.cpp)
+  target_link_libraries(simplify_probe PRIVATE gravifix_simplify gravifix_mesh gravifix_stream meshoptimizer::meshoptimizer)
+endif()
