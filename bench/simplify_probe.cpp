@@ -2,7 +2,7 @@
 // --clean, or the generated scan sample with --faces N) to the given targets, prints each level's
 // error (`compare`: symmetric Hausdorff, larger mean, % of the input's diagonal), and with --top N
 // the N input samples (vertices and face centroids) farthest from the smallest level.
-// --meshopt runs meshopt_simplify instead (one target); --watch K1,K2 prints the distance of those samples.
+// --time-only stops after the simplification. --meshopt runs meshopt_simplify instead (one target); --watch K1,K2 prints the distance of those samples.
 // Usage: simplify_probe (--input FILE.ply [--clean] | --faces N) --targets T1,T2,... [--top N] [--meshopt]
 //        [--watch K1,...]
 #include <algorithm>
@@ -23,13 +23,14 @@
 
 int main(int argc, char** argv) {
   std::string input, targets_text = "10000";
-  bool clean = false, meshopt = false;
+  bool clean = false, meshopt = false, time_only = false;
   uint64_t faces = 0, top = 0;
   std::vector<std::size_t> watch;  // sample ids (vertex id, or vertex count + face id) to report
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--clean") clean = true;
     else if (a == "--meshopt") meshopt = true;
+    else if (a == "--time-only") time_only = true;
     else if (a == "--greedy") {}
     else if (i + 1 < argc && a == "--input") input = argv[++i];
     else if (i + 1 < argc && a == "--faces") faces = std::stoull(argv[++i]);
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("input %zu vertices %zu faces; simplify %.3f s, passes %llu, collapses %llu\n", in.vertex_count(),
               in.face_count(), s, (unsigned long long)r.passes, (unsigned long long)r.collapses);
+  if (time_only) return 0;
   for (const auto& l : r.levels) {
     const auto c = gravifix::compare_surfaces(in, l.mesh);
     std::printf("level %llu: %llu vertices, max %.4f %% (A->B %.4f, B->A %.4f), mean %.6f %%, reached %d\n",

@@ -17,6 +17,7 @@
 #include "mesh/diagnose.hpp"
 #include "mesh/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
+#include "mesh/surface_distance.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/ply_reader.hpp"
 #include "test_util.hpp"
@@ -368,4 +369,19 @@ TEST_CASE("the Stanford bunny simplifies to clean nested levels", "[simplify]") 
   }
   CHECK(std::includes(r.levels[0].original_index.begin(), r.levels[0].original_index.end(),
                       r.levels[1].original_index.begin(), r.levels[1].original_index.end()));
+  // Max error at 10K vertices (symmetric Hausdorff, % of the diagonal, against the faces' vertices
+  // only: the file's 1113 unreferenced vertices are no surface) at most meshoptimizer 0.18's 0.1140 %
+  // (docs/benchmarks.md). Measured 0.0817 % (passes) and 0.0812 % (greedy); 0.1232 % with G&H's
+  // summed cost, a scan bump's tip.
+  IndexedMesh used;
+  std::vector<uint32_t> id(m.vertex_count(), UINT32_MAX);
+  for (uint32_t v : m.triangles) id[v] = 0;
+  for (std::size_t v = 0; v < id.size(); ++v)
+    if (id[v] == 0) {
+      id[v] = static_cast<uint32_t>(used.vertex_count());
+      used.positions.insert(used.positions.end(), &m.positions[3 * v], &m.positions[3 * v + 3]);
+    }
+  for (uint32_t v : m.triangles) used.triangles.push_back(id[v]);
+  const gravifix::SurfaceComparison c = gravifix::compare_surfaces(used, r.levels[0].mesh);
+  CHECK(100 * c.hausdorff / c.diagonal_a <= 0.1140);
 }

@@ -7,8 +7,20 @@
 // vertex->face adjacency as one arena of face ids with per-vertex offset/count/capacity, all sized
 // before the loop (transparent huge pages requested for the large ones).
 //
-// Every vertex u carries its best collapse: the neighbour v minimising Q_u + Q_v evaluated at
-// p_v, over the directions the static rules allow (best_collapse). After each collapse only v, its
+// Every vertex u carries its best collapse: the neighbour v minimising Q_u(p_v) / A_u^(1/4), A_u
+// the face area whose planes Q_u holds, over the directions the static rules allow
+// (best_collapse). Why not G&H's (Q_u + Q_v)(p_v): that sum integrates squared distance over the
+// area, so a small bump of scan noise is cheap however far it sticks out, and the bunny's worst
+// error at 10K vertices (0.1232 %) was such a bump's tip removed near the end; Q_u(p_v) / A_u
+// (meshoptimizer's normalisation) is a mean squared distance and keeps it, but raises the mean
+// error (+10 % geometric mean over the levels measured). The fourth root lies between the two:
+// measured exponents 0, 1/4, 1/3, 0.4, 1/2, 0.6, 3/4, 1 on the bunny, seven other real scans and
+// the scan sample, the max error falls as the exponent grows, the 4M sample's mean error rises
+// (0.000827 % at 0 .. 0.000890 % at 1/2); 1/4 is the largest that keeps it within 2 % of G&H's.
+// Q_v(p_v), v's error so far, is left out: it is the same for every vertex collapsing onto v, and
+// kept ((Q_u + Q_v)(p_v) / (A_u + A_v)^(1/4)) it measured worse: bunny 0.1131 %, max error over
+// the levels 0.92x G&H's against 0.86x.
+// After each collapse only v, its
 // ring and the neighbours of ring vertices with a pending rejection are re-evaluated
 // (after_collapse), most ring vertices through an exact O(1) shortcut. Two orders consume these:
 //  - greedy: a 4-ary min-heap keyed (float cost, vertex id) with a position index, updated in
@@ -150,9 +162,15 @@ class Simplifier {
   void heap_erase(uint32_t v);
   void sift_up(std::size_t i);
   void sift_down(std::size_t i);
+  // The cost of collapsing `from` onto `to`: from's quadric at to's position, divided by the
+  // fourth root of the face area that quadric carries (see kAreaExponent's comment).
   double cost(uint32_t from, uint32_t to) const {
     const V3 p = P(to);
-    return std::max(0.0, Q_[from].eval(p.x) + self_error_[to]);
+    return std::max(0.0, Q_[from].eval(p.x)) * cost_scale(from);
+  }
+  double cost_scale(uint32_t a) const {
+    const double A = area_[a];
+    return A > 0 ? 1.0 / std::sqrt(std::sqrt(A)) : 1.0;  // two correctly rounded roots: deterministic
   }
   // Normalised position of v, computed from the input on use (bit for bit what a stored copy
   // held: the same two operations): a stored copy was 24 bytes per vertex, 10 % of the pass.
@@ -200,8 +218,8 @@ class Simplifier {
   std::vector<uint32_t> loop_;        // boundary loop id (dense, 0 .. loops - 1) or kNone
   std::vector<uint32_t> loop_edges_;  // per loop id: its live boundary edge count
   std::vector<Quadric> Q_;
-  std::vector<double> self_error_;    // Q_[v] at v's own position: the half of every collapse cost
-                                      // onto v that does not depend on the removed vertex
+  std::vector<double> area_;          // total weight of the face planes in Q_[v]: the area of v's
+                                      // input faces plus that of every vertex merged into v
   std::vector<uint32_t> adj_;         // arena of face ids; v's live faces are
   std::vector<uint32_t> adj_off_;     //   adj_[adj_off_[v] .. adj_off_[v] + adj_cnt_[v])
   std::vector<uint32_t> adj_cnt_;
@@ -376,6 +394,7 @@ void Simplifier::remove_face_from(uint32_t w, uint32_t f) {
 // outline costs error while sliding along it does not.
 void Simplifier::build_quadrics_and_boundary() {
   fill_array(Q_, nv_, Quadric{});
+  fill_array(area_, nv_, 0.0);
   for (uint32_t f = 0; f < nf_; ++f) {
     if (!face_alive_[f]) continue;
     const uint32_t* t = &T_[3 * std::size_t(f)];
@@ -389,7 +408,10 @@ void Simplifier::build_quadrics_and_boundary() {
     const double d = -(nx * a[0] + ny * a[1] + nz * a[2]);
     Quadric q;
     q.add_plane(nx, ny, nz, d, 0.5 * len);
-    for (int k = 0; k < 3; ++k) Q_[t[k]].add(q);
+    for (int k = 0; k < 3; ++k) {
+      Q_[t[k]].add(q);
+      area_[t[k]] += 0.5 * len;
+    }
   }
 
   fill_array(boundary_, nv_, uint8_t(0));
@@ -438,8 +460,6 @@ void Simplifier::build_quadrics_and_boundary() {
       boundary_edges.emplace_back(a, b);
     }
   }
-  fill_array(self_error_, nv_, 0.0);
-  for (uint32_t v = 0; v < nv_; ++v) self_error_[v] = Q_[v].eval(P(v).x);
   // Loops numbered densely (by their union-find roots, in order): one edge count per loop rather
   // than an array over all vertices (4 bytes per vertex, 34 MB at 17M faces).
   fill_array(loop_, nv_, kNone);
@@ -469,10 +489,11 @@ bool Simplifier::best_collapse(uint32_t a) {
   const uint32_t nfa = adj_cnt_[a];
   const uint64_t skip = rejected_[a];
   const Quadric& qa = Q_[a];
+  const double scale = cost_scale(a);
   double best = INFINITY, best_static = INFINITY;
   uint32_t to = kNone;
   auto consider = [&](uint32_t x) {
-    const double c = std::max(0.0, qa.eval(P(x).x) + self_error_[x]);
+    const double c = std::max(0.0, qa.eval(P(x).x)) * scale;  // == cost(a, x), bit for bit
     if (c < best || (c == best && x < to)) {  // lexicographic (cost, id): order-independent
       best = c;
       to = x;
@@ -750,7 +771,7 @@ void Simplifier::collapse(uint32_t u, uint32_t v, bool boundary_edge) {
   adj_cnt_[u] = 0;
   place_list(v, u, scratch_);
   Q_[v].add(Q_[u]);
-  self_error_[v] = Q_[v].eval(P(v).x);
+  area_[v] += area_[u];
   alive_[u] = 0;
   --live_vertices_;
   if (boundary_edge) --loop_edges_[loop_[v]];

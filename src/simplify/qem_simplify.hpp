@@ -61,8 +61,9 @@ struct SimplifyLevel {
   std::vector<uint32_t> original_index; // per snapshot vertex: its index in the input mesh
   uint64_t vertices = 0;                // achieved counts (== mesh counts)
   uint64_t faces = 0;
-  /// Largest quadric cost of a collapse performed so far, in normalised coordinates (bbox
-  /// centred, largest extent 1): an area-weighted sum of squared distances, 0 on planar parts.
+  /// Largest cost of a collapse performed so far, in normalised coordinates (bbox centred, largest
+  /// extent 1): the removed vertex's quadric (an area-weighted sum of squared distances) divided by
+  /// the fourth root of its area; 0 on planar parts.
   double max_error = 0;
   uint64_t collapses = 0;               // performed from the input to this level
   SimplifyRejections rejections;        // cumulative, from the input to this level
