@@ -98,8 +98,22 @@ int main(int argc, char** argv) {
     r = gravifix::simplify_mesh(in, so);
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("input %zu vertices %zu faces; simplify %.3f s, passes %llu, collapses %llu\n", in.vertex_count(),
-              in.face_count(), s, (unsigned long long)r.passes, (unsigned long long)r.collapses);
+  std::printf("input %zu vertices %zu faces; simplify %.3f s (setup %.3f), passes %llu, collapses %llu, evaluations %llu, "
+              "rejected: link %llu normal %llu needle %llu boundary %llu boundary_loop %llu\n",
+              in.vertex_count(), in.face_count(), s, r.setup_seconds, (unsigned long long)r.passes,
+              (unsigned long long)r.collapses, (unsigned long long)r.evaluations,
+              (unsigned long long)r.rejections.link, (unsigned long long)r.rejections.normal,
+              (unsigned long long)r.rejections.needle, (unsigned long long)r.rejections.boundary,
+              (unsigned long long)r.rejections.boundary_loop);
+  for (const auto& l : r.levels) {  // FNV-1a of each level's faces and provenance: same output, same hash
+    uint64_t h = 1469598103934665603ull;
+    auto mix = [&](uint32_t x) {
+      for (int k = 0; k < 4; ++k) h = (h ^ ((x >> (8 * k)) & 0xff)) * 1099511628211ull;
+    };
+    for (uint32_t x : l.mesh.triangles) mix(x);
+    for (uint32_t x : l.original_index) mix(x);
+    std::printf("level %llu: hash %016llx\n", (unsigned long long)l.target, (unsigned long long)h);
+  }
   if (time_only) return 0;
   for (const auto& l : r.levels) {
     const auto c = gravifix::compare_surfaces(in, l.mesh);

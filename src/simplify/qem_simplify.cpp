@@ -977,7 +977,7 @@ bool Simplifier::run_pass(std::size_t pass_size) {
       reject(u, v, r);
       continue;
     }
-    max_error_ = std::max(max_error_, cost(u, v));
+    max_error_ = std::max(max_error_, best_cost_[u]);  // == cost(u, v): kept exact
     collapse(u, v, boundary_edge);
     pass_cost_[u] = kNone;
     ++result_.collapses;
@@ -1043,7 +1043,7 @@ SimplifyResult Simplifier::run() {
         reject(u, v, r);
         continue;
       }
-      max_error_ = std::max(max_error_, cost(u, v));
+      max_error_ = std::max(max_error_, best_cost_[u]);  // == cost(u, v): kept exact
       heap_erase(u);
       collapse(u, v, boundary_edge);
       ++result_.collapses;
