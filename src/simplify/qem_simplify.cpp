@@ -796,11 +796,13 @@ void Simplifier::after_collapse(uint32_t u, uint32_t v) {
   for (uint32_t w : ring2_) {
     batch_[w] = batch_tick_;
     // Exact shortcut for an interior ring vertex whose best target survives and that had no
-    // rejection: its other candidates' costs are unchanged (their quadrics and positions are), it
-    // lost u and gained (or re-priced) v, so the new best is the old best or v. This saves the
-    // full ring evaluation for most ring vertices and gives bit-identical results.
+    // rejection: a cost depends only on w's quadric and the target's position, so its other
+    // candidates' costs are unchanged, it lost u and gained v (or kept it at the same cost), and
+    // the new best is the old best or v. Its best may be v itself (not so while the cost added
+    // Q_v(p_v), which the collapse changes). This saves the full ring evaluation for most ring
+    // vertices and gives bit-identical results.
     const uint32_t old = best_to_[w];
-    const bool shortcut = !boundary_[w] && rejected_[w] == 0 && old != kNone && old != u && old != v;
+    const bool shortcut = !boundary_[w] && rejected_[w] == 0 && old != kNone && old != u;
     rejected_[w] = 0;  // ring positions shifted: old rejections no longer address the same edges
     if (shortcut) {
       const double c = cost(w, v);
