@@ -795,6 +795,14 @@ void Simplifier::after_collapse(uint32_t u, uint32_t v) {
   if (!greedy_) touched_[v] = pass_stamp_;
   for (uint32_t w : ring2_) {
     batch_[w] = batch_tick_;
+    // A neighbour of v that was not one of u's (link_u_: u's ring without v, left by the check
+    // that allowed this collapse) kept its faces, so its candidates and their costs are the same:
+    // without a rejection to retry it needs nothing (a boundary one is re-evaluated for the
+    // rejection count). Bit-identical to evaluating it.
+    if (!boundary_[w] && rejected_[w] == 0 && std::find(link_u_.begin(), link_u_.end(), w) == link_u_.end()) {
+      if (!greedy_) touched_[w] = pass_stamp_;
+      continue;
+    }
     // Exact shortcut for an interior ring vertex whose best target survives and that had no
     // rejection: a cost depends only on w's quadric and the target's position, so its other
     // candidates' costs are unchanged, it lost u and gained v (or kept it at the same cost), and
