@@ -248,6 +248,7 @@ class Simplifier {
   bool greedy_ = false;
 
   std::vector<uint32_t> scratch_, ring_, ring_count_, ring2_, ring3_, link_u_, link_v_;
+  uint32_t opp_[2] = {kNone, kNone};  // the last check's opposite corners of edge {u, v}
   std::vector<uint32_t> remap_;
   std::vector<uint64_t> targets_;     // below the input's vertex count, descending
   std::size_t next_ = 0;              // first target not yet emitted
@@ -653,7 +654,9 @@ void Simplifier::gather_ring(uint32_t v, std::vector<uint32_t>& ring) {
 Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
   const uint32_t* fu = faces_of(u);
   const uint32_t nu = adj_cnt_[u];
-  uint32_t shared = 0, opp[2] = {kNone, kNone};
+  uint32_t shared = 0;
+  uint32_t* opp = opp_;
+  opp[0] = opp[1] = kNone;
   for (uint32_t i = 0; i < nu; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fu[i])];
     if (t[0] == v || t[1] == v || t[2] == v) {
@@ -795,11 +798,13 @@ void Simplifier::after_collapse(uint32_t u, uint32_t v) {
   if (!greedy_) touched_[v] = pass_stamp_;
   for (uint32_t w : ring2_) {
     batch_[w] = batch_tick_;
-    // A neighbour of v that was not one of u's (link_u_: u's ring without v, left by the check
-    // that allowed this collapse) kept its faces, so its candidates and their costs are the same:
-    // without a rejection to retry it needs nothing (a boundary one is re-evaluated for the
-    // rejection count). Bit-identical to evaluating it.
-    if (!boundary_[w] && rejected_[w] == 0 && std::find(link_u_.begin(), link_u_.end(), w) == link_u_.end()) {
+    // A neighbour v already had: one that was not u's (not in link_u_, u's ring without v, left by
+    // the check that allowed this collapse) kept its faces; one of the edge's opposite corners
+    // (opp_) only lost u. Either way its other candidates, v included, cost the same, so unless
+    // its best was u or it has a rejection to retry, it keeps its best (a boundary one is
+    // re-evaluated for the rejection count). Bit-identical to evaluating it.
+    const bool had_v = w == opp_[0] || w == opp_[1] || std::find(link_u_.begin(), link_u_.end(), w) == link_u_.end();
+    if (had_v && !boundary_[w] && rejected_[w] == 0 && best_to_[w] != u && best_to_[w] != kNone) {
       if (!greedy_) touched_[w] = pass_stamp_;
       continue;
     }
