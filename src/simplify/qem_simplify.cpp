@@ -14,15 +14,16 @@
 // error at 10K vertices (0.1232 %) was such a bump's tip removed near the end; Q_u(p_v) / A_u
 // (meshoptimizer's normalisation) is a mean squared distance and keeps it, but raises the mean
 // error (+10 % geometric mean over the levels measured). The fourth root lies between the two:
-// measured exponents 0, 1/4, 1/3, 0.4, 1/2, 0.6, 3/4, 1 on the bunny, seven other real scans and
-// the scan sample, the max error falls as the exponent grows, the 4M sample's mean error rises
-// (0.000827 % at 0 .. 0.000890 % at 1/2); 1/4 is the largest that keeps it within 2 % of G&H's.
-// Q_v(p_v), v's error so far, is left out: it is the same for every vertex collapsing onto v, and
-// kept ((Q_u + Q_v)(p_v) / (A_u + A_v)^(1/4)) it measured worse: bunny 0.1131 %, max error over
-// the levels 0.92x G&H's against 0.86x.
-// After each collapse only v, its
-// ring and the neighbours of ring vertices with a pending rejection are re-evaluated
-// (after_collapse), most ring vertices through an exact O(1) shortcut. Two orders consume these:
+// over exponents 0, 0.15, 0.2, 1/4, 0.3, 1/3, 0.4, 1/2, 0.6, 3/4 and 1 on the bunny, seven other
+// real scans and the scan sample (docs/benchmarks.md) the max error falls as the exponent grows
+// and the 4M sample's mean error rises (0.000827 % at 0 .. 0.000890 % at 1/2); 1/4 is the largest
+// that keeps it within 2 % of G&H's. Q_v(p_v), v's error so far, is left out: it is the same for
+// every vertex collapsing onto v, and kept ((Q_u + Q_v)(p_v) / (A_u + A_v)^(1/4)) it measured
+// worse: bunny 0.1131 %, max error over the levels 0.92x G&H's against 0.86x. A cost then depends
+// only on the removed vertex's quadric and the kept vertex's position, which after_collapse uses.
+// After each collapse only v, its ring and the neighbours of ring vertices with a pending
+// rejection are re-evaluated (after_collapse), most ring vertices through exact O(1) shortcuts.
+// Two orders consume these:
 //  - greedy: a 4-ary min-heap keyed (float cost, vertex id) with a position index, updated in
 //    place, so nothing goes stale; it always collapses the globally cheapest valid candidate.
 //    It replaced a heap of directed edge candidates with lazy invalidation (version stamps),
@@ -163,7 +164,7 @@ class Simplifier {
   void sift_up(std::size_t i);
   void sift_down(std::size_t i);
   // The cost of collapsing `from` onto `to`: from's quadric at to's position, divided by the
-  // fourth root of the face area that quadric carries (see kAreaExponent's comment).
+  // fourth root of the face area that quadric carries (why: the comment at the top).
   double cost(uint32_t from, uint32_t to) const {
     const V3 p = P(to);
     return std::max(0.0, Q_[from].eval(p.x)) * cost_scale(from);
@@ -803,7 +804,8 @@ void Simplifier::after_collapse(uint32_t u, uint32_t v) {
     // (opp_) only lost u. Either way its other candidates, v included, cost the same, so unless
     // its best was u or it has a rejection to retry, it keeps its best (a boundary one is
     // re-evaluated for the rejection count). Bit-identical to evaluating it.
-    const bool had_v = w == opp_[0] || w == opp_[1] || std::find(link_u_.begin(), link_u_.end(), w) == link_u_.end();
+    const bool had_v =
+        w == opp_[0] || w == opp_[1] || std::find(link_u_.begin(), link_u_.end(), w) == link_u_.end();
     if (had_v && !boundary_[w] && rejected_[w] == 0 && best_to_[w] != u && best_to_[w] != kNone) {
       if (!greedy_) touched_[w] = pass_stamp_;
       continue;
