@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -267,4 +268,35 @@ TEST_CASE("cli diagnose: the table has a header for every column, the CSV the sa
   REQUIRE(c.size() >= 2);
   // CSV: file, ok, error, then one column per table column after `file`.
   CHECK(std::count(c[0].begin(), c[0].end(), ',') == static_cast<long>(head.size()) + 1);
+}
+
+TEST_CASE("cli compare: unreferenced and NaN vertices are no samples; no usable face exits 2", "[cli][compare]") {
+  gftest::TempDir dir, scratch;
+  const gravifix::IndexedMesh a = sample(false);
+  gravifix::IndexedMesh b = a;
+  const auto n = static_cast<uint32_t>(b.vertex_count());
+  b.positions.insert(b.positions.end(), {0.0, 0.0, 1000.0});  // unreferenced, far away
+  b.positions.insert(b.positions.end(), {std::nan(""), 0.0, 0.0});
+  b.triangles.insert(b.triangles.end(), {0, 1, n + 1});  // a face at the NaN vertex
+  if (b.has_colors()) b.colors.resize(4 * b.vertex_count(), 255);
+  gravifix::write_ply(dir.file("a.ply"), a);
+  gravifix::write_ply(dir.file("b.ply"), b);
+  for (const char* args : {"compare a.ply b.ply", "compare b.ply a.ply"}) {
+    const Run r = run_gravifix(dir.path().string(), args, scratch);
+    INFO(args << "\nstdout:\n" << r.out << "\nstderr:\n" << r.err);
+    CHECK(r.exit_code == 0);
+    // Was "hausdorff 1000" (or inf), and b's diagonal counted the far vertex.
+    const std::size_t at = r.out.find("hausdorff ");
+    REQUIRE(at != std::string::npos);
+    CHECK(std::stod(r.out.substr(at + 10)) < 1e-9);
+    CHECK_THAT(r.out, !Contains("inf") && !Contains("nan"));
+  }
+  gravifix::IndexedMesh nan_only;
+  nan_only.positions = {0, 0, 0, 1, 0, 0, std::nan(""), 1, 0};
+  nan_only.triangles = {0, 1, 2};
+  gravifix::write_ply(dir.file("nan_only.ply"), nan_only);
+  const Run r = run_gravifix(dir.path().string(), "compare a.ply nan_only.ply", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Contains("nan_only.ply") && Contains("NaN/Inf"));
 }

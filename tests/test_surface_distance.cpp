@@ -2,9 +2,16 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <limits>
 
+#include "mesh/clean.hpp"
 #include "mesh/scan_sample.hpp"
 #include "mesh/surface_distance.hpp"
+#include "pipeline/level_error.hpp"
+#include "stream/ply_reader.hpp"
+#include "stream/ply_writer.hpp"
+#include "test_util.hpp"
 
 namespace {
 
@@ -87,4 +94,83 @@ TEST_CASE("compare: a scan far from the origin (georeferenced coordinates) measu
   CHECK(std::abs(far.hausdorff - near.hausdorff) < 1e-6 * near.hausdorff + 1e-9);
   CHECK(std::abs(far.a_to_b.mean - near.a_to_b.mean) < 1e-6 * near.a_to_b.mean + 1e-9);
   CHECK(std::abs(far.b_to_a.mean - near.b_to_a.mean) < 1e-6 * near.b_to_a.mean + 1e-9);
+}
+
+namespace {
+
+// `m` with an unreferenced vertex 5 above its middle and a NaN vertex used by one extra face.
+gravifix::IndexedMesh with_unreferenced_and_nan(gravifix::IndexedMesh m) {
+  const auto n = static_cast<uint32_t>(m.vertex_count());
+  m.positions.insert(m.positions.end(), {4.0, 4.0, 5.0});
+  m.positions.insert(m.positions.end(), {std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0});
+  m.triangles.insert(m.triangles.end(), {0, 1, n + 1});
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("compare: unreferenced vertices and faces at a NaN vertex are no part of the surface", "[compare]") {
+  const auto a = grid(8, 0.0);
+  const auto b = with_unreferenced_and_nan(a);
+  for (const auto& c : {gravifix::compare_surfaces(a, b), gravifix::compare_surfaces(b, a)}) {
+    // Vertices at 0, centroids within a few ulps (as for identical meshes); was 5 from the
+    // unreferenced vertex, and NaN/inf from the NaN vertex.
+    CHECK(c.hausdorff <= 1e-12);
+    CHECK(c.a_to_b.mean <= 1e-12);
+    CHECK(c.b_to_a.mean <= 1e-12);
+    CHECK(c.diagonal_a == Approx(std::sqrt(128.0)));  // the box of the surface, not of (4, 4, 5)
+    CHECK(c.a_to_b.samples == a.vertex_count() + a.face_count());
+    CHECK(c.b_to_a.samples == a.vertex_count() + a.face_count());
+  }
+  const auto c = gravifix::compare_surfaces(a, b);
+  REQUIRE(c.b_vertex_distance.size() == b.vertex_count());
+  for (double d : c.b_vertex_distance) CHECK(d == 0.0);
+  CHECK(gravifix::surface_face_count(b) == a.face_count());
+  CHECK(gravifix::surface_diagonal(b) == Approx(std::sqrt(128.0)));
+  // A mesh whose every face has a NaN corner has no surface: no samples, nothing within reach.
+  gravifix::IndexedMesh nan_only;
+  nan_only.positions = {0, 0, 0, 1, 0, 0, std::numeric_limits<double>::quiet_NaN(), 1, 0};
+  nan_only.triangles = {0, 1, 2};
+  CHECK(gravifix::surface_face_count(nan_only) == 0);
+  const auto d = gravifix::compare_surfaces(a, nan_only);
+  CHECK(d.b_to_a.samples == 0);
+  CHECK(std::isinf(d.a_to_b.max));
+}
+
+TEST_CASE("level errors: unreferenced vertices and faces at a NaN vertex of the clean file are no samples", "[compare]") {
+  gftest::TempDir dir;
+  const auto level = grid(8, 0.0);
+  const std::string clean = dir.file("clean.ply");
+  gravifix::write_ply(clean, with_unreferenced_and_nan(level));
+  const auto e = gravifix::measure_level_errors(clean, {&level}, dir.path().string());
+  REQUIRE(e.size() == 1);
+  CHECK(e[0].max <= 1e-12);
+  CHECK(e[0].mean_clean_to_level <= 1e-12);
+  CHECK(e[0].mean_level_to_clean <= 1e-12);
+  CHECK(e[0].diagonal == Approx(std::sqrt(128.0)));
+  CHECK(e[0].clean_samples == level.vertex_count() + level.face_count());
+  // And the other way: the level's own unreferenced vertex and NaN face are no samples either.
+  const auto level2 = with_unreferenced_and_nan(level);
+  gravifix::write_ply(clean, level);
+  const auto e2 = gravifix::measure_level_errors(clean, {&level2}, dir.path().string());
+  CHECK(e2[0].max <= 1e-12);
+  CHECK(e2[0].mean_level_to_clean <= 1e-12);
+  CHECK(e2[0].level_samples == level.vertex_count() + level.face_count());
+}
+
+TEST_CASE("compare: the bunny against its clean (only unreferenced vertices dropped) is at distance 0", "[compare][real]") {
+  const std::string path = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
+  if (!std::filesystem::exists(path)) {
+    WARN(path << " is absent: skipped");
+    return;
+  }
+  const gravifix::PlyData in = gravifix::read_ply(path);
+  const gravifix::CleanResult r = gravifix::clean_mesh(in.mesh, {});
+  REQUIRE(r.mesh.face_count() == in.mesh.face_count());
+  REQUIRE(r.mesh.vertex_count() + 1113 == in.mesh.vertex_count());
+  const auto c = gravifix::compare_surfaces(in.mesh, r.mesh);
+  // Was 0.00117 (0.47 % of the diagonal) from the unreferenced vertices; now the few ulps of the
+  // face centroids that identical meshes give.
+  CHECK(c.hausdorff <= 1e-12 * c.diagonal_a);
+  CHECK(c.diagonal_a == Approx(gravifix::surface_diagonal(r.mesh)));
 }

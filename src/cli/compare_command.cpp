@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "commands.hpp"
 #include "mesh/surface_distance.hpp"
@@ -52,8 +54,14 @@ int compare_command(const std::vector<std::string>& args) {
   }
   if (b_path.empty()) throw std::invalid_argument("compare: give two PLY files, A (reference) and B");
   PlyData a = read_ply(a_path), b = read_ply(b_path);
-  if (a.mesh.face_count() == 0 || b.mesh.face_count() == 0)
-    throw InputError((a.mesh.face_count() == 0 ? a_path : b_path) + ": has no faces: there is no surface to compare");
+  // The surface is the faces with three finite corners (surface_distance.hpp).
+  for (const auto& [path, data] : {std::pair{&a_path, &a}, std::pair{&b_path, &b}}) {
+    const IndexedMesh& m = data->mesh;
+    if (m.face_count() == 0) throw InputError(*path + ": has no faces: there is no surface to compare");
+    if (surface_face_count(m) == 0)
+      throw InputError(*path + ": every one of its " + std::to_string(m.face_count()) +
+                       " faces has a corner at a NaN/Inf vertex: there is no surface to compare");
+  }
   const SurfaceComparison c = compare_surfaces(a.mesh, b.mesh);
   std::printf("A: %s (%zu faces), B: %s (%zu faces), A's bounding-box diagonal %.6g\n", a_path.c_str(),
               a.mesh.face_count(), b_path.c_str(), b.mesh.face_count(), c.diagonal_a);

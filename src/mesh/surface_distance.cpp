@@ -62,12 +62,16 @@ V3 closest_on_triangle(V3 p, V3 a, V3 b, V3 c) {
 
 struct Surface {
   const IndexedMesh* mesh;
+  // The faces in the BVH (primitive i is face faces[i]) when some face has a non-finite corner;
+  // empty when every face is in it (primitive i is face i; no 4 B per face for the usual case).
+  std::vector<uint32_t> faces;
   // The float BVH works relative to the mesh's centre: a float has 24 bits, and a scan in
   // georeferenced coordinates (millions of units from the origin) would get boxes and query
   // points rounded by a good part of a unit there. Distances are computed in double, in place.
   double centre[3] = {0, 0, 0};
-  V3 corner(uint32_t f, int k) const {
-    const double* p = &mesh->positions[3 * std::size_t(mesh->triangles[3 * std::size_t(f) + k])];
+  V3 corner(uint32_t prim, int k) const {
+    const std::size_t f = faces.empty() ? prim : faces[prim];
+    const double* p = &mesh->positions[3 * std::size_t(mesh->triangles[3 * f + k])];
     return {p[0], p[1], p[2]};
   }
 };
@@ -131,21 +135,23 @@ DistanceStats stats(const std::vector<double>& d) {
   return s;
 }
 
-std::vector<double> samples_of(const IndexedMesh& m) {
-  std::vector<double> pts(m.positions);
+// The samples of a surface: each vertex a finite face uses (in index order; `vertex_of`, when
+// given, gets their indices), then each finite face's centroid. Unreferenced vertices and faces at a
+// NaN/Inf vertex are no part of the surface.
+std::vector<double> samples_of(const IndexedMesh& m, std::vector<uint32_t>* vertex_of = nullptr) {
+  const std::vector<uint8_t> used = surface_vertices(m);
+  std::vector<double> pts;
+  for (std::size_t v = 0; v < used.size(); ++v)
+    if (used[v]) {
+      pts.insert(pts.end(), &m.positions[3 * v], &m.positions[3 * v] + 3);
+      if (vertex_of) vertex_of->push_back(static_cast<uint32_t>(v));
+    }
   for (std::size_t f = 0; f < m.face_count(); ++f)
-    for (int c = 0; c < 3; ++c)
-      pts.push_back((m.positions[3 * std::size_t(m.triangles[3 * f]) + c] + m.positions[3 * std::size_t(m.triangles[3 * f + 1]) + c] +
-                     m.positions[3 * std::size_t(m.triangles[3 * f + 2]) + c]) / 3.0);
+    if (m.finite_face(f))
+      for (int c = 0; c < 3; ++c)
+        pts.push_back((m.positions[3 * std::size_t(m.triangles[3 * f]) + c] + m.positions[3 * std::size_t(m.triangles[3 * f + 1]) + c] +
+                       m.positions[3 * std::size_t(m.triangles[3 * f + 2]) + c]) / 3.0);
   return pts;
-}
-
-double diagonal(const IndexedMesh& m) {
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (std::size_t v = 0; v < m.vertex_count(); ++v)
-    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], m.positions[3 * v + c]), hi[c] = std::max(hi[c], m.positions[3 * v + c]);
-  if (m.vertex_count() == 0) return 0;
-  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
 }  // namespace
@@ -157,16 +163,23 @@ struct SurfaceIndex::Impl {
 };
 
 SurfaceIndex::SurfaceIndex(const IndexedMesh& mesh) : impl_(std::make_unique<Impl>()) {
-  impl_->surface = Surface{&mesh};
-  if (mesh.face_count() == 0) return;
+  Surface& s = impl_->surface;
+  s.mesh = &mesh;
+  std::size_t finite = 0;
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) finite += mesh.finite_face(f);
+  if (finite == 0) return;
+  if (finite < mesh.face_count())
+    for (std::size_t f = 0; f < mesh.face_count(); ++f)
+      if (mesh.finite_face(f)) s.faces.push_back(static_cast<uint32_t>(f));
   {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint32_t v : mesh.triangles)
-      for (int k = 0; k < 3; ++k) {
-        const double x = mesh.positions[3 * std::size_t(v) + k];
-        if (std::isfinite(x)) lo[k] = std::min(lo[k], x), hi[k] = std::max(hi[k], x);
+    for (std::size_t i = 0; i < finite; ++i)
+      for (int c = 0; c < 3; ++c) {
+        const V3 p = s.corner(static_cast<uint32_t>(i), c);
+        lo[0] = std::min(lo[0], p.x), lo[1] = std::min(lo[1], p.y), lo[2] = std::min(lo[2], p.z);
+        hi[0] = std::max(hi[0], p.x), hi[1] = std::max(hi[1], p.y), hi[2] = std::max(hi[2], p.z);
       }
-    for (int k = 0; k < 3; ++k) impl_->surface.centre[k] = lo[k] <= hi[k] ? 0.5 * lo[k] + 0.5 * hi[k] : 0.0;
+    for (int k = 0; k < 3; ++k) s.centre[k] = 0.5 * lo[k] + 0.5 * hi[k];
   }
   impl_->device = shared_embree_device();
   impl_->scene = rtcNewScene(impl_->device);
@@ -177,7 +190,7 @@ SurfaceIndex::SurfaceIndex(const IndexedMesh& mesh) : impl_(std::make_unique<Imp
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_COMPACT);
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_LOW);
   RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_USER);
-  rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(mesh.face_count()));
+  rtcSetGeometryUserPrimitiveCount(g, static_cast<unsigned>(finite));
   rtcSetGeometryUserData(g, &impl_->surface);
   rtcSetGeometryBoundsFunction(g, bounds, nullptr);
   rtcSetGeometryPointQueryFunction(g, point_query);
@@ -232,14 +245,42 @@ std::vector<double> distances_to_surface(const IndexedMesh& mesh, const std::vec
   return SurfaceIndex(mesh).distances(points);
 }
 
+std::vector<uint8_t> surface_vertices(const IndexedMesh& mesh) {
+  std::vector<uint8_t> used(mesh.vertex_count(), 0);
+  for (std::size_t f = 0; f < mesh.face_count(); ++f)
+    if (mesh.finite_face(f))
+      for (int k = 0; k < 3; ++k) used[mesh.triangles[3 * f + k]] = 1;
+  return used;
+}
+
+std::size_t surface_face_count(const IndexedMesh& mesh) {
+  std::size_t n = 0;
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) n += mesh.finite_face(f);
+  return n;
+}
+
+double surface_diagonal(const IndexedMesh& mesh) {
+  const std::vector<uint8_t> used = surface_vertices(mesh);
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  bool any = false;
+  for (std::size_t v = 0; v < used.size(); ++v)
+    if (used[v]) {
+      any = true;
+      for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], mesh.positions[3 * v + c]), hi[c] = std::max(hi[c], mesh.positions[3 * v + c]);
+    }
+  if (!any) return 0;
+  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
 SurfaceComparison compare_surfaces(const IndexedMesh& a, const IndexedMesh& b) {
   SurfaceComparison r;
-  r.diagonal_a = diagonal(a);
+  r.diagonal_a = surface_diagonal(a);
   r.a_to_b = stats(distances_to_surface(b, samples_of(a)));
-  std::vector<double> bd = distances_to_surface(a, samples_of(b));
+  std::vector<uint32_t> b_vertices;
+  const std::vector<double> bd = distances_to_surface(a, samples_of(b, &b_vertices));
   r.b_to_a = stats(bd);
-  bd.resize(b.vertex_count());  // the first samples are B's vertices
-  r.b_vertex_distance = std::move(bd);
+  r.b_vertex_distance.assign(b.vertex_count(), 0.0);  // the first samples are B's surface vertices
+  for (std::size_t i = 0; i < b_vertices.size(); ++i) r.b_vertex_distance[b_vertices[i]] = bd[i];
   r.hausdorff = std::max(r.a_to_b.max, r.b_to_a.max);
   return r;
 }

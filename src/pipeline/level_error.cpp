@@ -74,25 +74,38 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
     ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
     IndexedMesh B;
     B.positions.resize(3 * ids.size());
-    double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
       if (ids[i] >= next_release) clean.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
       clean.position(ids[i], &B.positions[3 * i]);
-      for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
     }
-    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], blo[c]), hi[c] = std::max(hi[c], bhi[c]);
     B.triangles.resize(block.size());
     for (std::size_t i = 0; i < block.size(); ++i)
       B.triangles[i] = static_cast<uint32_t>(std::lower_bound(ids.begin(), ids.end(), block[i]) - ids.begin());
+    // A face with a NaN/Inf corner is no part of the surface (as in compare_surfaces): only the
+    // vertices of the other faces are samples and count for the box.
+    std::size_t kept = 0;
+    for (std::size_t f = 0; f < B.face_count(); ++f)
+      if (B.finite_face(f)) std::copy_n(&B.triangles[3 * f], 3, &B.triangles[3 * kept++]);
+    B.triangles.resize(3 * kept);
+    const std::vector<uint8_t> used = surface_vertices(B);
+    double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
     // Samples of the clean mesh: vertices seen here first, and the block's face centroids.
     std::vector<double> pts;
-    for (std::size_t i = 0; i < ids.size(); ++i)
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      if (!used[i]) continue;
+      for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
       if (!seen[ids[i]]) {
         seen.set(ids[i]);
         pts.insert(pts.end(), &B.positions[3 * i], &B.positions[3 * i] + 3);
       }
+    }
+    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], blo[c]), hi[c] = std::max(hi[c], bhi[c]);
+    if (kept == 0) {
+      block.clear();
+      return;
+    }
     if (centroids)
-      for (std::size_t f = 0; f < block.size() / 3; ++f)
+      for (std::size_t f = 0; f < B.face_count(); ++f)
         for (int c = 0; c < 3; ++c)
           pts.push_back((B.positions[3 * B.triangles[3 * f] + c] + B.positions[3 * B.triangles[3 * f + 1] + c] +
                          B.positions[3 * B.triangles[3 * f + 2] + c]) / 3.0);
@@ -107,6 +120,7 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
       std::vector<double> q, limit;
       std::vector<std::size_t> which;
       for (std::size_t f = 0; f < best[l].size(); ++f) {
+        if (!levels[l]->finite_face(f)) continue;  // no part of the level's surface
         double d2 = 0, x3[3];
         centroid(l, f, x3);
         for (int c = 0; c < 3; ++c) {
@@ -140,9 +154,13 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
     e.centroids_sampled = centroids;
     e.mean_clean_to_level = samples ? sum[l] / double(samples) : 0;
     double s = 0, m = 0;
-    for (double d : best[l]) s += d, m = std::max(m, d);
+    uint64_t faces = 0;
+    for (std::size_t f = 0; f < best[l].size(); ++f)
+      if (levels[l]->finite_face(f)) s += best[l][f], m = std::max(m, best[l][f]), ++faces;
     e.max = std::max(e.max, m);
-    e.level_samples = levels[l]->vertex_count() + best[l].size();  // vertices at distance 0
+    // The level's surface vertices are clean vertices: samples at distance 0.
+    const std::vector<uint8_t> used = surface_vertices(*levels[l]);
+    e.level_samples = uint64_t(std::count(used.begin(), used.end(), uint8_t(1))) + faces;
     e.mean_level_to_clean = e.level_samples ? s / double(e.level_samples) : 0;
   }
   return out;

@@ -4,7 +4,9 @@
 // compact in space). Per block: the distance from its samples to each level's surface, and from
 // each level's face centroids to the block's surface (kept as a running minimum; points farther
 // from the block's box than their current minimum are not queried). Level vertices are vertices
-// of the clean mesh: their distance is 0 and they count as samples.
+// of the clean mesh: their distance is 0 and they count as samples. As in compare_surfaces, the
+// surfaces are the faces with three finite corners and the samples their vertices and centroids
+// (an unreferenced vertex of the clean file is no sample and does not count for the diagonal).
 #include <cstdint>
 #include <string>
 #include <vector>

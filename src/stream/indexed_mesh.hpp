@@ -1,5 +1,6 @@
 #pragma once
 // The in-memory triangle mesh every module exchanges: flat arrays, one entry per vertex or face.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -17,6 +18,15 @@ struct IndexedMesh {
   std::size_t vertex_count() const { return positions.size() / 3; }
   std::size_t face_count() const { return triangles.size() / 3; }
   bool has_colors() const { return !colors.empty(); }
+  /// Face f's three corners have finite coordinates. A face at a NaN/Inf vertex is no part of the
+  /// surface: `clean` removes it, distances (`compare`, level errors) leave it out.
+  bool finite_face(std::size_t f) const {
+    for (int k = 0; k < 3; ++k) {
+      const double* p = &positions[3 * std::size_t(triangles[3 * f + k])];
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) return false;
+    }
+    return true;
+  }
 };
 
 }  // namespace gravifix
