@@ -202,6 +202,32 @@ TEST_CASE("cli clean: a corrupt PLY exits 2, names the file and leaves nothing b
   CHECK_FALSE(has_tmp_file(dir.entries()));
 }
 
+TEST_CASE("cli clean: faces but no usable triangle exit 2, say why and leave nothing behind", "[cli]") {
+  gftest::TempDir dir, scratch;
+  // An ascii PLY of 4 vertices (the last one given) and the 2 faces given.
+  auto write = [&](const std::string& last_vertex, const std::string& faces) {
+    gftest::write_bytes(dir.file("bad.ply"),
+                        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                        "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0\n1 0 0\n0 1 0\n" + last_vertex + "\n" + faces);
+  };
+  std::string why;
+  SECTION("every face has 2 corners") {
+    write("1 1 1", "2 0 1\n2 1 2\n");
+    why = "2 with fewer than 3 corners";
+  }
+  SECTION("every face is at a NaN vertex") {
+    // The point-cloud message said "no faces"; a 0-face clean mesh was written with exit 4.
+    write("nan 1 1", "3 0 1 3\n3 1 2 3\n");
+    why = "2 triangles with a corner at a NaN/Inf vertex";
+  }
+  const Run r = run_gravifix(dir.path().string(), "clean bad.ply", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Contains("bad.ply: no usable triangle in its 2 face records") && Contains(why));
+  CHECK(dir.entries() == std::vector<std::string>{"bad.ply"});
+}
+
 TEST_CASE("cli clean: a missing input exits 2 and names it", "[cli]") {
   gftest::TempDir dir, scratch;
   const Run r = run_gravifix(dir.path().string(), "clean nowhere.ply", scratch);

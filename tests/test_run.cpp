@@ -373,6 +373,42 @@ TEST_CASE("run: bad input fails clearly and leaves nothing behind", "[run][error
     gravifix::write_ply(in, m);
     CHECK_THROWS_AS(gravifix::run_pipeline(in, o), gravifix::InputError);
   }
+  // Faces in the header but no usable triangle: refused as `clean` refuses it (the run used to
+  // write a 0-face clean mesh with result=partial, exit 4), with one cluster or many.
+  const gravifix::IndexedMesh g = grid(20);
+  std::vector<std::vector<double>> faces;
+  std::string in, why;
+  gftest::GenStyle binary;
+  binary.enc = gftest::Enc::binary_le;
+  SECTION("every face has 2 corners") {
+    for (std::size_t f = 0; f < g.face_count(); ++f) faces.push_back({double(g.triangles[3 * f]), double(g.triangles[3 * f + 1])});
+    in = tmp.file("short.ply"), why = std::to_string(g.face_count()) + " with fewer than 3 corners";
+  }
+  SECTION("every index is out of range") {
+    for (std::size_t f = 0; f < g.face_count(); ++f)
+      faces.push_back({double(g.triangles[3 * f]), double(g.triangles[3 * f + 1]), double(g.vertex_count() + f)});
+    in = tmp.file("oob.ply"), why = std::to_string(g.face_count()) + " with a negative or out-of-range vertex index";
+  }
+  SECTION("every face has a corner at a NaN vertex") {
+    std::vector<double> xyz = g.positions;
+    for (std::size_t v = 0; v < g.vertex_count(); v += 2) xyz[3 * v] = std::nan("");
+    for (std::size_t f = 0; f < g.face_count(); ++f) {
+      const uint32_t* t = &g.triangles[3 * f];
+      if (t[0] % 2 && t[1] % 2 && t[2] % 2) continue;  // no corner at an even (NaN) vertex
+      faces.push_back({double(t[0]), double(t[1]), double(t[2])});
+    }
+    in = tmp.file("nan.ply"), why = std::to_string(faces.size()) + " triangles with a corner at a NaN/Inf vertex";
+    gftest::write_bytes(in, gftest::make_ply(gftest::simple_mesh_elements(xyz, faces, "double"), binary));
+  }
+  if (!in.empty()) {
+    if (!fs::exists(in)) gftest::write_bytes(in, gftest::make_ply(gftest::simple_mesh_elements(g.positions, faces, "double"), binary));
+    for (uint64_t cluster_faces : {0u, 50u}) {
+      o.cluster_faces = cluster_faces;
+      INFO(in << ", clusters of " << cluster_faces << " faces");
+      using Catch::Matchers::Contains;
+      CHECK_THROWS_WITH(gravifix::run_pipeline(in, o), Contains(in) && Contains("no usable triangle") && Contains(why));
+    }
+  }
   CHECK(fs::is_empty(out));  // no outputs, no temporary files, no chunk folder
 }
 

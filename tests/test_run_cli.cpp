@@ -91,6 +91,20 @@ TEST_CASE("cli run: a point cloud exits 2 and writes nothing", "[cli][run]") {
   CHECK(fs::is_empty(out));
 }
 
+TEST_CASE("cli run: faces but no usable triangle exit 2 and write nothing", "[cli][run]") {
+  // Every face has 2 corners: `clean` refuses it, `run` wrote a 0-face clean mesh and exited 4.
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("short.ply"), out = tmp.file("out");
+  fs::create_directories(out);
+  const gravifix::IndexedMesh m = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(2000));
+  std::vector<std::vector<double>> faces;
+  for (std::size_t f = 0; f < m.face_count(); ++f) faces.push_back({double(m.triangles[3 * f]), double(m.triangles[3 * f + 1])});
+  gftest::write_bytes(in, gftest::make_ply(gftest::simple_mesh_elements(m.positions, faces)));
+  CHECK(wait_exit(spawn({"run", in, "--out", out, "--quiet"})) == 2);
+  CHECK(wait_exit(spawn({"run", in, "--out", out, "--quiet", "--cluster-faces", "100"})) == 2);
+  CHECK(fs::is_empty(out));
+}
+
 TEST_CASE("cli run: Ctrl-C leaves no temporary file and no half-written output", "[cli][run]") {
   gftest::TempDir tmp;
   const std::string in = tmp.file("scan.ply"), out = tmp.file("out");

@@ -48,8 +48,14 @@ int clean_command(const std::vector<std::string>& args) {
 
   keep_freed_heap_memory();  // in core: reuse freed arrays (stream/heap_policy.hpp)
   PlyData data = read_ply(input);
-  if (data.mesh.face_count() == 0)
+  const PlyElement* face_element = data.header.element("face");
+  if (!face_element || face_element->count == 0)
     throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
+  uint64_t at_nonfinite = 0;
+  for (std::size_t f = 0; f < data.mesh.face_count(); ++f) at_nonfinite += !data.mesh.finite_face(f);
+  if (at_nonfinite == data.mesh.face_count())
+    throw no_usable_triangle_error(input, face_element->count, data.stats.faces_too_short, data.stats.invalid_faces,
+                                   at_nonfinite);
   CleanResult r = clean_mesh(data.mesh, opt);
   if (data.stats.invalid_faces) {
     // The reader already dropped faces with bad indices; they count as dropped invalid faces.

@@ -214,6 +214,11 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(uint64_t(16) << 20, opt.memory_budget / 16));
   Partition part = partition_mesh(in, po, temp.path());
   in.release_pages();
+  // Faces in the header but no usable triangle: refused as `clean` refuses it, before anything
+  // is written (the chunk folder goes with `temp`).
+  if (part.stats.faces.triangles == part.stats.faces_at_nonfinite)
+    throw no_usable_triangle_error(input, part.stats.faces.records, part.stats.faces.faces_too_short,
+                                   part.stats.faces.invalid_faces, part.stats.faces_at_nonfinite);
   const uint32_t nc = part.cells->cell_count();
   r.clusters = nc;
   const PartitionStats& ps = part.stats;

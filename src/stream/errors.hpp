@@ -30,4 +30,20 @@ class IoError : public InputError {
   explicit IoError(const std::string& what) : InputError(what) {}
 };
 
+/// A mesh with face records but no usable triangle, which `clean` and `run` refuse as they refuse a
+/// point cloud: every record has fewer than 3 corners or a bad index (the reader drops those), or
+/// every triangle left has a corner at a NaN/Inf vertex (no part of the surface).
+inline InputError no_usable_triangle_error(const std::string& path, uint64_t records, uint64_t too_short,
+                                           uint64_t invalid, uint64_t at_nonfinite) {
+  std::string why;
+  auto part = [&](uint64_t n, const char* what) {
+    if (n) why += (why.empty() ? "" : ", ") + std::to_string(n) + what;
+  };
+  part(too_short, " with fewer than 3 corners");
+  part(invalid, " with a negative or out-of-range vertex index");
+  part(at_nonfinite, " triangles with a corner at a NaN/Inf vertex");
+  return InputError(path + ": no usable triangle in its " + std::to_string(records) + " face records (" + why +
+                    "): there is no surface to clean");
+}
+
 }  // namespace gravifix
