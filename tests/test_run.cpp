@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <tbb/global_control.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +17,7 @@
 
 #include "clean_checks.hpp"
 #include "defect_injector.hpp"
+#include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
@@ -341,6 +343,101 @@ TEST_CASE("run: the output is byte-identical for 1 and 2 threads", "[run]") {
   CHECK(a.result.status == b.result.status);
   for (const char* f : {"sherd_clean.ply", "sherd_8K.ply", "sherd.status"})
     CHECK(gftest::read_bytes(a.dir + "/" + f) == gftest::read_bytes(b.dir + "/" + f));
+}
+
+namespace {
+
+// A black-box tester's random defect mesh (seed 23 of its generator, ported with the draws it
+// made): a bumpy 60 x 60 grid whose surface is rolled over itself in four places (each a band of
+// self-intersections), three holes, six vertices pulled sideways, two spikes, a fin and two
+// duplicate faces, scaled by 1e-5.
+gravifix::IndexedMesh rolled_grid() {
+  const int n = 60;
+  const double h = 1.0 / (n - 1), pi = std::acos(-1.0);
+  std::vector<double> P;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double x = i * h, y = j * h;
+      P.insert(P.end(), {x, y, 0.05 * std::sin(7 * x) * std::cos(5 * y) + 0.02 * std::sin(23 * x + 3 * y)});
+    }
+  std::vector<std::array<uint32_t, 3>> F;
+  for (int i = 0; i + 1 < n; ++i)
+    for (int j = 0; j + 1 < n; ++j) {
+      const uint32_t a = i * n + j, b = (i + 1) * n + j, c = (i + 1) * n + j + 1, d = i * n + j + 1;
+      F.push_back({a, b, c});
+      F.push_back({a, c, d});
+    }
+  for (auto [cx, cy, w] : {std::array<double, 3>{0.6163598483944186, 0.5848749325269385, 0.04771865345905817},
+                           {0.2682248300787976, 0.5920073128007525, 0.09120742635790965},
+                           {0.3210674806642438, 0.3308111822514416, 0.08299507815541497},
+                           {0.4824198024015651, 0.4491331583844269, 0.06094886828305718}})
+    for (std::size_t v = 0; v < P.size() / 3; ++v) {
+      double* p = &P[3 * v];
+      const double wgt = std::exp(-((p[0] - cx) * (p[0] - cx) + (p[1] - cy) * (p[1] - cy)) / (w * w));
+      const double b = 1.67 * wgt * w / 3, ph = (p[0] - cx) / w * pi * 1.5;
+      p[0] -= b * std::sin(ph);
+      p[2] -= b * std::cos(ph) * wgt;
+    }
+  for (auto [cx, cy, r] : {std::array<double, 3>{0.1946976272005844, 0.46826631613809067, 0.038087196775980645},
+                           {0.42235372730342124, 0.5282084735333574, 0.06101538152433307},
+                           {0.5873266640247605, 0.6698931177220003, 0.021093041346724805}}) {
+    std::vector<std::array<uint32_t, 3>> kept;
+    for (const auto& t : F) {
+      double c[2] = {0, 0};
+      for (uint32_t v : t) c[0] += P[3 * v] / 3, c[1] += P[3 * v + 1] / 3;
+      if (std::hypot(c[0] - cx, c[1] - cy) > r) kept.push_back(t);
+    }
+    F.swap(kept);
+  }
+  for (auto [v, d, ang] : {std::array<double, 3>{1095, 2.175712587759837, 5.349133344822522},
+                           {2285, 2.8902526426128334, 0.08057002956820959},
+                           {920, 1.6559830032288967, 3.925156061959269},
+                           {2827, 2.5759530483328623, 5.321834230001853},
+                           {2057, 2.342469805263293, 5.398566461677396},
+                           {3171, 2.0958577245754615, 1.4662494614280979}}) {
+    P[3 * std::size_t(v)] += d * h * std::cos(ang);
+    P[3 * std::size_t(v) + 1] += d * h * std::sin(ang);
+  }
+  for (auto [v, dz, dx] : {std::array<double, 3>{2017, -0.17446936124221019, 1.9628272145775982},
+                           {3253, -0.2203193937666328, -2.9974763742417867}}) {
+    P[3 * std::size_t(v) + 2] += dz;
+    P[3 * std::size_t(v)] += dx * h;
+  }
+  const auto fin = F[2369];
+  const auto fv = static_cast<uint32_t>(P.size() / 3);
+  P.insert(P.end(), {P[3 * fin[0]] + 2 * h, P[3 * fin[0] + 1] + 0.7 * h, P[3 * fin[0] + 2] + 0.8 * h});
+  F.push_back({fin[0], fin[1], fv});
+  F.push_back(F[6645]);
+  F.push_back({F[6657][2], F[6657][1], F[6657][0]});
+  gravifix::IndexedMesh m;
+  for (double x : P) m.positions.push_back(x * 1e-5);
+  for (const auto& t : F) m.triangles.insert(m.triangles.end(), t.begin(), t.end());
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("run: a created hole a cluster leaves open goes to the band (in core: clean)", "[run]") {
+  // Through 300-face clusters one cluster's loop undid a fill whose patches met the surface more
+  // than what they replaced, and left the hole open: interior faces, which no later pass sees.
+  // The band filled the part of its outline at its rim with a patch that met itself, refilled it
+  // the same way for 8 iterations, and the run ended partial (intersecting_pairs=1
+  // open_created_edges=20). The cluster now hands those input faces to the band.
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("rolled.ply");
+  const gravifix::IndexedMesh m = rolled_grid();
+  REQUIRE(m.face_count() == 6841);
+  gravifix::write_ply(in, m);
+  const gravifix::CleanResult core = gravifix::clean_mesh(gravifix::read_ply(in).mesh);
+  REQUIRE(core.log.success);
+  for (uint64_t cluster_faces : {300u, 1000u}) {
+    INFO("clusters of " << cluster_faces << " faces");
+    const Outcome o = run_in(tmp, "c" + std::to_string(cluster_faces), in, cluster_faces, {1000, 100}, 10);
+    CHECK(o.result.clusters > 4);
+    CHECK(o.result.clean_ok);
+    CHECK(o.status.get("result") == "clean");
+    if (o.result.clean_ok) require_clean(o.clean.mesh);
+  }
 }
 
 TEST_CASE("run: levels are nested, keep original vertices and colours, and carry orig_index", "[run]") {

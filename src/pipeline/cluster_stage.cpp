@@ -112,6 +112,72 @@ bool has_nonfinite_vertex(const LocalMesh& L) {
   return false;
 }
 
+// Whether the clean loop may have left a created hole open: it undid a fill, or its last
+// iteration removed faces (it ran out of iterations). Otherwise every hole it opened was filled.
+bool loop_may_have_left_holes(const CleanLog& log) {
+  for (const CleanIteration& it : log.iterations)
+    if (it.faces_undone) return true;
+  return !log.iterations.empty() && log.iterations.back().faces_removed > 0;
+}
+
+// The input faces (local ids) around the created holes a cluster's clean left open: the input
+// faces it removed that connect through vertices to an open edge (a boundary edge of the result
+// that is not native), with two more vertex rings of input faces. Empty when no hole is open.
+std::vector<uint32_t> faces_at_open_holes(const IndexedMesh& input, const CleanResult& r) {
+  std::vector<uint64_t> native;
+  for (auto [a, b] : r.native_edges) native.push_back(edge_key(a, b));
+  std::sort(native.begin(), native.end());
+  EdgeMap em;
+  em.build(r.mesh.triangles);
+  std::vector<uint32_t> seeds;  // input vertices on an open edge
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i != 1 || std::binary_search(native.begin(), native.end(), em.entries()[i].key)) return;
+    const uint32_t h = em.entries()[i].he;
+    for (uint32_t u : {r.mesh.triangles[h], r.mesh.triangles[next_corner(h)]})
+      if (r.original_vertex[u] != kNoVertex) seeds.push_back(r.original_vertex[u]);
+  });
+  if (seeds.empty()) return {};
+  const std::size_t nv = input.vertex_count(), nf = input.face_count();
+  std::vector<uint32_t> offset(nv + 1, 0), at(3 * nf);
+  for (uint32_t v : input.triangles) ++offset[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) offset[v + 1] += offset[v];
+  {
+    std::vector<uint32_t> fill(offset.begin(), offset.end() - 1);
+    for (std::size_t h = 0; h < 3 * nf; ++h) at[fill[input.triangles[h]]++] = static_cast<uint32_t>(h / 3);
+  }
+  std::vector<uint8_t> kept(nf, 0), taken(nf, 0), reached(nv, 0);
+  for (uint32_t o : r.original_face)
+    if (o != kNoVertex) kept[o] = 1;
+  std::vector<uint32_t> out;
+  auto reach = [&](uint32_t v, bool removed_only, std::vector<uint32_t>& next) {
+    for (uint32_t x = offset[v]; x < offset[v + 1]; ++x) {
+      const uint32_t f = at[x];
+      if (taken[f] || (removed_only && kept[f])) continue;
+      taken[f] = 1;
+      out.push_back(f);
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t w = input.triangles[3 * std::size_t(f) + k];
+        if (!reached[w]) reached[w] = 1, next.push_back(w);
+      }
+    }
+  };
+  // The removed faces connected to the open edges, then two rings of any input face.
+  for (uint32_t v : seeds) reached[v] = 1;
+  std::vector<uint32_t> ring = seeds, all;
+  while (!ring.empty()) {
+    all.insert(all.end(), ring.begin(), ring.end());
+    std::vector<uint32_t> next;
+    for (uint32_t v : ring) reach(v, true, next);
+    ring.swap(next);
+  }
+  for (int k = 0; k < 2; ++k) {
+    std::vector<uint32_t> next;
+    for (uint32_t v : all) reach(v, false, next);
+    all.swap(next);
+  }
+  return out;
+}
+
 }  // namespace
 
 ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uint32_t c, const ClusterPlan& plan,
@@ -211,6 +277,20 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
     co.defer_blocked_defects = true;
   }
   CleanResult r = clean_mesh(L.mesh, co);
+  // A created hole the loop left open (it undid a fill whose patches met the surface in more
+  // pairs than the defects they replaced: its frozen border kept it from removing more) can be
+  // closed by no later pass: its faces are interior, and the band would see only the part of its
+  // outline at its rim, and fill that (a patch over a partial outline, which met itself and was
+  // refilled the same way every iteration). Its input faces go to the band as they were, with
+  // two rings: the cluster is cleaned again with them frozen. (A second try for a hole that
+  // opens elsewhere then.)
+  for (int round = 0; round < 2 && !plan.single && loop_may_have_left_holes(r.log); ++round) {
+    const std::vector<uint32_t> hand = faces_at_open_holes(L.mesh, r);
+    if (hand.empty()) break;
+    for (uint32_t f : hand) frozen[f] = 1;
+    s.handed_open_hole_faces += hand.size();
+    r = clean_mesh(L.mesh, co);
+  }
   s.clean = r.log;
   pairs.clear();
   pairs.shrink_to_fit();

@@ -54,6 +54,7 @@ struct ClusterSummary {
   std::vector<std::pair<uint32_t, uint32_t>> input_boundary;  // counted boundary edges, global ids
   CleanLog clean;                  // the cluster's clean log (its own faces and ghosts)
   uint64_t interior_faces = 0, band_faces = 0, created_vertices = 0, rim_vertices = 0;
+  uint64_t handed_open_hole_faces = 0;  // input faces around a created hole its clean left open, to the band
   uint64_t pre_vertices_in = 0, pre_vertices_out = 0, pre_faces = 0;
   bool pre_skipped_not_manifold = false;
   double seconds_load = 0, seconds_diagnose = 0, seconds_clean = 0, seconds_simplify = 0;

@@ -295,7 +295,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     std::ostringstream j;
     j << "\"cluster\": " << s.cluster << ", \"owned_faces\": " << s.owned_faces << ", \"ghost_faces\": " << s.ghost_faces
       << ", \"frozen_faces\": " << s.frozen_faces << ", \"interior_faces\": " << s.interior_faces
-      << ", \"band_faces\": " << s.band_faces << ", \"created_vertices\": " << s.created_vertices
+      << ", \"band_faces\": " << s.band_faces << ", \"open_hole_faces_to_band\": " << s.handed_open_hole_faces
+      << ", \"created_vertices\": " << s.created_vertices
       << ", \"rim_vertices\": " << s.rim_vertices << ", \"pre_vertices_in\": " << s.pre_vertices_in
       << ", \"pre_vertices_out\": " << s.pre_vertices_out << ", \"pre_skipped_not_manifold\": "
       << (s.pre_skipped_not_manifold ? "true" : "false") << ", \"input_intersecting_pairs\": "
@@ -309,7 +310,9 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     for (const ClusterSummary& s : summaries)
       log << "cluster " << s.cluster << ": " << s.owned_faces << " faces + " << s.ghost_faces << " ghosts, "
           << s.frozen_faces << " frozen; " << s.interior_faces << " interior faces cleaned (" << s.created_vertices
-          << " vertices created), " << s.band_faces << " to the band; pre-simplified " << s.pre_vertices_in << " -> "
+          << " vertices created), " << s.band_faces << " to the band"
+          << (s.handed_open_hole_faces ? " (" + std::to_string(s.handed_open_hole_faces) + " around a hole its clean left open)" : "")
+          << "; pre-simplified " << s.pre_vertices_in << " -> "
           << s.pre_vertices_out << " vertices" << (s.pre_skipped_not_manifold ? " (skipped: not manifold)" : "")
           << "; " << s.seconds_load + s.seconds_diagnose + s.seconds_clean + s.seconds_simplify << " s\n";
   // The input's diagnosis, each element counted once; shells and loops joined globally.
