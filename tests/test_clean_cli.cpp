@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -235,6 +236,32 @@ TEST_CASE("cli clean: a corrupt PLY exits 2, names the file and leaves nothing b
   CHECK_FALSE(has_tmp_file(dir.entries()));
 }
 
+TEST_CASE("cli clean: faces but no usable triangle exit 2, say why and leave nothing behind", "[cli]") {
+  gftest::TempDir dir, scratch;
+  // An ascii PLY of 4 vertices (the last one given) and the 2 faces given.
+  auto write = [&](const std::string& last_vertex, const std::string& faces) {
+    gftest::write_bytes(dir.file("bad.ply"),
+                        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                        "property float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                        "0 0 0\n1 0 0\n0 1 0\n" + last_vertex + "\n" + faces);
+  };
+  std::string why;
+  SECTION("every face has 2 corners") {
+    write("1 1 1", "2 0 1\n2 1 2\n");
+    why = "2 with fewer than 3 corners";
+  }
+  SECTION("every face is at a NaN vertex") {
+    // The point-cloud message said "no faces"; a 0-face clean mesh was written with exit 4.
+    write("nan 1 1", "3 0 1 3\n3 1 2 3\n");
+    why = "2 triangles with a corner at a NaN/Inf vertex";
+  }
+  const Run r = run_gravifix(dir.path().string(), "clean bad.ply", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Contains("bad.ply: no usable triangle in its 2 face records") && Contains(why));
+  CHECK(dir.entries() == std::vector<std::string>{"bad.ply"});
+}
+
 TEST_CASE("cli clean: a missing input exits 2 and names it", "[cli]") {
   gftest::TempDir dir, scratch;
   const Run r = run_gravifix(dir.path().string(), "clean nowhere.ply", scratch);
@@ -301,4 +328,35 @@ TEST_CASE("cli diagnose: the table has a header for every column, the CSV the sa
   REQUIRE(c.size() >= 2);
   // CSV: file, ok, error, then one column per table column after `file`.
   CHECK(std::count(c[0].begin(), c[0].end(), ',') == static_cast<long>(head.size()) + 1);
+}
+
+TEST_CASE("cli compare: unreferenced and NaN vertices are no samples; no usable face exits 2", "[cli][compare]") {
+  gftest::TempDir dir, scratch;
+  const gravifix::IndexedMesh a = sample(false);
+  gravifix::IndexedMesh b = a;
+  const auto n = static_cast<uint32_t>(b.vertex_count());
+  b.positions.insert(b.positions.end(), {0.0, 0.0, 1000.0});  // unreferenced, far away
+  b.positions.insert(b.positions.end(), {std::nan(""), 0.0, 0.0});
+  b.triangles.insert(b.triangles.end(), {0, 1, n + 1});  // a face at the NaN vertex
+  if (b.has_colors()) b.colors.resize(4 * b.vertex_count(), 255);
+  gravifix::write_ply(dir.file("a.ply"), a);
+  gravifix::write_ply(dir.file("b.ply"), b);
+  for (const char* args : {"compare a.ply b.ply", "compare b.ply a.ply"}) {
+    const Run r = run_gravifix(dir.path().string(), args, scratch);
+    INFO(args << "\nstdout:\n" << r.out << "\nstderr:\n" << r.err);
+    CHECK(r.exit_code == 0);
+    // Was "hausdorff 1000" (or inf), and b's diagonal counted the far vertex.
+    const std::size_t at = r.out.find("hausdorff ");
+    REQUIRE(at != std::string::npos);
+    CHECK(std::stod(r.out.substr(at + 10)) < 1e-9);
+    CHECK_THAT(r.out, !Contains("inf") && !Contains("nan"));
+  }
+  gravifix::IndexedMesh nan_only;
+  nan_only.positions = {0, 0, 0, 1, 0, 0, std::nan(""), 1, 0};
+  nan_only.triangles = {0, 1, 2};
+  gravifix::write_ply(dir.file("nan_only.ply"), nan_only);
+  const Run r = run_gravifix(dir.path().string(), "compare a.ply nan_only.ply", scratch);
+  INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Contains("nan_only.ply") && Contains("NaN/Inf"));
 }
