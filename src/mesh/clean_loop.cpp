@@ -558,8 +558,6 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log, EdgeMap* al
     }
     std::vector<uint32_t> nm_dropped;
     resolve_nonmanifold_edges(w, &nm_dropped, scope.all ? nullptr : &scope, scope.all ? &whole : nullptr);
-    VertexFaces vf;
-    vf.build(w);
     auto nmv = nonmanifold_vertex_faces(w, scope);
     ci.topology_defects = plain.size() + nm_dropped.size() + nmv.size();
     plain.insert(plain.end(), nmv.begin(), nmv.end());
@@ -591,6 +589,10 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log, EdgeMap* al
       }  // else nothing new since the last search
     }
     ci.intersecting_pairs = pairs.size();
+    // Faces around each vertex, for the rings and the blocked test: only when something was found
+    // (the last iteration never finds anything, and this is a pass over every face).
+    VertexFaces vf;
+    if (!pairs.empty() || !ring_seeds.empty() || !plain.empty()) vf.build(w);
     if (w.defer_blocked && !w.frozen.empty()) {
       // In a cluster, a defect whose removal would reach a frozen face (the cluster's border) cannot
       // be removed whole here: a patch refilled against what it could not change meets it again.
