@@ -341,6 +341,14 @@ TEST_CASE("batch: a triangle soup (every face with its own corners) is one surfa
   const gravifix::StatusString st = gravifix::parse_status_string(rows.at("soup.ply").status);
   CHECK(st.before_after("shells") == std::pair<uint64_t, uint64_t>{1, 1});
   CHECK(st.get("result") == "clean");
+  // A rerun decides its skip rules again from the records: they keep the welded count (the rerun
+  // counted 600 shells, skipped the soup as too_many_shells and removed its outputs).
+  const Finished again = batch(dir.file("in"), dir.file("out"));
+  INFO("rerun stderr:\n" << again.err);
+  const auto rerun = rows_by_path(dir.file("out") + "/summary.csv");
+  check_row(rerun, "soup.ply", "done", "");
+  CHECK(rerun.at("soup.ply").status == rows.at("soup.ply").status);
+  CHECK(fs::exists(dir.file("out") + "/soup/soup_clean.ply"));
 }
 
 TEST_CASE("batch: a rerun does no work and says so; a changed input is redone, a copied one is not", "[batch]") {

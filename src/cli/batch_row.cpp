@@ -58,6 +58,7 @@ const std::vector<Column>& columns() {
       text_column("options", Group::status_tail, &BatchRow::options),
       {"run_memory_bytes", Group::status_tail, true, [](const BatchRow& r) { return std::to_string(r.run_memory); },
        [](BatchRow& r, const std::string& v) { r.run_memory = v.empty() ? 0 : std::stoull(v); }},
+      text_column("welded_shells", Group::record, &BatchRow::welded_shells, true),
       {"input_mtime_ns", Group::record, true, [](const BatchRow& r) { return std::to_string(r.input_mtime_ns); },
        [](BatchRow& r, const std::string& v) { r.input_mtime_ns = v.empty() ? 0 : std::stoll(v); }},
       {"diagnose_seconds", Group::timing, true, [](const BatchRow& r) { return seconds_text(r.diagnose_seconds); },

@@ -18,7 +18,7 @@ struct BatchRow {
   std::string reason;   // for people
   // From the diagnosis, as `gravifix diagnose --csv` gives them (empty when the file was unreadable).
   std::string encoding, vertices, faces, colour, point_cloud, shells, needs_cleaning;
-  std::string welded_shells;  // not a summary column: what the shell skip rule counts
+  std::string welded_shells;  // record only (not a summary column): what the shell skip rule counts
   std::string status;   // the run's GFX1 status string (done rows)
   uint64_t input_bytes = 0;
   std::string input_hash;  // FNV-1a 64 of the whole input file, 16 hex digits
