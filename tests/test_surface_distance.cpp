@@ -109,6 +109,25 @@ gravifix::IndexedMesh with_unreferenced_and_nan(gravifix::IndexedMesh m) {
 
 }  // namespace
 
+TEST_CASE("compare: huge and tiny scales measure the same (scaled exactly)", "[compare]") {
+  // Scaling by a power of two is exact, so every distance scales exactly too. At 2^100 (~1e30)
+  // Embree's float distance tests overflowed and culled every box: the level error was inf.
+  gravifix::IndexedMesh a = grid(12, 0.0), b = grid(12, 0.0);
+  for (std::size_t v = 0; v < b.vertex_count(); ++v) b.positions[3 * v + 2] = 0.125 * double((v * 7) % 5);
+  const auto base = gravifix::compare_surfaces(a, b);
+  REQUIRE(base.hausdorff > 0.1);
+  for (int e : {100, -100}) {
+    INFO("scaled by 2^" << e);
+    gravifix::IndexedMesh sa = a, sb = b;
+    for (double& x : sa.positions) x = std::ldexp(x, e);
+    for (double& x : sb.positions) x = std::ldexp(x, e);
+    const auto scaled = gravifix::compare_surfaces(sa, sb);
+    CHECK(scaled.hausdorff == std::ldexp(base.hausdorff, e));
+    CHECK(scaled.a_to_b.mean == Approx(std::ldexp(base.a_to_b.mean, e)).epsilon(1e-12));
+    CHECK(scaled.b_to_a.mean == Approx(std::ldexp(base.b_to_a.mean, e)).epsilon(1e-12));
+  }
+}
+
 TEST_CASE("compare: unreferenced vertices and faces at a NaN vertex are no part of the surface", "[compare]") {
   const auto a = grid(8, 0.0);
   const auto b = with_unreferenced_and_nan(a);

@@ -67,8 +67,11 @@ struct Surface {
   std::vector<uint32_t> faces;
   // The float BVH works relative to the mesh's centre: a float has 24 bits, and a scan in
   // georeferenced coordinates (millions of units from the origin) would get boxes and query
-  // points rounded by a good part of a unit there. Distances are computed in double, in place.
+  // points rounded by a good part of a unit there. And scaled by a power of two (exact) so the
+  // mesh spans about one unit: Embree squares float distances, which overflowed at 1e20 and
+  // culled every box (distances came out inf). Distances are computed in double, in place.
   double centre[3] = {0, 0, 0};
+  double scale = 1;
   V3 corner(uint32_t prim, int k) const {
     const std::size_t f = faces.empty() ? prim : faces[prim];
     const double* p = &mesh->positions[3 * std::size_t(mesh->triangles[3 * f + k])];
@@ -91,10 +94,10 @@ float up(double x) {
   float f = static_cast<float>(x);
   return f < x ? std::nextafter(f, INFINITY) : f;
 }
-// Conservative float bounds of x - c: the subtraction's double rounding is far below the extra
-// float step.
-float down_from(double x, double c) { return std::nextafter(down(x - c), -INFINITY); }
-float up_from(double x, double c) { return std::nextafter(up(x - c), INFINITY); }
+// Conservative float bounds of (x - c) * scale: the subtraction's double rounding is far below the
+// extra float step, and the scaling is exact.
+float down_from(double x, double c, double scale) { return std::nextafter(down((x - c) * scale), -INFINITY); }
+float up_from(double x, double c, double scale) { return std::nextafter(up((x - c) * scale), INFINITY); }
 
 void bounds(const RTCBoundsFunctionArguments* args) {
   const Surface* s = static_cast<const Surface*>(args->geometryUserPtr);
@@ -105,10 +108,11 @@ void bounds(const RTCBoundsFunctionArguments* args) {
     hi = {std::max(hi.x, c.x), std::max(hi.y, c.y), std::max(hi.z, c.z)};
   }
   const double* c = s->centre;
-  args->bounds_o->lower_x = down_from(lo.x, c[0]), args->bounds_o->lower_y = down_from(lo.y, c[1]);
-  args->bounds_o->lower_z = down_from(lo.z, c[2]);
-  args->bounds_o->upper_x = up_from(hi.x, c[0]), args->bounds_o->upper_y = up_from(hi.y, c[1]);
-  args->bounds_o->upper_z = up_from(hi.z, c[2]);
+  const double k = s->scale;
+  args->bounds_o->lower_x = down_from(lo.x, c[0], k), args->bounds_o->lower_y = down_from(lo.y, c[1], k);
+  args->bounds_o->lower_z = down_from(lo.z, c[2], k);
+  args->bounds_o->upper_x = up_from(hi.x, c[0], k), args->bounds_o->upper_y = up_from(hi.y, c[1], k);
+  args->bounds_o->upper_z = up_from(hi.z, c[2], k);
 }
 
 bool point_query(RTCPointQueryFunctionArguments* args) {
@@ -120,7 +124,7 @@ bool point_query(RTCPointQueryFunctionArguments* args) {
     q->best2 = d2;
     // Shrink the search, rounded up and widened by the query point's rounding, so nothing
     // closer is culled.
-    args->query->radius = std::nextafter(up(std::sqrt(d2)) + q->slack, INFINITY);
+    args->query->radius = std::nextafter(up(std::sqrt(d2) * s.scale) + q->slack, INFINITY);
     return true;
   }
   return false;
@@ -179,7 +183,12 @@ SurfaceIndex::SurfaceIndex(const IndexedMesh& mesh) : impl_(std::make_unique<Imp
         lo[0] = std::min(lo[0], p.x), lo[1] = std::min(lo[1], p.y), lo[2] = std::min(lo[2], p.z);
         hi[0] = std::max(hi[0], p.x), hi[1] = std::max(hi[1], p.y), hi[2] = std::max(hi[2], p.z);
       }
-    for (int k = 0; k < 3; ++k) s.centre[k] = 0.5 * lo[k] + 0.5 * hi[k];
+    double extent = 0;
+    for (int k = 0; k < 3; ++k) {
+      s.centre[k] = 0.5 * lo[k] + 0.5 * hi[k];
+      extent = std::max(extent, hi[k] - lo[k]);
+    }
+    if (extent > 0 && std::isfinite(extent)) s.scale = std::ldexp(1.0, -std::ilogb(extent) - 1);
   }
   impl_->device = shared_embree_device();
   impl_->scene = rtcNewScene(impl_->device);
@@ -220,7 +229,8 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
       const V3 step = q.p - prev;
       const double bound = (prev_d + std::sqrt(dot(step, step))) * (1 + 1e-9);
       const double* c = impl_->surface.centre;
-      const double lx = q.p.x - c[0], ly = q.p.y - c[1], lz = q.p.z - c[2];
+      const double k = impl_->surface.scale;  // float space = (p - c) * k
+      const double lx = (q.p.x - c[0]) * k, ly = (q.p.y - c[1]) * k, lz = (q.p.z - c[2]) * k;
       RTCPointQuery pq;
       pq.x = static_cast<float>(lx), pq.y = static_cast<float>(ly), pq.z = static_cast<float>(lz);
       pq.time = 0;
@@ -230,7 +240,7 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
       // A limit prunes the search; the float radius is rounded up so nothing within it is culled
       // (the box test is on float bounds padded outwards, see bounds()).
       const double lim = std::min(limit ? (*limit)[i] : INFINITY, bound);
-      pq.radius = std::isfinite(lim) ? std::nextafter(up(lim) + q.slack, INFINITY) : std::numeric_limits<float>::infinity();
+      pq.radius = std::isfinite(lim) ? std::nextafter(up(lim * k) + q.slack, INFINITY) : std::numeric_limits<float>::infinity();
       RTCPointQueryContext ctx;
       rtcInitPointQueryContext(&ctx);
       rtcPointQuery(impl_->scene, &pq, &ctx, nullptr, &q);
