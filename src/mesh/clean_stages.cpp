@@ -490,13 +490,16 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, cons
                                    const EdgeMap* alive_edges) {
   uint64_t n_dropped = 0;
   std::vector<uint32_t> defer_seeds;
-  for (int pass = 0; pass < 4; ++pass) {
+  // One pass: every edge with more than two faces keeps two and loses the rest, and removing
+  // faces never gives an edge more, so a second pass would only find the edges left to the band
+  // again (it rebuilt the whole edge map to find nothing: a tenth of a second at 4M faces).
+  {
     EdgeMap built;
-    if (pass > 0 || !alive_edges) {
+    if (!alive_edges) {
       const std::vector<uint8_t> in_scope = scope ? scope->faces(w) : std::vector<uint8_t>();
       built.build(w.T, scope ? &in_scope : &w.alive);
     }
-    const EdgeMap& em = pass == 0 && alive_edges ? *alive_edges : built;
+    const EdgeMap& em = alive_edges ? *alive_edges : built;
     std::vector<uint32_t> kill;
     em.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i <= 2) return;
@@ -528,7 +531,6 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, cons
       for (std::size_t a = i; a < j; ++a)
         if (a != bi && a != bj) kill.push_back(e[a].he / 3);
     });
-    if (kill.empty()) break;
     std::sort(kill.begin(), kill.end());
     kill.erase(std::remove_if(kill.begin(), kill.end(), [&](uint32_t f) { return w.is_frozen(f); }), kill.end());
     kill.erase(std::unique(kill.begin(), kill.end()), kill.end());
