@@ -164,6 +164,23 @@ void orient_shells(Work& w, CleanLog& log, const EdgeMap* alive_edges) {
   EdgeMap built;
   if (!alive_edges) built.build(w.T, &w.alive);
   const EdgeMap& em = alive_edges ? *alive_edges : built;
+  // Already consistent across every manifold edge (most scans): nothing flips and, since a
+  // non-orientable piece cannot be consistent everywhere, no seam needs cutting. The walk over
+  // the shells below is serial and cost a tenth of the whole clean at 4M faces.
+  {
+    const auto& e = em.entries();
+    const std::size_t n = e.size();
+    const bool inconsistent = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, 1 << 16), false,
+        [&](const tbb::blocked_range<std::size_t>& r, bool found) {
+          for (std::size_t k = r.begin(); k != r.end() && !found; ++k)
+            found = k + 1 < n && e[k].key == e[k + 1].key && (k == 0 || e[k - 1].key != e[k].key) &&
+                    (k + 2 >= n || e[k + 2].key != e[k].key) && w.T[e[k].he] == w.T[e[k + 1].he];
+          return found;
+        },
+        [](bool a, bool b) { return a || b; });
+    if (!inconsistent) return;
+  }
   std::vector<uint32_t> twin(3 * nf, kNoVertex);
   em.for_each_edge([&](std::size_t i, std::size_t j) {
     if (j - i != 2) return;
