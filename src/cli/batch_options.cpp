@@ -107,8 +107,10 @@ std::string options_text(const BatchOptions& o) {
 std::optional<SkipDecision> skip_rule(const BatchRow& r, const BatchOptions& o) {
   if (r.point_cloud == "yes") return SkipDecision{"point_cloud", "point cloud (no faces): no surface to clean"};
   // Shells as clean sees them, after identical coordinates are welded: a triangle soup (an STL
-  // converted to PLY, every face with its own corners) is one surface, not a face per shell.
-  const std::string& counted = r.welded_shells.empty() ? r.shells : r.welded_shells;
+  // converted to PLY, every face with its own corners) is one surface, not a face per shell. A
+  // record written before records kept the welded count has none: the rule is not applied to it
+  // (its raw count made a rerun skip a soup the first batch had done, and remove its outputs).
+  const std::string& counted = r.welded_shells;
   const uint64_t shells = counted.empty() ? 0 : std::stoull(counted);
   if (shells > o.max_shells)
     return SkipDecision{"too_many_shells", counted + " shells (identical coordinates welded), more than " +
