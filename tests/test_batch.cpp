@@ -349,6 +349,23 @@ TEST_CASE("batch: a triangle soup (every face with its own corners) is one surfa
   check_row(rerun, "soup.ply", "done", "");
   CHECK(rerun.at("soup.ply").status == rows.at("soup.ply").status);
   CHECK(fs::exists(dir.file("out") + "/soup/soup_clean.ply"));
+  // A record from an older build has no welded count: its rerun keeps the model too.
+  const std::string record = dir.file("out") + "/soup/.batch-row.csv";
+  std::vector<gravifix::cli::CsvRecord> cells = gravifix::cli::parse_csv(gftest::read_bytes(record), record);
+  REQUIRE(cells.size() == 2);
+  const auto col = std::find(cells[0].begin(), cells[0].end(), "welded_shells");
+  REQUIRE(col != cells[0].end());
+  const auto at = col - cells[0].begin();
+  std::string legacy;
+  for (auto& row : cells) {
+    row.erase(row.begin() + at);
+    legacy += gravifix::cli::csv_line(row);
+  }
+  gftest::write_bytes(record, legacy);
+  const Finished third = batch(dir.file("in"), dir.file("out"));
+  INFO("third run stderr:\n" << third.err);
+  check_row(rows_by_path(dir.file("out") + "/summary.csv"), "soup.ply", "done", "");
+  CHECK(fs::exists(dir.file("out") + "/soup/soup_clean.ply"));
 }
 
 TEST_CASE("batch: a rerun does no work and says so; a changed input is redone, a copied one is not", "[batch]") {
