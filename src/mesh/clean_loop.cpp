@@ -10,6 +10,7 @@
 // boundary edges and the native hole keeps its outline.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -159,7 +160,39 @@ bool reweld_coincident(Work& w, Scope& scope) {
 // `fresh` (all pairs when `fresh` is empty). The other pairs were decided by an earlier search,
 // and removing faces cannot create an intersection: only the fresh faces and the alive faces
 // whose boxes overlap theirs are searched.
-std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, const std::vector<uint8_t>& fresh) {
+// An open-addressed set of cell keys (the cells are few: those of a few patches).
+class CellSet {
+ public:
+  explicit CellSet(std::size_t n) {
+    while (capacity_ < 2 * n) capacity_ <<= 1;
+    slots_.assign(capacity_, kEmpty);
+  }
+  void insert(uint64_t k) {
+    if (k == kEmpty) {  // the one key that cannot be stored in a slot
+      spill_ = true;
+      return;
+    }
+    std::size_t i = slot(k);
+    while (slots_[i] != kEmpty && slots_[i] != k) i = (i + 1) & (capacity_ - 1);
+    slots_[i] = k;
+  }
+  bool contains(uint64_t k) const {
+    if (k == kEmpty) return spill_;
+    for (std::size_t i = slot(k);; i = (i + 1) & (capacity_ - 1)) {
+      if (slots_[i] == k) return true;
+      if (slots_[i] == kEmpty) return false;
+    }
+  }
+
+ private:
+  static constexpr uint64_t kEmpty = ~uint64_t(0);
+  std::size_t slot(uint64_t k) const { return static_cast<std::size_t>((k * 0x9e3779b97f4a7c15ull) >> 20) & (capacity_ - 1); }
+  std::size_t capacity_ = 16;
+  std::vector<uint64_t> slots_;
+  bool spill_ = false;
+};
+
+std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(Work& w, const std::vector<uint8_t>& fresh) {
   struct Box {
     double lo[3], hi[3];
   };
@@ -188,6 +221,21 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
       }
     if (boxes.empty()) return {};
     if (!(cell > 0)) cell = 1;
+    // With cells at least as large as every face, a face whose box meets an occupied cell has
+    // each corner within a cell of it (two, for rounding): the faces with a corner farther away,
+    // nearly all of them, are skipped by a byte per vertex instead of reading their positions.
+    // Not when some face is far larger than the patches (it would make every cell huge).
+    if (w.face_extent_bound < 0)
+      w.face_extent_bound = tbb::parallel_reduce(
+          tbb::blocked_range<std::size_t>(0, w.nf(), 1 << 15), 0.0,
+          [&](const tbb::blocked_range<std::size_t>& r, double m) {
+            for (std::size_t f = r.begin(); f != r.end(); ++f)
+              if (w.alive[f]) m = std::max(m, w.face_extent(f));
+            return m;
+          },
+          [](double a, double b) { return std::max(a, b); });
+    const bool by_vertex = w.face_extent_bound <= 8 * cell;
+    if (by_vertex) cell = std::max(cell, w.face_extent_bound);
     // Uniform grid over the fresh boxes (cell = their largest extent, so each spans <= 8 cells).
     // Cells by integer index; any monotone rounding works, as long as boxes and faces use the same.
     const double inv = 1.0 / cell;
@@ -213,28 +261,29 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
           for (int64_t z = index(b.lo[2]); z <= index(b.hi[2]); ++z) cells.push_back({key(x, y, z), i});
     }
     std::sort(cells.begin(), cells.end());
-    std::size_t capacity = 16;
-    while (capacity < 2 * cells.size()) capacity <<= 1;
-    constexpr uint64_t kEmpty = ~uint64_t(0);  // a cell hashing to it is stored in `spill`
-    std::vector<uint64_t> occupied(capacity, kEmpty);
-    bool spill = false;
-    auto slot = [&](uint64_t k) { return static_cast<std::size_t>((k * 0x9e3779b97f4a7c15ull) >> 20) & (capacity - 1); };
-    for (const CellBox& c : cells) {
-      if (c.cell == kEmpty) {
-        spill = true;
-        continue;
-      }
-      std::size_t i = slot(c.cell);
-      while (occupied[i] != kEmpty && occupied[i] != c.cell) i = (i + 1) & (capacity - 1);
-      occupied[i] = c.cell;
+    CellSet occupied(cells.size());
+    for (const CellBox& c : cells) occupied.insert(c.cell);
+    auto is_occupied = [&](uint64_t k) { return occupied.contains(k); };
+    std::vector<uint8_t> near;
+    if (by_vertex) {
+      constexpr int64_t kReach = 2;
+      std::vector<uint64_t> around;
+      for (const Box& b : boxes)
+        for (int64_t x = index(b.lo[0]) - kReach; x <= index(b.hi[0]) + kReach; ++x)
+          for (int64_t y = index(b.lo[1]) - kReach; y <= index(b.hi[1]) + kReach; ++y)
+            for (int64_t z = index(b.lo[2]) - kReach; z <= index(b.hi[2]) + kReach; ++z) around.push_back(key(x, y, z));
+      std::sort(around.begin(), around.end());
+      around.erase(std::unique(around.begin(), around.end()), around.end());
+      CellSet reach(around.size());
+      for (uint64_t k : around) reach.insert(k);
+      near.assign(w.nv(), 0);
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, w.nv(), 1 << 15), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t v = r.begin(); v != r.end(); ++v) {
+          const double* p = w.pos(static_cast<uint32_t>(v));
+          near[v] = reach.contains(key(index(p[0]), index(p[1]), index(p[2])));
+        }
+      });
     }
-    auto is_occupied = [&](uint64_t k) {
-      if (k == kEmpty) return spill;
-      for (std::size_t i = slot(k);; i = (i + 1) & (capacity - 1)) {
-        if (occupied[i] == k) return true;
-        if (occupied[i] == kEmpty) return false;
-      }
-    };
     auto overlaps = [](const Box& a, const Box& b) {
       for (int c = 0; c < 3; ++c)
         if (a.hi[c] < b.lo[c] || b.hi[c] < a.lo[c]) return false;
@@ -244,6 +293,7 @@ std::vector<std::pair<uint32_t, uint32_t>> intersecting_pairs(const Work& w, con
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, w.nf(), 16384), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t f = r.begin(); f != r.end(); ++f) {
         if (!w.alive[f] || take[f]) continue;
+        if (by_vertex && !(near[w.T[3 * f]] && near[w.T[3 * f + 1]] && near[w.T[3 * f + 2]])) continue;
         const Box b = box_of(f);
         const double span = std::max({b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
         if (span > 8 * cell) {  // a face much larger than the patches: check it rather than walk cells

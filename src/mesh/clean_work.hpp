@@ -2,6 +2,7 @@
 // Internal state of the cleaning pipeline, shared by its stage files (not a public API).
 // Deletions only mark faces dead; one compaction at the end renumbers, and its remap table is the
 // provenance of every output vertex (style: mark, then compact).
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <unordered_set>
@@ -77,12 +78,24 @@ struct Work {
     base.push_back(id);
     return id;
   }
+  /// An upper bound of every alive face's largest box extent once known (< 0: not computed yet);
+  /// faces added later raise it, removed ones leave it.
+  double face_extent_bound = -1;
+  double face_extent(std::size_t f) const {
+    double e = 0;
+    for (int c = 0; c < 3; ++c) {
+      const double x = pos(T[3 * f])[c], y = pos(T[3 * f + 1])[c], z = pos(T[3 * f + 2])[c];
+      e = std::max(e, std::max({x, y, z}) - std::min({x, y, z}));
+    }
+    return e;
+  }
   void add_face(uint32_t a, uint32_t b, uint32_t c, bool is_fill) {
     T.push_back(a);
     T.push_back(b);
     T.push_back(c);
     alive.push_back(1);
     filled.push_back(is_fill ? 1 : 0);
+    if (face_extent_bound >= 0) face_extent_bound = std::max(face_extent_bound, face_extent(nf() - 1));
   }
   void kill(std::size_t f) { alive[f] = 0; }
   bool is_frozen(std::size_t f) const { return f < frozen.size() && frozen[f]; }
