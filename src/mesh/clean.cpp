@@ -182,7 +182,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   });
   w.float_positions = !input.double_precision;
   try {
-    EdgeMap stage_edges;  // built by stage 1, reused by stage 2
+    EdgeMap stage_edges;  // stage 1 builds it for stage 2; stage 4 builds another for the loop
     load_and_weld(input, w, log, &stage_edges);
     if (options.frozen_faces) {
       // Stage 1 keeps the input's face order when every index is in range (a cluster's always are).
