@@ -182,12 +182,19 @@ void orient_shells(Work& w, CleanLog& log, const EdgeMap* alive_edges) {
     if (!inconsistent) return;
   }
   std::vector<uint32_t> twin(3 * nf, kNoVertex);
-  em.for_each_edge([&](std::size_t i, std::size_t j) {
-    if (j - i != 2) return;
+  {
+    // An edge of exactly two faces is the run starting at its first entry: one writer per edge.
     const auto& e = em.entries();
-    twin[e[i].he] = e[i + 1].he;
-    twin[e[i + 1].he] = e[i].he;
-  });
+    const std::size_t n = e.size();
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 16), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t k = r.begin(); k != r.end(); ++k)
+        if (k + 1 < n && e[k].key == e[k + 1].key && (k == 0 || e[k - 1].key != e[k].key) &&
+            (k + 2 >= n || e[k + 2].key != e[k].key)) {
+          twin[e[k].he] = e[k + 1].he;
+          twin[e[k + 1].he] = e[k].he;
+        }
+    });
+  }
   std::vector<int8_t> flip(nf, -1);  // -1 unvisited, 0 keep, 1 flip
   std::vector<uint32_t> stack, shell;
   for (std::size_t seed = 0; seed < nf; ++seed) {
