@@ -24,6 +24,7 @@ gravifix::IndexedMesh defective_sample() {
 struct Outputs {
   gravifix::IndexedMesh clean;
   std::vector<gravifix::IndexedMesh> levels;
+  std::vector<gravifix::IndexedMesh> parallel_levels;  // every pass parallel
 };
 
 Outputs run_with_threads(int threads, const gravifix::IndexedMesh& in) {
@@ -33,6 +34,8 @@ Outputs run_with_threads(int threads, const gravifix::IndexedMesh& in) {
   gravifix::SimplifyOptions so;
   so.targets = {3000, 1500};
   for (auto& l : gravifix::simplify_mesh(o.clean, so).levels) o.levels.push_back(std::move(l.mesh));
+  so.parallel_from_vertices = 0;
+  for (auto& l : gravifix::simplify_mesh(o.clean, so).levels) o.parallel_levels.push_back(std::move(l.mesh));
   return o;
 }
 
@@ -56,4 +59,35 @@ TEST_CASE("clean and simplify give identical arrays with 1 and 2 threads", "[det
   REQUIRE(one.levels.size() == 2);
   REQUIRE(two.levels.size() == 2);
   for (std::size_t k = 0; k < one.levels.size(); ++k) require_same(one.levels[k], two.levels[k]);
+  REQUIRE(one.parallel_levels.size() == 2);
+  REQUIRE(two.parallel_levels.size() == 2);
+  REQUIRE(again.parallel_levels.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    require_same(one.parallel_levels[k], two.parallel_levels[k]);
+    require_same(two.parallel_levels[k], again.parallel_levels[k]);
+  }
+}
+
+TEST_CASE("parallel simplify of a 150K-vertex sample gives identical levels with 1, 2 and 3 threads", "[determinism]") {
+  gravifix::ScanSampleOptions so = gravifix::scan_sample_options_for_faces(300000);
+  so.defects = false;
+  const auto m = gravifix::make_scan_sample(so);
+  REQUIRE(m.vertex_count() >= 65536);  // the default parallel_from_vertices
+  auto levels = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    gravifix::SimplifyOptions o;
+    o.targets = {40000, 8000};
+    return gravifix::simplify_mesh(m, o);
+  };
+  const auto one = levels(1), two = levels(2), three = levels(3);
+  REQUIRE(one.levels.size() == 2);
+  REQUIRE(two.levels.size() == 2);
+  REQUIRE(three.levels.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    require_same(one.levels[k].mesh, two.levels[k].mesh);
+    require_same(one.levels[k].mesh, three.levels[k].mesh);
+    CHECK(one.levels[k].original_index == two.levels[k].original_index);
+  }
+  CHECK(one.collapses == two.collapses);
+  CHECK(one.evaluations == two.evaluations);
 }

@@ -138,20 +138,22 @@ void check_provenance(const IndexedMesh& in, const gravifix::SimplifyLevel& leve
   CHECK(std::is_sorted(level.original_index.begin(), level.original_index.end()));
 }
 
-/// Every test runs both collapse orders.
-SimplifyOrder any_order() {
-  const SimplifyOrder order = GENERATE(SimplifyOrder::passes, SimplifyOrder::greedy);
-  return order;
+/// Every test runs both collapse orders, the pass order also with every pass parallel (what
+/// meshes of 65536 vertices and more get), so its chunk and round logic is reached on small
+/// meshes too.
+const char* any_mode(SimplifyOptions& o) {
+  const int mode = GENERATE(0, 1, 2);
+  o.order = mode == 1 ? SimplifyOrder::greedy : SimplifyOrder::passes;
+  if (mode == 2) o.parallel_from_vertices = 0;
+  return mode == 0 ? "passes" : mode == 1 ? "greedy" : "passes, all parallel";
 }
-const char* order_name(SimplifyOrder o) { return o == SimplifyOrder::greedy ? "greedy" : "passes"; }
 
 }  // namespace
 
 TEST_CASE("a flat grid collapses to few vertices with zero error", "[simplify]") {
   const IndexedMesh m = grid(16);
   SimplifyOptions o;
-  o.order = any_order();
-  INFO("order " << order_name(o.order));
+  INFO("mode " << any_mode(o));
   o.targets = {100, 4};
   const SimplifyResult r = simplify_mesh(m, o);
   REQUIRE(r.levels.size() == 2);
@@ -175,8 +177,7 @@ TEST_CASE("a flat grid collapses to few vertices with zero error", "[simplify]")
 TEST_CASE("a subdivided cube keeps its 8 corners", "[simplify]") {
   const IndexedMesh m = cube(6);
   SimplifyOptions o;
-  o.order = any_order();
-  INFO("order " << order_name(o.order));
+  INFO("mode " << any_mode(o));
   o.targets = {8};
   const SimplifyResult r = simplify_mesh(m, o);
   REQUIRE(r.levels.size() == 1);
@@ -202,8 +203,7 @@ TEST_CASE("a grid with a hole keeps the hole's loop", "[simplify]") {
   }
   const std::set<uint32_t> input_boundary = boundary_vertices(m);
   SimplifyOptions o;
-  o.order = any_order();
-  INFO("order " << order_name(o.order));
+  INFO("mode " << any_mode(o));
   o.targets = {200, 60};
   const SimplifyResult r = simplify_mesh(m, o);
   REQUIRE(r.levels.size() == 2);
@@ -235,8 +235,7 @@ TEST_CASE("a locked vertex never disappears", "[simplify]") {
   const uint32_t centre = 5 * 11 + 5, edge = 3;  // an interior vertex and a boundary vertex
   locked[centre] = locked[edge] = 1;
   SimplifyOptions o;
-  o.order = any_order();
-  INFO("order " << order_name(o.order));
+  INFO("mode " << any_mode(o));
   o.targets = {50, 6};
   o.locked = &locked;
   const SimplifyResult r = simplify_mesh(m, o);
@@ -252,8 +251,7 @@ TEST_CASE("a locked vertex never disappears", "[simplify]") {
 TEST_CASE("a tetrahedron cannot be collapsed further", "[simplify]") {
   const IndexedMesh m = tetrahedron();
   SimplifyOptions o;
-  o.order = any_order();
-  INFO("order " << order_name(o.order));
+  INFO("mode " << any_mode(o));
   o.targets = {3, 2, 10};  // 10 >= 4 vertices: skipped
   const SimplifyResult r = simplify_mesh(m, o);
   REQUIRE(r.levels.size() == 2);
@@ -292,11 +290,9 @@ TEST_CASE("a sphere made of needles (UV rings, 1:40 triangles) reaches its targe
       m.triangles.insert(m.triangles.end(), {id(r, s + 1), id(r + 1, s), id(r + 1, s + 1)});
     }
   check_clean(m, 0);
-  const SimplifyOrder order = any_order();
-  INFO("order " << order_name(order));
   SimplifyOptions o;
+  INFO("mode " << any_mode(o));
   o.targets = {2000};
-  o.order = order;
   const auto r = gravifix::simplify_mesh(m, o);
   REQUIRE(r.levels.size() == 1);
   CHECK(r.levels[0].reached);
@@ -313,8 +309,7 @@ TEST_CASE("scan sample levels are clean, nested, exact and deterministic", "[sim
   const gravifix::MeshDiagnosis din = gravifix::diagnose_mesh(m);
   REQUIRE(din.nonmanifold_edges == 0);
   SimplifyOptions o;
-  o.order = any_order();
-  INFO("order " << order_name(o.order));
+  INFO("mode " << any_mode(o));
   o.targets = {10000, 5000};
   const SimplifyResult r = simplify_mesh(m, o);
   REQUIRE(r.levels.size() == 2);
@@ -342,6 +337,44 @@ TEST_CASE("scan sample levels are clean, nested, exact and deterministic", "[sim
   }
 }
 
+TEST_CASE("a 150K-vertex scan sample simplifies on all cores to clean nested levels", "[simplify]") {
+  gravifix::ScanSampleOptions so = gravifix::scan_sample_options_for_faces(300000);
+  so.defects = false;
+  const IndexedMesh m = gravifix::make_scan_sample(so);
+  REQUIRE(m.vertex_count() >= SimplifyOptions{}.parallel_from_vertices);
+  const gravifix::MeshDiagnosis din = gravifix::diagnose_mesh(m);
+  REQUIRE(din.nonmanifold_edges == 0);
+  REQUIRE(din.boundary_loops >= 3);
+  SimplifyOptions o;
+  o.targets = {50000, 10000, 2000};
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 3);
+  for (const auto& level : r.levels) {
+    INFO("target " << level.target << " vertices " << level.vertices);
+    CHECK(level.reached);
+    CHECK(level.vertices == level.target);
+    check_clean(level.mesh, din.boundary_loops);
+    check_provenance(m, level);
+    CHECK(gravifix::find_self_intersections(level.mesh).pairs.empty());
+  }
+  for (std::size_t k = 0; k + 1 < r.levels.size(); ++k)
+    CHECK(std::includes(r.levels[k].original_index.begin(), r.levels[k].original_index.end(),
+                        r.levels[k + 1].original_index.begin(), r.levels[k + 1].original_index.end()));
+  // Against the serial pass order on the same input: the same quality within a few per cent.
+  SimplifyOptions serial = o;
+  serial.parallel_from_vertices = UINT64_MAX;
+  const SimplifyResult s = simplify_mesh(m, serial);
+  REQUIRE(s.levels.size() == 3);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto cp = gravifix::compare_surfaces(m, r.levels[k].mesh);
+    const auto cs = gravifix::compare_surfaces(m, s.levels[k].mesh);
+    INFO("target " << r.levels[k].target << " hausdorff parallel " << cp.hausdorff << " serial " << cs.hausdorff
+                   << " mean " << cp.a_to_b.mean << " / " << cs.a_to_b.mean);
+    CHECK(cp.hausdorff <= 1.25 * cs.hausdorff);
+    CHECK(cp.a_to_b.mean <= 1.05 * cs.a_to_b.mean);
+  }
+}
+
 TEST_CASE("the Stanford bunny simplifies to clean nested levels", "[simplify]") {
   const std::string path = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
   if (!std::filesystem::exists(path)) {
@@ -354,8 +387,7 @@ TEST_CASE("the Stanford bunny simplifies to clean nested levels", "[simplify]") 
   REQUIRE(din.nonmanifold_edges == 0);
   REQUIRE(din.nonmanifold_vertices == 0);
   SimplifyOptions o;
-  o.order = any_order();
-  INFO("order " << order_name(o.order));
+  INFO("mode " << any_mode(o));
   o.targets = {10000, 2000};
   const SimplifyResult r = simplify_mesh(m, o);
   REQUIRE(r.levels.size() == 2);

@@ -37,6 +37,10 @@
 //    of a pass are fixed when it starts; their costs are kept exact throughout.
 // A vertex reordering along a Morton curve was tried for cache locality and measured no gain on
 // the (already row-ordered) scan sample, so vertices keep their input order.
+// On large meshes each pass runs on all cores (parallel_sweep): vertex-id ranges, a worker per
+// range, collapses that stay inside one range; what does not goes to a second round with moved
+// cuts, then to a serial sweep. Scans list their vertices in scan order, so a range is a compact
+// patch and few collapses reach past it.
 //
 // A collapse u -> v removes u and the two faces on edge {u, v} (one on a boundary edge); every
 // other face of u gets v in u's corner, so orientation is kept; v keeps its position, colour and
@@ -52,6 +56,7 @@
 #include "qem_simplify.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <chrono>
 #include <cmath>
@@ -59,6 +64,9 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "mesh/union_find.hpp"
 #include "stream/mapped_file.hpp"
@@ -134,6 +142,30 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+void add_rejections(SimplifyRejections& to, const SimplifyRejections& r) {
+  to.locked += r.locked;
+  to.boundary += r.boundary;
+  to.boundary_loop += r.boundary_loop;
+  to.link += r.link;
+  to.normal += r.normal;
+  to.needle += r.needle;
+}
+
+// What one worker needs of its own: scratch lists and counters. The serial code uses one; a
+// parallel sweep one per chunk (see Simplifier::parallel_sweep).
+struct Ctx {
+  std::vector<uint32_t> scratch, ring, ring_count, ring2, ring3, link_u, link_v, seen;
+  uint32_t opp[2] = {kNone, kNone};  // the last check's opposite corners of edge {u, v}
+  uint64_t evaluations = 0, collapses = 0, dead_vertices = 0, dead_faces = 0;
+  SimplifyRejections rejections;
+  double max_error = 0;
+  uint32_t chunk = kNone;            // the chunk a parallel worker owns; kNone: serial, owns all
+  uint32_t lo = 0, hi = kNone;       //   its vertex ids, [lo, hi)
+  std::vector<uint32_t> deferred;    // candidates left to the serial part of the pass
+  std::vector<uint32_t> reevaluate;  // other chunks' vertices whose re-evaluation fell due
+  std::size_t arena_at = 0, arena_end = 0;  // the worker's block of fresh adjacency slots
+};
+
 class Simplifier {
  public:
   Simplifier(const IndexedMesh& mesh, const SimplifyOptions& options) : in_(mesh), opt_(options) {}
@@ -146,19 +178,20 @@ class Simplifier {
   void build_adjacency();
   void build_quadrics_and_boundary();
   void build_queue();
+  void plan_chunks(const std::vector<uint32_t>& cand, double shift);
 
   // ---- adjacency arena ----
   uint32_t* faces_of(uint32_t v) { return &adj_[adj_off_[v]]; }
-  void place_list(uint32_t v, uint32_t u, const std::vector<uint32_t>& list);
+  bool place_list(Ctx& c, uint32_t v, uint32_t u, const std::vector<uint32_t>& list);
   void compact_arena(std::size_t extra);
   void remove_face_from(uint32_t w, uint32_t f);
 
   // ---- queue ----
-  bool best_collapse(uint32_t a);
-  void evaluate(uint32_t a);
+  bool best_collapse(Ctx& c, uint32_t a);
+  void evaluate(Ctx& c, uint32_t a);
   void publish(uint32_t a);
-  uint32_t ring_position(uint32_t a, uint32_t x);
-  void boundary_ring(uint32_t a);
+  uint32_t ring_position(Ctx& c, uint32_t a, uint32_t x);
+  void boundary_ring(Ctx& c, uint32_t a);
   void heap_set(uint32_t v, uint64_t key);
   void heap_erase(uint32_t v);
   void sift_up(std::size_t i);
@@ -191,17 +224,23 @@ class Simplifier {
     tick_ += 2;
     return tick_;
   }
+  bool owns(const Ctx& c, uint32_t x) const { return x >= c.lo && x < c.hi; }
+  bool owns_ring(const Ctx& c, uint32_t x);
 
   // ---- collapse ----
-  Reject check(uint32_t u, uint32_t v, bool& boundary_edge);
-  void collapse(uint32_t u, uint32_t v, bool boundary_edge);
-  void after_collapse(uint32_t u, uint32_t v);
+  Reject check(Ctx& c, uint32_t u, uint32_t v, bool& boundary_edge);
+  bool collapse(Ctx& c, uint32_t u, uint32_t v, bool boundary_edge);
+  void after_collapse(Ctx& c, uint32_t u, uint32_t v);
   bool run_pass(std::size_t pass_size);
+  void sweep(Ctx& c, const uint32_t* cand, std::size_t n, uint32_t threshold);
+  void sweep_one(Ctx& c, uint32_t u, uint32_t threshold);
+  void parallel_sweep(uint32_t threshold);
   void init_queue_state();
   void emit_reached();
   void emit_final();
-  void reject(uint32_t u, uint32_t v, Reject r);
-  void count(Reject r);
+  void reject(Ctx& c, uint32_t u, uint32_t v, Reject r);
+  void count(Ctx& c, Reject r);
+  void fold(Ctx& c);
 
   void snapshot(SimplifyLevel& level);
 
@@ -218,6 +257,8 @@ class Simplifier {
   std::vector<uint8_t> boundary_;     // on a native boundary loop (invariant: never changes)
   std::vector<uint32_t> loop_;        // boundary loop id (dense, 0 .. loops - 1) or kNone
   std::vector<uint32_t> loop_edges_;  // per loop id: its live boundary edge count
+  std::vector<uint32_t> loop_chunk_;  // per loop id: the one chunk holding all its vertices, or kNone
+  std::vector<uint32_t> boundary_list_;  // the boundary vertices, increasing (dead ones pruned)
   std::vector<Quadric> Q_;
   std::vector<double> area_;          // total weight of the face planes in Q_[v]: the area of v's
                                       // input faces plus that of every vertex merged into v
@@ -231,13 +272,12 @@ class Simplifier {
   std::vector<double> best_cost_;     //   and its cost (exact, the queue key rounds it to float)
   std::vector<uint64_t> rejected_;    // bit i: ring position i was rejected since the ring changed
   std::vector<uint8_t> was_target_;   // some neighbour's collapse onto this vertex was rejected
-  std::vector<uint32_t> mark_;        // scratch marks compared against tick_
+  std::vector<uint32_t> mark_;        // setup scratch marks compared against tick_
   uint32_t tick_ = 0;
-  std::vector<uint32_t> batch_;       // scratch marks for after_collapse, against batch_tick_
-  uint32_t batch_tick_ = 0;
   std::vector<uint32_t> pass_cost_;   // pass mode: float bits of the vertex's best cost, or kNone
   std::vector<uint32_t> pass_sel_;    // pass mode: scratch for the threshold selection
   std::vector<uint32_t> pass_cand_;   // pass mode: vertices under the pass threshold, in order
+  std::vector<uint32_t> deferred_;    // pass mode: candidates the workers left, in order
   std::vector<uint32_t> touched_;     // pass mode: == pass_stamp_ once its cost or faces changed
   uint32_t pass_stamp_ = 0;           //   during the current pass
   std::vector<uint32_t> live_list_;   // pass mode: live vertices, increasing (dead ones pruned)
@@ -248,8 +288,11 @@ class Simplifier {
   double min_quality2_ = 0;           // (min_triangle_quality / (2 sqrt 3))^2, see check()
   bool greedy_ = false;
 
-  std::vector<uint32_t> scratch_, ring_, ring_count_, ring2_, ring3_, link_u_, link_v_;
-  uint32_t opp_[2] = {kNone, kNone};  // the last check's opposite corners of edge {u, v}
+  // Parallel sweeps (pass mode, large meshes): the vertex ids are cut into kChunks ranges.
+  bool parallel_ = false;
+  std::vector<Ctx> workers_;          // one per chunk
+  Ctx serial_;
+
   std::vector<uint32_t> remap_;
   std::vector<uint64_t> targets_;     // below the input's vertex count, descending
   std::size_t next_ = 0;              // first target not yet emitted
@@ -312,6 +355,15 @@ constexpr uint32_t kSlotSlack = 2;
 // with the same max error (5.61e-14 vs 5.64e-14); 1/16 was slower still and no better.
 constexpr uint64_t kPassFraction = 4;
 
+// Parallel rounds: a second round only for this many leftovers (below, the tasks cost more than
+// they save); the first one from parallel_from_vertices / 16 candidates.
+constexpr std::size_t kParallelCandidates = 4096;
+// Chunks of a parallel round: a fixed number, so the output does not depend on the machine;
+// a few per core balance the load, and fewer cuts leave less to the next round.
+constexpr uint32_t kChunks = 8;
+// Fresh adjacency entries a worker keeps for relocated lists (a list is ~8 entries).
+constexpr std::size_t kWorkerSlots = 2048;
+
 void Simplifier::build_adjacency() {
   fill_array(adj_cnt_, nv_, 0u);
   for (uint32_t f = 0; f < nf_; ++f)
@@ -357,25 +409,36 @@ void Simplifier::compact_arena(std::size_t extra) {
   }
   adj_.swap(fresh);
   adj_used_ = at;
+  for (Ctx& w : workers_) w.arena_at = w.arena_end = 0;  // their blocks were in the old arena
 }
 
 // Stores v's new face list: in v's slot when it fits, else in the removed vertex u's slot (the
 // merged list is about deg v + deg u - 4, so u's slot usually fits and stays nearby in memory),
 // else in a fresh slot at the arena's end.
-void Simplifier::place_list(uint32_t v, uint32_t u, const std::vector<uint32_t>& list) {
+// A parallel worker takes fresh slots from its own block and returns false, changing nothing,
+// when the block is used up (the collapse is then left to the serial part of the pass).
+bool Simplifier::place_list(Ctx& c, uint32_t v, uint32_t u, const std::vector<uint32_t>& list) {
   const uint32_t n = static_cast<uint32_t>(list.size());
   if (n > adj_cap_[v] && n <= adj_cap_[u]) {
     adj_off_[v] = adj_off_[u];
     adj_cap_[v] = adj_cap_[u];
     adj_cap_[u] = 0;
   } else if (n > adj_cap_[v]) {
-    if (adj_used_ + n + kSlotSlack > adj_.size()) compact_arena(n + kSlotSlack);
-    adj_off_[v] = static_cast<uint32_t>(adj_used_);
-    adj_cap_[v] = n + kSlotSlack;
-    adj_used_ += adj_cap_[v];
+    if (c.chunk != kNone) {
+      if (c.arena_at + n + kSlotSlack > c.arena_end) return false;
+      adj_off_[v] = static_cast<uint32_t>(c.arena_at);
+      adj_cap_[v] = n + kSlotSlack;
+      c.arena_at += adj_cap_[v];
+    } else {
+      if (adj_used_ + n + kSlotSlack > adj_.size()) compact_arena(n + kSlotSlack);
+      adj_off_[v] = static_cast<uint32_t>(adj_used_);
+      adj_cap_[v] = n + kSlotSlack;
+      adj_used_ += adj_cap_[v];
+    }
   }
   std::copy(list.begin(), list.end(), &adj_[adj_off_[v]]);
   adj_cnt_[v] = n;
+  return true;
 }
 
 void Simplifier::remove_face_from(uint32_t w, uint32_t f) {
@@ -418,7 +481,6 @@ void Simplifier::build_quadrics_and_boundary() {
 
   fill_array(boundary_, nv_, uint8_t(0));
   fill_array(mark_, nv_, 0u);
-  fill_array(batch_, nv_, 0u);
   UnionFind loops(nv_);
   std::vector<std::pair<uint32_t, uint32_t>> boundary_edges;
   for (uint32_t a = 0; a < nv_; ++a) {
@@ -475,16 +537,17 @@ void Simplifier::build_quadrics_and_boundary() {
       loop_[v] = static_cast<uint32_t>(std::lower_bound(roots.begin(), roots.end(), loops.find(v)) - roots.begin());
   loop_edges_.assign(roots.size(), 0u);
   for (const auto& [a, b] : boundary_edges) ++loop_edges_[loop_[a]];
+  mark_ = {};  // setup only: 4 bytes per vertex given back before the collapses
 }
 
 // The cheapest allowed collapse a -> x over a's ring, skipping rejected ring positions. Static
 // rules are applied here rather than as rejections: a locked vertex is never queued, and a
 // boundary vertex only considers its two boundary edges (any other direction would pull the
 // outline inwards or pinch two boundary stretches together).
-bool Simplifier::best_collapse(uint32_t a) {
-  ++result_.evaluations;
+bool Simplifier::best_collapse(Ctx& c, uint32_t a) {
+  ++c.evaluations;
   if (opt_.locked && (*opt_.locked)[a]) {
-    ++result_.rejections.locked;
+    ++c.rejections.locked;
     return false;
   }
   const uint32_t* fa = faces_of(a);
@@ -495,9 +558,9 @@ bool Simplifier::best_collapse(uint32_t a) {
   double best = INFINITY, best_static = INFINITY;
   uint32_t to = kNone;
   auto consider = [&](uint32_t x) {
-    const double c = std::max(0.0, qa.eval(P(x).x)) * scale;  // == cost(a, x), bit for bit
-    if (c < best || (c == best && x < to)) {  // lexicographic (cost, id): order-independent
-      best = c;
+    const double e = std::max(0.0, qa.eval(P(x).x)) * scale;  // == cost(a, x), bit for bit
+    if (e < best || (e == best && x < to)) {  // lexicographic (cost, id): order-independent
+      best = e;
       to = x;
     }
   };
@@ -511,49 +574,51 @@ bool Simplifier::best_collapse(uint32_t a) {
       consider(t[0] == a ? t[1] : (t[1] == a ? t[2] : t[0]));
     }
   } else {
-    boundary_ring(a);
-    for (uint32_t i = 0, n = static_cast<uint32_t>(ring_.size()); i < n; ++i) {
+    boundary_ring(c, a);
+    for (uint32_t i = 0, n = static_cast<uint32_t>(c.ring.size()); i < n; ++i) {
       if (i < 64 && ((skip >> i) & 1u)) continue;
-      if (ring_count_[i] != 1) {  // interior edge from a boundary vertex: a static rejection
-        best_static = std::min(best_static, cost(a, ring_[i]));
+      if (c.ring_count[i] != 1) {  // interior edge from a boundary vertex: a static rejection
+        best_static = std::min(best_static, cost(a, c.ring[i]));
         continue;
       }
-      consider(ring_[i]);
+      consider(c.ring[i]);
     }
   }
-  if (best_static < best) ++result_.rejections.boundary;
+  if (best_static < best) ++c.rejections.boundary;
   best_to_[a] = to;
   best_cost_[a] = best;
   return to != kNone;
 }
 
-// Boundary vertex: ring with multiplicity into ring_ / ring_count_ (a neighbour seen in one face
-// is across a boundary edge), deduplicated by a linear search over the short ring.
-void Simplifier::boundary_ring(uint32_t a) {
-  ring_.clear();
-  ring_count_.clear();
+// Boundary vertex: ring with multiplicity into c.ring / c.ring_count (a neighbour seen in one
+// face is across a boundary edge), deduplicated by a linear search over the short ring.
+void Simplifier::boundary_ring(Ctx& c, uint32_t a) {
+  std::vector<uint32_t>& ring = c.ring;
+  std::vector<uint32_t>& ring_count = c.ring_count;
+  ring.clear();
+  ring_count.clear();
   const uint32_t* fa = faces_of(a);
   for (uint32_t i = 0, nfa = adj_cnt_[a]; i < nfa; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fa[i])];
     for (int k = 0; k < 3; ++k) {
       const uint32_t x = t[k];
       if (x == a) continue;
-      const auto it = std::find(ring_.begin(), ring_.end(), x);
-      if (it == ring_.end()) {
-        ring_.push_back(x);
-        ring_count_.push_back(1);
+      const auto it = std::find(ring.begin(), ring.end(), x);
+      if (it == ring.end()) {
+        ring.push_back(x);
+        ring_count.push_back(1);
       } else {
-        ++ring_count_[it - ring_.begin()];
+        ++ring_count[it - ring.begin()];
       }
     }
   }
 }
 
 // The position of neighbour x in the enumeration of best_collapse (the bit of rejected_).
-uint32_t Simplifier::ring_position(uint32_t a, uint32_t x) {
+uint32_t Simplifier::ring_position(Ctx& c, uint32_t a, uint32_t x) {
   if (boundary_[a]) {
-    boundary_ring(a);
-    return static_cast<uint32_t>(std::find(ring_.begin(), ring_.end(), x) - ring_.begin());
+    boundary_ring(c, a);
+    return static_cast<uint32_t>(std::find(c.ring.begin(), c.ring.end(), x) - c.ring.begin());
   }
   const uint32_t* fa = faces_of(a);
   for (uint32_t i = 0, nfa = adj_cnt_[a]; i < nfa; ++i) {
@@ -563,8 +628,8 @@ uint32_t Simplifier::ring_position(uint32_t a, uint32_t x) {
   return kNone;
 }
 
-void Simplifier::evaluate(uint32_t a) {
-  if (!alive_[a] || !best_collapse(a)) best_to_[a] = kNone;
+void Simplifier::evaluate(Ctx& c, uint32_t a) {
+  if (!alive_[a] || !best_collapse(c, a)) best_to_[a] = kNone;
   publish(a);
 }
 
@@ -636,27 +701,24 @@ void Simplifier::heap_erase(uint32_t v) {
   sift_down(heap_pos_[uint32_t(last)]);
 }
 
+// v's neighbours in order of first appearance. A linear search over the short ring rather than
+// marks in a V-sized array: parallel workers share no scratch array, and it stays in L1.
 void Simplifier::gather_ring(uint32_t v, std::vector<uint32_t>& ring) {
   ring.clear();
-  const uint32_t tick = next_tick();
-  mark_[v] = tick;
   const uint32_t* fv = faces_of(v);
   for (uint32_t i = 0, n = adj_cnt_[v]; i < n; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fv[i])];
     for (int k = 0; k < 3; ++k)
-      if (mark_[t[k]] != tick) {
-        mark_[t[k]] = tick;
-        ring.push_back(t[k]);
-      }
+      if (t[k] != v && std::find(ring.begin(), ring.end(), t[k]) == ring.end()) ring.push_back(t[k]);
   }
 }
 
 // The checks of a collapse u -> v, cheapest first. Sets boundary_edge when {u, v} has one face.
-Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
+Reject Simplifier::check(Ctx& c, uint32_t u, uint32_t v, bool& boundary_edge) {
   const uint32_t* fu = faces_of(u);
   const uint32_t nu = adj_cnt_[u];
   uint32_t shared = 0;
-  uint32_t* opp = opp_;
+  uint32_t* opp = c.opp;
   opp[0] = opp[1] = kNone;
   for (uint32_t i = 0; i < nu; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fu[i])];
@@ -680,22 +742,24 @@ Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
   // array: no random writes, everything stays in L1.
   const uint32_t* fv = faces_of(v);
   const uint32_t nvf = adj_cnt_[v];
-  link_v_.clear();
+  std::vector<uint32_t>& link_v = c.link_v;
+  std::vector<uint32_t>& link_u = c.link_u;
+  link_v.clear();
   for (uint32_t i = 0; i < nvf; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fv[i])];
     for (int k = 0; k < 3; ++k)
-      if (t[k] != v && t[k] != u) link_v_.push_back(t[k]);
+      if (t[k] != v && t[k] != u) link_v.push_back(t[k]);
   }
-  link_u_.clear();
+  link_u.clear();
   uint32_t common = 0;
   for (uint32_t i = 0; i < nu; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fu[i])];
     for (int k = 0; k < 3; ++k) {
       const uint32_t x = t[k];
       if (x == u || x == v) continue;
-      if (std::find(link_u_.begin(), link_u_.end(), x) != link_u_.end()) continue;
-      link_u_.push_back(x);
-      if (std::find(link_v_.begin(), link_v_.end(), x) != link_v_.end()) ++common;
+      if (std::find(link_u.begin(), link_u.end(), x) != link_u.end()) continue;
+      link_u.push_back(x);
+      if (std::find(link_v.begin(), link_v.end(), x) != link_v.end()) ++common;
     }
   }
   if (common != shared) return Reject::link;
@@ -723,11 +787,11 @@ Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
   for (uint32_t i = 0; i < nu; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fu[i])];
     if (t[0] == v || t[1] == v || t[2] == v) continue;  // vanishes
-    const V3 c[3] = {P(t[0]), P(t[1]), P(t[2])};
+    const V3 corner[3] = {P(t[0]), P(t[1]), P(t[2])};
     const double* p[3];
     const double* q[3];
     for (int k = 0; k < 3; ++k) {
-      p[k] = c[k].x;
+      p[k] = corner[k].x;
       q[k] = t[k] == u ? pv : p[k];
     }
     double n0[3], n1[3], sq0, sq1;
@@ -751,61 +815,69 @@ Reject Simplifier::check(uint32_t u, uint32_t v, bool& boundary_edge) {
   return Reject::none;
 }
 
-void Simplifier::collapse(uint32_t u, uint32_t v, bool boundary_edge) {
-  scratch_.clear();
+// Returns false, changing nothing, when a parallel worker's block of fresh slots is used up.
+bool Simplifier::collapse(Ctx& c, uint32_t u, uint32_t v, bool boundary_edge) {
+  std::vector<uint32_t>& list = c.scratch;  // v's faces after the collapse
+  list.clear();
   const uint32_t* fv = faces_of(v);
   for (uint32_t i = 0, n = adj_cnt_[v]; i < n; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fv[i])];
-    if (t[0] != u && t[1] != u && t[2] != u) scratch_.push_back(fv[i]);
+    if (t[0] != u && t[1] != u && t[2] != u) list.push_back(fv[i]);
   }
   const uint32_t* fu = faces_of(u);
-  for (uint32_t i = 0, n = adj_cnt_[u]; i < n; ++i) {
-    const uint32_t f = fu[i];
+  const uint32_t nu = adj_cnt_[u];
+  for (uint32_t i = 0; i < nu; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fu[i])];
+    if (t[0] != v && t[1] != v && t[2] != v) list.push_back(fu[i]);
+  }
+  // v's list is placed first: it may take u's slot, whose entries are still read below.
+  std::vector<uint32_t>& old_u = c.ring3;
+  old_u.assign(fu, fu + nu);
+  if (!place_list(c, v, u, list)) return false;
+  for (const uint32_t f : old_u) {
     uint32_t* t = &T_[3 * std::size_t(f)];
     if (t[0] == v || t[1] == v || t[2] == v) {
       face_alive_[f] = 0;
-      --live_faces_;
+      ++c.dead_faces;
       remove_face_from(t[0] ^ t[1] ^ t[2] ^ u ^ v, f);
     } else {
       for (int k = 0; k < 3; ++k)
         if (t[k] == u) t[k] = v;  // corner order, hence orientation, is kept
-      scratch_.push_back(f);
     }
   }
   adj_cnt_[u] = 0;
-  place_list(v, u, scratch_);
   Q_[v].add(Q_[u]);
   area_[v] += area_[u];
   alive_[u] = 0;
-  --live_vertices_;
+  ++c.dead_vertices;
   if (boundary_edge) --loop_edges_[loop_[v]];
+  return true;
 }
 
 // Re-evaluates every vertex whose best collapse may have changed: v (its quadric changed), each
 // ring vertex (its faces changed, and its collapse onto v costs differently), and the neighbours of
 // ring vertices that had a collapse onto that ring vertex rejected (its faces changed, so the
 // rejection may no longer hold). Vertices further out keep valid entries: their quadrics, their
-// faces and their neighbours' positions are untouched.
-void Simplifier::after_collapse(uint32_t u, uint32_t v) {
-  if (++batch_tick_ == 0) {
-    std::fill(batch_.begin(), batch_.end(), 0u);
-    batch_tick_ = 1;
-  }
-  gather_ring(v, ring2_);
-  batch_[v] = batch_tick_;
+// faces and their neighbours' positions are untouched. A parallel worker leaves the last kind to
+// the serial part of the pass when it lies in another chunk.
+void Simplifier::after_collapse(Ctx& c, uint32_t u, uint32_t v) {
+  std::vector<uint32_t>& ring2 = c.ring2;
+  std::vector<uint32_t>& seen = c.seen;  // v, its ring and the vertices evaluated for rejections
+  gather_ring(v, ring2);
+  seen.assign(1, v);
+  seen.insert(seen.end(), ring2.begin(), ring2.end());
   rejected_[v] = 0;
   was_target_[v] = 0;
-  evaluate(v);
+  evaluate(c, v);
   if (!greedy_) touched_[v] = pass_stamp_;
-  for (uint32_t w : ring2_) {
-    batch_[w] = batch_tick_;
-    // A neighbour v already had: one that was not u's (not in link_u_, u's ring without v, left by
+  for (uint32_t w : ring2) {
+    // A neighbour v already had: one that was not u's (not in link_u, u's ring without v, left by
     // the check that allowed this collapse) kept its faces; one of the edge's opposite corners
-    // (opp_) only lost u. Either way its other candidates, v included, cost the same, so unless
+    // (opp) only lost u. Either way its other candidates, v included, cost the same, so unless
     // its best was u or it has a rejection to retry, it keeps its best (a boundary one is
     // re-evaluated for the rejection count). Bit-identical to evaluating it.
     const bool had_v =
-        w == opp_[0] || w == opp_[1] || std::find(link_u_.begin(), link_u_.end(), w) == link_u_.end();
+        w == c.opp[0] || w == c.opp[1] || std::find(c.link_u.begin(), c.link_u.end(), w) == c.link_u.end();
     if (had_v && !boundary_[w] && rejected_[w] == 0 && best_to_[w] != u && best_to_[w] != kNone) {
       if (!greedy_) touched_[w] = pass_stamp_;
       continue;
@@ -820,40 +892,66 @@ void Simplifier::after_collapse(uint32_t u, uint32_t v) {
     const bool shortcut = !boundary_[w] && rejected_[w] == 0 && old != kNone && old != u;
     rejected_[w] = 0;  // ring positions shifted: old rejections no longer address the same edges
     if (shortcut) {
-      const double c = cost(w, v);
-      if (c < best_cost_[w] || (c == best_cost_[w] && v < old)) {
-        best_cost_[w] = c;
+      const double e = cost(w, v);
+      if (e < best_cost_[w] || (e == best_cost_[w] && v < old)) {
+        best_cost_[w] = e;
         best_to_[w] = v;
         publish(w);
       }
     } else {
-      evaluate(w);
+      evaluate(c, w);
     }
     if (!greedy_) touched_[w] = pass_stamp_;  // its pass cost was read before this collapse
   }
-  for (uint32_t w : ring2_) {
+  for (uint32_t w : ring2) {
     if (!was_target_[w]) continue;
     was_target_[w] = 0;
-    gather_ring(w, ring3_);
-    for (uint32_t a : ring3_) {
-      if (batch_[a] == batch_tick_ || !rejected_[a]) continue;
-      batch_[a] = batch_tick_;
+    gather_ring(w, c.ring3);
+    for (uint32_t a : c.ring3) {
+      if (!owns(c, a)) {
+        c.reevaluate.push_back(a);
+        continue;
+      }
+      if (!rejected_[a] || std::find(seen.begin(), seen.end(), a) != seen.end()) continue;
+      seen.push_back(a);
       rejected_[a] = 0;
-      evaluate(a);
+      evaluate(c, a);
     }
   }
 }
 
-void Simplifier::count(Reject r) {
-  SimplifyRejections& c = result_.rejections;
+// Whether x and all its neighbours are c's: then no other worker reads or writes them.
+bool Simplifier::owns_ring(const Ctx& c, uint32_t x) {
+  const uint32_t* fx = faces_of(x);
+  for (uint32_t i = 0, n = adj_cnt_[x]; i < n; ++i) {
+    const uint32_t* t = &T_[3 * std::size_t(fx[i])];
+    if (!owns(c, t[0]) || !owns(c, t[1]) || !owns(c, t[2])) return false;
+  }
+  return true;
+}
+
+void Simplifier::count(Ctx& c, Reject r) {
+  SimplifyRejections& n = c.rejections;
   switch (r) {
-    case Reject::boundary: ++c.boundary; break;
-    case Reject::boundary_loop: ++c.boundary_loop; break;
-    case Reject::link: ++c.link; break;
-    case Reject::normal: ++c.normal; break;
-    case Reject::needle: ++c.needle; break;
+    case Reject::boundary: ++n.boundary; break;
+    case Reject::boundary_loop: ++n.boundary_loop; break;
+    case Reject::link: ++n.link; break;
+    case Reject::normal: ++n.normal; break;
+    case Reject::needle: ++n.needle; break;
     case Reject::none: break;
   }
+}
+
+// Adds a worker's counters to the run's and clears them.
+void Simplifier::fold(Ctx& c) {
+  result_.evaluations += c.evaluations;
+  result_.collapses += c.collapses;
+  add_rejections(result_.rejections, c.rejections);
+  live_vertices_ -= c.dead_vertices;
+  live_faces_ -= c.dead_faces;
+  max_error_ = std::max(max_error_, c.max_error);
+  c.evaluations = c.collapses = c.dead_vertices = c.dead_faces = 0;
+  c.rejections = SimplifyRejections{};
 }
 
 // Mark, then compact: live vertices keep their input order, so the remap table is the provenance.
@@ -896,6 +994,33 @@ void Simplifier::snapshot(SimplifyLevel& level) {
   level.seconds = seconds_since(t0_);
 }
 
+// Cuts the vertex ids into kChunks ranges holding equal shares of `cand` (increasing ids), the
+// cuts `shift` of a share later than at the share boundaries; works out which boundary loops lie
+// in one chunk (a worker may collapse along those: it alone changes their edge counts).
+void Simplifier::plan_chunks(const std::vector<uint32_t>& cand, double shift) {
+  const std::size_t n = cand.size();
+  for (uint32_t k = 0; k < kChunks; ++k) {
+    Ctx& w = workers_[k];
+    auto cut_at = [&](uint32_t j) -> uint32_t {
+      if (j == 0) return 0;
+      if (j == kChunks) return nv_;
+      const auto i = static_cast<std::size_t>((j + shift) * double(n) / kChunks);
+      return i < n ? cand[i] : nv_;
+    };
+    w.lo = cut_at(k);
+    w.hi = std::max(w.lo, cut_at(k + 1));
+  }
+  constexpr uint32_t kUnset = kNone - 1;
+  loop_chunk_.assign(loop_edges_.size(), kUnset);
+  std::erase_if(boundary_list_, [&](uint32_t v) { return !alive_[v]; });
+  uint32_t k = 0;
+  for (uint32_t v : boundary_list_) {  // increasing, like the chunks
+    while (v >= workers_[k].hi) ++k;
+    uint32_t& lc = loop_chunk_[loop_[v]];
+    lc = lc == kUnset || lc == k ? k : kNone;
+  }
+}
+
 void Simplifier::init_queue_state() {
   fill_array(best_to_, nv_, kNone);
   fill_array(best_cost_, nv_, double(INFINITY));
@@ -909,7 +1034,7 @@ void Simplifier::build_queue() {
   heap_.clear();
   heap_.reserve(live_vertices_);
   for (uint32_t a = 0; a < nv_; ++a)
-    if (alive_[a] && best_collapse(a)) heap_.push_back(queue_key(best_cost_[a], a));
+    if (alive_[a] && best_collapse(serial_, a)) heap_.push_back(queue_key(best_cost_[a], a));
   // Floyd's bottom-up heap construction, O(V).
   for (std::size_t i = 0; i < heap_.size(); ++i) heap_pos_[uint32_t(heap_[i])] = static_cast<uint32_t>(i);
   for (std::size_t i = heap_.size() / 4 + 1; i-- > 0;)
@@ -918,13 +1043,13 @@ void Simplifier::build_queue() {
 
 // Remembers that u -> v failed, so u's next evaluation offers its next-best direction, until u's
 // ring changes (or v's, through was_target_).
-void Simplifier::reject(uint32_t u, uint32_t v, Reject r) {
-  count(r);
+void Simplifier::reject(Ctx& c, uint32_t u, uint32_t v, Reject r) {
+  count(c, r);
   was_target_[v] = 1;
-  const uint32_t pos = ring_position(u, v);
+  const uint32_t pos = ring_position(c, u, v);
   if (pos < 64) {
     rejected_[u] |= uint64_t(1) << pos;
-    evaluate(u);
+    evaluate(c, u);
   } else {
     rejected_[u] = ~uint64_t(0);  // no bit left for the rejection: wait for the ring to change
     best_to_[u] = kNone;
@@ -957,10 +1082,23 @@ bool Simplifier::run_pass(std::size_t pass_size) {
   pass_cand_.clear();
   for (uint32_t a : live_list_)
     if (pass_cost_[a] <= threshold) pass_cand_.push_back(a);
-  // Candidates are ~1 in 8 vertices, too sparse for the hardware prefetcher to follow their
-  // faces and corners; a software pipeline fetches the face lists 16 candidates ahead, the
-  // corners 8 ahead and the corner positions 4 ahead (each stage reads what the previous one
-  // fetched). Prefetches have no effect on results.
+  const uint64_t to_go = live_vertices_ - targets_[next_];
+  // A parallel sweep cannot stop at a target, so it takes passes that cannot reach one.
+  if (parallel_ && pass_cand_.size() >= opt_.parallel_from_vertices / 16 && pass_cand_.size() <= to_go) {
+    parallel_sweep(threshold);
+  } else {
+    sweep(serial_, pass_cand_.data(), pass_cand_.size(), threshold);
+  }
+  fold(serial_);
+  return true;
+}
+
+// Candidates are ~1 in 8 vertices, too sparse for the hardware prefetcher to follow their faces
+// and corners; a software pipeline fetches the face lists 16 candidates ahead, the corners 8
+// ahead and the corner positions 4 ahead (each stage reads what the previous one fetched).
+// Prefetches have no effect on results. A worker only follows a candidate's best target into
+// its own chunk (another chunk's vertex may be being written).
+void Simplifier::sweep(Ctx& c, const uint32_t* cand, std::size_t nc, uint32_t threshold) {
   auto fetch_faces = [&](uint32_t a) {
     const uint32_t* f = faces_of(a);
     for (uint32_t i = 0, n = adj_cnt_[a]; i < n; ++i) __builtin_prefetch(&T_[3 * std::size_t(f[i])]);
@@ -970,41 +1108,115 @@ bool Simplifier::run_pass(std::size_t pass_size) {
     for (uint32_t i = 0, n = adj_cnt_[a]; i < n; ++i)
       for (int j = 0; j < 3; ++j) __builtin_prefetch(X_ + 3 * std::size_t(T_[3 * std::size_t(f[i]) + j]));
   };
-  const std::size_t nc = pass_cand_.size();
-  for (std::size_t c = 0; c < nc; ++c) {
-    if (c + 16 < nc) {
-      const uint32_t a = pass_cand_[c + 16];
+  auto target = [&](uint32_t a) {
+    const uint32_t b = best_to_[a];
+    return b != kNone && owns(c, b) ? b : kNone;
+  };
+  for (std::size_t i = 0; i < nc; ++i) {
+    if (i + 16 < nc) {
+      const uint32_t a = cand[i + 16], b = target(a);
       __builtin_prefetch(&adj_[adj_off_[a]]);
-      if (best_to_[a] != kNone) __builtin_prefetch(&adj_[adj_off_[best_to_[a]]]);
+      if (b != kNone) __builtin_prefetch(&adj_[adj_off_[b]]);
     }
-    if (c + 8 < nc) {
-      const uint32_t a = pass_cand_[c + 8];
+    if (i + 8 < nc) {
+      const uint32_t a = cand[i + 8], b = target(a);
       fetch_faces(a);
-      if (best_to_[a] != kNone) fetch_faces(best_to_[a]);
+      if (b != kNone) fetch_faces(b);
     }
-    if (c + 4 < nc) fetch_corners(pass_cand_[c + 4]);
-    const uint32_t u = pass_cand_[c];
-    if (next_ == targets_.size()) break;
-    if (pass_cost_[u] > threshold || touched_[u] == pass_stamp_ || !alive_[u]) continue;
-    const uint32_t v = best_to_[u];
-    if (touched_[v] == pass_stamp_) continue;
-    bool boundary_edge = false;
-    const Reject r = check(u, v, boundary_edge);
-    if (r != Reject::none) {
-      reject(u, v, r);
-      continue;
-    }
-    max_error_ = std::max(max_error_, best_cost_[u]);  // == cost(u, v): kept exact
-    collapse(u, v, boundary_edge);
-    pass_cost_[u] = kNone;
-    ++result_.collapses;
-    after_collapse(u, v);
-    emit_reached();
+    if (i + 4 < nc) fetch_corners(cand[i + 4]);
+    if (c.chunk == kNone && next_ == targets_.size()) break;
+    sweep_one(c, cand[i], threshold);
   }
-  return true;
+}
+
+// The pass's step for candidate u. A parallel worker (c.chunk set) leaves to a later round what
+// could reach another chunk: u or v with a neighbour outside the chunk, a boundary loop that
+// crosses chunks, a list that needs a fresh slot when its block is used up.
+void Simplifier::sweep_one(Ctx& c, uint32_t u, uint32_t threshold) {
+  if (pass_cost_[u] > threshold || touched_[u] == pass_stamp_ || !alive_[u]) return;
+  const bool worker = c.chunk != kNone;
+  if (worker && !owns_ring(c, u)) {
+    c.deferred.push_back(u);
+    return;
+  }
+  const uint32_t v = best_to_[u];
+  if (touched_[v] == pass_stamp_) return;
+  if (worker && (!owns_ring(c, v) || (boundary_[u] && loop_chunk_[loop_[u]] != c.chunk))) {
+    c.deferred.push_back(u);
+    return;
+  }
+  bool boundary_edge = false;
+  const Reject r = check(c, u, v, boundary_edge);
+  if (r != Reject::none) {
+    reject(c, u, v, r);
+    return;
+  }
+  const double e = best_cost_[u];  // == cost(u, v): kept exact
+  if (!collapse(c, u, v, boundary_edge)) {
+    c.deferred.push_back(u);
+    return;
+  }
+  c.max_error = std::max(c.max_error, e);
+  pass_cost_[u] = kNone;
+  ++c.collapses;
+  after_collapse(c, u, v);
+  if (!worker) emit_reached();
+}
+
+// The pass's candidates chunk by chunk in parallel, then what the workers left in a second
+// parallel round with the cuts moved by half a chunk (what was next to a cut is now inside a
+// chunk), then the rest serially in vertex order. A worker only collapses u -> v when u, v and
+// all their neighbours are its chunk's: every vertex it writes (u, v, their rings, the faces of
+// u) is its own, and every vertex it reads is its own or a neighbour of one, whose faces no
+// other worker can change (they have a corner outside that worker's chunk). A collapse inside a
+// chunk never makes a vertex adjacent to another chunk, so those tests hold through a round. The
+// outcome depends on the candidates only, never on the threads or their timing: the same
+// output on any machine.
+void Simplifier::parallel_sweep(uint32_t threshold) {
+  // Fresh slots are rare (~1 in 130 collapses on the 4M-face sample), so each worker keeps a
+  // small block of the arena across passes and gets a new one when little is left; the blocks
+  // depend on the chunks' own use only, which keeps the arena deterministic.
+  auto low = [](const Ctx& w) { return w.arena_end - w.arena_at < kWorkerSlots / 4; };
+  const auto refills = static_cast<std::size_t>(std::count_if(workers_.begin(), workers_.end(), low));
+  if (adj_used_ + refills * kWorkerSlots > adj_.size()) compact_arena(kChunks * kWorkerSlots);  // all refill
+  for (Ctx& w : workers_)
+    if (low(w)) {
+      w.arena_at = adj_used_;
+      adj_used_ += kWorkerSlots;
+      w.arena_end = adj_used_;
+    }
+  std::vector<uint32_t>& cand = pass_cand_;
+  for (const double shift : {0.0, 0.5}) {
+    plan_chunks(cand, shift);
+    std::vector<std::size_t> first(kChunks + 1, cand.size());
+    for (uint32_t k = 0; k < kChunks; ++k)
+      first[k] = std::lower_bound(cand.begin(), cand.end(), workers_[k].lo) - cand.begin();
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, kChunks, 1), [&](const tbb::blocked_range<uint32_t>& r) {
+      for (uint32_t k = r.begin(); k != r.end(); ++k)
+        sweep(workers_[k], cand.data() + first[k], first[k + 1] - first[k], threshold);
+    });
+    for (Ctx& w : workers_) fold(w);
+    for (Ctx& w : workers_) {
+      for (uint32_t a : w.reevaluate) {
+        if (!rejected_[a]) continue;
+        rejected_[a] = 0;
+        evaluate(serial_, a);
+      }
+      w.reevaluate.clear();
+    }
+    deferred_.clear();
+    for (Ctx& w : workers_) {
+      deferred_.insert(deferred_.end(), w.deferred.begin(), w.deferred.end());
+      w.deferred.clear();
+    }
+    cand.swap(deferred_);  // increasing: chunk by chunk, each in order
+    if (cand.size() < std::min<uint64_t>(kParallelCandidates, opt_.parallel_from_vertices / 16)) break;
+  }
+  sweep(serial_, cand.data(), cand.size(), threshold);
 }
 
 void Simplifier::emit_reached() {
+  fold(serial_);
   while (next_ < targets_.size() && live_vertices_ <= targets_[next_]) {
     SimplifyLevel level;
     level.target = targets_[next_++];
@@ -1016,6 +1228,7 @@ void Simplifier::emit_reached() {
 
 // Out of valid collapses: the remaining targets get the final state, marked not reached.
 void Simplifier::emit_final() {
+  fold(serial_);
   while (next_ < targets_.size()) {
     SimplifyLevel level;
     level.target = targets_[next_++];
@@ -1055,16 +1268,16 @@ SimplifyResult Simplifier::run() {
     while (next_ < targets_.size() && !heap_.empty()) {
       const uint32_t u = uint32_t(heap_[0]), v = best_to_[u];
       bool boundary_edge = false;
-      const Reject r = check(u, v, boundary_edge);
+      const Reject r = check(serial_, u, v, boundary_edge);
       if (r != Reject::none) {
-        reject(u, v, r);
+        reject(serial_, u, v, r);
         continue;
       }
-      max_error_ = std::max(max_error_, best_cost_[u]);  // == cost(u, v): kept exact
+      serial_.max_error = std::max(serial_.max_error, best_cost_[u]);  // == cost(u, v): kept exact
       heap_erase(u);
-      collapse(u, v, boundary_edge);
-      ++result_.collapses;
-      after_collapse(u, v);
+      collapse(serial_, u, v, boundary_edge);
+      ++serial_.collapses;
+      after_collapse(serial_, u, v);
       emit_reached();
     }
   } else {
@@ -1074,10 +1287,20 @@ SimplifyResult Simplifier::run() {
     live_list_.clear();
     live_list_.reserve(live_vertices_);
     for (uint32_t a = 0; a < nv_; ++a)
-      if (alive_[a]) {
-        live_list_.push_back(a);
-        evaluate(a);
-      }
+      if (alive_[a]) live_list_.push_back(a);
+    parallel_ = nv_ >= opt_.parallel_from_vertices;
+    workers_.assign(kChunks, Ctx{});
+    for (uint32_t k = 0; k < kChunks; ++k) workers_[k].chunk = k;
+    for (uint32_t v = 0; v < nv_; ++v)
+      if (boundary_[v] && alive_[v]) boundary_list_.push_back(v);
+    // Evaluations only write the evaluated vertex's entries: any split is safe.
+    plan_chunks(live_list_, 0.0);
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, kChunks, 1), [&](const tbb::blocked_range<uint32_t>& r) {
+      for (uint32_t k = r.begin(); k != r.end(); ++k)
+        for (uint32_t a = workers_[k].lo; a < workers_[k].hi; ++a)
+          if (alive_[a]) evaluate(workers_[k], a);
+    });
+    for (Ctx& w : workers_) fold(w);
     result_.setup_seconds = seconds_since(t0_);
     std::size_t idle = 0;
     while (next_ < targets_.size()) {

@@ -15,7 +15,8 @@ namespace gravifix {
 /// `greedy` always collapses the globally cheapest valid candidate (an indexed heap).
 /// `passes` (default) takes, in each pass, the candidates under the cost of the cheapest quarter
 /// and collapses them in vertex order: memory is walked in order rather than at random, about
-/// 3x faster than greedy on the 4M-face scan sample at the same max error.
+/// 3x faster than greedy on the 4M-face scan sample at the same max error; on large meshes a pass
+/// runs on all cores (SimplifyOptions::parallel_from_vertices).
 enum class SimplifyOrder { passes, greedy };
 
 struct SimplifyOptions {
@@ -38,6 +39,11 @@ struct SimplifyOptions {
   /// never moves a kept vertex, so locked vertices also never move).
   const std::vector<uint8_t>* locked = nullptr;
   SimplifyOrder order = SimplifyOrder::passes;
+  /// Pass order only: from this many input vertices on, the passes with at least 1/16 of this
+  /// many candidates run chunk by chunk on all cores. The output then differs from the serial
+  /// order's (a few collapses are taken in another order) but still never depends on the number
+  /// of threads. 0 makes every pass parallel (tests use it to reach every path on small meshes).
+  uint64_t parallel_from_vertices = 65536;
 };
 
 /// Collapses rejected per reason. `locked` and `boundary` are static rules applied when a
