@@ -3,8 +3,9 @@
 // error (`compare`: symmetric Hausdorff, larger mean, % of the input's diagonal), and with --top N
 // the N input samples (vertices and face centroids) farthest from the smallest level.
 // --time-only stops after the simplification. --meshopt runs meshopt_simplify instead (one target); --watch K1,K2 prints the distance of those samples.
+// --parallel-from N sets SimplifyOptions::parallel_from_vertices (0: every pass parallel).
 // Usage: simplify_probe (--input FILE.ply [--clean] | --faces N) --targets T1,T2,... [--top N] [--meshopt]
-//        [--watch K1,...]
+//        [--watch K1,...] [--greedy] [--parallel-from N]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--boundary-weight") so.boundary_weight = std::stod(argv[i + 1]);
     if (a == "--greedy") so.order = gravifix::SimplifyOrder::greedy;
+    if (a == "--parallel-from") so.parallel_from_vertices = std::stoull(argv[i + 1]);
   }
   std::stringstream ss(targets_text);
   // A target below 1 is a fraction of the input's vertex count.

@@ -56,6 +56,7 @@
 #include "qem_simplify.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cassert>
 #include <chrono>
@@ -216,14 +217,6 @@ class Simplifier {
     return {{(q[0] - centre_[0]) * scale_, (q[1] - centre_[1]) * scale_, (q[2] - centre_[2]) * scale_}};
   }
   void gather_ring(uint32_t v, std::vector<uint32_t>& ring);
-  uint32_t next_tick() {
-    if (tick_ >= kNone - 4) {
-      std::fill(mark_.begin(), mark_.end(), 0u);
-      tick_ = 0;
-    }
-    tick_ += 2;
-    return tick_;
-  }
   bool owns(const Ctx& c, uint32_t x) const { return x >= c.lo && x < c.hi; }
   bool owns_ring(const Ctx& c, uint32_t x);
 
@@ -232,6 +225,7 @@ class Simplifier {
   bool collapse(Ctx& c, uint32_t u, uint32_t v, bool boundary_edge);
   void after_collapse(Ctx& c, uint32_t u, uint32_t v);
   bool run_pass(std::size_t pass_size);
+  bool select_pass(std::size_t pass_size, uint32_t& threshold);
   void sweep(Ctx& c, const uint32_t* cand, std::size_t n, uint32_t threshold);
   void sweep_one(Ctx& c, uint32_t u, uint32_t threshold);
   void parallel_sweep(uint32_t threshold);
@@ -272,8 +266,6 @@ class Simplifier {
   std::vector<double> best_cost_;     //   and its cost (exact, the queue key rounds it to float)
   std::vector<uint64_t> rejected_;    // bit i: ring position i was rejected since the ring changed
   std::vector<uint8_t> was_target_;   // some neighbour's collapse onto this vertex was rejected
-  std::vector<uint32_t> mark_;        // setup scratch marks compared against tick_
-  uint32_t tick_ = 0;
   std::vector<uint32_t> pass_cost_;   // pass mode: float bits of the vertex's best cost, or kNone
   std::vector<uint32_t> pass_sel_;    // pass mode: scratch for the threshold selection
   std::vector<uint32_t> pass_cand_;   // pass mode: vertices under the pass threshold, in order
@@ -358,6 +350,8 @@ constexpr uint64_t kPassFraction = 4;
 // Parallel rounds: a second round only for this many leftovers (below, the tasks cost more than
 // they save); the first one from parallel_from_vertices / 16 candidates.
 constexpr std::size_t kParallelCandidates = 4096;
+// A pass's selection runs in parallel blocks from this many live vertices.
+constexpr std::size_t kParallelSelect = 1 << 16;
 // Chunks of a parallel round: a fixed number, so the output does not depend on the machine;
 // a few per core balance the load, and fewer cuts leave less to the next round.
 constexpr uint32_t kChunks = 8;
@@ -460,49 +454,71 @@ void Simplifier::remove_face_from(uint32_t w, uint32_t f) {
 void Simplifier::build_quadrics_and_boundary() {
   fill_array(Q_, nv_, Quadric{});
   fill_array(area_, nv_, 0.0);
-  for (uint32_t f = 0; f < nf_; ++f) {
-    if (!face_alive_[f]) continue;
-    const uint32_t* t = &T_[3 * std::size_t(f)];
-    double n[3], sq;
-    const V3 p0 = P(t[0]), p1 = P(t[1]), p2 = P(t[2]);
-    triangle_shape(p0.x, p1.x, p2.x, n, sq);
-    const double len = std::sqrt(dot3(n, n));
-    if (len == 0) continue;
-    const double nx = n[0] / len, ny = n[1] / len, nz = n[2] / len;
-    const double* a = p0.x;
-    const double d = -(nx * a[0] + ny * a[1] + nz * a[2]);
-    Quadric q;
-    q.add_plane(nx, ny, nz, d, 0.5 * len);
-    for (int k = 0; k < 3; ++k) {
-      Q_[t[k]].add(q);
-      area_[t[k]] += 0.5 * len;
-    }
-  }
-
   fill_array(boundary_, nv_, uint8_t(0));
-  fill_array(mark_, nv_, 0u);
-  UnionFind loops(nv_);
-  std::vector<std::pair<uint32_t, uint32_t>> boundary_edges;
-  for (uint32_t a = 0; a < nv_; ++a) {
-    const uint32_t n = adj_cnt_[a];
-    if (!n) continue;
-    const uint32_t* fa = faces_of(a);
-    // Count how often each neighbour appears among a's faces: once means the edge has one face.
-    const uint32_t tick = next_tick();
-    for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t* t = &T_[3 * std::size_t(fa[i])];
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t x = t[k];
-        if (x == a) continue;
-        mark_[x] = (mark_[x] == tick || mark_[x] == tick + 1) ? tick + 1 : tick;
+  std::vector<uint8_t> leaves(nv_, 0);  // has a boundary half-edge a -> b
+  // Per vertex, in parallel: its faces' planes in face order (each face's plane is computed by
+  // each of its corners, bit for bit the same value and the same sums as one pass over the
+  // faces), and whether it has a boundary half-edge: the corner after it in a face that appears
+  // in no other of its faces.
+  tbb::parallel_for(tbb::blocked_range<uint32_t>(0, nv_, 1 << 14), [&](const tbb::blocked_range<uint32_t>& r) {
+    std::vector<uint32_t> ring, count;
+    for (uint32_t a = r.begin(); a != r.end(); ++a) {
+      const uint32_t n = adj_cnt_[a];
+      if (!n) continue;
+      const uint32_t* fa = faces_of(a);
+      Quadric Q;
+      double A = 0;
+      ring.clear();
+      count.clear();
+      for (uint32_t i = 0; i < n; ++i) {
+        const uint32_t* t = &T_[3 * std::size_t(fa[i])];
+        for (int k = 0; k < 3; ++k) {
+          if (t[k] == a) continue;
+          const auto it = std::find(ring.begin(), ring.end(), t[k]);
+          if (it == ring.end()) {
+            ring.push_back(t[k]);
+            count.push_back(1);
+          } else {
+            ++count[it - ring.begin()];
+          }
+        }
+        double nrm[3], sq;
+        const V3 p0 = P(t[0]), p1 = P(t[1]), p2 = P(t[2]);
+        triangle_shape(p0.x, p1.x, p2.x, nrm, sq);
+        const double len = std::sqrt(dot3(nrm, nrm));
+        if (len == 0) continue;
+        const double nx = nrm[0] / len, ny = nrm[1] / len, nz = nrm[2] / len;
+        const double d = -(nx * p0.x[0] + ny * p0.x[1] + nz * p0.x[2]);
+        Quadric q;
+        q.add_plane(nx, ny, nz, d, 0.5 * len);
+        Q.add(q);
+        A += 0.5 * len;
+      }
+      Q_[a] = Q;
+      area_[a] = A;
+      for (uint32_t i = 0; i < n && !leaves[a]; ++i) {
+        const uint32_t* t = &T_[3 * std::size_t(fa[i])];
+        const uint32_t b = t[0] == a ? t[1] : (t[1] == a ? t[2] : t[0]);
+        leaves[a] = count[std::find(ring.begin(), ring.end(), b) - ring.begin()] == 1;
       }
     }
+  });
+
+  // The boundary edges, serially (they are few): constraint planes, loops.
+  UnionFind loops(nv_);
+  std::vector<std::pair<uint32_t, uint32_t>> boundary_edges;
+  Ctx c;
+  for (uint32_t a = 0; a < nv_; ++a) {
+    if (!leaves[a]) continue;
+    boundary_ring(c, a);
+    const uint32_t n = adj_cnt_[a];
+    const uint32_t* fa = faces_of(a);
     for (uint32_t i = 0; i < n; ++i) {
       const uint32_t f = fa[i];
       const uint32_t* t = &T_[3 * std::size_t(f)];
       const int k = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
       const uint32_t b = t[(k + 1) % 3];  // half-edge a -> b of face f
-      if (mark_[b] != tick) continue;     // b is shared by two faces of a: interior edge
+      if (c.ring_count[std::find(c.ring.begin(), c.ring.end(), b) - c.ring.begin()] != 1) continue;  // interior
       const V3 va = P(a), vb = P(b), vc = P(t[(k + 2) % 3]);
       const double* pa = va.x;
       const double* pb = vb.x;
@@ -537,7 +553,6 @@ void Simplifier::build_quadrics_and_boundary() {
       loop_[v] = static_cast<uint32_t>(std::lower_bound(roots.begin(), roots.end(), loops.find(v)) - roots.begin());
   loop_edges_.assign(roots.size(), 0u);
   for (const auto& [a, b] : boundary_edges) ++loop_edges_[loop_[a]];
-  mark_ = {};  // setup only: 4 bytes per vertex given back before the collapses
 }
 
 // The cheapest allowed collapse a -> x over a's ring, skipping rejected ring positions. Static
@@ -1067,21 +1082,8 @@ void Simplifier::reject(Ctx& c, uint32_t u, uint32_t v, Reject r) {
 bool Simplifier::run_pass(std::size_t pass_size) {
   ++result_.passes;
   ++pass_stamp_;  // clears touched_ for the new pass
-  // Both sweeps walk the live vertices only: past 90% reduction a sweep over all input vertices
-  // would cost more than the collapses themselves.
-  std::erase_if(live_list_, [&](uint32_t a) { return !alive_[a]; });
-  pass_sel_.clear();
-  // Costs are kept current by after_collapse (only the vertices a collapse touched change), so
-  // a pass only gathers them.
-  for (uint32_t a : live_list_)
-    if (pass_cost_[a] != kNone) pass_sel_.push_back(pass_cost_[a]);
-  if (pass_sel_.empty()) return false;
-  const std::size_t k = std::min(pass_size, pass_sel_.size());
-  std::nth_element(pass_sel_.begin(), pass_sel_.begin() + (k - 1), pass_sel_.end());
-  const uint32_t threshold = pass_sel_[k - 1];
-  pass_cand_.clear();
-  for (uint32_t a : live_list_)
-    if (pass_cost_[a] <= threshold) pass_cand_.push_back(a);
+  uint32_t threshold = 0;
+  if (!select_pass(pass_size, threshold)) return false;
   const uint64_t to_go = live_vertices_ - targets_[next_];
   // A parallel sweep cannot stop at a target, so it takes passes that cannot reach one.
   if (parallel_ && pass_cand_.size() >= opt_.parallel_from_vertices / 16 && pass_cand_.size() <= to_go) {
@@ -1090,6 +1092,85 @@ bool Simplifier::run_pass(std::size_t pass_size) {
     sweep(serial_, pass_cand_.data(), pass_cand_.size(), threshold);
   }
   fold(serial_);
+  return true;
+}
+
+// Both sweeps walk the live vertices only (live_list_, pruned here): past 90% reduction a sweep
+// over all input vertices would cost more than the collapses themselves. Costs are kept current
+// by after_collapse, so a pass only gathers them, takes the pass_size-th cheapest as the
+// threshold and lists the candidates under it, in vertex order. On large meshes the pruning and
+// the gathering run on all cores in fixed blocks, giving the same lists.
+bool Simplifier::select_pass(std::size_t pass_size, uint32_t& threshold) {
+  const std::size_t n = live_list_.size();
+  if (parallel_ && n >= kParallelSelect) {
+    constexpr uint32_t B = 16;
+    std::array<std::size_t, B> kept{}, costs{}, start{}, under{};
+    auto from = [&](uint32_t b) { return n * b / B; };
+    auto blocks = [&](auto&& body) {
+      tbb::parallel_for(tbb::blocked_range<uint32_t>(0, B, 1), [&](const tbb::blocked_range<uint32_t>& r) {
+        for (uint32_t b = r.begin(); b != r.end(); ++b) body(b);
+      });
+    };
+    blocks([&](uint32_t b) {
+      std::size_t out = from(b), c = 0;
+      for (std::size_t i = from(b), end = from(b + 1); i < end; ++i) {
+        const uint32_t a = live_list_[i];
+        if (!alive_[a]) continue;
+        live_list_[out++] = a;
+        c += pass_cost_[a] != kNone;
+      }
+      kept[b] = out - from(b);
+      costs[b] = c;
+    });
+    std::size_t at = 0, total = 0;
+    for (uint32_t b = 0; b < B; ++b) {
+      std::memmove(&live_list_[at], &live_list_[from(b)], kept[b] * sizeof(uint32_t));
+      start[b] = at;
+      at += kept[b];
+      const std::size_t c = costs[b];
+      costs[b] = total;  // now the block's offset in pass_sel_
+      total += c;
+    }
+    live_list_.resize(at);
+    if (total == 0) return false;
+    pass_sel_.resize(total);
+    blocks([&](uint32_t b) {
+      std::size_t out = costs[b];
+      for (std::size_t i = start[b], end = start[b] + kept[b]; i < end; ++i)
+        if (pass_cost_[live_list_[i]] != kNone) pass_sel_[out++] = pass_cost_[live_list_[i]];
+    });
+    const std::size_t k = std::min(pass_size, pass_sel_.size());
+    std::nth_element(pass_sel_.begin(), pass_sel_.begin() + (k - 1), pass_sel_.end());
+    threshold = pass_sel_[k - 1];
+    blocks([&](uint32_t b) {
+      under[b] = static_cast<std::size_t>(std::count_if(&live_list_[start[b]], &live_list_[start[b]] + kept[b],
+                                                        [&](uint32_t a) { return pass_cost_[a] <= threshold; }));
+    });
+    std::size_t cand = 0;
+    for (uint32_t b = 0; b < B; ++b) {
+      const std::size_t c = under[b];
+      under[b] = cand;
+      cand += c;
+    }
+    pass_cand_.resize(cand);
+    blocks([&](uint32_t b) {
+      std::size_t out = under[b];
+      for (std::size_t i = start[b], end = start[b] + kept[b]; i < end; ++i)
+        if (pass_cost_[live_list_[i]] <= threshold) pass_cand_[out++] = live_list_[i];
+    });
+    return true;
+  }
+  std::erase_if(live_list_, [&](uint32_t a) { return !alive_[a]; });
+  pass_sel_.clear();
+  for (uint32_t a : live_list_)
+    if (pass_cost_[a] != kNone) pass_sel_.push_back(pass_cost_[a]);
+  if (pass_sel_.empty()) return false;
+  const std::size_t k = std::min(pass_size, pass_sel_.size());
+  std::nth_element(pass_sel_.begin(), pass_sel_.begin() + (k - 1), pass_sel_.end());
+  threshold = pass_sel_[k - 1];
+  pass_cand_.clear();
+  for (uint32_t a : live_list_)
+    if (pass_cost_[a] <= threshold) pass_cand_.push_back(a);
   return true;
 }
 
