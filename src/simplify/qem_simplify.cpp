@@ -349,7 +349,7 @@ constexpr uint64_t kPassFraction = 4;
 
 // Parallel rounds: a second round only for this many leftovers (below, the tasks cost more than
 // they save); the first one from parallel_from_vertices / 16 candidates.
-constexpr std::size_t kParallelCandidates = 4096;
+constexpr std::size_t kParallelCandidates = 256;
 // A pass's selection runs in parallel blocks from this many live vertices.
 constexpr std::size_t kParallelSelect = 1 << 16;
 // Chunks of a parallel round: a fixed number, so the output does not depend on the machine;
@@ -1266,15 +1266,18 @@ void Simplifier::parallel_sweep(uint32_t threshold) {
       adj_used_ += kWorkerSlots;
       w.arena_end = adj_used_;
     }
-  std::vector<uint32_t>& cand = pass_cand_;
+  // Both rounds cut by the pass's candidates, the second half a share later: its cuts fall in
+  // the middle of the first round's chunks, far from the first round's leftovers.
+  const std::vector<uint32_t>* cand = &pass_cand_;
+  std::vector<uint32_t>* left = &deferred_;
   for (const double shift : {0.0, 0.5}) {
-    plan_chunks(cand, shift);
-    std::vector<std::size_t> first(kChunks + 1, cand.size());
+    plan_chunks(pass_cand_, shift);
+    std::vector<std::size_t> first(kChunks + 1, cand->size());
     for (uint32_t k = 0; k < kChunks; ++k)
-      first[k] = std::lower_bound(cand.begin(), cand.end(), workers_[k].lo) - cand.begin();
+      first[k] = std::lower_bound(cand->begin(), cand->end(), workers_[k].lo) - cand->begin();
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, kChunks, 1), [&](const tbb::blocked_range<uint32_t>& r) {
       for (uint32_t k = r.begin(); k != r.end(); ++k)
-        sweep(workers_[k], cand.data() + first[k], first[k + 1] - first[k], threshold);
+        sweep(workers_[k], cand->data() + first[k], first[k + 1] - first[k], threshold);
     });
     for (Ctx& w : workers_) fold(w);
     for (Ctx& w : workers_) {
@@ -1285,15 +1288,16 @@ void Simplifier::parallel_sweep(uint32_t threshold) {
       }
       w.reevaluate.clear();
     }
-    deferred_.clear();
-    for (Ctx& w : workers_) {
-      deferred_.insert(deferred_.end(), w.deferred.begin(), w.deferred.end());
+    left->clear();
+    for (Ctx& w : workers_) {  // increasing: chunk by chunk, each in order
+      left->insert(left->end(), w.deferred.begin(), w.deferred.end());
       w.deferred.clear();
     }
-    cand.swap(deferred_);  // increasing: chunk by chunk, each in order
-    if (cand.size() < std::min<uint64_t>(kParallelCandidates, opt_.parallel_from_vertices / 16)) break;
+    cand = left;
+    left = &pass_sel_;  // free once the threshold is known
+    if (cand->size() < std::min<uint64_t>(kParallelCandidates, opt_.parallel_from_vertices / 16)) break;
   }
-  sweep(serial_, cand.data(), cand.size(), threshold);
+  sweep(serial_, cand->data(), cand->size(), threshold);
 }
 
 void Simplifier::emit_reached() {
