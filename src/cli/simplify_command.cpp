@@ -72,7 +72,8 @@ int simplify_command(const std::vector<std::string>& args) {
   so.targets = targets;
   SimplifyResult r = simplify_mesh(mesh, so);
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
-      << " faces; " << r.collapses << " collapses in " << r.seconds << " s\n";
+      << " faces; " << r.collapses << " collapses in " << r.seconds << " s (" << r.passes << " passes, "
+      << r.parallel_passes << " of them on all cores, " << r.serial_leftovers << " candidates left to serial sweeps)\n";
   bool all_ok = true;
   std::string fields;
   for (std::size_t i = 0; i < r.levels.size(); ++i) {

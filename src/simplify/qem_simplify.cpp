@@ -1297,6 +1297,8 @@ void Simplifier::parallel_sweep(uint32_t threshold) {
     left = &pass_sel_;  // free once the threshold is known
     if (cand->size() < std::min<uint64_t>(kParallelCandidates, opt_.parallel_from_vertices / 16)) break;
   }
+  ++result_.parallel_passes;
+  result_.serial_leftovers += cand->size();
   sweep(serial_, cand->data(), cand->size(), threshold);
 }
 

@@ -81,6 +81,8 @@ struct SimplifyResult {
   SimplifyRejections rejections;      // over the whole run
   uint64_t collapses = 0;
   uint64_t passes = 0;                // pass mode: sweeps over the live vertices
+  uint64_t parallel_passes = 0;       // pass mode: passes run chunk by chunk on all cores
+  uint64_t serial_leftovers = 0;      //   and their candidates left to the serial sweep
   uint64_t evaluations = 0;           // best-collapse computations of a vertex
   double setup_seconds = 0;           // quadrics, adjacency and the initial queue
   double seconds = 0;
