@@ -11,9 +11,10 @@
 
 namespace gravifix {
 
-/// Makes freed heap memory stay in the process for reuse: large blocks come from the heap
-/// rather than their own mappings, the heap's top is not trimmed, and the heap grows in 256 MiB
-/// steps (address space; pages become resident when used). glibc only; a no-op elsewhere.
+/// Makes freed heap memory stay in the process for reuse: large blocks come from the one heap
+/// (every thread's) rather than their own mappings, the heap's top is not trimmed, it grows in
+/// 256 MiB steps (address space; pages become resident when used), and its first 1.5 GiB use
+/// transparent huge pages. glibc only; a no-op elsewhere.
 /// Call once, before the large allocations; process-wide. Measured on the 4M-face benchmark
 /// (docs/benchmarks.md): `clean` about 1.4x faster, peak RSS about 1.0 GiB instead of 650 MiB.
 void keep_freed_heap_memory();
