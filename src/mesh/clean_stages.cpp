@@ -406,59 +406,9 @@ std::vector<uint8_t> Scope::faces(const Work& w) const {
 }
 
 std::vector<FanCorner> nonmanifold_fans(const Work& w, const Scope* scope) {
-  // Corners per vertex by a counting sort (each list in increasing corner order), then each
-  // vertex on its own: its corners are in one fan when their faces are connected through shared
-  // neighbours (two faces at v with a common other vertex x share the edge vx). Local and
-  // parallel: a global union-find over all corners across the edge map cost 4x as much.
-  const std::size_t nf = w.nf(), nv = w.nv();
-  auto usable = [&](std::size_t f) { return w.alive[f] && !has_repeated_index(&w.T[3 * f]); };
-  std::vector<uint32_t> corner;
-  const std::vector<uint32_t> start = parallel_bucket<uint32_t>(nf, nv, corner, [&](std::size_t f, auto&& emit) {
-    if (usable(f))
-      for (uint32_t k = 0; k < 3; ++k)
-        if (!scope || scope->has(w.T[3 * f + k])) emit(w.T[3 * f + k], static_cast<uint32_t>(3 * f + k));
-  });
-  struct Scratch {
-    std::vector<std::pair<uint32_t, uint32_t>> by_other;  // (other vertex, corner position)
-    std::vector<uint32_t> parent;
-    std::vector<FanCorner> found;
-  };
-  tbb::enumerable_thread_specific<Scratch> scratch;
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 8192), [&](const tbb::blocked_range<std::size_t>& r) {
-    Scratch& s = scratch.local();
-    for (std::size_t v = r.begin(); v != r.end(); ++v) {
-      const uint32_t b = start[v], n = start[v + 1] - b;
-      if (n < 2) continue;
-      s.by_other.clear();
-      for (uint32_t i = 0; i < n; ++i) {
-        const uint32_t c = corner[b + i];
-        s.by_other.push_back({w.T[next_corner(c)], i});
-        s.by_other.push_back({w.T[prev_corner(c)], i});
-      }
-      std::sort(s.by_other.begin(), s.by_other.end());
-      s.parent.resize(n);
-      for (uint32_t i = 0; i < n; ++i) s.parent[i] = i;
-      auto find = [&](uint32_t i) {
-        while (s.parent[i] != i) i = s.parent[i] = s.parent[s.parent[i]];
-        return i;
-      };
-      uint32_t groups = n;
-      for (std::size_t k = 1; k < s.by_other.size(); ++k)
-        if (s.by_other[k].first == s.by_other[k - 1].first) {
-          const uint32_t x = find(s.by_other[k].second), y = find(s.by_other[k - 1].second);
-          if (x != y) s.parent[std::max(x, y)] = std::min(x, y), --groups;
-        }
-      if (groups == 1) continue;
-      // A fan is named by its smallest corner (the lists are in corner order, and each union
-      // keeps the smaller position as the root).
-      for (uint32_t i = 0; i < n; ++i)
-        s.found.push_back({static_cast<uint32_t>(v), corner[b + find(i)], corner[b + i]});
-    }
-  });
-  std::vector<FanCorner> cs;
-  for (Scratch& s : scratch) cs.insert(cs.end(), s.found.begin(), s.found.end());
-  std::sort(cs.begin(), cs.end());
-  return cs;
+  return vertex_fans(
+      w.T.data(), w.nf(), w.nv(), [&](std::size_t f) { return w.alive[f] && !has_repeated_index(&w.T[3 * f]); },
+      [&](uint32_t v) { return !scope || scope->has(v); });
 }
 
 std::vector<FanRange> minor_fans(const std::vector<FanCorner>& cs, const Work* frozen_of) {

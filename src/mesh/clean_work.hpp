@@ -10,6 +10,7 @@
 
 #include "clean.hpp"
 #include "edge_map.hpp"
+#include "vertex_fans.hpp"
 
 namespace gravifix::clean_detail {
 
@@ -155,14 +156,8 @@ void run_clean_loop(Work& w, const CleanOptions& opt, CleanLog& log, EdgeMap* al
 /// and forgets native edges whose vertices no longer have faces.
 void keep_largest_component(Work& w, std::vector<RemovedComponent>* removed);
 
-/// A face corner c = 3f + k at vertex v, in the fan (edge-connected set of corners) `root`.
-struct FanCorner {
-  uint32_t v, root, c;
-  bool operator<(const FanCorner& o) const { return v != o.v ? v < o.v : root != o.root ? root < o.root : c < o.c; }
-};
-/// Corners at non-manifold vertices (more than one fan), sorted by (vertex, fan, corner); empty
-/// when every vertex is manifold.
-/// With a scope: only its vertices are looked at.
+/// Corners at non-manifold vertices (more than one fan) of the alive faces, as vertex_fans gives
+/// them (vertex_fans.hpp). With a scope: only its vertices are looked at.
 std::vector<FanCorner> nonmanifold_fans(const Work& w, const Scope* scope = nullptr);
 /// Corners [begin, end) of nonmanifold_fans' output forming one fan of `vertex`.
 struct FanRange {

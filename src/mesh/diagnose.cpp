@@ -14,6 +14,7 @@
 #include "edge_map.hpp"
 #include "exact_predicates.hpp"
 #include "union_find.hpp"
+#include "vertex_fans.hpp"
 
 namespace gravifix {
 
@@ -130,6 +131,8 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
   clock.lap("degenerate faces");
 
   // --- duplicate faces: same vertex set, any winding -------------------------------------------
+  // Without a scope they are found on the edge map below (a sort of every face's key cost as
+  // much as building the map); faces with a repeated index, which have no edges, here.
   if (cf) {
     std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys(nf);
     for (std::size_t f = 0; f < nf; ++f) {
@@ -140,21 +143,15 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
     std::sort(keys.begin(), keys.end());
     for (std::size_t i = 1; i < keys.size(); ++i)
       if (keys[i].first == keys[i - 1].first && face_counted(keys[i].second)) ++d.duplicate_faces;
-  } else {
+  } else if (fs.repeated) {
     std::vector<std::array<uint32_t, 3>> keys;
-    keys.reserve(nf);
-    advise_huge_pages(keys.data(), nf * sizeof(keys[0]));
-    keys.resize(nf);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 1 << 14), [&](const auto& r) {
-      for (std::size_t f = r.begin(); f < r.end(); ++f) {
+    for (std::size_t f = 0; f < nf; ++f)
+      if (has_repeated_index(T + 3 * f)) {
         std::array<uint32_t, 3> k = {T[3 * f], T[3 * f + 1], T[3 * f + 2]};
-        if (k[0] > k[1]) std::swap(k[0], k[1]);
-        if (k[1] > k[2]) std::swap(k[1], k[2]);
-        if (k[0] > k[1]) std::swap(k[0], k[1]);
-        keys[f] = k;
+        std::sort(k.begin(), k.end());
+        keys.push_back(k);
       }
-    });
-    tbb::parallel_sort(keys.begin(), keys.end());
+    std::sort(keys.begin(), keys.end());
     for (std::size_t i = 1; i < keys.size(); ++i)
       if (keys[i] == keys[i - 1]) ++d.duplicate_faces;
   }
@@ -194,64 +191,84 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
   const auto& edges = edge_map.entries();
   clock.lap("edge sort");
 
-  UnionFind corners(3 * nf);  // corner c = 3f + k sits at vertex T[c]
+  // Edges in parallel over runs of entries cut at edge boundaries; what the serial part needs
+  // (boundary edges for the loops, in key order) is gathered per run.
+  struct EdgeSums {
+    uint64_t edges = 0, boundary = 0, nonmanifold = 0, inconsistent = 0, duplicate_faces = 0;
+    std::vector<std::pair<uint32_t, uint32_t>> boundary_pairs;
+  };
+  constexpr std::size_t kRun = 1 << 16;
+  std::vector<std::size_t> run_start;
+  for (std::size_t i = 0; i < edges.size(); i += kRun) {
+    std::size_t b = i;
+    while (b > 0 && b < edges.size() && edges[b].key == edges[b - 1].key) ++b;
+    if (run_start.empty() || b > run_start.back()) run_start.push_back(b);
+  }
+  run_start.push_back(edges.size());
+  std::vector<EdgeSums> runs(run_start.size() - 1);
+  tbb::parallel_for(std::size_t(0), runs.size(), [&](std::size_t r) {
+    EdgeSums& s = runs[r];
+    std::vector<std::pair<uint32_t, uint32_t>> by_third;  // (third vertex, face) of one edge's faces
+    for (std::size_t i = run_start[r]; i < run_start[r + 1];) {
+      std::size_t j = i + 1;
+      while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+      const std::size_t n = j - i;
+      ++s.edges;
+      const uint32_t h0 = edges[i].he;
+      if (vertex_counted(std::min(T[h0], T[next_corner(h0)]))) {
+        if (n == 1) {
+          ++s.boundary;
+          s.boundary_pairs.push_back({T[h0], T[next_corner(h0)]});
+        } else {
+          if (n > 2) ++s.nonmanifold;
+          if (n == 2 && T[h0] == T[edges[i + 1].he]) ++s.inconsistent;
+        }
+      }
+      // A face is a duplicate when an earlier face has its third vertex across one of its edges;
+      // it is counted at its first edge (corner 0 to 1) only.
+      if (n == 2 && !cf) {
+        const uint32_t h1 = edges[i + 1].he;  // entries are in half-edge order: h1's face is the later
+        s.duplicate_faces += T[prev_corner(h0)] == T[prev_corner(h1)] && h1 % 3 == 0;
+      } else if (n > 2 && !cf) {
+        by_third.clear();
+        for (std::size_t k = i; k < j; ++k) by_third.push_back({T[prev_corner(edges[k].he)], edges[k].he / 3});
+        std::sort(by_third.begin(), by_third.end());
+        for (std::size_t k = i; k < j; ++k) {
+          const uint32_t h = edges[k].he;
+          if (h % 3 != 0) continue;
+          auto first = std::lower_bound(by_third.begin(), by_third.end(), std::pair<uint32_t, uint32_t>{T[prev_corner(h)], 0});
+          s.duplicate_faces += first->second != h / 3;
+        }
+      }
+      i = j;
+    }
+  });
   UnionFind boundary(nv);
   std::vector<uint8_t> on_boundary(nv, 0);
   uint64_t edge_count = 0;
-  for (std::size_t i = 0; i < edges.size();) {
-    std::size_t j = i + 1;
-    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
-    const std::size_t n = j - i;
-    ++edge_count;
-    const uint32_t h0 = edges[i].he;
-    const bool counted = vertex_counted(std::min(T[h0], T[next_corner(h0)]));
-    if (n == 1 && counted && scope && scope->boundary_edges) scope->boundary_edges->push_back({T[h0], T[next_corner(h0)]});
-    if (!counted) {
-      // Still joins the fans below, which the non-manifold vertex count needs.
-    } else if (n == 1) {
-      ++d.boundary_edges;
-      const uint32_t a = T[h0], b = T[next_corner(h0)];
+  for (const EdgeSums& s : runs) {
+    edge_count += s.edges;
+    d.boundary_edges += s.boundary;
+    d.nonmanifold_edges += s.nonmanifold;
+    d.inconsistent_edges += s.inconsistent;
+    if (!cf) d.duplicate_faces += s.duplicate_faces;
+    for (auto [a, b] : s.boundary_pairs) {
+      if (scope && scope->boundary_edges) scope->boundary_edges->push_back({a, b});
       on_boundary[a] = on_boundary[b] = 1;
       boundary.unite(a, b);
-    } else {
-      if (n > 2) ++d.nonmanifold_edges;
-      if (n == 2 && T[h0] == T[edges[i + 1].he]) ++d.inconsistent_edges;
     }
-    if (n > 1) {
-      // Faces across an edge belong to one fan at each of the edge's two vertices.
-      for (std::size_t k = i + 1; k < j; ++k) {
-        const uint32_t h = edges[k].he;
-        if (T[h] == T[h0]) {
-          corners.unite(h0, h);
-          corners.unite(next_corner(h0), next_corner(h));
-        } else {
-          corners.unite(h0, next_corner(h));
-          corners.unite(next_corner(h0), h);
-        }
-      }
-    }
-    i = j;
   }
+  std::vector<EdgeSums>().swap(runs);
   edge_map.clear();
   for (std::size_t v = 0; v < nv && !scope; ++v)
     if (on_boundary[v] && boundary.find(static_cast<uint32_t>(v)) == v) ++d.boundary_loops;
   clock.lap("edges and boundary loops");
 
   {
-    constexpr uint32_t kNone = UINT32_MAX;
-    std::vector<uint32_t> first_fan(nv, kNone);
-    std::vector<uint8_t> nonmanifold(nv, 0);
-    for (std::size_t f = 0; f < nf; ++f) {
-      const uint32_t* t = T + 3 * f;
-      if (has_repeated_index(t)) continue;
-      for (uint32_t k = 0; k < 3; ++k) {
-        const uint32_t root = corners.find(static_cast<uint32_t>(3 * f + k));
-        uint32_t& first = first_fan[t[k]];
-        if (first == kNone) first = root;
-        else if (first != root) nonmanifold[t[k]] = 1;
-      }
-    }
-    for (std::size_t v = 0; v < nv; ++v) d.nonmanifold_vertices += nonmanifold[v] && vertex_counted(v);
+    const std::vector<FanCorner> fans = vertex_fans(
+        T, nf, nv, [&](std::size_t f) { return !has_repeated_index(T + 3 * f); }, [](uint32_t) { return true; });
+    for (std::size_t i = 0; i < fans.size(); ++i)
+      if ((i == 0 || fans[i].v != fans[i - 1].v) && vertex_counted(fans[i].v)) ++d.nonmanifold_vertices;
   }
   clock.lap("non-manifold vertices");
 
