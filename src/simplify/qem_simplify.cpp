@@ -68,6 +68,9 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#if defined(__SANITIZE_THREAD__)
+#include <sanitizer/tsan_interface.h>
+#endif
 
 #include "mesh/union_find.hpp"
 #include "stream/mapped_file.hpp"
@@ -141,6 +144,30 @@ void fill_array(std::vector<T>& a, std::size_t n, const T& value) {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// body(begin, end) over the parts of [0, n), grain `grain`, on all cores. Under ThreadSanitizer
+// the fork and the join are announced to it: libtbb is not instrumented, so every access before
+// or after the loop would be reported as racing with the loop's; races between the loop's own
+// parts are still reported (the sanitizer build in docs/benchmarks.md relies on this).
+template <class Body>
+void parallel_parts(uint32_t n, uint32_t grain, Body&& body) {
+  [[maybe_unused]] char fork = 0, join = 0;
+#if defined(__SANITIZE_THREAD__)
+  __tsan_release(&fork);
+#endif
+  tbb::parallel_for(tbb::blocked_range<uint32_t>(0, n, grain), [&](const tbb::blocked_range<uint32_t>& r) {
+#if defined(__SANITIZE_THREAD__)
+    __tsan_acquire(&fork);
+#endif
+    body(r.begin(), r.end());
+#if defined(__SANITIZE_THREAD__)
+    __tsan_release(&join);
+#endif
+  });
+#if defined(__SANITIZE_THREAD__)
+  __tsan_acquire(&join);
+#endif
 }
 
 void add_rejections(SimplifyRejections& to, const SimplifyRejections& r) {
@@ -460,9 +487,9 @@ void Simplifier::build_quadrics_and_boundary() {
   // each of its corners, bit for bit the same value and the same sums as one pass over the
   // faces), and whether it has a boundary half-edge: the corner after it in a face that appears
   // in no other of its faces.
-  tbb::parallel_for(tbb::blocked_range<uint32_t>(0, nv_, 1 << 14), [&](const tbb::blocked_range<uint32_t>& r) {
+  parallel_parts(nv_, 1 << 14, [&](uint32_t begin, uint32_t end) {
     std::vector<uint32_t> ring, count;
-    for (uint32_t a = r.begin(); a != r.end(); ++a) {
+    for (uint32_t a = begin; a != end; ++a) {
       const uint32_t n = adj_cnt_[a];
       if (!n) continue;
       const uint32_t* fa = faces_of(a);
@@ -1107,8 +1134,8 @@ bool Simplifier::select_pass(std::size_t pass_size, uint32_t& threshold) {
     std::array<std::size_t, B> kept{}, costs{}, start{}, under{};
     auto from = [&](uint32_t b) { return n * b / B; };
     auto blocks = [&](auto&& body) {
-      tbb::parallel_for(tbb::blocked_range<uint32_t>(0, B, 1), [&](const tbb::blocked_range<uint32_t>& r) {
-        for (uint32_t b = r.begin(); b != r.end(); ++b) body(b);
+      parallel_parts(B, 1, [&](uint32_t begin, uint32_t end) {
+        for (uint32_t b = begin; b != end; ++b) body(b);
       });
     };
     blocks([&](uint32_t b) {
@@ -1275,8 +1302,8 @@ void Simplifier::parallel_sweep(uint32_t threshold) {
     std::vector<std::size_t> first(kChunks + 1, cand->size());
     for (uint32_t k = 0; k < kChunks; ++k)
       first[k] = std::lower_bound(cand->begin(), cand->end(), workers_[k].lo) - cand->begin();
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, kChunks, 1), [&](const tbb::blocked_range<uint32_t>& r) {
-      for (uint32_t k = r.begin(); k != r.end(); ++k)
+    parallel_parts(kChunks, 1, [&](uint32_t begin, uint32_t end) {
+      for (uint32_t k = begin; k != end; ++k)
         sweep(workers_[k], cand->data() + first[k], first[k + 1] - first[k], threshold);
     });
     for (Ctx& w : workers_) fold(w);
@@ -1382,8 +1409,8 @@ SimplifyResult Simplifier::run() {
       if (boundary_[v] && alive_[v]) boundary_list_.push_back(v);
     // Evaluations only write the evaluated vertex's entries: any split is safe.
     plan_chunks(live_list_, 0.0);
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, kChunks, 1), [&](const tbb::blocked_range<uint32_t>& r) {
-      for (uint32_t k = r.begin(); k != r.end(); ++k)
+    parallel_parts(kChunks, 1, [&](uint32_t begin, uint32_t end) {
+      for (uint32_t k = begin; k != end; ++k)
         for (uint32_t a = workers_[k].lo; a < workers_[k].hi; ++a)
           if (alive_[a]) evaluate(workers_[k], a);
     });
