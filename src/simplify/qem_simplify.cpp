@@ -295,6 +295,7 @@ class Simplifier {
   std::vector<uint8_t> was_target_;   // some neighbour's collapse onto this vertex was rejected
   std::vector<uint32_t> pass_cost_;   // pass mode: float bits of the vertex's best cost, or kNone
   std::vector<uint32_t> pass_sel_;    // pass mode: scratch for the threshold selection
+  std::vector<uint32_t> histogram_;   // pass mode, parallel selection: per block, then summed
   std::vector<uint32_t> pass_cand_;   // pass mode: vertices under the pass threshold, in order
   std::vector<uint32_t> deferred_;    // pass mode: candidates the workers left, in order
   std::vector<uint32_t> touched_;     // pass mode: == pass_stamp_ once its cost or faces changed
@@ -1130,7 +1131,10 @@ bool Simplifier::run_pass(std::size_t pass_size) {
 bool Simplifier::select_pass(std::size_t pass_size, uint32_t& threshold) {
   const std::size_t n = live_list_.size();
   if (parallel_ && n >= kParallelSelect) {
-    constexpr uint32_t B = 16;
+    // The threshold by a radix select: a histogram of the costs' top 16 bits (float bits of a
+    // positive cost order like the costs) finds the bucket of the k-th cheapest, whose few costs
+    // are then ordered exactly.
+    constexpr uint32_t B = 16, kBuckets = 1 << 16;
     std::array<std::size_t, B> kept{}, costs{}, start{}, under{};
     auto from = [&](uint32_t b) { return n * b / B; };
     auto blocks = [&](auto&& body) {
@@ -1138,13 +1142,18 @@ bool Simplifier::select_pass(std::size_t pass_size, uint32_t& threshold) {
         for (uint32_t b = begin; b != end; ++b) body(b);
       });
     };
+    histogram_.resize(std::size_t(B + 1) * kBuckets);
     blocks([&](uint32_t b) {
+      uint32_t* h = &histogram_[std::size_t(b) * kBuckets];
+      std::fill(h, h + kBuckets, 0u);
       std::size_t out = from(b), c = 0;
       for (std::size_t i = from(b), end = from(b + 1); i < end; ++i) {
         const uint32_t a = live_list_[i];
         if (!alive_[a]) continue;
         live_list_[out++] = a;
-        c += pass_cost_[a] != kNone;
+        if (pass_cost_[a] == kNone) continue;
+        ++c;
+        ++h[pass_cost_[a] >> 16];
       }
       kept[b] = out - from(b);
       costs[b] = c;
@@ -1154,21 +1163,34 @@ bool Simplifier::select_pass(std::size_t pass_size, uint32_t& threshold) {
       std::memmove(&live_list_[at], &live_list_[from(b)], kept[b] * sizeof(uint32_t));
       start[b] = at;
       at += kept[b];
-      const std::size_t c = costs[b];
-      costs[b] = total;  // now the block's offset in pass_sel_
-      total += c;
+      total += costs[b];
     }
     live_list_.resize(at);
     if (total == 0) return false;
-    pass_sel_.resize(total);
-    blocks([&](uint32_t b) {
-      std::size_t out = costs[b];
-      for (std::size_t i = start[b], end = start[b] + kept[b]; i < end; ++i)
-        if (pass_cost_[live_list_[i]] != kNone) pass_sel_[out++] = pass_cost_[live_list_[i]];
+    uint32_t* sum = &histogram_[std::size_t(B) * kBuckets];
+    parallel_parts(kBuckets, 4096, [&](uint32_t begin, uint32_t end) {
+      for (uint32_t x = begin; x != end; ++x) {
+        uint32_t c = 0;
+        for (uint32_t b = 0; b < B; ++b) c += histogram_[std::size_t(b) * kBuckets + x];
+        sum[x] = c;
+      }
     });
-    const std::size_t k = std::min(pass_size, pass_sel_.size());
-    std::nth_element(pass_sel_.begin(), pass_sel_.begin() + (k - 1), pass_sel_.end());
-    threshold = pass_sel_[k - 1];
+    const std::size_t k = std::min(pass_size, total);
+    std::size_t below = 0;
+    uint32_t bucket = 0;
+    while (below + sum[bucket] < k) below += sum[bucket++];
+    std::array<std::vector<uint32_t>, B> in_bucket;
+    blocks([&](uint32_t b) {
+      for (std::size_t i = start[b], end = start[b] + kept[b]; i < end; ++i) {
+        const uint32_t x = pass_cost_[live_list_[i]];
+        if (x != kNone && (x >> 16) == bucket) in_bucket[b].push_back(x);
+      }
+    });
+    pass_sel_.clear();
+    for (const auto& v : in_bucket) pass_sel_.insert(pass_sel_.end(), v.begin(), v.end());
+    const std::size_t kk = k - below;  // 1-based rank inside the bucket
+    std::nth_element(pass_sel_.begin(), pass_sel_.begin() + (kk - 1), pass_sel_.end());
+    threshold = pass_sel_[kk - 1];
     blocks([&](uint32_t b) {
       under[b] = static_cast<std::size_t>(std::count_if(&live_list_[start[b]], &live_list_[start[b]] + kept[b],
                                                         [&](uint32_t a) { return pass_cost_[a] <= threshold; }));
