@@ -167,6 +167,7 @@ TEST_CASE("run: real scans through tiny clusters keep their native boundary and 
     CHECK(many.clean.mesh.has_colors() == one.clean.mesh.has_colors());
     if (one.status.fields.size() > 16 && many.status.fields.size() > 16) {
       const double e1 = level_error(one, "l10k"), em = level_error(many, "l10k");
+      INFO("l10k: one cluster " << e1 << " %, many " << em << " %");
       CHECK(em <= e1 * 1.05 + 1e-4);
     }
   }

@@ -29,12 +29,17 @@
 //    It replaced a heap of directed edge candidates with lazy invalidation (version stamps),
 //    which made ~7 stale pops per collapse: 25.8 s -> 11 s on the 4M-face sample.
 //  - passes (default): each pass takes the cost of the k-th cheapest candidate (k = live/4, at
-//    most the distance to the next target) as a threshold and sweeps the vertices in index
-//    order, collapsing those under it whose cost was not changed earlier in the pass. Same
-//    quadrics, checks and one-vertex-per-collapse bookkeeping, but memory is walked in order
-//    instead of at random: 3.9 s vs 11-13 s for greedy from 4M faces to 100K vertices, with the
-//    same max error (5.6e-14). Meshoptimizer's simplifier works the same way. The candidates
-//    of a pass are fixed when it starts; their costs are kept exact throughout.
+//    most the distance to the next target) as a threshold and sweeps the candidates in index
+//    order, collapsing each whose current cost is still under it. Same quadrics, checks and
+//    one-vertex-per-collapse bookkeeping, but memory is walked in order instead of at random:
+//    3.9 s vs 11-13 s for greedy from 4M faces to 100K vertices, with the same max error
+//    (5.6e-14). The candidates of a pass are fixed when it starts; their costs are kept exact
+//    throughout. Meshoptimizer's simplifier skips, until the next pass, every vertex near an
+//    earlier collapse of the pass, because its costs go stale; ours did too until 2026-12-21, and
+//    still does in small passes (kStrictBelow). In large passes only a vertex that already kept
+//    a collapse waits: 44 -> 30 passes, 1.88 -> 1.4 s from the 4M-face sample to 100K vertices,
+//    max error over 21 levels of 7 generated meshes 1.00x, mean 0.993x (geometric means;
+//    docs/benchmarks.md).
 // A vertex reordering along a Morton curve was tried for cache locality and measured no gain on
 // the (already row-ordered) scan sample, so vertices keep their input order.
 // On large meshes each pass runs on all cores (parallel_sweep): vertex-id ranges, a worker per
@@ -298,8 +303,9 @@ class Simplifier {
   std::vector<uint32_t> histogram_;   // pass mode, parallel selection: per block, then summed
   std::vector<uint32_t> pass_cand_;   // pass mode: vertices under the pass threshold, in order
   std::vector<uint32_t> deferred_;    // pass mode: candidates the workers left, in order
-  std::vector<uint32_t> touched_;     // pass mode: == pass_stamp_ once its cost or faces changed
-  uint32_t pass_stamp_ = 0;           //   during the current pass
+  std::vector<uint32_t> touched_;     // pass mode: == pass_stamp_ once it kept a collapse of the
+  uint32_t pass_stamp_ = 0;           //   pass, or in a strict pass once its cost or faces changed
+  bool strict_ = false;               // this pass also skips the rings of its collapses (kStrictBelow)
   std::vector<uint32_t> live_list_;   // pass mode: live vertices, increasing (dead ones pruned)
   std::vector<uint64_t> heap_;        // 4-ary min-heap of queue_key(cost, vertex)
   std::vector<uint32_t> heap_pos_;    // index in heap_ of a queued vertex, kNone otherwise
@@ -375,6 +381,18 @@ constexpr uint32_t kSlotSlack = 2;
 // with the same max error (5.61e-14 vs 5.64e-14); 1/16 was slower still and no better.
 constexpr uint64_t kPassFraction = 4;
 
+// In every pass a vertex keeps at most one collapse, and strict passes also skip the ring of
+// each collapse (vertices whose cost or whose target's faces it changed), as meshoptimizer's
+// passes do. Costs are exact either way, but collapsing a ring vertex takes a collapse the next
+// pass might rank behind others: with a few hundred candidates that cut of the cost order is
+// coarse, and a subdivided cube lost a corner (a corner collapsed at cost 0.0016 while edge
+// vertices had 0). In the large parallel passes the ring rule mostly costs time: 44 passes
+// instead of 30, 1.88 s instead of 1.4 s from 4M faces to 100K vertices. So serial passes (small
+// meshes, and the approach to each target) stay strict, and so do parallel ones below 4096
+// candidates (the default smallest parallel pass). Without the one-collapse-per-kept-vertex
+// rule as well (27 passes) a vertex could absorb a whole fan in one pass, and the 4M sample's
+// 20K level measured 0.0708 % max error against 0.0448 % strict and 0.0485 % with it.
+constexpr std::size_t kStrictBelow = 4096;
 // Parallel rounds: a second round only for this many leftovers (below, the tasks cost more than
 // they save); the first one from parallel_from_vertices / 16 candidates.
 constexpr std::size_t kParallelCandidates = 256;
@@ -922,7 +940,7 @@ void Simplifier::after_collapse(Ctx& c, uint32_t u, uint32_t v) {
     const bool had_v =
         w == c.opp[0] || w == c.opp[1] || std::find(c.link_u.begin(), c.link_u.end(), w) == c.link_u.end();
     if (had_v && !boundary_[w] && rejected_[w] == 0 && best_to_[w] != u && best_to_[w] != kNone) {
-      if (!greedy_) touched_[w] = pass_stamp_;
+      if (strict_) touched_[w] = pass_stamp_;
       continue;
     }
     // Exact shortcut for an interior ring vertex whose best target survives and that had no
@@ -944,7 +962,7 @@ void Simplifier::after_collapse(Ctx& c, uint32_t u, uint32_t v) {
     } else {
       evaluate(c, w);
     }
-    if (!greedy_) touched_[w] = pass_stamp_;  // its pass cost was read before this collapse
+    if (strict_) touched_[w] = pass_stamp_;
   }
   for (uint32_t w : ring2) {
     if (!was_target_[w]) continue;
@@ -1100,21 +1118,23 @@ void Simplifier::reject(Ctx& c, uint32_t u, uint32_t v, Reject r) {
   }
 }
 
-// One pass of the pass scheme (meshoptimizer-like): evaluate every live vertex in index order,
-// take the cost of the pass_size-th cheapest as the threshold, then sweep the vertices in index
-// order and collapse each one under the threshold whose cost is still current (neither it nor its
-// target was touched by an earlier collapse of this pass). Both sweeps walk memory in order, which
+// One pass of the pass scheme (meshoptimizer-like): take the cost of the pass_size-th cheapest
+// live vertex as the threshold, then sweep the candidates in index order and collapse each one
+// whose current cost is still under the threshold. Both walk memory in order, which
 // is what makes this several times faster than the heap on large meshes: the heap visits the
 // mesh in cost order, i.e. at random, and pays a cache miss for nearly every access.
 // Returns false when no vertex has an allowed collapse left.
 bool Simplifier::run_pass(std::size_t pass_size) {
   ++result_.passes;
-  ++pass_stamp_;  // clears touched_ for the new pass
   uint32_t threshold = 0;
   if (!select_pass(pass_size, threshold)) return false;
   const uint64_t to_go = live_vertices_ - targets_[next_];
   // A parallel sweep cannot stop at a target, so it takes passes that cannot reach one.
-  if (parallel_ && pass_cand_.size() >= opt_.parallel_from_vertices / 16 && pass_cand_.size() <= to_go) {
+  const bool in_parallel =
+      parallel_ && pass_cand_.size() >= opt_.parallel_from_vertices / 16 && pass_cand_.size() <= to_go;
+  ++pass_stamp_;  // clears touched_ for the new pass
+  strict_ = !in_parallel || pass_cand_.size() < kStrictBelow;
+  if (in_parallel) {
     parallel_sweep(threshold);
   } else {
     sweep(serial_, pass_cand_.data(), pass_cand_.size(), threshold);
