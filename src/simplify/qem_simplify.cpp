@@ -215,6 +215,11 @@ class Simplifier {
 
   // ---- adjacency arena ----
   uint32_t* faces_of(uint32_t v) { return &adj_[adj_off_[v]]; }
+  // The corner after a in face f (a is one of its corners).
+  uint32_t next_corner(uint32_t f, uint32_t a) const {
+    const uint32_t* t = &T_[3 * std::size_t(f)];
+    return t[0] == a ? t[1] : (t[1] == a ? t[2] : t[0]);
+  }
   bool place_list(Ctx& c, uint32_t v, uint32_t u, const std::vector<uint32_t>& list);
   void compact_arena(std::size_t extra);
   void remove_face_from(uint32_t w, uint32_t f);
@@ -762,12 +767,20 @@ void Simplifier::heap_erase(uint32_t v) {
   sift_down(heap_pos_[uint32_t(last)]);
 }
 
-// v's neighbours in order of first appearance. A linear search over the short ring rather than
-// marks in a V-sized array: parallel workers share no scratch array, and it stays in L1.
+// v's neighbours. An interior vertex's faces form one closed, consistently oriented fan, so the
+// corner after v in each face is each neighbour once (the precondition of simplify_mesh: a clean
+// manifold, kept so by the checks). A boundary vertex's are deduplicated by a linear search over
+// the short ring rather than marks in a V-sized array: parallel workers share no scratch array,
+// and it stays in L1.
 void Simplifier::gather_ring(uint32_t v, std::vector<uint32_t>& ring) {
   ring.clear();
   const uint32_t* fv = faces_of(v);
-  for (uint32_t i = 0, n = adj_cnt_[v]; i < n; ++i) {
+  const uint32_t n = adj_cnt_[v];
+  if (!boundary_[v]) {
+    for (uint32_t i = 0; i < n; ++i) ring.push_back(next_corner(fv[i], v));
+    return;
+  }
+  for (uint32_t i = 0; i < n; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fv[i])];
     for (int k = 0; k < 3; ++k)
       if (t[k] != v && std::find(ring.begin(), ring.end(), t[k]) == ring.end()) ring.push_back(t[k]);
@@ -801,28 +814,17 @@ Reject Simplifier::check(Ctx& c, uint32_t u, uint32_t v, bool& boundary_edge) {
   // exactly the opposite corners of the edge's faces, otherwise the collapse glues two sheets.
   // Rings are short (about 6), so linear searches in two small lists beat marks in a V-sized
   // array: no random writes, everything stays in L1.
+  // The rings come from gather_ring: an interior vertex's is one corner per face.
   const uint32_t* fv = faces_of(v);
   const uint32_t nvf = adj_cnt_[v];
   std::vector<uint32_t>& link_v = c.link_v;
   std::vector<uint32_t>& link_u = c.link_u;
-  link_v.clear();
-  for (uint32_t i = 0; i < nvf; ++i) {
-    const uint32_t* t = &T_[3 * std::size_t(fv[i])];
-    for (int k = 0; k < 3; ++k)
-      if (t[k] != v && t[k] != u) link_v.push_back(t[k]);
-  }
-  link_u.clear();
+  gather_ring(v, link_v);
+  gather_ring(u, link_u);
+  std::erase(link_u, v);
   uint32_t common = 0;
-  for (uint32_t i = 0; i < nu; ++i) {
-    const uint32_t* t = &T_[3 * std::size_t(fu[i])];
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t x = t[k];
-      if (x == u || x == v) continue;
-      if (std::find(link_u.begin(), link_u.end(), x) != link_u.end()) continue;
-      link_u.push_back(x);
-      if (std::find(link_v.begin(), link_v.end(), x) != link_v.end()) ++common;
-    }
-  }
+  for (const uint32_t x : link_u)
+    if (std::find(link_v.begin(), link_v.end(), x) != link_v.end()) ++common;
   if (common != shared) return Reject::link;
   // Tetrahedron-like case: faces (u, w, x) and (v, w, x) both exist; the collapse would leave
   // (v, w, x) twice, back to back.
@@ -984,6 +986,11 @@ void Simplifier::after_collapse(Ctx& c, uint32_t u, uint32_t v) {
 // Whether x and all its neighbours are c's: then no other worker reads or writes them.
 bool Simplifier::owns_ring(const Ctx& c, uint32_t x) {
   const uint32_t* fx = faces_of(x);
+  if (!boundary_[x]) {  // x is c's (a candidate of c, or a neighbour of one already tested)
+    for (uint32_t i = 0, n = adj_cnt_[x]; i < n; ++i)
+      if (!owns(c, next_corner(fx[i], x))) return false;
+    return true;
+  }
   for (uint32_t i = 0, n = adj_cnt_[x]; i < n; ++i) {
     const uint32_t* t = &T_[3 * std::size_t(fx[i])];
     if (!owns(c, t[0]) || !owns(c, t[1]) || !owns(c, t[2])) return false;
