@@ -248,6 +248,22 @@ TEST_CASE("a locked vertex never disappears", "[simplify]") {
   CHECK(r.rejections.locked > 0);
 }
 
+TEST_CASE("a target above the referenced vertices is met without collapsing anything", "[simplify]") {
+  // 81 referenced vertices and 20 that no face uses: the target 90 is below the vertex count, so
+  // it is kept, but already met before the first collapse.
+  IndexedMesh m = grid(8);
+  for (int i = 0; i < 20; ++i) m.positions.insert(m.positions.end(), {0.5, 0.5, 1.0 + i});
+  SimplifyOptions o;
+  INFO("mode " << any_mode(o));
+  o.targets = {90};
+  const SimplifyResult r = simplify_mesh(m, o);
+  REQUIRE(r.levels.size() == 1);
+  CHECK(r.levels[0].reached);
+  CHECK(r.levels[0].vertices == 81);
+  CHECK(r.levels[0].faces == m.face_count());
+  CHECK(r.collapses == 0);
+}
+
 TEST_CASE("a tetrahedron cannot be collapsed further", "[simplify]") {
   const IndexedMesh m = tetrahedron();
   SimplifyOptions o;

@@ -274,6 +274,7 @@ class Simplifier {
   void fold(Ctx& c);
 
   void snapshot(SimplifyLevel& level);
+  void release_work();
 
   const IndexedMesh& in_;
   const SimplifyOptions& opt_;
@@ -1270,6 +1271,7 @@ void Simplifier::sweep(Ctx& c, const uint32_t* cand, std::size_t nc, uint32_t th
     return b != kNone && owns(c, b) ? b : kNone;
   };
   for (std::size_t i = 0; i < nc; ++i) {
+    if (c.chunk == kNone && next_ == targets_.size()) break;  // done (the work arrays are freed)
     if (i + 16 < nc) {
       const uint32_t a = cand[i + 16], b = target(a);
       __builtin_prefetch(&adj_[adj_off_[a]]);
@@ -1281,7 +1283,6 @@ void Simplifier::sweep(Ctx& c, const uint32_t* cand, std::size_t nc, uint32_t th
       if (b != kNone) fetch_faces(b);
     }
     if (i + 4 < nc) fetch_corners(cand[i + 4]);
-    if (c.chunk == kNone && next_ == targets_.size()) break;
     sweep_one(c, cand[i], threshold);
   }
 }
@@ -1378,12 +1379,24 @@ void Simplifier::parallel_sweep(uint32_t threshold) {
   sweep(serial_, cand->data(), cand->size(), threshold);
 }
 
+// Before the last snapshot: what only the collapses need (about 200 bytes per input vertex) is
+// freed, so the last level reuses that memory instead of adding to the peak. Nothing reads it
+// after the last target: the sweeps stop there.
+void Simplifier::release_work() {
+  auto drop = [](auto& a) { std::remove_reference_t<decltype(a)>().swap(a); };
+  drop(Q_); drop(area_); drop(adj_); drop(adj_spare_); drop(adj_off_); drop(adj_cnt_); drop(adj_cap_);
+  drop(best_to_); drop(best_cost_); drop(rejected_); drop(was_target_); drop(pass_cost_); drop(pass_sel_);
+  drop(histogram_); drop(pass_cand_); drop(deferred_); drop(touched_); drop(live_list_); drop(heap_);
+  drop(heap_pos_);
+}
+
 void Simplifier::emit_reached() {
   fold(serial_);
   while (next_ < targets_.size() && live_vertices_ <= targets_[next_]) {
     SimplifyLevel level;
     level.target = targets_[next_++];
     level.reached = true;
+    if (next_ == targets_.size()) release_work();
     snapshot(level);
     result_.levels.push_back(std::move(level));
   }
@@ -1396,6 +1409,7 @@ void Simplifier::emit_final() {
     SimplifyLevel level;
     level.target = targets_[next_++];
     level.reached = false;
+    if (next_ == targets_.size()) release_work();
     snapshot(level);
     result_.levels.push_back(std::move(level));
   }
@@ -1425,6 +1439,10 @@ SimplifyResult Simplifier::run() {
   build_quadrics_and_boundary();
 
   emit_reached();
+  if (next_ == targets_.size()) {  // every target at or above the referenced vertices
+    result_.seconds = seconds_since(t0_);
+    return std::move(result_);
+  }
   if (opt_.order == SimplifyOrder::greedy) {
     build_queue();
     result_.setup_seconds = seconds_since(t0_);

@@ -16,7 +16,8 @@ namespace gravifix {
 /// `passes` (default) takes, in each pass, the candidates under the cost of the cheapest quarter
 /// and collapses them in vertex order: memory is walked in order rather than at random, about
 /// 3x faster than greedy on the 4M-face scan sample at the same max error; on large meshes a pass
-/// runs on all cores (SimplifyOptions::parallel_from_vertices).
+/// runs on all cores (SimplifyOptions::parallel_from_vertices). A vertex keeps at most one
+/// collapse per pass; small and serial passes also hold back the rings of their collapses.
 enum class SimplifyOrder { passes, greedy };
 
 struct SimplifyOptions {
