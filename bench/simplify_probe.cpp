@@ -52,10 +52,11 @@ int main(int argc, char** argv) {
     in = gravifix::make_scan_sample(o);
   }
   gravifix::SimplifyOptions so;
-  for (int i = 1; i + 1 < argc; ++i) {
+  for (int i = 1; i < argc; ++i) {  // --greedy may be the last argument
     const std::string a = argv[i];
-    if (a == "--boundary-weight") so.boundary_weight = std::stod(argv[i + 1]);
     if (a == "--greedy") so.order = gravifix::SimplifyOrder::greedy;
+    if (i + 1 == argc) break;
+    if (a == "--boundary-weight") so.boundary_weight = std::stod(argv[i + 1]);
     if (a == "--parallel-from") so.parallel_from_vertices = std::stoull(argv[i + 1]);
   }
   std::stringstream ss(targets_text);
