@@ -21,6 +21,7 @@
 
 #include "clean_checks.hpp"
 #include "defect_injector.hpp"
+#include "test_meshes.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/scan_sample.hpp"
@@ -590,20 +591,10 @@ TEST_CASE("clean: pieces split by a crack are joined where their boundary edges 
   // their facing boundary edges pair up and the pieces become one; with the right one twice as
   // fine only every other vertex has a partner, and snapping those once made pinches, removed the
   // larger piece and stretched the smaller one's outline into a zig-zag (reported clean).
-  auto grid = [](IndexedMesh& m, double x0, double step, uint32_t nx, uint32_t ny) {
-    const uint32_t base = static_cast<uint32_t>(m.vertex_count());
-    for (uint32_t j = 0; j <= ny; ++j)
-      for (uint32_t i = 0; i <= nx; ++i) m.positions.insert(m.positions.end(), {x0 + step * i, step * j, 0.0});
-    for (uint32_t j = 0; j < ny; ++j)
-      for (uint32_t i = 0; i < nx; ++i) {
-        const uint32_t a = base + j * (nx + 1) + i, b = a + 1, c = a + nx + 2, d = a + nx + 1;
-        m.triangles.insert(m.triangles.end(), {a, b, c, a, c, d});
-      }
-  };
   SECTION("matching spacing: joined into one piece") {
     IndexedMesh m;
-    grid(m, 0.0, 1.0, 10, 20);
-    grid(m, 10.1, 1.0, 10, 20);
+    gftest::append_flat_grid(m, 0.0, 1.0, 10, 20);
+    gftest::append_flat_grid(m, 10.1, 1.0, 10, 20);
     const CleanResult r = gravifix::clean_mesh(m);
     INFO("remaining: " << joined(r.log.remaining));
     CHECK(r.log.success);
@@ -618,8 +609,8 @@ TEST_CASE("clean: pieces split by a crack are joined where their boundary edges 
   }
   SECTION("spacing 1 against 0.5: not joined, the larger piece kept as it was") {
     IndexedMesh m;
-    grid(m, 0.0, 1.0, 10, 20);   // area 200
-    grid(m, 10.1, 0.498, 20, 40);  // area 199.2
+    gftest::append_flat_grid(m, 0.0, 1.0, 10, 20);   // area 200
+    gftest::append_flat_grid(m, 10.1, 0.498, 20, 40);  // area 199.2
     const CleanResult r = gravifix::clean_mesh(m);
     INFO("remaining: " << joined(r.log.remaining));
     CHECK(r.log.success);

@@ -17,6 +17,7 @@
 
 #include "clean_checks.hpp"
 #include "defect_injector.hpp"
+#include "test_meshes.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/scan_sample.hpp"
@@ -303,6 +304,44 @@ TEST_CASE("run: a native hole that touches itself at a vertex, through clusters 
     CHECK(many.result.clean_ok);
     CHECK(many.status.get("native") == one.status.get("native"));
     if (many.result.clean_ok) require_clean(many.clean.mesh);
+  }
+}
+
+TEST_CASE("run: split scans join close components as in core", "[run]") {
+  // clean's case (test_clean.cpp): two grids 0.1 apart, 0.25 median edges being the tolerance.
+  // With the same spacing the facing boundary edges pair up and the pieces become one; with the
+  // right one twice as fine only every other vertex has a partner: not joined, the larger kept.
+  // Split scans used to keep the largest piece only.
+  gftest::TempDir tmp;
+  for (const bool matching : {true, false}) {
+    INFO((matching ? "matching spacing" : "spacing 1 against 0.5"));
+    gravifix::IndexedMesh m;
+    gftest::append_flat_grid(m, 0.0, 1.0, 10, 20);
+    if (matching) gftest::append_flat_grid(m, 10.1, 1.0, 10, 20);
+    else gftest::append_flat_grid(m, 10.1, 0.498, 20, 40);  // area 199.2 against 200
+    const std::string name = matching ? "join" : "apart";
+    const std::string in = tmp.file(name + ".ply");
+    gravifix::write_ply(in, m);
+    const Outcome one = run_in(tmp, name + "_one", in, 0, {}, 1u << 30);
+    REQUIRE(one.result.clusters == 1);
+    REQUIRE(one.result.clean_ok);
+    CHECK(one.status.get("dropped") == (matching ? "0" : "1"));
+    for (uint64_t cluster_faces : {60u, 150u, 400u}) {
+      INFO("clusters of " << cluster_faces << " faces");
+      const Outcome many = run_in(tmp, name + "_c" + std::to_string(cluster_faces), in, cluster_faces, {}, 1u << 30);
+      CHECK(many.result.clusters > 1);
+      CHECK(many.result.clean_ok);
+      // (Not `loops`: a split scan counts the input's loops on the surface the partition kept,
+      // after joining and dropping: 1 here, against 2 in core. docs/status-string.md.)
+      for (const char* key : {"shells", "f", "dropped", "native"}) {
+        INFO(key);
+        CHECK(many.status.get(key) == one.status.get(key));
+      }
+      CHECK(many.clean.mesh.face_count() == (matching ? 800u : 400u));
+      const bool says_joined = many.result.log_text.find(matching ? "1 joined (21 vertices snapped" : "0 joined (0 vertices snapped") != std::string::npos;
+      CHECK(says_joined);
+      if (many.result.clean_ok) require_clean(many.clean.mesh);
+    }
   }
 }
 

@@ -6,6 +6,7 @@ add_library(gravifix_pipeline
   kd_cells.cpp
   chunk_store.cpp
   partition.cpp
+  component_join.cpp
   cluster_stage.cpp
   stitch_stage.cpp
   verify_output.cpp

@@ -11,7 +11,9 @@
 #include <mutex>
 #include <numeric>
 #include <unordered_map>
+#include <unordered_set>
 
+#include "component_join.hpp"
 #include "mesh/union_find.hpp"
 #include "vertex_bits.hpp"
 
@@ -38,6 +40,19 @@ class WeldMap {
   uint32_t operator()(uint32_t v) const {
     if (pairs_.empty() || !marked_[v]) return v;
     return std::lower_bound(pairs_.begin(), pairs_.end(), std::make_pair(v, 0u))->second;
+  }
+  // The same welds, then each snapped vertex (sorted by vertex) onto its target: what was
+  // welded onto a snapped vertex follows it.
+  WeldMap then(const std::vector<std::pair<uint32_t, uint32_t>>& snaps, uint64_t n) const {
+    auto moved = [&](uint32_t v) {
+      const auto it = std::lower_bound(snaps.begin(), snaps.end(), std::make_pair(v, 0u));
+      return it != snaps.end() && it->first == v ? it->second : v;
+    };
+    std::vector<std::pair<uint32_t, uint32_t>> pairs;
+    pairs.reserve(pairs_.size() + snaps.size());
+    for (const auto& [v, to] : pairs_) pairs.push_back({v, moved(to)});
+    pairs.insert(pairs.end(), snaps.begin(), snaps.end());
+    return WeldMap(n, std::move(pairs));
   }
 
  private:
@@ -225,6 +240,11 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   uint32_t keep_root = kVertexUnused;
   if (opt.keep_largest_component && st.shells > 1) {
     std::unordered_map<uint32_t, std::pair<uint64_t, double>> comp;
+    uint64_t placed_faces = 0;
+    for (uint64_t f : part.owned_faces) placed_faces += f;
+    const uint64_t sample_stride = std::max<uint64_t>(1, placed_faces / 200000);  // a sample is enough for a median
+    std::vector<double> lengths;
+    uint64_t seen = 0;
     mesh.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
       place(tris, n);
       for (std::size_t i = 0; i < n; ++i) {
@@ -235,6 +255,9 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
         if (q.nonfinite) continue;  // no area
         double p[3][3];
         for (int k = 0; k < 3; ++k) mesh.position(q.v[k], p[k]);
+        if (seen++ % sample_stride == 0)
+          lengths.push_back(std::sqrt((p[0][0] - p[1][0]) * (p[0][0] - p[1][0]) + (p[0][1] - p[1][1]) * (p[0][1] - p[1][1]) +
+                                      (p[0][2] - p[1][2]) * (p[0][2] - p[1][2])));
         const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
         const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
         const double x = u[1] * w[2] - u[2] * w[1], y = u[2] * w[0] - u[0] * w[2], z = u[0] * w[1] - u[1] * w[0];
@@ -245,6 +268,44 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
       if (keep_root == kVertexUnused || e.second > comp[keep_root].second ||
           (e.second == comp[keep_root].second && r < keep_root))
         keep_root = r;
+    // Close components join the largest (welds onto its boundary vertices), then the rest go.
+    if (opt.join_tolerance_edges > 0 && !lengths.empty()) {
+      std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+      st.median_edge_length = lengths[lengths.size() / 2];
+      st.join_tolerance = opt.join_tolerance_edges * st.median_edge_length;
+      std::vector<std::pair<double, uint32_t>> others;  // (area, root), largest first
+      for (const auto& [r, e] : comp)
+        if (r != keep_root) others.push_back({e.second, r});
+      std::sort(others.begin(), others.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+      std::unordered_set<uint32_t> candidates;
+      for (const auto& [a, r] : others) {
+        if (st.join_candidate_faces + comp[r].first > opt.join_max_faces) {
+          ++st.join_skipped_components;
+          continue;
+        }
+        st.join_candidate_faces += comp[r].first;
+        candidates.insert(r);
+      }
+      const ComponentFaces faces = [&](const std::function<void(const uint32_t*, uint32_t)>& visit) {
+        mesh.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
+          place(tris, n);
+          for (std::size_t i = 0; i < n; ++i)
+            if (placed[i].owner != nc && !placed[i].nonfinite) visit(placed[i].v, shells.find(placed[i].v[0]));
+        }, kBlock);
+      };
+      const ComponentJoin join = join_close_components(
+          faces, [&](uint32_t v, double* p) { mesh.position(v, p); }, keep_root, candidates, st.join_tolerance);
+      if (!join.snaps.empty()) {
+        weld = weld.then(join.snaps, nv);
+        for (const auto& [v, to] : join.snaps) shells.unite(v, to);
+        st.components_joined = join.joined.size();
+        st.vertices_snapped = join.snaps.size();
+      }
+      for (uint32_t r : join.joined) comp.erase(r);
+      const uint32_t old_root = keep_root;
+      keep_root = shells.find(keep_root);
+      if (keep_root != old_root) comp[keep_root] = comp[old_root], comp.erase(old_root);
+    }
     for (const auto& [r, e] : comp)
       if (r != keep_root) st.dropped_components.push_back(e);
     std::sort(st.dropped_components.begin(), st.dropped_components.end(),

@@ -46,6 +46,11 @@ struct PartitionStats {
   uint64_t shells = 0;                 // components of the faces through shared vertices
   /// With PartitionOptions::keep_largest_component: the other components, (faces, area), largest first.
   std::vector<std::pair<uint64_t, double>> dropped_components;
+  /// Close components joined to the largest (PartitionOptions::join_tolerance_edges), as in core.
+  uint64_t components_joined = 0, vertices_snapped = 0;
+  uint64_t join_candidate_faces = 0;   // faces of the components looked at for joining
+  uint64_t join_skipped_components = 0;  // too large to look at (join_max_faces)
+  double median_edge_length = 0, join_tolerance = 0;
   double seconds_vertices = 0, seconds_weld = 0, seconds_faces = 0;
 };
 
@@ -65,10 +70,15 @@ struct PartitionOptions {
   bool weld = true;                    // merge identical coordinates (off to diagnose an output as is)
   std::size_t buffer_bytes = std::size_t(64) << 20;  // for all chunk buffers together
   std::string name = "faces";          // chunk file prefix
-  /// Keep only the largest component by area (after welding). The clusters cannot see whole
-  /// components, so `run` decides this here when it splits a scan; a single cluster's clean does
-  /// it itself (and also joins close components, which split scans do not).
+  /// Keep only the largest component by area (after welding), after joining to it the components
+  /// whose boundary edges land on its boundary edges (clean's rule and tolerance). The clusters
+  /// cannot see whole components, so `run` decides this here when it splits a scan; a single
+  /// cluster's clean does it itself.
   bool keep_largest_component = false;
+  double join_tolerance_edges = 0.25;  // x the median edge length (of a sample); 0: no joining
+  /// The other components are looked at for joining largest first while their faces add up to at
+  /// most this (about 60 bytes each while joining); the rest are dropped unexamined.
+  uint64_t join_max_faces = 2'000'000;
   /// Keep the 4-byte owner state per vertex after partitioning; without it only `shared` stays.
   bool keep_vertex_owner = true;
 };

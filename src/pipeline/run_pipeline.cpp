@@ -226,6 +226,10 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
        "\"clusters\": " + std::to_string(nc) + ", \"triangles\": " + std::to_string(ps.triangles) +
            ", \"ghost_records\": " + std::to_string(ps.ghost_records) + ", \"vertices_welded\": " +
            std::to_string(ps.vertices_welded) + ", \"shells\": " + std::to_string(ps.shells) +
+           ", \"components_joined\": " + std::to_string(ps.components_joined) + ", \"vertices_snapped\": " +
+           std::to_string(ps.vertices_snapped) + ", \"join_tolerance\": " + json_number(ps.join_tolerance) +
+           ", \"join_candidate_faces\": " + std::to_string(ps.join_candidate_faces) +
+           ", \"join_skipped_components\": " + std::to_string(ps.join_skipped_components) +
            ", \"seconds_vertices\": " + json_number(ps.seconds_vertices) + ", \"seconds_weld\": " +
            json_number(ps.seconds_weld) + ", \"seconds_faces\": " + json_number(ps.seconds_faces),
        take_stage_peak());
@@ -346,7 +350,14 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     total.median_edge_length = c.median_edge_length;
     total.removed_components.insert(total.removed_components.end(), c.removed_components.begin(),
                                     c.removed_components.end());
+  } else {  // the partition joined and selected the components
+    total.components_in = ps.shells;
+    total.components_joined = ps.components_joined;
+    total.vertices_snapped = ps.vertices_snapped;
+    total.join_tolerance = ps.join_tolerance;
+    total.median_edge_length = ps.median_edge_length;
   }
+  const uint64_t components_in = total.components_in;  // ps goes with the partition below
   const std::unique_ptr<KdCells> cells = std::move(part.cells);
   part = Partition();
   trim_heap();
@@ -361,7 +372,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   StitchResult st = stitch_and_write(in, *cells, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
   trim_heap();
   add_clean_log(total, st.band_clean);
-  if (!plan.single) total.components_in = ps.shells;
+  total.components_in = components_in;  // not the band's
   total.removed_components.insert(total.removed_components.end(), st.dropped.begin(), st.dropped.end());
   json("band", st.seconds_band, "\"faces\": " + std::to_string(st.band_faces) + ", \"rim_vertices\": " +
                                     std::to_string(st.band_rim_vertices) + ", \"frozen_faces\": " +
