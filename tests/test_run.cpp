@@ -345,6 +345,70 @@ TEST_CASE("run: split scans join close components as in core", "[run]") {
   }
 }
 
+TEST_CASE("run: a real scan cracked in two is joined back through clusters", "[run]") {
+  // The cleaned bunny cut at the median x: the faces right of it get their own copies of the
+  // seam vertices, moved by up to 0.05 median edges (under the 0.25 tolerance). A split run used
+  // to keep one half; it now snaps the copies back onto the originals, so the whole bunny comes
+  // back, at the original positions.
+  const std::string src = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
+  if (!fs::exists(src)) {
+    WARN("missing " << src);
+    return;
+  }
+  const gravifix::IndexedMesh bunny = gravifix::clean_mesh(gravifix::read_ply(src).mesh).mesh;
+  const std::size_t nf = bunny.face_count();
+  std::vector<double> xs;
+  for (std::size_t v = 0; v < bunny.vertex_count(); ++v) xs.push_back(bunny.positions[3 * v]);
+  std::nth_element(xs.begin(), xs.begin() + xs.size() / 2, xs.end());
+  const double cut = xs[xs.size() / 2];
+  auto right = [&](std::size_t f) {
+    double x = 0;
+    for (int k = 0; k < 3; ++k) x += bunny.positions[3 * std::size_t(bunny.triangles[3 * f + k])];
+    return x / 3 > cut;
+  };
+  std::vector<uint8_t> left_uses(bunny.vertex_count(), 0);
+  for (std::size_t f = 0; f < nf; ++f)
+    if (!right(f))
+      for (int k = 0; k < 3; ++k) left_uses[bunny.triangles[3 * f + k]] = 1;
+  std::vector<double> len;
+  for (std::size_t f = 0; f < nf; f += 10) {
+    const double* a = &bunny.positions[3 * std::size_t(bunny.triangles[3 * f])];
+    const double* b = &bunny.positions[3 * std::size_t(bunny.triangles[3 * f + 1])];
+    len.push_back(std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2])));
+  }
+  std::nth_element(len.begin(), len.begin() + len.size() / 2, len.end());
+  const double shift = 0.05 * len[len.size() / 2];
+  gravifix::IndexedMesh cracked = bunny;
+  std::vector<uint32_t> copy(bunny.vertex_count(), UINT32_MAX);
+  uint32_t copies = 0;
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!right(f)) continue;
+    for (int k = 0; k < 3; ++k) {
+      uint32_t& v = cracked.triangles[3 * f + k];
+      if (!left_uses[v]) continue;
+      if (copy[v] == UINT32_MAX) {
+        copy[v] = static_cast<uint32_t>(cracked.vertex_count());
+        const double d = (copies++ % 2 ? 1 : -1) * shift;  // alternate sides of the seam
+        cracked.positions.insert(cracked.positions.end(),
+                                 {bunny.positions[3 * v] + d, bunny.positions[3 * v + 1] - d, bunny.positions[3 * v + 2] + d});
+      }
+      v = copy[v];
+    }
+  }
+  REQUIRE(copies > 100);
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("cracked.ply");
+  gravifix::write_ply(in, cracked);
+  const Outcome many = run_in(tmp, "many", in, 5000);
+  CHECK(many.result.clusters > 8);
+  CHECK(many.result.clean_ok);
+  CHECK(many.status.get("dropped") == "0");
+  CHECK(many.clean.mesh.face_count() == nf);
+  CHECK(many.clean.mesh.vertex_count() == bunny.vertex_count());
+  CHECK(many.result.log_text.find("joined (" + std::to_string(copies) + " vertices snapped") != std::string::npos);
+  if (many.result.clean_ok) require_clean(many.clean.mesh);
+}
+
 TEST_CASE("run: many pinched native holes on cell walls keep their fans apart", "[run]") {
   // 49 figure-8 holes (two quads removed corner to corner, every 6 quads): with small clusters
   // many pinch corners sit on a cell wall, where one fan is an interior face of a cluster (a
