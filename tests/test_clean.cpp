@@ -22,6 +22,7 @@
 #include "clean_checks.hpp"
 #include "defect_injector.hpp"
 #include "test_meshes.hpp"
+#include "test_util.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/scan_sample.hpp"
@@ -105,7 +106,7 @@ std::string joined(const std::vector<std::string>& items) {
 }
 
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+using gftest::same_bits;
 
 /// Every output vertex has the position (bit for bit), colour and quality of the input vertex
 /// named by original_vertex.

@@ -193,3 +193,37 @@ TEST_CASE("compare: the bunny against its clean (only unreferenced vertices drop
   CHECK(c.hausdorff <= 1e-12 * c.diagonal_a);
   CHECK(c.diagonal_a == Approx(gravifix::surface_diagonal(r.mesh)));
 }
+
+TEST_CASE("compare: a reused comparer gives compare_surfaces' results bit for bit", "[compare]") {
+  // The clean mesh's index built once and its samples measured in blocks (here of 1000, so the
+  // sums cross many blocks): every figure must equal the one-shot comparison's.
+  auto o = gravifix::scan_sample_options_for_faces(40000);
+  o.defects = false;
+  const gravifix::IndexedMesh a = gravifix::make_scan_sample(o);
+  gravifix::IndexedMesh b = a;  // a coarser stand-in: every other face, and one moved vertex
+  b.triangles.clear();
+  for (std::size_t f = 0; f < a.face_count(); f += 2) b.triangles.insert(b.triangles.end(), &a.triangles[3 * f], &a.triangles[3 * f] + 3);
+  b.positions[3 * 7 + 2] += 0.5;
+  const auto with_nan = with_unreferenced_and_nan(grid(8, 0.0));
+  gravifix::IndexedMesh nan_only;
+  nan_only.positions = {0, 0, 0, 1, 0, 0, std::numeric_limits<double>::quiet_NaN(), 1, 0};
+  nan_only.triangles = {0, 1, 2};
+  const gravifix::IndexedMesh* pairs[][2] = {{&a, &b}, {&b, &a}, {&a, &a}, {&with_nan, &b}, {&a, &nan_only}, {&nan_only, &a}};
+  for (const auto& p : pairs) {
+    const gravifix::SurfaceComparison one = gravifix::compare_surfaces(*p[0], *p[1]);
+    for (std::size_t block : {std::size_t(1000), std::size_t(1) << 20}) {
+      INFO("block " << block);
+      const gravifix::SurfaceComparer comparer(*p[0], block);
+      const gravifix::SurfaceComparison two = comparer.compare(*p[1]);
+      for (const auto& [x, y] : {std::pair{one.a_to_b, two.a_to_b}, std::pair{one.b_to_a, two.b_to_a}}) {
+        CHECK(x.samples == y.samples);
+        CHECK(gftest::same_bits(x.max, y.max));
+        CHECK(gftest::same_bits(x.mean, y.mean));
+        CHECK(gftest::same_bits(x.rms, y.rms));
+      }
+      CHECK(gftest::same_bits(one.hausdorff, two.hausdorff));
+      CHECK(gftest::same_bits(one.diagonal_a, two.diagonal_a));
+      CHECK(one.b_vertex_distance == two.b_vertex_distance);
+    }
+  }
+}

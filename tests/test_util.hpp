@@ -19,6 +19,9 @@
 
 namespace gftest {
 
+/// Equal bit patterns (so -0.0 differs from 0.0, and a NaN equals the same NaN).
+inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
 namespace fs = std::filesystem;
 
 inline std::string data_file(const std::string& name) { return std::string(GRAVIFIX_TEST_DATA) + "/" + name; }

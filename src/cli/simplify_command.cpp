@@ -76,10 +76,11 @@ int simplify_command(const std::vector<std::string>& args) {
       << r.parallel_passes << " of them on all cores, " << r.serial_leftovers << " candidates left to serial sweeps)\n";
   bool all_ok = true;
   std::string fields;
+  const SurfaceComparer reference(mesh);  // the clean mesh's index, built once for every level
   for (std::size_t i = 0; i < r.levels.size(); ++i) {
     SimplifyLevel& level = r.levels[i];
     const std::string out = (fs::path(out_dir) / (stem + "_" + level_name(level.target) + ".ply")).string();
-    const LevelOutcome o = finish_level(&mesh, level, out, in_path.filename().string());
+    const LevelOutcome o = finish_level(&reference, level, out, in_path.filename().string());
     if (o.repaired) remake_levels_below(r.levels, i, so);
     log << o.log_line() << "\n";
     if (!o.clean) all_ok = false;

@@ -282,6 +282,48 @@ double surface_diagonal(const IndexedMesh& mesh) {
   return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
+SurfaceComparer::SurfaceComparer(const IndexedMesh& a, std::size_t block_samples)
+    : a_(a), index_(a), diagonal_(surface_diagonal(a)), block_(std::max<std::size_t>(1, block_samples)) {}
+
+SurfaceComparison SurfaceComparer::compare(const IndexedMesh& b) const {
+  SurfaceComparison r;
+  r.diagonal_a = diagonal_;
+  {
+    // A's samples in samples_of's order, a block at a time; the sums run in the same order.
+    const SurfaceIndex ib(b);
+    const std::vector<uint8_t> used = surface_vertices(a_);
+    std::vector<double> pts;
+    double sum = 0, sum2 = 0;
+    auto flush = [&]() {
+      for (const double x : ib.distances(pts)) r.a_to_b.max = std::max(r.a_to_b.max, x), sum += x, sum2 += x * x;
+      r.a_to_b.samples += pts.size() / 3;
+      pts.clear();
+    };
+    for (std::size_t v = 0; v < used.size(); ++v) {
+      if (!used[v]) continue;
+      pts.insert(pts.end(), &a_.positions[3 * v], &a_.positions[3 * v] + 3);
+      if (pts.size() == 3 * block_) flush();
+    }
+    const auto& P = a_.positions;
+    const auto& T = a_.triangles;
+    for (std::size_t f = 0; f < a_.face_count(); ++f) {
+      if (!a_.finite_face(f)) continue;
+      for (int c = 0; c < 3; ++c)
+        pts.push_back((P[3 * std::size_t(T[3 * f]) + c] + P[3 * std::size_t(T[3 * f + 1]) + c] + P[3 * std::size_t(T[3 * f + 2]) + c]) / 3.0);
+      if (pts.size() == 3 * block_) flush();
+    }
+    flush();
+    if (r.a_to_b.samples) r.a_to_b.mean = sum / r.a_to_b.samples, r.a_to_b.rms = std::sqrt(sum2 / r.a_to_b.samples);
+  }
+  std::vector<uint32_t> b_vertices;
+  const std::vector<double> bd = index_.distances(samples_of(b, &b_vertices));
+  r.b_to_a = stats(bd);
+  r.b_vertex_distance.assign(b.vertex_count(), 0.0);
+  for (std::size_t i = 0; i < b_vertices.size(); ++i) r.b_vertex_distance[b_vertices[i]] = bd[i];
+  r.hausdorff = std::max(r.a_to_b.max, r.b_to_a.max);
+  return r;
+}
+
 SurfaceComparison compare_surfaces(const IndexedMesh& a, const IndexedMesh& b) {
   SurfaceComparison r;
   r.diagonal_a = surface_diagonal(a);

@@ -58,4 +58,20 @@ double surface_diagonal(const IndexedMesh& mesh);
 /// A mesh without surface has no samples, and the other's samples are at infinity from it.
 SurfaceComparison compare_surfaces(const IndexedMesh& a, const IndexedMesh& b);
 
+/// compare_surfaces(a, b) for one A and several B (a clean mesh and its levels): A's index is
+/// built once, and A's samples are measured in blocks instead of being held all at once. The
+/// results are those of compare_surfaces, bit for bit. `a` must outlive it.
+class SurfaceComparer {
+ public:
+  /// `block_samples`: how many of A's samples are measured at a time (24 bytes each).
+  explicit SurfaceComparer(const IndexedMesh& a, std::size_t block_samples = std::size_t(1) << 20);
+  SurfaceComparison compare(const IndexedMesh& b) const;
+
+ private:
+  const IndexedMesh& a_;
+  SurfaceIndex index_;
+  double diagonal_ = 0;
+  std::size_t block_;
+};
+
 }  // namespace gravifix

@@ -66,7 +66,7 @@ void LevelOutcome::set_error(double max_percent, double mean_percent) {
   status = level_status_field(name, vertices, faces, max_error_percent, repaired);
 }
 
-LevelOutcome finish_level(const IndexedMesh* reference, SimplifyLevel& level, const std::string& path,
+LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map) {
   LevelOutcome o;
   o.name = level_name(level.target);
@@ -107,7 +107,7 @@ LevelOutcome finish_level(const IndexedMesh* reference, SimplifyLevel& level, co
 
   if (reference) {
     t0 = std::chrono::steady_clock::now();
-    const SurfaceComparison cmp = compare_surfaces(*reference, level.mesh);
+    const SurfaceComparison cmp = reference->compare(level.mesh);
     o.compare_seconds = since(t0);
     o.set_error(100 * cmp.hausdorff / cmp.diagonal_a,
                 100 * std::max(cmp.a_to_b.mean, cmp.b_to_a.mean) / cmp.diagonal_a);

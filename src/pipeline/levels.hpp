@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mesh/status_string.hpp"
+#include "mesh/surface_distance.hpp"
 #include "simplify/qem_simplify.hpp"
 
 namespace gravifix {
@@ -40,7 +41,7 @@ struct LevelOutcome {
 /// writes it to `path` with `orig_index` = index in the clean mesh (`index_map`, when given, maps
 /// the level's original_index values to those indices), and, when `reference` is given, measures
 /// its error against it (else the caller measures and calls set_error).
-LevelOutcome finish_level(const IndexedMesh* reference, SimplifyLevel& level, const std::string& path,
+LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map = nullptr);
 
 /// After finish_level repaired levels[k], the coarser levels of the same collapse sequence may
