@@ -26,8 +26,26 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
       c[k] = (m.positions[3 * m.triangles[3 * f] + k] + m.positions[3 * m.triangles[3 * f + 1] + k] +
               m.positions[3 * m.triangles[3 * f + 2] + k]) / 3.0;
   };
+  // Each centroid's running minimum starts at its distance to its nearest corner: the corners are
+  // clean vertices (see the header), so no point of the clean surface is farther than that, and
+  // only blocks whose box comes closer are searched (starting at infinity, every centroid was
+  // searched in the first block and again in most of the others).
   std::vector<std::vector<double>> best(nl);
-  for (std::size_t l = 0; l < nl; ++l) best[l].assign(levels[l]->face_count(), std::numeric_limits<double>::infinity());
+  for (std::size_t l = 0; l < nl; ++l) {
+    const IndexedMesh& m = *levels[l];
+    best[l].assign(m.face_count(), std::numeric_limits<double>::infinity());
+    for (std::size_t f = 0; f < m.face_count(); ++f) {
+      if (!m.finite_face(f)) continue;
+      double c[3];
+      centroid(l, f, c);
+      double d2 = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 3; ++k) {
+        const double* p = &m.positions[3 * std::size_t(m.triangles[3 * f + k])];
+        d2 = std::min(d2, (c[0] - p[0]) * (c[0] - p[0]) + (c[1] - p[1]) * (c[1] - p[1]) + (c[2] - p[2]) * (c[2] - p[2]));
+      }
+      best[l][f] = std::sqrt(d2);
+    }
+  }
   std::vector<std::unique_ptr<SurfaceIndex>> index;
   for (const IndexedMesh* m : levels) index.push_back(std::make_unique<SurfaceIndex>(*m));
   // A first search radius per level (twice its mean edge length, from a sample of faces): almost

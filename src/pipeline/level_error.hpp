@@ -2,8 +2,9 @@
 // The error of each level against the clean mesh as written, in bounded memory: the clean file is
 // read in blocks of faces (in file order, which `run` writes cluster by cluster, so blocks are
 // compact in space). Per block: the distance from its samples to each level's surface, and from
-// each level's face centroids to the block's surface (kept as a running minimum; points farther
-// from the block's box than their current minimum are not queried). Level vertices are vertices
+// each level's face centroids to the block's surface (kept as a running minimum that starts at
+// the centroid's distance to its nearest corner; points farther from the block's box than their
+// current minimum are not queried). Level vertices are vertices
 // of the clean mesh: their distance is 0 and they count as samples. As in compare_surfaces, the
 // surfaces are the faces with three finite corners and the samples their vertices and centroids
 // (an unreferenced vertex of the clean file is no sample and does not count for the diagonal).
