@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace gravifix {
 
@@ -41,39 +42,104 @@ struct Cells {
 
 bool degenerate(const uint32_t* v) { return v[0] == v[1] || v[1] == v[2] || v[0] == v[2]; }
 
+using Grid = std::unordered_multimap<uint64_t, uint32_t>;  // cell of side tol -> vertices in it
+
+// Calls visit(vertex, squared distance) for each vertex of `grid` within tol of p, until it
+// returns true; returns whether one did.
+template <class Visit>
+bool any_within(const Grid& grid, const Cells& cells, const std::function<void(uint32_t, double*)>& position,
+                const double* p, Visit&& visit) {
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        auto [a, b] = grid.equal_range(cells.key(p, dx, dy, dz));
+        for (auto it = a; it != b; ++it) {
+          double q[3];
+          position(it->second, q);
+          const double d2 = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
+          if (d2 <= cells.tol * cells.tol && visit(it->second, d2)) return true;
+        }
+      }
+  return false;
+}
+
 }  // namespace
 
 ComponentJoin join_close_components(const ComponentFaces& faces, const std::function<void(uint32_t, double*)>& position,
-                                    uint32_t largest, const std::unordered_set<uint32_t>& candidates, double tol) {
+                                    uint32_t largest, const std::vector<uint32_t>& candidates, double tol,
+                                    std::size_t max_boundary_vertices, uint64_t& skipped) {
   ComponentJoin out;
   if (!(tol > 0) || candidates.empty()) return out;
   const Cells cells{tol};
+  std::unordered_map<uint32_t, std::size_t> rank;  // candidate root -> place in the order
+  for (std::size_t i = 0; i < candidates.size(); ++i) rank.emplace(candidates[i], i);
 
   // The candidates' boundary edges (their faces are few: the caller bounds them).
   std::vector<HalfEdge> he;
   faces([&](const uint32_t* v, uint32_t root) {
-    if (degenerate(v) || !candidates.count(root)) return;
+    if (degenerate(v) || !rank.count(root)) return;
     for (int k = 0; k < 3; ++k) he.push_back({undirected(v[k], v[(k + 1) % 3]), v[k], v[(k + 1) % 3], root});
   });
-  const std::vector<HalfEdge> other = boundary_of(he);
-  if (other.empty()) return out;
+  std::vector<HalfEdge> other = boundary_of(he);
+  // The largest candidates first, while their boundary vertices fit.
+  std::sort(other.begin(), other.end(), [&](const HalfEdge& x, const HalfEdge& y) {
+    return rank.at(x.root) != rank.at(y.root) ? rank.at(x.root) < rank.at(y.root) : x.key < y.key;
+  });
   std::unordered_map<uint32_t, uint32_t> root_of;  // candidates' boundary vertices
-  for (const HalfEdge& e : other) root_of.emplace(e.a, e.root), root_of.emplace(e.b, e.root);
-  // Where the largest's faces can matter: the cells around those vertices, and their box.
-  std::unordered_set<uint64_t> near_cells;
+  for (std::size_t i = 0; i < other.size();) {
+    std::size_t j = i;
+    std::vector<uint32_t> verts;
+    for (; j < other.size() && other[j].root == other[i].root; ++j) verts.push_back(other[j].a), verts.push_back(other[j].b);
+    std::sort(verts.begin(), verts.end());
+    verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+    if (root_of.size() + verts.size() > max_boundary_vertices) break;  // the rest: counted below
+    for (uint32_t v : verts) root_of.emplace(v, other[i].root);
+    i = j;
+  }
+  {
+    std::unordered_set<uint32_t> kept_roots;
+    for (const auto& [v, r] : root_of) kept_roots.insert(r);
+    std::unordered_set<uint32_t> dropped_roots;
+    for (const HalfEdge& e : other)
+      if (!kept_roots.count(e.root)) dropped_roots.insert(e.root);
+    skipped += dropped_roots.size();
+    std::erase_if(other, [&](const HalfEdge& e) { return !kept_roots.count(e.root); });
+  }
+  if (other.empty()) return out;
+  // Where the largest's faces can matter: within tol of one of those vertices. A bitmap of
+  // coarse cells (at most 256 per side of their box, none smaller than tol), each marked with
+  // its neighbours, rules out most points in one lookup; then the exact test in cells of tol.
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  Grid other_grid;
   for (const auto& [v, r] : root_of) {
     double p[3];
     position(v, p);
     for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k] - tol), hi[k] = std::max(hi[k], p[k] + tol);
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) near_cells.insert(cells.key(p, dx, dy, dz));
+    other_grid.emplace(cells.key(p), v);
+  }
+  constexpr int64_t kSide = 256;
+  double g = tol;
+  for (int k = 0; k < 3; ++k) g = std::max(g, (hi[k] - lo[k]) / double(kSide - 2));
+  auto coarse = [&](const double* p, int k) { return std::clamp<int64_t>(static_cast<int64_t>((p[k] - lo[k]) / g), 0, kSide - 1); };
+  std::vector<uint64_t> bitmap(kSide * kSide * kSide / 64, 0);
+  auto bit = [&](int64_t x, int64_t y, int64_t z) { return (x * kSide + y) * kSide + z; };
+  for (const auto& [v, r] : root_of) {
+    double p[3];
+    position(v, p);
+    const int64_t x = coarse(p, 0), y = coarse(p, 1), z = coarse(p, 2);
+    for (int64_t a = std::max<int64_t>(0, x - 1); a <= std::min(kSide - 1, x + 1); ++a)
+      for (int64_t b = std::max<int64_t>(0, y - 1); b <= std::min(kSide - 1, y + 1); ++b)
+        for (int64_t c = std::max<int64_t>(0, z - 1); c <= std::min(kSide - 1, z + 1); ++c) {
+          const int64_t i = bit(a, b, c);
+          bitmap[i / 64] |= uint64_t(1) << (i % 64);
+        }
   }
   auto near = [&](const double* p) {
     for (int k = 0; k < 3; ++k)
       if (p[k] < lo[k] || p[k] > hi[k]) return false;
-    return near_cells.count(cells.key(p)) > 0;
+    const int64_t i = bit(coarse(p, 0), coarse(p, 1), coarse(p, 2));
+    if (!((bitmap[i / 64] >> (i % 64)) & 1)) return false;
+    return any_within(other_grid, cells, position, p, [](uint32_t, double) { return true; });
   };
 
   // The largest's boundary edges near them: an edge with both ends near has all its faces among
@@ -93,7 +159,7 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
   });
   const std::vector<HalfEdge> main = boundary_of(he);
   std::unordered_set<uint64_t> main_edges;
-  std::unordered_multimap<uint64_t, uint32_t> grid;  // the largest's boundary vertices near
+  Grid grid;  // the largest's boundary vertices near
   for (const HalfEdge& e : main) {
     main_edges.insert(e.key);
     for (uint32_t x : {e.a, e.b}) {
@@ -111,18 +177,10 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
     position(v, p);
     double best = tol * tol;
     uint32_t best_v = UINT32_MAX;
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          auto [a, b] = grid.equal_range(cells.key(p, dx, dy, dz));
-          for (auto it = a; it != b; ++it) {
-            double q[3];
-            position(it->second, q);
-            const double d[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
-            const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            if (d2 <= best && (best_v == UINT32_MAX || d2 < best || it->second < best_v)) best = d2, best_v = it->second;
-          }
-        }
+    any_within(grid, cells, position, p, [&](uint32_t x, double d2) {
+      if (d2 <= best && (best_v == UINT32_MAX || d2 < best || x < best_v)) best = d2, best_v = x;
+      return false;
+    });
     if (best_v != UINT32_MAX) target.emplace(v, best_v);
   }
 

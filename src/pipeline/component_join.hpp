@@ -8,7 +8,6 @@
 
 #include <cstdint>
 #include <functional>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -22,10 +21,14 @@ struct ComponentJoin {
 /// Calls its argument once per kept face with the face's 3 (welded) vertex ids and its component root.
 using ComponentFaces = std::function<void(const std::function<void(const uint32_t* v, uint32_t root)>&)>;
 
-/// `faces` is walked twice. Only faces of `largest` and of `candidates` are looked at; `position`
-/// gives a vertex's coordinates. Memory: about 60 bytes per candidate face, plus the largest's
-/// faces near the candidates' boundaries.
+/// `faces` is walked twice. Only faces of `largest` and of `candidates` (roots, largest first) are
+/// looked at; `position` gives a vertex's coordinates. Of the candidates, the largest are kept
+/// while their boundary vertices add up to at most `max_boundary_vertices` (a scan with a million
+/// specks of noise must not cost a million cells per speck); `skipped` counts the others. Memory:
+/// about 60 bytes per candidate face, a 2 MiB bitmap, and the largest's faces near the candidates'
+/// boundaries.
 ComponentJoin join_close_components(const ComponentFaces& faces, const std::function<void(uint32_t, double*)>& position,
-                                    uint32_t largest, const std::unordered_set<uint32_t>& candidates, double tol);
+                                    uint32_t largest, const std::vector<uint32_t>& candidates, double tol,
+                                    std::size_t max_boundary_vertices, uint64_t& skipped);
 
 }  // namespace gravifix

@@ -277,14 +277,14 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
       for (const auto& [r, e] : comp)
         if (r != keep_root) others.push_back({e.second, r});
       std::sort(others.begin(), others.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
-      std::unordered_set<uint32_t> candidates;
+      std::vector<uint32_t> candidates;  // largest first
       for (const auto& [a, r] : others) {
         if (st.join_candidate_faces + comp[r].first > opt.join_max_faces) {
           ++st.join_skipped_components;
           continue;
         }
         st.join_candidate_faces += comp[r].first;
-        candidates.insert(r);
+        candidates.push_back(r);
       }
       const ComponentFaces faces = [&](const std::function<void(const uint32_t*, uint32_t)>& visit) {
         mesh.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
@@ -293,8 +293,9 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
             if (placed[i].owner != nc && !placed[i].nonfinite) visit(placed[i].v, shells.find(placed[i].v[0]));
         }, kBlock);
       };
-      const ComponentJoin join = join_close_components(
-          faces, [&](uint32_t v, double* p) { mesh.position(v, p); }, keep_root, candidates, st.join_tolerance);
+      const ComponentJoin join =
+          join_close_components(faces, [&](uint32_t v, double* p) { mesh.position(v, p); }, keep_root, candidates,
+                                st.join_tolerance, opt.join_max_boundary_vertices, st.join_skipped_components);
       if (!join.snaps.empty()) {
         weld = weld.then(join.snaps, nv);
         for (const auto& [v, to] : join.snaps) shells.unite(v, to);

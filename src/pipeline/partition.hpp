@@ -49,7 +49,7 @@ struct PartitionStats {
   /// Close components joined to the largest (PartitionOptions::join_tolerance_edges), as in core.
   uint64_t components_joined = 0, vertices_snapped = 0;
   uint64_t join_candidate_faces = 0;   // faces of the components looked at for joining
-  uint64_t join_skipped_components = 0;  // too large to look at (join_max_faces)
+  uint64_t join_skipped_components = 0;  // not looked at: past join_max_faces or join_max_boundary_vertices
   double median_edge_length = 0, join_tolerance = 0;
   double seconds_vertices = 0, seconds_weld = 0, seconds_faces = 0;
 };
@@ -79,6 +79,8 @@ struct PartitionOptions {
   /// The other components are looked at for joining largest first while their faces add up to at
   /// most this (about 60 bytes each while joining); the rest are dropped unexamined.
   uint64_t join_max_faces = 2'000'000;
+  /// And while their boundary vertices add up to at most this (largest components first).
+  std::size_t join_max_boundary_vertices = 500'000;
   /// Keep the 4-byte owner state per vertex after partitioning; without it only `shared` stays.
   bool keep_vertex_owner = true;
 };
