@@ -12,6 +12,7 @@ namespace {
 struct HalfEdge {
   uint64_t key;  // the undirected edge
   uint32_t a, b, root;
+  uint32_t rank = 0;  // of a candidate's edge: its component's place in the candidates' order
 };
 
 uint64_t undirected(uint32_t a, uint32_t b) { return a < b ? (uint64_t(a) << 32) | b : (uint64_t(b) << 32) | a; }
@@ -77,13 +78,14 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
   // The candidates' boundary edges (their faces are few: the caller bounds them).
   std::vector<HalfEdge> he;
   faces([&](const uint32_t* v, uint32_t root) {
-    if (degenerate(v) || !rank.count(root)) return;
-    for (int k = 0; k < 3; ++k) he.push_back({undirected(v[k], v[(k + 1) % 3]), v[k], v[(k + 1) % 3], root});
+    if (degenerate(v) || !rank.count(root)) return;  // (the largest is never a candidate)
+    const auto r = static_cast<uint32_t>(rank.at(root));
+    for (int k = 0; k < 3; ++k) he.push_back({undirected(v[k], v[(k + 1) % 3]), v[k], v[(k + 1) % 3], root, r});
   });
   std::vector<HalfEdge> other = boundary_of(he);
   // The largest candidates first, while their boundary vertices fit.
-  std::sort(other.begin(), other.end(), [&](const HalfEdge& x, const HalfEdge& y) {
-    return rank.at(x.root) != rank.at(y.root) ? rank.at(x.root) < rank.at(y.root) : x.key < y.key;
+  std::sort(other.begin(), other.end(), [](const HalfEdge& x, const HalfEdge& y) {
+    return x.rank != y.rank ? x.rank < y.rank : x.key < y.key;
   });
   std::unordered_map<uint32_t, uint32_t> root_of;  // candidates' boundary vertices
   for (std::size_t i = 0; i < other.size();) {
