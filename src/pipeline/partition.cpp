@@ -11,7 +11,6 @@
 #include <mutex>
 #include <numeric>
 #include <unordered_map>
-#include <unordered_set>
 
 #include "component_join.hpp"
 #include "mesh/union_find.hpp"
