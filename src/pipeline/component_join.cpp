@@ -78,8 +78,10 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
   // The candidates' boundary edges (their faces are few: the caller bounds them).
   std::vector<HalfEdge> he;
   faces([&](const uint32_t* v, uint32_t root) {
-    if (degenerate(v) || !rank.count(root)) return;  // (the largest is never a candidate)
-    const auto r = static_cast<uint32_t>(rank.at(root));
+    if (root == largest || degenerate(v)) return;  // most faces: no lookup
+    const auto it = rank.find(root);
+    if (it == rank.end()) return;
+    const auto r = static_cast<uint32_t>(it->second);
     for (int k = 0; k < 3; ++k) he.push_back({undirected(v[k], v[(k + 1) % 3]), v[k], v[(k + 1) % 3], root, r});
   });
   std::vector<HalfEdge> other = boundary_of(he);
