@@ -9,6 +9,7 @@
 #include "mesh/scan_sample.hpp"
 #include "mesh/surface_distance.hpp"
 #include "pipeline/level_error.hpp"
+#include "simplify/qem_simplify.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 #include "test_util.hpp"
@@ -224,6 +225,54 @@ TEST_CASE("compare: a reused comparer gives compare_surfaces' results bit for bi
       CHECK(gftest::same_bits(one.hausdorff, two.hausdorff));
       CHECK(gftest::same_bits(one.diagonal_a, two.diagonal_a));
       CHECK(one.b_vertex_distance == two.b_vertex_distance);
+    }
+  }
+}
+
+TEST_CASE("level errors: streamed in blocks, the same figures as compare_surfaces", "[compare]") {
+  // The clean file read back block by block (the centroid grid and the block renumbering in
+  // play): its maxima must equal the in-core comparison's bit for bit, its means up to the order
+  // of the sums. With the faces in order each block's vertex ids span a short range (renumbered
+  // by a table); shuffled, every block reaches across the file (sorted).
+  gftest::TempDir dir;
+  auto o = gravifix::scan_sample_options_for_faces(40000);
+  o.defects = false;
+  const gravifix::IndexedMesh sample = gravifix::make_scan_sample(o);
+  gravifix::SimplifyOptions so;
+  so.targets = {6000, 1500};
+  const gravifix::SimplifyResult r = gravifix::simplify_mesh(sample, so);
+  REQUIRE(r.levels.size() == 2);
+  std::vector<gravifix::IndexedMesh> levels;
+  for (const auto& l : r.levels) levels.push_back(l.mesh);
+  // A level with holes (every third face of the first one dropped): its vertices are still clean
+  // vertices, as measure_level_errors expects, but the clean surface is far from it in places.
+  levels.push_back(levels[0]);
+  levels.back().triangles.clear();
+  for (std::size_t f = 0; f < levels[0].face_count(); ++f)
+    if (f % 3) levels.back().triangles.insert(levels.back().triangles.end(), &levels[0].triangles[3 * f], &levels[0].triangles[3 * f] + 3);
+  std::vector<const gravifix::IndexedMesh*> ptrs;
+  for (const auto& l : levels) ptrs.push_back(&l);
+  gravifix::IndexedMesh shuffled = sample;  // faces in a fixed pseudo-random order
+  for (std::size_t f = shuffled.face_count(); f-- > 1;)
+    std::swap_ranges(&shuffled.triangles[3 * f], &shuffled.triangles[3 * f] + 3, &shuffled.triangles[3 * ((f * 7919) % (f + 1))]);
+  for (const gravifix::IndexedMesh* clean : {&sample, static_cast<const gravifix::IndexedMesh*>(&shuffled)}) {
+    const std::string path = dir.file("clean.ply");
+    gravifix::write_ply(path, *clean);
+    const gravifix::IndexedMesh back = gravifix::read_ply(path).mesh;
+    for (uint64_t block : {uint64_t(2500), uint64_t(1) << 20}) {
+      INFO((clean == &sample ? "in order" : "shuffled") << ", blocks of " << block << " faces");
+      const auto e = gravifix::measure_level_errors(path, ptrs, dir.path().string(), block);
+      REQUIRE(e.size() == levels.size());
+      for (std::size_t l = 0; l < levels.size(); ++l) {
+        const gravifix::SurfaceComparison c = gravifix::compare_surfaces(back, levels[l]);
+        CHECK(gftest::same_bits(e[l].max, c.hausdorff));
+        CHECK(e[l].mean_clean_to_level == Approx(c.a_to_b.mean).epsilon(1e-12));
+        CHECK(e[l].mean_level_to_clean == Approx(c.b_to_a.mean).epsilon(1e-12));
+        CHECK(e[l].clean_samples == c.a_to_b.samples);
+        CHECK(e[l].level_samples == c.b_to_a.samples);
+        CHECK(gftest::same_bits(e[l].diagonal, c.diagonal_a));
+      }
+      CHECK(e[2].max > 2 * e[0].max);  // the holes are seen
     }
   }
 }

@@ -83,6 +83,7 @@ struct Query {
   const Surface* surface;
   V3 p;
   double best2 = INFINITY;
+  uint32_t prim = UINT32_MAX;  // the primitive at best2
   float slack = 0;  // covers the rounding of the query point to float (relative to the centre)
 };
 
@@ -94,6 +95,18 @@ float up(double x) {
   float f = static_cast<float>(x);
   return f < x ? std::nextafter(f, INFINITY) : f;
 }
+double distance2(const Query& q, uint32_t prim) {
+  const Surface& s = *q.surface;
+  const V3 c = closest_on_triangle(q.p, s.corner(prim, 0), s.corner(prim, 1), s.corner(prim, 2));
+  return dot(q.p - c, q.p - c);
+}
+
+// The float search radius for a distance, rounded up and widened by the query point's rounding,
+// so nothing within it is culled (the box test is on float bounds padded outwards, see bounds()).
+float search_radius(const Query& q, double d) {
+  return std::nextafter(up(d * q.surface->scale) + q.slack, INFINITY);
+}
+
 // Conservative float bounds of (x - c) * scale: the subtraction's double rounding is far below the
 // extra float step, and the scaling is exact.
 float down_from(double x, double c, double scale) { return std::nextafter(down((x - c) * scale), -INFINITY); }
@@ -117,14 +130,11 @@ void bounds(const RTCBoundsFunctionArguments* args) {
 
 bool point_query(RTCPointQueryFunctionArguments* args) {
   Query* q = static_cast<Query*>(args->userPtr);
-  const Surface& s = *q->surface;
-  const V3 c = closest_on_triangle(q->p, s.corner(args->primID, 0), s.corner(args->primID, 1), s.corner(args->primID, 2));
-  const double d2 = dot(q->p - c, q->p - c);
+  const double d2 = distance2(*q, args->primID);
   if (d2 < q->best2) {
     q->best2 = d2;
-    // Shrink the search, rounded up and widened by the query point's rounding, so nothing
-    // closer is culled.
-    args->query->radius = std::nextafter(up(std::sqrt(d2) * s.scale) + q->slack, INFINITY);
+    q->prim = args->primID;
+    args->query->radius = search_radius(*q, std::sqrt(d2));  // shrink the search
     return true;
   }
   return false;
@@ -218,16 +228,15 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
   std::vector<double> out(n, INFINITY);
   if (!impl_->scene) return out;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
-    // Callers pass points in spatial order (a mesh's vertices, a block's centroids): the previous
-    // point's distance plus the step to this one bounds this one's (triangle inequality through
-    // the previous nearest point), and a small first radius prunes most of the BVH. The result is
-    // the same exact minimum.
-    V3 prev{0, 0, 0};
-    double prev_d = INFINITY;
+    // Callers pass points in spatial order (a mesh's vertices, a block's centroids): this point's
+    // distance to the previous point's nearest face bounds its distance and is usually the answer
+    // or close to it, so the first radius prunes most of the BVH. (It was the previous distance
+    // plus the step between the points, which is often many times the distance: the 27M run's
+    // level errors took 18.5 s with that bound, 17.7 s with this one.) The result is the same
+    // exact minimum.
+    uint32_t prev_prim = UINT32_MAX;
     for (std::size_t i = r.begin(); i < r.end(); ++i) {
       Query q{&impl_->surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
-      const V3 step = q.p - prev;
-      const double bound = (prev_d + std::sqrt(dot(step, step))) * (1 + 1e-9);
       const double* c = impl_->surface.centre;
       const double k = impl_->surface.scale;  // float space = (p - c) * k
       const double lx = (q.p.x - c[0]) * k, ly = (q.p.y - c[1]) * k, lz = (q.p.z - c[2]) * k;
@@ -237,15 +246,18 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
       // Rounding the point to float moves it by at most 2^-24 of each coordinate; 1e-6 of their
       // sum is ample.
       q.slack = up((std::abs(lx) + std::abs(ly) + std::abs(lz)) * 1e-6);
-      // A limit prunes the search; the float radius is rounded up so nothing within it is culled
-      // (the box test is on float bounds padded outwards, see bounds()).
-      const double lim = std::min(limit ? (*limit)[i] : INFINITY, bound);
-      pq.radius = std::isfinite(lim) ? std::nextafter(up(lim * k) + q.slack, INFINITY) : std::numeric_limits<float>::infinity();
+      // A limit prunes the search: nothing beyond it is found (the result is then infinite).
+      double lim = limit ? (*limit)[i] : INFINITY;
+      if (prev_prim != UINT32_MAX) {
+        const double d2 = distance2(q, prev_prim);
+        if (std::sqrt(d2) <= lim) q.best2 = d2, q.prim = prev_prim, lim = std::sqrt(d2);
+      }
+      pq.radius = std::isfinite(lim) ? search_radius(q, lim) : std::numeric_limits<float>::infinity();
       RTCPointQueryContext ctx;
       rtcInitPointQueryContext(&ctx);
       rtcPointQuery(impl_->scene, &pq, &ctx, nullptr, &q);
       out[i] = std::sqrt(q.best2);
-      if (std::isfinite(out[i])) prev = q.p, prev_d = out[i];
+      if (q.prim != UINT32_MAX) prev_prim = q.prim;
     }
   });
   return out;

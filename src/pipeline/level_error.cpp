@@ -11,6 +11,86 @@
 
 namespace gravifix {
 
+namespace {
+
+// Squared distance between the boxes [alo, ahi] and [blo, bhi] (0 when they overlap).
+double box_distance2(const double* alo, const double* ahi, const double* blo, const double* bhi) {
+  double d2 = 0;
+  for (int c = 0; c < 3; ++c) {
+    const double e = ahi[c] < blo[c] ? blo[c] - ahi[c] : (alo[c] > bhi[c] ? alo[c] - bhi[c] : 0.0);
+    d2 += e * e;
+  }
+  return d2;
+}
+
+// A level's finite faces by the cell of their centroid (up to 32 cells along the longest side);
+// per non-empty cell, in cell order: its faces (increasing), the box of their centroids and the
+// largest of their bounds.
+struct CentroidGrid {
+  std::vector<uint32_t> start, faces;  // cell k's faces: faces[start[k] .. start[k + 1])
+  std::vector<double> box;             // cell k: lo xyz, hi xyz
+  std::vector<double> bound;
+
+  CentroidGrid() = default;
+  template <class Centroid>
+  CentroidGrid(const IndexedMesh& m, const std::vector<double>& bounds, Centroid&& centroid) {
+    const std::size_t nf = m.face_count();
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (!m.finite_face(f)) continue;  // no part of the level's surface
+      double c[3];
+      centroid(f, c);
+      for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], c[k]), hi[k] = std::max(hi[k], c[k]);
+    }
+    if (!(lo[0] <= hi[0])) return;
+    const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+    const double size = extent > 0 && std::isfinite(extent) ? extent / 32 : 1;
+    // Any cell will do for a centroid the arithmetic cannot place (overflowed sums): the cell's
+    // box is that of its centroids, so the tests stay exact.
+    auto index = [&](double t, uint32_t cells) { return t >= 0 && t < cells ? static_cast<uint32_t>(t) : cells - 1; };
+    uint32_t n[3];
+    for (int k = 0; k < 3; ++k) n[k] = 1 + index((hi[k] - lo[k]) / size, 32);
+    auto cell_of = [&](const double* c) {
+      uint32_t i[3];
+      for (int k = 0; k < 3; ++k) i[k] = index((c[k] - lo[k]) / size, n[k]);
+      return (i[2] * n[1] + i[1]) * n[0] + i[0];
+    };
+    std::vector<uint32_t> count(std::size_t(n[0]) * n[1] * n[2] + 1, 0);
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (!m.finite_face(f)) continue;
+      double c[3];
+      centroid(f, c);
+      ++count[cell_of(c) + 1];
+    }
+    for (std::size_t k = 1; k < count.size(); ++k) count[k] += count[k - 1];
+    faces.resize(count.back());
+    std::vector<uint32_t> at(count.begin(), count.end() - 1);
+    for (std::size_t f = 0; f < nf; ++f) {
+      if (!m.finite_face(f)) continue;
+      double c[3];
+      centroid(f, c);
+      faces[at[cell_of(c)]++] = static_cast<uint32_t>(f);
+    }
+    start.push_back(0);
+    for (std::size_t k = 0; k + 1 < count.size(); ++k) {
+      if (count[k + 1] == count[k]) continue;
+      double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY}, b = 0;
+      for (uint32_t i = count[k]; i < count[k + 1]; ++i) {
+        double c[3];
+        centroid(faces[i], c);
+        for (int j = 0; j < 3; ++j) blo[j] = std::min(blo[j], c[j]), bhi[j] = std::max(bhi[j], c[j]);
+        b = std::max(b, bounds[faces[i]]);
+      }
+      box.insert(box.end(), blo, blo + 3);
+      box.insert(box.end(), bhi, bhi + 3);
+      bound.push_back(b);
+      start.push_back(count[k + 1]);
+    }
+  }
+};
+
+}  // namespace
+
 std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
                                              const std::string& temp_dir, uint64_t block_faces,
                                              uint64_t centroid_face_limit) {
@@ -46,6 +126,13 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
       best[l][f] = std::sqrt(d2);
     }
   }
+  // Each level's faces bucketed by centroid in a coarse grid, each cell with its centroids' box
+  // and their largest starting minimum: a block visits only the cells that could hold a centroid
+  // closer to it than that centroid's minimum (minimums only fall, so the starting one stays a
+  // bound). Testing every centroid of every level against every block was serial and 15 % of the
+  // stage at 27M (54 blocks x 2.3M centroids).
+  std::vector<CentroidGrid> grid(nl);
+  for (std::size_t l = 0; l < nl; ++l) grid[l] = CentroidGrid(*levels[l], best[l], [&](std::size_t f, double* c) { centroid(l, f, c); });
   std::vector<std::unique_ptr<SurfaceIndex>> index;
   for (const IndexedMesh* m : levels) index.push_back(std::make_unique<SurfaceIndex>(*m));
   // A first search radius per level (twice its mean edge length, from a sample of faces): almost
@@ -83,22 +170,36 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
   VertexBits seen(clean.vertex_count());
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   uint64_t samples = 0;
-  std::vector<uint32_t> block;
+  std::vector<uint32_t> block, local;
   auto process = [&]() {
     if (block.empty()) return;
-    // The block as a small mesh.
-    std::vector<uint32_t> ids(block);
-    std::sort(ids.begin(), ids.end());
-    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    // The block as a small mesh, its vertices in increasing clean id. The clean file numbers its
+    // vertices by first use, so a block's ids mostly span a range not much wider than the block:
+    // a table over that range renumbers them (sorting and a binary search per corner were 10 %
+    // of the stage at 27M); a block reaching far (band faces) is sorted.
+    std::vector<uint32_t> ids;
     IndexedMesh B;
+    B.triangles.resize(block.size());
+    const auto [mn, mx] = std::minmax_element(block.begin(), block.end());
+    const uint32_t first = *mn;
+    if (std::size_t(*mx - first) < 2 * block.size()) {
+      local.assign(std::size_t(*mx - first) + 1, 0);
+      for (uint32_t v : block) local[v - first] = 1;
+      for (std::size_t i = 0; i < local.size(); ++i)
+        if (local[i]) local[i] = static_cast<uint32_t>(ids.size()), ids.push_back(first + static_cast<uint32_t>(i));
+      for (std::size_t i = 0; i < block.size(); ++i) B.triangles[i] = local[block[i] - first];
+    } else {
+      ids = block;
+      std::sort(ids.begin(), ids.end());
+      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+      for (std::size_t i = 0; i < block.size(); ++i)
+        B.triangles[i] = static_cast<uint32_t>(std::lower_bound(ids.begin(), ids.end(), block[i]) - ids.begin());
+    }
     B.positions.resize(3 * ids.size());
     for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
       if (ids[i] >= next_release) clean.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
       clean.position(ids[i], &B.positions[3 * i]);
     }
-    B.triangles.resize(block.size());
-    for (std::size_t i = 0; i < block.size(); ++i)
-      B.triangles[i] = static_cast<uint32_t>(std::lower_bound(ids.begin(), ids.end(), block[i]) - ids.begin());
     // A face with a NaN/Inf corner is no part of the surface (as in compare_surfaces): only the
     // vertices of the other faces are samples and count for the box.
     std::size_t kept = 0;
@@ -137,19 +238,18 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
       // Level centroids against the block, only where the block could be closer.
       std::vector<double> q, limit;
       std::vector<std::size_t> which;
-      for (std::size_t f = 0; f < best[l].size(); ++f) {
-        if (!levels[l]->finite_face(f)) continue;  // no part of the level's surface
-        double d2 = 0, x3[3];
-        centroid(l, f, x3);
-        for (int c = 0; c < 3; ++c) {
-          const double x = x3[c];
-          const double e = x < blo[c] ? blo[c] - x : (x > bhi[c] ? x - bhi[c] : 0.0);
-          d2 += e * e;
-        }
-        if (d2 < best[l][f] * best[l][f]) {
-          q.insert(q.end(), x3, x3 + 3);
-          limit.push_back(best[l][f]);
-          which.push_back(f);
+      const CentroidGrid& g = grid[l];
+      for (std::size_t k = 0; k + 1 < g.start.size(); ++k) {
+        if (box_distance2(&g.box[6 * k], &g.box[6 * k + 3], blo, bhi) >= g.bound[k] * g.bound[k]) continue;
+        for (uint32_t i = g.start[k]; i < g.start[k + 1]; ++i) {
+          const uint32_t f = g.faces[i];
+          double x3[3];
+          centroid(l, f, x3);
+          if (box_distance2(x3, x3, blo, bhi) < best[l][f] * best[l][f]) {
+            q.insert(q.end(), x3, x3 + 3);
+            limit.push_back(best[l][f]);
+            which.push_back(f);
+          }
         }
       }
       if (q.empty()) continue;
