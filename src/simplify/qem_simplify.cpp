@@ -513,27 +513,20 @@ void Simplifier::build_quadrics_and_boundary() {
   // faces), and whether it has a boundary half-edge: the corner after it in a face that appears
   // in no other of its faces.
   parallel_parts(nv_, 1 << 14, [&](uint32_t begin, uint32_t end) {
-    std::vector<uint32_t> ring, count;
+    std::vector<uint32_t> next, prev;  // per face of a: the corners after and before it
     for (uint32_t a = begin; a != end; ++a) {
       const uint32_t n = adj_cnt_[a];
       if (!n) continue;
       const uint32_t* fa = faces_of(a);
       Quadric Q;
       double A = 0;
-      ring.clear();
-      count.clear();
+      next.resize(n);
+      prev.resize(n);
       for (uint32_t i = 0; i < n; ++i) {
         const uint32_t* t = &T_[3 * std::size_t(fa[i])];
-        for (int k = 0; k < 3; ++k) {
-          if (t[k] == a) continue;
-          const auto it = std::find(ring.begin(), ring.end(), t[k]);
-          if (it == ring.end()) {
-            ring.push_back(t[k]);
-            count.push_back(1);
-          } else {
-            ++count[it - ring.begin()];
-          }
-        }
+        const int k = t[0] == a ? 0 : (t[1] == a ? 1 : 2);
+        next[i] = t[(k + 1) % 3];
+        prev[i] = t[(k + 2) % 3];
         double nrm[3], sq;
         const V3 p0 = P(t[0]), p1 = P(t[1]), p2 = P(t[2]);
         triangle_shape(p0.x, p1.x, p2.x, nrm, sq);
@@ -548,10 +541,14 @@ void Simplifier::build_quadrics_and_boundary() {
       }
       Q_[a] = Q;
       area_[a] = A;
+      // a -> next[i] is a boundary half-edge when next[i] is in no other face of a (it is not
+      // prev[i]: live faces have three distinct corners). In a closed fan every next corner is
+      // some face's previous corner, found in a short search.
       for (uint32_t i = 0; i < n && !leaves[a]; ++i) {
-        const uint32_t* t = &T_[3 * std::size_t(fa[i])];
-        const uint32_t b = t[0] == a ? t[1] : (t[1] == a ? t[2] : t[0]);
-        leaves[a] = count[std::find(ring.begin(), ring.end(), b) - ring.begin()] == 1;
+        const uint32_t b = next[i];
+        bool other = std::find(prev.begin(), prev.end(), b) != prev.end();
+        for (uint32_t j = 0; j < n && !other; ++j) other = j != i && next[j] == b;
+        leaves[a] = !other;
       }
     }
   });
