@@ -6,6 +6,7 @@
 #include <cstring>
 #include <unordered_set>
 
+#include "id_rank.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/self_intersections.hpp"
 #include "simplify/qem_simplify.hpp"
@@ -21,11 +22,15 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n, const std::vector<NewVertex>* created) {
   LocalMesh L;
+  uint32_t lo = UINT32_MAX, hi = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) lo = std::min(lo, rec[i].v[k]), hi = std::max(hi, rec[i].v[k]);
+  IdRank rank(lo, hi);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) rank.mark(rec[i].v[k]);
+  rank.finish();
   std::vector<uint32_t>& gv = L.global_vertex;
-  gv.reserve(3 * n);
-  for (std::size_t i = 0; i < n; ++i) gv.insert(gv.end(), rec[i].v, rec[i].v + 3);
-  std::sort(gv.begin(), gv.end());
-  gv.erase(std::unique(gv.begin(), gv.end()), gv.end());
+  gv = rank.ids();
   IndexedMesh& m = L.mesh;
   m.double_precision = mesh.double_precision();
   m.positions.resize(3 * gv.size());
@@ -56,7 +61,7 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
   L.ghost.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     for (int k = 0; k < 3; ++k)
-      m.triangles[3 * i + k] = static_cast<uint32_t>(std::lower_bound(gv.begin(), gv.end(), rec[i].v[k]) - gv.begin());
+      m.triangles[3 * i + k] = rank(rec[i].v[k]);
     L.global_face[i] = rec[i].index();
     L.ghost[i] = rec[i].ghost() ? 1 : 0;
   }

@@ -5,6 +5,7 @@
 #include <limits>
 #include <memory>
 
+#include "id_rank.hpp"
 #include "mesh/surface_distance.hpp"
 #include "stream/mapped_ply.hpp"
 #include "vertex_bits.hpp"
@@ -170,31 +171,18 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
   VertexBits seen(clean.vertex_count());
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   uint64_t samples = 0;
-  std::vector<uint32_t> block, local;
+  std::vector<uint32_t> block;
   auto process = [&]() {
     if (block.empty()) return;
-    // The block as a small mesh, its vertices in increasing clean id. The clean file numbers its
-    // vertices by first use, so a block's ids mostly span a range not much wider than the block:
-    // a table over that range renumbers them (sorting and a binary search per corner were 10 %
-    // of the stage at 27M); a block reaching far (band faces) is sorted.
-    std::vector<uint32_t> ids;
+    // The block as a small mesh, its vertices in increasing clean id.
+    const auto [mn, mx] = std::minmax_element(block.begin(), block.end());
+    IdRank rank(*mn, *mx);
+    for (uint32_t v : block) rank.mark(v);
+    rank.finish();
+    const std::vector<uint32_t> ids = rank.ids();
     IndexedMesh B;
     B.triangles.resize(block.size());
-    const auto [mn, mx] = std::minmax_element(block.begin(), block.end());
-    const uint32_t first = *mn;
-    if (std::size_t(*mx - first) < 2 * block.size()) {
-      local.assign(std::size_t(*mx - first) + 1, 0);
-      for (uint32_t v : block) local[v - first] = 1;
-      for (std::size_t i = 0; i < local.size(); ++i)
-        if (local[i]) local[i] = static_cast<uint32_t>(ids.size()), ids.push_back(first + static_cast<uint32_t>(i));
-      for (std::size_t i = 0; i < block.size(); ++i) B.triangles[i] = local[block[i] - first];
-    } else {
-      ids = block;
-      std::sort(ids.begin(), ids.end());
-      ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
-      for (std::size_t i = 0; i < block.size(); ++i)
-        B.triangles[i] = static_cast<uint32_t>(std::lower_bound(ids.begin(), ids.end(), block[i]) - ids.begin());
-    }
+    for (std::size_t i = 0; i < block.size(); ++i) B.triangles[i] = rank(block[i]);
     B.positions.resize(3 * ids.size());
     for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
       if (ids[i] >= next_release) clean.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
