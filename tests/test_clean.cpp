@@ -471,6 +471,33 @@ TEST_CASE("clean: coplanar overlapping faces are separated", "[clean]") {
   check_box_repair(b.mesh, n);
 }
 
+TEST_CASE("clean: a flap stored twice over a face loses to the surface at their non-manifold edge", "[clean]") {
+  // As in bun_zipper_res2.ply: a triangle hanging by one interior edge of a grid, stored twice
+  // with both windings, lying in the plane over the face beside that edge, which is tilted a
+  // little (its far corner raised). Once the copy is dropped the edge has three faces, and the
+  // flap continues the far side more flatly than the tilted face does. Keeping the flap dropped
+  // the face and left a hole whose outline ran along the flap's two free edges (boundary edges of
+  // the de-duplicated input, so native): half native, never filled, and the result was partial.
+  IndexedMesh m;
+  gftest::append_flat_grid(m, 0.0, 1.0, 6, 6);
+  const uint32_t a = 2 * 7 + 2, b = a + 1, c = a + 8;  // cell (2, 2): faces (a, b, c), (a, c, a + 7)
+  m.positions[3 * b + 2] = 0.15;
+  const uint32_t x = static_cast<uint32_t>(m.vertex_count());
+  m.positions.insert(m.positions.end(), {2.6, 2.3, 0.0});
+  m.triangles.insert(m.triangles.end(), {a, x, c, a, c, x});
+  const CleanResult r = gravifix::clean_mesh(m);
+  INFO(gravifix::clean_status(r.log).str());
+  CHECK(r.log.success);
+  CHECK(r.log.native_edges_missing == 0);
+  CHECK(r.log.created_holes_filled == 0);
+  CHECK(r.mesh.face_count() == 72);  // the grid, whole
+  CHECK(r.mesh.vertex_count() == 49);
+  const MeshDiagnosis d = gravifix::diagnose_mesh(r.mesh);
+  CHECK(d.boundary_loops == 1);
+  CHECK(d.boundary_edges == 24);
+  check_independently_clean(r.mesh);
+}
+
 TEST_CASE("clean: a tiny native hole whose whole rim is repaired stays open", "[clean]") {
   // One bottom triangle H = (3,3) (4,4) (3,4) is missing: a native hole of 3 edges. Each of the
   // three faces around it is touched at an interior point by the apex of a cone made by pushing a
@@ -740,7 +767,10 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
                          "meshlab_sample/rangemaps/lato180.ply",
                          "stanford_bunny/variants/bun000_triangulated_vcg.ply",
                          "3dhop/laurana.ply",
-                         "meshlab_sample/Laurana50k.ply"};
+                         "meshlab_sample/Laurana50k.ply",
+                         "stanford_bunny/reconstruction/bun_zipper_res2.ply",
+                         "stanford_bunny/reconstruction/bun_zipper_res3.ply",
+                         "stanford_bunny/reconstruction/bun_zipper_res4.ply"};
   for (const char* rel : files) {
     DYNAMIC_SECTION(rel) {
       const IndexedMesh in = gravifix::read_ply(std::string(GRAVIFIX_SHARED_DATA) + "/" + rel).mesh;
@@ -758,9 +788,11 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
         REQUIRE_FALSE(r.log.remaining.empty());
         const MeshDiagnosis d = gravifix::diagnose_mesh(r.mesh);
         const uint64_t si = gravifix::find_self_intersections(r.mesh).pairs.size();
+        // Open created edges: more boundary edges than the native ones still open.
+        const bool open_created = d.boundary_edges > r.log.native_boundary_edges - r.log.native_edges_missing;
         const bool really_not_clean = d.nonmanifold_edges || d.nonmanifold_vertices || d.degenerate_faces ||
                                       d.duplicate_vertices || d.duplicate_faces || d.inconsistent_edges || si ||
-                                      d.shells != 1 || r.log.native_edges_missing;
+                                      d.shells != 1 || r.log.native_edges_missing || open_created;
         CHECK(really_not_clean);
         CHECK(r.log.output_intersecting_pairs == si);
         CHECK(r.log.output.shells == d.shells);

@@ -457,9 +457,22 @@ void face_normal(const Work& w, std::size_t f, double n[3]) {
 }
 
 // Rule: of the faces on a non-manifold edge keep the pair that continues the surface most smoothly
-// — consistently oriented pairs first (they can belong to one oriented sheet), then the largest
-// dot product of normals (the flattest continuation). Fins and second layers fold away from the
-// sheet, so they lose; ties go to the lower face ids for determinism.
+// — consistently oriented pairs first (they can belong to one oriented sheet), then pairs whose
+// faces lie on larger sheets (see kSheetCap), then the largest dot product of normals (the
+// flattest continuation). Fins and second layers fold away from the sheet, so they lose; ties go
+// to the lower face ids for determinism.
+//
+// A sheet is a set of faces joined across manifold edges. A flap (a few faces hanging by
+// non-manifold edges alone) can lie in the surface, over the faces it competes with:
+// bun_zipper_res2.ply has such triangles and pairs of triangles, each stored twice with both
+// windings. The flap was the flatter and won; its loser left a hole whose outline ran along the
+// flap's free edges, which the input had as boundary once the second copy was dropped, so the
+// hole counted as half native and stayed open (the scan ended `partial`).
+// Sheets are compared by their face count up to this cap: a flap or small fin loses to the
+// surface, while among larger sheets (the surface, a second layer) the rule stays the flattest
+// continuation, whatever their sizes (a cluster sees only part of a sheet).
+constexpr uint32_t kSheetCap = 64;
+
 uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, const Scope* scope,
                                    const EdgeMap* alive_edges) {
   uint64_t n_dropped = 0;
@@ -475,6 +488,24 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, cons
     }
     const EdgeMap& em = alive_edges ? *alive_edges : built;
     std::vector<uint32_t> kill;
+    // Sheets, only when some edge is non-manifold: faces joined across edges with two faces.
+    std::vector<uint32_t> sheet_of;  // per face: its sheet's face count, capped
+    {
+      bool any = false;
+      em.for_each_edge([&](std::size_t i, std::size_t j) { any = any || j - i > 2; });
+      if (any) {
+        const auto& e = em.entries();
+        UnionFind sheets(w.nf());
+        em.for_each_edge([&](std::size_t i, std::size_t j) {
+          if (j - i == 2) sheets.unite(e[i].he / 3, e[i + 1].he / 3);
+        });
+        std::vector<uint32_t> count(w.nf(), 0);
+        for (uint32_t f = 0; f < w.nf(); ++f) ++count[sheets.find(f)];
+        sheet_of.resize(w.nf());
+        for (uint32_t f = 0; f < w.nf(); ++f) sheet_of[f] = std::min(kSheetCap, count[sheets.find(f)]);
+      }
+    }
+    auto sheet_size = [&](uint32_t f) { return sheet_of[f]; };
     em.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i <= 2) return;
       const auto& e = em.entries();
@@ -499,7 +530,9 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, cons
           face_normal(w, e[a].he / 3, na);
           face_normal(w, e[b].he / 3, nb);
           const bool consistent = w.T[e[a].he] != w.T[e[b].he];
-          const double score = consistent ? dot3(na, nb) : -dot3(na, nb) - 4.0;
+          // Lexicographic in bands: orientation, then the smaller sheet (10 apart), then the dot.
+          const uint32_t sheet = std::min(sheet_size(e[a].he / 3), sheet_size(e[b].he / 3));
+          const double score = (consistent ? dot3(na, nb) : -dot3(na, nb) - 1e6) + 10.0 * sheet;
           if (score > best) best = score, bi = a, bj = b;
         }
       for (std::size_t a = i; a < j; ++a)

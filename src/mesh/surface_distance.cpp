@@ -130,6 +130,18 @@ void bounds(const RTCBoundsFunctionArguments* args) {
 
 bool point_query(RTCPointQueryFunctionArguments* args) {
   Query* q = static_cast<Query*>(args->userPtr);
+  // Embree hands over every primitive of a leaf its sphere reaches; most are farther than the
+  // best so far by their box alone, which is cheaper to test than the closest point. The box's
+  // distance is a lower bound of the triangle's (bit for bit: the same differences, squared and
+  // summed in the same order, each no larger), so nothing closer is skipped.
+  const Surface& s = *q->surface;
+  const V3 a = s.corner(args->primID, 0), b = s.corner(args->primID, 1), c = s.corner(args->primID, 2);
+  auto gap = [](double p, double x, double y, double z) {
+    const double lo = std::min({x, y, z}), hi = std::max({x, y, z});
+    return p < lo ? lo - p : (p > hi ? p - hi : 0.0);
+  };
+  const double gx = gap(q->p.x, a.x, b.x, c.x), gy = gap(q->p.y, a.y, b.y, c.y), gz = gap(q->p.z, a.z, b.z, c.z);
+  if (gx * gx + gy * gy + gz * gz >= q->best2) return false;
   const double d2 = distance2(*q, args->primID);
   if (d2 < q->best2) {
     q->best2 = d2;
