@@ -759,6 +759,27 @@ TEST_CASE("clean: the Stanford bunny keeps its 5 native holes", "[clean][real]")
   CHECK(seconds < 5);
 }
 
+TEST_CASE("clean: the zipper bunnies res2 and res4 (flaps and rim faces stored twice) come out clean", "[clean][real]") {
+  // Both ended partial: a flap stored twice with both windings won a non-manifold edge over the
+  // face it lay on (see "a flap stored twice over a face..."), and rim faces dropped at
+  // non-manifold edges left notches in native holes that no fill may close. The notches now
+  // widen the native hole (docs/clean.md, stage 2).
+  if (!shared_data_present()) return;
+  for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper_res2.ply", "stanford_bunny/reconstruction/bun_zipper_res4.ply"}) {
+    INFO(rel);
+    const IndexedMesh in = gravifix::read_ply(std::string(GRAVIFIX_SHARED_DATA) + "/" + rel).mesh;
+    const CleanResult r = gravifix::clean_mesh(in);
+    INFO(gravifix::clean_status(r.log).str() << "; remaining: " << joined(r.log.remaining));
+    CHECK(r.log.success);
+    CHECK(r.log.native_edges_missing == 0);
+    CHECK(r.log.rim_edges_made_native > 0);
+    check_independently_clean(r.mesh);
+    const MeshDiagnosis d = gravifix::diagnose_mesh(in), out = gravifix::diagnose_mesh(r.mesh);
+    CHECK(out.boundary_loops == d.boundary_loops);  // the native holes, none closed, none added
+    CHECK(out.boundary_edges == r.log.native_boundary_edges);
+  }
+}
+
 TEST_CASE("clean: real scans come out as one clean shell, or say what remains", "[clean][real]") {
   if (!shared_data_present()) return;
   const char* files[] = {"meshlab_sample/many_small_holes.ply",

@@ -238,7 +238,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
     const uint32_t a = new_id[uint32_t(k >> 32)], b = new_id[uint32_t(k)];
     if (a == kNoVertex || b == kNoVertex) continue;
     r.native_edges.push_back({a, b});
-    if (w.pinch_exposed.count(k)) r.native_exposed.push_back({a, b});
+    if (w.pinch_exposed.count(directed_key(w.base[uint32_t(k >> 32)], w.base[uint32_t(k)]))) r.native_exposed.push_back({a, b});
   }
   std::sort(r.native_edges.begin(), r.native_edges.end());
   std::sort(r.native_exposed.begin(), r.native_exposed.end());

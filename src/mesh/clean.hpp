@@ -76,6 +76,7 @@ struct CleanLog {
   uint64_t duplicate_faces_dropped = 0;
   // 2. topology
   uint64_t nonmanifold_edge_faces_dropped = 0;
+  uint64_t rim_edges_made_native = 0;     // edges they opened on a native hole's rim (widening it)
   uint64_t nonmanifold_vertices_split = 0;  // extra vertex copies made, one per extra fan
   uint64_t faces_flipped = 0;
   uint64_t nonorientable_faces_dropped = 0;

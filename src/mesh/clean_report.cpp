@@ -44,7 +44,8 @@ std::string clean_log_text(const std::string& input_path, const CleanLog& l) {
     << l.invalid_faces_dropped << " faces using them or out-of-range indices dropped; " << l.vertices_welded
     << " vertices welded into identical ones; " << l.repeated_index_faces_dropped
     << " repeated-index faces and " << l.duplicate_faces_dropped << " duplicate faces dropped\n";
-  o << "2 topology: " << l.nonmanifold_edge_faces_dropped << " faces dropped at non-manifold edges; "
+  o << "2 topology: " << l.nonmanifold_edge_faces_dropped << " faces dropped at non-manifold edges (the "
+    << l.rim_edges_made_native << " edges this opened on a native hole's rim are native: the hole widens); "
     << l.nonmanifold_vertices_split << " vertex copies made splitting non-manifold vertices; " << l.faces_flipped
     << " faces flipped for consistent orientation; " << l.nonorientable_faces_dropped
     << " faces dropped to cut non-orientable seams\n";
@@ -92,6 +93,7 @@ std::string clean_log_json(const std::string& input_path, const CleanLog& l) {
     << ", \"repeated_index_faces_dropped\": " << l.repeated_index_faces_dropped
     << ", \"duplicate_faces_dropped\": " << l.duplicate_faces_dropped << "},\n \"topology\": {"
     << "\"nonmanifold_edge_faces_dropped\": " << l.nonmanifold_edge_faces_dropped
+    << ", \"rim_edges_made_native\": " << l.rim_edges_made_native
     << ", \"nonmanifold_vertex_copies\": " << l.nonmanifold_vertices_split << ", \"faces_flipped\": " << l.faces_flipped
     << ", \"nonorientable_faces_dropped\": " << l.nonorientable_faces_dropped << "},\n \"components\": {\"in\": "
     << l.components_in << ", \"median_edge_length\": " << json_number(l.median_edge_length)

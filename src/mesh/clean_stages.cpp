@@ -605,12 +605,56 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log, EdgeMap* edges
   if (edges_out) *edges_out = std::move(em);
 }
 
+// Holes opened by dropping faces at non-manifold edges that run into a native hole (a boundary
+// loop with edges of both kinds) cannot be filled: a fill restores only native edges whose face
+// the loop removed, and restoring these would rebuild the non-manifold edge. As at a pinch, the
+// native hole widens instead: the new edges of such a loop are native, and the dropped faces on
+// its rim count as removed to widen it. A loop of new edges only is a created hole, filled in
+// stage 5. Without this, bun_zipper_res2.ply kept two notches open (a triangle stored twice with
+// both windings on a hole's rim) and ended partial. Returns the edges made native.
+uint64_t widen_rims(Work& w, const std::vector<uint32_t>& dropped) {
+  if (dropped.empty()) return 0;
+  EdgeMap em;
+  em.build(w.T, &w.alive);
+  UnionFind loops(w.nv());
+  std::vector<uint32_t> fresh;  // boundary half-edges that are not the input's
+  std::vector<uint8_t> native_loop(w.nv(), 0);
+  em.for_each_edge([&](std::size_t i, std::size_t j) {
+    if (j - i != 1) return;
+    const uint32_t h = em.entries()[i].he, a = w.T[h], b = w.T[next_corner(h)];
+    loops.unite(a, b);
+    if (w.input_boundary.count(edge_key(w.base[a], w.base[b])) || w.pinch_exposed.count(directed_key(w.base[a], w.base[b])))
+      native_loop[a] = 1;
+    else
+      fresh.push_back(h);
+  });
+  for (uint32_t v = 0; v < w.nv(); ++v)
+    if (native_loop[v]) native_loop[loops.find(v)] = 1;
+  uint64_t made = 0;
+  for (uint32_t h : fresh) {
+    const uint32_t a = w.T[h], b = w.T[next_corner(h)];
+    if (!native_loop[loops.find(a)]) continue;
+    w.pinch_exposed.insert(directed_key(w.base[a], w.base[b]));
+    ++made;
+  }
+  if (made)
+    for (uint32_t f : dropped)
+      for (int k = 0; k < 3; ++k)
+        if (w.input_boundary.count(edge_key(w.base[w.T[3 * f + k]], w.base[w.T[3 * f + (k + 1) % 3]]))) {
+          w.pinch_removed.push_back(f);
+          break;
+        }
+  return made;
+}
+
 void repair_topology(Work& w, CleanLog& log, EdgeMap* alive_edges) {
   // The map holds while faces are only removed (dead entries dropped); a split re-points faces.
   if (alive_edges) alive_edges->drop_dead(w.alive);
-  log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w, nullptr, nullptr, alive_edges);
+  std::vector<uint32_t> dropped;
+  log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w, &dropped, nullptr, alive_edges);
   const uint64_t copies = split_nonmanifold_vertices(w);
   log.nonmanifold_vertices_split += copies;
+  log.rim_edges_made_native += widen_rims(w, dropped);
   if (alive_edges && copies == 0) alive_edges->drop_dead(w.alive);
   orient_shells(w, log, copies == 0 ? alive_edges : nullptr);
 }
@@ -675,7 +719,7 @@ void tag_native_boundaries(Work& w, CleanLog& log, EdgeMap* edges_out) {
     if (j - i != 1) return;
     const uint32_t h = em.entries()[i].he;
     const uint32_t a = w.T[h], b = w.T[next_corner(h)];
-    if (!w.input_boundary.count(edge_key(w.base[a], w.base[b])) && !w.pinch_exposed.count(directed_key(a, b)))
+    if (!w.input_boundary.count(edge_key(w.base[a], w.base[b])) && !w.pinch_exposed.count(directed_key(w.base[a], w.base[b])))
       return;
     w.native.insert(directed_key(a, b));
     on[a] = on[b] = 1;
@@ -720,7 +764,7 @@ void resolve_pinches(Work& w, CleanLog& log) {
       if (j - i != 1) return;
       const uint32_t h = before.entries()[i].he, a = w.T[h], b = w.T[next_corner(h)];
       // (An edge an earlier pass exposed at a pinch is native, not created.)
-      if (!w.input_boundary.count(edge_key(w.base[a], w.base[b])) && !w.pinch_exposed.count(directed_key(a, b)))
+      if (!w.input_boundary.count(edge_key(w.base[a], w.base[b])) && !w.pinch_exposed.count(directed_key(w.base[a], w.base[b])))
         touches_created[a] = touches_created[b] = 1;
     });
     std::vector<uint8_t> extra(w.nv(), 0);
@@ -769,7 +813,7 @@ void resolve_pinches(Work& w, CleanLog& log) {
       auto [lo, hi] = before.find(uint32_t(after.entries()[i].key >> 32), uint32_t(after.entries()[i].key));
       if (hi - lo == 1) return;  // was a boundary edge already
       const uint32_t h = after.entries()[i].he;
-      w.pinch_exposed.insert(directed_key(w.T[h], w.T[next_corner(h)]));
+      w.pinch_exposed.insert(directed_key(w.base[w.T[h]], w.base[w.T[next_corner(h)]]));
     });
     log.nonmanifold_vertices_split += split_nonmanifold_vertices(w);
     keep_largest_component(w, &log.removed_components);

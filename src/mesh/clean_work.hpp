@@ -31,7 +31,9 @@ struct Work {
   std::unordered_set<uint64_t> native;
   /// Undirected boundary edges of the welded input (edge_key of base ids): candidates for native.
   std::unordered_set<uint64_t> input_boundary;
-  /// Boundary half-edges exposed by widening a native hole at a pinch vertex (also native).
+  /// Boundary half-edges exposed by widening a native hole (at a pinch vertex, or where faces on
+  /// its rim were dropped at non-manifold edges): also native. Keyed by the ends' base vertices,
+  /// so a later vertex split does not lose them.
   std::unordered_set<uint64_t> pinch_exposed;
   /// Faces removed to widen a native hole at a pinch.
   std::vector<uint32_t> pinch_removed;

@@ -80,6 +80,7 @@ void add_clean_log(CleanLog& total, const CleanLog& c) {
   total.repeated_index_faces_dropped += c.repeated_index_faces_dropped;
   total.duplicate_faces_dropped += c.duplicate_faces_dropped;
   total.nonmanifold_edge_faces_dropped += c.nonmanifold_edge_faces_dropped;
+  total.rim_edges_made_native += c.rim_edges_made_native;
   total.nonmanifold_vertices_split += c.nonmanifold_vertices_split;
   total.faces_flipped += c.faces_flipped;
   total.nonorientable_faces_dropped += c.nonorientable_faces_dropped;
