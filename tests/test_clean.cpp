@@ -791,7 +791,12 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
                          "meshlab_sample/Laurana50k.ply",
                          "stanford_bunny/reconstruction/bun_zipper_res2.ply",
                          "stanford_bunny/reconstruction/bun_zipper_res3.ply",
-                         "stanford_bunny/reconstruction/bun_zipper_res4.ply"};
+                         "stanford_bunny/reconstruction/bun_zipper_res4.ply",
+                         "stanford_bunny/reconstruction/bun_zipper.ply",
+                         "meshlab_sample/laurana500.ply",
+                         "meshlab_sample/screwdriver.ply",
+                         "3dhop/gargo.ply",
+                         "3dhop/mesh_vc.ply"};
   for (const char* rel : files) {
     DYNAMIC_SECTION(rel) {
       const IndexedMesh in = gravifix::read_ply(std::string(GRAVIFIX_SHARED_DATA) + "/" + rel).mesh;
@@ -801,6 +806,8 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
       INFO(rel << ": remaining: " << joined(r.log.remaining) << "; " << seconds << " s");
       CHECK(seconds < 5);
       check_provenance(in, r);
+      // The README's claim: every real mesh here comes out clean but this folded decimation.
+      if (std::string(rel).find("bun_zipper_res3") == std::string::npos) CHECK(r.log.success);
       if (r.log.success) {
         check_independently_clean(r.mesh);
       } else {
@@ -839,8 +846,8 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
         CHECK(same_boundary);
         CHECK(out_d.boundary_loops == in_d.boundary_loops);
       }
-      // Every one of these scans has native holes: whatever the outcome, they are not all closed.
-      CHECK(out_d.boundary_loops >= 1);
+      // A scan with native holes keeps some open whatever the outcome (the closed ones have none).
+      if (in_d.boundary_loops > 0) CHECK(out_d.boundary_loops >= 1);
     }
   }
 }
