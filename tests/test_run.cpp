@@ -284,6 +284,37 @@ TEST_CASE("run: a double-sided sheet (every face twice, both windings) keeps its
   }
 }
 
+TEST_CASE("run: flaps stored twice on a rim, wound against it, stay native through clusters", "[run]") {
+  // A triangle on each edge of the grid's bottom border, outside it, stored twice with both
+  // windings, the first copy wound like the border face (against it). Once the copy goes the
+  // flap extends the surface, its two free edges are native, and it is flipped to agree with the
+  // border. A cluster tags those edges in the winding the flap has there; when the flap reaches
+  // the band, the band flips it, so the natives were compared as half-edges against the other
+  // direction: "missing" and "open" at once (native=.../..., result=partial, through 300- and
+  // 1000-face clusters of a fuzzed bunny). They are compared as edges now.
+  const uint32_t n = 20;
+  gravifix::IndexedMesh m = grid(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t a = i, b = i + 1, x = static_cast<uint32_t>(m.vertex_count());
+    m.positions.insert(m.positions.end(), {(i + 0.5) / n, -0.4 / n, 0.0});
+    m.triangles.insert(m.triangles.end(), {a, b, x, x, b, a});
+  }
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("flaps.ply");
+  gravifix::write_ply(in, m);
+  const Outcome one = run_in(tmp, "one", in, 0, {}, 1u << 30);
+  REQUIRE(one.result.clean_ok);
+  CHECK(one.status.get("native") == "100/100");  // the border with each bottom edge a flap's two
+  for (uint64_t cluster_faces : {60u, 150u, 300u}) {
+    INFO("clusters of " << cluster_faces << " faces");
+    const Outcome many = run_in(tmp, "c" + std::to_string(cluster_faces), in, cluster_faces, {}, 1u << 30);
+    CHECK(many.result.clusters > 1);
+    CHECK(many.result.clean_ok);
+    CHECK(many.status.get("native") == one.status.get("native"));
+    CHECK(many.status.get("flip") == one.status.get("flip"));
+  }
+}
+
 TEST_CASE("run: a native hole that touches itself at a vertex, through clusters of every size", "[run]") {
   // Two quads removed corner to corner: one hole whose outline passes its shared corner twice (a
   // pinch). The clean widens it there by a face. Where that corner sits on a cell wall the band

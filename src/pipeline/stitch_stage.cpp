@@ -274,7 +274,10 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
           unnative.count(edge_key(e[i], e[i + 1])))
         continue;
       const uint32_t a = out_id[resolve(e[i], c)], b = out_id[resolve(e[i + 1], c)];
-      if (a != kNoVertex && b != kNoVertex) R.native_edges.push_back({a, b});
+      // Undirected: a cluster tags an edge in the winding its face had then, and the band may
+      // flip that face later for a consistent orientation (a flap stored twice on a rim, through
+      // 1000-face clusters: its two native edges were then "missing" and "open" at once).
+      if (a != kNoVertex && b != kNoVertex) R.native_edges.push_back({std::min(a, b), std::max(a, b)});
     }
   }
   std::sort(R.native_edges.begin(), R.native_edges.end());

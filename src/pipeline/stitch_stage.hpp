@@ -20,7 +20,8 @@ struct StitchResult {
   std::vector<RemovedComponent> dropped;
   // the clean mesh as written
   uint64_t clean_vertices = 0, clean_faces = 0, filled_faces = 0;
-  /// Native boundary half-edges in clean-mesh vertex ids (those whose ends survived).
+  /// Native boundary edges in clean-mesh vertex ids (those whose ends survived), as (lower id,
+  /// higher id), sorted.
   std::vector<std::pair<uint32_t, uint32_t>> native_edges;
   // the global pass's input
   IndexedMesh stitched;

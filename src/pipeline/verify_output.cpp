@@ -72,7 +72,10 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
     d.duplicate_faces += x.duplicate_faces;
     d.area += x.area;
     out.intersecting_pairs += si;
-    for (auto [a, b] : be) boundary.push_back({L.global_vertex[a], L.global_vertex[b]});
+    for (auto [a, b] : be) {
+      const uint32_t ga = L.global_vertex[a], gb = L.global_vertex[b];
+      boundary.push_back({std::min(ga, gb), std::max(ga, gb)});  // undirected, as the natives
+    }
   }); });
   part.chunks.reset();
   // Global joins: shells (counted by the partition's pass), loops over the boundary edges.

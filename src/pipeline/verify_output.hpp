@@ -22,7 +22,7 @@ struct OutputCheck {
 /// Connected groups of edges (boundary loops, when the edges are a mesh's boundary edges).
 uint64_t count_edge_loops(const std::vector<std::pair<uint32_t, uint32_t>>& edges);
 
-/// `native_edges`: directed (from, to) vertex ids of the file that must be boundary edges.
+/// `native_edges`: (lower id, higher id) vertex ids of the file that must be boundary edges.
 OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const std::string& folder,
                              const std::vector<std::pair<uint32_t, uint32_t>>& native_edges);
 
