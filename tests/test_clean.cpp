@@ -385,6 +385,9 @@ TEST_CASE("clean: later iterations re-check only what changed, with the result o
     o.defects = true;
     inputs.push_back({"sample defects", gravifix::make_scan_sample(o)});
   }
+  // A bumpy sheet with folds, fins and holes, from the fold-heavy fuzz generator of the probes
+  // (generated, ours): its second iteration removes the faces a first patch met.
+  inputs.push_back({"folded sheet", gravifix::read_ply(std::string(GRAVIFIX_TEST_DATA) + "/folded_sheet.ply").mesh});
   if (shared_data_present())
     for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper_res3.ply",
                             "stanford_bunny/reconstruction/bun_zipper_res4.ply", "meshlab_sample/Laurana50k.ply"})
@@ -806,8 +809,8 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
       INFO(rel << ": remaining: " << joined(r.log.remaining) << "; " << seconds << " s");
       CHECK(seconds < 5);
       check_provenance(in, r);
-      // The README's claim: every real mesh here comes out clean but this folded decimation.
-      if (std::string(rel).find("bun_zipper_res3") == std::string::npos) CHECK(r.log.success);
+      // The README's claim: every real mesh here comes out clean.
+      CHECK(r.log.success);
       if (r.log.success) {
         check_independently_clean(r.mesh);
       } else {

@@ -453,7 +453,7 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
     return true;
   };
 
-  std::vector<std::vector<uint32_t>> cycles;
+  std::vector<std::vector<uint32_t>> cycles, open_chains;
   std::vector<uint32_t> path;
   std::unordered_map<uint32_t, std::size_t> at;  // vertex -> position on the current path
   for (std::size_t s = 0; s < g.size(); ++s) {
@@ -478,12 +478,58 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
       }
       edge = next_out(path.back());
     }
-    // An open chain left over is not a hole outline: the faces around that hole disagree on
-    // orientation (seen on crude decimations with folds, e.g. bun_zipper_res4), so no patch can be
-    // oriented consistently with all of them. It stays open and the verification reports it.
-    if (path.size() > 1)
-      for (uint32_t v : path) left_open.mark(v);
+    if (path.size() > 1) open_chains.push_back(path);
   }
+  // An open chain left over ends at a vertex with no way on. Where it ends at one of several
+  // coincident copies of a vertex (a split made them) and another chain starts at another copy,
+  // the outline passes that point once through each fan: the chains are joined there, at the
+  // lowest id, and the next iteration welds the copies back once the patch makes their umbrella
+  // one fan (reweld_coincident). (bun_zipper_res3.ply: a 22-edge created hole ran through two
+  // such points and stayed open.) Any other open chain is not a hole outline: the faces around
+  // that hole disagree on orientation (seen on crude decimations with folds), so no patch can be
+  // oriented consistently with all of them. It stays open and the verification reports it.
+  auto same_point = [&](uint32_t a, uint32_t b) {
+    if (a == b) return true;
+    if (w.base[a] != w.base[b]) return false;
+    const double *p = w.pos(a), *q = w.pos(b);
+    return p[0] == q[0] && p[1] == q[1] && p[2] == q[2];
+  };
+  // A removed native edge at the dropped copy comes back at the kept one: it is renamed so.
+  auto rename_native = [&](uint32_t from, uint32_t to, uint32_t nfrom, uint32_t nto) {
+    if (from == nfrom && to == nto) return;
+    if (w.native.erase(directed_key(from, to))) w.native.insert(directed_key(nfrom, nto));
+  };
+  for (bool joined = true; joined;) {
+    joined = false;
+    for (std::size_t i = 0; i < open_chains.size() && !joined; ++i) {
+      std::vector<uint32_t>& a = open_chains[i];
+      if (a.size() > 3 && same_point(a.back(), a.front())) {  // closes on itself
+        const uint32_t c = std::min(a.front(), a.back());
+        rename_native(a[a.size() - 2], a.back(), a[a.size() - 2], c);
+        rename_native(a[0], a[1], c, a[1]);
+        a.front() = c;
+        a.pop_back();
+        cycles.push_back(std::move(a));
+        open_chains.erase(open_chains.begin() + static_cast<std::ptrdiff_t>(i));
+        joined = true;
+        break;
+      }
+      for (std::size_t j = 0; j < open_chains.size(); ++j) {
+        if (j == i || !same_point(a.back(), open_chains[j].front())) continue;
+        std::vector<uint32_t> b = std::move(open_chains[j]);
+        const uint32_t c = std::min(a.back(), b.front());
+        rename_native(a[a.size() - 2], a.back(), a[a.size() - 2], c);
+        rename_native(b[0], b[1], c, b[1]);
+        a.back() = c;
+        a.insert(a.end(), b.begin() + 1, b.end());
+        open_chains.erase(open_chains.begin() + static_cast<std::ptrdiff_t>(j));
+        joined = true;
+        break;
+      }
+    }
+  }
+  for (const auto& c : open_chains)
+    for (uint32_t v : c) left_open.mark(v);
 
   // A cycle made only of removed native edges is the rim of a native hole that the removed
   // region surrounded completely: that region is a ring, not a disk. It is joined to the nearest
