@@ -147,6 +147,32 @@ TEST_CASE("run: a stitched mesh larger than the plan is reduced piece by piece a
   for (const std::string& path : many.result.level_paths) check_level_vertices(path, many.clean.mesh);
 }
 
+TEST_CASE("run: the zipper bunnies (flaps, faces stored twice, folds) come out clean through clusters as in core", "[run]") {
+  gftest::TempDir tmp;
+  for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper_res2.ply", "stanford_bunny/reconstruction/bun_zipper_res3.ply",
+                          "stanford_bunny/reconstruction/bun_zipper_res4.ply"}) {
+    const std::string in = gftest::shared_file(rel);
+    if (!fs::exists(in)) {
+      WARN("missing " << in);
+      continue;
+    }
+    INFO(rel);
+    const std::string name = fs::path(rel).stem().string();
+    const Outcome one = run_in(tmp, name + "_one", in, 0, {500});
+    REQUIRE(one.result.clean_ok);
+    require_clean(one.clean.mesh);
+    for (uint64_t cluster_faces : {150u, 300u}) {  // res4 has 948 faces
+      INFO("clusters of " << cluster_faces << " faces");
+      const Outcome many = run_in(tmp, name + "_" + std::to_string(cluster_faces), in, cluster_faces, {500});
+      CHECK(many.result.clusters > 1);
+      CHECK(many.result.clean_ok);
+      require_clean(many.clean.mesh);
+      CHECK(loops_out(many) == loops_out(one));
+      CHECK(many.status.get("native") == one.status.get("native"));
+    }
+  }
+}
+
 TEST_CASE("run: real scans through tiny clusters keep their native boundary and stay clean", "[run]") {
   gftest::TempDir tmp;
   for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper.ply", "meshlab_sample/Laurana50k.ply",
