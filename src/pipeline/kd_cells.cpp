@@ -8,6 +8,21 @@ namespace gravifix {
 
 KdCells::KdCells(std::vector<double> sample, uint32_t cells, const Box3& bounds) {
   build(sample, 0, sample.size() / 3, bounds, std::max<uint32_t>(1, cells));
+  region_.resize(leaf_box_.size());
+  regions_of(0, Region{{-INFINITY, -INFINITY, -INFINITY}, {INFINITY, INFINITY, INFINITY}});
+}
+
+void KdCells::regions_of(uint32_t n, Region r) {
+  const Node& nd = nodes_[n];
+  if (nd.axis < 0) {
+    region_[nd.cell] = r;
+    return;
+  }
+  Region below = r, above = r;
+  below.hi[nd.axis] = std::min(r.hi[nd.axis], nd.split);  // p < split goes down
+  above.lo[nd.axis] = std::max(r.lo[nd.axis], nd.split);  // p >= split goes up
+  regions_of(nd.child[0], below);
+  regions_of(nd.child[1], above);
 }
 
 // Splits into exactly `cells` leaves: the lower side gets cells / 2 of them and the matching

@@ -35,6 +35,15 @@ class KdCells {
   uint32_t cell_count() const { return static_cast<uint32_t>(leaf_box_.size()); }
   /// The cell holding p (points on a split plane go to the upper side: deterministic).
   uint32_t cell_of(const double p[3]) const;
+  /// The same, tried first against the cell `hint` (the last answer, for points in spatial
+  /// order: a scan's consecutive faces nearly always share a cell, and the descent's branches are
+  /// a fifth of a partition's time otherwise).
+  uint32_t cell_of(const double p[3], uint32_t hint) const {
+    const Region& r = region_[hint];
+    if (r.lo[0] <= p[0] && p[0] < r.hi[0] && r.lo[1] <= p[1] && p[1] < r.hi[1] && r.lo[2] <= p[2] && p[2] < r.hi[2])
+      return hint;
+    return cell_of(p);
+  }
   const Box3& cell_box(uint32_t c) const { return leaf_box_[c]; }
 
   /// Sets each cell's reach (its box united with `extent[c]`) and the inner nodes' unions.
@@ -52,6 +61,13 @@ class KdCells {
   };
   std::vector<Node> nodes_;
   std::vector<Box3> leaf_box_;
+  // Per cell, exactly the points the descent sends there: lo <= p < hi on each axis (infinite on
+  // the sides no split bounds).
+  struct Region {
+    double lo[3], hi[3];
+  };
+  std::vector<Region> region_;
+  void regions_of(uint32_t n, Region r);
   uint32_t build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, uint32_t cells);
   void reach_of(uint32_t n);
 };

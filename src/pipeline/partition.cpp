@@ -121,10 +121,12 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
     static_assert(kMaxCells <= 65536, "cell ids are 16-bit here");
     std::vector<uint16_t> cell(nv);
     for_vertex_slices([&](const tbb::blocked_range<uint64_t>& r) {
+      uint32_t hint = 0;
       for (uint64_t v = r.begin(); v < r.end(); ++v) {
         double p[3];
         mesh.position(v, p);
-        cell[v] = finite(v) ? static_cast<uint16_t>(kd.cell_of(p)) : 0;
+        if (finite(v)) hint = kd.cell_of(p, hint);
+        cell[v] = finite(v) ? static_cast<uint16_t>(hint) : 0;
       }
     });
     std::vector<uint64_t> start(nc + 1, 0);
@@ -188,6 +190,7 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
   auto place = [&](const uint32_t* tris, std::size_t n) {
     placed.resize(n);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 12), [&](const auto& r) {
+      uint32_t hint = 0;
       for (std::size_t i = r.begin(); i < r.end(); ++i) {
         Placed& q = placed[i];
         q.box = Box3();
@@ -208,7 +211,8 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
         }
         for (int a = 0; a < 3; ++a) c[a] /= std::max(1, finite_corners);
         q.nonfinite = finite_corners < 3;
-        q.owner = finite_corners > 0 ? kd.cell_of(c) : nc;
+        if (finite_corners > 0) hint = kd.cell_of(c, hint);
+        q.owner = finite_corners > 0 ? hint : nc;
       }
     });
   };

@@ -1,5 +1,7 @@
 #include "mapped_ply.hpp"
 
+#include <cstring>
+
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -88,6 +90,11 @@ MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : pat
   color_ = rgba_[0].property >= 0;
   quality_ = q_.property >= 0;
   double_ = L.double_coordinates();
+  auto side_by_side = [&](PlyScalar t, std::size_t bytes) {
+    return !swap_ && xyz_[0].type == t && xyz_[1].type == t && xyz_[2].type == t &&
+           xyz_[1].offset == xyz_[0].offset + bytes && xyz_[2].offset == xyz_[0].offset + 2 * bytes;
+  };
+  packed_ = side_by_side(PlyScalar::float32, 4) ? Packed::float3 : side_by_side(PlyScalar::float64, 8) ? Packed::double3 : Packed::no;
   if (has_face_element_) {
     nf_ = header_.elements[face_element_].count;
     face_list_ = face_list_property(header_.elements[face_element_]);
@@ -108,6 +115,16 @@ uint64_t MappedPly::file_bytes() const { return file_->size(); }
 
 void MappedPly::position(uint64_t v, double p[3]) const {
   const char* rec = file_->data() + vertex_begin_ + v * vertex_stride_;
+  if (packed_ == Packed::float3) {
+    float f[3];
+    std::memcpy(f, rec + xyz_[0].offset, sizeof f);
+    p[0] = f[0], p[1] = f[1], p[2] = f[2];
+    return;
+  }
+  if (packed_ == Packed::double3) {
+    std::memcpy(p, rec + xyz_[0].offset, 3 * sizeof(double));
+    return;
+  }
   for (int c = 0; c < 3; ++c) p[c] = load_real(rec + xyz_[c].offset, xyz_[c].type, swap_);
 }
 
@@ -139,7 +156,46 @@ FaceStreamStats MappedPly::for_each_triangle_block(
     if (pos + bytes > size || pos + bytes < pos)
       throw PlyError(path_, at_byte(size), "body ends inside face record " + std::to_string(r));
   };
+  // The usual record (fixed scalars around one `list uchar int|uint` of 3 indices, native byte
+  // order) is read directly; any other record takes the general path below. The per-record type
+  // switches were a sixth of a partition's time at 27M faces.
+  std::size_t before = 0, after = 0;
+  bool direct = !swap_;
+  for (int k = 0; k < static_cast<int>(e.properties.size()); ++k) {
+    const PlyProperty& p = e.properties[k];
+    if (k == face_list_) {
+      direct &= p.is_list && p.count_type == PlyScalar::uint8 && (p.type == PlyScalar::int32 || p.type == PlyScalar::uint32);
+      continue;
+    }
+    if (p.is_list) direct = false;
+    else (k < face_list_ ? before : after) += scalar_size(p.type);
+  }
+  const bool signed_indices = e.properties[face_list_].type == PlyScalar::int32;
+  auto flush_full_block = [&] {
+    if (tris.size() < 3 * block) return;
+    fn(first, tris.data(), tris.size() / 3);
+    first += tris.size() / 3;
+    tris.clear();
+    // The pages read so far go back (they stay in the page cache): the resident set of a pass
+    // stays a few blocks whatever the file size. Vertex pages, read at random, go back too and
+    // fault in again from the cache when needed: faces written cluster by cluster reach across
+    // the whole vertex section, so even a few blocks would make it all resident.
+    release_range(face_begin_, pos - face_begin_);
+    release_range(vertex_begin_, nv_ * vertex_stride_);
+  };
   for (uint64_t r = 0; r < e.count; ++r) {
+    if (direct && pos + before + 13 + after <= size && static_cast<uint8_t>(d[pos + before]) == 3) {
+      uint32_t t[3];
+      std::memcpy(t, d + pos + before + 1, sizeof t);
+      bool ok = true;
+      for (uint32_t v : t) ok &= (!signed_indices || int32_t(v) >= 0) && v < nv_;
+      if (ok) tris.insert(tris.end(), t, t + 3);
+      else ++st.invalid_faces;
+      pos += before + 13 + after;
+      ++st.records;
+      flush_full_block();
+      continue;
+    }
     for (int k = 0; k < static_cast<int>(e.properties.size()); ++k) {
       const PlyProperty& p = e.properties[k];
       if (!p.is_list) {
@@ -174,17 +230,7 @@ FaceStreamStats MappedPly::for_each_triangle_block(
       pos += std::size_t(n) * is;
     }
     ++st.records;
-    if (tris.size() >= 3 * block) {
-      fn(first, tris.data(), tris.size() / 3);
-      first += tris.size() / 3;
-      tris.clear();
-      // The pages read so far go back (they stay in the page cache): the resident set of a pass
-      // stays a few blocks whatever the file size. Vertex pages, read at random, go back too and
-      // fault in again from the cache when needed: faces written cluster by cluster reach across
-      // the whole vertex section, so even a few blocks would make it all resident.
-      release_range(face_begin_, pos - face_begin_);
-      release_range(vertex_begin_, nv_ * vertex_stride_);
-    }
+    flush_full_block();
   }
   if (!tris.empty()) fn(first, tris.data(), tris.size() / 3);
   st.triangles = first + tris.size() / 3;

@@ -72,6 +72,9 @@ class MappedPly {
     std::size_t offset = 0;
   };
   Field xyz_[3], rgba_[4], q_;
+  // x, y, z as three native-order floats (or doubles) side by side: positions are read with one
+  // copy instead of a type switch per coordinate (they are read several times per face per pass).
+  enum class Packed : uint8_t { no, float3, double3 } packed_ = Packed::no;
 };
 
 }  // namespace gravifix
