@@ -457,8 +457,8 @@ void face_normal(const Work& w, std::size_t f, double n[3]) {
 }
 
 // Rule: of the faces on a non-manifold edge keep the pair that continues the surface most smoothly
-// — consistently oriented pairs first (they can belong to one oriented sheet), then pairs whose
-// faces lie on larger sheets (see kSheetCap), then the largest dot product of normals (the
+// — consistently oriented pairs first (they can belong to one oriented sheet), then (in stage 2,
+// `by_sheets`) pairs whose faces lie on larger sheets (see kSheetCap), then the largest dot product of normals (the
 // flattest continuation). Fins and second layers fold away from the sheet, so they lose; ties go
 // to the lower face ids for determinism.
 //
@@ -474,7 +474,7 @@ void face_normal(const Work& w, std::size_t f, double n[3]) {
 constexpr uint32_t kSheetCap = 64;
 
 uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, const Scope* scope,
-                                   const EdgeMap* alive_edges) {
+                                   const EdgeMap* alive_edges, bool by_sheets) {
   uint64_t n_dropped = 0;
   std::vector<uint32_t> defer_seeds;
   // One pass: every edge with more than two faces keeps two and loses the rest, and removing
@@ -490,7 +490,7 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, cons
     std::vector<uint32_t> kill;
     // Sheets, only when some edge is non-manifold: faces joined across edges with two faces.
     std::vector<uint32_t> sheet_of;  // per face: its sheet's face count, capped
-    {
+    if (by_sheets) {
       bool any = false;
       em.for_each_edge([&](std::size_t i, std::size_t j) { any = any || j - i > 2; });
       if (any) {
@@ -505,7 +505,7 @@ uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped, cons
         for (uint32_t f = 0; f < w.nf(); ++f) sheet_of[f] = std::min(kSheetCap, count[sheets.find(f)]);
       }
     }
-    auto sheet_size = [&](uint32_t f) { return sheet_of[f]; };
+    auto sheet_size = [&](uint32_t f) { return sheet_of.empty() ? kSheetCap : sheet_of[f]; };
     em.for_each_edge([&](std::size_t i, std::size_t j) {
       if (j - i <= 2) return;
       const auto& e = em.entries();
@@ -651,7 +651,7 @@ void repair_topology(Work& w, CleanLog& log, EdgeMap* alive_edges) {
   // The map holds while faces are only removed (dead entries dropped); a split re-points faces.
   if (alive_edges) alive_edges->drop_dead(w.alive);
   std::vector<uint32_t> dropped;
-  log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w, &dropped, nullptr, alive_edges);
+  log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w, &dropped, nullptr, alive_edges, true);
   const uint64_t copies = split_nonmanifold_vertices(w);
   log.nonmanifold_vertices_split += copies;
   log.rim_edges_made_native += widen_rims(w, dropped);

@@ -179,9 +179,11 @@ void defer_with_rings(Work& w, std::vector<uint32_t> seeds);
 void face_normal(const Work& w, std::size_t f, double n[3]);
 /// Drops, on every edge with more than two alive faces, all faces but the pair that best continues
 /// the surface. Returns the number of faces dropped. With a scope: only edges with an end in it.
-/// `alive_edges`: the alive faces' edge map when the caller has it (no scope only).
+/// `alive_edges`: the alive faces' edge map when the caller has it (no scope only). `by_sheets`:
+/// pairs on larger sheets win before flatter ones (stage 2 only: sheets are counted over the
+/// whole mesh, and the loop's local rechecks must decide as its whole-mesh ones do).
 uint64_t resolve_nonmanifold_edges(Work& w, std::vector<uint32_t>* dropped = nullptr, const Scope* scope = nullptr,
-                                   const EdgeMap* alive_edges = nullptr);
+                                   const EdgeMap* alive_edges = nullptr, bool by_sheets = false);
 /// Groups (ascending ids) of referenced vertices with identical coordinates.
 std::vector<std::vector<uint32_t>> coincident_groups(const Work& w);
 
