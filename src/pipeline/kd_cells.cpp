@@ -80,6 +80,36 @@ void KdCells::set_reach(const std::vector<Box3>& extent) {
       if (nd.cell < extent.size() && !extent[nd.cell].empty()) nd.reach.add(extent[nd.cell]);
     }
   reach_of(0);
+  // Each cell's solo box: its own box, cut on one side for every other reach that overlaps it
+  // (the cut that keeps the most volume), then checked against all of them.
+  const uint32_t nc = cell_count();
+  std::vector<const Box3*> reach(nc);
+  for (const Node& nd : nodes_)
+    if (nd.axis < 0) reach[nd.cell] = &nd.reach;
+  solo_.assign(nc, Box3());
+  for (uint32_t c = 0; c < nc; ++c) {
+    Box3 s = leaf_box_[c];
+    bool ok = !s.empty();
+    for (uint32_t d = 0; d < nc && ok; ++d) {
+      if (d == c || !reach[d]->overlaps(s)) continue;
+      const Box3& r = *reach[d];
+      double best = -1;
+      Box3 cut;
+      for (int a = 0; a < 3; ++a)
+        for (int side = 0; side < 2; ++side) {
+          Box3 t = s;
+          if (side == 0) t.hi[a] = std::nextafter(r.lo[a], -INFINITY);  // keep what lies below r
+          else t.lo[a] = std::nextafter(r.hi[a], INFINITY);              // keep what lies above r
+          if (t.lo[a] > t.hi[a]) continue;
+          const double v = (t.hi[0] - t.lo[0]) * (t.hi[1] - t.lo[1]) * (t.hi[2] - t.lo[2]);
+          if (v > best) best = v, cut = t;
+        }
+      if (best < 0) ok = false;
+      else s = cut;
+    }
+    for (uint32_t d = 0; d < nc && ok; ++d) ok = d == c || !reach[d]->overlaps(s);
+    if (ok) solo_[c] = s;
+  }
 }
 
 void KdCells::reach_of(uint32_t n) {

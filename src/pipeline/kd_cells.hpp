@@ -50,6 +50,21 @@ class KdCells {
   void set_reach(const std::vector<Box3>& extent);
   /// Cells whose reach overlaps b, ascending, into `out` (cleared first).
   void cells_reaching(const Box3& b, std::vector<uint32_t>& out) const;
+  /// The same for the box b of a face that cell `owner` owns (so inside its reach): most such
+  /// faces lie where no other cell reaches (`solo_`), and the answer is {owner} without a walk.
+  void cells_reaching_owned(const Box3& b, uint32_t owner, std::vector<uint32_t>& out) const {
+    if (in_solo(b, owner)) {
+      out.assign(1, owner);
+      return;
+    }
+    cells_reaching(b, out);
+  }
+  /// Whether b lies in cell c's solo box (the shortcut of cells_reaching_owned applies).
+  bool in_solo(const Box3& b, uint32_t c) const {
+    const Box3& s = solo_[c];
+    return s.lo[0] <= b.lo[0] && b.hi[0] <= s.hi[0] && s.lo[1] <= b.lo[1] && b.hi[1] <= s.hi[1] && s.lo[2] <= b.lo[2] &&
+           b.hi[2] <= s.hi[2];
+  }
 
  private:
   struct Node {
@@ -67,6 +82,8 @@ class KdCells {
     double lo[3], hi[3];
   };
   std::vector<Region> region_;
+  // Per cell, a box inside it that no other cell's reach overlaps (empty when none was found).
+  std::vector<Box3> solo_;
   void regions_of(uint32_t n, Region r);
   uint32_t build(std::vector<double>& pts, std::size_t begin, std::size_t end, const Box3& box, uint32_t cells);
   void reach_of(uint32_t n);

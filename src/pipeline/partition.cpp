@@ -341,7 +341,7 @@ Partition partition_mesh(const MappedPly& mesh, const PartitionOptions& opt, con
     if (nc > 1)
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 12), [&](const auto& r) {
         for (std::size_t i = r.begin(); i < r.end(); ++i)
-          if (placed[i].owner != nc) kd.cells_reaching(placed[i].box, reach[i]);
+          if (placed[i].owner != nc) kd.cells_reaching_owned(placed[i].box, placed[i].owner, reach[i]);
       });
     for (std::size_t i = 0; i < n; ++i) {
       const Placed& q = placed[i];
