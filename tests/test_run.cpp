@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -147,17 +148,24 @@ TEST_CASE("run: a stitched mesh larger than the plan is reduced piece by piece a
   for (const std::string& path : many.result.level_paths) check_level_vertices(path, many.clean.mesh);
 }
 
-TEST_CASE("run: the zipper bunnies (flaps, faces stored twice, folds) come out clean through clusters as in core", "[run]") {
-  gftest::TempDir tmp;
-  for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper_res2.ply", "stanford_bunny/reconstruction/bun_zipper_res3.ply",
-                          "stanford_bunny/reconstruction/bun_zipper_res4.ply"}) {
+// Calls body(path, stem) for each of the real scans in ../shared/data that is there.
+template <class Body>
+void for_each_shared_scan(std::initializer_list<const char*> rels, Body&& body) {
+  for (const char* rel : rels) {
     const std::string in = gftest::shared_file(rel);
     if (!fs::exists(in)) {
       WARN("missing " << in);
       continue;
     }
     INFO(rel);
-    const std::string name = fs::path(rel).stem().string();
+    body(in, fs::path(rel).stem().string());
+  }
+}
+
+TEST_CASE("run: the zipper bunnies (flaps, faces stored twice, folds) come out clean through clusters as in core", "[run]") {
+  gftest::TempDir tmp;
+  for_each_shared_scan({"stanford_bunny/reconstruction/bun_zipper_res2.ply", "stanford_bunny/reconstruction/bun_zipper_res3.ply",
+                        "stanford_bunny/reconstruction/bun_zipper_res4.ply"}, [&](const std::string& in, const std::string& name) {
     const Outcome one = run_in(tmp, name + "_one", in, 0, {500});
     REQUIRE(one.result.clean_ok);
     require_clean(one.clean.mesh);
@@ -170,20 +178,13 @@ TEST_CASE("run: the zipper bunnies (flaps, faces stored twice, folds) come out c
       CHECK(loops_out(many) == loops_out(one));
       CHECK(many.status.get("native") == one.status.get("native"));
     }
-  }
+  });
 }
 
 TEST_CASE("run: real scans through tiny clusters keep their native boundary and stay clean", "[run]") {
   gftest::TempDir tmp;
-  for (const char* rel : {"stanford_bunny/reconstruction/bun_zipper.ply", "meshlab_sample/Laurana50k.ply",
-                          "3dhop/mesh_vc.ply"}) {
-    const std::string in = gftest::shared_file(rel);
-    if (!fs::exists(in)) {
-      WARN("missing " << in);
-      continue;
-    }
-    INFO(rel);
-    const std::string name = fs::path(rel).stem().string();
+  for_each_shared_scan({"stanford_bunny/reconstruction/bun_zipper.ply", "meshlab_sample/Laurana50k.ply", "3dhop/mesh_vc.ply"},
+                       [&](const std::string& in, const std::string& name) {
     const Outcome one = run_in(tmp, name + "_one", in, 0, {10000});
     const Outcome many = run_in(tmp, name + "_many", in, 2000, {10000});
     CHECK(many.result.clusters > 8);
@@ -197,7 +198,7 @@ TEST_CASE("run: real scans through tiny clusters keep their native boundary and 
       INFO("l10k: one cluster " << e1 << " %, many " << em << " %");
       CHECK(em <= e1 * 1.05 + 1e-4);
     }
-  }
+  });
 }
 
 namespace {
