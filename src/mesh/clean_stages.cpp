@@ -612,10 +612,11 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log, EdgeMap* edges
 // its rim count as removed to widen it. A loop of new edges only is a created hole, filled in
 // stage 5. Without this, bun_zipper_res2.ply kept two notches open (a triangle stored twice with
 // both windings on a hole's rim) and ended partial. Returns the edges made native.
-uint64_t widen_rims(Work& w, const std::vector<uint32_t>& dropped) {
+uint64_t widen_rims(Work& w, const std::vector<uint32_t>& dropped, const EdgeMap* alive_edges) {
   if (dropped.empty()) return 0;
-  EdgeMap em;
-  em.build(w.T, &w.alive);
+  EdgeMap built;
+  if (!alive_edges) built.build(w.T, &w.alive);
+  const EdgeMap& em = alive_edges ? *alive_edges : built;
   UnionFind loops(w.nv());
   std::vector<uint32_t> fresh;  // boundary half-edges that are not the input's
   std::vector<uint8_t> native_loop(w.nv(), 0);
@@ -654,8 +655,8 @@ void repair_topology(Work& w, CleanLog& log, EdgeMap* alive_edges) {
   log.nonmanifold_edge_faces_dropped += resolve_nonmanifold_edges(w, &dropped, nullptr, alive_edges, true);
   const uint64_t copies = split_nonmanifold_vertices(w);
   log.nonmanifold_vertices_split += copies;
-  log.rim_edges_made_native += widen_rims(w, dropped);
   if (alive_edges && copies == 0) alive_edges->drop_dead(w.alive);
+  log.rim_edges_made_native += widen_rims(w, dropped, copies == 0 ? alive_edges : nullptr);
   orient_shells(w, log, copies == 0 ? alive_edges : nullptr);
 }
 
