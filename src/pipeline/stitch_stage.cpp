@@ -7,6 +7,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "id_rank.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/union_find.hpp"
 #include "stream/ply_writer.hpp"
@@ -292,9 +293,11 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     for (int k = 0; k < 3; ++k) tris.push_back(resolve(f.v[k], c));
     flags.push_back(static_cast<uint8_t>(f.filled));
   });
-  std::vector<uint32_t> ids(tris);
-  std::sort(ids.begin(), ids.end());
-  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  IdRank rank(tris.empty() ? 1 : *std::min_element(tris.begin(), tris.end()),
+              tris.empty() ? 0 : *std::max_element(tris.begin(), tris.end()));
+  for (uint32_t v : tris) rank.mark(v);
+  rank.finish();
+  const std::vector<uint32_t> ids = rank.ids();
   IndexedMesh& S = R.stitched;
   S.double_precision = in.double_precision();
   S.positions.resize(3 * ids.size());
@@ -314,7 +317,7 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     }
     R.stitched_clean_index[i] = out_id[g];
   }
-  for (uint32_t& v : tris) v = static_cast<uint32_t>(std::lower_bound(ids.begin(), ids.end(), v) - ids.begin());
+  for (uint32_t& v : tris) v = rank(v);
   S.triangles = std::move(tris);
   S.face_flags = std::move(flags);
   in.release_pages();
