@@ -102,12 +102,13 @@ int main(int argc, char** argv) {
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("input %zu vertices %zu faces; simplify %.3f s (setup %.3f), passes %llu, collapses %llu, evaluations %llu, "
-              "rejected: link %llu normal %llu needle %llu boundary %llu boundary_loop %llu\n",
+              "rejected: link %llu normal %llu needle %llu boundary %llu boundary_loop %llu intersection %llu; guarded faces %llu\n",
               in.vertex_count(), in.face_count(), s, r.setup_seconds, (unsigned long long)r.passes,
               (unsigned long long)r.collapses, (unsigned long long)r.evaluations,
               (unsigned long long)r.rejections.link, (unsigned long long)r.rejections.normal,
               (unsigned long long)r.rejections.needle, (unsigned long long)r.rejections.boundary,
-              (unsigned long long)r.rejections.boundary_loop);
+              (unsigned long long)r.rejections.boundary_loop, (unsigned long long)r.rejections.intersection,
+              (unsigned long long)r.guarded_faces);
   for (const auto& l : r.levels) {  // FNV-1a of each level's faces and provenance: same output, same hash
     uint64_t h = 1469598103934665603ull;
     auto mix = [&](uint32_t x) {

@@ -18,6 +18,8 @@
 #include "mesh/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
+#include "pipeline/levels.hpp"
+#include "simplify/intersection_guard.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/ply_reader.hpp"
 #include "test_util.hpp"
@@ -432,4 +434,126 @@ TEST_CASE("the Stanford bunny simplifies to clean nested levels", "[simplify]") 
   for (uint32_t v : m.triangles) used.triangles.push_back(id[v]);
   const gravifix::SurfaceComparison c = gravifix::compare_surfaces(used, r.levels[0].mesh);
   CHECK(100 * c.hausdorff / c.diagonal_a <= 0.1140);
+}
+
+namespace {
+
+/// A closed plate of thickness t over [-1, 1]^2 (n x n vertices per side), both sides bent by the
+/// same bumps plus their own small deterministic noise, joined by a one-strip rim: the shape of a
+/// thin sherd, whose two sides an unguarded simplification pushes through each other.
+IndexedMesh thin_plate(uint32_t n, double t, uint32_t seed) {
+  IndexedMesh m;
+  uint64_t state = 0x9e3779b97f4a7c15ull * (seed + 1);
+  auto noise = [&] {  // splitmix64, uniform in [-1, 1)
+    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return double((z ^ (z >> 31)) >> 11) / double(uint64_t(1) << 52) - 1.0;
+  };
+  for (int side = 0; side < 2; ++side)
+    for (uint32_t j = 0; j < n; ++j)
+      for (uint32_t i = 0; i < n; ++i) {
+        const double x = -1 + 2.0 * i / (n - 1), y = -1 + 2.0 * j / (n - 1);
+        const double z = 0.2 * (x * x + y * y) + 0.01 * std::sin(7 * x + seed) * std::cos(5 * y) +
+                         (side ? -t / 2 : t / 2) + 0.15 * t * noise();
+        m.positions.insert(m.positions.end(), {x, y, z});
+      }
+  auto id = [&](int side, uint32_t i, uint32_t j) { return uint32_t(side * n * n + j * n + i); };
+  for (uint32_t j = 0; j + 1 < n; ++j)
+    for (uint32_t i = 0; i + 1 < n; ++i) {
+      const uint32_t a = id(0, i, j), b = id(0, i + 1, j), c = id(0, i, j + 1), d = id(0, i + 1, j + 1);
+      m.triangles.insert(m.triangles.end(), {a, b, d, a, d, c});
+      const uint32_t e = id(1, i, j), f = id(1, i + 1, j), g = id(1, i, j + 1), h = id(1, i + 1, j + 1);
+      m.triangles.insert(m.triangles.end(), {e, h, f, e, g, h});
+    }
+  std::vector<std::pair<uint32_t, uint32_t>> rim;  // the border, counter-clockwise seen from above
+  for (uint32_t i = 0; i + 1 < n; ++i) rim.emplace_back(i, 0);
+  for (uint32_t j = 0; j + 1 < n; ++j) rim.emplace_back(n - 1, j);
+  for (uint32_t i = n - 1; i > 0; --i) rim.emplace_back(i, n - 1);
+  for (uint32_t j = n - 1; j > 0; --j) rim.emplace_back(0, j);
+  for (std::size_t k = 0; k < rim.size(); ++k) {
+    const auto [i0, j0] = rim[k];
+    const auto [i1, j1] = rim[(k + 1) % rim.size()];
+    const uint32_t a = id(0, i0, j0), b = id(0, i1, j1), c = id(1, i0, j0), d = id(1, i1, j1);
+    m.triangles.insert(m.triangles.end(), {a, c, b, b, c, d});
+  }
+  return m;
+}
+
+std::vector<uint64_t> plate_targets(const IndexedMesh& m) {
+  const uint64_t v = m.vertex_count();
+  return {v / 4, v / 10, v / 30, v / 100};
+}
+
+}  // namespace
+
+TEST_CASE("a thin plate: the unguarded sequence crosses its sides, simplify_levels does not", "[simplify][guard]") {
+  const IndexedMesh m = thin_plate(100, 0.004, 8);
+  REQUIRE(gravifix::diagnose_mesh(m).nonmanifold_edges == 0);
+  REQUIRE(gravifix::find_self_intersections(m).pairs.empty());
+  SimplifyOptions o;
+  INFO("mode " << any_mode(o));
+  o.targets = plate_targets(m);
+  uint64_t crossings = 0;
+  for (const auto& level : simplify_mesh(m, o).levels) crossings += gravifix::find_self_intersections(level.mesh).pairs.size();
+  CHECK(crossings > 0);  // what the guard is for: without it the levels need the clean loop's repair
+
+  const SimplifyResult r = gravifix::simplify_levels(m, o);
+  REQUIRE(r.levels.size() == o.targets.size());
+  CHECK(r.guarded_faces > 0);
+  CHECK(r.rejections.intersection > 0);
+  for (std::size_t i = 0; i < r.levels.size(); ++i) {
+    const auto& level = r.levels[i];
+    INFO("target " << level.target);
+    CHECK(level.reached);
+    CHECK(level.vertices == level.target);
+    check_clean(level.mesh, 0);
+    check_provenance(m, level);
+    CHECK(level.intersecting_pairs == 0);
+    CHECK(gravifix::find_self_intersections(level.mesh).pairs.empty());
+    if (i > 0)
+      CHECK(std::includes(r.levels[i - 1].original_index.begin(), r.levels[i - 1].original_index.end(),
+                          level.original_index.begin(), level.original_index.end()));
+  }
+}
+
+TEST_CASE("the guard rejects nothing where nothing would cross: same levels with every face watched",
+          "[simplify][guard]") {
+  // Serial orders only: a parallel pass leaves watched collapses to its serial part, which
+  // changes the order (not the validity) of the collapses.
+  const IndexedMesh m = cube(12);
+  SimplifyOptions o;
+  o.order = GENERATE(SimplifyOrder::passes, SimplifyOrder::greedy);
+  o.targets = {400, 100, 30};
+  const SimplifyResult plain = simplify_mesh(m, o);
+  const std::vector<uint8_t> all(m.face_count(), 1);
+  o.watch = &all;
+  const SimplifyResult watched = simplify_mesh(m, o);
+  CHECK(watched.guarded_faces == m.face_count());
+  CHECK(watched.rejections.intersection == 0);
+  REQUIRE(watched.levels.size() == plain.levels.size());
+  for (std::size_t i = 0; i < plain.levels.size(); ++i) {
+    CHECK(watched.levels[i].mesh.triangles == plain.levels[i].mesh.triangles);
+    CHECK(watched.levels[i].original_index == plain.levels[i].original_index);
+  }
+}
+
+TEST_CASE("the guard's exact test: a moved face that would cut another is caught, one above it is not",
+          "[simplify][guard]") {
+  // Vertices: a lower face L (0, 1, 2) in z = 0; an upper face F (3, 4, 5) in z = 1 whose corner 3
+  // is to be replaced by vertex 6 (below L, so F would cut through it) or by vertex 7 (above L).
+  const std::vector<double> X = {-1, -1, 0, 3, -1, 0, -1, 3, 0,  0, 0, 1, 1, 0, 1, 0, 1, 1,
+                                 0.3, 0.3, -0.5, 0.3, 0.3, 0.5};
+  const std::vector<uint32_t> T = {0, 1, 2, 3, 4, 5};
+  const std::vector<uint8_t> alive = {1, 1}, watch = {1, 1};
+  gravifix::IntersectionGuard g;
+  g.build(X.data(), T.data(), alive.data(), 2, watch.data());
+  REQUIRE(g.active());
+  CHECK(g.watched_faces() == 2);
+  const uint32_t moved[1] = {1};
+  CHECK(g.crosses(moved, 1, 3, 6, moved, 1));
+  CHECK_FALSE(g.crosses(moved, 1, 3, 7, moved, 1));
+  // Faces in `skip` are not tested against: with L skipped the cut is not seen.
+  const uint32_t both[2] = {0, 1};
+  CHECK_FALSE(g.crosses(moved, 1, 3, 6, both, 2));
 }

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "mesh/scan_sample.hpp"
+#include "mesh/self_intersections.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 #include "test_util.hpp"
@@ -124,11 +125,41 @@ gravifix::IndexedMesh thin_plate(uint32_t n, double thickness) {
 }  // namespace
 
 TEST_CASE("simplify CLI: levels below a repaired level are made from it and stay nested", "[cli]") {
-  // Collapses through a thin plate make its sides meet; the level check repairs that by removing
-  // faces and vertices, and the coarser levels of the same collapse sequence still held some of
-  // the removed vertices (found on a probe's plate: a 20-vertex level with 3 vertices that the
-  // 22-vertex level did not have; and on the real gargo scan through `run`).
+  // The level check repairs a level by removing faces and vertices, and the coarser levels of the
+  // same collapse sequence may still hold some of the removed vertices (found on a probe's thin
+  // plate: a 20-vertex level with 3 vertices that the 22-vertex level did not have; and on the
+  // real gargo scan through `run`). Collapses no longer cross a thin plate's sides (the guard,
+  // next test), so the repair is made to happen with an input that is not clean: the scan
+  // sample with its defects, whose crossings the levels inherit.
+  gftest::TempDir dir;
+  const std::string in = dir.file("raw.ply");
+  gravifix::ScanSampleOptions o;
+  o.rows = 60, o.cols = 120;
+  gravifix::write_ply(in, gravifix::make_scan_sample(o));
+  std::string log;
+  const int rc = run("simplify " + in + " --targets 3000,1500,1000,700 --min-vertices 100 --out " + dir.file("L"), &log);
+  INFO(log);
+  CHECK((rc == 0 || rc == 4));
   std::size_t repaired = 0;
+  for (std::size_t pos = 0; (pos = log.find("repaired by the clean loop", pos)) != std::string::npos; ++pos) ++repaired;
+  CHECK(repaired > 0);  // the case this is about happened
+  auto finer = positions(gravifix::read_ply(in).mesh);
+  for (const char* name : {"raw_3K.ply", "raw_1500.ply", "raw_1K.ply", "raw_700.ply"}) {
+    INFO(name);
+    const std::string path = dir.file("L") + "/" + name;
+    REQUIRE(std::filesystem::exists(path));
+    const auto level = positions(gravifix::read_ply(path).mesh);
+    std::size_t outside = 0;
+    for (const auto& p : level) outside += finer.count(p) == 0;
+    CHECK(outside == 0);
+    finer = level;
+  }
+}
+
+TEST_CASE("simplify CLI: a thin plate's levels are made without crossings, so none needs a repair", "[cli]") {
+  // Before the intersection guard, collapses pushed these plates' sides through each other and the
+  // clean loop repaired the levels (removing faces and vertices, raising the error).
+  std::size_t guarded = 0;
   for (double thickness : {0.002, 0.005, 0.01}) {
     INFO("thickness " << thickness);
     gftest::TempDir dir;
@@ -137,20 +168,14 @@ TEST_CASE("simplify CLI: levels below a repaired level are made from it and stay
     std::string log;
     const int rc = run("simplify " + in + " --targets 60,25,22,20 --min-vertices 5 --out " + dir.file("L"), &log);
     INFO(log);
-    CHECK((rc == 0 || rc == 4));
-    std::size_t pos = 0;
-    while ((pos = log.find("repaired by the clean loop", pos)) != std::string::npos) ++repaired, ++pos;
-    auto finer = positions(gravifix::read_ply(in).mesh);
+    CHECK(rc == 0);
+    CHECK_THAT(log, !Contains("repaired by the clean loop"));
+    guarded += log.find("intersection guard, run 2") != std::string::npos;
     for (const char* name : {"plate_60.ply", "plate_25.ply", "plate_22.ply", "plate_20.ply"}) {
       INFO(name);
-      const std::string path = dir.file("L") + "/" + name;
-      REQUIRE(std::filesystem::exists(path));
-      const auto level = positions(gravifix::read_ply(path).mesh);
-      std::size_t outside = 0;
-      for (const auto& p : level) outside += finer.count(p) == 0;
-      CHECK(outside == 0);
-      finer = level;
+      const gravifix::IndexedMesh level = gravifix::read_ply(dir.file("L") + "/" + name).mesh;
+      CHECK(gravifix::find_self_intersections(level).pairs.empty());
     }
   }
-  CHECK(repaired > 0);  // the case this is about happened
+  CHECK(guarded > 0);  // a first, unguarded run did cross the sides
 }

@@ -70,7 +70,7 @@ int simplify_command(const std::vector<std::string>& args) {
            "intended levels\n";
   SimplifyOptions so;
   so.targets = targets;
-  SimplifyResult r = simplify_mesh(mesh, so);
+  SimplifyResult r = simplify_levels(mesh, so, &log);
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
       << " faces; " << r.collapses << " collapses in " << r.seconds << " s (" << r.passes << " passes, "
       << r.parallel_passes << " of them on all cores, " << r.serial_leftovers << " candidates left to serial sweeps)\n";

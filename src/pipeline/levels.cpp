@@ -1,9 +1,13 @@
 #include "levels.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <chrono>
+#include <set>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
@@ -55,7 +59,8 @@ std::string LevelOutcome::log_line() const {
     << " non-manifold elements before the check" << (repaired ? ", repaired by the clean loop" : "")
     << (clean ? "" : ", STILL NOT CLEAN") << "; rejections: link " << rejections.link << ", normal "
     << rejections.normal << ", needle " << rejections.needle << ", boundary " << rejections.boundary
-    << ", boundary loop " << rejections.boundary_loop << ", locked " << rejections.locked << "; check "
+    << ", boundary loop " << rejections.boundary_loop << ", locked " << rejections.locked << ", intersection "
+    << rejections.intersection << "; check "
     << check_seconds << " s, compare " << compare_seconds << " s, write " << write_seconds << " s; wrote " << path;
   return s.str();
 }
@@ -75,7 +80,8 @@ LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level
   o.rejections = level.rejections;
   auto t0 = std::chrono::steady_clock::now();
   const MeshDiagnosis d = diagnose_mesh(level.mesh);
-  o.intersecting_pairs_found = find_self_intersections(level.mesh).pairs.size();
+  o.intersecting_pairs_found = level.intersecting_pairs >= 0 ? uint64_t(level.intersecting_pairs)
+                                                             : find_self_intersections(level.mesh).pairs.size();
   o.nonmanifold_found = d.nonmanifold_edges + d.nonmanifold_vertices;
   if (o.nonmanifold_found || d.degenerate_faces || d.duplicate_faces || o.intersecting_pairs_found) {
     CleanOptions co;
@@ -115,6 +121,132 @@ LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level
   return o;
 }
 
+namespace {
+
+// Flags the input faces whose centroid lies in a box around a crossing: the two faces' box, grown
+// by its own largest extent on every side (the faces around the crossing move with it). Boxes
+// are found through a grid of cells as large as the largest box, each box in the cells it spans.
+uint64_t watch_around(const IndexedMesh& mesh, const SimplifyLevel& level,
+                      const std::vector<std::pair<uint32_t, uint32_t>>& pairs, std::vector<uint8_t>& watch) {
+  struct Box {
+    double lo[3], hi[3];
+  };
+  std::vector<Box> boxes;
+  double cell = 0;
+  const std::vector<double>& P = level.mesh.positions;
+  const std::vector<uint32_t>& T = level.mesh.triangles;
+  for (const auto& [a, b] : pairs) {
+    Box x;
+    for (int k = 0; k < 3; ++k) {
+      x.lo[k] = INFINITY;
+      x.hi[k] = -INFINITY;
+    }
+    for (const uint32_t f : {a, b})
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+          const double c = P[3 * std::size_t(T[3 * std::size_t(f) + i]) + k];
+          x.lo[k] = std::min(x.lo[k], c);
+          x.hi[k] = std::max(x.hi[k], c);
+        }
+    const double grow = std::max({x.hi[0] - x.lo[0], x.hi[1] - x.lo[1], x.hi[2] - x.lo[2]});
+    for (int k = 0; k < 3; ++k) {
+      x.lo[k] -= grow;
+      x.hi[k] += grow;
+    }
+    cell = std::max(cell, 3 * grow);
+    boxes.push_back(x);
+  }
+  if (boxes.empty() || !(cell > 0)) return 0;
+  auto at = [&](double c) { return static_cast<int64_t>(std::floor(c / cell)); };
+  auto key = [](int64_t x, int64_t y, int64_t z) {
+    return (uint64_t(x) & 0x1fffff) << 42 | (uint64_t(y) & 0x1fffff) << 21 | (uint64_t(z) & 0x1fffff);
+  };
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+  for (uint32_t i = 0; i < boxes.size(); ++i)
+    for (int64_t x = at(boxes[i].lo[0]); x <= at(boxes[i].hi[0]); ++x)
+      for (int64_t y = at(boxes[i].lo[1]); y <= at(boxes[i].hi[1]); ++y)
+        for (int64_t z = at(boxes[i].lo[2]); z <= at(boxes[i].hi[2]); ++z) grid[key(x, y, z)].push_back(i);
+  uint64_t added = 0;
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    if (watch[f]) continue;
+    double c[3] = {0, 0, 0};
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) c[k] += mesh.positions[3 * std::size_t(mesh.triangles[3 * f + i]) + k] / 3;
+    const auto it = grid.find(key(at(c[0]), at(c[1]), at(c[2])));
+    if (it == grid.end()) continue;
+    for (const uint32_t i : it->second) {
+      const Box& x = boxes[i];
+      if (c[0] >= x.lo[0] && c[0] <= x.hi[0] && c[1] >= x.lo[1] && c[1] <= x.hi[1] && c[2] >= x.lo[2] &&
+          c[2] <= x.hi[2]) {
+        watch[f] = 1;
+        ++added;
+        break;
+      }
+    }
+  }
+  return added;
+}
+
+// Drops the pairs whose two faces are both input faces, unchanged: those crossings were in the
+// input (simplify on a mesh that is not clean), and no guard can undo them.
+void drop_inherited(const IndexedMesh& mesh, const SimplifyLevel& level, std::vector<std::pair<uint32_t, uint32_t>>& pairs) {
+  auto input_corners = [&](uint32_t f) {
+    std::array<uint32_t, 3> t;
+    for (int k = 0; k < 3; ++k) t[k] = level.original_index[level.mesh.triangles[3 * std::size_t(f) + k]];
+    std::sort(t.begin(), t.end());
+    return t;
+  };
+  std::set<std::array<uint32_t, 3>> asked, present;
+  for (const auto& [a, b] : pairs) {
+    asked.insert(input_corners(a));
+    asked.insert(input_corners(b));
+  }
+  for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+    std::array<uint32_t, 3> t = {mesh.triangles[3 * f], mesh.triangles[3 * f + 1], mesh.triangles[3 * f + 2]};
+    std::sort(t.begin(), t.end());
+    if (asked.count(t)) present.insert(t);
+  }
+  std::erase_if(pairs, [&](const std::pair<uint32_t, uint32_t>& p) {
+    return present.count(input_corners(p.first)) && present.count(input_corners(p.second));
+  });
+}
+
+}  // namespace
+
+SimplifyResult simplify_levels(const IndexedMesh& mesh, const SimplifyOptions& options, std::ostream* log) {
+  SimplifyOptions so = options;
+  std::vector<uint8_t> watch;
+  if (options.watch) watch = *options.watch;
+  for (int round = 0;; ++round) {
+    so.watch = watch.empty() ? nullptr : &watch;
+    SimplifyResult r = simplify_mesh(mesh, so);
+    std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found(r.levels.size());
+    uint64_t pairs = 0, made = 0;
+    for (std::size_t i = 0; i < r.levels.size(); ++i) {
+      found[i] = find_self_intersections(r.levels[i].mesh).pairs;
+      r.levels[i].intersecting_pairs = static_cast<int64_t>(found[i].size());
+      pairs += found[i].size();
+      if (!found[i].empty()) drop_inherited(mesh, r.levels[i], found[i]);
+      made += found[i].size();
+    }
+    if (made == 0 || round == kGuardRounds) {
+      if (log && round > 0)
+        *log << "intersection guard, run " << round + 1 << ": " << r.guarded_faces << " faces watched, "
+             << r.rejections.intersection << " collapses rejected, " << pairs << " intersecting pairs left (" << made
+             << " made by collapses)\n";
+      return r;
+    }
+    if (watch.empty()) watch.assign(mesh.face_count(), 0);
+    uint64_t added = 0;
+    for (std::size_t i = 0; i < r.levels.size(); ++i) added += watch_around(mesh, r.levels[i], found[i], watch);
+    if (log)
+      *log << "intersection guard, run " << round + 1 << ": " << r.guarded_faces << " faces watched, "
+           << r.rejections.intersection << " collapses rejected, " << pairs << " intersecting pairs in the levels, "
+           << made << " of them made by collapses; " << added << " faces around those watched in the next run\n";
+    if (added == 0) return r;  // nothing new to watch: another run would repeat this one
+  }
+}
+
 void remake_levels_below(std::vector<SimplifyLevel>& levels, std::size_t k, const SimplifyOptions& options) {
   if (k + 1 >= levels.size()) return;
   const SimplifyLevel& base = levels[k];
@@ -122,6 +254,7 @@ void remake_levels_below(std::vector<SimplifyLevel>& levels, std::size_t k, cons
   so.targets.clear();
   for (std::size_t i = k + 1; i < levels.size(); ++i) so.targets.push_back(levels[i].target);
   so.locked = nullptr;
+  so.watch = nullptr;  // per face of the first input, not of this level
   SimplifyResult r = simplify_mesh(base.mesh, so);
   std::size_t j = 0;
   for (std::size_t i = k + 1; i < levels.size(); ++i) {

@@ -4,6 +4,7 @@
 // error against the full-resolution mesh, and the atomic write with `int orig_index`.
 // Shared by `simplify` and `run`, so both write identical levels.
 #include <cstdint>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,16 @@ struct LevelOutcome {
 /// its error against it (else the caller measures and calls set_error).
 LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map = nullptr);
+
+/// The levels of `mesh` (simplify_mesh with `options`), each searched for self-intersections.
+/// Where a level has some, the whole collapse sequence runs again with SimplifyOptions::watch
+/// flagging the input faces around them, so the collapses there are tested exactly and the ones
+/// that would cut through a nearby part are rejected; the regions of any crossings left are
+/// added and it runs again, at most kGuardRounds times. A mesh whose first run makes no crossing
+/// costs the search only, which finish_level then skips (the levels carry their pair counts).
+/// `log`, when given, gets one line per run that found crossings.
+constexpr int kGuardRounds = 3;
+SimplifyResult simplify_levels(const IndexedMesh& mesh, const SimplifyOptions& options, std::ostream* log = nullptr);
 
 /// After finish_level repaired levels[k], the coarser levels of the same collapse sequence may
 /// hold vertices the repair removed: they are made again from the repaired level (one sequence,

@@ -468,7 +468,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     t0 = Clock::now();
     SimplifyOptions so;
     so.targets = opt.targets;
-    SimplifyResult sr = simplify_mesh(S, so);
+    SimplifyResult sr = simplify_levels(S, so, &log);
     json("simplify", since(t0), "\"input_vertices\": " + std::to_string(S.vertex_count()) + ", \"collapses\": " +
                                     std::to_string(sr.collapses) + ", \"levels\": " + std::to_string(sr.levels.size()),
          take_stage_peak());

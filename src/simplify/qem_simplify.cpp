@@ -77,6 +77,7 @@
 #include <sanitizer/tsan_interface.h>
 #endif
 
+#include "intersection_guard.hpp"
 #include "mesh/union_find.hpp"
 #include "stream/mapped_file.hpp"
 
@@ -116,7 +117,7 @@ inline uint64_t queue_key(double cost, uint32_t v) {
   return (uint64_t(bits) << 32) | v;
 }
 
-enum class Reject { none, boundary, boundary_loop, link, normal, needle };
+enum class Reject { none, boundary, boundary_loop, link, normal, needle, intersection };
 
 inline void sub3(const double* a, const double* b, double* r) {
   r[0] = a[0] - b[0]; r[1] = a[1] - b[1]; r[2] = a[2] - b[2];
@@ -182,6 +183,7 @@ void add_rejections(SimplifyRejections& to, const SimplifyRejections& r) {
   to.link += r.link;
   to.normal += r.normal;
   to.needle += r.needle;
+  to.intersection += r.intersection;
 }
 
 // What one worker needs of its own: scratch lists and counters. The serial code uses one; a
@@ -256,6 +258,15 @@ class Simplifier {
   void gather_ring(uint32_t v, std::vector<uint32_t>& ring);
   bool owns(const Ctx& c, uint32_t x) const { return x >= c.lo && x < c.hi; }
   bool owns_ring(const Ctx& c, uint32_t x);
+  // Whether a collapse of u moves a face the intersection guard watches.
+  bool guarded(uint32_t u) const {
+    if (!guard_.active()) return false;
+    const uint32_t* fu = &adj_[adj_off_[u]];
+    for (uint32_t i = 0, n = adj_cnt_[u]; i < n; ++i)
+      if (guard_.watched(fu[i])) return true;
+    return false;
+  }
+  void build_guard();
 
   // ---- collapse ----
   Reject check(Ctx& c, uint32_t u, uint32_t v, bool& boundary_edge);
@@ -330,6 +341,7 @@ class Simplifier {
   std::size_t next_ = 0;              // first target not yet emitted
   SimplifyResult result_;
   double max_error_ = 0;
+  IntersectionGuard guard_;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -604,6 +616,12 @@ void Simplifier::build_quadrics_and_boundary() {
   for (const auto& [a, b] : boundary_edges) ++loop_edges_[loop_[a]];
 }
 
+void Simplifier::build_guard() {
+  if (!opt_.watch || targets_.empty()) return;
+  guard_.build(X_, T_.data(), face_alive_.data(), nf_, opt_.watch->data());
+  result_.guarded_faces = guard_.watched_faces();
+}
+
 // The cheapest allowed collapse a -> x over a's ring, skipping rejected ring positions. Static
 // rules are applied here rather than as rejections: a locked vertex is never queued, and a
 // boundary vertex only considers its two boundary edges (any other direction would pull the
@@ -873,6 +891,15 @@ Reject Simplifier::check(Ctx& c, uint32_t u, uint32_t v, bool& boundary_edge) {
   // rings, stripe-scanner triangulations) could not move at all: almost every collapse worsens one
   // of its needles, and such a mesh stalled at 96 % of its vertices.
   if (worst_after < min_quality2_ && worst_after < worst_before) return Reject::needle;
+  if (guarded(u)) {
+    std::vector<uint32_t>& moved = c.scratch;
+    moved.clear();
+    for (uint32_t i = 0; i < nu; ++i) {
+      const uint32_t* t = &T_[3 * std::size_t(fu[i])];
+      if (t[0] != v && t[1] != v && t[2] != v) moved.push_back(fu[i]);
+    }
+    if (guard_.crosses(moved.data(), static_cast<uint32_t>(moved.size()), u, v, fu, nu)) return Reject::intersection;
+  }
   return Reject::none;
 }
 
@@ -894,7 +921,9 @@ bool Simplifier::collapse(Ctx& c, uint32_t u, uint32_t v, bool boundary_edge) {
   // v's list is placed first: it may take u's slot, whose entries are still read below.
   std::vector<uint32_t>& old_u = c.ring3;
   old_u.assign(fu, fu + nu);
+  const bool watched = guarded(u);  // before any corner changes: the guard's grid holds the old ones
   if (!place_list(c, v, u, list)) return false;
+  if (watched) guard_.lift(old_u.data(), nu);
   for (const uint32_t f : old_u) {
     uint32_t* t = &T_[3 * std::size_t(f)];
     if (t[0] == v || t[1] == v || t[2] == v) {
@@ -912,6 +941,11 @@ bool Simplifier::collapse(Ctx& c, uint32_t u, uint32_t v, bool boundary_edge) {
   alive_[u] = 0;
   ++c.dead_vertices;
   if (boundary_edge) --loop_edges_[loop_[v]];
+  if (watched) {
+    std::erase_if(old_u, [&](uint32_t f) { return !face_alive_[f]; });
+    guard_.drop(old_u.data(), static_cast<uint32_t>(old_u.size()));
+    guard_.maybe_rebuild();
+  }
   return true;
 }
 
@@ -1004,6 +1038,7 @@ void Simplifier::count(Ctx& c, Reject r) {
     case Reject::link: ++n.link; break;
     case Reject::normal: ++n.normal; break;
     case Reject::needle: ++n.needle; break;
+    case Reject::intersection: ++n.intersection; break;
     case Reject::none: break;
   }
 }
@@ -1294,6 +1329,11 @@ void Simplifier::sweep_one(Ctx& c, uint32_t u, uint32_t threshold) {
     c.deferred.push_back(u);
     return;
   }
+  // The guard's grid is shared: a collapse that moves a watched face waits for the serial part.
+  if (worker && guarded(u)) {
+    c.deferred.push_back(u);
+    return;
+  }
   const uint32_t v = best_to_[u];
   if (touched_[v] == pass_stamp_) return;
   if (worker && (!owns_ring(c, v) || (boundary_[u] && loop_chunk_[loop_[u]] != c.chunk))) {
@@ -1385,6 +1425,7 @@ void Simplifier::release_work() {
   drop(best_to_); drop(best_cost_); drop(rejected_); drop(was_target_); drop(pass_cost_); drop(pass_sel_);
   drop(histogram_); drop(pass_cand_); drop(deferred_); drop(touched_); drop(live_list_); drop(heap_);
   drop(heap_pos_);
+  guard_ = IntersectionGuard{};
 }
 
 void Simplifier::emit_reached() {
@@ -1414,6 +1455,7 @@ void Simplifier::emit_final() {
 
 SimplifyResult Simplifier::run() {
   assert(!opt_.locked || opt_.locked->size() == in_.vertex_count());
+  assert(!opt_.watch || opt_.watch->size() == in_.face_count());
   if (in_.vertex_count() >= kNone || in_.face_count() >= kNone / 3)
     throw std::length_error("simplify_mesh: more than 2^32 vertices or corners");
   // Flips are always rejected, so turns beyond 90 degrees act as 90.
@@ -1434,6 +1476,7 @@ SimplifyResult Simplifier::run() {
   build_faces_and_positions();
   build_adjacency();
   build_quadrics_and_boundary();
+  build_guard();
 
   emit_reached();
   if (next_ == targets_.size()) {  // every target at or above the referenced vertices

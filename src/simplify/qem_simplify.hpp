@@ -45,6 +45,11 @@ struct SimplifyOptions {
   /// order's (a few collapses are taken in another order) but still never depends on the number
   /// of threads. 0 makes every pass parallel (tests use it to reach every path on small meshes).
   uint64_t parallel_from_vertices = 65536;
+  /// Optional, one flag per input face: collapses that move a flagged face (or a face such a
+  /// collapse moved before) are tested exactly against the other flagged faces near them, and
+  /// rejected when the moved faces would cut through one (simplify/intersection_guard.hpp).
+  /// simplify_levels (pipeline/levels.hpp) sets it around the crossings of an unguarded run.
+  const std::vector<uint8_t>* watch = nullptr;
 };
 
 /// Collapses rejected per reason. `locked` and `boundary` are static rules applied when a
@@ -58,7 +63,8 @@ struct SimplifyRejections {
   uint64_t link = 0;           // link condition: the result would be non-manifold / duplicate faces
   uint64_t normal = 0;         // a face would flip or turn more than max_normal_turn_degrees
   uint64_t needle = 0;         // a face would become degenerate or a needle
-  uint64_t total() const { return locked + boundary + boundary_loop + link + normal + needle; }
+  uint64_t intersection = 0;   // a moved face would cut through a nearby part (IntersectionGuard)
+  uint64_t total() const { return locked + boundary + boundary_loop + link + normal + needle + intersection; }
 };
 
 struct SimplifyLevel {
@@ -75,6 +81,9 @@ struct SimplifyLevel {
   uint64_t collapses = 0;               // performed from the input to this level
   SimplifyRejections rejections;        // cumulative, from the input to this level
   double seconds = 0;                   // since simplify_mesh started, snapshot included
+  /// Pairs of faces that meet improperly, when a caller already searched (simplify_levels);
+  /// -1: not searched yet.
+  int64_t intersecting_pairs = -1;
 };
 
 struct SimplifyResult {
@@ -85,6 +94,7 @@ struct SimplifyResult {
   uint64_t parallel_passes = 0;       // pass mode: passes run chunk by chunk on all cores
   uint64_t serial_leftovers = 0;      //   and their candidates left to the serial sweep
   uint64_t evaluations = 0;           // best-collapse computations of a vertex
+  uint64_t guarded_faces = 0;         // input faces options.watch flagged (and alive)
   double setup_seconds = 0;           // quadrics, adjacency and the initial queue
   double seconds = 0;
 };
