@@ -733,3 +733,25 @@ TEST_CASE("run: injected defects of every kind at several seeds through tiny clu
     CHECK(many.status.get("native") == one.status.get("native"));
   }
 }
+
+TEST_CASE("run: a thin plate's levels are made without crossings through clusters too", "[run][guard]") {
+  // The clusters' pre-simplification and the global pass both push a thin plate's sides through
+  // each other when unguarded (seen on a 4M-face plate: all three levels repaired). Both rerun
+  // with the intersection guard where they made crossings, so no level needs the repair.
+  gftest::TempDir tmp;
+  const gravifix::IndexedMesh m = gftest::thin_plate(100, 0.004, 8);
+  const std::string in = tmp.file("plate.ply");
+  gravifix::write_ply(in, m);
+  const uint64_t v = m.vertex_count();
+  for (uint64_t cluster_faces : {0u, 5000u}) {
+    INFO("clusters of " << cluster_faces << " faces");
+    const Outcome o = run_in(tmp, "c" + std::to_string(cluster_faces), in, cluster_faces, {v / 4, v / 10, v / 30, v / 100}, 10);
+    INFO(o.result.log_text);
+    CHECK(o.result.clean_ok);
+    CHECK(o.result.levels_ok);
+    CHECK(o.result.log_text.find("intersection guard") != std::string::npos);  // it was needed
+    CHECK(o.result.log_text.find("repaired by the clean loop") == std::string::npos);
+    REQUIRE(o.result.level_paths.size() == 4);
+    for (const std::string& path : o.result.level_paths) check_level_vertices(path, o.clean.mesh);
+  }
+}

@@ -7,6 +7,7 @@
 #include <unordered_set>
 
 #include "id_rank.hpp"
+#include "levels.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/self_intersections.hpp"
 #include "simplify/qem_simplify.hpp"
@@ -405,7 +406,9 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
       SimplifyOptions so;
       so.targets = {target};
       so.locked = &locked;
-      SimplifyResult sr = simplify_mesh(interior, so);
+      SimplifyResult sr = simplify_levels(interior, so);  // guarded where collapses would cross
+      s.pre_guarded_faces = sr.guarded_faces;
+      s.pre_guard_rejections = sr.rejections.intersection;
       if (!sr.levels.empty()) {
         const SimplifyLevel& lv = sr.levels.front();
         std::vector<OutFace> pre(lv.mesh.face_count());

@@ -304,7 +304,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       << ", \"created_vertices\": " << s.created_vertices
       << ", \"rim_vertices\": " << s.rim_vertices << ", \"pre_vertices_in\": " << s.pre_vertices_in
       << ", \"pre_vertices_out\": " << s.pre_vertices_out << ", \"pre_skipped_not_manifold\": "
-      << (s.pre_skipped_not_manifold ? "true" : "false") << ", \"input_intersecting_pairs\": "
+      << (s.pre_skipped_not_manifold ? "true" : "false") << ", \"pre_guarded_faces\": " << s.pre_guarded_faces
+      << ", \"pre_guard_rejections\": " << s.pre_guard_rejections << ", \"input_intersecting_pairs\": "
       << s.input_intersecting_pairs << ", \"iterations\": " << s.clean.iterations.size()
       << ", \"holes_filled\": " << s.clean.created_holes_filled << ", \"seconds_load\": " << json_number(s.seconds_load)
       << ", \"seconds_diagnose\": " << json_number(s.seconds_diagnose) << ", \"seconds_clean\": "
@@ -319,6 +320,9 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
           << (s.handed_open_hole_faces ? " (" + std::to_string(s.handed_open_hole_faces) + " around a hole its clean left open)" : "")
           << "; pre-simplified " << s.pre_vertices_in << " -> "
           << s.pre_vertices_out << " vertices" << (s.pre_skipped_not_manifold ? " (skipped: not manifold)" : "")
+          << (s.pre_guarded_faces ? " (rerun with the intersection guard: " + std::to_string(s.pre_guarded_faces) +
+                                        " faces watched, " + std::to_string(s.pre_guard_rejections) + " collapses rejected)"
+                                  : "")
           << "; " << s.seconds_load + s.seconds_diagnose + s.seconds_clean + s.seconds_simplify << " s\n";
   // The input's diagnosis, each element counted once; shells and loops joined globally.
   CleanLog total;
