@@ -474,7 +474,9 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     so.targets = opt.targets;
     SimplifyResult sr = simplify_levels(S, so, &log);
     json("simplify", since(t0), "\"input_vertices\": " + std::to_string(S.vertex_count()) + ", \"collapses\": " +
-                                    std::to_string(sr.collapses) + ", \"levels\": " + std::to_string(sr.levels.size()),
+                                    std::to_string(sr.collapses) + ", \"levels\": " + std::to_string(sr.levels.size()) +
+                                    ", \"guarded_faces\": " + std::to_string(sr.guarded_faces) +
+                                    ", \"intersection_rejections\": " + std::to_string(sr.rejections.intersection),
          take_stage_peak());
     timings.push_back({"simplify", since(t0)});
     log << "simplify: the stitched mesh (" << S.vertex_count() << " vertices, " << S.face_count() << " faces), "
