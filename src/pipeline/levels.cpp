@@ -221,15 +221,18 @@ SimplifyResult simplify_levels(const IndexedMesh& mesh, const SimplifyOptions& o
     so.watch = watch.empty() ? nullptr : &watch;
     SimplifyResult r = simplify_mesh(mesh, so);
     std::vector<std::vector<std::pair<uint32_t, uint32_t>>> found(r.levels.size());
-    uint64_t pairs = 0, made = 0;
+    uint64_t pairs = 0, made = 0, faces = 0;
     for (std::size_t i = 0; i < r.levels.size(); ++i) {
+      faces += r.levels[i].mesh.face_count();
       found[i] = find_self_intersections(r.levels[i].mesh).pairs;
       r.levels[i].intersecting_pairs = static_cast<int64_t>(found[i].size());
       pairs += found[i].size();
       if (!found[i].empty()) drop_inherited(mesh, r.levels[i], found[i]);
       made += found[i].size();
     }
-    if (made == 0 || round == kGuardRounds) {
+    // More crossings than faces: a soup (an input that is nowhere near clean, whose every face
+    // crosses many); watching it would be slow and cannot make it clean.
+    if (made == 0 || round == kGuardRounds || made > faces) {
       if (log && round > 0)
         *log << "intersection guard, run " << round + 1 << ": " << r.guarded_faces << " faces watched, "
              << r.rejections.intersection << " collapses rejected, " << pairs << " intersecting pairs left (" << made

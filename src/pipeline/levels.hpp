@@ -51,6 +51,8 @@ LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level
 /// that would cut through a nearby part are rejected; the regions of any crossings left are
 /// added and it runs again, at most kGuardRounds times. A mesh whose first run makes no crossing
 /// costs the search only, which finish_level then skips (the levels carry their pair counts).
+/// No rerun when the crossings outnumber the levels' faces (a soup: watching it is slow and
+/// cannot make it clean).
 /// `log`, when given, gets one line per run that found crossings.
 constexpr int kGuardRounds = 3;
 SimplifyResult simplify_levels(const IndexedMesh& mesh, const SimplifyOptions& options, std::ostream* log = nullptr);
