@@ -42,3 +42,7 @@ if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
   add_executable(simplify_probe simplify_probe.cpp)
   target_link_libraries(simplify_probe PRIVATE gravifix_simplify gravifix_mesh gravifix_stream meshoptimizer::meshoptimizer)
 endif()
+
+# Thin plates with and without the intersection guard (bench/thin_plates.cpp).
+add_executable(thin_plates thin_plates.cpp)
+target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)

@@ -739,7 +739,7 @@ TEST_CASE("run: a thin plate's levels are made without crossings through cluster
   // each other when unguarded (seen on a 4M-face plate: all three levels repaired). Both rerun
   // with the intersection guard where they made crossings, so no level needs the repair.
   gftest::TempDir tmp;
-  const gravifix::IndexedMesh m = gftest::thin_plate(100, 0.004, 8);
+  const gravifix::IndexedMesh m = gravifix::make_thin_plate(100, 0.004, 8);
   const std::string in = tmp.file("plate.ply");
   gravifix::write_ply(in, m);
   const uint64_t v = m.vertex_count();

@@ -447,7 +447,7 @@ std::vector<uint64_t> plate_targets(const IndexedMesh& m) {
 }  // namespace
 
 TEST_CASE("a thin plate: the unguarded sequence crosses its sides, simplify_levels does not", "[simplify][guard]") {
-  const IndexedMesh m = gftest::thin_plate(100, 0.004, 8);
+  const IndexedMesh m = gravifix::make_thin_plate(100, 0.004, 8);
   REQUIRE(gravifix::diagnose_mesh(m).nonmanifold_edges == 0);
   REQUIRE(gravifix::find_self_intersections(m).pairs.empty());
   SimplifyOptions o;

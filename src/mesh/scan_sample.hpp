@@ -49,4 +49,10 @@ uint64_t scan_sample_closed_face_count(const ScanSampleOptions& options);
 /// below the smallest grid (about 4,600 faces) give the smallest grid.
 ScanSampleOptions scan_sample_options_for_faces(uint64_t target_faces);
 
+/// A closed plate of thickness t over [-1, 1]^2 (n x n vertices per side), both sides bent by the
+/// same bumps plus their own small deterministic noise (amplitude 0.15 t), joined by a one-strip
+/// rim: the shape of a thin sherd, whose two sides an unguarded simplification pushes through
+/// each other (tests and bench/thin_plates). Deterministic for a seed; no colours.
+IndexedMesh make_thin_plate(uint32_t n, double t, uint32_t seed);
+
 }  // namespace gravifix
