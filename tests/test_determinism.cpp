@@ -8,6 +8,7 @@
 #include "defect_injector.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/scan_sample.hpp"
+#include "pipeline/levels.hpp"
 #include "simplify/qem_simplify.hpp"
 
 namespace {
@@ -90,4 +91,26 @@ TEST_CASE("parallel simplify of a 150K-vertex sample gives identical levels with
   }
   CHECK(one.collapses == two.collapses);
   CHECK(one.evaluations == two.evaluations);
+}
+
+TEST_CASE("guarded simplify of a thin plate gives identical levels with 1 and 2 threads", "[determinism][guard]") {
+  // Every pass parallel: the workers leave collapses that move a watched face to the serial part.
+  const auto m = gravifix::make_thin_plate(100, 0.004, 8);
+  auto levels = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    gravifix::SimplifyOptions o;
+    o.targets = {2500, 1000, 333, 100};
+    o.parallel_from_vertices = 0;
+    return gravifix::simplify_levels(m, o);
+  };
+  const auto one = levels(1), two = levels(2);
+  CHECK(one.guarded_faces > 0);  // the guard ran
+  REQUIRE(one.levels.size() == 4);
+  REQUIRE(two.levels.size() == 4);
+  for (std::size_t k = 0; k < 4; ++k) {
+    require_same(one.levels[k].mesh, two.levels[k].mesh);
+    CHECK(one.levels[k].original_index == two.levels[k].original_index);
+    CHECK(one.levels[k].intersecting_pairs == 0);
+  }
+  CHECK(one.rejections.intersection == two.rejections.intersection);
 }
