@@ -515,4 +515,23 @@ TEST_CASE("the guard's exact test: a moved face that would cut another is caught
   // Faces in `skip` are not tested against: with L skipped the cut is not seen.
   const uint32_t both[2] = {0, 1};
   CHECK_FALSE(g.crosses(moved, 1, 3, 6, both, 2));
+
+  // The same with 300 tiny watched faces far away: the grid's cells shrink to their size, so L
+  // spans thousands of cells (kept aside as a large face) and the moved face's box as many (the
+  // query walks the watched faces instead of the cells). Same answers.
+  std::vector<double> X2 = X;
+  std::vector<uint32_t> T2 = T;
+  for (uint32_t i = 0; i < 300; ++i) {
+    const uint32_t b = static_cast<uint32_t>(X2.size() / 3);
+    const double x = 10 + 0.05 * i;
+    X2.insert(X2.end(), {x, 10, 0, x + 0.01, 10, 0, x, 10.01, 0});
+    T2.insert(T2.end(), {b, b + 1, b + 2});
+  }
+  const std::vector<uint8_t> alive2(T2.size() / 3, 1), watch2(T2.size() / 3, 1);
+  gravifix::IntersectionGuard g2;
+  g2.build(X2.data(), T2.data(), alive2.data(), static_cast<uint32_t>(T2.size() / 3), watch2.data());
+  CHECK(g2.watched_faces() == 302);
+  CHECK(g2.crosses(moved, 1, 3, 6, moved, 1));
+  CHECK_FALSE(g2.crosses(moved, 1, 3, 7, moved, 1));
+  CHECK_FALSE(g2.crosses(moved, 1, 3, 6, both, 2));
 }

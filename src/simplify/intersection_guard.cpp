@@ -59,8 +59,24 @@ IntersectionGuard::Range IntersectionGuard::cells_of(uint32_t f) const {
   return r;
 }
 
+// A face spanning more cells than this (much larger than the grid's faces) is kept in big_,
+// which every query looks at, instead of in hundreds of cells.
+constexpr uint64_t kMaxCellsPerFace = 64;
+// A query box spanning more cells than this walks the watched faces instead of the cells.
+constexpr uint64_t kMaxCellsPerQuery = 4096;
+
+uint64_t IntersectionGuard::cell_count(const Range& r) {
+  uint64_t n = 1;
+  for (int k = 0; k < 3; ++k) n *= std::min<uint64_t>(uint64_t(int64_t(r.hi[k]) - r.lo[k] + 1), 1u << 20);
+  return n;
+}
+
 void IntersectionGuard::insert(uint32_t f) {
   const Range r = cells_of(f);
+  if (cell_count(r) > kMaxCellsPerFace) {
+    big_.push_back(f);
+    return;
+  }
   for (int32_t x = r.lo[0]; x <= r.hi[0]; ++x)
     for (int32_t y = r.lo[1]; y <= r.hi[1]; ++y)
       for (int32_t z = r.lo[2]; z <= r.hi[2]; ++z) grid_[key(x, y, z)].push_back(f);
@@ -68,17 +84,22 @@ void IntersectionGuard::insert(uint32_t f) {
 
 void IntersectionGuard::erase(uint32_t f) {
   const Range r = cells_of(f);
+  auto take = [f](std::vector<uint32_t>& list) {
+    const auto at = std::find(list.begin(), list.end(), f);
+    if (at != list.end()) {
+      *at = list.back();
+      list.pop_back();
+    }
+  };
+  if (cell_count(r) > kMaxCellsPerFace) {
+    take(big_);
+    return;
+  }
   for (int32_t x = r.lo[0]; x <= r.hi[0]; ++x)
     for (int32_t y = r.lo[1]; y <= r.hi[1]; ++y)
       for (int32_t z = r.lo[2]; z <= r.hi[2]; ++z) {
         const auto it = grid_.find(key(x, y, z));
-        if (it == grid_.end()) continue;
-        std::vector<uint32_t>& cell = it->second;
-        const auto at = std::find(cell.begin(), cell.end(), f);
-        if (at != cell.end()) {
-          *at = cell.back();
-          cell.pop_back();
-        }
+        if (it != grid_.end()) take(it->second);
       }
 }
 
@@ -88,6 +109,7 @@ void IntersectionGuard::rebuild() {
   std::erase_if(list_, [&](uint32_t f) { return !face_alive_[f]; });
   live_ = live_at_build_ = list_.size();
   grid_.clear();
+  big_.clear();
   if (list_.empty()) return;
   double sum = 0;
   double lo[3] = {origin_[0], origin_[1], origin_[2]}, hi[3] = {origin_[0], origin_[1], origin_[2]};
@@ -140,8 +162,7 @@ bool IntersectionGuard::apart(const uint32_t* a, const uint32_t* b) const {
 
 bool IntersectionGuard::crosses(const uint32_t* faces, uint32_t n, uint32_t u, uint32_t v, const uint32_t* skip,
                                 uint32_t nskip) {
-  // The moved faces with their new corners, their boxes and the box around them all; each
-  // watched face in the cells of that box is looked at once (stamped) against every moved face.
+  // The moved faces with their new corners, their boxes and the box around them all.
   moved_.resize(n);
   double all_lo[3] = {INFINITY, INFINITY, INFINITY}, all_hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (uint32_t i = 0; i < n; ++i) {
@@ -160,34 +181,44 @@ bool IntersectionGuard::crosses(const uint32_t* faces, uint32_t n, uint32_t u, u
     std::fill(seen_.begin(), seen_.end(), 0u);
     stamp_ = 1;
   }
-  int32_t clo[3], chi[3];
+  // Each watched face near the moved ones is looked at once (stamped) against every moved face.
+  auto meets = [&](uint32_t g) {
+    if (seen_[g] == stamp_) return false;
+    seen_[g] = stamp_;
+    if (!face_alive_[g] || std::find(skip, skip + nskip, g) != skip + nskip) return false;
+    const uint32_t* s = &T_[3 * std::size_t(g)];
+    double lo[3], hi[3];
+    box_of(s, lo, hi);
+    if (lo[0] > all_hi[0] || lo[1] > all_hi[1] || lo[2] > all_hi[2] || hi[0] < all_lo[0] || hi[1] < all_lo[1] ||
+        hi[2] < all_lo[2])
+      return false;
+    for (const Moved& m : moved_) {
+      if (lo[0] > m.hi[0] || lo[1] > m.hi[1] || lo[2] > m.hi[2] || hi[0] < m.lo[0] || hi[1] < m.lo[1] || hi[2] < m.lo[2])
+        continue;
+      if (apart(m.t, s) || apart(s, m.t)) continue;
+      if (faces_intersect_improperly(X_, m.t, s)) return true;
+    }
+    return false;
+  };
+  for (const uint32_t g : big_)
+    if (meets(g)) return true;
+  Range q;
   for (int k = 0; k < 3; ++k) {
-    clo[k] = static_cast<int32_t>(std::floor((all_lo[k] - origin_[k]) * inv_cell_));
-    chi[k] = static_cast<int32_t>(std::floor((all_hi[k] - origin_[k]) * inv_cell_));
+    q.lo[k] = static_cast<int32_t>(std::floor((all_lo[k] - origin_[k]) * inv_cell_));
+    q.hi[k] = static_cast<int32_t>(std::floor((all_hi[k] - origin_[k]) * inv_cell_));
   }
-  for (int32_t x = clo[0]; x <= chi[0]; ++x)
-    for (int32_t y = clo[1]; y <= chi[1]; ++y)
-      for (int32_t z = clo[2]; z <= chi[2]; ++z) {
+  if (cell_count(q) > kMaxCellsPerQuery) {  // moved faces far larger than the grid's
+    for (const uint32_t g : list_)
+      if (watched_[g] && meets(g)) return true;
+    return false;
+  }
+  for (int32_t x = q.lo[0]; x <= q.hi[0]; ++x)
+    for (int32_t y = q.lo[1]; y <= q.hi[1]; ++y)
+      for (int32_t z = q.lo[2]; z <= q.hi[2]; ++z) {
         const auto it = grid_.find(key(x, y, z));
         if (it == grid_.end()) continue;
-        for (const uint32_t g : it->second) {
-          if (seen_[g] == stamp_) continue;
-          seen_[g] = stamp_;
-          if (std::find(skip, skip + nskip, g) != skip + nskip) continue;
-          const uint32_t* s = &T_[3 * std::size_t(g)];
-          double lo[3], hi[3];
-          box_of(s, lo, hi);
-          if (lo[0] > all_hi[0] || lo[1] > all_hi[1] || lo[2] > all_hi[2] || hi[0] < all_lo[0] || hi[1] < all_lo[1] ||
-              hi[2] < all_lo[2])
-            continue;
-          for (const Moved& m : moved_) {
-            if (lo[0] > m.hi[0] || lo[1] > m.hi[1] || lo[2] > m.hi[2] || hi[0] < m.lo[0] || hi[1] < m.lo[1] ||
-                hi[2] < m.lo[2])
-              continue;
-            if (apart(m.t, s) || apart(s, m.t)) continue;
-            if (faces_intersect_improperly(X_, m.t, s)) return true;
-          }
-        }
+        for (const uint32_t g : it->second)
+          if (meets(g)) return true;
       }
   return false;
 }

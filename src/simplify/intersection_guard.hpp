@@ -5,7 +5,8 @@
 // when they would meet other than at a shared vertex or edge. Which faces to watch is the
 // caller's choice (simplify_levels watches the regions where an unguarded run made crossings);
 // faces a watched collapse moves stay watched. Watched faces sit in a uniform grid whose cell
-// size follows their mean edge length, rebuilt as collapses make them fewer and larger.
+// size follows their mean edge length, rebuilt as collapses make them fewer and larger; a face
+// far larger than the cells is kept in a short list every query looks at.
 #include <cstdint>
 #include <unordered_map>
 #include <vector>
@@ -42,6 +43,7 @@ class IntersectionGuard {
     int32_t lo[3], hi[3];
   };
   Range cells_of(uint32_t f) const;
+  static uint64_t cell_count(const Range& r);
   void box_of(const uint32_t* t, double* lo, double* hi) const;
   bool apart(const uint32_t* a, const uint32_t* b) const;
   void insert(uint32_t f);
@@ -58,6 +60,7 @@ class IntersectionGuard {
   uint64_t live_at_build_ = 0, live_ = 0;
   double origin_[3] = {0, 0, 0}, cell_ = 1, inv_cell_ = 1;
   std::unordered_map<uint64_t, std::vector<uint32_t>> grid_;
+  std::vector<uint32_t> big_;    // watched faces too large for the grid's cells
   struct Moved {
     uint32_t t[3];
     double lo[3], hi[3];
