@@ -138,21 +138,29 @@ void IntersectionGuard::maybe_rebuild() {
 // of a all lie clearly on one side of a's plane. Then b meets a's plane only in their shared
 // corners, so the two faces meet properly or not at all. "Clearly": by a margin a million times
 // the rounding error of the sign, so only near-touching pairs go to the exact test.
-bool IntersectionGuard::apart(const uint32_t* a, const uint32_t* b) const {
+IntersectionGuard::Plane IntersectionGuard::plane_of(const uint32_t* a) const {
+  Plane pl;
   const double* p = X_ + 3 * std::size_t(a[0]);
   const double* q = X_ + 3 * std::size_t(a[1]);
   const double* r = X_ + 3 * std::size_t(a[2]);
   const double e[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, f[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
-  const double n[3] = {e[1] * f[2] - e[2] * f[1], e[2] * f[0] - e[0] * f[2], e[0] * f[1] - e[1] * f[0]};
-  const double nn = std::abs(n[0]) + std::abs(n[1]) + std::abs(n[2]);
+  pl.n[0] = e[1] * f[2] - e[2] * f[1];
+  pl.n[1] = e[2] * f[0] - e[0] * f[2];
+  pl.n[2] = e[0] * f[1] - e[1] * f[0];
+  pl.nn = std::abs(pl.n[0]) + std::abs(pl.n[1]) + std::abs(pl.n[2]);
+  for (int k = 0; k < 3; ++k) pl.p[k] = p[k];
+  return pl;
+}
+
+bool IntersectionGuard::apart(const Plane& pl, const uint32_t* a, const uint32_t* b) const {
   int side = 0;
   for (int k = 0; k < 3; ++k) {
     const uint32_t c = b[k];
     if (c == a[0] || c == a[1] || c == a[2]) continue;
     const double* x = X_ + 3 * std::size_t(c);
-    const double d[3] = {x[0] - p[0], x[1] - p[1], x[2] - p[2]};
-    const double s = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
-    const double margin = 1e-9 * nn * (std::abs(d[0]) + std::abs(d[1]) + std::abs(d[2]));
+    const double d[3] = {x[0] - pl.p[0], x[1] - pl.p[1], x[2] - pl.p[2]};
+    const double s = pl.n[0] * d[0] + pl.n[1] * d[1] + pl.n[2] * d[2];
+    const double margin = 1e-9 * pl.nn * (std::abs(d[0]) + std::abs(d[1]) + std::abs(d[2]));
     const int here = s > margin ? 1 : (s < -margin ? -1 : 0);
     if (here == 0 || (side != 0 && here != side)) return false;
     side = here;
@@ -172,6 +180,7 @@ bool IntersectionGuard::crosses(const uint32_t* faces, uint32_t n, uint32_t u, u
       m.t[k] = c == u ? v : c;
     }
     box_of(m.t, m.lo, m.hi);
+    m.plane = plane_of(m.t);
     for (int k = 0; k < 3; ++k) {
       all_lo[k] = std::min(all_lo[k], m.lo[k]);
       all_hi[k] = std::max(all_hi[k], m.hi[k]);
@@ -192,10 +201,17 @@ bool IntersectionGuard::crosses(const uint32_t* faces, uint32_t n, uint32_t u, u
     if (lo[0] > all_hi[0] || lo[1] > all_hi[1] || lo[2] > all_hi[2] || hi[0] < all_lo[0] || hi[1] < all_lo[1] ||
         hi[2] < all_lo[2])
       return false;
+    bool have_plane = false;
+    Plane ps;
     for (const Moved& m : moved_) {
       if (lo[0] > m.hi[0] || lo[1] > m.hi[1] || lo[2] > m.hi[2] || hi[0] < m.lo[0] || hi[1] < m.lo[1] || hi[2] < m.lo[2])
         continue;
-      if (apart(m.t, s) || apart(s, m.t)) continue;
+      if (apart(m.plane, m.t, s)) continue;
+      if (!have_plane) {
+        ps = plane_of(s);
+        have_plane = true;
+      }
+      if (apart(ps, s, m.t)) continue;
       if (faces_intersect_improperly(X_, m.t, s)) return true;
     }
     return false;

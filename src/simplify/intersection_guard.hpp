@@ -45,7 +45,11 @@ class IntersectionGuard {
   Range cells_of(uint32_t f) const;
   static uint64_t cell_count(const Range& r);
   void box_of(const uint32_t* t, double* lo, double* hi) const;
-  bool apart(const uint32_t* a, const uint32_t* b) const;
+  struct Plane {
+    double n[3], p[3], nn;  // normal (not unit), a point, |n|_1
+  };
+  Plane plane_of(const uint32_t* a) const;
+  bool apart(const Plane& pl, const uint32_t* a, const uint32_t* b) const;
   void insert(uint32_t f);
   void erase(uint32_t f);
   void rebuild();
@@ -64,6 +68,7 @@ class IntersectionGuard {
   struct Moved {
     uint32_t t[3];
     double lo[3], hi[3];
+    Plane plane;
   };
   std::vector<Moved> moved_;     // crosses(): the moved faces
   std::vector<uint32_t> seen_;   // crosses(): per face, the stamp of the last call that looked at it
