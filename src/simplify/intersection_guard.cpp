@@ -13,6 +13,13 @@ constexpr int32_t kCellLimit = 1 << 20;  // cells per axis either side of the or
 
 }  // namespace
 
+// A coordinate's cell, clamped to the key range (a face far outside it shares the border cells,
+// which only costs tests).
+int32_t IntersectionGuard::cell_at(double c, int k) const {
+  const double i = std::floor((c - origin_[k]) * inv_cell_);
+  return static_cast<int32_t>(std::clamp(i, double(-kCellLimit), double(kCellLimit - 1)));
+}
+
 uint64_t IntersectionGuard::key(int32_t x, int32_t y, int32_t z) {
   auto k = [](int32_t c) { return uint64_t(std::clamp(c, -kCellLimit, kCellLimit - 1) + kCellLimit); };
   return k(x) << 42 | k(y) << 21 | k(z);
@@ -53,8 +60,8 @@ IntersectionGuard::Range IntersectionGuard::cells_of(uint32_t f) const {
   box_of(&T_[3 * std::size_t(f)], lo, hi);
   Range r;
   for (int k = 0; k < 3; ++k) {
-    r.lo[k] = static_cast<int32_t>(std::floor((lo[k] - origin_[k]) * inv_cell_));
-    r.hi[k] = static_cast<int32_t>(std::floor((hi[k] - origin_[k]) * inv_cell_));
+    r.lo[k] = cell_at(lo[k], k);
+    r.hi[k] = cell_at(hi[k], k);
   }
   return r;
 }
@@ -220,8 +227,8 @@ bool IntersectionGuard::crosses(const uint32_t* faces, uint32_t n, uint32_t u, u
     if (meets(g)) return true;
   Range q;
   for (int k = 0; k < 3; ++k) {
-    q.lo[k] = static_cast<int32_t>(std::floor((all_lo[k] - origin_[k]) * inv_cell_));
-    q.hi[k] = static_cast<int32_t>(std::floor((all_hi[k] - origin_[k]) * inv_cell_));
+    q.lo[k] = cell_at(all_lo[k], k);
+    q.hi[k] = cell_at(all_hi[k], k);
   }
   if (cell_count(q) > kMaxCellsPerQuery) {  // moved faces far larger than the grid's
     for (const uint32_t g : list_)

@@ -44,6 +44,7 @@ class IntersectionGuard {
   };
   Range cells_of(uint32_t f) const;
   static uint64_t cell_count(const Range& r);
+  int32_t cell_at(double c, int k) const;
   void box_of(const uint32_t* t, double* lo, double* hi) const;
   struct Plane {
     double n[3], p[3], nn;  // normal (not unit), a point, |n|_1
