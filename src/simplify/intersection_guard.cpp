@@ -17,7 +17,8 @@ constexpr int32_t kCellLimit = 1 << 20;  // cells per axis either side of the or
 // which only costs tests).
 int32_t IntersectionGuard::cell_at(double c, int k) const {
   const double i = std::floor((c - origin_[k]) * inv_cell_);
-  return static_cast<int32_t>(std::clamp(i, double(-kCellLimit), double(kCellLimit - 1)));
+  if (!(i > -kCellLimit)) return -kCellLimit;  // NaN too
+  return i < kCellLimit - 1 ? static_cast<int32_t>(i) : kCellLimit - 1;
 }
 
 uint64_t IntersectionGuard::key(int32_t x, int32_t y, int32_t z) {
