@@ -94,7 +94,7 @@ gravifix::IndexedMesh run_meshopt(const gravifix::IndexedMesh& in, uint64_t targ
     if (std::abs(got - target) < 0.005 * target) break;
     ratio *= target / got;
   }
-  std::printf("meshopt   %d calls of meshopt_simplify to land on the vertex target; the first took %.2f s\n",
+  std::printf("meshopt   %d calls of meshopt_simplify to land on the vertex target; the first took %.4f s\n",
               std::min(round + 1, 4), first_round_s);
   return best;
 }
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
   const auto d = gravifix::diagnose_mesh(out);
   const auto si = gravifix::find_self_intersections(out).pairs.size();
   const bool manifold = d.nonmanifold_edges == 0 && d.nonmanifold_vertices == 0 && d.degenerate_faces == 0;
-  std::printf("%-9s in %zu tris -> %zu vertices (target %llu): %.2f s, %.0f tris/s, peak RSS %.0f MiB (input alone %.0f), "
+  std::printf("%-9s in %zu tris -> %zu vertices (target %llu): %.4f s, %.0f tris/s, peak RSS %.0f MiB (input alone %.0f), "
               "max err %.4f %%, mean err %.5f %%, manifold %s, intersecting pairs %zu, boundary loops %llu -> %llu\n",
               peer.c_str(), in.face_count(), out.vertex_count(), static_cast<unsigned long long>(target), s,
               in.face_count() / s, rss, rss_in, 100 * c.hausdorff / c.diagonal_a,
