@@ -125,14 +125,16 @@ namespace {
 
 // Flags the input faces whose centroid lies in a box around a crossing: the two faces' box, grown
 // by its own largest extent on every side (the faces around the crossing move with it). Boxes
-// are found through a grid of cells as large as the largest box, each box in the cells it spans.
+// are found through a grid of cells three times the median growth, each box in the cells it
+// spans; a box spanning thousands of cells (a crossing of a far coarser level) is looked at for
+// every face instead.
 uint64_t watch_around(const IndexedMesh& mesh, const SimplifyLevel& level,
                       const std::vector<std::pair<uint32_t, uint32_t>>& pairs, std::vector<uint8_t>& watch) {
   struct Box {
     double lo[3], hi[3];
   };
   std::vector<Box> boxes;
-  double cell = 0;
+  std::vector<double> grows;
   const std::vector<double>& P = level.mesh.positions;
   const std::vector<uint32_t>& T = level.mesh.triangles;
   for (const auto& [a, b] : pairs) {
@@ -153,35 +155,49 @@ uint64_t watch_around(const IndexedMesh& mesh, const SimplifyLevel& level,
       x.lo[k] -= grow;
       x.hi[k] += grow;
     }
-    cell = std::max(cell, 3 * grow);
+    grows.push_back(grow);
     boxes.push_back(x);
   }
-  if (boxes.empty() || !(cell > 0)) return 0;
+  if (boxes.empty()) return 0;
+  std::nth_element(grows.begin(), grows.begin() + grows.size() / 2, grows.end());
+  const double cell = 3 * grows[grows.size() / 2];
+  if (!(cell > 0)) return 0;
   auto at = [&](double c) { return static_cast<int64_t>(std::floor(c / cell)); };
   auto key = [](int64_t x, int64_t y, int64_t z) {
     return (uint64_t(x) & 0x1fffff) << 42 | (uint64_t(y) & 0x1fffff) << 21 | (uint64_t(z) & 0x1fffff);
   };
   std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
-  for (uint32_t i = 0; i < boxes.size(); ++i)
-    for (int64_t x = at(boxes[i].lo[0]); x <= at(boxes[i].hi[0]); ++x)
-      for (int64_t y = at(boxes[i].lo[1]); y <= at(boxes[i].hi[1]); ++y)
-        for (int64_t z = at(boxes[i].lo[2]); z <= at(boxes[i].hi[2]); ++z) grid[key(x, y, z)].push_back(i);
+  std::vector<uint32_t> big;
+  for (uint32_t i = 0; i < boxes.size(); ++i) {
+    const Box& b = boxes[i];
+    double cells = 1;
+    for (int k = 0; k < 3; ++k) cells *= double(at(b.hi[k]) - at(b.lo[k]) + 1);
+    if (cells > 4096) {
+      big.push_back(i);
+      continue;
+    }
+    for (int64_t x = at(b.lo[0]); x <= at(b.hi[0]); ++x)
+      for (int64_t y = at(b.lo[1]); y <= at(b.hi[1]); ++y)
+        for (int64_t z = at(b.lo[2]); z <= at(b.hi[2]); ++z) grid[key(x, y, z)].push_back(i);
+  }
+  auto holds = [&](uint32_t i, const double* c) {
+    const Box& x = boxes[i];
+    return c[0] >= x.lo[0] && c[0] <= x.hi[0] && c[1] >= x.lo[1] && c[1] <= x.hi[1] && c[2] >= x.lo[2] && c[2] <= x.hi[2];
+  };
   uint64_t added = 0;
   for (std::size_t f = 0; f < mesh.face_count(); ++f) {
     if (watch[f]) continue;
     double c[3] = {0, 0, 0};
     for (int i = 0; i < 3; ++i)
       for (int k = 0; k < 3; ++k) c[k] += mesh.positions[3 * std::size_t(mesh.triangles[3 * f + i]) + k] / 3;
-    const auto it = grid.find(key(at(c[0]), at(c[1]), at(c[2])));
-    if (it == grid.end()) continue;
-    for (const uint32_t i : it->second) {
-      const Box& x = boxes[i];
-      if (c[0] >= x.lo[0] && c[0] <= x.hi[0] && c[1] >= x.lo[1] && c[1] <= x.hi[1] && c[2] >= x.lo[2] &&
-          c[2] <= x.hi[2]) {
-        watch[f] = 1;
-        ++added;
-        break;
-      }
+    bool in = std::any_of(big.begin(), big.end(), [&](uint32_t i) { return holds(i, c); });
+    if (!in) {
+      const auto it = grid.find(key(at(c[0]), at(c[1]), at(c[2])));
+      in = it != grid.end() && std::any_of(it->second.begin(), it->second.end(), [&](uint32_t i) { return holds(i, c); });
+    }
+    if (in) {
+      watch[f] = 1;
+      ++added;
     }
   }
   return added;
