@@ -213,12 +213,16 @@ void drop_inherited(const IndexedMesh& mesh, const SimplifyLevel& level, std::ve
     return t;
   };
   std::set<std::array<uint32_t, 3>> asked, present;
-  for (const auto& [a, b] : pairs) {
-    asked.insert(input_corners(a));
-    asked.insert(input_corners(b));
-  }
+  std::vector<uint8_t> lowest(mesh.vertex_count(), 0);  // a first corner of an asked face
+  for (const auto& [a, b] : pairs)
+    for (const uint32_t f : {a, b}) {
+      const std::array<uint32_t, 3> t = input_corners(f);
+      asked.insert(t);
+      lowest[t[0]] = 1;
+    }
   for (std::size_t f = 0; f < mesh.face_count(); ++f) {
     std::array<uint32_t, 3> t = {mesh.triangles[3 * f], mesh.triangles[3 * f + 1], mesh.triangles[3 * f + 2]};
+    if (!lowest[std::min({t[0], t[1], t[2]})]) continue;
     std::sort(t.begin(), t.end());
     if (asked.count(t)) present.insert(t);
   }
