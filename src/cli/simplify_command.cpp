@@ -70,10 +70,12 @@ int simplify_command(const std::vector<std::string>& args) {
            "intended levels\n";
   SimplifyOptions so;
   so.targets = targets;
-  SimplifyResult r = simplify_levels(mesh, so, &log);
+  std::ostringstream guard_log;
+  SimplifyResult r = simplify_levels(mesh, so, &guard_log);
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
       << " faces; " << r.collapses << " collapses in " << r.seconds << " s (" << r.passes << " passes, "
-      << r.parallel_passes << " of them on all cores, " << r.serial_leftovers << " candidates left to serial sweeps)\n";
+      << r.parallel_passes << " of them on all cores, " << r.serial_leftovers << " candidates left to serial sweeps)\n"
+      << guard_log.str();
   bool all_ok = true;
   std::string fields;
   const SurfaceComparer reference(mesh);  // the clean mesh's index, built once for every level

@@ -472,7 +472,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     t0 = Clock::now();
     SimplifyOptions so;
     so.targets = opt.targets;
-    SimplifyResult sr = simplify_levels(S, so, &log);
+    std::ostringstream guard_log;
+    SimplifyResult sr = simplify_levels(S, so, &guard_log);
     json("simplify", since(t0), "\"input_vertices\": " + std::to_string(S.vertex_count()) + ", \"collapses\": " +
                                     std::to_string(sr.collapses) + ", \"levels\": " + std::to_string(sr.levels.size()) +
                                     ", \"guarded_faces\": " + std::to_string(sr.guarded_faces) +
@@ -480,7 +481,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
          take_stage_peak());
     timings.push_back({"simplify", since(t0)});
     log << "simplify: the stitched mesh (" << S.vertex_count() << " vertices, " << S.face_count() << " faces), "
-        << sr.collapses << " collapses in " << sr.seconds << " s\n";
+        << sr.collapses << " collapses in " << sr.seconds << " s\n"
+        << guard_log.str();
     S = IndexedMesh();
     trim_heap();
     std::vector<LevelOutcome> outcomes;
