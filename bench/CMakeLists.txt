@@ -46,3 +46,7 @@ endif()
 # Thin plates with and without the intersection guard (bench/thin_plates.cpp).
 add_executable(thin_plates thin_plates.cpp)
 target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
+
+# Shuffled copies and noisy refinements of a PLY: inputs in an order the project did not make.
+add_executable(mesh_variants mesh_variants.cpp)
+target_link_libraries(mesh_variants PRIVATE gravifix_stream)

@@ -79,6 +79,7 @@
 
 #include "intersection_guard.hpp"
 #include "mesh/union_find.hpp"
+#include "spatial_order.hpp"
 #include "stream/mapped_file.hpp"
 
 namespace gravifix {
@@ -252,7 +253,7 @@ class Simplifier {
     double x[3];
   };
   V3 P(uint32_t v) const {
-    const double* q = X_ + 3 * std::size_t(v);
+    const double* q = X_.data() + 3 * std::size_t(v);
     return {{(q[0] - centre_[0]) * scale_, (q[1] - centre_[1]) * scale_, (q[2] - centre_[2]) * scale_}};
   }
   void gather_ring(uint32_t v, std::vector<uint32_t>& ring);
@@ -292,7 +293,11 @@ class Simplifier {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 
   uint32_t nv_ = 0, nf_ = 0;
-  const double* X_ = nullptr;                  // the input's positions
+  std::vector<uint32_t> order_;       // working vertex id -> input vertex id (spatial_order.hpp)
+  std::vector<uint32_t> rank_;        // input vertex id -> working vertex id
+  std::vector<uint32_t> face_order_;  // working face id -> input face id
+  std::vector<double> X_;             // the input's positions, in working order
+  std::vector<uint8_t> locked_;       // options.locked in working order, or empty
   double centre_[3] = {0, 0, 0}, scale_ = 1;  // normalisation: (p - centre) * scale, largest extent 1
   std::vector<uint32_t> T_;           // working corners; a dead face keeps its last corners
   std::vector<uint8_t> face_alive_;   // 0 once collapsed away (or a repeated-index input face)
@@ -349,19 +354,37 @@ class Simplifier {
 void Simplifier::build_faces_and_positions() {
   nv_ = static_cast<uint32_t>(in_.vertex_count());
   nf_ = static_cast<uint32_t>(in_.face_count());
-  T_.reserve(in_.triangles.size());
-  advise_huge_pages(T_.data(), in_.triangles.size() * sizeof(uint32_t));
-  T_.assign(in_.triangles.begin(), in_.triangles.end());
-  fill_array(face_alive_, nf_, uint8_t(1));
+  const uint32_t* in_t = in_.triangles.data();
   fill_array(alive_, nv_, uint8_t(0));
   for (uint32_t f = 0; f < nf_; ++f) {
-    const uint32_t* t = &T_[3 * std::size_t(f)];
+    const uint32_t* t = &in_t[3 * std::size_t(f)];
     assert(t[0] < nv_ && t[1] < nv_ && t[2] < nv_);
+    if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) alive_[t[0]] = alive_[t[1]] = alive_[t[2]] = 1;
+  }
+  // Work in the canonical spatial numbering (spatial_order.hpp): vertex ranges are surface
+  // patches whatever the file's order, and ties fall the same way for every copy of a scan.
+  order_ = spatial_vertex_order(in_.positions.data(), nv_, alive_.data());
+  rank_.resize(nv_);
+  for (uint32_t i = 0; i < nv_; ++i) rank_[order_[i]] = i;
+  advise_huge_pages(T_.data(), in_.triangles.size() * sizeof(uint32_t));
+  face_order_ = canonical_face_order(in_t, nf_, rank_, T_);
+  X_.resize(in_.positions.size());
+  for (uint32_t i = 0; i < nv_; ++i) {
+    std::copy_n(&in_.positions[3 * std::size_t(order_[i])], 3, &X_[3 * std::size_t(i)]);
+    alive_[i] = 0;
+  }
+  fill_array(face_alive_, nf_, uint8_t(1));
+  for (uint32_t f = 0; f < nf_; ++f) {
+    const uint32_t* t = &T_[3 * std::size_t(f)];
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
       face_alive_[f] = 0;
       continue;
     }
     alive_[t[0]] = alive_[t[1]] = alive_[t[2]] = 1;
+  }
+  if (opt_.locked) {
+    locked_.resize(nv_);
+    for (uint32_t i = 0; i < nv_; ++i) locked_[i] = (*opt_.locked)[order_[i]];
   }
   live_faces_ = std::count(face_alive_.begin(), face_alive_.end(), uint8_t(1));
   live_vertices_ = std::count(alive_.begin(), alive_.end(), uint8_t(1));
@@ -373,8 +396,8 @@ void Simplifier::build_faces_and_positions() {
   for (uint32_t v = 0; v < nv_; ++v) {
     if (!alive_[v]) continue;
     for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], in_.positions[3 * std::size_t(v) + k]);
-      hi[k] = std::max(hi[k], in_.positions[3 * std::size_t(v) + k]);
+      lo[k] = std::min(lo[k], X_[3 * std::size_t(v) + k]);
+      hi[k] = std::max(hi[k], X_[3 * std::size_t(v) + k]);
     }
   }
   double centre[3] = {0, 0, 0}, extent = 0;
@@ -387,7 +410,6 @@ void Simplifier::build_faces_and_positions() {
   const double scale = extent > 0 ? 1.0 / extent : 1.0;
   for (int k = 0; k < 3; ++k) centre_[k] = centre[k];
   scale_ = scale;
-  X_ = in_.positions.data();
 }
 
 // Slack per vertex slot: the kept vertex of a collapse usually gains two faces (valence
@@ -618,7 +640,9 @@ void Simplifier::build_quadrics_and_boundary() {
 
 void Simplifier::build_guard() {
   if (!opt_.watch || targets_.empty()) return;
-  guard_.build(X_, T_.data(), face_alive_.data(), nf_, opt_.watch->data());
+  std::vector<uint8_t> watch(nf_);
+  for (uint32_t f = 0; f < nf_; ++f) watch[f] = (*opt_.watch)[face_order_[f]];
+  guard_.build(X_.data(), T_.data(), face_alive_.data(), nf_, watch.data());
   result_.guarded_faces = guard_.watched_faces();
 }
 
@@ -628,7 +652,7 @@ void Simplifier::build_guard() {
 // outline inwards or pinch two boundary stretches together).
 bool Simplifier::best_collapse(Ctx& c, uint32_t a) {
   ++c.evaluations;
-  if (opt_.locked && (*opt_.locked)[a]) {
+  if (!locked_.empty() && locked_[a]) {
     ++c.rejections.locked;
     return false;
   }
@@ -1059,13 +1083,16 @@ void Simplifier::fold(Ctx& c) {
 void Simplifier::snapshot(SimplifyLevel& level) {
   IndexedMesh& m = level.mesh;
   m.double_precision = in_.double_precision;
+  // Vertices in the input's order (original_index increasing, so a level's vertices are a
+  // subsequence of every finer level's), faces in the working order.
   remap_.resize(nv_);
   level.original_index.clear();
   level.original_index.reserve(live_vertices_);
-  for (uint32_t v = 0; v < nv_; ++v) {
+  for (uint32_t o = 0; o < nv_; ++o) {
+    const uint32_t v = rank_[o];
     if (!alive_[v]) continue;
     remap_[v] = static_cast<uint32_t>(level.original_index.size());
-    level.original_index.push_back(v);
+    level.original_index.push_back(o);
   }
   const std::size_t n = level.original_index.size();
   m.positions.resize(3 * n);
@@ -1085,7 +1112,7 @@ void Simplifier::snapshot(SimplifyLevel& level) {
   for (uint32_t f = 0; f < nf_; ++f) {
     if (!face_alive_[f]) continue;
     for (int k = 0; k < 3; ++k) m.triangles.push_back(remap_[T_[3 * std::size_t(f) + k]]);
-    if (flags) m.face_flags.push_back(in_.face_flags[f]);
+    if (flags) m.face_flags.push_back(in_.face_flags[face_order_[f]]);
   }
   level.vertices = n;
   level.faces = m.face_count();
@@ -1296,7 +1323,7 @@ void Simplifier::sweep(Ctx& c, const uint32_t* cand, std::size_t nc, uint32_t th
   auto fetch_corners = [&](uint32_t a) {
     const uint32_t* f = faces_of(a);
     for (uint32_t i = 0, n = adj_cnt_[a]; i < n; ++i)
-      for (int j = 0; j < 3; ++j) __builtin_prefetch(X_ + 3 * std::size_t(T_[3 * std::size_t(f[i]) + j]));
+      for (int j = 0; j < 3; ++j) __builtin_prefetch(X_.data() + 3 * std::size_t(T_[3 * std::size_t(f[i]) + j]));
   };
   auto target = [&](uint32_t a) {
     const uint32_t b = best_to_[a];
@@ -1424,7 +1451,7 @@ void Simplifier::release_work() {
   drop(Q_); drop(area_); drop(adj_); drop(adj_spare_); drop(adj_off_); drop(adj_cnt_); drop(adj_cap_);
   drop(best_to_); drop(best_cost_); drop(rejected_); drop(was_target_); drop(pass_cost_); drop(pass_sel_);
   drop(histogram_); drop(pass_cand_); drop(deferred_); drop(touched_); drop(live_list_); drop(heap_);
-  drop(heap_pos_);
+  drop(heap_pos_); drop(X_); drop(locked_);
   guard_ = IntersectionGuard{};
 }
 
