@@ -49,4 +49,4 @@ target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gr
 
 # Shuffled copies and noisy refinements of a PLY: inputs in an order the project did not make.
 add_executable(mesh_variants mesh_variants.cpp)
-target_link_libraries(mesh_variants PRIVATE gravifix_stream)
+target_link_libraries(mesh_variants PRIVATE gravifix_sample gravifix_stream)
