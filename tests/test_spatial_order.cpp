@@ -1,4 +1,4 @@
-// Tests for src/simplify/spatial_order and the simplifier's independence of the input's order:
+// Tests for src/mesh/spatial_order and the simplifier's independence of the input's order:
 // a shuffled copy (sample/mesh_variants) numbers the same surface another way, and must give the
 // same canonical numbering and the same levels once mapped back to positions.
 #include <catch2/catch.hpp>
@@ -14,7 +14,7 @@
 #include "mesh/scan_sample.hpp"
 #include "sample/mesh_variants.hpp"
 #include "simplify/qem_simplify.hpp"
-#include "simplify/spatial_order.hpp"
+#include "mesh/spatial_order.hpp"
 #include "stream/ply_reader.hpp"
 #include "test_util.hpp"
 
@@ -154,5 +154,29 @@ TEST_CASE("simplify: the shuffled Stanford bunny and its noisy refinement give t
     o.targets = {50000, 10000};
     o.parallel_from_vertices = 0;
     check_same_levels(r, o);
+  }
+}
+
+TEST_CASE("clean: a shuffled copy of a defective scan cleans to the same mesh up to the renumbering", "[clean][order]") {
+  gravifix::ScanSampleOptions so = gravifix::scan_sample_options_for_faces(40000);
+  so.defects = true;
+  const IndexedMesh m = gravifix::make_scan_sample(so);
+  const IndexedMesh s = gravifix::shuffled_copy(m, 19);
+  const gravifix::CleanResult a = gravifix::clean_mesh(m);
+  const gravifix::CleanResult b = gravifix::clean_mesh(s);
+  INFO("filled " << a.log.filled_faces << " / " << b.log.filled_faces);
+  REQUIRE(a.log.success);
+  CHECK(b.log.success);
+  CHECK(a.log.input_intersecting_pairs > 0);
+  CHECK(a.log.filled_faces > 0);
+  CHECK(a.log.filled_faces == b.log.filled_faces);
+  CHECK(a.log.iterations.size() == b.log.iterations.size());
+  CHECK(shape_of(a.mesh) == shape_of(b.mesh));
+  // Kept vertices come in the input's order, new ones after them.
+  for (const auto* r : {&a, &b}) {
+    const auto& ov = r->original_vertex;
+    const auto first_new = std::find(ov.begin(), ov.end(), gravifix::kNoVertex);
+    CHECK(std::is_sorted(ov.begin(), first_new));
+    CHECK(std::all_of(first_new, ov.end(), [](uint32_t v) { return v == gravifix::kNoVertex; }));
   }
 }

@@ -13,6 +13,7 @@ add_library(gravifix_mesh
   triangle_intersection.cpp
   self_intersections.cpp
   scan_sample.cpp
+  spatial_order.cpp
   surface_distance.cpp
   status_string.cpp
 )

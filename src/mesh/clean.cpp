@@ -12,6 +12,7 @@
 
 #include "clean_work.hpp"
 #include "self_intersections.hpp"
+#include "spatial_order.hpp"
 
 namespace gravifix {
 
@@ -142,7 +143,8 @@ std::vector<std::string> remaining_checks(const MeshDiagnosis& o, uint64_t inter
   return r;
 }
 
-CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
+// clean_mesh on a mesh already in canonical order.
+static CleanResult clean_numbered(const IndexedMesh& input, const CleanOptions& options) {
   CleanLog log;
   Clock clock(log.timings);
   Work w;
@@ -256,6 +258,92 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   verify(w, new_id, r);
   r.log.timings.push_back({"verify", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+  return r;
+}
+
+namespace {
+
+// The permutation that sorts `key` (kNoVertex last), equal keys by position.
+std::vector<uint32_t> order_by(const std::vector<uint32_t>& key) {
+  std::vector<uint32_t> order(key.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<uint32_t>(i);
+  std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+  return order;
+}
+
+template <class T>
+void permute(std::vector<T>& a, const std::vector<uint32_t>& order, std::size_t width) {
+  if (a.empty()) return;
+  std::vector<T> b(a.size());
+  for (std::size_t i = 0; i < order.size(); ++i) std::copy_n(&a[width * order[i]], width, &b[width * i]);
+  a.swap(b);
+}
+
+// Puts a result cleaned in canonical order back in the input's order: kept vertices and faces
+// by their input index, those cleaning made after them in their (canonical) order. A clean input
+// then comes out as it went in, and vertex copies split at one input vertex stay in the order
+// the canonical numbering gave them.
+void restore_input_order(CleanResult& r) {
+  const std::vector<uint32_t> vo = order_by(r.original_vertex);
+  std::vector<uint32_t> at(vo.size());
+  for (std::size_t i = 0; i < vo.size(); ++i) at[vo[i]] = static_cast<uint32_t>(i);
+  IndexedMesh& m = r.mesh;
+  permute(m.positions, vo, 3);
+  permute(m.colors, vo, 4);
+  permute(m.quality, vo, 1);
+  permute(r.original_vertex, vo, 1);
+  for (uint32_t& v : m.triangles) v = at[v];
+  for (auto* edges : {&r.native_edges, &r.native_exposed})
+    for (auto& [a, b] : *edges) a = at[a], b = at[b];
+  std::sort(r.native_exposed.begin(), r.native_exposed.end());
+  const std::vector<uint32_t> fo = order_by(r.original_face);
+  permute(m.triangles, fo, 3);
+  permute(m.face_flags, fo, 1);
+  permute(r.original_face, fo, 1);
+  permute(r.face_deferred, fo, 1);
+}
+
+}  // namespace
+
+// The input is renumbered canonically first (spatial_order.hpp) and the result put back in the
+// input's order at the end: every stage walks the surface in space order whatever order the
+// file has (a shuffled copy of a 4.4M-face scan cleaned 3.6x slower), and two files listing one
+// surface in different orders clean to the same mesh up to that numbering.
+CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
+  IndexedMesh mesh;
+  const CanonicalMesh c = canonical_order(input, mesh);
+  CleanOptions o = options;
+  std::vector<uint8_t> frozen;
+  if (options.frozen_faces) {
+    frozen.resize(c.face_order.size());
+    for (std::size_t i = 0; i < frozen.size(); ++i) frozen[i] = (*options.frozen_faces)[c.face_order[i]];
+    o.frozen_faces = &frozen;
+  }
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  if (options.input_pairs) {
+    std::vector<uint32_t> at(c.face_order.size());
+    for (std::size_t i = 0; i < at.size(); ++i) at[c.face_order[i]] = static_cast<uint32_t>(i);
+    pairs.reserve(options.input_pairs->size());
+    for (const auto& [a, b] : *options.input_pairs) pairs.emplace_back(std::minmax(at[a], at[b]));
+    std::sort(pairs.begin(), pairs.end());
+    o.input_pairs = &pairs;
+  }
+  CleanResult r = clean_numbered(mesh, o);
+  for (uint32_t& v : r.original_vertex)
+    if (v != kNoVertex) v = c.vertex_order[v];
+  for (std::size_t f = 0; f < r.original_face.size(); ++f) {
+    uint32_t& from = r.original_face[f];
+    if (from == kNoVertex) continue;
+    // The input's first corner first again.
+    const int m = c.face_rotation[from];
+    uint32_t* t = &r.mesh.triangles[3 * f];
+    const uint32_t k[3] = {t[0], t[1], t[2]};
+    for (int j = 0; j < 3; ++j) t[j] = k[(j + 3 - m) % 3];
+    from = c.face_order[from];
+  }
+  for (uint32_t& f : r.pinch_removed_faces) f = c.face_order[f];
+  std::sort(r.pinch_removed_faces.begin(), r.pinch_removed_faces.end());
+  restore_input_order(r);
   return r;
 }
 

@@ -1,5 +1,7 @@
 #include "surface_distance.hpp"
 
+#include "spatial_order.hpp"
+
 #include <embree3/rtcore.h>
 
 #include <tbb/blocked_range.h>
@@ -235,19 +237,23 @@ SurfaceIndex::~SurfaceIndex() {
   if (impl_->scene) rtcReleaseScene(impl_->scene);
 }
 
+// Below this many points the visit order is the caller's: sorting would cost more than it saves.
+constexpr std::size_t kSpatialFrom = 4096;
+
 std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, const std::vector<double>* limit) const {
   const std::size_t n = points.size() / 3;
   std::vector<double> out(n, INFINITY);
   if (!impl_->scene) return out;
+  // Points are visited along a space-filling curve (spatial_order.hpp) whatever order the caller
+  // has them in (a mesh whose file order is random), so that this point's distance to the previous
+  // point's nearest face bounds its distance: it is usually the answer or close to it, and the
+  // first radius prunes most of the BVH. Each result is the same exact minimum in any order.
+  const std::vector<uint32_t> order =
+      n >= kSpatialFrom ? spatial_vertex_order(points.data(), n, nullptr) : std::vector<uint32_t>{};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
-    // Callers pass points in spatial order (a mesh's vertices, a block's centroids): this point's
-    // distance to the previous point's nearest face bounds its distance and is usually the answer
-    // or close to it, so the first radius prunes most of the BVH. (It was the previous distance
-    // plus the step between the points, which is often many times the distance: the 27M run's
-    // level errors took 18.5 s with that bound, 17.7 s with this one.) The result is the same
-    // exact minimum.
     uint32_t prev_prim = UINT32_MAX;
-    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+    for (std::size_t at = r.begin(); at < r.end(); ++at) {
+      const std::size_t i = order.empty() ? at : order[at];
       Query q{&impl_->surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
       const double* c = impl_->surface.centre;
       const double k = impl_->surface.scale;  // float space = (p - c) * k

@@ -1,7 +1,6 @@
 # QEM simplification (issue 4): half-edge collapse to nested levels that keep original vertices.
 add_library(gravifix_simplify
   intersection_guard.cpp
-  spatial_order.cpp
   qem_simplify.cpp
 )
 target_include_directories(gravifix_simplify PUBLIC ${CMAKE_SOURCE_DIR}/src)

@@ -79,7 +79,7 @@
 
 #include "intersection_guard.hpp"
 #include "mesh/union_find.hpp"
-#include "spatial_order.hpp"
+#include "mesh/spatial_order.hpp"
 #include "stream/mapped_file.hpp"
 
 namespace gravifix {

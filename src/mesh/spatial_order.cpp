@@ -1,5 +1,7 @@
 #include "spatial_order.hpp"
 
+#include "stream/indexed_mesh.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -30,7 +32,7 @@ struct Keyed {
 
 std::vector<uint32_t> spatial_vertex_order(const double* P, std::size_t n, const uint8_t* used) {
   auto usable = [&](std::size_t v) {
-    return used[v] && std::isfinite(P[3 * v]) && std::isfinite(P[3 * v + 1]) && std::isfinite(P[3 * v + 2]);
+    return (!used || used[v]) && std::isfinite(P[3 * v]) && std::isfinite(P[3 * v + 1]) && std::isfinite(P[3 * v + 2]);
   };
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (std::size_t v = 0; v < n; ++v) {
@@ -77,21 +79,25 @@ std::vector<uint32_t> spatial_vertex_order(const double* P, std::size_t n, const
 std::vector<uint32_t> canonical_face_order(const uint32_t* T, std::size_t nf, const std::vector<uint32_t>& rank,
                                            std::vector<uint32_t>& out) {
   const std::size_t nv = rank.size();
+  constexpr uint32_t kOut = std::numeric_limits<uint32_t>::max();  // an index out of range stays so
   // Each face renumbered and rotated to its smallest id, then a counting sort on that id: faces
   // sharing a smallest id are few (about two per vertex), sorted among themselves afterwards.
+  // Bucket nv holds faces whose every index is out of range.
   std::vector<uint32_t> rotated(3 * nf);
-  std::vector<uint32_t> start(nv + 1, 0);
+  std::vector<uint32_t> start(nv + 2, 0);
+  auto bucket = [&](std::size_t f) { return std::min<std::size_t>(rotated[3 * f], nv); };
   for (std::size_t f = 0; f < nf; ++f) {
-    uint32_t c[3] = {rank[T[3 * f]], rank[T[3 * f + 1]], rank[T[3 * f + 2]]};
+    uint32_t c[3];
+    for (int k = 0; k < 3; ++k) c[k] = T[3 * f + k] < nv ? rank[T[3 * f + k]] : kOut;
     const int m = c[0] <= c[1] && c[0] <= c[2] ? 0 : (c[1] <= c[2] ? 1 : 2);
     for (int k = 0; k < 3; ++k) rotated[3 * f + k] = c[(m + k) % 3];
-    ++start[rotated[3 * f] + 1];
+    ++start[bucket(f) + 1];
   }
-  for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  for (std::size_t b = 0; b <= nv; ++b) start[b + 1] += start[b];
   std::vector<uint32_t> order(nf);
   {
     std::vector<uint32_t> at(start.begin(), start.end() - 1);
-    for (std::size_t f = 0; f < nf; ++f) order[at[rotated[3 * f]]++] = static_cast<uint32_t>(f);
+    for (std::size_t f = 0; f < nf; ++f) order[at[bucket(f)]++] = static_cast<uint32_t>(f);
   }
   auto less = [&](uint32_t a, uint32_t b) {
     const uint32_t* x = &rotated[3 * std::size_t(a)];
@@ -100,11 +106,51 @@ std::vector<uint32_t> canonical_face_order(const uint32_t* T, std::size_t nf, co
     if (x[2] != y[2]) return x[2] < y[2];
     return a < b;
   };
-  for (std::size_t v = 0; v < nv; ++v)
-    if (start[v + 1] - start[v] > 1) std::sort(order.begin() + start[v], order.begin() + start[v + 1], less);
+  for (std::size_t b = 0; b <= nv; ++b)
+    if (start[b + 1] - start[b] > 1) std::sort(order.begin() + start[b], order.begin() + start[b + 1], less);
   out.resize(3 * nf);
-  for (std::size_t i = 0; i < nf; ++i) std::copy_n(&rotated[3 * std::size_t(order[i])], 3, &out[3 * i]);
+  for (std::size_t i = 0; i < nf; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t c = rotated[3 * std::size_t(order[i]) + k];
+      // An out-of-range index keeps its value, so that readers still see it as out of range.
+      out[3 * i + k] = c != kOut ? c : T[3 * std::size_t(order[i]) + k];
+    }
   return order;
+}
+
+CanonicalMesh canonical_order(const IndexedMesh& in, IndexedMesh& out) {
+  const std::size_t nv = in.vertex_count(), nf = in.face_count();
+  std::vector<uint8_t> used(nv, 0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const uint32_t* t = &in.triangles[3 * f];
+    if (t[0] < nv && t[1] < nv && t[2] < nv) used[t[0]] = used[t[1]] = used[t[2]] = 1;
+  }
+  CanonicalMesh c;
+  c.vertex_order = spatial_vertex_order(in.positions.data(), nv, used.data());
+  std::vector<uint32_t> rank(nv);
+  for (std::size_t i = 0; i < nv; ++i) rank[c.vertex_order[i]] = static_cast<uint32_t>(i);
+  c.face_order = canonical_face_order(in.triangles.data(), nf, rank, out.triangles);
+  c.face_rotation.resize(nf);
+  for (std::size_t i = 0; i < nf; ++i) {
+    const uint32_t* t = &in.triangles[3 * std::size_t(c.face_order[i])];
+    const uint32_t first = out.triangles[3 * i];
+    auto canonical = [&](uint32_t v) { return v < nv ? rank[v] : v; };
+    c.face_rotation[i] = canonical(t[0]) == first ? 0 : (canonical(t[1]) == first ? 1 : 2);
+  }
+  out.double_precision = in.double_precision;
+  out.positions.resize(in.positions.size());
+  out.colors.resize(in.colors.size());
+  out.quality.resize(in.quality.size());
+  for (std::size_t i = 0; i < nv; ++i) {
+    const std::size_t v = c.vertex_order[i];
+    std::copy_n(&in.positions[3 * v], 3, &out.positions[3 * i]);
+    if (in.has_colors()) std::copy_n(&in.colors[4 * v], 4, &out.colors[4 * i]);
+    if (!in.quality.empty()) out.quality[i] = in.quality[v];
+  }
+  out.face_flags.resize(in.face_flags.size());
+  if (!in.face_flags.empty())
+    for (std::size_t i = 0; i < nf; ++i) out.face_flags[i] = in.face_flags[c.face_order[i]];
+  return c;
 }
 
 }  // namespace gravifix
