@@ -529,7 +529,7 @@ TEST_CASE("batch: two shards at once under GNU parallel, merged, equal one unsha
   gftest::TempDir half;
   fs::copy_file(out + "/summary.shard-0-of-2.csv", half.file("summary.shard-0-of-2.csv"));
   const Finished incomplete = gravifix_cli({"merge", half.path().string()});
-  CHECK(incomplete.exit_code == 2);
+  CHECK(incomplete.exit_code == 5);
   CHECK_THAT(incomplete.err, Contains("missing shard summaries: 1/2"));
 }
 

@@ -11,6 +11,8 @@ add_executable(gravifix
   batch_hash.cpp
   batch_models.cpp
   batch_options.cpp
+  batch_plan.cpp
+  batch_plan_command.cpp
   batch_progress.cpp
   batch_row.cpp
   batch_runner.cpp

@@ -20,6 +20,7 @@
 #include "batch_csv.hpp"
 #include "batch_models.hpp"
 #include "batch_options.hpp"
+#include "batch_plan.hpp"
 #include "batch_progress.hpp"
 #include "batch_runner.hpp"
 #include "commands.hpp"
@@ -107,6 +108,8 @@ class Batch {
   int run();
 
  private:
+  void check_allocation(const CollectionPlan& plan) const;
+  void write_shard_plan(const std::string& fingerprint) const;
   bool diagnose(const std::vector<std::size_t>& todo, std::vector<std::size_t>& to_run);
   bool run_models(const std::vector<std::size_t>& todo);
   void diagnosed(std::size_t m, const Child& child, const ChildEnd& end, std::vector<std::size_t>& to_run);
@@ -128,6 +131,38 @@ class Batch {
   unsigned cores_ = std::max(1u, std::thread::hardware_concurrency());
 };
 
+// Refuses, before any work, a shard that holds a model the allocation cannot: the scheduler would
+// kill the whole task when that model's turn came.
+void Batch::check_allocation(const CollectionPlan& plan) const {
+  std::string refused;
+  uint64_t need = 0;
+  std::size_t count = 0;
+  for (std::size_t m = 0, a = 0; a < plan.shard.size(); ++a) {
+    if (plan.shard[a] != opt_.shard_index) continue;
+    const HeaderCounts& c = plan.counts[a];
+    const uint64_t peak = planned_peak(models_[m].bytes, c.vertices, c.faces, opt_.memory_budget);
+    if (peak > opt_.memory_budget) {
+      need = std::max(need, peak);
+      if (++count <= 3) refused += (refused.empty() ? "" : ", ") + models_[m].rel + " (" + std::to_string(peak >> 20) + " MiB)";
+    }
+    ++m;
+  }
+  if (count == 0) return;
+  throw std::invalid_argument(
+      "batch: " + std::to_string(count) + (count == 1 ? " model needs" : " models need") + " more than the " +
+      std::to_string(opt_.memory_budget >> 20) + " MiB budget that --max-memory " + std::to_string(opt_.max_memory >> 20) +
+      " MiB (the allocation) leaves: " + refused + (count > 3 ? ", ..." : "") + "; ask for at least " +
+      std::to_string((need + kBatchProcessBytes + (1 << 20) - 1) >> 20) + " MiB (gravifix batch --plan); nothing was done");
+}
+
+// The models this shard was given, written before any work: merge tells a shard that started and
+// did not finish (this file, no summary) from one that never ran, and a summary from another split.
+void Batch::write_shard_plan(const std::string& fingerprint) const {
+  std::string text = "fingerprint " + fingerprint + "\nmodels " + std::to_string(models_.size()) + "\n";
+  for (const auto& m : models_) text += m.rel + "\n";
+  write_text_atomic((out_dir_ / (summary_base_name(opt_) + ".plan")).string(), text);
+}
+
 int Batch::run() {
   std::error_code ec;
   if (!fs::is_directory(opt_.in_dir, ec)) throw IoError(opt_.in_dir + ": not a folder (batch needs a folder of *.ply)");
@@ -136,6 +171,13 @@ int Batch::run() {
   if (ec) throw IoError(opt_.out_dir + ": cannot create the output folder: " + ec.message());
   out_dir_ = fs::canonical(opt_.out_dir);
   if (out_dir_ == in_dir_) throw std::invalid_argument("batch: --out must not be the input folder itself");
+  std::vector<BatchModel> all = find_models(in_dir_, out_dir_);
+  if (all.empty()) throw IoError(opt_.in_dir + ": no *.ply files found");
+  const CollectionPlan plan = plan_models(all, opt_.shard_count);
+  for (std::size_t m = 0; m < all.size(); ++m)
+    if (plan.shard[m] == opt_.shard_index) models_.push_back(std::move(all[m]));
+  if (opt_.max_memory) check_allocation(plan);
+
   const fs::path work_root = out_dir_ / ".batch-work";
   fs::create_directories(work_root);
   const std::string tag = opt_.shard_count > 1 ? "shard-" + std::to_string(opt_.shard_index) + "-of-" +
@@ -145,11 +187,7 @@ int Batch::run() {
   work_dir_ = work_root / tag;
   fs::remove_all(work_dir_);  // what a killed batch left half-done
   fs::create_directories(work_dir_);
-
-  std::vector<BatchModel> all = find_models(in_dir_, out_dir_);
-  if (all.empty()) throw IoError(opt_.in_dir + ": no *.ply files found");
-  for (auto& m : all)
-    if (in_shard(m.rel, opt_.shard_index, opt_.shard_count)) models_.push_back(std::move(m));
+  if (opt_.shard_count > 1) write_shard_plan(plan.fingerprint);
   final_.resize(models_.size());
   diagnosed_.resize(models_.size());
   faces_.resize(models_.size());
@@ -376,6 +414,10 @@ int Batch::finish(bool nothing_to_do) {
 
 }  // namespace
 
-int batch_command(const std::vector<std::string>& args) { return Batch(parse_batch_options(args)).run(); }
+int batch_command(const std::vector<std::string>& args) {
+  BatchOptions options = parse_batch_options(args);
+  if (options.plan) return print_batch_plan(options);
+  return Batch(std::move(options)).run();
+}
 
 }  // namespace gravifix::cli

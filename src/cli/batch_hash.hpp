@@ -1,6 +1,6 @@
 #pragma once
 // 64-bit FNV-1a (Fowler, Noll, Vo): the batch's fingerprint of an input file (to tell a changed
-// scan from the one a record was made for) and of a relative path (to pick a model's shard). Not
+// scan from the one a record was made for) and of a shard plan's inputs (its fingerprint). Not
 // cryptographic, and need not be: it guards against edits and copies, not against an adversary.
 #include <cstdint>
 #include <string>

@@ -28,6 +28,7 @@ bool ends_with_ply(const fs::path& p) {
 }
 
 bool is_under(const fs::path& p, const fs::path& folder) {
+  if (folder.empty()) return false;  // no output folder (batch --plan)
   const auto [f, _] = std::mismatch(folder.begin(), folder.end(), p.begin(), p.end());
   return f == folder.end();
 }
@@ -69,10 +70,6 @@ std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_
     if (!fresh) m.clashes_with = at->second;
   }
   return models;
-}
-
-bool in_shard(const std::string& rel, unsigned index, unsigned count) {
-  return count <= 1 || fnv1a64(rel) % count == index;
 }
 
 const std::string& input_hash(BatchModel& model) {

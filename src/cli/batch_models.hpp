@@ -30,10 +30,6 @@ struct BatchModel {
 /// `out_dir` when it lies inside `in_dir` (outputs are not inputs on a rerun).
 std::vector<BatchModel> find_models(const std::filesystem::path& in_dir, const std::filesystem::path& out_dir);
 
-/// Shard `index` of `count` takes the models whose relative path hashes to it, so a model stays in
-/// its shard when files are added or removed.
-bool in_shard(const std::string& rel, unsigned index, unsigned count);
-
 /// The file's hash, computed on first use. Throws IoError.
 const std::string& input_hash(BatchModel& model);
 

@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "pipeline/levels.hpp"
+#include "pipeline/run_pipeline.hpp"
 
 namespace gravifix::cli {
 
@@ -62,8 +63,10 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
     };
     auto count = [&](const std::string& text) { return parse_count(text, "batch: " + a); };
     if (a == "--out" || a == "-o") o.out_dir = value();
-    else if (a == "--jobs" || a == "-j") o.jobs = unsigned(std::max<uint64_t>(1, count(value())));
-    else if (a == "--memory-budget") o.memory_budget = parse_byte_size(value(), "batch: --memory-budget");
+    else if (a == "--jobs" || a == "-j") o.jobs = unsigned(std::max<uint64_t>(1, count(value()))), o.jobs_given = true;
+    else if (a == "--memory-budget") o.memory_budget = parse_byte_size(value(), "batch: --memory-budget"), o.budget_given = true;
+    else if (a == "--max-memory") o.max_memory = parse_byte_size(value(), "batch: --max-memory");
+    else if (a == "--plan") o.plan = true;
     else if (a == "--time-limit") o.time_limit_seconds = parse_seconds(value(), a);
     else if (a == "--max-shells") o.max_shells = count(value());
     else if (a == "--require-colour" || a == "--require-color") o.require_colour = true;
@@ -84,7 +87,18 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
     else throw std::invalid_argument("batch: one input folder at a time (got \"" + o.in_dir + "\" and \"" + a + "\")");
   }
   if (o.in_dir.empty()) throw std::invalid_argument("batch: give the folder of PLY scans");
-  if (o.out_dir.empty()) throw std::invalid_argument("batch: give the output folder with --out DIR");
+  if (o.out_dir.empty() && !o.plan) throw std::invalid_argument("batch: give the output folder with --out DIR");
+  if (o.max_memory && !o.budget_given) {
+    if (o.max_memory <= kBatchProcessBytes + 16 * kMiB)
+      throw std::invalid_argument("batch: --max-memory " + std::to_string(o.max_memory >> 20) +
+                                  " MiB leaves no memory for the models (the batch process keeps 64 MiB)");
+    o.memory_budget = o.max_memory - kBatchProcessBytes;
+  }
+  if (o.max_memory && o.memory_budget + kBatchProcessBytes > o.max_memory)
+    throw std::invalid_argument("batch: --memory-budget " + std::to_string(o.memory_budget >> 20) +
+                                " MiB and the batch process's 64 MiB are more than --max-memory " +
+                                std::to_string(o.max_memory >> 20) +
+                                " MiB (the allocation): ask for more memory or give a smaller budget");
   if (o.jobs == 0) o.jobs = std::max(1u, std::thread::hardware_concurrency());
   if (o.gravifix.empty()) o.gravifix = std::filesystem::read_symlink("/proc/self/exe").string();
   else o.gravifix = std::filesystem::absolute(o.gravifix).string();  // children run in IN_DIR
@@ -127,12 +141,21 @@ std::string summary_base_name(const BatchOptions& o) {
 // Measured on this project's scans (docs/scale-out.md): `diagnose` peaks near 3x the size of a
 // binary file (2.0 GiB at 27M faces), the in-core `run` near 250 bytes a face (51 MB at 200K
 // faces). The estimates round both up: too high only costs parallelism, too low risks the machine.
+namespace {
+uint64_t diagnose_estimate(uint64_t file_bytes) { return 32 * kMiB + 4 * file_bytes; }
+}  // namespace
+
 uint64_t diagnose_memory(uint64_t file_bytes, uint64_t budget) {
-  return std::min(budget, 32 * kMiB + 4 * file_bytes);
+  return std::min(budget, diagnose_estimate(file_bytes));
 }
 
 uint64_t run_memory(uint64_t faces, uint64_t budget) {
   return std::min(budget, std::max(256 * kMiB, 64 * kMiB + 400 * faces));
+}
+
+uint64_t planned_peak(uint64_t file_bytes, uint64_t vertices, uint64_t faces, uint64_t budget) {
+  if (faces == 0) return diagnose_estimate(file_bytes);  // no run: a point cloud, or no header to read
+  return std::max(diagnose_estimate(file_bytes), std::max(run_memory(faces, budget), run_memory_floor(vertices, faces)));
 }
 
 uint64_t header_faces(const BatchRow& row) {

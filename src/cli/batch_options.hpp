@@ -13,7 +13,10 @@ namespace gravifix::cli {
 struct BatchOptions {
   std::string in_dir, out_dir;
   unsigned jobs = 0;                         // 0: one per core
+  bool jobs_given = false;                   // --jobs on the command line
   uint64_t memory_budget = uint64_t(4) << 30;
+  bool budget_given = false;                 // --memory-budget on the command line
+  uint64_t max_memory = 0;                   // the allocation (--max-memory); 0: none given
   double time_limit_seconds = 0;             // per child; 0: none
   uint64_t max_shells = 10;                  // more: skipped as unmerged scans
   bool require_colour = false;
@@ -27,10 +30,12 @@ struct BatchOptions {
   unsigned threads = 0;                      // per child; 0: chosen from the jobs in flight
   // The batch itself.
   bool timings = true, quiet = false, rehash = false, redo = false;
+  bool plan = false;                         // --plan: print what each model needs, do nothing
   std::string gravifix;                      // the binary the children run; empty: this one
 };
 
-/// Parses the arguments after `batch`; throws std::invalid_argument for a bad command line.
+/// Parses the arguments after `batch`; throws std::invalid_argument for a bad command line. With
+/// --max-memory M and no --memory-budget, the budget is M less kBatchProcessBytes.
 BatchOptions parse_batch_options(const std::vector<std::string>& args);
 
 /// What decides a model's outputs and its outcome, the `options` column: the run options
@@ -57,6 +62,16 @@ std::string summary_base_name(const BatchOptions& options);
 /// the model and the budget only, never on what else runs, so outputs do not depend on scheduling.
 uint64_t diagnose_memory(uint64_t file_bytes, uint64_t budget);
 uint64_t run_memory(uint64_t faces, uint64_t budget);
+
+/// What the batch process itself may use beside its children's budget (its tables, the captured
+/// output of the children): an allocation must hold the budget plus this.
+inline constexpr uint64_t kBatchProcessBytes = uint64_t(64) << 20;
+
+/// The most a model needs at once when the budget is `budget`: its diagnosis (the estimate
+/// diagnose_memory caps) or its run (the reservation run_memory gives it, and never less than the
+/// run's own floor, run_memory_floor), whichever is more; the diagnosis alone when the header
+/// declares no faces (nothing to run). Above the budget, the model cannot run within it.
+uint64_t planned_peak(uint64_t file_bytes, uint64_t vertices, uint64_t faces, uint64_t budget);
 
 /// The face count a row's diagnosis read from the header (0 when there is none): what run_memory
 /// is computed from, at the first run and when a rerun checks a record.

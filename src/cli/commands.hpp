@@ -14,6 +14,7 @@ enum ExitCode : int {
   kInputError = 2,    // at least one input could not be read (others are still reported)
   kInternal = 3,      // unexpected failure (a bug)
   kNotClean = 4,      // clean wrote its best result, but some check still fails (see the log)
+  kIncomplete = 5,    // merge: a shard is missing or did not finish; nothing written
 };
 
 int diagnose_command(const std::vector<std::string>& args);

@@ -58,6 +58,11 @@ constexpr uint64_t kBytesPerVertex = 8;
 // The global QEM pass, per vertex of the stitched mesh (measured: 1.0 GiB peak for the 2M-vertex
 // stitched mesh of the 4M-face scan, ~500 B per vertex).
 constexpr uint64_t kGlobalBytesPerVertex = 500;
+// The smallest cluster the run plans (faces), the partition's smallest buffer, and the process
+// before any mesh (code, TBB and Embree's arenas, the maps' page tables).
+constexpr uint64_t kMinClusterFaces = 100000;
+constexpr uint64_t kMinBufferBytes = uint64_t(16) << 20;
+constexpr uint64_t kProcessBytes = uint64_t(48) << 20;
 // Verifying the written clean mesh, per face of a cluster in flight (its local mesh, diagnosis and
 // intersection search; measured at 27M faces: ~200 B/face).
 constexpr uint64_t kVerifyBytesPerFace = 200;
@@ -136,6 +141,11 @@ void preflight(const std::string& input, const PlyHeader& h, const fs::path& tem
 
 }  // namespace
 
+uint64_t run_memory_floor(uint64_t vertices, uint64_t faces) {
+  return kProcessBytes + kMinBufferBytes + vertices * kBytesPerVertex +
+         std::min(faces, kMinClusterFaces) * kClusterBytesPerFace;
+}
+
 RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const auto t_start = Clock::now();
   RunResult r;
@@ -191,7 +201,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const uint64_t fixed = nv * kBytesPerVertex;
   const uint64_t for_clusters = opt.memory_budget > fixed ? (opt.memory_budget - fixed) * 6 / 10 : opt.memory_budget / 4;
   uint64_t cluster_faces = opt.cluster_faces;
-  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(100000, for_clusters / (threads * kClusterBytesPerFace));
+  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(kMinClusterFaces, for_clusters / (threads * kClusterBytesPerFace));
   // At most 2^16 clusters (per-cluster buffers and files; tiny --cluster-faces on a big scan).
   const uint32_t clusters = static_cast<uint32_t>(
       std::clamp<uint64_t>((nf_declared + cluster_faces - 1) / cluster_faces, 1, uint64_t(kMaxCells)));
@@ -212,7 +222,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   po.clusters = clusters;
   po.keep_largest_component = clusters > 1;
   po.keep_vertex_owner = false;  // the clusters need only the shared bits
-  po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(uint64_t(16) << 20, opt.memory_budget / 16));
+  po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(kMinBufferBytes, opt.memory_budget / 16));
   Partition part = partition_mesh(in, po, temp.path());
   in.release_pages();
   // Faces in the header but no usable triangle: refused as `clean` refuses it, before anything
