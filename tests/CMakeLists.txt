@@ -18,3 +18,9 @@ else()
   message(WARNING "CGAL (libcgal-dev) not found: the exact-oracle tests are not built")
 endif()
 add_test(NAME unit COMMAND gravifix_tests)
+
+# The Slurm job scripts (scripts/slurm/) on a real one-node Slurm that the test starts and stops
+# itself; it fails, saying so, where Slurm cannot start (root, slurmctld/slurmd/munge needed).
+add_test(NAME slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_batch.sh $<TARGET_FILE:gravifix>
+         ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/../shared/data)
+set_tests_properties(slurm PROPERTIES TIMEOUT 600)

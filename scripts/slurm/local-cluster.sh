@@ -92,7 +92,14 @@ start() {
     command -v "$b" >/dev/null || die "$b not found: install slurm-wlm and munge (scripts/install-deps.sh)"
   done
   pid_alive "$dir/run/slurmctld.pid" && die "a cluster is already running in $dir (stop it first)"
-  # munged wants its key private and its socket's folder open to all (clients run as any user).
+  # munged wants its key private and its socket's folder open to all (clients run as any user),
+  # up to the root: a DIR inside a private folder (mktemp -d) cannot hold the socket.
+  local up=$dir
+  while [ "$up" != / ]; do
+    up=$(dirname "$up")
+    [ -n "$(find "$up" -maxdepth 0 -perm -o=x)" ] ||
+      die "$up is not searchable by all (mode $(stat -c %a "$up")): munged's socket in $dir could not be reached; chmod o+x it or choose another DIR"
+  done
   mkdir -p "$dir"/{key,munge,state,spool,run,log}
   chmod 0700 "$dir/key"
   chmod 0755 "$dir" "$dir/munge"

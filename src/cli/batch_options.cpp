@@ -98,7 +98,7 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
     throw std::invalid_argument("batch: --memory-budget " + std::to_string(o.memory_budget >> 20) +
                                 " MiB and the batch process's 64 MiB are more than --max-memory " +
                                 std::to_string(o.max_memory >> 20) +
-                                " MiB (the allocation): ask for more memory or give a smaller budget");
+                                " MiB (the allocation): ask for more memory or give a smaller budget; nothing was done");
   if (o.jobs == 0) o.jobs = std::max(1u, std::thread::hardware_concurrency());
   if (o.gravifix.empty()) o.gravifix = std::filesystem::read_symlink("/proc/self/exe").string();
   else o.gravifix = std::filesystem::absolute(o.gravifix).string();  // children run in IN_DIR
