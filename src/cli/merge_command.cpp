@@ -1,8 +1,9 @@
 // `gravifix merge [--out DIR] OUT_DIR...`: joins the summaries of the shards of one batch
 // (summary.shard-I-of-N.csv, in one shared OUT_DIR or in one folder per shard) into the
 // summary.csv and summary.json an unsharded batch would have written: the same rows, sorted by
-// path, the same columns and totals. Every shard must be there exactly once, and every row must
-// have been made with the same options.
+// path, the same columns and totals. Every shard must be there exactly once and finished (a plan
+// without a summary is a task that did not end; exit 5), and every row must have been made with
+// the same options.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
