@@ -62,7 +62,7 @@ constexpr uint64_t kGlobalBytesPerVertex = 500;
 // before any mesh (code, TBB and Embree's arenas, the maps' page tables).
 constexpr uint64_t kMinClusterFaces = 100000;
 constexpr uint64_t kMinBufferBytes = uint64_t(16) << 20;
-constexpr uint64_t kProcessBytes = uint64_t(48) << 20;
+constexpr uint64_t kProcessBytes = uint64_t(64) << 20;
 // Verifying the written clean mesh, per face of a cluster in flight (its local mesh, diagnosis and
 // intersection search; measured at 27M faces: ~200 B/face).
 constexpr uint64_t kVerifyBytesPerFace = 200;
