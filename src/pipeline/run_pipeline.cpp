@@ -63,6 +63,10 @@ constexpr uint64_t kGlobalBytesPerVertex = 500;
 constexpr uint64_t kMinClusterFaces = 100000;
 constexpr uint64_t kMinBufferBytes = uint64_t(16) << 20;
 constexpr uint64_t kProcessBytes = uint64_t(64) << 20;
+// What a run at its floor holds per input vertex beyond the clusters: the tables above, the stitched
+// mesh and the input's mapped pages in use. Measured at a budget near the floor: the 4M-face
+// sample (2M vertices) peaks at 175 MiB with a 130 MiB budget, the 1M-face one at 106 MiB with 98.
+constexpr uint64_t kFloorBytesPerVertex = 40;
 // Verifying the written clean mesh, per face of a cluster in flight (its local mesh, diagnosis and
 // intersection search; measured at 27M faces: ~200 B/face).
 constexpr uint64_t kVerifyBytesPerFace = 200;
@@ -142,7 +146,7 @@ void preflight(const std::string& input, const PlyHeader& h, const fs::path& tem
 }  // namespace
 
 uint64_t run_memory_floor(uint64_t vertices, uint64_t faces) {
-  return kProcessBytes + kMinBufferBytes + vertices * kBytesPerVertex +
+  return kProcessBytes + kMinBufferBytes + vertices * kFloorBytesPerVertex +
          std::min(faces, kMinClusterFaces) * kClusterBytesPerFace;
 }
 

@@ -53,10 +53,10 @@ struct RunResult {
 RunResult run_pipeline(const std::string& input, const RunOptions& options);
 
 /// The least --memory-budget a run of a scan of `vertices` vertices and `faces` faces stays within,
-/// from the same planning figures the run sizes its clusters with: the per-vertex tables held for
-/// the whole run, one cluster of the smallest size the run makes (100,000 faces, or the whole
-/// scan) in flight, the partition's smallest buffer and the process itself. Below it the run
-/// still works but goes over its budget.
+/// from the figures the run sizes its clusters with: what it holds per input vertex (measured at
+/// the floor), one cluster of the smallest size the run makes (100,000 faces, or the whole scan)
+/// in flight, the partition's smallest buffer and the process itself. Below it the run still
+/// works but goes over its budget.
 uint64_t run_memory_floor(uint64_t vertices, uint64_t faces);
 
 /// Largest resident set size of this process so far, in bytes (getrusage).
