@@ -187,6 +187,9 @@ int Batch::run() {
   work_dir_ = work_root / tag;
   fs::remove_all(work_dir_);  // what a killed batch left half-done
   fs::create_directories(work_dir_);
+  // The old summary goes before the new plan: a plan never sits beside a summary of an earlier run
+  // unless this run wrote that summary (finish writes it again when there is nothing to do).
+  for (const char* ext : {".csv", ".json"}) fs::remove(out_dir_ / (summary_base_name(opt_) + ext), ec);
   if (opt_.shard_count > 1) write_shard_plan(plan.fingerprint);
   final_.resize(models_.size());
   diagnosed_.resize(models_.size());
@@ -213,7 +216,6 @@ int Batch::run() {
                                               models_.size() - todo.size() - to_run.size());
   if (todo.empty() && to_run.empty()) return finish(true);
 
-  for (const char* ext : {".csv", ".json"}) fs::remove(out_dir_ / (summary_base_name(opt_) + ext), ec);
   InterruptGuard interrupts;
   const bool complete = (todo.empty() || diagnose(todo, to_run)) && run_models(to_run);
   if (!complete) {
