@@ -108,6 +108,7 @@ class Batch {
   int run();
 
  private:
+  CollectionPlan take_shard();
   void check_allocation(const CollectionPlan& plan) const;
   void write_shard_plan(const std::string& fingerprint) const;
   bool diagnose(const std::vector<std::size_t>& todo, std::vector<std::size_t>& to_run);
@@ -130,6 +131,18 @@ class Batch {
   std::unique_ptr<BatchProgress> progress_;
   unsigned cores_ = std::max(1u, std::thread::hardware_concurrency());
 };
+
+// This shard's models of the collection's split (all of them unsharded), checked against the
+// allocation when there is one.
+CollectionPlan Batch::take_shard() {
+  std::vector<BatchModel> all = find_models(in_dir_, out_dir_);
+  if (all.empty()) throw IoError(opt_.in_dir + ": no *.ply files found");
+  CollectionPlan plan = plan_models(all, opt_.shard_count);
+  for (std::size_t m = 0; m < all.size(); ++m)
+    if (plan.shard[m] == opt_.shard_index) models_.push_back(std::move(all[m]));
+  if (opt_.max_memory) check_allocation(plan);
+  return plan;
+}
 
 // Refuses, before any work, a shard that holds a model the allocation cannot: the scheduler would
 // kill the whole task when that model's turn came.
@@ -171,12 +184,7 @@ int Batch::run() {
   if (ec) throw IoError(opt_.out_dir + ": cannot create the output folder: " + ec.message());
   out_dir_ = fs::canonical(opt_.out_dir);
   if (out_dir_ == in_dir_) throw std::invalid_argument("batch: --out must not be the input folder itself");
-  std::vector<BatchModel> all = find_models(in_dir_, out_dir_);
-  if (all.empty()) throw IoError(opt_.in_dir + ": no *.ply files found");
-  const CollectionPlan plan = plan_models(all, opt_.shard_count);
-  for (std::size_t m = 0; m < all.size(); ++m)
-    if (plan.shard[m] == opt_.shard_index) models_.push_back(std::move(all[m]));
-  if (opt_.max_memory) check_allocation(plan);
+  const CollectionPlan plan = take_shard();
 
   const fs::path work_root = out_dir_ / ".batch-work";
   fs::create_directories(work_root);
