@@ -40,11 +40,13 @@
 //    a collapse waits: 44 -> 30 passes, 1.88 -> 1.4 s from the 4M-face sample to 100K vertices,
 //    max error over 21 levels of 7 generated meshes 1.00x, mean 0.993x (geometric means;
 //    docs/benchmarks.md).
-// A vertex reordering along a Morton curve was tried for cache locality and measured no gain on
-// the (already row-ordered) scan sample, so vertices keep their input order.
+// The simplifier works in the canonical numbering of mesh/spatial_order (vertices along a Morton
+// curve, faces by their smallest corner) and maps back to the input's ids only in snapshots: a
+// file's own order (shuffled, or subdivision's new vertices after the old) made the same surface
+// up to 5x slower and gave other levels, since ids decide ranges, ties and walk order.
 // On large meshes each pass runs on all cores (parallel_sweep): vertex-id ranges, a worker per
 // range, collapses that stay inside one range; what does not goes to a second round with moved
-// cuts, then to a serial sweep. Scans list their vertices in scan order, so a range is a compact
+// cuts, then to a serial sweep. In the canonical numbering a range is a compact
 // patch and few collapses reach past it.
 //
 // A collapse u -> v removes u and the two faces on edge {u, v} (one on a boundary edge); every
