@@ -13,6 +13,7 @@
 #include "../stream/mapped_file.hpp"
 #include "edge_map.hpp"
 #include "exact_predicates.hpp"
+#include "spatial_order.hpp"
 #include "union_find.hpp"
 #include "vertex_fans.hpp"
 
@@ -36,7 +37,9 @@ class StepClock {
 
 }  // namespace
 
-MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings, const DiagnoseScope* scope) {
+namespace {
+
+MeshDiagnosis diagnose_in_order(const IndexedMesh& mesh, std::vector<StepTiming>* timings, const DiagnoseScope* scope) {
   MeshDiagnosis d;
   const std::vector<uint8_t>* cv = scope ? scope->counted_vertex : nullptr;
   const std::vector<uint8_t>* cf = scope ? scope->counted_face : nullptr;
@@ -276,6 +279,22 @@ MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* ti
   d.euler_characteristic = static_cast<int64_t>(nv - d.unreferenced_vertices) - static_cast<int64_t>(edge_count) +
                            static_cast<int64_t>(nf - d.repeated_index_faces);
   return d;
+}
+
+}  // namespace
+
+// Every count is a property of the surface, not of its numbering, but the passes sort and walk by
+// vertex id: a shuffled 4.4M-face scan took 2.6x the time. Such a mesh is diagnosed in canonical
+// order. A scope names elements by the caller's ids (and decides an edge by its lower id), so a
+// scoped diagnosis keeps the caller's numbering.
+MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings, const DiagnoseScope* scope) {
+  if (scope || numbering_is_local(mesh)) return diagnose_in_order(mesh, timings, scope);
+  const auto t0 = std::chrono::steady_clock::now();
+  IndexedMesh canonical;
+  canonical_order(mesh, canonical);
+  if (timings)
+    timings->push_back({"renumber", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()});
+  return diagnose_in_order(canonical, timings, nullptr);
 }
 
 }  // namespace gravifix

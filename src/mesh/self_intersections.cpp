@@ -28,7 +28,6 @@
 // so the result depends neither on the thread count nor on the order of Embree's reports.
 #include "self_intersections.hpp"
 
-
 #include <embree3/rtcore.h>
 #ifdef __SSE__
 #include <immintrin.h>
@@ -53,6 +52,7 @@
 #include "embree_device.hpp"
 #include "exact_predicates.hpp"
 #include "parallel_bucket.hpp"
+#include "spatial_order.hpp"
 #include "triangle_intersection.hpp"
 
 // Build with -DGRAVIFIX_SI_TIMING to print the wall time of each stage to stderr.
@@ -511,7 +511,9 @@ struct ChunkResult {
 
 }  // namespace
 
-SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
+namespace {
+
+SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
   SelfIntersectionResult result;
   const std::size_t face_count = mesh.face_count();
   const std::size_t vertex_count = mesh.vertex_count();
@@ -695,6 +697,22 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
       result.pairs.insert(result.pairs.end(), chunk.pairs.begin(), chunk.pairs.end());
   std::sort(result.pairs.begin(), result.pairs.end());
   return result;
+}
+
+}  // namespace
+
+// The BVH's clusters group consecutive faces and the incidence lists walk consecutive vertices:
+// in a numbering that jumps about (a shuffled file) they hold far-apart faces, and a 4.4M-face
+// shuffled scan took 4.4x the time and 2.7x the memory. Such a mesh is searched in canonical
+// order and the pairs mapped back (the pairs are the same; only their numbering differs).
+SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
+  if (numbering_is_local(mesh)) return find_in_order(mesh);
+  IndexedMesh canonical;
+  const CanonicalMesh c = canonical_order(mesh, canonical);
+  SelfIntersectionResult r = find_in_order(canonical);
+  for (auto& pair : r.pairs) pair = std::minmax(c.face_order[pair.first], c.face_order[pair.second]);
+  std::sort(r.pairs.begin(), r.pairs.end());
+  return r;
 }
 
 }  // namespace gravifix

@@ -1,5 +1,6 @@
 #include "spatial_order.hpp"
 
+#include "parallel_bucket.hpp"
 #include "stream/indexed_mesh.hpp"
 
 #include <algorithm>
@@ -80,25 +81,22 @@ std::vector<uint32_t> canonical_face_order(const uint32_t* T, std::size_t nf, co
                                            std::vector<uint32_t>& out) {
   const std::size_t nv = rank.size();
   constexpr uint32_t kOut = std::numeric_limits<uint32_t>::max();  // an index out of range stays so
-  // Each face renumbered and rotated to its smallest id, then a counting sort on that id: faces
-  // sharing a smallest id are few (about two per vertex), sorted among themselves afterwards.
-  // Bucket nv holds faces whose every index is out of range.
+  // Each face renumbered and rotated to its smallest id (into `out`), then a parallel counting
+  // sort on that id: faces sharing a smallest id are few (about two per vertex), sorted among
+  // themselves afterwards. Bucket nv holds faces whose every index is out of range.
   std::vector<uint32_t> rotated(3 * nf);
-  std::vector<uint32_t> start(nv + 2, 0);
-  auto bucket = [&](std::size_t f) { return std::min<std::size_t>(rotated[3 * f], nv); };
-  for (std::size_t f = 0; f < nf; ++f) {
-    uint32_t c[3];
-    for (int k = 0; k < 3; ++k) c[k] = T[3 * f + k] < nv ? rank[T[3 * f + k]] : kOut;
-    const int m = c[0] <= c[1] && c[0] <= c[2] ? 0 : (c[1] <= c[2] ? 1 : 2);
-    for (int k = 0; k < 3; ++k) rotated[3 * f + k] = c[(m + k) % 3];
-    ++start[bucket(f) + 1];
-  }
-  for (std::size_t b = 0; b <= nv; ++b) start[b + 1] += start[b];
-  std::vector<uint32_t> order(nf);
-  {
-    std::vector<uint32_t> at(start.begin(), start.end() - 1);
-    for (std::size_t f = 0; f < nf; ++f) order[at[bucket(f)]++] = static_cast<uint32_t>(f);
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t f = r.begin(); f < r.end(); ++f) {
+      uint32_t c[3];
+      for (int k = 0; k < 3; ++k) c[k] = T[3 * f + k] < nv ? rank[T[3 * f + k]] : kOut;
+      const int m = c[0] <= c[1] && c[0] <= c[2] ? 0 : (c[1] <= c[2] ? 1 : 2);
+      for (int k = 0; k < 3; ++k) rotated[3 * f + k] = c[(m + k) % 3];
+    }
+  });
+  std::vector<uint32_t> order;
+  const std::vector<std::size_t> start = parallel_bucket<std::size_t>(nf, nv + 1, order, [&](std::size_t f, auto&& emit) {
+    emit(std::min<std::size_t>(rotated[3 * f], nv), static_cast<uint32_t>(f));
+  });
   auto less = [&](uint32_t a, uint32_t b) {
     const uint32_t* x = &rotated[3 * std::size_t(a)];
     const uint32_t* y = &rotated[3 * std::size_t(b)];
@@ -106,16 +104,41 @@ std::vector<uint32_t> canonical_face_order(const uint32_t* T, std::size_t nf, co
     if (x[2] != y[2]) return x[2] < y[2];
     return a < b;
   };
-  for (std::size_t b = 0; b <= nv; ++b)
-    if (start[b + 1] - start[b] > 1) std::sort(order.begin() + start[b], order.begin() + start[b + 1], less);
   out.resize(3 * nf);
-  for (std::size_t i = 0; i < nf; ++i)
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t c = rotated[3 * std::size_t(order[i]) + k];
-      // An out-of-range index keeps its value, so that readers still see it as out of range.
-      out[3 * i + k] = c != kOut ? c : T[3 * std::size_t(order[i]) + k];
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv + 1, 1 << 12), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t b = r.begin(); b < r.end(); ++b) {
+      if (start[b + 1] - start[b] > 1) std::sort(order.begin() + start[b], order.begin() + start[b + 1], less);
+      for (std::size_t i = start[b]; i < start[b + 1]; ++i)
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t c = rotated[3 * std::size_t(order[i]) + k];
+          // An out-of-range index keeps its value, so that readers still see it as out of range.
+          out[3 * i + k] = c != kOut ? c : T[3 * std::size_t(order[i]) + k];
+        }
     }
+  });
   return order;
+}
+
+bool numbering_is_local(const IndexedMesh& m) {
+  const std::size_t nf = m.face_count(), nv = m.vertex_count();
+  // Below this the passes' working sets fit in cache whatever the order.
+  if (nf < (1u << 15)) return true;
+  const std::size_t samples = 4096, step = (nf - 1) / samples;
+  std::size_t shared = 0;
+  std::vector<uint32_t> spread;
+  spread.reserve(samples);
+  for (std::size_t i = 0; i < samples; ++i) {
+    const uint32_t* a = &m.triangles[3 * (i * step)];
+    const uint32_t* b = a + 3;
+    bool share = false;
+    for (int j = 0; j < 3; ++j) share = share || a[j] == b[0] || a[j] == b[1] || a[j] == b[2];
+    shared += share;
+    spread.push_back(std::max({a[0], a[1], a[2]}) - std::min({a[0], a[1], a[2]}));
+  }
+  std::nth_element(spread.begin(), spread.begin() + samples / 2, spread.end());
+  // A scan's rows put a face's corners about one row apart, sqrt(nv) ids; a random numbering
+  // puts them nv / 3 apart.
+  return 4 * shared >= samples && spread[samples / 2] <= std::max<std::size_t>(4096, nv / 64);
 }
 
 CanonicalMesh canonical_order(const IndexedMesh& in, IndexedMesh& out) {
@@ -128,25 +151,27 @@ CanonicalMesh canonical_order(const IndexedMesh& in, IndexedMesh& out) {
   CanonicalMesh c;
   c.vertex_order = spatial_vertex_order(in.positions.data(), nv, used.data());
   std::vector<uint32_t> rank(nv);
-  for (std::size_t i = 0; i < nv; ++i) rank[c.vertex_order[i]] = static_cast<uint32_t>(i);
+  tbb::parallel_for(std::size_t(0), nv, [&](std::size_t i) { rank[c.vertex_order[i]] = static_cast<uint32_t>(i); });
   c.face_order = canonical_face_order(in.triangles.data(), nf, rank, out.triangles);
   c.face_rotation.resize(nf);
-  for (std::size_t i = 0; i < nf; ++i) {
+  tbb::parallel_for(std::size_t(0), nf, [&](std::size_t i) {
     const uint32_t* t = &in.triangles[3 * std::size_t(c.face_order[i])];
     const uint32_t first = out.triangles[3 * i];
     auto canonical = [&](uint32_t v) { return v < nv ? rank[v] : v; };
     c.face_rotation[i] = canonical(t[0]) == first ? 0 : (canonical(t[1]) == first ? 1 : 2);
-  }
+  });
   out.double_precision = in.double_precision;
   out.positions.resize(in.positions.size());
   out.colors.resize(in.colors.size());
   out.quality.resize(in.quality.size());
-  for (std::size_t i = 0; i < nv; ++i) {
-    const std::size_t v = c.vertex_order[i];
-    std::copy_n(&in.positions[3 * v], 3, &out.positions[3 * i]);
-    if (in.has_colors()) std::copy_n(&in.colors[4 * v], 4, &out.colors[4 * i]);
-    if (!in.quality.empty()) out.quality[i] = in.quality[v];
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 1 << 14), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      const std::size_t v = c.vertex_order[i];
+      std::copy_n(&in.positions[3 * v], 3, &out.positions[3 * i]);
+      if (in.has_colors()) std::copy_n(&in.colors[4 * v], 4, &out.colors[4 * i]);
+      if (!in.quality.empty()) out.quality[i] = in.quality[v];
+    }
+  });
   out.face_flags.resize(in.face_flags.size());
   if (!in.face_flags.empty())
     for (std::size_t i = 0; i < nf; ++i) out.face_flags[i] = in.face_flags[c.face_order[i]];

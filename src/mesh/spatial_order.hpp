@@ -39,4 +39,10 @@ struct CanonicalMesh {
 };
 CanonicalMesh canonical_order(const IndexedMesh& mesh, IndexedMesh& out);
 
+/// Whether a mesh's numbering already walks its surface locally, judged on up to 4096 faces
+/// spread over the list: consecutive faces mostly share a vertex and a face's vertex ids lie close
+/// together (a scan's rows, a canonical order). A shuffled file fails both. Passes that do not
+/// depend on the numbering for their result use it to decide whether renumbering pays.
+bool numbering_is_local(const IndexedMesh& mesh);
+
 }  // namespace gravifix
