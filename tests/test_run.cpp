@@ -514,6 +514,33 @@ TEST_CASE("run: the output is byte-identical for 1 and 2 threads", "[run]") {
     CHECK(gftest::read_bytes(a.dir + "/" + f) == gftest::read_bytes(b.dir + "/" + f));
 }
 
+TEST_CASE("run: at the default plan the thread count does not change a byte", "[run][determinism]") {
+  // A budget small enough that the plan cuts this sample into several clusters by itself (no
+  // fixed cluster size): the cut must come from the input and the budget, not from the cores.
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("sherd.ply");
+  gravifix::write_ply(in, sample_with_defects(260000, 5));
+  std::vector<std::string> bytes;
+  for (unsigned threads : {1u, 2u, 3u}) {
+    const std::string dir = tmp.file("t" + std::to_string(threads));
+    fs::create_directories(dir);
+    gravifix::RunOptions o;
+    o.out_dir = dir;
+    o.memory_budget = uint64_t(256) << 20;
+    o.threads = threads;
+    o.targets = {20000};
+    o.min_vertices = 1000;
+    const gravifix::RunResult r = gravifix::run_pipeline(in, o);
+    INFO("threads " << threads << ": " << r.clusters << " clusters, " << r.status);
+    CHECK(r.clusters > 1);
+    CHECK(r.clean_ok);
+    bytes.push_back(gftest::read_bytes(dir + "/sherd_clean.ply") + gftest::read_bytes(dir + "/sherd_20K.ply") +
+                    gftest::read_bytes(dir + "/sherd.status"));
+  }
+  CHECK(bytes[0] == bytes[1]);
+  CHECK(bytes[0] == bytes[2]);
+}
+
 namespace {
 
 // A black-box tester's random defect mesh (seed 23 of its generator, ported with the draws it

@@ -70,6 +70,11 @@ constexpr uint64_t kFloorBytesPerVertex = 40;
 // Verifying the written clean mesh, per face of a cluster in flight (its local mesh, diagnosis and
 // intersection search; measured at 27M faces: ~200 B/face).
 constexpr uint64_t kVerifyBytesPerFace = 200;
+// The clusters are sized for this many in flight, whatever the machine: the cut decides the
+// result, so it must come from the input and the budget only (the same bytes on a laptop and on a
+// 32-core server); the thread count then decides how many of them run at once (at most this
+// many, each with its own parallel loops inside).
+constexpr uint64_t kPlannedInFlight = 4;
 
 
 void add_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
@@ -205,7 +210,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const uint64_t fixed = nv * kBytesPerVertex;
   const uint64_t for_clusters = opt.memory_budget > fixed ? (opt.memory_budget - fixed) * 6 / 10 : opt.memory_budget / 4;
   uint64_t cluster_faces = opt.cluster_faces;
-  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(kMinClusterFaces, for_clusters / (threads * kClusterBytesPerFace));
+  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(kMinClusterFaces, for_clusters / (kPlannedInFlight * kClusterBytesPerFace));
   // At most 2^16 clusters (per-cluster buffers and files; tiny --cluster-faces on a big scan).
   const uint32_t clusters = static_cast<uint32_t>(
       std::clamp<uint64_t>((nf_declared + cluster_faces - 1) / cluster_faces, 1, uint64_t(kMaxCells)));
