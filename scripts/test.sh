@@ -5,4 +5,5 @@ cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh
 cd build
-ctest --output-on-failure -j2
+# --no-tests=error: a build that made no test (a target renamed away) fails instead of passing.
+ctest --output-on-failure --no-tests=error -j2

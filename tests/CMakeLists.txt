@@ -8,13 +8,27 @@ target_compile_definitions(gravifix_tests PRIVATE
   GRAVIFIX_BINARY="$<TARGET_FILE:gravifix>")
 add_dependencies(gravifix_tests gravifix)
 
-# CGAL is a test-only oracle for the exact intersection decision.
-find_package(CGAL QUIET)
-if(CGAL_FOUND)
-  add_executable(gravifix_oracle_tests main.cpp oracle/test_intersection_oracle.cpp)
-  target_link_libraries(gravifix_oracle_tests PRIVATE gravifix_mesh gravifix_stream Catch2::Catch2 CGAL::CGAL)
-  add_test(NAME oracle COMMAND gravifix_oracle_tests)
-else()
-  message(WARNING "CGAL (libcgal-dev) not found: the exact-oracle tests are not built")
-endif()
-add_test(NAME unit COMMAND gravifix_tests)
+# CGAL is a test-only oracle for the exact intersection decision: required, so a machine without
+# libcgal-dev fails to configure instead of passing with the oracle left out.
+gravifix_require(CGAL "libcgal-dev")
+add_executable(gravifix_oracle_tests main.cpp oracle/test_intersection_oracle.cpp)
+target_link_libraries(gravifix_oracle_tests PRIVATE gravifix_mesh gravifix_stream Catch2::Catch2 CGAL::CGAL)
+add_test(NAME oracle COMMAND gravifix_oracle_tests -w NoTests)
+
+# ---- the unit suite as one ctest entry per tag ---------------------------------------------------
+# Each test case runs in the entry of the first tag of this list it carries (so none runs twice),
+# heaviest first so that `ctest -j2` starts them early. `-w NoTests` fails an entry that matches
+# nothing (a tag renamed away), and `unit.untagged` fails when a test case carries none of these
+# tags (Catch2 v2's --list-test-names-only exits with the number of test cases it lists). A new
+# tag is added here; an entry of its own when it is heavy, else it may share one with a near tag.
+set(GRAVIFIX_TEST_TAGS
+  batch run real clean determinism simplify reliability cli compare diagnose intersection exact holefill refine
+  injector sample status ply)
+set(_excluded "")
+foreach(tag IN LISTS GRAVIFIX_TEST_TAGS)
+  add_test(NAME unit.${tag} COMMAND gravifix_tests -w NoTests "[${tag}]${_excluded}")
+  string(APPEND _excluded "~[${tag}]")
+endforeach()
+# Hidden test cases ("[.]", run by hand) are left out, as Catch2 leaves them out of every run.
+add_test(NAME unit.untagged COMMAND gravifix_tests --list-test-names-only "${_excluded}~[.]")
+# ---- end of the per-tag entries -------------------------------------------------------------------

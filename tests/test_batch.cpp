@@ -28,6 +28,7 @@
 #include "mesh/scan_sample.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/ply_writer.hpp"
+#include "shared_data.hpp"
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
@@ -101,7 +102,7 @@ gravifix::IndexedMesh tetrahedra(int n) {
   return m;
 }
 
-bool have_shared_data() { return fs::exists(gftest::shared_file("README.md")); }
+bool have_shared_data() { return gftest::shared_folder_present(); }
 
 /// The real scan `shared` when ../shared/data exists, else a generated sample of about `faces` (so
 /// the tests that compare two batches still run; the row-by-row expectations need the real ones).
@@ -255,10 +256,7 @@ TEST_CASE("batch: every model gets its row, outcome and reason; the totals; the 
   INFO("stdout:\n" << ref.run.out << "\nstderr:\n" << ref.run.err);
   CHECK(ref.run.exit_code == 4);  // the corrupt and the empty file failed; the others went on
   WARN("uninterrupted batch over the test collection: " << ref.seconds << " s");
-  if (!have_shared_data()) {
-    WARN("shared data folder " << GRAVIFIX_SHARED_DATA << " is absent: the row-by-row checks are skipped");
-    return;
-  }
+  if (!have_shared_data()) return;  // the row-by-row checks need the real scans
 
   const auto rows = rows_by_path(ref.out + "/summary.csv");
   std::vector<std::string> paths;

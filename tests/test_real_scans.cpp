@@ -17,6 +17,7 @@
 #include "stream/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
+#include "shared_data.hpp"
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
@@ -27,11 +28,7 @@ namespace {
 
 constexpr int64_t na = -1;  // the README states no number
 
-bool shared_data_present() {
-  if (std::filesystem::exists(gftest::shared_file("README.md"))) return true;
-  WARN("shared data folder " << GRAVIFIX_SHARED_DATA << " is absent: real-scan tests skipped");
-  return false;
-}
+bool shared_data_present() { return gftest::shared_folder_present(); }
 
 enum class Colour { none, grey, rgb };
 

@@ -23,6 +23,7 @@
 #include "simplify/qem_simplify.hpp"
 #include "stream/ply_reader.hpp"
 #include "test_meshes.hpp"
+#include "shared_data.hpp"
 #include "test_util.hpp"
 
 using gravifix::IndexedMesh;
@@ -396,10 +397,7 @@ TEST_CASE("a 150K-vertex scan sample simplifies on all cores to clean nested lev
 
 TEST_CASE("the Stanford bunny simplifies to clean nested levels", "[simplify]") {
   const std::string path = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
-  if (!std::filesystem::exists(path)) {
-    WARN("shared data not present, skipped: " << path);
-    return;
-  }
+  if (!gftest::shared_present(path)) return;
   // 35947 vertices (1113 unreferenced), 69451 faces, 5 holes; manifold and intersection-free.
   const IndexedMesh m = gravifix::read_ply(path).mesh;
   const gravifix::MeshDiagnosis din = gravifix::diagnose_mesh(m);

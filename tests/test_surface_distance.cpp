@@ -12,6 +12,7 @@
 #include "simplify/qem_simplify.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
+#include "shared_data.hpp"
 #include "test_util.hpp"
 
 namespace {
@@ -180,10 +181,7 @@ TEST_CASE("level errors: unreferenced vertices and faces at a NaN vertex of the 
 
 TEST_CASE("compare: the bunny against its clean (only unreferenced vertices dropped) is at distance 0", "[compare][real]") {
   const std::string path = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
-  if (!std::filesystem::exists(path)) {
-    WARN(path << " is absent: skipped");
-    return;
-  }
+  if (!gftest::shared_present(path)) return;
   const gravifix::PlyData in = gravifix::read_ply(path);
   const gravifix::CleanResult r = gravifix::clean_mesh(in.mesh, {});
   REQUIRE(r.mesh.face_count() == in.mesh.face_count());
