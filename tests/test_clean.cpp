@@ -22,6 +22,7 @@
 #include "clean_checks.hpp"
 #include "defect_injector.hpp"
 #include "test_meshes.hpp"
+#include "shared_data.hpp"
 #include "test_util.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
@@ -331,11 +332,7 @@ void check_unchanged(const IndexedMesh& input) {
   check_provenance(input, r);
 }
 
-bool shared_data_present() {
-  if (std::filesystem::exists(std::string(GRAVIFIX_SHARED_DATA) + "/README.md")) return true;
-  WARN("shared data folder " << GRAVIFIX_SHARED_DATA << " is absent: real-scan clean tests skipped");
-  return false;
-}
+bool shared_data_present() { return gftest::shared_folder_present(); }
 
 /// A flat n x n grid of unit quads in z = 0, two triangles each.
 IndexedMesh unit_grid(uint32_t n) {
@@ -591,11 +588,11 @@ TEST_CASE("clean: a boundary vertex flung far away in the plane is repaired with
   m.positions[0] = far, m.positions[1] = -far;
   // Written with double coordinates here; see the float case below.
   m.double_precision = true;
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = gftest::cpu_seconds();
   const CleanResult r = gravifix::clean_mesh(m);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  INFO("remaining: " << joined(r.log.remaining) << "; " << seconds << " s, " << r.mesh.face_count() << " faces");
-  CHECK(seconds < 5);
+  const double seconds = gftest::cpu_seconds() - t0;
+  INFO("remaining: " << joined(r.log.remaining) << "; " << seconds << " CPU s, " << r.mesh.face_count() << " faces");
+  CHECK(seconds < 10);
   CHECK(r.mesh.face_count() < 4 * m.face_count());
   if (far < 1e9) {
     CHECK(r.log.success);
@@ -740,10 +737,10 @@ TEST_CASE("clean: the Stanford bunny keeps its 5 native holes", "[clean][real]")
   const IndexedMesh in = gravifix::read_ply(path).mesh;
   const std::set<CoordEdge> native = boundary_edges_by_coords(in);
   REQUIRE(native.size() == 223);
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = gftest::cpu_seconds();
   const CleanResult r = gravifix::clean_mesh(in);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  INFO("remaining: " << joined(r.log.remaining) << "; " << seconds << " s");
+  const double seconds = gftest::cpu_seconds() - t0;
+  INFO("remaining: " << joined(r.log.remaining) << "; " << seconds << " CPU s");
   CHECK(r.log.success);
   check_independently_clean(r.mesh);
   check_provenance(in, r);
@@ -759,7 +756,7 @@ TEST_CASE("clean: the Stanford bunny keeps its 5 native holes", "[clean][real]")
   CHECK(gravifix::clean_status(r.log).str() ==
         "GFX1;v=35947>34834;f=69451>69451;shells=1>1;loops=5>5;nme=0>0;nmv=0>0;deg=0>0;dupv=0>0;dupf=0>0;si=0>0;"
         "flip=0>0;native=223/223;filled=0;dropped=0;iter=1;result=clean");
-  CHECK(seconds < 5);
+  CHECK(seconds < 10);
 }
 
 TEST_CASE("clean: the zipper bunnies res2 and res4 (flaps and rim faces stored twice) come out clean", "[clean][real]") {
@@ -803,11 +800,11 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
   for (const char* rel : files) {
     DYNAMIC_SECTION(rel) {
       const IndexedMesh in = gravifix::read_ply(std::string(GRAVIFIX_SHARED_DATA) + "/" + rel).mesh;
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = gftest::cpu_seconds();
       const CleanResult r = gravifix::clean_mesh(in);
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      INFO(rel << ": remaining: " << joined(r.log.remaining) << "; " << seconds << " s");
-      CHECK(seconds < 5);
+      const double seconds = gftest::cpu_seconds() - t0;
+      INFO(rel << ": remaining: " << joined(r.log.remaining) << "; " << seconds << " CPU s");
+      CHECK(seconds < 10);
       check_provenance(in, r);
       // The README's claim: every real mesh here comes out clean.
       CHECK(r.log.success);

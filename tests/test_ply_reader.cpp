@@ -731,10 +731,9 @@ TEST_CASE("bad input: absurd element counts are refused before allocating", "[pl
     }
     std::string p = tmp.file(c.name);
     gftest::write_bytes(p, bytes);
-    auto t0 = std::chrono::steady_clock::now();
+    const double t0 = gftest::cpu_seconds();
     REQUIRE_THROWS_AS(read_ply(p), PlyError);
-    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    CHECK(seconds < 0.25);  // refused up front, not after allocating gigabytes or parsing
+    CHECK(gftest::cpu_seconds() - t0 < 0.25);  // refused up front, not after allocating gigabytes or parsing
     CHECK_THAT(read_error(p), Contains(c.name));
   }
 }
@@ -768,9 +767,9 @@ TEST_CASE("bad input: negative or absurd list counts", "[ply][reader][errors]") 
     gftest::put_binary(cnt, "uint", 4294967280.0, false);
     std::string p = tmp.file("absurd_count.ply");
     gftest::write_bytes(p, binary_file("property list uint int vertex_indices", cnt + idx));
-    auto t0 = std::chrono::steady_clock::now();
+    const double t0 = gftest::cpu_seconds();
     CHECK_THAT(read_error(p), Contains("absurd_count.ply") && Contains("byte"));
-    CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 0.25);
+    CHECK(gftest::cpu_seconds() - t0 < 0.25);
   }
   SECTION("binary: absurd count in an unknown element that is skipped") {
     std::string s = "ply\nformat binary_little_endian 1.0\nelement range_grid 2\nproperty list uint int "
@@ -794,9 +793,9 @@ TEST_CASE("bad input: negative or absurd list counts", "[ply][reader][errors]") 
     gftest::write_bytes(p, "ply\nformat ascii 1.0\n" + vertices3 +
                                "element face 1\nproperty list uint int vertex_indices\nend_header\n"
                                "0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n");  // line 13
-    auto t0 = std::chrono::steady_clock::now();
+    const double t0 = gftest::cpu_seconds();
     CHECK_THAT(read_error(p), Contains("absurd_count_ascii.ply") && Contains("line"));
-    CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 0.25);
+    CHECK(gftest::cpu_seconds() - t0 < 0.25);
   }
 }
 

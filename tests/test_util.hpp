@@ -4,6 +4,7 @@
 // The generator is deliberately independent of src/stream (its own type table, its own byte
 // swapping), so a reader bug cannot hide behind the same bug in the code that made the file.
 #include <stdlib.h>  // mkdtemp
+#include <time.h>    // clock_gettime
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +19,15 @@
 #include <vector>
 
 namespace gftest {
+
+/// CPU seconds used by this process so far, every thread summed. Time bounds in tests are on CPU
+/// time, not wall time: a machine loaded by other jobs stretches the wall clock of an honest run,
+/// but not the work it does (wall-clock figures belong in bench/).
+inline double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 /// Equal bit patterns (so -0.0 differs from 0.0, and a NaN equals the same NaN).
 inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
