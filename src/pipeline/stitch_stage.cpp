@@ -262,6 +262,7 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
       const uint32_t v[3] = {out_id[resolve(f.v[0], c)], out_id[resolve(f.v[1], c)], out_id[resolve(f.v[2], c)]};
       w.face(v, static_cast<uint8_t>(f.filled));
     });
+    in.check_unchanged();  // not renamed into place when made from a changed input
     w.commit();
   }
   in.release_pages();

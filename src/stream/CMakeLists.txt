@@ -3,6 +3,7 @@ add_library(gravifix_stream
   ply_reader.cpp
   ply_writer.cpp
   mapped_file.cpp
+  input_watch.cpp
   mapped_ply.cpp
   heap_policy.cpp
 )

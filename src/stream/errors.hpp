@@ -30,6 +30,19 @@ class IoError : public InputError {
   explicit IoError(const std::string& what) : InputError(what) {}
 };
 
+/// The input shrank, was rewritten or could not be read (EIO) while it was being read: the data
+/// read may be a mix of two versions, so nothing made from it is kept.
+class InputChangedError : public IoError {
+ public:
+  InputChangedError(const std::string& file, const std::string& detail)
+      : IoError(file + ": the input changed while it was being read (" + detail + "); nothing was written from it"),
+        file_(file) {}
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
 /// A mesh with face records but no usable triangle, which `clean` and `run` refuse as they refuse a
 /// point cloud: every record has fewer than 3 corners or a bad index (the reader drops those), or
 /// every triangle left has a corner at a NaN/Inf vertex (no part of the surface).

@@ -1,6 +1,7 @@
 #include "mapped_file.hpp"
 
 #include <sys/mman.h>
+#include <sys/stat.h>
 
 #include <boost/interprocess/file_mapping.hpp>
 #include <boost/interprocess/mapped_region.hpp>
@@ -8,10 +9,24 @@
 #include <system_error>
 
 #include "errors.hpp"
+#include "input_watch.hpp"
 
 namespace gravifix {
 
 namespace bip = boost::interprocess;
+
+namespace {
+
+bool identify(const std::string& path, unsigned long long& device, unsigned long long& inode, unsigned long long& bytes,
+              long long& mtime_s, long long& mtime_ns) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return false;
+  device = st.st_dev, inode = st.st_ino, bytes = static_cast<unsigned long long>(st.st_size);
+  mtime_s = st.st_mtim.tv_sec, mtime_ns = st.st_mtim.tv_nsec;
+  return true;
+}
+
+}  // namespace
 
 struct MappedFile::Impl {
   bip::file_mapping mapping;
@@ -26,6 +41,10 @@ MappedFile::MappedFile(const std::string& path) : path_(path) {
   auto bytes = std::filesystem::file_size(path, ec);
   if (ec) throw IoError(path + ": cannot read its size: " + ec.message());
   size_ = static_cast<std::size_t>(bytes);
+  Identity& id = identity_;
+  if (!identify(path, id.device, id.inode, id.bytes, id.mtime_s, id.mtime_ns))
+    throw IoError(path + ": cannot read its size");
+  size_ = static_cast<std::size_t>(id.bytes);
   if (size_ == 0) return;  // mapping an empty file is an error in mmap; nothing to read anyway
   try {
     impl_ = std::make_unique<Impl>();
@@ -33,12 +52,24 @@ MappedFile::MappedFile(const std::string& path) : path_(path) {
     impl_->region = bip::mapped_region(impl_->mapping, bip::read_only);
     data_ = static_cast<const char*>(impl_->region.get_address());
     size_ = impl_->region.get_size();
+    watch_ = watch_mapping(data_, size_);
   } catch (const bip::interprocess_exception& e) {
     throw IoError(path + ": cannot map the file: " + e.what());
   }
 }
 
-MappedFile::~MappedFile() = default;
+MappedFile::~MappedFile() { unwatch_mapping(watch_); }
+
+void MappedFile::check_unchanged() const {
+  if (mapping_faulted(watch_))
+    throw InputChangedError(path_, "a read of it failed: it was truncated or the disk returned a read error");
+  Identity now;
+  if (!identify(path_, now.device, now.inode, now.bytes, now.mtime_s, now.mtime_ns))
+    throw InputChangedError(path_, "it is no longer there");
+  if (now.bytes != identity_.bytes)
+    throw InputChangedError(path_, std::to_string(identity_.bytes) + " bytes when opened, " + std::to_string(now.bytes) + " now");
+  if (!(now == identity_)) throw InputChangedError(path_, "it was modified or replaced");
+}
 
 void MappedFile::advise_sequential(std::size_t offset, std::size_t length) const {
   if (!data_ || offset >= size_) return;

@@ -24,6 +24,8 @@ std::string at_byte(std::size_t b) { return "byte " + std::to_string(b); }
 
 }  // namespace
 
+void MappedPly::check_unchanged() const { file_->check_unchanged(); }
+
 MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : path_(path) {
   file_ = std::make_unique<MappedFile>(path);
   header_ = parse_ply_header(file_->data(), file_->size(), path);

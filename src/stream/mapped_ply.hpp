@@ -53,6 +53,10 @@ class MappedPly {
       const std::function<void(uint64_t first, const uint32_t* tris, std::size_t n)>& fn,
       std::size_t block = std::size_t(1) << 20) const;
 
+  /// Throws InputChangedError when the file changed or a read of it failed since it was mapped
+  /// (MappedFile::check_unchanged; for an ascii input, of its binary spill, which is what is read).
+  void check_unchanged() const;
+
   /// Gives the mapped pages back (they stay in the page cache), so the resident set of a long
   /// run does not grow with the input.
   void release_pages() const;

@@ -610,11 +610,12 @@ struct FileRemover {
 
 PlyHeader read_ply_header(const std::string& path) {
   MappedFile f(path);
-  return parse_ply_header(f.data(), f.size(), path);
+  return read_checked(f, [&] { return parse_ply_header(f.data(), f.size(), path); });
 }
 
-PlyData read_ply(const std::string& path, const ReadOptions& options) {
-  MappedFile f(path);
+namespace {
+
+PlyData read_mapped_ply(const MappedFile& f, const std::string& path, const ReadOptions& options) {
   PlyData out;
   out.header = parse_ply_header(f.data(), f.size(), path);
   out.stats.file_bytes = f.size();
@@ -649,6 +650,13 @@ PlyData read_ply(const std::string& path, const ReadOptions& options) {
   return out;
 }
 
+}  // namespace
+
+PlyData read_ply(const std::string& path, const ReadOptions& options) {
+  MappedFile f(path);
+  return read_checked(f, [&] { return read_mapped_ply(f, path, options); });
+}
+
 void convert_ascii_to_binary(const std::string& ascii_path, const std::string& binary_path) {
   MappedFile f(ascii_path);
   PlyHeader h = parse_ply_header(f.data(), f.size(), ascii_path);
@@ -658,13 +666,14 @@ void convert_ascii_to_binary(const std::string& ascii_path, const std::string& b
   ReadOptions opt;
   // Written under a temporary name and renamed when complete: no half-written output.
   FileRemover partial{binary_path + ".tmp." + std::to_string(::getpid())};
-  {
+  read_checked(f, [&] {
     FileSink sink(partial.path);
     const std::string head = binary_header_text(h);
     sink.write(head.data(), head.size());
     AsciiConverter<FileSink>(f.data(), f.size(), h, ascii_path, opt, sink).convert();
     sink.close();
-  }
+    return 0;
+  });
   std::error_code ec;
   std::filesystem::rename(partial.path, binary_path, ec);
   if (ec) throw IoError(binary_path + ": cannot rename the finished output into place: " + ec.message());
