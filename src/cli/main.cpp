@@ -1,4 +1,5 @@
 // gravifix: turns raw 3D scans of archaeological fragments into analysis-ready meshes.
+#include <csignal>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -45,6 +46,10 @@ int main(int argc, char** argv) {
     std::cerr << kUsageText;
     return kUsage;
   }
+  // Past a file-size limit (ulimit -f) a write raises SIGXFSZ, which ends the process where it
+  // stands; ignored, the write fails with EFBIG instead and the error is reported like a full disk
+  // (exit 2, temporaries removed, finished outputs untouched).
+  std::signal(SIGXFSZ, SIG_IGN);
   const std::string cmd = argv[1];
   std::vector<std::string> args(argv + 2, argv + argc);
   try {

@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -67,7 +69,7 @@ void remove_all_temp_folders() noexcept {
 }
 
 ChunkStore::ChunkStore(const std::string& folder, const std::string& name, uint32_t clusters, std::size_t buffer_bytes)
-    : folder_(folder), name_(name), buffer_bytes_(buffer_bytes), buffers_(clusters) {}
+    : folder_(folder), name_(name), buffer_bytes_(buffer_bytes), buffers_(clusters), on_disk_(clusters, 0) {}
 
 ChunkStore::~ChunkStore() {
   for (uint32_t c = 0; c < clusters(); ++c) {
@@ -92,11 +94,14 @@ void ChunkStore::flush(uint32_t cluster) {
   if (b.empty()) return;
   const std::string f = file(cluster);
   std::FILE* out = std::fopen(f.c_str(), "ab");
-  if (!out) throw IoError(f + ": cannot open a chunk file for writing");
+  if (!out) throw IoError(f + ": cannot open a chunk file for writing: " + std::strerror(errno));
   const bool ok = std::fwrite(b.data(), 1, b.size(), out) == b.size();
+  const int write_errno = errno;
   const bool closed = std::fclose(out) == 0;
-  if (!ok || !closed) throw IoError(f + ": cannot write a chunk file (disk full?)");
+  if (!ok || !closed)
+    throw IoError(f + ": cannot write a chunk file: " + std::strerror(ok ? errno : write_errno));
   written_ += b.size();
+  on_disk_[cluster] = 1;
   b.clear();
   if (b.capacity() > 2 * buffer_bytes_) b.shrink_to_fit();
 }
@@ -111,7 +116,9 @@ std::vector<char> ChunkStore::read(uint32_t cluster) const {
   std::vector<char> out;
   const std::string f = file(cluster);
   std::FILE* in = std::fopen(f.c_str(), "rb");
-  if (!in) return out;  // nothing was appended
+  if (!in && !on_disk_[cluster]) return out;  // nothing was appended
+  // Written, and gone: the folder was removed under the run (or the disk failed).
+  if (!in) throw IoError(f + ": a chunk file of this run is gone: " + std::strerror(errno));
   std::fseek(in, 0, SEEK_END);
   const long size = std::ftell(in);
   std::fseek(in, 0, SEEK_SET);
@@ -123,6 +130,7 @@ std::vector<char> ChunkStore::read(uint32_t cluster) const {
 }
 
 void ChunkStore::remove(uint32_t cluster) {
+  on_disk_[cluster] = 0;
   std::error_code ec;
   fs::remove(file(cluster), ec);
 }

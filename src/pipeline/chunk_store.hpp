@@ -51,6 +51,7 @@ class ChunkStore {
   std::string folder_, name_;
   std::size_t buffer_bytes_;
   std::vector<std::vector<char>> buffers_;
+  std::vector<uint8_t> on_disk_;  // per cluster: its file was written (so it must be there to read)
   std::atomic<uint64_t> written_{0};
 };
 

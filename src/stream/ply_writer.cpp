@@ -50,7 +50,7 @@ class AtomicFile {
     flush();
     int rc = std::fclose(f_);
     f_ = nullptr;
-    if (rc != 0) throw IoError(path_ + ": cannot write output file (disk full?)");
+    if (rc != 0) throw IoError(path_ + ": cannot write output file: " + std::strerror(errno));
     if (g_refuse_outputs) throw IoError(path_ + ": not written: the process is being interrupted");
     std::error_code ec;
     std::filesystem::rename(tmp_, path_, ec);
@@ -61,7 +61,7 @@ class AtomicFile {
  private:
   void flush() {
     if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), f_) != buf_.size())
-      throw IoError(path_ + ": cannot write output file (disk full?): " + std::strerror(errno));
+      throw IoError(path_ + ": cannot write output file: " + std::strerror(errno));
     buf_.clear();
   }
   static constexpr std::size_t kBuffer = 1 << 20;
