@@ -24,6 +24,7 @@
 #include "batch_runner.hpp"
 #include "commands.hpp"
 #include "mesh/status_string.hpp"
+#include "pipeline/run_lock.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 
@@ -144,6 +145,10 @@ int Batch::run() {
   FolderLock lock(work_root / (tag + ".lock"), out_dir_.string());
   work_dir_ = work_root / tag;
   fs::remove_all(work_dir_);  // what a killed batch left half-done
+  // The summaries' temporaries of a batch killed while writing them (a run reclaims its own
+  // model folder the same way: pipeline/run_lock.hpp).
+  for (const std::string& n : reclaim_dead_temporaries(out_dir_.string()))
+    std::cerr << "batch: removed " << (out_dir_ / n).string() << ", a temporary of a process that is gone\n";
   fs::create_directories(work_dir_);
 
   std::vector<BatchModel> all = find_models(in_dir_, out_dir_);

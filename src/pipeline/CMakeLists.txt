@@ -14,6 +14,8 @@ add_library(gravifix_pipeline
   stage_peak.cpp
   parked_mesh.cpp
   piecewise_simplify.cpp
+  test_pause.cpp
+  run_lock.cpp
 )
 target_include_directories(gravifix_pipeline PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_pipeline PUBLIC gravifix_simplify gravifix_mesh gravifix_stream PRIVATE TBB::tbb)

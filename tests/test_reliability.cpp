@@ -1,0 +1,324 @@
+// What a run does when the world changes under it: the input truncated while it is read, a
+// file-size limit, a read-only or vanished output folder. Each case runs `gravifix` as a child
+// process (the failures are signals, limits and file systems: a process's business) and checks
+// the exit code, the message, what is left on disk, and the child's CPU time and peak memory.
+// docs/reliability.md lists every case with the test that checks it.
+#include <catch2/catch.hpp>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "mesh/scan_sample.hpp"
+#include "stream/errors.hpp"
+#include "stream/mapped_file.hpp"
+#include "stream/ply_reader.hpp"
+#include "stream/ply_writer.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Child {
+  pid_t pid = -1;
+  std::string err_path;  // the child's stderr
+};
+
+struct Finished {
+  bool exited = false;
+  int code = -1;    // exit code when exited
+  int signal = 0;   // the signal that ended it otherwise
+  double cpu_seconds = 0;
+  uint64_t peak_rss_bytes = 0;
+  std::string err;
+};
+
+struct ChildSetup {
+  std::map<std::string, std::string> env;
+  rlim_t file_size_limit = RLIM_INFINITY;  // RLIMIT_FSIZE, bytes
+  bool unprivileged = false;               // run as nobody when the tests run as root
+};
+
+// Starts `gravifix ARGS...`, stdout to /dev/null, stderr to `err_path`.
+Child spawn(const std::vector<std::string>& args, const std::string& err_path, const ChildSetup& setup = {}) {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  Child c;
+  c.err_path = err_path;
+  c.pid = fork();
+  if (c.pid == 0) {
+    for (const auto& [k, v] : setup.env) ::setenv(k.c_str(), v.c_str(), 1);
+    if (setup.file_size_limit != RLIM_INFINITY) {
+      rlimit l{setup.file_size_limit, setup.file_size_limit};
+      ::setrlimit(RLIMIT_FSIZE, &l);
+    }
+    // Root writes into any folder: a read-only folder is read-only to everyone else.
+    if (setup.unprivileged && ::geteuid() == 0 && (::setgid(65534) != 0 || ::setuid(65534) != 0)) _exit(126);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(GRAVIFIX_BINARY));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    if (!std::freopen("/dev/null", "w", stdout) || !std::freopen(err_path.c_str(), "w", stderr)) _exit(125);
+    execv(GRAVIFIX_BINARY, argv.data());
+    _exit(127);
+  }
+  return c;
+}
+
+Finished wait_for(const Child& c) {
+  int status = 0;
+  rusage u{};
+  REQUIRE(wait4(c.pid, &status, 0, &u) == c.pid);
+  Finished f;
+  f.exited = WIFEXITED(status);
+  if (f.exited) f.code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) f.signal = WTERMSIG(status);
+  f.cpu_seconds = double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  f.peak_rss_bytes = uint64_t(u.ru_maxrss) * 1024;
+  f.err = gftest::read_bytes(c.err_path);
+  return f;
+}
+
+// Waits (up to 60 s) for a paused run's "<go>.paused" marker (pipeline/test_pause.hpp).
+void wait_paused(const std::string& go) {
+  for (int i = 0; i < 6000 && !fs::exists(go + ".paused"); ++i) ::usleep(10000);
+  REQUIRE(fs::exists(go + ".paused"));
+}
+
+std::set<std::string> listing(const std::string& dir) {
+  std::set<std::string> s;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) s.insert(e.path().filename().string());
+  return s;
+}
+
+// The scan sample at about `faces` faces, written with float coordinates (little endian).
+void write_sample(const std::string& path, uint64_t faces) {
+  gravifix::write_ply(path, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(faces)));
+}
+
+// Bounds for every bad-input case here (inputs of at most 20K faces): a failure is found and
+// reported, not worked around at length.
+void check_bounded(const Finished& f) {
+  INFO("child: " << f.cpu_seconds << " CPU s, peak " << f.peak_rss_bytes / (1 << 20) << " MiB");
+  CHECK(f.cpu_seconds < 5);
+  CHECK(f.peak_rss_bytes < (uint64_t(300) << 20));
+}
+
+}  // namespace
+
+TEST_CASE("reliability: a mapping read past its file's new end reads zeros and reports the change", "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string path = tmp.file("shrinks.bin");
+  gftest::write_bytes(path, std::string(64 * 4096, 'x'));
+  gravifix::MappedFile f(path);
+  REQUIRE(f.size() == 64 * 4096);
+  CHECK_NOTHROW(f.check_unchanged());
+  fs::resize_file(path, 4096);
+  // Without the watch this read is a SIGBUS that ends the test binary.
+  CHECK(f.data()[40 * 4096] == '\0');
+  CHECK(f.data()[100] == 'x');  // the page still in the file is the file's
+  CHECK_THROWS_AS(f.check_unchanged(), gravifix::InputChangedError);
+  try {
+    f.check_unchanged();
+  } catch (const gravifix::InputChangedError& e) {
+    CHECK_THAT(e.what(), Catch::Contains(path) && Catch::Contains("the input changed while it was being read"));
+  }
+}
+
+TEST_CASE("reliability: a file modified or replaced after it was mapped is reported as changed", "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string path = tmp.file("replaced.bin");
+  gftest::write_bytes(path, std::string(8192, 'x'));
+  gravifix::MappedFile f(path);
+  gftest::write_bytes(tmp.file("new.bin"), std::string(8192, 'y'));
+  fs::rename(tmp.file("new.bin"), path);  // same size, another inode
+  CHECK_THROWS_AS(f.check_unchanged(), gravifix::InputChangedError);
+}
+
+TEST_CASE("reliability: run on an input truncated under it stops with exit 2, naming the file, leaving nothing",
+          "[reliability]") {
+  // Paused after the partition (at the clusters, which read vertices from the mapping) or after
+  // the clusters (at the stitch, which reads them again to write the clean mesh).
+  const std::string stage = GENERATE(as<std::string>{}, "clusters", "band and stitch");
+  INFO("truncated at the start of " << stage);
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), out = tmp.file("out"), go = tmp.file("go");
+  write_sample(in, 20000);
+  const uint64_t bytes = fs::file_size(in);
+  const Child c = spawn({"run", in, "--out", out, "--cluster-faces", "3000", "--targets", "5000", "--min-vertices", "100",
+                         "--quiet"},
+                        tmp.file("err.txt"), {{{"GRAVIFIX_TEST_PAUSE_AT", stage}, {"GRAVIFIX_TEST_PAUSE_FILE", go}}});
+  wait_paused(go);
+  fs::resize_file(in, bytes / 3);  // the vertex records past the first third are gone
+  gftest::write_bytes(go, "");
+  const Finished f = wait_for(c);
+  INFO("stderr: " << f.err);
+  CHECK(f.exited);
+  CHECK(f.signal == 0);
+  CHECK(f.code == 2);
+  CHECK_THAT(f.err, Catch::Contains(in) && Catch::Contains("the input changed while it was being read"));
+  INFO("left: " << Catch::Detail::stringify(listing(out)));
+  CHECK(listing(out).empty());  // no chunk folder, no temporary, no output made from a changed input
+  check_bounded(f);
+}
+
+TEST_CASE("reliability: a file-size limit (EFBIG) stops run with exit 2, removes its temporaries, keeps the old output",
+          "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), out = tmp.file("out");
+  write_sample(in, 20000);
+  // A good earlier result in the output folder.
+  const Finished first = wait_for(spawn({"run", in, "--out", out, "--targets", "5000", "--min-vertices", "100", "--quiet"},
+                                        tmp.file("err0.txt")));
+  REQUIRE(first.code == 0);
+  const std::string good = gftest::read_bytes(out + "/scan_clean.ply");
+  const std::set<std::string> before = listing(out);
+  // Smaller than the clean mesh: its write fails (SIGXFSZ would end the process; it is ignored).
+  ChildSetup limit;
+  limit.file_size_limit = good.size() / 2;
+  const Finished f = wait_for(spawn({"run", in, "--out", out, "--targets", "5000", "--min-vertices", "100", "--quiet"},
+                                    tmp.file("err.txt"), limit));
+  INFO("stderr: " << f.err);
+  CHECK(f.signal == 0);
+  CHECK(f.code == 2);
+  // The first write past the limit names its file: a chunk file or an output.
+  CHECK_THAT(f.err, Catch::Contains(out + "/") && Catch::Contains("File too large"));
+  CHECK(listing(out) == before);  // no temporary left, nothing new
+  CHECK(gftest::read_bytes(out + "/scan_clean.ply") == good);
+  check_bounded(f);
+}
+
+TEST_CASE("reliability: a read-only output folder is refused with exit 2 and left as it was", "[reliability]") {
+  gftest::TempDir tmp;
+  fs::permissions(tmp.path(), fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                                  fs::perms::others_read | fs::perms::others_exec);
+  const std::string in = tmp.file("scan.ply"), out = tmp.file("out");
+  write_sample(in, 5000);
+  fs::permissions(in, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read | fs::perms::others_read);
+  fs::create_directories(out);
+  gftest::write_bytes(out + "/scan_clean.ply", "an earlier result");
+  fs::permissions(out, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read | fs::perms::group_exec |
+                           fs::perms::others_read | fs::perms::others_exec);
+  const std::string err = tmp.file("err.txt");
+  gftest::write_bytes(err, "");
+  fs::permissions(err, fs::perms::all);  // the unprivileged child writes its stderr there
+  ChildSetup nobody;
+  nobody.unprivileged = true;
+  const Finished f = wait_for(spawn({"run", in, "--out", out, "--quiet"}, err, nobody));
+  fs::permissions(out, fs::perms::owner_all);
+  INFO("stderr: " << f.err);
+  CHECK(f.code == 2);
+  CHECK_THAT(f.err, Catch::Contains(out) && Catch::Contains("Permission denied"));
+  CHECK(listing(out) == std::set<std::string>{"scan_clean.ply"});
+  CHECK(gftest::read_bytes(out + "/scan_clean.ply") == "an earlier result");
+  check_bounded(f);
+}
+
+TEST_CASE("reliability: the output folder removed during a run stops it with exit 2, recreating nothing",
+          "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), out = tmp.file("out"), go = tmp.file("go");
+  write_sample(in, 20000);
+  const Child c = spawn({"run", in, "--out", out, "--cluster-faces", "3000", "--targets", "5000", "--min-vertices", "100",
+                         "--quiet"},
+                        tmp.file("err.txt"), {{{"GRAVIFIX_TEST_PAUSE_AT", "band and stitch"}, {"GRAVIFIX_TEST_PAUSE_FILE", go}}});
+  wait_paused(go);
+  fs::remove_all(out);  // with the chunk folder in it
+  gftest::write_bytes(go, "");
+  const Finished f = wait_for(c);
+  INFO("stderr: " << f.err);
+  CHECK(f.signal == 0);
+  CHECK(f.code == 2);
+  CHECK_THAT(f.err, Catch::Contains(out));
+  CHECK_FALSE(fs::exists(out));
+  check_bounded(f);
+}
+
+namespace {
+
+const std::vector<std::string> kRunArgs = {"--cluster-faces", "2000", "--targets", "3000", "--min-vertices", "100", "--quiet"};
+
+std::vector<std::string> run_args(const std::string& in, const std::string& out) {
+  std::vector<std::string> a = {"run", in, "--out", out};
+  a.insert(a.end(), kRunArgs.begin(), kRunArgs.end());
+  return a;
+}
+
+// The outputs whose bytes a rerun must reproduce (the logs hold times).
+std::map<std::string, std::string> outputs(const std::string& dir) {
+  std::map<std::string, std::string> m;
+  for (const std::string& n : listing(dir))
+    if (n.ends_with(".ply") || n.ends_with(".status")) m[n] = gftest::read_bytes(dir + "/" + n);
+  return m;
+}
+
+bool has_temporary(const std::string& dir) {
+  for (const std::string& n : listing(dir))
+    if (n.find(".tmp.") != std::string::npos || n.find(".gravifix-run.") != std::string::npos) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("reliability: a run killed with SIGKILL at each stage, then rerun, gives the uninterrupted outputs and no temporary",
+          "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), ref = tmp.file("ref");
+  write_sample(in, 8000);
+  REQUIRE(wait_for(spawn(run_args(in, ref), tmp.file("err_ref.txt"))).code == 0);
+  const auto expected = outputs(ref);
+  REQUIRE(expected.size() == 3);  // clean mesh, one level, status
+  const std::set<std::string> expected_names = listing(ref);
+  for (const std::string stage : {"partition", "clusters", "band and stitch", "verify", "simplify", "measure error"}) {
+    INFO("killed at the start of " << stage);
+    const std::string out = tmp.file("out " + stage), go = tmp.file("go " + stage);
+    const Child c = spawn(run_args(in, out), tmp.file("err.txt"),
+                          {{{"GRAVIFIX_TEST_PAUSE_AT", stage}, {"GRAVIFIX_TEST_PAUSE_FILE", go}}});
+    wait_paused(go);
+    ::kill(c.pid, SIGKILL);
+    const Finished killed = wait_for(c);
+    REQUIRE(killed.signal == SIGKILL);
+    CHECK(has_temporary(out));  // what this is about: the dead run left its chunk folder
+    const Finished again = wait_for(spawn(run_args(in, out), tmp.file("err2.txt")));
+    INFO("stderr: " << again.err);
+    CHECK(again.code == 0);
+    CHECK(listing(out) == expected_names);
+    CHECK(outputs(out) == expected);
+    CHECK(gftest::read_bytes(out + "/scan.log").find("temporaries of runs that are gone") != std::string::npos);
+  }
+}
+
+TEST_CASE("reliability: a run leaves the temporaries of a living run in the same folder alone", "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string a = tmp.file("a.ply"), b = tmp.file("b.ply"), out = tmp.file("out"), go = tmp.file("go");
+  write_sample(a, 8000);
+  write_sample(b, 4000);
+  const Child first = spawn(run_args(a, out), tmp.file("err_a.txt"),
+                            {{{"GRAVIFIX_TEST_PAUSE_AT", "band and stitch"}, {"GRAVIFIX_TEST_PAUSE_FILE", go}}});
+  wait_paused(go);
+  REQUIRE(has_temporary(out));
+  const Finished second = wait_for(spawn(run_args(b, out), tmp.file("err_b.txt")));
+  CHECK(second.code == 0);
+  const auto names = listing(out);
+  CHECK(std::any_of(names.begin(), names.end(), [](const std::string& n) { return n.starts_with(".a.gravifix-run."); }));
+  gftest::write_bytes(go, "");
+  const Finished f = wait_for(first);
+  INFO("stderr: " << f.err);
+  CHECK(f.code == 0);
+  CHECK_FALSE(has_temporary(out));
+  CHECK(listing(out).count("a_clean.ply") == 1);
+  CHECK(listing(out).count("b_clean.ply") == 1);
+}
