@@ -28,6 +28,7 @@
 #include "stream/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
+#include "shared_data.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -153,10 +154,7 @@ template <class Body>
 void for_each_shared_scan(std::initializer_list<const char*> rels, Body&& body) {
   for (const char* rel : rels) {
     const std::string in = gftest::shared_file(rel);
-    if (!fs::exists(in)) {
-      WARN("missing " << in);
-      continue;
-    }
+    if (!gftest::shared_present(in)) continue;
     INFO(rel);
     body(in, fs::path(rel).stem().string());
   }
@@ -188,16 +186,19 @@ TEST_CASE("run: real scans through tiny clusters keep their native boundary and 
     const Outcome one = run_in(tmp, name + "_one", in, 0, {10000});
     const Outcome many = run_in(tmp, name + "_many", in, 2000, {10000});
     CHECK(many.result.clusters > 8);
-    CHECK(many.result.clean_ok == one.result.clean_ok);
-    if (one.result.clean_ok) require_clean(many.clean.mesh);
+    // Each of these comes out clean in core and through clusters (README), and has a 10K level
+    // (over 25K vertices each).
+    CHECK(one.result.clean_ok);
+    CHECK(many.result.clean_ok);
+    require_clean(many.clean.mesh);
     CHECK(loops_out(many) == loops_out(one));
     CHECK(many.status.get("native") == one.status.get("native"));
     CHECK(many.clean.mesh.has_colors() == one.clean.mesh.has_colors());
-    if (one.status.fields.size() > 16 && many.status.fields.size() > 16) {
-      const double e1 = level_error(one, "l10k"), em = level_error(many, "l10k");
-      INFO("l10k: one cluster " << e1 << " %, many " << em << " %");
-      CHECK(em <= e1 * 1.05 + 1e-4);
-    }
+    REQUIRE_NOTHROW(one.status.get("l10k"));
+    REQUIRE_NOTHROW(many.status.get("l10k"));
+    const double e1 = level_error(one, "l10k"), em = level_error(many, "l10k");
+    INFO("l10k: one cluster " << e1 << " %, many " << em << " %");
+    CHECK(em <= e1 * 1.05 + 1e-4);
   });
 }
 
@@ -409,10 +410,7 @@ TEST_CASE("run: a real scan cracked in two is joined back through clusters", "[r
   // to keep one half; it now snaps the copies back onto the originals, so the whole bunny comes
   // back, at the original positions.
   const std::string src = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
-  if (!fs::exists(src)) {
-    WARN("missing " << src);
-    return;
-  }
+  if (!gftest::shared_present(src)) return;
   const gravifix::IndexedMesh bunny = gravifix::clean_mesh(gravifix::read_ply(src).mesh).mesh;
   const std::size_t nf = bunny.face_count();
   std::vector<double> xs;
@@ -728,8 +726,9 @@ TEST_CASE("run: injected defects of every kind at several seeds through tiny clu
     const Outcome one = run_in(tmp, "one" + std::to_string(seed), in, 0, {5000});
     const Outcome many = run_in(tmp, "many" + std::to_string(seed), in, 1000, {5000});
     CHECK(many.result.clusters >= 32);
-    CHECK(many.result.clean_ok == one.result.clean_ok);
-    if (many.result.clean_ok) gftest::check_independently_clean(many.clean.mesh);
+    CHECK(one.result.clean_ok);
+    CHECK(many.result.clean_ok);
+    gftest::check_independently_clean(many.clean.mesh);
     CHECK(many.status.get("native") == one.status.get("native"));
   }
 }

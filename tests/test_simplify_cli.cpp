@@ -139,7 +139,7 @@ TEST_CASE("simplify CLI: levels below a repaired level are made from it and stay
   std::string log;
   const int rc = run("simplify " + in + " --targets 3000,1500,1000,700 --min-vertices 100 --out " + dir.file("L"), &log);
   INFO(log);
-  CHECK((rc == 0 || rc == 4));
+  CHECK(rc == 0);
   std::size_t repaired = 0;
   for (std::size_t pos = 0; (pos = log.find("repaired by the clean loop", pos)) != std::string::npos; ++pos) ++repaired;
   CHECK(repaired > 0);  // the case this is about happened
