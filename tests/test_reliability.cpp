@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "mesh/scan_sample.hpp"
+#include "mesh/vertex_extent.hpp"
 #include "stream/errors.hpp"
 #include "stream/mapped_file.hpp"
 #include "stream/ply_reader.hpp"
@@ -109,12 +111,13 @@ void write_sample(const std::string& path, uint64_t faces) {
   gravifix::write_ply(path, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(faces)));
 }
 
-// Bounds for every bad-input case here (inputs of at most 20K faces): a failure is found and
-// reported, not worked around at length.
-void check_bounded(const Finished& f) {
+// Bounds for every bad-input case here: a failure is found and reported, not worked around at
+// length. CPU time (all threads), not wall time: a loaded machine stretches only the latter.
+// Defaults for inputs of at most 20K faces.
+void check_bounded(const Finished& f, double cpu_seconds = 5, uint64_t mib = 300) {
   INFO("child: " << f.cpu_seconds << " CPU s, peak " << f.peak_rss_bytes / (1 << 20) << " MiB");
-  CHECK(f.cpu_seconds < 5);
-  CHECK(f.peak_rss_bytes < (uint64_t(300) << 20));
+  CHECK(f.cpu_seconds < cpu_seconds);
+  CHECK(f.peak_rss_bytes < (mib << 20));
 }
 
 }  // namespace
@@ -321,4 +324,92 @@ TEST_CASE("reliability: a run leaves the temporaries of a living run in the same
   CHECK_FALSE(has_temporary(out));
   CHECK(listing(out).count("a_clean.ply") == 1);
   CHECK(listing(out).count("b_clean.ply") == 1);
+}
+
+namespace {
+
+// The scan sample (about `faces` faces, colours, float or double coordinates) with a header that
+// declares its vertex properties in another order: the records are then read `shift` colour bytes
+// off, as a file whose header does not match its data is. Made with the project's own writer.
+std::string misread_sample(const std::string& path, uint64_t faces, bool double_precision, int shift) {
+  gravifix::IndexedMesh m = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(faces));
+  m.double_precision = double_precision;
+  gravifix::write_ply(path, m);
+  std::string bytes = gftest::read_bytes(path);
+  const std::string t = double_precision ? "double" : "float";
+  const std::string xyz = "property " + t + " x\nproperty " + t + " y\nproperty " + t + " z\n";
+  const char* colour[4] = {"property uchar red\n", "property uchar green\n", "property uchar blue\n",
+                           "property uchar alpha\n"};
+  std::string declared = xyz, moved;
+  for (int k = 0; k < 4; ++k) declared += colour[k];
+  for (int k = 0; k < shift; ++k) moved += colour[k];
+  moved += xyz;
+  for (int k = shift; k < 4; ++k) moved += colour[k];
+  const auto at = bytes.find(declared);
+  REQUIRE(at != std::string::npos);
+  bytes.replace(at, declared.size(), moved);
+  gftest::write_bytes(path, bytes);
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("reliability: the robust extent: a scanner's rim outlier is far but no misread; a flat scan is one scan",
+          "[reliability]") {
+  gravifix::IndexedMesh m;
+  for (int j = 0; j <= 20; ++j)
+    for (int i = 0; i <= 20; ++i) m.positions.insert(m.positions.end(), {double(i), double(j), 0.0});
+  gravifix::VertexExtent e = gravifix::measure_vertex_extent(m);
+  CHECK(e.finite == 441);
+  CHECK(e.far == 0);  // z is flat: its box takes the spread of x and y
+  m.positions[0] = 1e10;
+  e = gravifix::measure_vertex_extent(m);
+  CHECK(e.far == 1);
+  CHECK_FALSE(e.misread());
+  for (int v = 0; v < 40; ++v) m.positions[3 * v + 2] = (v % 2 ? 1 : -1) * std::pow(10.0, 5 + v % 30);
+  e = gravifix::measure_vertex_extent(m);
+  CHECK(e.far == 40);
+  CHECK(e.misread());
+  CHECK_THAT(gravifix::misread_message("s.ply", e), Catch::Contains("s.ply: 40 of 441 vertices") &&
+                                                         Catch::Contains("probably misread"));
+}
+
+TEST_CASE("reliability: vertex records read off their layout are reported by diagnose and refused by clean and run, in "
+          "bounded time and memory",
+          "[reliability]") {
+  // 4.6K faces read one byte off took `clean` 13 s and 450 MB before, and `diagnose
+  // --intersections` 9.6 s to count 1.77M pairs (float, shift 1).
+  const bool double_precision = GENERATE(false, true);
+  const int shift = GENERATE(1, 2, 3);
+  INFO((double_precision ? "double" : "float") << " coordinates read " << shift << " bytes off");
+  gftest::TempDir tmp;
+  const std::string in = misread_sample(tmp.file("off.ply"), 4600, double_precision, shift);
+  const Finished d = wait_for(spawn({"diagnose", "--intersections", "--json", in}, tmp.file("err_d.txt")));
+  CHECK(d.code == 0);  // the file is read: what it holds is reported
+  check_bounded(d, 2, 200);
+  const Finished c = wait_for(spawn({"clean", in, "-o", tmp.file("c.ply"), "--quiet"}, tmp.file("err_c.txt")));
+  INFO("clean: " << c.err);
+  CHECK(c.code == 2);
+  CHECK_THAT(c.err, Catch::Contains(in) && Catch::Contains("vertex records were probably misread"));
+  CHECK_FALSE(fs::exists(tmp.file("c.ply")));
+  check_bounded(c, 2, 200);
+  const Finished r = wait_for(spawn({"run", in, "--out", tmp.file("out"), "--quiet"}, tmp.file("err_r.txt")));
+  INFO("run: " << r.err);
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Catch::Contains(in) && Catch::Contains("vertex records were probably misread"));
+  CHECK(listing(tmp.file("out")).empty());
+  check_bounded(r, 2, 200);
+}
+
+TEST_CASE("reliability: diagnose --json says which file's vertex records are probably misread, and skips its "
+          "intersection count",
+          "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string in = misread_sample(tmp.file("off.ply"), 4600, false, 1);
+  const std::string out = tmp.file("d.json");
+  REQUIRE(std::system((std::string(GRAVIFIX_BINARY) + " diagnose --intersections --json " + in + " > " + out).c_str()) == 0);
+  const std::string j = gftest::read_bytes(out);
+  CHECK_THAT(j, Catch::Contains("\"vertex_records_misread\": true"));
+  CHECK_THAT(j, Catch::Contains("\"far_vertices\": "));
+  CHECK_THAT(j, !Catch::Contains("\"intersection_candidates\""));  // not searched
 }

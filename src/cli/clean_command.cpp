@@ -6,6 +6,7 @@
 #include "mesh/clean.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
+#include "mesh/vertex_extent.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 #include "stream/heap_policy.hpp"
@@ -56,6 +57,7 @@ int clean_command(const std::vector<std::string>& args) {
   if (at_nonfinite == data.mesh.face_count())
     throw no_usable_triangle_error(input, face_element->count, data.stats.faces_too_short, data.stats.invalid_faces,
                                    at_nonfinite);
+  if (const VertexExtent e = measure_vertex_extent(data.mesh); e.misread()) throw InputError(misread_message(input, e));
   CleanResult r = clean_mesh(data.mesh, opt);
   if (data.stats.invalid_faces) {
     // The reader already dropped faces with bad indices; they count as dropped invalid faces.

@@ -26,6 +26,8 @@ std::string extras(const FileDiagnosis& d) {
   std::vector<std::string> parts;
   if (!d.other_vertex_properties.empty()) parts.push_back("vertex:" + join(d.other_vertex_properties, ","));
   if (!d.other_elements.empty()) parts.push_back("elements:" + join(d.other_elements, ","));
+  if (d.vertex_records_misread)
+    parts.push_back("vertex records probably misread: " + std::to_string(d.far_vertices) + " far vertices");
   return join(parts, " ");
 }
 
@@ -175,6 +177,8 @@ void print_json(std::ostream& out, const std::vector<DiagnoseRow>& rows) {
       out << ", \"repeated_index_faces\": " << d.mesh.repeated_index_faces;
       out << ", \"area\": " << d.mesh.area << ", \"bbox_diagonal\": " << d.mesh.bbox_diagonal;
       if (d.intersections_checked) out << ", \"intersection_candidates\": " << d.intersection_candidates;
+      out << ", \"far_vertices\": " << d.far_vertices
+          << ", \"vertex_records_misread\": " << (d.vertex_records_misread ? "true" : "false");
       out << ", \"other_vertex_properties\": [";
       for (std::size_t k = 0; k < d.other_vertex_properties.size(); ++k)
         out << (k ? ", " : "") << json_string(d.other_vertex_properties[k]);

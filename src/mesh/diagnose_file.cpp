@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "self_intersections.hpp"
+#include "vertex_extent.hpp"
 
 namespace gravifix {
 
@@ -28,7 +29,7 @@ bool FileDiagnosis::needs_cleaning() const {
   const MeshDiagnosis& m = mesh;
   return m.nonmanifold_edges || m.nonmanifold_vertices || m.degenerate_faces || m.duplicate_vertices ||
          m.duplicate_faces || m.unreferenced_vertices || m.invalid_vertices || read.invalid_faces ||
-         read.faces_too_short || m.shells > 1 || m.inconsistent_edges || intersecting_pairs;
+         read.faces_too_short || m.shells > 1 || m.inconsistent_edges || intersecting_pairs || vertex_records_misread;
 }
 
 double FileDiagnosis::total_seconds() const {
@@ -62,7 +63,15 @@ FileDiagnosis diagnose_file(const std::string& path, const DiagnoseOptions& opti
   r.point_cloud = !f || f->count == 0;
 
   r.mesh = diagnose_mesh(data.mesh, &r.timings);
-  if (options.intersections && !r.point_cloud) {
+  t0 = std::chrono::steady_clock::now();
+  const VertexExtent extent = measure_vertex_extent(data.mesh);
+  r.far_vertices = extent.far;
+  r.vertex_records_misread = extent.misread();
+  if (r.vertex_records_misread) r.misread_note = misread_message(path, extent);
+  r.timings.push_back({"vertex extent", seconds_since(t0)});
+  // On misread records every triangle at a far vertex crosses every other: the exact count is
+  // quadratic in the faces and says nothing about the scan, so it is not made.
+  if (options.intersections && !r.point_cloud && !r.vertex_records_misread) {
     t0 = std::chrono::steady_clock::now();
     SelfIntersectionResult si = find_self_intersections(data.mesh);
     r.intersections_checked = true;

@@ -27,6 +27,9 @@ struct FileDiagnosis {
   std::vector<std::string> other_elements;            // beyond vertex and face
   ReadStats read;
   MeshDiagnosis mesh;
+  uint64_t far_vertices = 0;          // outside the robust extent of the rest (mesh/vertex_extent.hpp)
+  bool vertex_records_misread = false;  // too many far vertices for a scan: the search below is skipped
+  std::string misread_note;           // what misread_message says, when misread
   bool intersections_checked = false;
   uint64_t intersecting_pairs = 0;
   uint64_t intersection_candidates = 0;

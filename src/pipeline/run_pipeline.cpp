@@ -21,6 +21,7 @@
 #include "levels.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
+#include "mesh/vertex_extent.hpp"
 #include "parked_mesh.hpp"
 #include "partition.hpp"
 #include "piecewise_simplify.hpp"
@@ -214,6 +215,9 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   // over first. Each stage that read the input checks it before its results are used or written.
   return read_checked(in, [&]() -> RunResult {
     if (!in.has_faces()) throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
+    // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp).
+    const VertexExtent extent = measure_vertex_extent(in.vertex_count(), [&](uint64_t v, double p[3]) { in.position(v, p); });
+    if (extent.misread()) throw InputError(misread_message(input, extent));
     const unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
     const uint64_t nv = in.vertex_count(), nf_declared = in.face_records();
     const uint64_t fixed = nv * kBytesPerVertex;
