@@ -413,3 +413,31 @@ TEST_CASE("reliability: diagnose --json says which file's vertex records are pro
   CHECK_THAT(j, Catch::Contains("\"far_vertices\": "));
   CHECK_THAT(j, !Catch::Contains("\"intersection_candidates\""));  // not searched
 }
+
+TEST_CASE("reliability: a few vertices decoded far out (fewer than a misread) are cleaned in bounded time and memory",
+          "[reliability]") {
+  // 16 vertices at 1e5..1e38 in a 5.4K-face sample: they once scaled the intersection search's
+  // float boxes so that the scan itself was below a float step (every pair a candidate): 4.4 s
+  // in `diagnose --intersections`, 3.6 s and 465 MB in `clean`, 10.6 s in `run`.
+  gftest::TempDir tmp;
+  gravifix::IndexedMesh m = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(5400));
+  const std::size_t nv = m.vertex_count();
+  for (std::size_t i = 0; i < 16; ++i) {
+    const std::size_t v = (i * 2654435761u) % nv;
+    for (int k = 0; k < 3; ++k) m.positions[3 * v + k] = ((i + k) % 2 ? -1.0 : 1.0) * std::pow(10.0, 5 + (7 * i + 11 * k) % 34);
+  }
+  const std::string in = tmp.file("far.ply");
+  gravifix::write_ply(in, m);
+  REQUIRE_FALSE(gravifix::measure_vertex_extent(gravifix::read_ply(in).mesh).misread());
+  const Finished d = wait_for(spawn({"diagnose", "--intersections", in}, tmp.file("err_d.txt")));
+  CHECK(d.code == 0);
+  check_bounded(d, 2, 200);
+  const Finished c = wait_for(spawn({"clean", in, "-o", tmp.file("c.ply"), "--quiet"}, tmp.file("err_c.txt")));
+  INFO("clean: " << c.err);
+  CHECK(c.code == 0);
+  check_bounded(c, 2, 200);
+  const Finished r = wait_for(spawn({"run", in, "--out", tmp.file("out"), "--quiet"}, tmp.file("err_r.txt")));
+  INFO("run: " << r.err);
+  CHECK(r.code == 0);
+  check_bounded(r, 2, 200);
+}

@@ -53,6 +53,7 @@
 #include "embree_device.hpp"
 #include "exact_predicates.hpp"
 #include "parallel_bucket.hpp"
+#include "vertex_extent.hpp"
 #include "triangle_intersection.hpp"
 
 // Build with -DGRAVIFIX_SI_TIMING to print the wall time of each stage to stderr.
@@ -126,14 +127,21 @@ struct FloatBox {
 // count. Scaled so the mesh spans about one unit because Embree's traversal squares and sums
 // float extents: at 1e19 they overflow and pairs were lost. The subtraction's double rounding is
 // far below a float step; one more step outward covers it; the scaling is exact.
+//
+// Boxes are clamped into [-kBoxClamp, kBoxClamp] (the scan itself spans about one unit there):
+// clamping both ends is monotone, so boxes that overlapped still do (boxes wholly beyond the
+// clamp may overlap where they did not: more candidates, decided exactly), and Embree's squared
+// extents stay finite whatever the far vertices' coordinates.
+constexpr float kBoxClamp = 0x1p60f;
+inline float clamp_box(float x) { return std::clamp(x, -kBoxClamp, kBoxClamp); }
 inline FloatBox face_box(const double* pos, const uint32_t* t, const double* centre, double scale) {
   const double* a = vertex(pos, t[0]);
   const double* b = vertex(pos, t[1]);
   const double* c = vertex(pos, t[2]);
   FloatBox box;
   for (int k = 0; k < 3; ++k) {
-    box.lo[k] = next_down(round_down((std::min({a[k], b[k], c[k]}) - centre[k]) * scale));
-    box.hi[k] = next_up(round_up((std::max({a[k], b[k], c[k]}) - centre[k]) * scale));
+    box.lo[k] = clamp_box(next_down(round_down((std::min({a[k], b[k], c[k]}) - centre[k]) * scale)));
+    box.hi[k] = clamp_box(next_up(round_up((std::max({a[k], b[k], c[k]}) - centre[k]) * scale)));
   }
   return box;
 }
@@ -554,28 +562,15 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
   std::vector<uint8_t>().swap(usable);
   const std::size_t prim_count = prim_face.size();
   if (prim_count < 2) return result;
-  // Centre of the usable faces' bounding box (their corners are finite).
-  struct Bounds {
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  };
-  const Bounds bounds = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, prim_count, 1 << 14), Bounds{},
-      [&](const tbb::blocked_range<std::size_t>& r, Bounds b) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i)
-          for (int j = 0; j < 3; ++j) {
-            const double* p = vertex(pos, tris[3 * std::size_t{prim_face[i]} + j]);
-            for (int k = 0; k < 3; ++k) b.lo[k] = std::min(b.lo[k], p[k]), b.hi[k] = std::max(b.hi[k], p[k]);
-          }
-        return b;
-      },
-      [](Bounds a, const Bounds& b) {
-        for (int k = 0; k < 3; ++k) a.lo[k] = std::min(a.lo[k], b.lo[k]), a.hi[k] = std::max(a.hi[k], b.hi[k]);
-        return a;
-      });
+  // Centre and extent of the robust box of the vertices (vertex_extent.hpp), not of the bounding
+  // box: a few vertices decoded as 1e38 would scale the scan itself below a float step, every
+  // face's box would then be the same, and the candidates all pairs (a 4.6K-face file with 16
+  // such vertices: 4.4 s). Faces out there get boxes clamped to kBoxClamp (see face_box).
+  const VertexExtent robust = measure_vertex_extent(mesh);
   double centre[3], extent = 0;
   for (int k = 0; k < 3; ++k) {
-    centre[k] = 0.5 * bounds.lo[k] + 0.5 * bounds.hi[k];
-    extent = std::max(extent, bounds.hi[k] - bounds.lo[k]);
+    centre[k] = 0.5 * robust.q1[k] + 0.5 * robust.q3[k];
+    extent = std::max(extent, robust.q3[k] - robust.q1[k]);
   }
   // 2^-e with 2^e >= the extent: exact in double, and overlaps are invariant under it.
   const double scale = extent > 0 && std::isfinite(extent) ? std::ldexp(1.0, -std::ilogb(extent) - 1) : 1.0;

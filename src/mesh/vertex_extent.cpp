@@ -33,7 +33,9 @@ VertexExtent measure_vertex_extent(uint64_t vertices, const std::function<void(u
     for (int k = 0; k < 3; ++k) axis[k].push_back(p[k]);
   }
   if (axis[0].empty()) return e;
-  double q1[3], q3[3], widest = 0;
+  double* q1 = e.q1;
+  double* q3 = e.q3;
+  double widest = 0;
   for (int k = 0; k < 3; ++k) {
     q1[k] = quantile(axis[k], 0.25);
     q3[k] = quantile(axis[k], 0.75);

@@ -27,6 +27,7 @@ struct VertexExtent {
   /// Far vertices a scan may have before its records are called misread: 16, or one in 1024.
   static constexpr uint64_t kFarAllowed = 16, kFarFraction = 1024;
 
+  double q1[3] = {0, 0, 0}, q3[3] = {0, 0, 0};  // per axis, the quartiles of the finite vertices
   double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // the robust box
   uint64_t finite = 0;  // finite vertices measured (NaN/Inf ones are counted elsewhere)
   uint64_t far = 0;     // finite vertices outside the box or beyond kAbsurd
