@@ -18,6 +18,21 @@ if(GRAVIFIX_WERROR)
   add_compile_options(-Werror)
 endif()
 
+# ---- sanitizers and fuzzing (docs/reliability.md) ------------------------------------------------
+# GRAVIFIX_SANITIZE: everything built with AddressSanitizer + UndefinedBehaviorSanitizer, any UB
+# report fatal (CI: build-asan/, Debug so the asserts run too). GRAVIFIX_FUZZ (clang only): the
+# same plus libFuzzer coverage, and the harnesses of tests/fuzz (CI: build-fuzz/).
+option(GRAVIFIX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GRAVIFIX_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; implies GRAVIFIX_SANITIZE)" OFF)
+if(GRAVIFIX_SANITIZE OR GRAVIFIX_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(GRAVIFIX_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+# ---- end of sanitizers and fuzzing --------------------------------------------------------------
+
 # Each dependency says which Debian package brings it, so a missing one is obvious.
 macro(gravifix_require pkg debian)
   find_package(${pkg} ${ARGN} QUIET)
@@ -46,4 +61,7 @@ if(GRAVIFIX_BUILD_TESTS)
 endif()
 if(GRAVIFIX_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(GRAVIFIX_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -2,7 +2,8 @@
 # Installs every build, test and benchmark dependency of gravifix from Debian's packages.
 set -euo pipefail
 pkgs=(build-essential cmake libboost-dev libboost-iostreams-dev libopenmesh-dev libtbb-dev libembree-dev catch2
-      libcgal-dev libmeshoptimizer-dev time parallel)
+      libcgal-dev libmeshoptimizer-dev time parallel
+      clang libclang-rt-14-dev)  # libFuzzer and the sanitizer runtimes for clang (scripts/fuzz.sh)
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

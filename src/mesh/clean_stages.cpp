@@ -595,7 +595,7 @@ void load_and_weld(const IndexedMesh& in, Work& w, CleanLog& log, EdgeMap* edges
   EdgeMap em;
   em.build(w.T, &w.alive);
   em.for_each_edge([&](std::size_t i, std::size_t j) {
-    if (j - i == 1) w.input_boundary.insert(em.entries()[i].key);
+    if (j - i == 1) w.input_boundary.insert(uint64_t{em.entries()[i].key});  // a copy: the record is packed
   });
   for (uint32_t f : invalid)
     if (w.alive[f]) {

@@ -137,7 +137,7 @@ std::vector<uint32_t> faces_at_open_holes(const IndexedMesh& input, const CleanR
   em.build(r.mesh.triangles);
   std::vector<uint32_t> seeds;  // input vertices on an open edge
   em.for_each_edge([&](std::size_t i, std::size_t j) {
-    if (j - i != 1 || std::binary_search(native.begin(), native.end(), em.entries()[i].key)) return;
+    if (j - i != 1 || std::binary_search(native.begin(), native.end(), uint64_t{em.entries()[i].key})) return;
     const uint32_t h = em.entries()[i].he;
     for (uint32_t u : {r.mesh.triangles[h], r.mesh.triangles[next_corner(h)]})
       if (r.original_vertex[u] != kNoVertex) seeds.push_back(r.original_vertex[u]);

@@ -45,15 +45,17 @@ std::optional<long> owner_pid(const std::string& name) {
   return std::nullopt;
 }
 
+enum class Owner { alive, gone_with_lock, gone_without_lock };
+
 // Whether the process `pid` that made temporaries in `folder` is gone: its lock file can be locked
 // exclusively (a living run holds it shared), or there is none and no process has that pid.
-bool owner_gone(const fs::path& folder, long pid) {
+Owner owner_state(const fs::path& folder, long pid) {
   const std::string lock = lock_path(folder, pid);
   const int fd = ::open(lock.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  if (fd < 0) return ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH ? Owner::gone_without_lock : Owner::alive;
   const bool free = ::flock(fd, LOCK_EX | LOCK_NB) == 0;
   ::close(fd);
-  return free;
+  return free ? Owner::gone_with_lock : Owner::alive;
 }
 
 }  // namespace
@@ -83,16 +85,20 @@ RunLock::~RunLock() {
 
 std::vector<std::string> reclaim_dead_temporaries(const std::string& folder) {
   const fs::path dir = folder.empty() ? fs::path(".") : fs::path(folder);
-  std::map<long, bool> gone;  // per pid, decided once
+  std::map<long, Owner> owners;  // per pid, decided once
   std::vector<std::string> removed, locks;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
     const std::optional<long> pid = owner_pid(name);
     if (!pid || *pid == ::getpid()) continue;
-    auto it = gone.find(*pid);
-    if (it == gone.end()) it = gone.emplace(*pid, owner_gone(dir, *pid)).first;
-    if (!it->second) continue;
+    auto it = owners.find(*pid);
+    if (it == owners.end()) it = owners.emplace(*pid, owner_state(dir, *pid)).first;
+    if (it->second == Owner::alive) continue;
+    // "*.tmp.<pid>" could be another program's (a --temp-dir of /tmp): only with a gravifix lock
+    // of that pid beside it. A chunk folder's name is gravifix's own.
+    const bool chunk_folder = name.find(".gravifix-run.") != std::string::npos;
+    if (!chunk_folder && it->second != Owner::gone_with_lock) continue;
     if (name.rfind(kLockPrefix, 0) == 0) {
       locks.push_back(name);  // last: the lock says the rest is free until they are gone
       continue;

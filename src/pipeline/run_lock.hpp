@@ -25,9 +25,10 @@ class RunLock {
 };
 
 /// Removes from `folder` (not below it) the temporaries of processes that are gone: chunk folders
-/// "*.gravifix-run.<pid>.<n>" and files "*.tmp.<pid>" whose pid's lock file is free, or, without
-/// a lock file, whose pid is no living process. Never what a living run holds. Returns the names
-/// removed, for the log. Errors are ignored (what cannot be removed stays, as before).
+/// "*.gravifix-run.<pid>.<n>" whose pid's lock file is free or, without a lock file, whose pid is
+/// no living process; files "*.tmp.<pid>" only beside a free lock file of that pid (without one
+/// they may be another program's). Never what a living run holds. Returns the names removed, for
+/// the log. Errors are ignored (what cannot be removed stays, as before).
 std::vector<std::string> reclaim_dead_temporaries(const std::string& folder);
 
 }  // namespace gravifix
