@@ -6,6 +6,8 @@
 #include <boost/interprocess/file_mapping.hpp>
 #include <boost/interprocess/mapped_region.hpp>
 #include <filesystem>
+#include <mutex>
+#include <set>
 #include <system_error>
 
 #include "errors.hpp"
@@ -58,7 +60,33 @@ MappedFile::MappedFile(const std::string& path) : path_(path) {
   }
 }
 
-MappedFile::~MappedFile() { unwatch_mapping(watch_); }
+namespace {
+
+std::mutex g_faults_lock;
+std::set<std::string> g_faulted;  // paths of destroyed mappings that faulted, until taken
+
+}  // namespace
+
+MappedFile::~MappedFile() {
+  if (mapping_faulted(watch_)) {
+    std::lock_guard<std::mutex> lock(g_faults_lock);
+    g_faulted.insert(path_);
+  }
+  unwatch_mapping(watch_);
+}
+
+bool take_read_fault(const std::string& path) {
+  std::lock_guard<std::mutex> lock(g_faults_lock);
+  return g_faulted.erase(path) > 0;
+}
+
+std::string file_identity(const std::string& path) {
+  unsigned long long device = 0, inode = 0, bytes = 0;
+  long long s = 0, ns = 0;
+  if (!identify(path, device, inode, bytes, s, ns)) return "";
+  return std::to_string(device) + ":" + std::to_string(inode) + ":" + std::to_string(bytes) + ":" + std::to_string(s) +
+         "." + std::to_string(ns);
+}
 
 void MappedFile::check_unchanged() const {
   if (mapping_faulted(watch_))

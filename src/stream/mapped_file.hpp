@@ -48,6 +48,13 @@ class MappedFile {
   int watch_ = -1;  // input_watch slot of the mapping, -1 when not watched
 };
 
+/// Whether a MappedFile of `path` destroyed since the last call (for that path) had a read fault:
+/// for a caller whose mapping went with the exception its garbage caused.
+bool take_read_fault(const std::string& path);
+/// Device, inode, size and modification time of `path` as text ("" when it cannot be stat'ed):
+/// equal before and after means unchanged.
+std::string file_identity(const std::string& path);
+
 /// Runs fn() reading `f` (a MappedFile or anything with its check_unchanged), then checks that `f`
 /// did not change meanwhile: the InputChangedError of a change replaces whatever error its zero
 /// pages made fn throw (a "truncated body", a bad index).
