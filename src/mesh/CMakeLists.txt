@@ -16,6 +16,7 @@ add_library(gravifix_mesh
   spatial_order.cpp
   surface_distance.cpp
   status_string.cpp
+  vertex_extent.cpp
 )
 target_include_directories(gravifix_mesh PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_mesh PUBLIC gravifix_stream PRIVATE embree TBB::tbb)

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -20,16 +21,20 @@
 #include "levels.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
+#include "mesh/vertex_extent.hpp"
 #include "parked_mesh.hpp"
 #include "partition.hpp"
 #include "piecewise_simplify.hpp"
+#include "run_lock.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stage_peak.hpp"
 #include "stitch_stage.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 #include "stream/json_text.hpp"
+#include "stream/mapped_file.hpp"
 #include "stream/ply_reader.hpp"
+#include "test_pause.hpp"
 #include "verify_output.hpp"
 
 namespace gravifix {
@@ -155,7 +160,10 @@ uint64_t run_memory_floor(uint64_t vertices, uint64_t faces) {
          std::min(faces, kMinClusterFaces) * kClusterBytesPerFace;
 }
 
-RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
+namespace {
+
+// The whole run; run_pipeline below reports a change of the input as what went wrong.
+RunResult run_stages(const std::string& input, const RunOptions& opt) {
   const auto t_start = Clock::now();
   RunResult r;
   if (!opt.out_dir.empty() && !fs::is_directory(opt.out_dir) && fs::is_regular_file(input)) {
@@ -184,6 +192,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   std::atomic<double> eta{-1};
   double predicted_total = -1;  // set once clusters finish; later stages count down from it
   auto report = [&](const std::string& stage, uint64_t done, uint64_t total) {
+    if (done == 0) pause_if_asked(stage);
     if (!opt.progress) return;
     RunProgress p;
     p.stage = stage;
@@ -202,9 +211,31 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const PlyHeader header = read_ply_header(input);
   const fs::path temp_parent = opt.temp_dir.empty() ? (out_dir.empty() ? fs::path(".") : out_dir) : fs::path(opt.temp_dir);
   preflight(input, header, temp_parent, out_dir.empty() ? fs::path(".") : out_dir);
+  // Before this run makes a temporary: the dead runs' go, and this run's are claimed (run_lock.hpp).
+  std::error_code ec_ignored;
+  const fs::path out_folder = out_dir.empty() ? fs::path(".") : out_dir;
+  fs::create_directories(temp_parent, ec_ignored);  // a --temp-dir not there yet
+  std::vector<std::string> reclaimed = reclaim_dead_temporaries(temp_parent.string());
+  std::optional<RunLock> lock_out;
+  if (!fs::equivalent(out_folder, temp_parent, ec_ignored)) {
+    for (const std::string& n : reclaim_dead_temporaries(out_folder.string())) reclaimed.push_back(n);
+    lock_out.emplace(out_folder.string());
+  }
+  const RunLock lock_temp(temp_parent.string());
+  if (!reclaimed.empty()) {
+    log << "removed " << reclaimed.size() << " temporaries of runs that are gone:";
+    for (const std::string& n : reclaimed) log << " " << n;
+    log << "\n";
+    std::string names;
+    for (const std::string& n : reclaimed) names += (names.empty() ? "" : ", ") + json_string(n);
+    json("reclaim", 0, "\"removed\": [" + names + "]");
+  }
   TempFolder temp(temp_parent.string(), "." + stem + ".gravifix-run");
   MappedPly in(input, temp.path());
   if (!in.has_faces()) throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
+  // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp).
+  const VertexExtent extent = measure_vertex_extent(in.vertex_count(), [&](uint64_t v, double p[3]) { in.position(v, p); });
+  if (extent.misread()) throw InputError(misread_message(input, extent));
   const unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
   const uint64_t nv = in.vertex_count(), nf_declared = in.face_records();
   const uint64_t fixed = nv * kBytesPerVertex;
@@ -234,6 +265,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(kMinBufferBytes, opt.memory_budget / 16));
   Partition part = partition_mesh(in, po, temp.path());
   in.release_pages();
+  in.check_unchanged();
   // Faces in the header but no usable triangle: refused as `clean` refuses it, before anything
   // is written (the chunk folder goes with `temp`).
   if (part.stats.faces.triangles == part.stats.faces_at_nonfinite)
@@ -309,6 +341,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   });
   full.flush(), pre.flush(), band.flush(), rim.flush(), created.flush(), native.flush();
   in.release_pages();
+  in.check_unchanged();
   std::vector<uint64_t> created_per_cluster(nc);
   for (uint32_t c = 0; c < nc; ++c) created_per_cluster[c] = summaries[c].created_vertices;
   const double cluster_seconds = since(t0);
@@ -510,6 +543,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       SimplifyLevel& level = sr.levels[i];
       report("level " + level_name(level.target), i, sr.levels.size());
       const std::string path = (out_dir / (stem + "_" + level_name(level.target) + ".ply")).string();
+      in.check_unchanged();
       outcomes.push_back(finish_level(nullptr, level, path, name, &st.stitched_clean_index));
       if (outcomes.back().repaired) remake_levels_below(sr.levels, i, so);
       trim_heap();
@@ -556,11 +590,31 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   r.log_text = log.str();
   std::string jl;
   for (const auto& l : r.log_json_lines) jl += l + "\n";
+  in.check_unchanged();
   write_text_atomic((out_dir / (stem + ".log")).string(), r.log_text);
   write_text_atomic((out_dir / (stem + ".log.jsonl")).string(), jl);
   write_text_atomic((out_dir / (stem + ".status")).string(), r.status + "\n");
   report("done", 1, 1);
   return r;
+}
+
+}  // namespace
+
+RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
+  // Each stage that read the input checks it (in.check_unchanged) before its results are used or
+  // written. But the zero pages a truncation leaves (stream/input_watch.hpp) read as garbage that
+  // other checks may trip over first: whatever a stage threw, a change of the input is the error.
+  const std::string before = file_identity(input);
+  try {
+    return run_stages(input, opt);
+  } catch (const InputChangedError&) {
+    throw;
+  } catch (...) {
+    if (take_read_fault(input))
+      throw InputChangedError(input, "a read of it failed: it was truncated or the disk returned a read error");
+    if (!before.empty() && file_identity(input) != before) throw InputChangedError(input, "it was modified or replaced");
+    throw;
+  }
 }
 
 }  // namespace gravifix
