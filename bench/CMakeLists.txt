@@ -46,3 +46,7 @@ endif()
 # Thin plates with and without the intersection guard (bench/thin_plates.cpp).
 add_executable(thin_plates thin_plates.cpp)
 target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
+
+# The public simplify call, against which the Python module's is timed (bench/python_simplify.sh).
+add_executable(bench_api_simplify bench_api_simplify.cpp)
+target_link_libraries(bench_api_simplify PRIVATE gravifix::gravifix)

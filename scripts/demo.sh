@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
-# The main job on the built-in sample: installs dependencies, builds, writes a scan-like sample
-# (a terracotta sherd, ~400K faces, with incisions, native holes and a few defects) and runs
-# `gravifix run` on it (diagnose, clean, nested levels, log and status string), then checks the
-# clean mesh and one level's error with the independent commands.
+# The main job on the built-in sample: installs what building the command needs, builds only the
+# gravifix command (no tests, no benchmarks), writes a scan-like sample (a terracotta sherd,
+# ~400K faces, with incisions, native holes and a few defects) and runs `gravifix run` on it
+# (diagnose, clean, nested levels, log and status string), then checks the clean mesh and one
+# level's error with the independent commands.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/install-deps.sh
-scripts/build.sh
+scripts/install-deps.sh --runtime
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DGRAVIFIX_BUILD_TESTS=OFF >/dev/null
+cmake --build build -j"$(nproc)" --target gravifix
 mkdir -p sample
 build/gravifix sample sample/sherd.ply --faces 400000
 # The whole pipeline: diagnose, clean, simplify, report, in bounded memory (docs/run.md).

@@ -1,8 +1,16 @@
 #!/usr/bin/env bash
-# Installs every build, test and benchmark dependency of gravifix from Debian's packages.
+# Installs gravifix's dependencies from Debian's packages.
+#   scripts/install-deps.sh            everything: build, tests, Python module, packaging, benchmarks
+#   scripts/install-deps.sh --runtime  only what building the gravifix command needs (the demo)
 set -euo pipefail
-pkgs=(build-essential cmake libboost-dev libboost-iostreams-dev libopenmesh-dev libtbb-dev libembree-dev catch2
-      libcgal-dev libmeshoptimizer-dev time parallel)
+runtime=(build-essential cmake libboost-dev libboost-iostreams-dev libtbb-dev libembree-dev help2man)
+pkgs=("${runtime[@]}")
+if [ "${1:-}" != "--runtime" ]; then
+  # tests (CGAL is the exact oracle), the Python module and its tests, the benchmarks' peers,
+  # and the tools of the scripts.
+  pkgs+=(catch2 libcgal-dev python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest
+         libopenmesh-dev libmeshoptimizer-dev time parallel)
+fi
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

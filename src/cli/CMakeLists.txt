@@ -1,5 +1,6 @@
 add_executable(gravifix
   main.cpp
+  help_text.cpp
   diagnose_command.cpp
   clean_command.cpp
   compare_command.cpp
@@ -17,5 +18,16 @@ add_executable(gravifix
   merge_command.cpp
   report_format.cpp
 )
-target_link_libraries(gravifix PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
+target_link_libraries(gravifix PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream
+                      embree TBB::tbb Boost::boost)
 set_target_properties(gravifix PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# `gravifix --version` names the git revision it was built from: regenerated at every build.
+set(GRAVIFIX_REVISION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/git_revision.hpp)
+add_custom_target(gravifix_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${GRAVIFIX_REVISION_HEADER}
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${GRAVIFIX_REVISION_HEADER}
+  COMMENT "git revision for gravifix --version")
+add_dependencies(gravifix gravifix_git_revision)
+target_include_directories(gravifix PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

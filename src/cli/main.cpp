@@ -5,48 +5,40 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "help_text.hpp"
 #include "stream/errors.hpp"
-
-namespace {
-
-const char* kUsageText =
-    "usage: gravifix <command> [options]\n"
-    "\n"
-    "commands:\n"
-    "  diagnose PATH... [--intersections] [--json|--csv] [--steps] [--strict]\n"
-    "                     one row per PLY scan (folders are searched recursively for *.ply)\n"
-    "  clean SCAN.ply [-o OUT.ply] [--log-json FILE] [--max-iterations N] [--quiet]\n"
-    "                     repair automatically, keeping native holes; writes SCAN_clean.ply and\n"
-    "                     SCAN_clean.log; exit 4 when some check still fails\n"
-    "  simplify SCAN_clean.ply [--targets 1000000,100000,50000] [--out DIR] [--min-vertices N]\n"
-    "                     nested QEM levels keeping original vertices: SCAN_1M.ply, SCAN_100K.ply ...\n"
-    "  run SCAN.ply [--out DIR] [--memory-budget 768M] [--threads N] [--targets ...]\n"
-    "                     the whole pipeline in bounded memory: DIR/SCAN_clean.ply, the levels,\n"
-    "                     SCAN.log, SCAN.log.jsonl and SCAN.status; exit 4 when a check still fails\n"
-    "  batch IN_DIR --out OUT_DIR [--jobs N] [--memory-budget 4G] [--time-limit S] [--shard I/N] ...\n"
-    "                     every *.ply under IN_DIR: diagnose, skip rules, `run` in child processes;\n"
-    "                     OUT_DIR/<model>/ and OUT_DIR/summary.csv, summary.json; resumable\n"
-    "  merge [--out DIR] OUT_DIR...\n"
-    "                     join the shard summaries of one batch into summary.csv and summary.json\n"
-    "  compare A.ply B.ply [--heatmap OUT.ply]\n"
-    "                     symmetric Hausdorff, mean and RMS distances, also as % of A's diagonal\n"
-    "  sample OUT.ply [--faces N] [--clean]\n"
-    "                     write the built-in scan-like sample (a terracotta sherd with incisions,\n"
-    "                     native holes and a few defects)\n"
-    "  help               this text\n"
-    "\n"
-    "See docs/cli.md for every option and the exit codes.\n";
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace gravifix::cli;
   if (argc < 2) {
-    std::cerr << kUsageText;
+    std::cerr << usage_text();
     return kUsage;
   }
   const std::string cmd = argv[1];
   std::vector<std::string> args(argv + 2, argv + argc);
+  if (cmd == "--version" || cmd == "version") {
+    std::cout << version_text();
+    return kOk;
+  }
+  if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+    if (args.empty()) {
+      std::cout << usage_text();
+      return kOk;
+    }
+    const std::string text = command_help(args[0]);
+    if (text.empty()) {
+      std::cerr << "gravifix: help: unknown command \"" << args[0] << "\"\n" << usage_text();
+      return kUsage;
+    }
+    std::cout << text;
+    return kOk;
+  }
+  // `gravifix COMMAND --help` anywhere among the arguments: that command's help, nothing run.
+  for (const std::string& a : args)
+    if ((a == "--help" || a == "-h") && !command_help(cmd).empty()) {
+      std::cout << command_help(cmd);
+      return kOk;
+    }
   try {
     if (cmd == "diagnose") return diagnose_command(args);
     if (cmd == "sample") return sample_command(args);
@@ -56,11 +48,7 @@ int main(int argc, char** argv) {
     if (cmd == "run") return run_command(args);
     if (cmd == "batch") return batch_command(args);
     if (cmd == "merge") return merge_command(args);
-    if (cmd == "help" || cmd == "--help" || cmd == "-h") {
-      std::cout << kUsageText;
-      return kOk;
-    }
-    std::cerr << "gravifix: unknown command \"" << cmd << "\"\n" << kUsageText;
+    std::cerr << "gravifix: unknown command \"" << cmd << "\"\n" << usage_text();
     return kUsage;
   } catch (const gravifix::InputError& e) {
     std::cerr << "gravifix: error: " << e.what() << "\n";

@@ -61,7 +61,8 @@ std::string LevelOutcome::log_line() const {
     << rejections.normal << ", needle " << rejections.needle << ", boundary " << rejections.boundary
     << ", boundary loop " << rejections.boundary_loop << ", locked " << rejections.locked << ", intersection "
     << rejections.intersection << "; check "
-    << check_seconds << " s, compare " << compare_seconds << " s, write " << write_seconds << " s; wrote " << path;
+    << check_seconds << " s, compare " << compare_seconds << " s";
+  if (!path.empty()) s << ", write " << write_seconds << " s; wrote " << path;
   return s.str();
 }
 
@@ -70,6 +71,25 @@ void LevelOutcome::set_error(double max_percent, double mean_percent) {
   mean_error_percent = mean_percent;
   status = level_status_field(name, vertices, faces, max_error_percent, repaired);
 }
+
+namespace {
+
+// The level's file, with `int orig_index` = index in the clean mesh.
+void write_level(const SimplifyLevel& level, const std::string& path, const std::string& source_name,
+                 const std::vector<uint32_t>* index_map) {
+  std::vector<int32_t> orig(level.original_index.size());
+  for (std::size_t v = 0; v < orig.size(); ++v) {
+    const uint32_t i = level.original_index[v];
+    orig[v] = static_cast<int32_t>(index_map ? (*index_map)[i] : i);
+  }
+  WriteOptions wo;
+  wo.comments.push_back("gravifix level of " + source_name + " at " + std::to_string(level.target) +
+                        " vertices; orig_index = vertex index in the clean mesh");
+  wo.extra_vertex_ints.push_back({"orig_index", &orig});
+  write_ply(path, level.mesh, wo);
+}
+
+}  // namespace
 
 LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map) {
@@ -99,16 +119,7 @@ LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level
   o.faces = level.mesh.face_count();
 
   t0 = std::chrono::steady_clock::now();
-  std::vector<int32_t> orig(level.original_index.size());
-  for (std::size_t v = 0; v < orig.size(); ++v) {
-    const uint32_t i = level.original_index[v];
-    orig[v] = static_cast<int32_t>(index_map ? (*index_map)[i] : i);
-  }
-  WriteOptions wo;
-  wo.comments.push_back("gravifix level of " + source_name + " at " + std::to_string(level.target) +
-                        " vertices; orig_index = vertex index in the clean mesh");
-  wo.extra_vertex_ints.push_back({"orig_index", &orig});
-  write_ply(path, level.mesh, wo);
+  if (!path.empty()) write_level(level, path, source_name, index_map);
   o.write_seconds = since(t0);
 
   if (reference) {

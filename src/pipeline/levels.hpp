@@ -41,7 +41,8 @@ struct LevelOutcome {
 /// Checks and, when needed, repairs `level` in place (its original_index follows the repair),
 /// writes it to `path` with `orig_index` = index in the clean mesh (`index_map`, when given, maps
 /// the level's original_index values to those indices), and, when `reference` is given, measures
-/// its error against it (else the caller measures and calls set_error).
+/// its error against it (else the caller measures and calls set_error). An empty `path` writes
+/// nothing (the library's simplify returns the levels instead).
 LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map = nullptr);
 
