@@ -66,7 +66,7 @@ const std::map<std::string, std::string>& command_texts() {
        "  --memory-budget SIZE   memory all children together may use (default 4G)\n"
        "  --time-limit SECONDS   a child still running after this is killed (cause timeout)\n"
        "  --max-shells N         skip models with more shells (default 10)\n"
-       "  --require-colour       skip models without vertex colour\n"
+       "  --require-colour, --require-color  skip models without vertex colour\n"
        "  --shard I/N            take only shard I of N of the models (docs/scale-out.md)\n"
        "  --targets, --min-vertices, --max-iterations, --no-error, --cluster-faces  passed to run\n"
        "  --threads N            threads of each child\n"

@@ -23,7 +23,7 @@ gfx=$root/usr/bin/gravifix
 [ -e "$root/usr/share/man/man1/gravifix.1.gz" ] || [ -e "$root/usr/share/man/man1/gravifix.1" ] || fail "no man page"
 "$gfx" --version
 "$gfx" sample "$work/sherd.ply" --faces 60000 >/dev/null
-"$gfx" run "$work/sherd.ply" --out "$work/out" --targets 20000,5000 --quiet
+"$gfx" run "$work/sherd.ply" --out "$work/out" --targets 20000,5000 --min-vertices 1000 --quiet
 for f in sherd_clean.ply sherd_20K.ply sherd_5K.ply sherd.status; do [ -s "$work/out/$f" ] || fail "run wrote no $f"; done
 pydir=$root/usr/lib/python3/dist-packages
 if [ -d "$pydir/gravifix" ]; then
