@@ -17,10 +17,13 @@ __all__ = ["diagnose", "clean", "simplify", "run", "compare", "read_ply", "write
            "InputError", "PlyError", "IoError", "Cancelled", "__version__", "git_revision"]
 
 
-def diagnose(path, intersections=False):
+def diagnose(path, intersections=False, *, faces=None):
     """Counts of a PLY file, as ``gravifix diagnose --json`` names them (docs/cli.md).
 
-    ``intersecting_pairs`` is None unless ``intersections=True`` (exact search, slower)."""
+    ``intersecting_pairs`` is None unless ``intersections=True`` (exact search, slower). With
+    ``faces`` given, ``path`` is instead the vertices array of a mesh in memory."""
+    if faces is not None:
+        return _gravifix.diagnose_mesh(path, faces, intersections)
     return _gravifix.diagnose_file(str(path), intersections)
 
 

@@ -67,6 +67,11 @@ def test_diagnose(sample):
     d = gravifix.diagnose(sample)
     assert d["faces"] > 30000 and d["needs_cleaning"] is True and d["intersecting_pairs"] is None
     assert gravifix.diagnose(sample, intersections=True)["intersecting_pairs"] >= 0
+    m = gravifix.read_ply(sample)
+    a = gravifix.diagnose(m["vertices"], True, faces=m["faces"])
+    f = gravifix.diagnose(sample, True)
+    for k in ("shells", "nonmanifold_edges", "degenerate_faces", "duplicate_faces", "intersecting_pairs"):
+        assert a[k] == f[k], k
 
 
 def test_clean(tmp_path, cleaned):

@@ -3,6 +3,9 @@
 // library's results must equal.
 #include <gravifix/gravifix.hpp>
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
