@@ -35,8 +35,8 @@ struct Level {
 
 /// Simplifies `mesh`, which should be clean (the output of clean): on other input each level is
 /// still repaired, but measures against the defects too. Levels come finest first.
-/// \throw std::invalid_argument (no faces, an index out of range, a target of 0, arrays of
-///        inconsistent sizes), std::length_error (2^32 vertices or more), Cancelled.
+/// \throw std::invalid_argument (no faces, an index out of range, a NaN/Inf coordinate, a target
+///        of 0, arrays of inconsistent sizes), std::length_error (2^32 vertices or more), Cancelled.
 std::vector<Level> simplify(Mesh mesh, const SimplifyOptions& options = {},
                             const ProgressCallback& progress = {});
 
