@@ -47,6 +47,10 @@ endif()
 add_executable(thin_plates thin_plates.cpp)
 target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
 
+# Shuffled copies and noisy refinements of a PLY: inputs in an order the project did not make.
+add_executable(mesh_variants mesh_variants.cpp)
+target_link_libraries(mesh_variants PRIVATE gravifix_sample gravifix_stream)
+
 # The public simplify call, against which the Python module's is timed (bench/python_simplify.sh).
 add_executable(bench_api_simplify bench_api_simplify.cpp)
 target_link_libraries(bench_api_simplify PRIVATE gravifix::gravifix)

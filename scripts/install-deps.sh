@@ -9,7 +9,9 @@ if [ "${1:-}" != "--runtime" ]; then
   # tests (CGAL is the exact oracle), the Python module and its tests, the benchmarks' peers,
   # and the tools of the scripts.
   pkgs+=(catch2 libcgal-dev python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest
-         libopenmesh-dev libmeshoptimizer-dev time parallel)
+         libopenmesh-dev libmeshoptimizer-dev time parallel
+         slurmctld slurmd slurm-client munge  # the Slurm test (tests/slurm/): a one-node cluster
+         clang libclang-rt-14-dev)  # libFuzzer and the sanitizer runtimes for clang (scripts/fuzz.sh)
 fi
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done

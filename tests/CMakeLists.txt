@@ -1,20 +1,43 @@
 # One Catch2 binary for the fast suite; test files mirror the source files they test.
 file(GLOB GRAVIFIX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(gravifix_tests main.cpp defect_injector.cpp ${GRAVIFIX_TEST_SOURCES})
-target_link_libraries(gravifix_tests PRIVATE gravifix_pipeline gravifix_mesh gravifix_simplify gravifix_stream Catch2::Catch2 TBB::tbb)
+target_link_libraries(gravifix_tests PRIVATE gravifix_sample gravifix_pipeline gravifix_mesh gravifix_simplify gravifix_stream Catch2::Catch2 TBB::tbb)
 target_compile_definitions(gravifix_tests PRIVATE
   GRAVIFIX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   GRAVIFIX_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
   GRAVIFIX_BINARY="$<TARGET_FILE:gravifix>")
 add_dependencies(gravifix_tests gravifix)
 
-# CGAL is a test-only oracle for the exact intersection decision: required when tests are built,
-# so a CI machine without it fails at configure time instead of silently skipping the oracle.
+# CGAL is a test-only oracle for the exact intersection decision: required, so a machine without
+# libcgal-dev fails to configure instead of passing with the oracle left out.
 gravifix_require(CGAL "libcgal-dev")
 add_executable(gravifix_oracle_tests main.cpp oracle/test_intersection_oracle.cpp)
 target_link_libraries(gravifix_oracle_tests PRIVATE gravifix_mesh gravifix_stream Catch2::Catch2 CGAL::CGAL)
-add_test(NAME oracle COMMAND gravifix_oracle_tests)
-add_test(NAME unit COMMAND gravifix_tests)
+add_test(NAME oracle COMMAND gravifix_oracle_tests -w NoTests)
+
+# ---- the unit suite as one ctest entry per tag ---------------------------------------------------
+# Each test case runs in the entry of the first tag of this list it carries (so none runs twice),
+# heaviest first so that `ctest -j2` starts them early. `-w NoTests` fails an entry that matches
+# nothing (a tag renamed away), and `unit.untagged` fails when a test case carries none of these
+# tags (Catch2 v2's --list-test-names-only exits with the number of test cases it lists). A new
+# tag is added here; an entry of its own when it is heavy, else it may share one with a near tag.
+set(GRAVIFIX_TEST_TAGS
+  batch run real clean determinism simplify reliability cli compare diagnose intersection exact holefill refine
+  injector sample status ply)
+set(_excluded "")
+foreach(tag IN LISTS GRAVIFIX_TEST_TAGS)
+  add_test(NAME unit.${tag} COMMAND gravifix_tests -w NoTests "[${tag}]${_excluded}")
+  string(APPEND _excluded "~[${tag}]")
+endforeach()
+# Hidden test cases ("[.]", run by hand) are left out, as Catch2 leaves them out of every run.
+add_test(NAME unit.untagged COMMAND gravifix_tests --list-test-names-only "${_excluded}~[.]")
+# ---- end of the per-tag entries -------------------------------------------------------------------
+
+# The Slurm job scripts (scripts/slurm/) on a real one-node Slurm that the test starts and stops
+# itself; it fails, saying so, where Slurm cannot start (root, slurmctld/slurmd/munge needed).
+add_test(NAME slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_batch.sh $<TARGET_FILE:gravifix>
+         ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/../shared/data)
+set_tests_properties(slurm PROPERTIES TIMEOUT 600)
 
 # The public API (include/gravifix) through libgravifix.so only, as a consumer links it.
 add_executable(gravifix_api_tests main.cpp api/test_api.cpp)

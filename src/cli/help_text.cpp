@@ -14,8 +14,9 @@ namespace {
 
 const char* kExitCodes =
     "\n"
-    "exit codes: 0 success, 1 bad command line, 2 an input could not be read, 3 internal error,\n"
-    "4 written but some check still fails (see the log), 130 interrupted (run)\n";
+    "exit codes: 0 success, 1 bad command line, 2 an input could not be read or an output not\n"
+    "written, 3 internal error, 4 written but some check still fails (see the log; batch: some\n"
+    "model failed), 5 merge: a shard is missing or incomplete, 130 interrupted (run)\n";
 
 // One entry per command, in the order of the overview. Options are those the command's parser
 // accepts (src/cli/*_command.cpp); docs/cli.md has the full description of each.
@@ -59,6 +60,7 @@ const std::map<std::string, std::string>& command_texts() {
        "  --quiet                no progress; print only the status string\n"},
       {"batch",
        "usage: gravifix batch IN_DIR --out OUT_DIR [options]\n"
+       "       gravifix batch --plan IN_DIR [--max-memory M] [--jobs N] [--shard I/N]\n"
        "Every *.ply under IN_DIR: diagnose, skip rules, `run` in child processes; OUT_DIR/<model>/,\n"
        "OUT_DIR/summary.csv and summary.json; a rerun does only what is missing.\n"
        "  -o, --out DIR          output folder (must not be IN_DIR)\n"
@@ -74,10 +76,13 @@ const std::map<std::string, std::string>& command_texts() {
        "  --quiet                no progress on stderr\n"
        "  --rehash               hash every input even when size and time match its record\n"
        "  --redo                 ignore the records: diagnose and run every model again\n"
-       "  --gravifix PATH        the gravifix binary the children run (default: this one)\n"},
+       "  --gravifix PATH        the gravifix binary the children run (default: this one)\n"
+       "  --max-memory SIZE      the memory the batch may use in all (a scheduler's allocation)\n"
+       "  --plan                 print what each model needs and the suggested job array; run nothing\n"},
       {"merge",
        "usage: gravifix merge [--out DIR] [--no-timings] OUT_DIR...\n"
-       "Joins the shard summaries of one batch into summary.csv and summary.json.\n"
+       "Joins the shard summaries of one batch into summary.csv and summary.json (exit 5 when a\n"
+       "shard is missing or did not finish; nothing is written then).\n"
        "  -o, --out DIR          where the merged summaries go\n"
        "  --no-timings           leave the duration columns out\n"},
       {"compare",
@@ -118,8 +123,12 @@ const std::string& usage_text() {
       "  batch IN_DIR --out OUT_DIR [--jobs N] [--memory-budget 4G] [--time-limit S] [--shard I/N] ...\n"
       "                     every *.ply under IN_DIR: diagnose, skip rules, `run` in child processes;\n"
       "                     OUT_DIR/<model>/ and OUT_DIR/summary.csv, summary.json; resumable\n"
+      "  batch --plan IN_DIR [--max-memory M] [--jobs N] [--shard I/N]\n"
+      "                     what each model needs (faces, peak memory, time) and its shard; the job\n"
+      "                     array size and per-task memory to ask a scheduler for\n"
       "  merge [--out DIR] OUT_DIR...\n"
-      "                     join the shard summaries of one batch into summary.csv and summary.json\n"
+      "                     join the shard summaries of one batch into summary.csv and summary.json;\n"
+      "                     exit 5 when a shard is missing or did not finish\n"
       "  compare A.ply B.ply [--heatmap OUT.ply]\n"
       "                     symmetric Hausdorff, mean and RMS distances, also as % of A's diagonal\n"
       "  sample OUT.ply [--faces N] [--clean]\n"

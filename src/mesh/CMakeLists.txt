@@ -13,8 +13,10 @@ add_library(gravifix_mesh
   triangle_intersection.cpp
   self_intersections.cpp
   scan_sample.cpp
+  spatial_order.cpp
   surface_distance.cpp
   status_string.cpp
+  vertex_extent.cpp
 )
 target_include_directories(gravifix_mesh PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_mesh PUBLIC gravifix_stream PRIVATE embree TBB::tbb)
