@@ -39,3 +39,15 @@ add_test(NAME unit.untagged COMMAND gravifix_tests --list-test-names-only "${_ex
 add_test(NAME slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_batch.sh $<TARGET_FILE:gravifix>
          ${CMAKE_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/../shared/data)
 set_tests_properties(slurm PROPERTIES TIMEOUT 600)
+
+# The public API (include/gravifix) through libgravifix.so only, as a consumer links it.
+add_executable(gravifix_api_tests main.cpp api/test_api.cpp)
+target_link_libraries(gravifix_api_tests PRIVATE gravifix::gravifix Catch2::Catch2)
+target_compile_definitions(gravifix_api_tests PRIVATE GRAVIFIX_BINARY="$<TARGET_FILE:gravifix>")
+add_test(NAME api COMMAND gravifix_api_tests)
+# The installed tree (cmake --install into a temporary prefix; examples/ built against it) and
+# the Debian package (cpack, dpkg -x, the demo's job from it).
+add_test(NAME install_consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/install_consumer.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+add_test(NAME deb_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/deb_package.sh ${CMAKE_BINARY_DIR})
+add_test(NAME readme_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/readme_examples.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+add_test(NAME cli_help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/cli_help.sh $<TARGET_FILE:gravifix> ${CMAKE_SOURCE_DIR})
