@@ -5,6 +5,7 @@
 # meshoptimizer and OpenMesh in the same run, one process per peer (its own peak RSS); then the
 # whole `gravifix simplify` process (read, simplify, check, measure, write) on each cleaned input.
 # Usage: bench/simplify_orders.sh [SHARED_DATA_DIR] [RUNS]   (inputs go to a temporary folder)
+# PEERS="gravifix meshopt openmesh" adds OpenMesh (about five minutes per input, one run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${1:-../shared/data}
@@ -18,7 +19,7 @@ for m in sample refined; do $b/mesh_variants shuffle "$tmp/$m.ply" "$tmp/${m}_sh
 median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
 printf '%-18s %-9s %10s %10s %10s %10s\n' input peer "simplify_s" "max_err_%" "mean_err_%" "peak_MiB"
 for m in sample sample_shuffled refined refined_shuffled; do
-  for peer in gravifix meshopt openmesh; do
+  for peer in ${PEERS:-gravifix meshopt}; do
     [ "$peer" = openmesh ] && r=1 || r=$runs
     out=$(for i in $(seq "$r"); do $b/bench_simplify --peer $peer --input "$tmp/$m.ply" --target 100000 | tail -1; done)
     s=$(echo "$out" | sed -E 's/.*\): ([0-9.]+) s,.*/\1/' | median)
