@@ -524,7 +524,7 @@ TEST_CASE("run: at the default plan the thread count does not change a byte", "[
     fs::create_directories(dir);
     gravifix::RunOptions o;
     o.out_dir = dir;
-    o.memory_budget = uint64_t(256) << 20;
+    o.memory_budget = uint64_t(160) << 20;
     o.threads = threads;
     o.targets = {20000};
     o.min_vertices = 1000;

@@ -78,8 +78,10 @@ constexpr uint64_t kVerifyBytesPerFace = 200;
 // The clusters are sized for this many in flight, whatever the machine: the cut decides the
 // result, so it must come from the input and the budget only (the same bytes on a laptop and on a
 // 32-core server); the thread count then decides how many of them run at once (at most this
-// many, each with its own parallel loops inside).
-constexpr uint64_t kPlannedInFlight = 4;
+// many, each with its own parallel loops inside). Planned for 4 in flight, the 27M sample was cut
+// into 77 clusters instead of 39: 18 % more time and a coarser 1M level (max error 0.0025 %
+// against 0.0013 %).
+constexpr uint64_t kPlannedInFlight = 2;
 
 
 void add_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {

@@ -297,7 +297,7 @@ class Simplifier {
   uint32_t nv_ = 0, nf_ = 0;
   std::vector<uint32_t> order_;       // working vertex id -> input vertex id (spatial_order.hpp)
   std::vector<uint32_t> rank_;        // input vertex id -> working vertex id
-  std::vector<uint32_t> face_order_;  // working face id -> input face id
+  std::vector<uint32_t> face_order_;  // working face id -> input face id (kept only for face flags)
   std::vector<double> X_;             // the input's positions, in working order
   std::vector<uint8_t> locked_;       // options.locked in working order, or empty
   double centre_[3] = {0, 0, 0}, scale_ = 1;  // normalisation: (p - centre) * scale, largest extent 1
@@ -1506,6 +1506,7 @@ SimplifyResult Simplifier::run() {
   build_adjacency();
   build_quadrics_and_boundary();
   build_guard();
+  if (in_.face_flags.empty()) std::vector<uint32_t>().swap(face_order_);  // only snapshots' flags need it
 
   emit_reached();
   if (next_ == targets_.size()) {  // every target at or above the referenced vertices
