@@ -592,7 +592,7 @@ TEST_CASE("clean: a boundary vertex flung far away in the plane is repaired with
   const CleanResult r = gravifix::clean_mesh(m);
   const double seconds = gftest::cpu_seconds() - t0;
   INFO("remaining: " << joined(r.log.remaining) << "; " << seconds << " CPU s, " << r.mesh.face_count() << " faces");
-  CHECK(seconds < 10);
+  CHECK(seconds < 10 * gftest::kBuildSlowdown);
   CHECK(r.mesh.face_count() < 4 * m.face_count());
   if (far < 1e9) {
     CHECK(r.log.success);
@@ -756,7 +756,7 @@ TEST_CASE("clean: the Stanford bunny keeps its 5 native holes", "[clean][real]")
   CHECK(gravifix::clean_status(r.log).str() ==
         "GFX1;v=35947>34834;f=69451>69451;shells=1>1;loops=5>5;nme=0>0;nmv=0>0;deg=0>0;dupv=0>0;dupf=0>0;si=0>0;"
         "flip=0>0;native=223/223;filled=0;dropped=0;iter=1;result=clean");
-  CHECK(seconds < 10);
+  CHECK(seconds < 10 * gftest::kBuildSlowdown);
 }
 
 TEST_CASE("clean: the zipper bunnies res2 and res4 (flaps and rim faces stored twice) come out clean", "[clean][real]") {
@@ -804,7 +804,7 @@ TEST_CASE("clean: real scans come out as one clean shell, or say what remains", 
       const CleanResult r = gravifix::clean_mesh(in);
       const double seconds = gftest::cpu_seconds() - t0;
       INFO(rel << ": remaining: " << joined(r.log.remaining) << "; " << seconds << " CPU s");
-      CHECK(seconds < 10);
+      CHECK(seconds < 10 * gftest::kBuildSlowdown);
       check_provenance(in, r);
       // The README's claim: every real mesh here comes out clean.
       CHECK(r.log.success);

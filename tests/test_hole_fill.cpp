@@ -20,6 +20,7 @@
 #include "mesh/exact_predicates.hpp"
 #include "mesh/hole_fill.hpp"
 #include "test_geometry.hpp"
+#include "test_util.hpp"
 
 using gravifix::HoleFillOptions;
 using gravifix::HoleLoop;
@@ -262,10 +263,12 @@ HoleLoop noisy_circle(Points& p, uint32_t n, uint32_t seed) {
   return loop;
 }
 
+// CPU seconds (gftest::cpu_seconds: a busy machine stretches only wall time), divided by the
+// build's slowdown so the bounds below hold for Release figures in a Debug build too.
 double seconds_for(const std::function<void()>& f) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = gftest::cpu_seconds();
   f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return (gftest::cpu_seconds() - t0) / gftest::kBuildSlowdown;
 }
 
 }  // namespace

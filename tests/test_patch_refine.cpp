@@ -18,6 +18,7 @@
 #include "mesh/exact_predicates.hpp"
 #include "mesh/hole_fill.hpp"
 #include "test_geometry.hpp"
+#include "test_util.hpp"
 #include "mesh/patch_refine.hpp"
 
 using gravifix::HoleLoop;
@@ -196,10 +197,12 @@ void check_inside_planar(const Hole& h, const RefinedPatch& r, bool ccw = true) 
   }
 }
 
+// CPU seconds (gftest::cpu_seconds: a busy machine stretches only wall time), divided by the
+// build's slowdown so the bounds below hold for Release figures in a Debug build too.
 double seconds_for(const std::function<void()>& f) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = gftest::cpu_seconds();
   f();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return (gftest::cpu_seconds() - t0) / gftest::kBuildSlowdown;
 }
 
 }  // namespace
@@ -442,8 +445,8 @@ TEST_CASE("patches of a few thousand triangles refine fast", "[refine]") {
                  << " new vertices in " << s << " s");
     CHECK(r.triangles.size() > 2000);
     check_valid(h, r);
-    // Measured 3-6 ms in Release; the bound leaves room for a slow or busy machine (and for
-    // sanitizer builds) but not for a quadratic step.
+    // Measured 3-6 ms in Release; the bound leaves room for a slow machine but not for a
+    // quadratic step.
     CHECK(s < 0.1);
   }
 }

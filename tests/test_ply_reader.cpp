@@ -733,7 +733,7 @@ TEST_CASE("bad input: absurd element counts are refused before allocating", "[pl
     gftest::write_bytes(p, bytes);
     const double t0 = gftest::cpu_seconds();
     REQUIRE_THROWS_AS(read_ply(p), PlyError);
-    CHECK(gftest::cpu_seconds() - t0 < 0.25);  // refused up front, not after allocating gigabytes or parsing
+    CHECK(gftest::cpu_seconds() - t0 < 0.25 * gftest::kBuildSlowdown);  // refused up front, not after allocating gigabytes or parsing
     CHECK_THAT(read_error(p), Contains(c.name));
   }
 }
@@ -769,7 +769,7 @@ TEST_CASE("bad input: negative or absurd list counts", "[ply][reader][errors]") 
     gftest::write_bytes(p, binary_file("property list uint int vertex_indices", cnt + idx));
     const double t0 = gftest::cpu_seconds();
     CHECK_THAT(read_error(p), Contains("absurd_count.ply") && Contains("byte"));
-    CHECK(gftest::cpu_seconds() - t0 < 0.25);
+    CHECK(gftest::cpu_seconds() - t0 < 0.25 * gftest::kBuildSlowdown);
   }
   SECTION("binary: absurd count in an unknown element that is skipped") {
     std::string s = "ply\nformat binary_little_endian 1.0\nelement range_grid 2\nproperty list uint int "
@@ -795,7 +795,7 @@ TEST_CASE("bad input: negative or absurd list counts", "[ply][reader][errors]") 
                                "0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n");  // line 13
     const double t0 = gftest::cpu_seconds();
     CHECK_THAT(read_error(p), Contains("absurd_count_ascii.ply") && Contains("line"));
-    CHECK(gftest::cpu_seconds() - t0 < 0.25);
+    CHECK(gftest::cpu_seconds() - t0 < 0.25 * gftest::kBuildSlowdown);
   }
 }
 

@@ -113,19 +113,11 @@ void write_sample(const std::string& path, uint64_t faces) {
 
 // Bounds for every bad-input case here: a failure is found and reported, not worked around at
 // length. CPU time (all threads), not wall time: a loaded machine stretches only the latter.
-// Defaults for inputs of at most 20K faces. A Debug build (-O0, build-asan/) is about ten times
-// slower, and AddressSanitizer's shadow memory about quadruples the resident set.
-#if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
-constexpr double kSlowdown = 10;
-constexpr uint64_t kBloat = 4;
-#else
-constexpr double kSlowdown = 1;
-constexpr uint64_t kBloat = 1;
-#endif
+// Defaults for inputs of at most 20K faces, scaled for a Debug or sanitizer build.
 void check_bounded(const Finished& f, double cpu_seconds = 5, uint64_t mib = 300) {
   INFO("child: " << f.cpu_seconds << " CPU s, peak " << f.peak_rss_bytes / (1 << 20) << " MiB");
-  CHECK(f.cpu_seconds < cpu_seconds * kSlowdown);
-  CHECK(f.peak_rss_bytes < ((mib * kBloat) << 20));
+  CHECK(f.cpu_seconds < cpu_seconds * gftest::kBuildSlowdown);
+  CHECK(f.peak_rss_bytes < ((mib * gftest::kBuildBloat) << 20));
 }
 
 }  // namespace

@@ -29,6 +29,17 @@ inline double cpu_seconds() {
   return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
+/// Factors for time and memory bounds in a Debug build (-O0 with asserts, as build-asan/ is made
+/// by scripts/test-sanitized.sh): about ten times slower, and AddressSanitizer's shadow memory
+/// about quadruples the resident set. 1 in the Release build the bounds were measured with.
+#if defined(__SANITIZE_ADDRESS__) || !defined(NDEBUG)
+constexpr double kBuildSlowdown = 10;
+constexpr uint64_t kBuildBloat = 4;
+#else
+constexpr double kBuildSlowdown = 1;
+constexpr uint64_t kBuildBloat = 1;
+#endif
+
 /// Equal bit patterns (so -0.0 differs from 0.0, and a NaN equals the same NaN).
 inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
