@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -16,6 +17,13 @@ inline std::string scratch_dir() {
     const std::string base = std::filesystem::is_directory("/dev/shm", ec) ? "/dev/shm" : "/tmp";
     const std::string d = base + "/gravifix-fuzz." + std::to_string(::getpid());
     std::filesystem::create_directories(d, ec);
+    // libFuzzer ends a fixed number of runs with exit(); by then `dir` may be destroyed, so the
+    // handler keeps its own copy (reachable, not a leak).
+    static const std::string* const kept = new std::string(d);
+    std::atexit([] {
+      std::error_code e;
+      std::filesystem::remove_all(*kept, e);
+    });
     return d;
   }();
   return dir;
