@@ -37,6 +37,7 @@ add_subdirectory(src/stream)
 add_subdirectory(src/mesh)
 add_subdirectory(src/simplify)
 add_subdirectory(src/pipeline)
+add_subdirectory(src/report)
 add_subdirectory(src/cli)
 
 if(GRAVIFIX_BUILD_TESTS)

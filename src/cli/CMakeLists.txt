@@ -16,6 +16,7 @@ add_executable(gravifix
   batch_runner.cpp
   merge_command.cpp
   report_format.cpp
+  report_command.cpp
 )
-target_link_libraries(gravifix PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
+target_link_libraries(gravifix PRIVATE gravifix_report gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
 set_target_properties(gravifix PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

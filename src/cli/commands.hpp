@@ -5,6 +5,10 @@
 #include <string>
 #include <vector>
 
+namespace gravifix::report {
+struct RunReport;
+}
+
 namespace gravifix::cli {
 
 /// Exit codes, documented in docs/cli.md.
@@ -24,6 +28,7 @@ int simplify_command(const std::vector<std::string>& args);
 int run_command(const std::vector<std::string>& args);
 int batch_command(const std::vector<std::string>& args);
 int merge_command(const std::vector<std::string>& args);
+int report_command(const std::vector<std::string>& args);
 
 /// "4G", "512M", "100K", "123" -> bytes; throws std::invalid_argument naming `option`.
 uint64_t parse_byte_size(const std::string& text, const std::string& option);
@@ -31,5 +36,10 @@ uint64_t parse_byte_size(const std::string& text, const std::string& option);
 /// std::invalid_argument naming `option` otherwise.
 uint64_t parse_count(const std::string& text, const std::string& option, uint64_t min = 0,
                      uint64_t max = UINT64_MAX);
+
+/// "1024x768" -> width, height (16 to 8192 each); throws std::invalid_argument naming `option`.
+void parse_report_size(const std::string& text, const std::string& option, int& width, int& height);
+/// "wrote DIR/SCAN_report.html (...)" and the report's notes, on stdout.
+void print_report(const report::RunReport& report);
 
 }  // namespace gravifix::cli

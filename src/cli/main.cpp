@@ -22,10 +22,13 @@ const char* kUsageText =
     "                     nested QEM levels keeping original vertices: SCAN_1M.ply, SCAN_100K.ply ...\n"
     "  run SCAN.ply [--out DIR] [--memory-budget 768M] [--threads N] [--targets ...]\n"
     "                     the whole pipeline in bounded memory: DIR/SCAN_clean.ply, the levels,\n"
-    "                     SCAN.log, SCAN.log.jsonl and SCAN.status; exit 4 when a check still fails\n"
+    "                     SCAN.log, SCAN.log.jsonl and SCAN.status; exit 4 when a check still fails;\n"
+    "                     --report [--report-size WxH]: also its report (see `report`)\n"
     "  batch IN_DIR --out OUT_DIR [--jobs N] [--memory-budget 4G] [--time-limit S] [--shard I/N] ...\n"
     "                     every *.ply under IN_DIR: diagnose, skip rules, `run` in child processes;\n"
     "                     OUT_DIR/<model>/ and OUT_DIR/summary.csv, summary.json; resumable\n"
+    "  report DIR/SCAN.log.jsonl [--input SCAN.ply] [--report-size 1024x768]\n"
+    "                     pictures and a page of a finished run: DIR/SCAN_report.html, DIR/report/\n"
     "  merge [--out DIR] OUT_DIR...\n"
     "                     join the shard summaries of one batch into summary.csv and summary.json\n"
     "  compare A.ply B.ply [--heatmap OUT.ply]\n"
@@ -56,6 +59,7 @@ int main(int argc, char** argv) {
     if (cmd == "run") return run_command(args);
     if (cmd == "batch") return batch_command(args);
     if (cmd == "merge") return merge_command(args);
+    if (cmd == "report") return report_command(args);
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsageText;
       return kOk;

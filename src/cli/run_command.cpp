@@ -17,6 +17,7 @@
 #include "pipeline/levels.hpp"
 #include "pipeline/chunk_store.hpp"
 #include "pipeline/run_pipeline.hpp"
+#include "report/run_report.hpp"
 
 namespace gravifix::cli {
 
@@ -66,13 +67,15 @@ void clean_up_and_exit() {
   // The run's threads go on until the exit: an output started meanwhile is caught by a later pass
   // (with the chunk folder gone they soon fail, and wait for the exit).
   const std::string suffix = ".tmp." + std::to_string(::getpid());
+  const std::filesystem::path out = g_out_dir.empty() ? "." : g_out_dir;
   for (int pass = 0; pass < 3; ++pass) {
     std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(g_out_dir.empty() ? "." : g_out_dir, ec)) {
-      const std::string n = e.path().filename().string();
-      if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
-        std::filesystem::remove(e.path(), ec);
-    }
+    for (const auto& folder : {out, out / "report"})  // the report's pictures are in report/
+      for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
+        const std::string n = e.path().filename().string();
+        if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+          std::filesystem::remove(e.path(), ec);
+      }
     ::usleep(20000);
   }
   ::_exit(130);
@@ -130,8 +133,9 @@ class ProgressDisplay {
 int run_command(const std::vector<std::string>& args) {
   std::string input;
   RunOptions opt;
-  bool quiet = false;
+  bool quiet = false, with_report = false;
   unsigned threads = 0;
+  report::RunReportOptions report_opt;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string& {
@@ -148,6 +152,8 @@ int run_command(const std::vector<std::string>& args) {
     else if (a == "--temp-dir") opt.temp_dir = value();
     else if (a == "--no-error") opt.measure_error = false;
     else if (a == "--quiet") quiet = true;
+    else if (a == "--report") with_report = true;
+    else if (a == "--report-size") parse_report_size(value(), "run: --report-size", report_opt.width, report_opt.height);
     else if (a.starts_with("-")) throw std::invalid_argument("run: unknown option " + a);
     else if (input.empty()) input = a;
     else throw std::invalid_argument("run: one input file at a time (use batch for folders)");
@@ -171,6 +177,14 @@ int run_command(const std::vector<std::string>& args) {
   }
   if (!quiet) std::cout << r.log_text;
   else std::cout << r.status << "\n";
+  if (with_report) {
+    if (!quiet) display(RunProgress{"report", 0, 1, r.seconds, -1});
+    report_opt.input = input;
+    const std::filesystem::path dir = g_out_dir.empty() ? "." : g_out_dir;
+    const report::RunReport rr =
+        report::write_run_report((dir / (std::filesystem::path(input).stem().string() + ".log.jsonl")).string(), report_opt);
+    if (!quiet) print_report(rr);
+  }
   if (!r.clean_ok || !r.levels_ok) {
     std::cerr << "gravifix: warning: " << input << ": " << (r.clean_ok ? "a level" : "the clean mesh")
               << " did not pass every check; the best result was written (see the log for what remains)\n";

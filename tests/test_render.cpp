@@ -1,0 +1,239 @@
+// The renderer: exact silhouettes of a known scene, heat maps, determinism across thread counts.
+#include <tbb/global_control.h>
+
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "mesh/scan_sample.hpp"
+#include "report/colour_map.hpp"
+#include "report/heat_map.hpp"
+#include "report/png_file.hpp"
+#include "report/render.hpp"
+#include "report/views.hpp"
+
+using namespace gravifix;
+using namespace gravifix::report;
+
+namespace {
+
+// The unit cube [0,1]^3, 12 triangles wound outwards.
+IndexedMesh unit_cube() {
+  IndexedMesh m;
+  for (int i = 0; i < 8; ++i) m.positions.insert(m.positions.end(), {double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
+  m.triangles = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+  return m;
+}
+
+// Looking down -z at the plane z = 2, centred on (cx, cy), `half` wide, square picture.
+View top_view(double cx, double cy, double half) {
+  View v;
+  v.name = "top";
+  v.center = {cx, cy, 2};
+  v.direction = {0, 0, -1};
+  v.right = {1, 0, 0};
+  v.up = {0, 1, 0};
+  v.light = {0, 0, 1};
+  v.half_width = v.half_height = half;
+  return v;
+}
+
+std::size_t count_hits(const Hits& h) {
+  return std::size_t(std::count_if(h.face.begin(), h.face.end(), [](uint32_t f) { return f != kNoHit; }));
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+}  // namespace
+
+TEST_CASE("a unit cube seen along an axis covers exactly its square of pixels", "[render]") {
+  const IndexedMesh cube = unit_cube();
+  RenderScene scene(cube);
+  // 100 x 100 pixels over [-0.5, 1.5]^2: a pixel is 0.02 wide, its centres never on the cube's
+  // edges, so the square [0, 1]^2 holds exactly 50 x 50 pixel centres.
+  const Hits h = scene.trace(top_view(0.5, 0.5, 1.0), 100, 100);
+  CHECK(count_hits(h) == 2500);
+  for (int y = 0; y < 100; ++y)
+    for (int x = 0; x < 100; ++x) {
+      const bool inside = x >= 25 && x < 75 && y >= 25 && y < 75;
+      REQUIRE((h.face[std::size_t(y) * 100 + std::size_t(x)] != kNoHit) == inside);
+    }
+  // Every hit is on the top face (z = 1: faces 2 and 3), one unit below the camera plane.
+  for (std::size_t i = 0; i < h.pixels(); ++i)
+    if (h.face[i] != kNoHit) {
+      REQUIRE((h.face[i] == 2 || h.face[i] == 3));
+      REQUIRE(h.depth[i] == Approx(1.0).margin(1e-6));
+    }
+  // Shifted by a quarter of the picture: 25 columns leave it.
+  const Hits shifted = scene.trace(top_view(1.0, 0.5, 1.0), 100, 100);
+  CHECK(count_hits(shifted) == 2500);
+  CHECK(shifted.face[50 * 100 + 0] != kNoHit);
+  CHECK(shifted.face[50 * 100 + 50] == kNoHit);
+  // A wide picture (200 x 100 over [-1.5, 2.5] x [-0.5, 1.5]): the same square of 50 x 50.
+  View wide = top_view(0.5, 0.5, 2.0);
+  wide.half_height = 1.0;
+  CHECK(count_hits(scene.trace(wide, 200, 100)) == 2500);
+}
+
+TEST_CASE("shading: a face towards the light is brighter than one at a slant; background stays", "[render]") {
+  const IndexedMesh cube = unit_cube();
+  RenderScene scene(cube);
+  View v = top_view(0.5, 0.5, 1.0);
+  const Hits h = scene.trace(v, 100, 100);
+  Paint p;
+  p.base = {200, 100, 50};
+  p.ambient = 0.25;
+  const Image lit = shade(h, cube, v, p);
+  CHECK(lit.at(50, 50) == Rgb{200, 100, 50});  // light along the normal: full Lambert
+  CHECK(lit.at(0, 0) == p.background);
+  v.light = {1, 0, 0};  // grazing: ambient only
+  const Image dark = shade(h, cube, v, p);
+  CHECK(dark.at(50, 50) == Rgb{50, 25, 13});
+}
+
+TEST_CASE("face classes paint faces with their palette colour", "[render]") {
+  const IndexedMesh cube = unit_cube();
+  RenderScene scene(cube);
+  const View v = top_view(0.5, 0.5, 1.0);
+  const Hits h = scene.trace(v, 100, 100);
+  std::vector<uint8_t> cls(cube.face_count(), 0);
+  cls[2] = 1;  // one of the two top triangles
+  Paint p;
+  p.face_class = &cls;
+  p.palette = {Rgb{255, 0, 0}};
+  const Image img = shade(h, cube, v, p);
+  std::size_t red = 0, base = 0;
+  for (std::size_t i = 0; i < h.pixels(); ++i) {
+    if (h.face[i] == kNoHit) continue;
+    const Rgb c = img.at(int(i % 100), int(i / 100));
+    red += c == Rgb{255, 0, 0};
+    base += c == p.base;
+    REQUIRE((c == Rgb{255, 0, 0}) == (h.face[i] == 2));
+  }
+  CHECK(red > 1000);
+  CHECK(red + base == 2500);
+}
+
+TEST_CASE("edges are drawn where they are seen and hidden behind the surface", "[render]") {
+  const IndexedMesh cube = unit_cube();
+  RenderScene scene(cube);
+  const View v = top_view(0.5, 0.5, 1.0);
+  const Hits h = scene.trace(v, 100, 100);
+  Paint p;
+  const Image plain = shade(h, cube, v, p);
+  Image top = plain, bottom = plain;
+  // The diagonals of the top face (seen) and of the bottom face (behind it), which cross the
+  // picture's inside, away from the outline where both sides would show.
+  draw_edges(top, h, v, cube, {{5, 6}}, Rgb{0, 0, 255});
+  draw_edges(bottom, h, v, cube, {{1, 2}}, Rgb{0, 0, 255});
+  std::size_t blue_top = 0, changed_bottom = 0;
+  for (int y = 30; y < 70; ++y)
+    for (int x = 30; x < 70; ++x) {
+      blue_top += top.at(x, y) == Rgb{0, 0, 255};
+      changed_bottom += !(bottom.at(x, y) == plain.at(x, y));
+    }
+  CHECK(blue_top >= 40);
+  CHECK(changed_bottom == 0);
+}
+
+TEST_CASE("a heat map of a mesh against itself is uniformly the colour of 0", "[render]") {
+  ScanSampleOptions so;
+  so.rows = 40;
+  so.cols = 80;
+  const IndexedMesh sherd = make_scan_sample(so);
+  RenderScene scene(sherd);
+  SurfaceIndex self(sherd);
+  const double diagonal = surface_diagonal(sherd);
+  for (const View& v : principal_views(sherd, 320, 240)) {
+    const Hits h = scene.trace(v, 320, 240);
+    const PixelDistances d = pixel_distances(h, sherd, self);
+    REQUIRE(count_hits(h) > 1000);
+    CHECK(d.max < kHeatFloorOfDiagonal * diagonal);
+    const Image img = heat_picture(h, sherd, v, d, heat_scale(d.max, diagonal));
+    // Every hit pixel has viridis(0) shaded, nothing else: same hue, so each channel is the
+    // colour of 0 times one light factor.
+    Paint p;
+    p.base = viridis(0);
+    p.vertex_colours = false;
+    p.ambient = 0.55;
+    const Image expected = shade(h, sherd, v, p);
+    CHECK((img.rgb == expected.rgb));
+  }
+}
+
+TEST_CASE("a heat map shows a shifted copy's offset and marks its maximum", "[render]") {
+  IndexedMesh plate;
+  for (int j = 0; j <= 10; ++j)
+    for (int i = 0; i <= 10; ++i) plate.positions.insert(plate.positions.end(), {i * 0.1, j * 0.1, 0.0});
+  for (uint32_t j = 0; j < 10; ++j)
+    for (uint32_t i = 0; i < 10; ++i) {
+      const uint32_t a = j * 11 + i;
+      plate.triangles.insert(plate.triangles.end(), {a, a + 1, a + 12, a, a + 12, a + 11});
+    }
+  IndexedMesh lifted = plate;
+  for (std::size_t v = 0; v < lifted.vertex_count(); ++v) lifted.positions[3 * v + 2] = 0.01 * lifted.positions[3 * v];
+  SurfaceIndex ref(plate);
+  RenderScene scene(lifted);
+  const View v = top_view(0.5, 0.5, 0.6);
+  const Hits h = scene.trace(v, 120, 120);
+  const PixelDistances d = pixel_distances(h, lifted, ref);
+  CHECK(d.max == Approx(0.01).margin(2e-4));  // the lifted edge x = 1 is 0.01 above the plate
+  CHECK(d.max_x > 100);                        // and on the right of the picture
+  const Image img = heat_picture(h, lifted, v, d, heat_scale(d.max, std::sqrt(2.0)));
+  CHECK(img.at(d.max_x + 9, d.max_y) == Rgb{255, 40, 40});  // the marker's ring
+}
+
+TEST_CASE("renders are byte-identical PNGs for any thread count", "[render]") {
+  ScanSampleOptions so;
+  so.rows = 80;
+  so.cols = 160;
+  const IndexedMesh sherd = make_scan_sample(so);
+  const auto dir = std::filesystem::temp_directory_path() / "gravifix_test_render";
+  std::filesystem::create_directories(dir);
+  std::vector<std::string> bytes;
+  for (int threads : {1, 2, 3}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    RenderScene scene(sherd);
+    std::string all;
+    for (const View& v : principal_views(sherd, 400, 300)) {
+      const Hits h = scene.trace(v, 400, 300);
+      const std::string path = (dir / ("t" + std::to_string(threads) + v.name + ".png")).string();
+      write_png(path, shade(h, sherd, v, Paint{}));
+      all += file_bytes(path);
+      // The PNG holds the picture exactly.
+      CHECK((read_png(path).rgb == shade(h, sherd, v, Paint{}).rgb));
+    }
+    bytes.push_back(all);
+  }
+  CHECK(bytes[0].size() > 3000);
+  CHECK((bytes[0] == bytes[1]));
+  CHECK((bytes[0] == bytes[2]));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("principal views look at a plate's faces and along its edge", "[render]") {
+  IndexedMesh plate;  // 4 x 1 in x and y, in z = 0
+  for (int j = 0; j <= 4; ++j)
+    for (int i = 0; i <= 16; ++i) plate.positions.insert(plate.positions.end(), {i * 0.25, j * 0.25, 0.0});
+  for (uint32_t j = 0; j < 4; ++j)
+    for (uint32_t i = 0; i < 16; ++i) {
+      const uint32_t a = j * 17 + i;
+      plate.triangles.insert(plate.triangles.end(), {a, a + 1, a + 18, a, a + 18, a + 17});
+    }
+  const std::vector<View> views = principal_views(plate, 400, 300);
+  REQUIRE(views.size() == 3);
+  CHECK(std::abs(views[0].direction[2]) == Approx(1));  // the faces: along z
+  CHECK(std::abs(views[1].direction[2]) == Approx(1));
+  CHECK(views[0].direction[2] == Approx(-views[1].direction[2]));
+  CHECK(std::abs(views[2].direction[1]) == Approx(1));  // edge-on: along the plate's width
+  CHECK(std::abs(views[0].right[0]) == Approx(1));      // its length across the picture
+  RenderScene scene(plate);
+  const Hits h = scene.trace(views[0], 400, 300);
+  // 4 x 1 framed with a 5 % margin across 400 pixels: a pixel is 4.2 / 400 wide.
+  const double pixel = 4 * 1.05 / 400;
+  CHECK(double(count_hits(h)) == Approx((4 / pixel) * (1 / pixel)).epsilon(0.02));
+}
