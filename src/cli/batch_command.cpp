@@ -24,6 +24,7 @@
 #include "batch_runner.hpp"
 #include "commands.hpp"
 #include "mesh/status_string.hpp"
+#include "report/batch_report.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 
@@ -100,6 +101,13 @@ class FolderLock {
  private:
   int fd_ = -1;
 };
+
+// OUT_DIR/report.html (`--report`) from the summary's rows; the models' pages come from their runs.
+void write_batch_page(const fs::path& out_dir, const std::string& summary_csv) {
+  const std::vector<CsvRecord> records = parse_csv(summary_csv, (out_dir / "summary.csv").string());
+  if (records.empty()) return;
+  std::cout << "wrote " << report::write_batch_report(out_dir.string(), records[0], {records.begin() + 1, records.end()}) << "\n";
+}
 
 class Batch {
  public:
@@ -363,6 +371,7 @@ int Batch::finish(bool nothing_to_do) {
   write_text_atomic((out_dir_ / (base + ".json")).string(), rows_json(rows, options_, opt_.timings));
   std::error_code ec;
   fs::remove_all(work_dir_, ec);
+  if (opt_.report) write_batch_page(out_dir_, rows_csv(rows, {opt_.timings, false}));
   const BatchTotals totals = batch_totals(rows);
   if (nothing_to_do)
     progress_->note("gravifix batch: nothing to do: " + models_text(rows.size()) +

@@ -128,6 +128,15 @@ BatchRow new_row(BatchModel& model, const std::string& options) {
   return row;
 }
 
+// The run's pictures (`run --report`) go into the model's report/ file by file: that folder name
+// could also be another model's folder (a model report.ply beside the model's own folder), so it
+// is never removed as a whole.
+static void move_report_pictures(const fs::path& from, const fs::path& to) {
+  fs::create_directories(to);
+  for (const auto& e : fs::directory_iterator(from))
+    if (e.is_regular_file()) fs::rename(e.path(), to / e.path().filename());
+}
+
 void publish_model(const BatchModel& model, const BatchRow& row, bool settled, const fs::path& staged,
                    bool all_staged) {
   const fs::path folder = model.folder;
@@ -139,6 +148,10 @@ void publish_model(const BatchModel& model, const BatchRow& row, bool settled, c
     if (e.is_regular_file() || e.is_symlink()) fs::remove(e.path());
   if (!staged.empty() && fs::is_directory(staged)) {
     for (const auto& e : fs::directory_iterator(staged)) {
+      if (all_staged && e.is_directory() && e.path().filename() == "report") {
+        move_report_pictures(e.path(), folder / "report");
+        continue;
+      }
       if (!e.is_regular_file()) continue;
       if (!all_staged && e.path().extension() != ".stderr") continue;
       fs::rename(e.path(), folder / e.path().filename());

@@ -78,6 +78,7 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
     else if (a == "--quiet") o.quiet = true;
     else if (a == "--rehash") o.rehash = true;
     else if (a == "--redo") o.redo = true;
+    else if (a == "--report") o.report = true;
     else if (a == "--gravifix") o.gravifix = value();
     else if (a.starts_with("-")) throw std::invalid_argument("batch: unknown option " + a);
     else if (o.in_dir.empty()) o.in_dir = a;
@@ -151,6 +152,7 @@ std::vector<std::string> run_argv(const BatchOptions& o, const std::string& rel,
                                    "--max-iterations", std::to_string(o.max_iterations)};
   if (!o.measure_error) argv.push_back("--no-error");
   if (o.cluster_faces) argv.insert(argv.end(), {"--cluster-faces", std::to_string(o.cluster_faces)});
+  if (o.report) argv.push_back("--report");
   return argv;
 }
 

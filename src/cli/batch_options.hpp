@@ -27,6 +27,7 @@ struct BatchOptions {
   unsigned threads = 0;                      // per child; 0: chosen from the jobs in flight
   // The batch itself.
   bool timings = true, quiet = false, rehash = false, redo = false;
+  bool report = false;                       // every run writes its report; the batch writes OUT_DIR/report.html
   std::string gravifix;                      // the binary the children run; empty: this one
 };
 

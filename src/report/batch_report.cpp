@@ -42,9 +42,11 @@ const char* kScript = R"JS(
     state.dir = state.col === col ? -state.dir : 1;
     state.col = col;
     var rows = Array.prototype.slice.call(body.rows);
+    // Numbers before words before empty cells, whichever the direction: a consistent order.
+    function rank(x) { return typeof x === 'number' ? 0 : x === '' ? 2 : 1; }
     rows.sort(function (a, b) {
       var x = key(a, col), y = key(b, col);
-      if (typeof x !== typeof y) { x = String(x); y = String(y); }
+      if (rank(x) !== rank(y)) return rank(x) - rank(y);
       return (x < y ? -1 : x > y ? 1 : 0) * state.dir;
     });
     rows.forEach(function (r) { body.appendChild(r); });

@@ -213,6 +213,30 @@ void draw_edges(Image& image, const Hits& hits, const View& view, const IndexedM
   }
 }
 
+void draw_face_rings(Image& image, const Hits& hits, const View& view, const IndexedMesh& mesh,
+                     const std::vector<uint32_t>& faces, Rgb colour) {
+  const double px = 2 * view.half_width / image.width, py = 2 * view.half_height / image.height;
+  const double tolerance = 2 * std::max(px, py);
+  std::vector<std::pair<int, int>> drawn;
+  for (uint32_t f : faces) {
+    double c[3] = {0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 3; ++j) c[j] += mesh.positions[3 * std::size_t(mesh.triangles[3 * std::size_t(f) + std::size_t(k)]) + std::size_t(j)] / 3;
+    const double d[3] = {c[0] - view.center[0], c[1] - view.center[1], c[2] - view.center[2]};
+    const double fx = (dot(d, view.right) + view.half_width) / px - 0.5, fy = (view.half_height - dot(d, view.up)) / py - 0.5;
+    if (!std::isfinite(fx + fy)) continue;
+    const int x = int(std::lround(fx)), y = int(std::lround(fy));
+    if (x < 0 || y < 0 || x >= image.width || y >= image.height) continue;
+    const std::size_t i = std::size_t(y) * std::size_t(image.width) + std::size_t(x);
+    if (hits.face[i] != kNoHit && double(hits.depth[i]) + tolerance < dot(d, view.direction)) continue;  // hidden
+    bool near = false;
+    for (const auto& [dx, dy] : drawn) near |= (dx - x) * (dx - x) + (dy - y) * (dy - y) < 16 * 16;
+    if (near) continue;
+    drawn.emplace_back(x, y);
+    draw_marker(image, x, y, colour);
+  }
+}
+
 void draw_marker(Image& image, int x, int y, Rgb colour) {
   for (int dy = -14; dy <= 14; ++dy)
     for (int dx = -14; dx <= 14; ++dx) {

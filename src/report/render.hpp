@@ -69,6 +69,11 @@ std::vector<double> hit_points(const Hits& hits, const IndexedMesh& mesh, std::v
 void draw_edges(Image& image, const Hits& hits, const View& view, const IndexedMesh& mesh,
                 const std::vector<std::pair<uint32_t, uint32_t>>& edges, Rgb colour);
 
+/// A ring (draw_marker) around every listed face seen in the picture, skipping faces within 16
+/// pixels of a ring already drawn: a few faces among millions are found at a glance.
+void draw_face_rings(Image& image, const Hits& hits, const View& view, const IndexedMesh& mesh,
+                     const std::vector<uint32_t>& faces, Rgb colour);
+
 /// A ring around pixel (x, y), dark outside and `colour` inside, to mark a location.
 void draw_marker(Image& image, int x, int y, Rgb colour);
 

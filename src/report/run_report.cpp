@@ -66,6 +66,15 @@ std::string count_text(uint64_t n) {
 
 std::string mib(uint64_t bytes) { return fmt("%.0f MiB", double(bytes) / double(1 << 20)); }
 
+// The faces of class `c`, when few enough to ring each one (more would cover the picture).
+std::vector<uint32_t> faces_of(const std::vector<uint8_t>& face_class, uint8_t c) {
+  std::vector<uint32_t> out;
+  for (std::size_t f = 0; f < face_class.size(); ++f)
+    if (face_class[f] == c) out.push_back(uint32_t(f));
+  if (out.size() > 2000) out.clear();
+  return out;
+}
+
 uint64_t header_faces(const std::string& path) {
   const PlyHeader h = read_ply_header(path);
   const PlyElement* f = h.element("face");
@@ -184,13 +193,15 @@ class Reporter {
       draw_edges(img, h, v, in, class_edges(in, d.face_class, kNonManifold), kNonManifoldColour);
       draw_edges(img, h, v, in, class_edges(in, d.face_class, kIntersecting), kIntersectingColour);
       draw_edges(img, h, v, in, class_edges(in, d.face_class, kDegenerate), kDegenerateColour);
+      for (uint8_t c : {kNonManifold, kIntersecting, kDegenerate})
+        draw_face_rings(img, h, v, in, faces_of(d.face_class, c), paint.palette[c - 1]);
       s.pictures.push_back({save(img, "input_" + v.name), v.name});
     }
     s.intro_html = "<p>" + html_escape(path) + ": " + count_text(in.vertex_count()) + " vertices, " +
                    count_text(in.face_count()) + " faces. " + swatch(kNonManifoldColour) + " non-manifold (" +
                    count_text(d.nonmanifold) + " faces) " + swatch(kIntersectingColour) + " self-intersecting (" +
                    count_text(d.intersecting) + " faces) " + swatch(kDegenerateColour) + " degenerate (" +
-                   count_text(d.degenerate) + " faces, drawn as lines: they have no area)</p>";
+                   count_text(d.degenerate) + " faces, drawn as lines: they have no area); each ringed (up to 2,000 per kind)</p>";
     sections_.push_back(s);
   }
 
@@ -213,13 +224,14 @@ class Reporter {
       const Hits h = scene.trace(v, opt_.width, opt_.height);
       Image img = shade(h, m, v, paint);
       draw_edges(img, h, v, m, rims, kRimColour);
+      draw_face_rings(img, h, v, m, faces_of(filled, 1), kFilledColour);
       s.pictures.push_back({save(img, "clean_" + v.name), v.name});
     }
     const Hits th = scene.trace(thumb_views_[0], kThumbWidth, kThumbHeight);
     save(shade(th, m, thumb_views_[0], paint), "thumb");
     s.intro_html = "<p>" + count_text(m.vertex_count()) + " vertices, " + count_text(m.face_count()) +
                    " faces, in its vertex colours. " + swatch(kFilledColour) + " faces made by hole filling (" +
-                   count_text(n_filled) + ", where removed defects left holes) " + swatch(kRimColour) +
+                   count_text(n_filled) + ", where removed defects left holes; ringed) " + swatch(kRimColour) +
                    " native hole rims (" + count_text(rims.size()) + " boundary edges)</p>";
     sections_.push_back(s);
   }
