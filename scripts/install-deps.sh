@@ -2,7 +2,9 @@
 # Installs every build, test and benchmark dependency of gravifix from Debian's packages.
 set -euo pipefail
 pkgs=(build-essential cmake libboost-dev libboost-iostreams-dev libopenmesh-dev libtbb-dev libembree-dev catch2
-      libcgal-dev libmeshoptimizer-dev time parallel)
+      libpng-dev nlohmann-json3-dev
+      libcgal-dev libmeshoptimizer-dev time parallel
+      chromium python3)  # the browser test of the report pages (ctest browser)
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

@@ -18,3 +18,6 @@ else()
   message(WARNING "CGAL (libcgal-dev) not found: the exact-oracle tests are not built")
 endif()
 add_test(NAME unit COMMAND gravifix_tests)
+# The report pages in headless Chromium (issue 21); needs Debian's chromium and python3.
+add_test(NAME browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/browser_test.sh $<TARGET_FILE:gravifix>
+                              ${CMAKE_CURRENT_BINARY_DIR}/browser_test)

@@ -36,7 +36,7 @@ std::string bar_chart_svg(const std::vector<std::string>& labels, const std::vec
   const int row = 22, label_w = 190, bar_w = 420, width = label_w + bar_w + 110;
   const double top = std::max(1e-12, values.empty() ? 1.0 : *std::max_element(values.begin(), values.end()));
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << row * labels.size() + 6
+  s << "<svg width=\"" << width << "\" height=\"" << row * labels.size() + 6
     << "\" font-family=\"sans-serif\" font-size=\"12\">";
   for (std::size_t i = 0; i < labels.size(); ++i) {
     const double w = std::max(0.0, values[i]) / top * bar_w;
@@ -65,7 +65,7 @@ std::string scatter_log_svg(const std::vector<ScatterSeries>& series, const std:
   auto px = [&](double v) { return L + (std::log10(v) - xlo) / (xhi - xlo) * (W - L - R); };
   auto py = [&](double v) { return H - B - (std::log10(v) - ylo) / (yhi - ylo) * (H - T - B); };
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H
+  s << "<svg width=\"" << W << "\" height=\"" << H
     << "\" font-family=\"sans-serif\" font-size=\"11\"><rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W - L - R
     << "\" height=\"" << H - T - B << "\" fill=\"none\" stroke=\"#888\"/>";
   for (double d = xlo; d <= xhi; d += 1) {
@@ -100,7 +100,7 @@ std::string scatter_log_svg(const std::vector<ScatterSeries>& series, const std:
 std::string colour_bar_svg(double scale, double diagonal) {
   const int W = 420, bar_h = 16;
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W + 80 << "\" height=\"52\" font-family=\"sans-serif\" "
+  s << "<svg width=\"" << W + 80 << "\" height=\"52\" font-family=\"sans-serif\" "
        "font-size=\"11\"><defs><linearGradient id=\"viridis\">";
   for (int i = 0; i <= 16; ++i)
     s << "<stop offset=\"" << fmt("%.4f", i / 16.0) << "\" stop-color=\"" << hex(viridis(i / 16.0)) << "\"/>";
