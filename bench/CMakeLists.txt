@@ -46,3 +46,7 @@ endif()
 # Thin plates with and without the intersection guard (bench/thin_plates.cpp).
 add_executable(thin_plates thin_plates.cpp)
 target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
+
+# The report's renderer: one 1024x768 picture of a 1M-vertex level (docs/benchmarks.md).
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE gravifix_report gravifix_mesh gravifix_stream)

@@ -15,7 +15,9 @@ void parse_report_size(const std::string& text, const std::string& option, int& 
 }
 
 void print_report(const report::RunReport& r) {
-  std::cout << "wrote " << r.html_path << " (" << r.pictures.size() << " pictures in report/, " << r.seconds << " s)\n";
+  std::cout << "wrote " << r.html_path << " (" << r.pictures.size() << " pictures in report/, " << r.seconds << " s:";
+  for (const auto& [step, seconds] : r.timings) std::cout << " " << step << " " << seconds;
+  std::cout << ")\n";
   for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
 }
 

@@ -37,6 +37,9 @@ RenderScene::RenderScene(const IndexedMesh& mesh) : mesh_(mesh), impl_(std::make
   RTCDevice device = shared_embree_device();
   impl_->scene = rtcNewScene(device);
   rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+  // One picture traces under a million rays: the quick Morton build costs less than the rays it
+  // would save (measured in docs/benchmarks.md).
+  rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_LOW);
   RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vb = static_cast<float*>(
       rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), std::max<std::size_t>(nv, 1)));

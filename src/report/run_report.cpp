@@ -9,6 +9,8 @@
 #include <optional>
 #include <sstream>
 
+#include <tbb/parallel_for.h>
+
 #include "../mesh/status_string.hpp"
 #include "../mesh/surface_distance.hpp"
 #include "../stream/atomic_write.hpp"
@@ -104,14 +106,21 @@ class Reporter {
     std::error_code ec;
     fs::create_directories(pic_dir_, ec);
     if (ec) throw IoError(pic_dir_.string() + ": cannot create the pictures' folder: " + ec.message());
-    load_reference();
-    input_section();
-    clean_section();
-    level_sections();
-    write_views();
-    r_.html_path = (dir_ / (log_.stem + "_report.html")).string();
-    r_.notes = notes_;
-    write_text_atomic(r_.html_path, page());
+    auto step = [&](const char* name, auto&& work) {
+      const auto t = std::chrono::steady_clock::now();
+      work();
+      r_.timings.emplace_back(name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
+    };
+    step("load clean", [&] { load_reference(); });
+    step("input", [&] { input_section(); });
+    step("clean", [&] { clean_section(); });
+    step("levels", [&] { level_sections(); });
+    step("page", [&] {
+      write_views();
+      r_.html_path = (dir_ / (log_.stem + "_report.html")).string();
+      r_.notes = notes_;
+      write_text_atomic(r_.html_path, page());
+    });
     r_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r_;
   }
@@ -145,11 +154,18 @@ class Reporter {
     return p;
   }
 
-  std::string save(const Image& img, const std::string& what) {
+  // The picture is kept until flush(): the PNGs of a section are compressed in parallel (zlib
+  // is serial per picture, and a section's three pictures are ready together).
+  std::string save(Image img, const std::string& what) {
     const std::string name = log_.stem + "_" + what + ".png";
-    write_png((pic_dir_ / name).string(), img);
+    pending_.emplace_back((pic_dir_ / name).string(), std::move(img));
     r_.pictures.push_back((pic_dir_ / name).string());
     return "report/" + name;
+  }
+
+  void flush() {
+    tbb::parallel_for(std::size_t(0), pending_.size(), [&](std::size_t i) { write_png(pending_[i].first, pending_[i].second); });
+    pending_.clear();
   }
 
   std::string input_path() const {
@@ -195,8 +211,9 @@ class Reporter {
       draw_edges(img, h, v, in, class_edges(in, d.face_class, kDegenerate), kDegenerateColour);
       for (uint8_t c : {kNonManifold, kIntersecting, kDegenerate})
         draw_face_rings(img, h, v, in, faces_of(d.face_class, c), paint.palette[c - 1]);
-      s.pictures.push_back({save(img, "input_" + v.name), v.name});
+      s.pictures.push_back({save(std::move(img), "input_" + v.name), v.name});
     }
+    flush();
     s.intro_html = "<p>" + html_escape(path) + ": " + count_text(in.vertex_count()) + " vertices, " +
                    count_text(in.face_count()) + " faces. " + swatch(kNonManifoldColour) + " non-manifold (" +
                    count_text(d.nonmanifold) + " faces) " + swatch(kIntersectingColour) + " self-intersecting (" +
@@ -225,10 +242,11 @@ class Reporter {
       Image img = shade(h, m, v, paint);
       draw_edges(img, h, v, m, rims, kRimColour);
       draw_face_rings(img, h, v, m, faces_of(filled, 1), kFilledColour);
-      s.pictures.push_back({save(img, "clean_" + v.name), v.name});
+      s.pictures.push_back({save(std::move(img), "clean_" + v.name), v.name});
     }
     const Hits th = scene.trace(thumb_views_[0], kThumbWidth, kThumbHeight);
     save(shade(th, m, thumb_views_[0], paint), "thumb");
+    flush();
     s.intro_html = "<p>" + count_text(m.vertex_count()) + " vertices, " + count_text(m.face_count()) +
                    " faces, in its vertex colours. " + swatch(kFilledColour) + " faces made by hole filling (" +
                    count_text(n_filled) + ", where removed defects left holes; ringed) " + swatch(kRimColour) +
@@ -252,6 +270,7 @@ class Reporter {
         shaded.pictures.push_back({save(shade(hits.back(), m, v, Paint{}), "level_" + l.name + "_" + v.name), v.name});
       }
       sections_.push_back(shaded);
+      flush();
       if (!reference) continue;
       std::vector<PixelDistances> d;
       double top = 0;
@@ -276,6 +295,7 @@ class Reporter {
                         (l.max_error_percent >= 0 ? fmt("%.4f", l.max_error_percent) + " %" : std::string("not measured")) +
                         ".</p>" + colour_bar_svg(scale, diagonal_);
       sections_.push_back(heat);
+      flush();
     }
   }
 
@@ -397,6 +417,7 @@ class Reporter {
   std::vector<View> views_, thumb_views_;
   std::vector<Section> sections_;
   std::vector<std::string> notes_;
+  std::vector<std::pair<std::string, Image>> pending_;  // pictures made, not yet written (flush)
   std::string views_json_;
   RunReport r_;
 };

@@ -4,6 +4,7 @@
 // it is still there. Self-contained: no network, no script from outside.
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gravifix::report {
@@ -22,6 +23,7 @@ struct RunReport {
   std::string html_path;
   std::vector<std::string> pictures;  // every PNG written
   std::vector<std::string> notes;     // what could not be drawn and why (also on the page)
+  std::vector<std::pair<std::string, double>> timings;  // seconds per step: load, input, clean, levels, page
   double seconds = 0;
 };
 
