@@ -8,6 +8,9 @@
 
 #include "mesh/scan_sample.hpp"
 #include "report/colour_map.hpp"
+#include "report/mesh_marks.hpp"
+#include "report/streamed_distance.hpp"
+#include "stream/ply_writer.hpp"
 #include "report/heat_map.hpp"
 #include "report/png_file.hpp"
 #include "report/render.hpp"
@@ -159,7 +162,7 @@ TEST_CASE("a heat map of a mesh against itself is uniformly the colour of 0", "[
     Paint p;
     p.base = viridis(0);
     p.vertex_colours = false;
-    p.ambient = 0.55;
+    p.ambient = kHeatAmbient;
     const Image expected = shade(h, sherd, v, p);
     CHECK((img.rgb == expected.rgb));
   }
@@ -236,4 +239,54 @@ TEST_CASE("principal views look at a plate's faces and along its edge", "[render
   // 4 x 1 framed with a 5 % margin across 400 pixels: a pixel is 4.2 / 400 wide.
   const double pixel = 4 * 1.05 / 400;
   CHECK(double(count_hits(h)) == Approx((4 / pixel) * (1 / pixel)).epsilon(0.02));
+}
+
+TEST_CASE("defect faces and boundary edges of hand-made meshes", "[render]") {
+  // Three triangles on the edge {0, 1} (a fin), and a fourth one alone with a repeated index.
+  IndexedMesh m;
+  m.positions = {0, 0, 0, 1, 0, 0, 0.5, 1, 0, 0.5, -1, 0, 0.5, 0, 1, 5, 5, 5};
+  m.triangles = {0, 1, 2, 1, 0, 3, 0, 1, 4, 5, 5, 0};
+  const DefectFaces d = find_defect_faces(m);
+  CHECK(d.nonmanifold == 3);
+  CHECK(d.degenerate == 1);
+  CHECK(d.face_class == std::vector<uint8_t>{kNonManifold, kNonManifold, kNonManifold, kDegenerate});
+  CHECK(class_edges(m, d.face_class, kDegenerate).size() == 3);
+  // One triangle: its three edges are boundary; two sharing an edge: four.
+  IndexedMesh t;
+  t.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+  t.triangles = {0, 1, 2};
+  CHECK(boundary_edges(t).size() == 3);
+  t.triangles = {0, 1, 2, 1, 3, 2};
+  const auto rims = boundary_edges(t);
+  CHECK(rims.size() == 4);
+  CHECK(std::find(rims.begin(), rims.end(), std::pair<uint32_t, uint32_t>(1, 2)) == rims.end());
+  CHECK(find_defect_faces(t).nonmanifold == 0);
+  // Two triangles piercing each other.
+  IndexedMesh x;
+  x.positions = {0, 0, 0, 2, 0, 0, 0, 2, 0, 0.5, 0.5, -1, 0.5, 0.5, 1, 3, 3, 0};
+  x.triangles = {0, 1, 2, 3, 4, 5};
+  CHECK(find_defect_faces(x).intersecting == 2);
+}
+
+TEST_CASE("distances to a surface read in blocks equal those of the whole mesh", "[render]") {
+  ScanSampleOptions so;
+  so.rows = 30;
+  so.cols = 60;
+  const IndexedMesh sherd = make_scan_sample(so);
+  const auto dir = std::filesystem::temp_directory_path() / "gravifix_test_streamed";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "sherd.ply").string();
+  write_ply(path, sherd);
+  // Points around the sherd: its vertices pushed out along a fixed direction by varying amounts.
+  std::vector<double> pts;
+  for (std::size_t v = 0; v < sherd.vertex_count(); v += 7)
+    for (int k = 0; k < 3; ++k) pts.push_back(sherd.positions[3 * v + std::size_t(k)] + 0.01 * double(v % 13) * (k + 1));
+  const std::vector<double> whole = SurfaceIndex(sherd).distances(pts);
+  for (std::size_t block : {std::size_t(500), std::size_t(1) << 20}) {
+    const FileDistances fd = distances_to_file_surface(path, pts, dir.string(), block);
+    REQUIRE(fd.distance.size() == whole.size());
+    for (std::size_t i = 0; i < whole.size(); ++i) REQUIRE(fd.distance[i] == whole[i]);
+    CHECK(fd.diagonal == surface_diagonal(sherd));
+  }
+  std::filesystem::remove_all(dir);
 }

@@ -69,7 +69,12 @@ TEST_CASE("run --report writes a self-contained page with every picture, repeata
   CHECK(html.find("<td><code>nme</code></td><td>4</td><td>0</td>") != std::string::npos);
   CHECK(html.find("<td><code>l5k</code></td>") != std::string::npos);
   CHECK(html.find("<svg") != std::string::npos);  // timings
-  CHECK(html.find("non-manifold (") != std::string::npos);
+  // The sample's defects are found and its native holes' rims drawn (counts of faces / edges).
+  CHECK(std::regex_search(html, std::regex("non-manifold \\([1-9][0-9,]* faces\\)")));
+  CHECK(std::regex_search(html, std::regex("self-intersecting \\([1-9][0-9,]* faces\\)")));
+  CHECK(std::regex_search(html, std::regex("degenerate \\([1-9][0-9,]* faces")));
+  CHECK(std::regex_search(html, std::regex("native hole rims \\([1-9][0-9,]* boundary edges\\)")));
+  CHECK(std::regex_search(html, std::regex("faces made by hole filling \\([1-9]")));
   CHECK(!has_temporary(out));
   // `report` afterwards, from the files: the same pictures, byte for byte.
   const std::string first = gftest::read_bytes(out + "/report/scan_error_5K_front.png");

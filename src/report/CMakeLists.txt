@@ -18,6 +18,7 @@ add_library(gravifix_report
   render.cpp
   run_log.cpp
   run_report.cpp
+  streamed_distance.cpp
   svg_charts.cpp
   views.cpp
 )

@@ -22,10 +22,21 @@ struct PixelDistances {
 /// The distance from each hit point of `hits` (on `mesh`) to the surface of `reference`.
 PixelDistances pixel_distances(const Hits& hits, const IndexedMesh& mesh, const SurfaceIndex& reference);
 
+/// The same from distances computed elsewhere: `distance[k]` is that of pixel `pixel_of[k]`
+/// (hit_points' order) in a picture `width` pixels wide with `pixels` pixels.
+PixelDistances pixel_distances(std::size_t pixels, int width, const std::vector<uint32_t>& pixel_of,
+                               const std::vector<double>& distance);
+
+/// The shading of heat maps: the colour carries the message, the light only keeps the shape readable.
+inline constexpr double kHeatAmbient = 0.55;
+
 /// The upper end of a map's colour bar: the largest distance shown, at least the floor.
 double heat_scale(double max_distance, double diagonal);
 
-/// The shaded heat map: distance / scale through viridis, with the maximum's pixel marked.
+/// The shaded heat map: distance / scale through viridis, with the maximum's pixel marked (where
+/// it reaches the bar's top: a map wholly under the floor has nothing to point at).
 Image heat_picture(const Hits& hits, const IndexedMesh& mesh, const View& view, const PixelDistances& d, double scale);
+/// The same from pixel_light(..., kHeatAmbient) kept earlier.
+Image heat_picture(const std::vector<float>& light, int width, int height, const PixelDistances& d, double scale);
 
 }  // namespace gravifix::report

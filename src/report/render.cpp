@@ -120,6 +120,43 @@ Hits RenderScene::trace(const View& view, int width, int height) const {
   return h;
 }
 
+namespace {
+
+// The light that reaches pixel i's surface: ambient + (1 - ambient) * Lambert, two-sided (a face
+// seen from behind, through a hole or edge-on, is lit as its front). Rounded to float, as
+// pixel_light keeps it, so a picture shaded later from the stored light is the same.
+float light_at(const Hits& hits, std::size_t i, const IndexedMesh& mesh, const View& view, double ambient) {
+  const uint32_t* t = &mesh.triangles[3 * std::size_t(hits.face[i])];
+  const double *a = &mesh.positions[3 * std::size_t(t[0])], *b = &mesh.positions[3 * std::size_t(t[1])],
+               *c = &mesh.positions[3 * std::size_t(t[2])];
+  const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  double nrm[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+  const double len = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+  double lambert = 0;
+  if (len > 0) {
+    double s = 1 / len;
+    if (dot(nrm, view.direction) > 0) s = -s;
+    for (double& x : nrm) x *= s;
+    lambert = std::max(0.0, dot(nrm, view.light));
+  }
+  return float(ambient + (1 - ambient) * lambert);
+}
+
+}  // namespace
+
+uint8_t lit(uint8_t channel, float light) {
+  return uint8_t(std::clamp(std::lround(double(channel) * double(light)), 0L, 255L));
+}
+
+std::vector<float> pixel_light(const Hits& hits, const IndexedMesh& mesh, const View& view, double ambient) {
+  std::vector<float> out(hits.pixels(), NAN);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hits.pixels(), 1 << 14), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i)
+      if (hits.face[i] != kNoHit) out[i] = light_at(hits, i, mesh, view, ambient);
+  });
+  return out;
+}
+
 Image shade(const Hits& hits, const IndexedMesh& mesh, const View& view, const Paint& paint) {
   Image img(hits.width, hits.height, paint.background);
   const bool colours = paint.vertex_colours && mesh.has_colors();
@@ -128,20 +165,7 @@ Image shade(const Hits& hits, const IndexedMesh& mesh, const View& view, const P
       const uint32_t f = hits.face[i];
       if (f == kNoHit) continue;
       const uint32_t* t = &mesh.triangles[3 * std::size_t(f)];
-      const double *a = &mesh.positions[3 * std::size_t(t[0])], *b = &mesh.positions[3 * std::size_t(t[1])],
-                   *c = &mesh.positions[3 * std::size_t(t[2])];
-      const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-      double nrm[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-      const double len = std::sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
-      double lambert = 0;
-      if (len > 0) {
-        // Two-sided: a face seen from behind (through a hole, an edge-on view) is lit as its front.
-        double s = 1 / len;
-        if (dot(nrm, view.direction) > 0) s = -s;
-        for (double& x : nrm) x *= s;
-        lambert = std::max(0.0, dot(nrm, view.light));
-      }
-      const double light = paint.ambient + (1 - paint.ambient) * lambert;
+      const float light = light_at(hits, i, mesh, view, paint.ambient);
       Rgb base = paint.base;
       const uint8_t cls = paint.face_class ? (*paint.face_class)[f] : 0;
       if (cls > 0 && cls <= paint.palette.size()) {
@@ -156,11 +180,10 @@ Image shade(const Hits& hits, const IndexedMesh& mesh, const View& view, const P
         base = {uint8_t(std::clamp(std::lround(rgb[0]), 0L, 255L)), uint8_t(std::clamp(std::lround(rgb[1]), 0L, 255L)),
                 uint8_t(std::clamp(std::lround(rgb[2]), 0L, 255L))};
       }
-      auto lit = [&](uint8_t ch) { return uint8_t(std::clamp(std::lround(ch * light), 0L, 255L)); };
       uint8_t* p = &img.rgb[3 * i];
-      p[0] = lit(base.r);
-      p[1] = lit(base.g);
-      p[2] = lit(base.b);
+      p[0] = lit(base.r, light);
+      p[1] = lit(base.g, light);
+      p[2] = lit(base.b, light);
     }
   });
   return img;

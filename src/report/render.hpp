@@ -59,6 +59,13 @@ struct Paint {
 /// The shaded picture of the hits.
 Image shade(const Hits& hits, const IndexedMesh& mesh, const View& view, const Paint& paint);
 
+/// Per pixel, the light factor shade() applies with this ambient (NaN for the background): kept
+/// instead of the mesh when a picture's colours come later (heat maps).
+std::vector<float> pixel_light(const Hits& hits, const IndexedMesh& mesh, const View& view, double ambient);
+
+/// A colour channel times a light factor, as shade() applies it.
+uint8_t lit(uint8_t channel, float light);
+
 /// Every hit pixel's point on the surface, xyz in double, computed from the face's corners and the
 /// barycentric coordinates (so it lies on the face to double precision); misses are left out.
 /// `pixel_of[i]` is the pixel of point i.

@@ -22,6 +22,7 @@
 #include "png_file.hpp"
 #include "render.hpp"
 #include "run_log.hpp"
+#include "streamed_distance.hpp"
 #include "svg_charts.hpp"
 
 namespace gravifix::report {
@@ -254,47 +255,81 @@ class Reporter {
     sections_.push_back(s);
   }
 
+  // Each level shaded, then its heat map: the hit points of every level's pictures are measured
+  // against the clean file in one streamed pass (src/report/streamed_distance), so neither the
+  // clean mesh nor two levels are ever in memory at once.
+  struct HeatView {
+    std::vector<float> light;        // pixel_light, NaN for the background
+    std::vector<uint32_t> pixel_of;  // the pixel of each of its points
+    std::size_t first = 0;           // its first point in the pass
+  };
+  struct HeatLevel {
+    const LogLevel* level = nullptr;
+    std::size_t section = 0;  // its place among sections_, filled after the pass
+    std::vector<HeatView> views;
+  };
+
   void level_sections() {
-    std::unique_ptr<SurfaceIndex> reference;
-    if (reference_is_clean_) reference = std::make_unique<SurfaceIndex>(*clean_);
+    clean_.reset();  // the views are set; the clean file is read again in blocks for the distances
+    std::vector<double> points;
+    std::vector<HeatLevel> heat;
     for (const LogLevel& l : log_.levels) {
       const IndexedMesh m = read_ply(level_path(l)).mesh;
       RenderScene scene(m);
-      Section shaded, heat;
+      Section shaded;
       shaded.title = "Level " + l.name;
       shaded.intro_html = "<p>" + count_text(m.vertex_count()) + " vertices, " + count_text(m.face_count()) + " faces" +
                           (l.repaired ? " (repaired by the clean loop)" : "") + ".</p>";
-      std::vector<Hits> hits;
+      HeatLevel h;
+      h.level = &l;
       for (const View& v : views_) {
-        hits.push_back(scene.trace(v, opt_.width, opt_.height));
-        shaded.pictures.push_back({save(shade(hits.back(), m, v, Paint{}), "level_" + l.name + "_" + v.name), v.name});
+        const Hits hits = scene.trace(v, opt_.width, opt_.height);
+        shaded.pictures.push_back({save(shade(hits, m, v, Paint{}), "level_" + l.name + "_" + v.name), v.name});
+        HeatView hv;
+        hv.light = pixel_light(hits, m, v, kHeatAmbient);
+        hv.first = points.size() / 3;
+        const std::vector<double> p = hit_points(hits, m, &hv.pixel_of);
+        points.insert(points.end(), p.begin(), p.end());
+        h.views.push_back(std::move(hv));
       }
       sections_.push_back(shaded);
       flush();
-      if (!reference) continue;
+      sections_.emplace_back();
+      h.section = sections_.size() - 1;
+      heat.push_back(std::move(h));
+    }
+    if (heat.empty()) return;
+    const FileDistances fd = distances_to_file_surface(clean_path_, points, dir_.string());
+    diagonal_ = fd.diagonal;
+    const std::size_t pixels = std::size_t(opt_.width) * std::size_t(opt_.height);
+    for (HeatLevel& h : heat) {
       std::vector<PixelDistances> d;
       double top = 0;
-      for (const Hits& h : hits) {
-        d.push_back(pixel_distances(h, m, *reference));
+      for (const HeatView& hv : h.views) {
+        const std::vector<double> mine(fd.distance.begin() + std::ptrdiff_t(hv.first),
+                                       fd.distance.begin() + std::ptrdiff_t(hv.first + hv.pixel_of.size()));
+        d.push_back(pixel_distances(pixels, opt_.width, hv.pixel_of, mine));
         top = std::max(top, d.back().max);
       }
       const double scale = heat_scale(top, diagonal_);
-      heat.title = "Level " + l.name + ": distance to the clean mesh";
+      Section& sec = sections_[h.section];
+      const LogLevel& l = *h.level;
+      sec.title = "Level " + l.name + ": distance to the clean mesh";
       std::string where;
       for (std::size_t i = 0; i < views_.size(); ++i) {
-        heat.pictures.push_back(
-            {save(heat_picture(hits[i], m, views_[i], d[i], scale), "error_" + l.name + "_" + views_[i].name), views_[i].name});
+        sec.pictures.push_back({save(heat_picture(h.views[i].light, opt_.width, opt_.height, d[i], scale),
+                                     "error_" + l.name + "_" + views_[i].name),
+                                views_[i].name});
         if (where.empty() && d[i].max_x >= 0 && d[i].max >= scale) where = views_[i].name;
       }
-      heat.intro_html = "<p>Each pixel: the distance from the point of the level it shows to the clean surface. "
-                        "Largest in these pictures: " + fmt("%.4g", top) + " (" +
-                        fmt("%.4f", diagonal_ > 0 ? 100 * top / diagonal_ : 0) + " % of the diagonal)" +
-                        (where.empty() ? std::string(", under the map's floor of 0.0001 %: nothing is marked")
-                                       : ", ringed in red in the " + where + " view") +
-                        "; the log's symmetric Hausdorff distance, over every sample: " +
-                        (l.max_error_percent >= 0 ? fmt("%.4f", l.max_error_percent) + " %" : std::string("not measured")) +
-                        ".</p>" + colour_bar_svg(scale, diagonal_);
-      sections_.push_back(heat);
+      sec.intro_html = "<p>Each pixel: the distance from the point of the level it shows to the clean surface. "
+                       "Largest in these pictures: " + fmt("%.4g", top) + " (" +
+                       fmt("%.4f", diagonal_ > 0 ? 100 * top / diagonal_ : 0) + " % of the diagonal)" +
+                       (where.empty() ? std::string(", under the map's floor of 0.0001 %: nothing is marked")
+                                      : ", ringed in red in the " + where + " view") +
+                       "; the log's symmetric Hausdorff distance, over every sample: " +
+                       (l.max_error_percent >= 0 ? fmt("%.4f", l.max_error_percent) + " %" : std::string("not measured")) +
+                       ".</p>" + colour_bar_svg(scale, diagonal_);
       flush();
     }
   }

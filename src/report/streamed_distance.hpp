@@ -1,0 +1,25 @@
+#pragma once
+// Distances from points to the surface of a mesh that stays on disk: the PLY's faces are read in
+// blocks (as `run` writes its clean mesh, cluster by cluster, so a block is compact in space), each
+// block gets its own distance index, and each point keeps a running minimum. Points are taken in
+// runs of consecutive ones (a picture's pixels, spatially coherent) with a box each: a run whose
+// box is farther from a block's box than its largest minimum is not looked at, nor a point farther
+// from it than its own minimum. Memory: one block and the points.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gravifix::report {
+
+struct FileDistances {
+  std::vector<double> distance;  // per point; infinity when the file has no surface
+  double diagonal = 0;           // of the surface's bounding box (as surface_diagonal)
+};
+
+/// The distance from each point (xyz per point) to the surface (faces with three finite corners)
+/// of the PLY at `path`. An ascii file is spilled to binary in `temp_dir` first. Throws PlyError /
+/// IoError naming the file.
+FileDistances distances_to_file_surface(const std::string& path, const std::vector<double>& points,
+                                        const std::string& temp_dir, std::size_t block_faces = 500000);
+
+}  // namespace gravifix::report
