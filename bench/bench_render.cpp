@@ -1,11 +1,14 @@
 // The renderer's cost (docs/benchmarks.md, *Report*): a 1M-vertex level (a PLY, or the built-in
 // sample at about 2M faces) drawn in one principal view at 1024x768: the Embree scene, the rays,
 // the shading, the PNG, and one heat map's distances against the same mesh. Median of 5 rounds.
-// Usage: bench_render [--input LEVEL.ply | --faces N] [--size 1024x768] [--rounds 5]
+// Usage: bench_render [--input LEVEL.ply | --faces N] [--size 1024x768] [--rounds 5] [--threads N]
 #include <sys/resource.h>
+
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -43,14 +46,17 @@ int main(int argc, char** argv) {
   using namespace gravifix::report;
   std::string input;
   uint64_t faces = 2000000;
-  int width = 1024, height = 768, rounds = 5;
+  int width = 1024, height = 768, rounds = 5, threads = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--input") input = v;
     else if (a == "--faces") faces = std::stoull(v);
     else if (a == "--size") std::sscanf(v.c_str(), "%dx%d", &width, &height);
     else if (a == "--rounds") rounds = std::stoi(v);
+    else if (a == "--threads") threads = std::stoi(v);
   }
+  std::unique_ptr<tbb::global_control> limit;
+  if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
   const IndexedMesh mesh = input.empty() ? make_scan_sample(scan_sample_options_for_faces(faces)) : read_ply(input).mesh;
   const View view = principal_views(mesh, width, height)[1];
   std::vector<double> build, trace, paint, png, heat, cpu, build_cpu, trace_cpu;

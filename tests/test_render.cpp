@@ -288,5 +288,10 @@ TEST_CASE("distances to a surface read in blocks equal those of the whole mesh",
     for (std::size_t i = 0; i < whole.size(); ++i) REQUIRE(fd.distance[i] == whole[i]);
     CHECK(fd.diagonal == surface_diagonal(sherd));
   }
+  // With a bound above each answer (twice it, plus a little), the same answers.
+  std::vector<double> bound(whole.size());
+  for (std::size_t i = 0; i < whole.size(); ++i) bound[i] = 2 * whole[i] + 1e-3;
+  const FileDistances bounded = distances_to_file_surface(path, pts, dir.string(), 500, &bound);
+  for (std::size_t i = 0; i < whole.size(); ++i) REQUIRE(bounded.distance[i] == whole[i]);
   std::filesystem::remove_all(dir);
 }

@@ -16,7 +16,8 @@ void parse_report_size(const std::string& text, const std::string& option, int& 
 
 void print_report(const report::RunReport& r) {
   std::cout << "wrote " << r.html_path << " (" << r.pictures.size() << " pictures in report/, " << r.seconds << " s:";
-  for (const auto& [step, seconds] : r.timings) std::cout << " " << step << " " << seconds;
+  for (const auto& step : r.timings)
+    std::cout << " " << step.name << " " << step.seconds << " s (peak " << (step.peak_rss_bytes >> 20) << " MiB)";
   std::cout << ")\n";
   for (const std::string& n : r.notes) std::cout << "  note: " << n << "\n";
 }

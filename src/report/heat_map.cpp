@@ -29,6 +29,23 @@ PixelDistances pixel_distances(const Hits& hits, const IndexedMesh& mesh, const 
   return pixel_distances(hits.pixels(), hits.width, pixel_of, reference.distances(pts));
 }
 
+std::vector<double> corner_bounds(const Hits& hits, const IndexedMesh& mesh) {
+  std::vector<uint32_t> pixel_of;
+  const std::vector<double> pts = hit_points(hits, mesh, &pixel_of);
+  std::vector<double> out(pixel_of.size());
+  for (std::size_t k = 0; k < pixel_of.size(); ++k) {
+    const uint32_t* t = &mesh.triangles[3 * std::size_t(hits.face[pixel_of[k]])];
+    double best = INFINITY;
+    for (int c = 0; c < 3; ++c) {
+      const double* q = &mesh.positions[3 * std::size_t(t[c])];
+      const double d[3] = {pts[3 * k] - q[0], pts[3 * k + 1] - q[1], pts[3 * k + 2] - q[2]};
+      best = std::min(best, std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+    }
+    out[k] = best;
+  }
+  return out;
+}
+
 double heat_scale(double max_distance, double diagonal) {
   return std::max(max_distance, kHeatFloorOfDiagonal * diagonal);
 }

@@ -30,6 +30,11 @@ PixelDistances pixel_distances(std::size_t pixels, int width, const std::vector<
 /// The shading of heat maps: the colour carries the message, the light only keeps the shape readable.
 inline constexpr double kHeatAmbient = 0.55;
 
+/// Per hit pixel (in hit_points' order), the distance from its point to the nearest corner of its
+/// face: when the corners are vertices of the reference (a level's are clean vertices), an upper
+/// bound of the distance to the reference's surface.
+std::vector<double> corner_bounds(const Hits& hits, const IndexedMesh& mesh);
+
 /// The upper end of a map's colour bar: the largest distance shown, at least the floor.
 double heat_scale(double max_distance, double diagonal);
 

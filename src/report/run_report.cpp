@@ -1,6 +1,9 @@
 #include "run_report.hpp"
 
+#include <sys/resource.h>
+
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -110,11 +113,18 @@ class Reporter {
     auto step = [&](const char* name, auto&& work) {
       const auto t = std::chrono::steady_clock::now();
       work();
-      r_.timings.emplace_back(name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
+      rusage ru{};
+      getrusage(RUSAGE_SELF, &ru);
+      r_.timings.push_back({name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(),
+                            uint64_t(ru.ru_maxrss) * 1024});
     };
+    // The clean mesh first (it sets the views) and freed before the input is loaded: one mesh in
+    // memory at a time. The input's section still comes first on the page.
     step("load clean", [&] { load_reference(); });
-    step("input", [&] { input_section(); });
     step("clean", [&] { clean_section(); });
+    clean_.reset();
+    step("input", [&] { input_section(); });
+    std::rotate(sections_.begin(), sections_.end() - 1, sections_.end());
     step("levels", [&] { level_sections(); });
     step("page", [&] {
       write_views();
@@ -140,7 +150,7 @@ class Reporter {
       clean_ = std::make_unique<IndexedMesh>(read_ply(level_path(finest)).mesh);
       notes_.push_back("The clean mesh has " + count_text(faces) + " faces, more than the report loads (" +
                        count_text(opt_.max_faces_in_core) + "): the " + finest.name +
-                       " level is drawn in its place, and the heat maps are not drawn.");
+                       " level is drawn in its place (the heat maps read the clean mesh in blocks).");
     } else {
       throw InputError(clean_path_ + ": " + count_text(faces) + " faces, more than the report loads, and no level to draw instead");
     }
@@ -270,8 +280,7 @@ class Reporter {
   };
 
   void level_sections() {
-    clean_.reset();  // the views are set; the clean file is read again in blocks for the distances
-    std::vector<double> points;
+    std::vector<double> points, bounds;  // every heat picture's hit points; their corner bounds
     std::vector<HeatLevel> heat;
     for (const LogLevel& l : log_.levels) {
       const IndexedMesh m = read_ply(level_path(l)).mesh;
@@ -290,6 +299,8 @@ class Reporter {
         hv.first = points.size() / 3;
         const std::vector<double> p = hit_points(hits, m, &hv.pixel_of);
         points.insert(points.end(), p.begin(), p.end());
+        const std::vector<double> b = corner_bounds(hits, m);
+        bounds.insert(bounds.end(), b.begin(), b.end());
         h.views.push_back(std::move(hv));
       }
       sections_.push_back(shaded);
@@ -299,7 +310,7 @@ class Reporter {
       heat.push_back(std::move(h));
     }
     if (heat.empty()) return;
-    const FileDistances fd = distances_to_file_surface(clean_path_, points, dir_.string());
+    const FileDistances fd = distances_to_file_surface(clean_path_, points, dir_.string(), 500000, &bounds);
     diagonal_ = fd.diagonal;
     const std::size_t pixels = std::size_t(opt_.width) * std::size_t(opt_.height);
     for (HeatLevel& h : heat) {

@@ -23,7 +23,12 @@ struct RunReport {
   std::string html_path;
   std::vector<std::string> pictures;  // every PNG written
   std::vector<std::string> notes;     // what could not be drawn and why (also on the page)
-  std::vector<std::pair<std::string, double>> timings;  // seconds per step: load, input, clean, levels, page
+  struct Step {
+    std::string name;  // load clean, input, clean, levels, page
+    double seconds = 0;
+    uint64_t peak_rss_bytes = 0;  // the process's peak at the step's end (getrusage)
+  };
+  std::vector<Step> timings;
   double seconds = 0;
 };
 

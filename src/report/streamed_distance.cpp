@@ -59,9 +59,10 @@ IndexedMesh block_mesh(const MappedPly& in, const uint32_t* tris, std::size_t n)
 }  // namespace
 
 FileDistances distances_to_file_surface(const std::string& path, const std::vector<double>& points,
-                                        const std::string& temp_dir, std::size_t block_faces) {
+                                        const std::string& temp_dir, std::size_t block_faces,
+                                        const std::vector<double>* bound) {
   const std::size_t np = points.size() / 3, runs = (np + kRun - 1) / kRun;
-  std::vector<double> best(np, INFINITY);
+  std::vector<double> best = bound ? *bound : std::vector<double>(np, INFINITY);
   std::vector<Box> run_box(runs);
   for (std::size_t i = 0; i < np; ++i) run_box[i / kRun].add(&points[3 * i]);
   Box surface;

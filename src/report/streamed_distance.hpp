@@ -19,7 +19,11 @@ struct FileDistances {
 /// The distance from each point (xyz per point) to the surface (faces with three finite corners)
 /// of the PLY at `path`. An ascii file is spilled to binary in `temp_dir` first. Throws PlyError /
 /// IoError naming the file.
+/// `bound`, when given (one per point): a distance the answer is known not to exceed (a point of
+/// a level is at most as far as its face's nearest corner, a vertex of the surface); blocks
+/// farther away are then not searched for it, and it is the answer when no block comes closer.
 FileDistances distances_to_file_surface(const std::string& path, const std::vector<double>& points,
-                                        const std::string& temp_dir, std::size_t block_faces = 500000);
+                                        const std::string& temp_dir, std::size_t block_faces = 500000,
+                                        const std::vector<double>* bound = nullptr);
 
 }  // namespace gravifix::report
