@@ -348,7 +348,7 @@ class Reporter {
   void write_views() {
     std::string j = "{\"width\": " + std::to_string(opt_.width) + ", \"height\": " + std::to_string(opt_.height) +
                     ", \"shading\": \"flat Lambert, two-sided, ambient 0.3 (heat maps 0.55)\", \"views\": [";
-    for (std::size_t i = 0; i < views_.size(); ++i) j += (i ? ", " : "") + view_json(views_[i]);
+    for (std::size_t i = 0; i < views_.size(); ++i) j += (i ? ",\n  " : "\n  ") + view_json(views_[i]);
     j += "]}\n";
     views_json_ = j;
     write_text_atomic((pic_dir_ / (log_.stem + "_views.json")).string(), j);
@@ -368,8 +368,11 @@ class Reporter {
         if (f.key.size() > 1 && f.key[0] == 'l' && it == status_meanings().end())
           meaning = "level: vertices / faces / max error in % of the diagonal (/r: repaired)";
         const bool changed = !out.empty() && in != out;
-        s << "<tr" << (changed ? " class=\"chg\"" : "") << "><td><code>" << html_escape(f.key) << "</code></td><td>"
-          << html_escape(in) << "</td><td>" << html_escape(out) << "</td><td>" << html_escape(meaning) << "</td></tr>";
+        s << "<tr" << (changed ? " class=\"chg\"" : "") << "><td><code>" << html_escape(f.key) << "</code></td>";
+        // A count or word that is not a before/after pair spans both columns.
+        if (gt == std::string::npos) s << "<td colspan=\"2\">" << html_escape(in) << "</td>";
+        else s << "<td>" << html_escape(in) << "</td><td>" << html_escape(out) << "</td>";
+        s << "<td>" << html_escape(meaning) << "</td></tr>";
       }
     } catch (const StatusParseError& e) {
       s << "<tr><td colspan=\"4\">the status string does not parse: " << html_escape(e.what()) << "</td></tr>";
@@ -429,10 +432,11 @@ class Reporter {
       << html_escape(log_.stem) << "</title><style>"
          "body{font-family:sans-serif;margin:1.5em;color:#222;max-width:1600px}"
          "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left}"
-         "tr.chg td{background:#fff6e0}.pics{display:flex;flex-wrap:wrap;gap:8px}figure{margin:0}"
-         "figure img{width:100%;max-width:520px;border:1px solid #ddd}figcaption{font-size:12px;color:#555}"
+         "tr.chg td{background:#fff6e0}.pics{display:flex;flex-wrap:wrap;gap:8px}figure{margin:0;width:520px;max-width:100%}"
+         "figure img{width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:12px;color:#555}"
+         "pre{white-space:pre-wrap;word-break:break-all}"
          ".sw{display:inline-block;width:12px;height:12px;border:1px solid #444;margin:0 3px 0 10px}"
-         ".note{color:#8a4b00}code{background:#f3f3f3}"
+         ".note{color:#8a4b00}code{background:#f3f3f3;word-break:break-all}"
          "</style></head><body>\n";
     s << "<h1>" << html_escape(log_.stem) << "</h1><p><code>" << html_escape(log_.status) << "</code></p><p>Run: "
       << fmt("%.2f", log_.seconds) << " s, peak RSS " << mib(log_.peak_rss_bytes) << ".</p>\n";
