@@ -47,6 +47,10 @@ endif()
 add_executable(thin_plates thin_plates.cpp)
 target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
 
+# Shuffled copies and noisy refinements of a PLY: inputs in an order the project did not make.
+add_executable(mesh_variants mesh_variants.cpp)
+target_link_libraries(mesh_variants PRIVATE gravifix_sample gravifix_stream)
+
 # The report's renderer: one 1024x768 picture of a 1M-vertex level (docs/benchmarks.md).
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE gravifix_report gravifix_mesh gravifix_stream)

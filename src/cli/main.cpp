@@ -1,4 +1,5 @@
 // gravifix: turns raw 3D scans of archaeological fragments into analysis-ready meshes.
+#include <csignal>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -28,10 +29,14 @@ const char* kUsageText =
     "                     every *.ply under IN_DIR: diagnose, skip rules, `run` in child processes;\n"
     "                     OUT_DIR/<model>/ and OUT_DIR/summary.csv, summary.json; resumable;\n"
     "                     --report: every model's report and OUT_DIR/report.html\n"
+    "  batch --plan IN_DIR [--max-memory M] [--jobs N] [--shard I/N]\n"
+    "                     what each model needs (faces, peak memory, time) and its shard; the job\n"
+    "                     array size and per-task memory to ask a scheduler for\n"
     "  report DIR/SCAN.log.jsonl [--input SCAN.ply] [--report-size 1024x768]\n"
     "                     pictures and a page of a finished run: DIR/SCAN_report.html, DIR/report/\n"
     "  merge [--out DIR] OUT_DIR...\n"
-    "                     join the shard summaries of one batch into summary.csv and summary.json\n"
+    "                     join the shard summaries of one batch into summary.csv and summary.json;\n"
+    "                     exit 5 when a shard is missing or did not finish\n"
     "  compare A.ply B.ply [--heatmap OUT.ply]\n"
     "                     symmetric Hausdorff, mean and RMS distances, also as % of A's diagonal\n"
     "  sample OUT.ply [--faces N] [--clean]\n"
@@ -49,6 +54,10 @@ int main(int argc, char** argv) {
     std::cerr << kUsageText;
     return kUsage;
   }
+  // Past a file-size limit (ulimit -f) a write raises SIGXFSZ, which ends the process where it
+  // stands; ignored, the write fails with EFBIG instead and the error is reported like a full disk
+  // (exit 2, temporaries removed, finished outputs untouched).
+  std::signal(SIGXFSZ, SIG_IGN);
   const std::string cmd = argv[1];
   std::vector<std::string> args(argv + 2, argv + argc);
   try {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -20,16 +21,20 @@
 #include "levels.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
+#include "mesh/vertex_extent.hpp"
 #include "parked_mesh.hpp"
 #include "partition.hpp"
 #include "piecewise_simplify.hpp"
+#include "run_lock.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stage_peak.hpp"
 #include "stitch_stage.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 #include "stream/json_text.hpp"
+#include "stream/mapped_file.hpp"
 #include "stream/ply_reader.hpp"
+#include "test_pause.hpp"
 #include "verify_output.hpp"
 
 namespace gravifix {
@@ -58,9 +63,23 @@ constexpr uint64_t kBytesPerVertex = 8;
 // The global QEM pass, per vertex of the stitched mesh (measured: 1.0 GiB peak for the 2M-vertex
 // stitched mesh of the 4M-face scan, ~500 B per vertex).
 constexpr uint64_t kGlobalBytesPerVertex = 500;
+// The smallest cluster the run plans (faces), the partition's smallest buffer, and the process
+// before any mesh (code, TBB and Embree's arenas, the maps' page tables).
+constexpr uint64_t kMinClusterFaces = 100000;
+constexpr uint64_t kMinBufferBytes = uint64_t(16) << 20;
+constexpr uint64_t kProcessBytes = uint64_t(64) << 20;
+// What a run at its floor holds per input vertex beyond the clusters: the tables above, the stitched
+// mesh and the input's mapped pages in use. Measured at a budget near the floor: the 4M-face
+// sample (2M vertices) peaks at 175 MiB with a 130 MiB budget, the 1M-face one at 106 MiB with 98.
+constexpr uint64_t kFloorBytesPerVertex = 40;
 // Verifying the written clean mesh, per face of a cluster in flight (its local mesh, diagnosis and
 // intersection search; measured at 27M faces: ~200 B/face).
 constexpr uint64_t kVerifyBytesPerFace = 200;
+// The clusters are sized for this many in flight, whatever the machine: the cut decides the
+// result, so it must come from the input and the budget only (the same bytes on a laptop and on a
+// 32-core server); the thread count then decides how many of them run at once (at most this
+// many, each with its own parallel loops inside).
+constexpr uint64_t kPlannedInFlight = 4;
 
 
 void add_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
@@ -136,7 +155,15 @@ void preflight(const std::string& input, const PlyHeader& h, const fs::path& tem
 
 }  // namespace
 
-RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
+uint64_t run_memory_floor(uint64_t vertices, uint64_t faces) {
+  return kProcessBytes + kMinBufferBytes + vertices * kFloorBytesPerVertex +
+         std::min(faces, kMinClusterFaces) * kClusterBytesPerFace;
+}
+
+namespace {
+
+// The whole run; run_pipeline below reports a change of the input as what went wrong.
+RunResult run_stages(const std::string& input, const RunOptions& opt) {
   const auto t_start = Clock::now();
   RunResult r;
   if (!opt.out_dir.empty() && !fs::is_directory(opt.out_dir) && fs::is_regular_file(input)) {
@@ -165,6 +192,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   std::atomic<double> eta{-1};
   double predicted_total = -1;  // set once clusters finish; later stages count down from it
   auto report = [&](const std::string& stage, uint64_t done, uint64_t total) {
+    if (done == 0) pause_if_asked(stage);
     if (!opt.progress) return;
     RunProgress p;
     p.stage = stage;
@@ -183,15 +211,37 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   const PlyHeader header = read_ply_header(input);
   const fs::path temp_parent = opt.temp_dir.empty() ? (out_dir.empty() ? fs::path(".") : out_dir) : fs::path(opt.temp_dir);
   preflight(input, header, temp_parent, out_dir.empty() ? fs::path(".") : out_dir);
+  // Before this run makes a temporary: the dead runs' go, and this run's are claimed (run_lock.hpp).
+  std::error_code ec_ignored;
+  const fs::path out_folder = out_dir.empty() ? fs::path(".") : out_dir;
+  fs::create_directories(temp_parent, ec_ignored);  // a --temp-dir not there yet
+  std::vector<std::string> reclaimed = reclaim_dead_temporaries(temp_parent.string());
+  std::optional<RunLock> lock_out;
+  if (!fs::equivalent(out_folder, temp_parent, ec_ignored)) {
+    for (const std::string& n : reclaim_dead_temporaries(out_folder.string())) reclaimed.push_back(n);
+    lock_out.emplace(out_folder.string());
+  }
+  const RunLock lock_temp(temp_parent.string());
+  if (!reclaimed.empty()) {
+    log << "removed " << reclaimed.size() << " temporaries of runs that are gone:";
+    for (const std::string& n : reclaimed) log << " " << n;
+    log << "\n";
+    std::string names;
+    for (const std::string& n : reclaimed) names += (names.empty() ? "" : ", ") + json_string(n);
+    json("reclaim", 0, "\"removed\": [" + names + "]");
+  }
   TempFolder temp(temp_parent.string(), "." + stem + ".gravifix-run");
   MappedPly in(input, temp.path());
   if (!in.has_faces()) throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
+  // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp).
+  const VertexExtent extent = measure_vertex_extent(in.vertex_count(), [&](uint64_t v, double p[3]) { in.position(v, p); });
+  if (extent.misread()) throw InputError(misread_message(input, extent));
   const unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
   const uint64_t nv = in.vertex_count(), nf_declared = in.face_records();
   const uint64_t fixed = nv * kBytesPerVertex;
   const uint64_t for_clusters = opt.memory_budget > fixed ? (opt.memory_budget - fixed) * 6 / 10 : opt.memory_budget / 4;
   uint64_t cluster_faces = opt.cluster_faces;
-  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(100000, for_clusters / (threads * kClusterBytesPerFace));
+  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(kMinClusterFaces, for_clusters / (kPlannedInFlight * kClusterBytesPerFace));
   // At most 2^16 clusters (per-cluster buffers and files; tiny --cluster-faces on a big scan).
   const uint32_t clusters = static_cast<uint32_t>(
       std::clamp<uint64_t>((nf_declared + cluster_faces - 1) / cluster_faces, 1, uint64_t(kMaxCells)));
@@ -212,9 +262,10 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   po.clusters = clusters;
   po.keep_largest_component = clusters > 1;
   po.keep_vertex_owner = false;  // the clusters need only the shared bits
-  po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(uint64_t(16) << 20, opt.memory_budget / 16));
+  po.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(kMinBufferBytes, opt.memory_budget / 16));
   Partition part = partition_mesh(in, po, temp.path());
   in.release_pages();
+  in.check_unchanged();
   // Faces in the header but no usable triangle: refused as `clean` refuses it, before anything
   // is written (the chunk folder goes with `temp`).
   if (part.stats.faces.triangles == part.stats.faces_at_nonfinite)
@@ -290,6 +341,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   });
   full.flush(), pre.flush(), band.flush(), rim.flush(), created.flush(), native.flush();
   in.release_pages();
+  in.check_unchanged();
   std::vector<uint64_t> created_per_cluster(nc);
   for (uint32_t c = 0; c < nc; ++c) created_per_cluster[c] = summaries[c].created_vertices;
   const double cluster_seconds = since(t0);
@@ -491,6 +543,7 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
       SimplifyLevel& level = sr.levels[i];
       report("level " + level_name(level.target), i, sr.levels.size());
       const std::string path = (out_dir / (stem + "_" + level_name(level.target) + ".ply")).string();
+      in.check_unchanged();
       outcomes.push_back(finish_level(nullptr, level, path, name, &st.stitched_clean_index));
       if (outcomes.back().repaired) remake_levels_below(sr.levels, i, so);
       trim_heap();
@@ -537,11 +590,31 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
   r.log_text = log.str();
   std::string jl;
   for (const auto& l : r.log_json_lines) jl += l + "\n";
+  in.check_unchanged();
   write_text_atomic((out_dir / (stem + ".log")).string(), r.log_text);
   write_text_atomic((out_dir / (stem + ".log.jsonl")).string(), jl);
   write_text_atomic((out_dir / (stem + ".status")).string(), r.status + "\n");
   report("done", 1, 1);
   return r;
+}
+
+}  // namespace
+
+RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
+  // Each stage that read the input checks it (in.check_unchanged) before its results are used or
+  // written. But the zero pages a truncation leaves (stream/input_watch.hpp) read as garbage that
+  // other checks may trip over first: whatever a stage threw, a change of the input is the error.
+  const std::string before = file_identity(input);
+  try {
+    return run_stages(input, opt);
+  } catch (const InputChangedError&) {
+    throw;
+  } catch (...) {
+    if (take_read_fault(input))
+      throw InputChangedError(input, "a read of it failed: it was truncated or the disk returned a read error");
+    if (!before.empty() && file_identity(input) != before) throw InputChangedError(input, "it was modified or replaced");
+    throw;
+  }
 }
 
 }  // namespace gravifix
