@@ -54,3 +54,6 @@ target_link_libraries(mesh_variants PRIVATE gravifix_sample gravifix_stream)
 # The public simplify call, against which the Python module's is timed (bench/python_simplify.sh).
 add_executable(bench_api_simplify bench_api_simplify.cpp)
 target_link_libraries(bench_api_simplify PRIVATE gravifix::gravifix)
+# The report's renderer: one 1024x768 picture of a 1M-vertex level (docs/benchmarks.md).
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE gravifix_report gravifix_mesh gravifix_stream)

@@ -1,7 +1,7 @@
 # One Catch2 binary for the fast suite; test files mirror the source files they test.
 file(GLOB GRAVIFIX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(gravifix_tests main.cpp defect_injector.cpp ${GRAVIFIX_TEST_SOURCES})
-target_link_libraries(gravifix_tests PRIVATE gravifix_sample gravifix_pipeline gravifix_mesh gravifix_simplify gravifix_stream Catch2::Catch2 TBB::tbb)
+target_link_libraries(gravifix_tests PRIVATE gravifix_report gravifix_sample gravifix_pipeline gravifix_mesh gravifix_simplify gravifix_stream Catch2::Catch2 TBB::tbb)
 target_compile_definitions(gravifix_tests PRIVATE
   GRAVIFIX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   GRAVIFIX_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
@@ -23,8 +23,7 @@ add_test(NAME oracle COMMAND gravifix_oracle_tests -w NoTests)
 # tag is added here; an entry of its own when it is heavy, else it may share one with a near tag.
 set(GRAVIFIX_TEST_TAGS
   batch run real clean determinism simplify reliability cli compare diagnose intersection exact holefill refine
-  batch_shards batch_plan
-  injector sample status ply)
+  injector sample status ply render batch_plan batch_shards)
 set(_excluded "")
 foreach(tag IN LISTS GRAVIFIX_TEST_TAGS)
   add_test(NAME unit.${tag} COMMAND gravifix_tests -w NoTests "[${tag}]${_excluded}")
@@ -51,3 +50,6 @@ add_test(NAME install_consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/insta
 add_test(NAME deb_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/deb_package.sh ${CMAKE_BINARY_DIR})
 add_test(NAME readme_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/readme_examples.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/cli_help.sh $<TARGET_FILE:gravifix> ${CMAKE_SOURCE_DIR})
+# The report pages in headless Chromium (issue 21); needs Debian's chromium and python3.
+add_test(NAME browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/browser_test.sh $<TARGET_FILE:gravifix>
+                              ${CMAKE_CURRENT_BINARY_DIR}/browser_test)

@@ -31,6 +31,7 @@ struct BatchOptions {
   // The batch itself.
   bool timings = true, quiet = false, rehash = false, redo = false;
   bool plan = false;                         // --plan: print what each model needs, do nothing
+  bool report = false;                       // every run writes its report; the batch writes OUT_DIR/report.html
   std::string gravifix;                      // the binary the children run; empty: this one
 };
 

@@ -57,6 +57,8 @@ const std::map<std::string, std::string>& command_texts() {
        "  --max-iterations N     iterations of the clean loop (default 10)\n"
        "  --temp-dir DIR         folder for the chunk files (default: the output folder)\n"
        "  --no-error             do not measure the levels' errors\n"
+       "  --report               also write the run's visual report (see `gravifix help report`)\n"
+       "  --report-size WxH      size of the report's pictures (default 1024x768)\n"
        "  --quiet                no progress; print only the status string\n"},
       {"batch",
        "usage: gravifix batch IN_DIR --out OUT_DIR [options]\n"
@@ -78,7 +80,14 @@ const std::map<std::string, std::string>& command_texts() {
        "  --redo                 ignore the records: diagnose and run every model again\n"
        "  --gravifix PATH        the gravifix binary the children run (default: this one)\n"
        "  --max-memory SIZE      the memory the batch may use in all (a scheduler's allocation)\n"
-       "  --plan                 print what each model needs and the suggested job array; run nothing\n"},
+       "  --plan                 print what each model needs and the suggested job array; run nothing\n"
+       "  --report               every model's report and OUT_DIR/report.html, one row per model\n"},
+      {"report",
+       "usage: gravifix report DIR/SCAN.log.jsonl [--input SCAN.ply] [--report-size WxH]\n"
+       "Pictures and a page of a finished run, from the files it wrote: DIR/SCAN_report.html with\n"
+       "the pictures in DIR/report/ (self-contained: no network, no outside script).\n"
+       "  --input SCAN.ply       the run's input, for the picture of its defects (default: the log's)\n"
+       "  --report-size WxH      size of the pictures (default 1024x768)\n"},
       {"merge",
        "usage: gravifix merge [--out DIR] [--no-timings] OUT_DIR...\n"
        "Joins the shard summaries of one batch into summary.csv and summary.json (exit 5 when a\n"
@@ -126,6 +135,8 @@ const std::string& usage_text() {
       "  batch --plan IN_DIR [--max-memory M] [--jobs N] [--shard I/N]\n"
       "                     what each model needs (faces, peak memory, time) and its shard; the job\n"
       "                     array size and per-task memory to ask a scheduler for\n"
+      "  report DIR/SCAN.log.jsonl [--input SCAN.ply] [--report-size 1024x768]\n"
+      "                     pictures and a page of a finished run: DIR/SCAN_report.html, DIR/report/\n"
       "  merge [--out DIR] OUT_DIR...\n"
       "                     join the shard summaries of one batch into summary.csv and summary.json;\n"
       "                     exit 5 when a shard is missing or did not finish\n"

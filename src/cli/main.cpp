@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
     if (cmd == "run") return run_command(args);
     if (cmd == "batch") return batch_command(args);
     if (cmd == "merge") return merge_command(args);
+    if (cmd == "report") return report_command(args);
     std::cerr << "gravifix: unknown command \"" << cmd << "\"\n" << usage_text();
     return kUsage;
   } catch (const gravifix::InputError& e) {

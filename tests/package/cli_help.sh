@@ -12,7 +12,7 @@ echo "$v" | grep -Eq "^git revision [0-9a-f]{7,}(-dirty)?$|^git revision unknown
 echo "$v" | grep -Eq "^built with Embree [0-9.]+, TBB [0-9.]+, Boost [0-9.]+$" || fail "--version libraries: $v"
 "$gfx" --help | grep -q "^usage: gravifix <command>" || fail "--help"
 all=""
-for cmd in diagnose clean simplify run batch merge compare sample; do
+for cmd in diagnose clean simplify run batch merge report compare sample; do
   h=$("$gfx" help "$cmd") || fail "help $cmd exits non-zero"
   echo "$h" | grep -q "^usage: gravifix $cmd" || fail "help $cmd: no usage line"
   [ "$("$gfx" "$cmd" --help)" = "$h" ] || fail "$cmd --help differs from help $cmd"
