@@ -50,6 +50,6 @@ add_test(NAME install_consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/insta
 add_test(NAME deb_package COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/deb_package.sh ${CMAKE_BINARY_DIR})
 add_test(NAME readme_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/readme_examples.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/cli_help.sh $<TARGET_FILE:gravifix> ${CMAKE_SOURCE_DIR})
-# The report pages in headless Chromium (issue 21); needs Debian's chromium and python3.
+# The report pages in headless Chromium; needs Debian's chromium and python3.
 add_test(NAME browser COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/browser/browser_test.sh $<TARGET_FILE:gravifix>
                               ${CMAKE_CURRENT_BINARY_DIR}/browser_test)

@@ -1,4 +1,4 @@
-# The whole pipeline (issue 5): partition, per-cluster clean and pre-simplification, stitching,
+# The whole pipeline: partition, per-cluster clean and pre-simplification, stitching,
 # the global QEM pass and the levels. Depends on every other library; the CLI stays thin.
 add_library(gravifix_pipeline
   levels.cpp

@@ -1,4 +1,4 @@
-# Pictures and pages of a run and of a batch (issue 21): Embree ray casting, libpng, HTML.
+# Pictures and pages of a run and of a batch: Embree ray casting, libpng, HTML.
 find_package(PNG QUIET)
 if(NOT PNG_FOUND)
   message(FATAL_ERROR "gravifix: dependency PNG not found. Install the Debian package 'libpng-dev' "

@@ -1,4 +1,4 @@
-# QEM simplification (issue 4): half-edge collapse to nested levels that keep original vertices.
+# QEM simplification: half-edge collapse to nested levels that keep original vertices.
 add_library(gravifix_simplify
   intersection_guard.cpp
   qem_simplify.cpp

@@ -26,8 +26,8 @@
 // Two orders consume these:
 //  - greedy: a 4-ary min-heap keyed (float cost, vertex id) with a position index, updated in
 //    place, so nothing goes stale; it always collapses the globally cheapest valid candidate.
-//    It replaced a heap of directed edge candidates with lazy invalidation (version stamps),
-//    which made ~7 stale pops per collapse: 25.8 s -> 11 s on the 4M-face sample.
+//    (A heap of directed edge candidates with lazy invalidation makes ~7 stale pops per collapse,
+//    2.3x slower on the 4M-face sample.)
 //  - passes (default): each pass takes the cost of the k-th cheapest candidate (k = live/4, at
 //    most the distance to the next target) as a threshold and sweeps the candidates in index
 //    order, collapsing each whose current cost is still under it. Same quadrics, checks and
@@ -35,11 +35,10 @@
 //    3.9 s vs 11-13 s for greedy from 4M faces to 100K vertices, with the same max error
 //    (5.6e-14). The candidates of a pass are fixed when it starts; their costs are kept exact
 //    throughout. Meshoptimizer's simplifier skips, until the next pass, every vertex near an
-//    earlier collapse of the pass, because its costs go stale; ours did too until 2026-12-21, and
-//    still does in small passes (kStrictBelow). In large passes only a vertex that already kept
-//    a collapse waits: 44 -> 30 passes, 1.88 -> 1.4 s from the 4M-face sample to 100K vertices,
-//    max error over 21 levels of 7 generated meshes 1.00x, mean 0.993x (geometric means;
-//    docs/benchmarks.md).
+//    earlier collapse of the pass, because its costs go stale; ours does so in small passes
+//    (kStrictBelow). In large passes only a vertex that already kept a collapse waits: 30 passes
+//    instead of 44, 1.34x faster from the 4M-face sample to 100K vertices, at the same max error
+//    over 21 levels of 7 generated meshes (mean 0.993x; docs/benchmarks.md).
 // The simplifier works in the canonical numbering of mesh/spatial_order (vertices along a Morton
 // curve, faces by their smallest corner) and maps back to the input's ids only in snapshots: a
 // file's own order (shuffled, or subdivision's new vertices after the old) made the same surface
