@@ -11,4 +11,6 @@ cd build-asan
 # detect_leaks: TBB's and Embree's worker threads keep their allocations to the exit by design.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-ctest --output-on-failure --no-tests=error -j2 -E "${SANITIZED_SKIP:-^unit\.(batch|run|real|determinism)$}"
+# Only the suite built here (the unit entries and the oracle): the package, API, Python, browser
+# and Slurm entries belong to the Release build and its targets.
+ctest --output-on-failure --no-tests=error -j2 -R '^(unit\.|oracle$)' -E "${SANITIZED_SKIP:-^unit\.(batch|run|real|determinism)$}"
