@@ -10,6 +10,8 @@
 #include <set>
 #include <string>
 
+#include <unistd.h>
+
 #include "report/png_file.hpp"
 #include "test_util.hpp"
 
@@ -18,7 +20,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // Runs `gravifix ARGS` (a shell command line), stdout to /dev/null, stderr into `err`.
-int run_gravifix(const std::string& args, std::string* err = nullptr, const std::string& err_file = "/tmp/gfx_report_err") {
+int run_gravifix(const std::string& args, std::string* err = nullptr,
+                 const std::string& err_file = "/tmp/gfx_report_err." + std::to_string(::getpid())) {
   const int status = std::system((std::string(GRAVIFIX_BINARY) + " " + args + " >/dev/null 2>" + err_file).c_str());
   if (err) *err = gftest::read_bytes(err_file);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;

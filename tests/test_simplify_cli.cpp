@@ -12,6 +12,8 @@
 
 #include "mesh/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
+#include <unistd.h>
+
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 #include "test_util.hpp"
@@ -21,7 +23,9 @@ using Catch::Matchers::Contains;
 namespace {
 
 int run(const std::string& args, std::string* out = nullptr) {
-  const std::string file = std::filesystem::temp_directory_path() / "gravifix-simplify-cli-out.txt";
+  // One file per process: two test runs on one machine must not read each other's output.
+  const std::string file = std::filesystem::temp_directory_path() /
+                           ("gravifix-simplify-cli-out." + std::to_string(::getpid()) + ".txt");
   const int rc = std::system((std::string(GRAVIFIX_BINARY) + " " + args + " > " + file + " 2>&1").c_str());
   if (out) *out = gftest::read_bytes(file);
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
