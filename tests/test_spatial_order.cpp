@@ -180,3 +180,10 @@ TEST_CASE("clean: a shuffled copy of a defective scan cleans to the same mesh up
     CHECK(std::all_of(first_new, ov.end(), [](uint32_t v) { return v == gravifix::kNoVertex; }));
   }
 }
+
+TEST_CASE("spatial order: coordinates spanning the whole double range still give a total order", "[simplify][order]") {
+  // (1e308 - (-1e308)) overflows to infinity: no curve, the exact coordinates decide.
+  const std::vector<double> P = {1e308, 0, 0, -1e308, 0, 0, 0, 1, 0, 0, -1, 0, 1e308, 0, 0};
+  const auto order = gravifix::spatial_vertex_order(P.data(), 5, nullptr);
+  CHECK(order == std::vector<uint32_t>{1, 3, 2, 0, 4});
+}

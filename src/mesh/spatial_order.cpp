@@ -54,7 +54,10 @@ std::vector<uint32_t> spatial_vertex_order(const double* P, std::size_t n, const
       if (usable(v)) {
         key = 0;
         for (int k = 0; k < 3; ++k) {
-          const double q = std::clamp((P[3 * v + k] - lo[k]) * s, 0.0, steps);
+          // An extent past the double range gives s = 0 and may give inf * 0 = NaN: cell 0 then
+          // (the exact coordinates still order such vertices).
+          double q = (P[3 * v + k] - lo[k]) * s;
+          q = q > 0 ? std::min(q, steps) : 0.0;
           key |= spread3(static_cast<uint64_t>(q)) << (2 - k);
         }
       }
