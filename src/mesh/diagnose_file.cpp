@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "self_intersections.hpp"
+#include "spatial_order.hpp"
 #include "vertex_extent.hpp"
 
 namespace gravifix {
@@ -62,6 +63,15 @@ FileDiagnosis diagnose_file(const std::string& path, const DiagnoseOptions& opti
   r.double_precision = data.mesh.double_precision;
   r.point_cloud = !f || f->count == 0;
 
+  // The diagnosis and the intersection search would each renumber a mesh whose numbering jumps
+  // about; with both to run, it is renumbered once here (only counts are reported).
+  if (options.intersections && !numbering_is_local(data.mesh)) {
+    t0 = std::chrono::steady_clock::now();
+    IndexedMesh canonical;
+    canonical_order(data.mesh, canonical);
+    data.mesh = std::move(canonical);
+    r.timings.push_back({"renumber", seconds_since(t0)});
+  }
   r.mesh = diagnose_mesh(data.mesh, &r.timings);
   t0 = std::chrono::steady_clock::now();
   const VertexExtent extent = measure_vertex_extent(data.mesh);
