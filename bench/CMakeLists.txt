@@ -57,3 +57,12 @@ target_link_libraries(bench_api_simplify PRIVATE gravifix::gravifix)
 # The report's renderer: one 1024x768 picture of a 1M-vertex level (docs/benchmarks.md).
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE gravifix_report gravifix_mesh gravifix_stream)
+
+# STL and OBJ reading against PLY, and the OBJ reader libraries measured before choosing
+# (bench/format_read.cpp, docs/formats.md).
+find_package(tinyobjloader QUIET)
+find_package(assimp QUIET)
+if(tinyobjloader_FOUND AND assimp_FOUND)
+  add_executable(format_read format_read.cpp)
+  target_link_libraries(format_read PRIVATE gravifix_sample gravifix_stream tinyobjloader::tinyobjloader assimp::assimp)
+endif()

@@ -5,6 +5,9 @@ add_library(gravifix_stream
   mapped_file.cpp
   input_watch.cpp
   mapped_ply.cpp
+  mesh_formats.cpp
+  stl_input.cpp
+  obj_input.cpp
   heap_policy.cpp
 )
 target_include_directories(gravifix_stream PUBLIC ${CMAKE_SOURCE_DIR}/src)

@@ -1,4 +1,5 @@
 #include "mapped_ply.hpp"
+#include "mesh_formats.hpp"
 
 #include <cstring>
 
@@ -27,8 +28,25 @@ std::string at_byte(std::size_t b) { return "byte " + std::to_string(b); }
 void MappedPly::check_unchanged() const { file_->check_unchanged(); }
 
 MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : path_(path) {
-  file_ = std::make_unique<MappedFile>(path);
-  header_ = parse_ply_header(file_->data(), file_->size(), path);
+  if (const MeshFormat mf = mesh_format_of(path); mf != MeshFormat::ply) {
+    // An STL or OBJ is streamed once into a binary spill, which is what is read (mesh_formats.hpp).
+    namespace fs = std::filesystem;
+    const fs::path dir = temp_dir.empty() ? fs::temp_directory_path() : fs::path(temp_dir);
+    const std::string spill = (dir / (fs::path(path).stem().string() + ".converted." + std::to_string(::getpid()) + ".ply")).string();
+    convert_to_ply(path, mf, spill);
+    spill_ = spill;
+    try {
+      file_ = std::make_unique<MappedFile>(spill_);
+      header_ = parse_ply_header(file_->data(), file_->size(), path);
+    } catch (...) {
+      std::error_code ec;
+      fs::remove(spill_, ec);  // the destructor does not run for a constructor that throws
+      throw;
+    }
+  } else {
+    file_ = std::make_unique<MappedFile>(path);
+    header_ = parse_ply_header(file_->data(), file_->size(), path);
+  }
   if (header_.format == PlyFormat::ascii) {
     namespace fs = std::filesystem;
     const fs::path dir = temp_dir.empty() ? fs::temp_directory_path() : fs::path(temp_dir);

@@ -1,4 +1,5 @@
 #include "ply_reader.hpp"
+#include "mesh_formats.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -609,6 +610,7 @@ struct FileRemover {
 }  // namespace
 
 PlyHeader read_ply_header(const std::string& path) {
+  if (const MeshFormat mf = mesh_format_of(path); mf != MeshFormat::ply) return declared_header(path, mf);
   MappedFile f(path);
   return read_checked(f, [&] { return parse_ply_header(f.data(), f.size(), path); });
 }
@@ -653,6 +655,19 @@ PlyData read_mapped_ply(const MappedFile& f, const std::string& path, const Read
 }  // namespace
 
 PlyData read_ply(const std::string& path, const ReadOptions& options) {
+  if (const MeshFormat mf = mesh_format_of(path); mf != MeshFormat::ply) {
+    FileRemover spill{spill_path(options)};
+    ConvertOptions co;
+    co.strict_indices = options.strict_indices;
+    convert_to_ply(path, mf, spill.path, co);
+    std::error_code ec;
+    const uint64_t bytes = std::filesystem::file_size(path, ec);
+    MappedFile sf(spill.path);
+    PlyData out = read_mapped_ply(sf, path, options);  // a well-formed spill: errors would name the input
+    out.stats.file_bytes = bytes;
+    out.stats.converted_from = to_string(mf);
+    return out;
+  }
   MappedFile f(path);
   return read_checked(f, [&] { return read_mapped_ply(f, path, options); });
 }

@@ -30,6 +30,7 @@ struct ReadStats {
   bool has_colors = false;
   bool has_normals = false;
   bool spilled = false;                // ascii body was converted to a binary spill file first
+  const char* converted_from = nullptr;  // "STL" or "OBJ" when the input was converted (mesh_formats.hpp)
 };
 
 struct PlyData {
@@ -39,11 +40,13 @@ struct PlyData {
 };
 
 /// Reads only the header (maps the file, parses, unmaps). Throws PlyError / IoError.
+/// An STL or OBJ file (by its extension) gives the counts it declares (mesh_formats.hpp).
 PlyHeader read_ply_header(const std::string& path);
 
 /// Reads the whole mesh. Throws PlyError naming the file, element and line/byte offset of the
 /// first problem, and IoError when the file cannot be opened. Declared counts that cannot fit in
-/// the file are refused before any allocation.
+/// the file are refused before any allocation. An STL or OBJ file (by its extension) is converted
+/// into a binary spill first (mesh_formats.hpp; in options.temp_dir, removed afterwards).
 PlyData read_ply(const std::string& path, const ReadOptions& options = {});
 
 /// Converts an ascii PLY body into a binary_little_endian PLY with the same elements and

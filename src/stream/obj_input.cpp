@@ -1,0 +1,329 @@
+// Wavefront OBJ into a binary PLY spill: positions, the colour extension, faces, texture
+// coordinates split at seams (mesh_formats.hpp).
+#include <unistd.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <charconv>
+#include <cstdlib>
+#include <functional>
+#include <unordered_map>
+
+#include "mapped_file.hpp"
+#include "mesh_formats.hpp"
+#include "spill_writer.hpp"
+
+namespace gravifix::detail {
+
+namespace {
+
+using spill::BufferedFile;
+
+constexpr uint32_t kNone = UINT32_MAX;  // no texture coordinate / an invalid vertex index
+// No scan has faces near this; the cap keeps a garbage line from holding gigabytes of corners.
+constexpr std::size_t kMaxCorners = std::size_t(1) << 20;
+
+struct ObjData {
+  std::vector<double> xyz;
+  std::vector<float> rgba;    // 4 per vertex when some vertex has colour (else empty)
+  std::vector<float> uv;      // 2 per `vt`
+  uint64_t face_records = 0;  // records in the side file
+  bool alpha = false;
+  bool any_vt_corner = false;
+  bool float_exact = true;    // every coordinate's text is a float written to its digits (fits_float)
+};
+
+// 10^k for the exponents a double can hold, so the resolution of a token costs a lookup.
+double power_of_ten(int k) {
+  static const std::vector<double> table = [] {
+    std::vector<double> t(700);
+    for (int i = 0; i < 700; ++i) t[std::size_t(i)] = std::strtod(("1e" + std::to_string(i - 350)).c_str(), nullptr);  // 0 / inf past the range
+    return t;
+  }();
+  return table[std::size_t(std::clamp(k, -350, 349) + 350)];
+}
+
+// Whether `d`, parsed from `tok`, is as well kept by a float as its text claims: the float nearest
+// to d lies within half a unit of the text's last digit. That holds exactly when the text is what
+// a writer of a float prints at that many digits (shortest, %.6f, %.9g alike), and fails for the
+// extra digits of a double (a georeferenced scan), which then keeps double coordinates.
+bool fits_float(std::string_view tok, double d) {
+  if (!std::isfinite(d)) return true;
+  const std::size_t e = tok.find_first_of("eE");
+  const std::string_view mant = tok.substr(0, e);
+  const std::size_t dot = mant.find('.');
+  int decimals = dot == std::string_view::npos ? 0 : int(mant.size() - dot - 1);
+  int exponent = 0;
+  if (e != std::string_view::npos) {
+    std::string_view x = tok.substr(e + 1);
+    if (!x.empty() && x.front() == '+') x.remove_prefix(1);
+    std::from_chars(x.data(), x.data() + x.size(), exponent);
+  }
+  const double resolution = power_of_ten(exponent - decimals);
+  return std::abs(double(float(d)) - d) <= 0.5 * resolution;
+}
+
+// One `v` line: x y z [w], or x y z r g b [a].
+void read_vertex(std::string_view rest, ObjData& d, const std::function<void(const std::string&)>& fail) {
+  double v[7];
+  int n = 0;
+  for (std::string_view tok = spill::next_token(rest); !tok.empty(); tok = spill::next_token(rest)) {
+    if (n == 7) fail("a vertex with more than 7 values (x y z [w], or x y z r g b [a])");
+    if (!spill::parse_number(tok, v[n])) fail("vertex value " + spill::quoted(tok) + " is not a number");
+    if (n < 3 && d.float_exact) d.float_exact = fits_float(tok, v[n]);
+    ++n;
+  }
+  if (n != 3 && n != 4 && n != 6 && n != 7)
+    fail("a vertex with " + std::to_string(n) + " values (x y z [w], or x y z r g b [a])");
+  const std::size_t index = d.xyz.size() / 3;
+  d.xyz.insert(d.xyz.end(), v, v + 3);
+  if (n >= 6) {
+    if (d.rgba.empty()) d.rgba.assign(4 * index, -1.0f);  // earlier vertices had none
+    d.rgba.insert(d.rgba.end(), {float(v[3]), float(v[4]), float(v[5]), n == 7 ? float(v[6]) : -1.0f});
+    d.alpha = d.alpha || n == 7;
+  } else if (!d.rgba.empty()) {
+    d.rgba.insert(d.rgba.end(), 4, -1.0f);
+  }
+}
+
+// An OBJ index (1-based, or negative: relative to the `count` defined so far) as 0-based, or kNone
+// when it is 0 or before the first. A positive index is checked against the final count later,
+// since some writers refer to vertices defined further down.
+bool resolve_index(std::string_view tok, uint64_t count, uint32_t& out) {
+  int64_t i = 0;
+  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), i);
+  if (r.ec != std::errc() || r.ptr != tok.data() + tok.size()) return false;
+  const int64_t z = i > 0 ? i - 1 : int64_t(count) + i;
+  out = i == 0 || z < 0 || z >= int64_t(kNone) ? kNone : static_cast<uint32_t>(z);
+  return true;
+}
+
+// One `f` line into the side file: n, then n (vertex, texture coordinate) pairs.
+void read_face(std::string_view rest, ObjData& d, BufferedFile& side, const ConvertOptions& opt,
+               std::vector<uint32_t>& corners, const std::function<void(const std::string&)>& fail) {
+  const uint64_t nv = d.xyz.size() / 3, nvt = d.uv.size() / 2;
+  corners.clear();
+  for (std::string_view tok = spill::next_token(rest); !tok.empty(); tok = spill::next_token(rest)) {
+    const std::size_t s1 = tok.find('/');
+    const std::string_view vs = tok.substr(0, s1);
+    std::string_view ts;
+    if (s1 != std::string_view::npos) {
+      const std::size_t s2 = tok.find('/', s1 + 1);
+      ts = tok.substr(s1 + 1, s2 == std::string_view::npos ? std::string_view::npos : s2 - s1 - 1);
+    }
+    uint32_t v = kNone, t = kNone;
+    if (!resolve_index(vs, nv, v)) fail("face corner " + spill::quoted(tok) + " is not v, v/vt, v//vn or v/vt/vn");
+    if (!ts.empty() && !resolve_index(ts, nvt, t))
+      fail("face corner " + spill::quoted(tok) + " has a texture index that is not a number");
+    if (opt.strict_indices && (v == kNone || v >= nv))
+      fail("face corner " + spill::quoted(tok) + " refers to a vertex out of the " + std::to_string(nv) +
+           " defined so far");
+    if (corners.size() >= 2 * kMaxCorners) fail("a face with more than " + std::to_string(kMaxCorners) + " corners");
+    corners.push_back(v);
+    corners.push_back(t);
+    d.any_vt_corner = d.any_vt_corner || !ts.empty();
+  }
+  side.write_value(static_cast<uint32_t>(corners.size() / 2));
+  side.write(corners.data(), corners.size() * sizeof(uint32_t));
+  ++d.face_records;
+}
+
+ObjData parse(const MappedFile& f, const std::string& path, BufferedFile& side, const ConvertOptions& opt,
+              ConvertStats& stats) {
+  ObjData d;
+  spill::Lines lines(f.data(), f.data() + f.size());
+  const std::function<void(const std::string&)> fail = [&](const std::string& what) {
+    throw PlyError(path, spill::at_line(lines.number()), what);
+  };
+  std::vector<uint32_t> corners;
+  std::string_view line;
+  while (lines.next(line)) {
+    std::string_view rest = line;
+    const std::string_view key = spill::next_token(rest);
+    if (key == "v") {
+      read_vertex(rest, d, fail);
+    } else if (key == "f") {
+      read_face(rest, d, side, opt, corners, fail);
+    } else if (key == "vt") {
+      float uv[2] = {0, 0};
+      const std::string_view u = spill::next_token(rest), v = spill::next_token(rest);
+      if (!spill::parse_number(u, uv[0]) || (!v.empty() && !spill::parse_number(v, uv[1])))
+        fail("texture coordinate " + spill::quoted(u) + " " + spill::quoted(v) + " is not a number");
+      d.uv.insert(d.uv.end(), uv, uv + 2);
+    }
+    // Anything else (vn, vp, o, g, s, usemtl, mtllib, l, p, curves, comments) is not geometry we keep.
+  }
+  if (d.xyz.size() / 3 >= kNone) throw InputError(path + ": more than 4294967294 vertices");
+  stats.input_vertices = d.xyz.size() / 3;
+  stats.input_faces = d.face_records;
+  return d;
+}
+
+// The texture coordinate of each vertex, and the copies a seam needs: a vertex whose corners
+// refer to different values (not only different `vt` lines) keeps the first value, and each
+// further value gets a copy of the vertex.
+struct CornerKey {
+  uint32_t v;
+  uint64_t uv;  // uv_bits
+  bool operator==(const CornerKey&) const = default;
+};
+struct CornerHash {
+  std::size_t operator()(const CornerKey& k) const { return std::hash<uint64_t>()(k.uv * 0x9E3779B97F4A7C15ull ^ k.v); }
+};
+
+struct Seams {
+  std::vector<uint32_t> vt_of;          // per vertex: its (first) texture coordinate, or kNone
+  std::vector<uint32_t> copy_source;    // per copy: the vertex it copies
+  std::vector<uint32_t> copy_vt;        // per copy: its texture coordinate
+  std::unordered_map<CornerKey, uint32_t, CornerHash> copy_of;  // a seam corner's value -> its copy
+  std::vector<uint8_t> seam;            // per vertex: has several values
+};
+
+uint64_t uv_bits(const std::vector<float>& uv, uint32_t t) {
+  const float u = uv[2 * std::size_t(t)] == 0.0f ? 0.0f : uv[2 * std::size_t(t)];
+  const float v = uv[2 * std::size_t(t) + 1] == 0.0f ? 0.0f : uv[2 * std::size_t(t) + 1];
+  return uint64_t(std::bit_cast<uint32_t>(u)) << 32 | std::bit_cast<uint32_t>(v);
+}
+
+// Reads the side file's records one by one: fn(corners, n).
+template <class Fn>
+void for_each_record(const std::string& side_path, uint64_t records, Fn&& fn) {
+  BufferedFile in(side_path, false);
+  std::vector<uint32_t> c;
+  for (uint64_t r = 0; r < records; ++r) {
+    uint32_t n = 0;
+    if (!in.read_value(n)) throw IoError(side_path + ": the side file of faces is shorter than written");
+    c.resize(2 * std::size_t(n));
+    if (n && !in.read(c.data(), c.size() * sizeof(uint32_t)))
+      throw IoError(side_path + ": the side file of faces is shorter than written");
+    fn(c.data(), n);
+  }
+}
+
+uint32_t valid_vt(uint32_t t, std::size_t nvt) { return t < nvt ? t : kNone; }
+
+Seams find_seams(const ObjData& d, const std::string& side_path) {
+  const std::size_t nv = d.xyz.size() / 3, nvt = d.uv.size() / 2;
+  Seams s;
+  s.vt_of.assign(nv, kNone);
+  s.seam.assign(nv, 0);
+  for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
+    for (uint32_t k = 0; k < n; ++k) {
+      const uint32_t v = c[2 * k], t = valid_vt(c[2 * k + 1], nvt);
+      if (v >= nv || t == kNone) continue;
+      if (s.vt_of[v] == kNone) s.vt_of[v] = t;
+      else if (s.vt_of[v] != t && uv_bits(d.uv, s.vt_of[v]) != uv_bits(d.uv, t)) s.seam[v] = 1;
+    }
+  });
+  for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
+    for (uint32_t k = 0; k < n; ++k) {
+      const uint32_t v = c[2 * k], t = valid_vt(c[2 * k + 1], nvt);
+      if (v >= nv || t == kNone || !s.seam[v] || uv_bits(d.uv, t) == uv_bits(d.uv, s.vt_of[v])) continue;
+      auto [it, inserted] = s.copy_of.try_emplace(CornerKey{v, uv_bits(d.uv, t)}, kNone);
+      if (!inserted) continue;
+      if (nv + s.copy_source.size() >= kNone - 1) throw InputError(side_path + ": too many seam copies");
+      it->second = static_cast<uint32_t>(nv + s.copy_source.size());
+      s.copy_source.push_back(v);
+      s.copy_vt.push_back(t);
+    }
+  });
+  return s;
+}
+
+uint32_t corner_vertex(const Seams& s, const ObjData& d, uint32_t v, uint32_t t) {
+  const std::size_t nv = d.xyz.size() / 3;
+  if (v >= nv) return kNone;
+  t = valid_vt(t, d.uv.size() / 2);
+  if (!s.seam.empty() && s.seam[v] && t != kNone && uv_bits(d.uv, t) != uv_bits(d.uv, s.vt_of[v])) {
+    const auto it = s.copy_of.find(CornerKey{v, uv_bits(d.uv, t)});
+    if (it != s.copy_of.end()) return it->second;
+  }
+  return v;
+}
+
+// 0..1 floats scale to 0..255; a file where some value exceeds 1 already uses 0..255. A vertex
+// without colour (in a file where others have it) is white; a missing alpha is opaque.
+void colour_bytes(const float* c, float scale, bool alpha, uint8_t out[4]) {
+  for (int k = 0; k < 4; ++k) {
+    const float x = c[k] < 0 ? 255.0f : std::clamp(c[k] * scale, 0.0f, 255.0f);
+    out[k] = static_cast<uint8_t>(std::lround(std::isnan(x) ? 255.0f : x));
+  }
+  if (!alpha) out[3] = 255;
+}
+
+void write_spill(const ObjData& d, const Seams& s, const std::string& path, const std::string& side_path,
+                 const std::string& ply_path, ConvertStats& stats) {
+  const std::size_t nv = d.xyz.size() / 3;
+  spill::VertexLayout layout;
+  layout.count = nv + s.copy_source.size();
+  layout.double_precision = !d.float_exact;
+  layout.colors = !d.rgba.empty();
+  layout.alpha = d.alpha;
+  layout.texture = d.any_vt_corner && !d.uv.empty();
+  uint64_t faces = 0;
+  for_each_record(side_path, d.face_records, [&](const uint32_t*, uint32_t n) {
+    faces += n > 255 ? n - 2 : 1;
+    stats.large_polygons += n > 255;
+  });
+  const float max_colour = d.rgba.empty() ? 0.0f : *std::max_element(d.rgba.begin(), d.rgba.end());
+  const float scale = max_colour > 1.0f ? 1.0f : 255.0f;
+  const spill::Remover partial{ply_path + ".tmp." + std::to_string(::getpid())};
+  {
+    BufferedFile out(partial.path, true);
+    const std::string head = spill::header_text(
+        layout, faces, "converted by gravifix from OBJ " + std::filesystem::path(path).filename().string());
+    out.write(head.data(), head.size());
+    auto vertex = [&](std::size_t v, uint32_t t) {
+      uint8_t rgba[4] = {255, 255, 255, 255};
+      if (layout.colors) colour_bytes(&d.rgba[4 * v], scale, layout.alpha, rgba);
+      float uv[2] = {0, 0};
+      if (layout.texture && t != kNone) uv[0] = d.uv[2 * std::size_t(t)], uv[1] = d.uv[2 * std::size_t(t) + 1];
+      spill::write_vertex(out, layout, &d.xyz[3 * v], rgba, uv);
+    };
+    for (std::size_t v = 0; v < nv; ++v) vertex(v, s.vt_of.empty() ? kNone : s.vt_of[v]);
+    for (std::size_t c = 0; c < s.copy_source.size(); ++c) vertex(s.copy_source[c], s.copy_vt[c]);
+    std::vector<int32_t> idx;
+    for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
+      idx.resize(n);
+      for (uint32_t k = 0; k < n; ++k) {
+        const uint32_t v = corner_vertex(s, d, c[2 * k], c[2 * k + 1]);
+        idx[k] = v == kNone ? -1 : static_cast<int32_t>(v);
+      }
+      if (n <= 255) return spill::write_face(out, idx.data(), static_cast<uint8_t>(n));
+      for (uint32_t k = 1; k + 1 < n; ++k) {  // the reader's fan, from the first corner
+        const int32_t t[3] = {idx[0], idx[k], idx[k + 1]};
+        spill::write_face(out, t, 3);
+      }
+    });
+    out.close();
+  }
+  spill::commit(partial.path, ply_path);
+  stats.vertices = layout.count;
+  stats.faces = faces;
+  stats.seam_copies = s.copy_source.size();
+  stats.texture_coordinates = layout.texture;
+  stats.colors = layout.colors;
+}
+
+}  // namespace
+
+ConvertStats convert_obj(const MappedFile& f, const std::string& path, const std::string& ply_path,
+                         const ConvertOptions& opt) {
+  ConvertStats stats;
+  const spill::Remover side{ply_path + ".faces." + std::to_string(::getpid())};
+  ObjData d;
+  {
+    BufferedFile out(side.path, true);
+    d = parse(f, path, out, opt, stats);
+    out.close();
+  }
+  f.check_unchanged();
+  if (d.xyz.empty()) throw InputError(path + ": an OBJ with no vertices (no \"v\" line)");
+  Seams s;
+  if (d.any_vt_corner && !d.uv.empty()) s = find_seams(d, side.path);
+  write_spill(d, s, path, side.path, ply_path, stats);
+  return stats;
+}
+
+}  // namespace gravifix::detail
