@@ -12,6 +12,7 @@
 #include "batch_options.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
+#include "stream/mesh_formats.hpp"
 
 namespace gravifix::cli {
 
@@ -20,12 +21,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kRecordName = ".batch-row.csv";
-
-bool ends_with_ply(const fs::path& p) {
-  const std::string e = p.extension().string();
-  return e.size() == 4 && e[0] == '.' && std::tolower(e[1]) == 'p' && std::tolower(e[2]) == 'l' &&
-         std::tolower(e[3]) == 'y';
-}
 
 bool is_under(const fs::path& p, const fs::path& folder) {
   if (folder.empty()) return false;  // no output folder (batch --plan)
@@ -53,7 +48,7 @@ std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_
       it.disable_recursion_pending();
       continue;
     }
-    if (!it->is_regular_file(ec) || !ends_with_ply(it->path())) continue;
+    if (!it->is_regular_file(ec) || !is_mesh_file_name(it->path())) continue;
     BatchModel m;
     const fs::path rel = it->path().lexically_relative(in_dir);
     m.rel = rel.generic_string();

@@ -7,6 +7,7 @@
 #include "mesh/scan_sample.hpp"
 #include "report_format.hpp"
 #include "stream/errors.hpp"
+#include "stream/mesh_formats.hpp"
 #include "stream/ply_writer.hpp"
 
 namespace gravifix::cli {
@@ -15,13 +16,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool has_ply_extension(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e == ".ply";
-}
-
-// Files named on the command line are taken as they are; folders give their *.ply files, sorted so
+// Files named on the command line are taken as they are; folders give their *.ply, *.stl and *.obj
+// files (stream/mesh_formats.hpp), sorted so
 // the output order does not depend on the file system.
 std::vector<std::string> collect_inputs(const std::vector<std::string>& paths) {
   std::vector<std::string> out;
@@ -32,7 +28,7 @@ std::vector<std::string> collect_inputs(const std::vector<std::string>& paths) {
       for (auto it = fs::recursive_directory_iterator(p, fs::directory_options::skip_permission_denied, ec);
            it != fs::recursive_directory_iterator(); it.increment(ec)) {
         if (ec) break;
-        if (it->is_regular_file(ec) && has_ply_extension(it->path())) found.push_back(it->path().string());
+        if (it->is_regular_file(ec) && is_mesh_file_name(it->path())) found.push_back(it->path().string());
       }
       std::sort(found.begin(), found.end());
       out.insert(out.end(), found.begin(), found.end());
@@ -86,7 +82,7 @@ int diagnose_command(const std::vector<std::string>& args) {
       if (format != kTable) std::cerr << "gravifix: error: " << r.error << "\n";
     }
   if (rows.empty()) {
-    std::cerr << "gravifix: no *.ply files found\n";
+    std::cerr << "gravifix: no *.ply, *.stl or *.obj files found\n";
     return kInputError;
   }
   return failed ? kInputError : kOk;

@@ -2,6 +2,7 @@
 
 #include "stream/json_text.hpp"
 
+#include <cctype>
 #include <cstdio>
 #include <iomanip>
 #include <sstream>
@@ -31,6 +32,17 @@ std::string extras(const FileDiagnosis& d) {
   return join(parts, " ");
 }
 
+std::string lower(const char* s) {
+  std::string out(s);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+// An STL or OBJ input is named by its format ("stl", "obj"): the encoding read is its spill's.
+std::string encoding(const FileDiagnosis& d) {
+  return d.read.converted_from ? lower(d.read.converted_from) : std::string(to_string(d.format));
+}
+
 // One column of the table and the CSV: its CSV/JSON name, its short header in the people's table
 // (kept together so the two cannot drift apart), and how to render a diagnosis.
 struct Column {
@@ -44,7 +56,7 @@ struct Column {
 
 const std::vector<Column>& columns() {
   static const std::vector<Column> c = {
-      {"encoding", "enc", [](const FileDiagnosis& d) { return std::string(to_string(d.format)); }},
+      {"encoding", "enc", [](const FileDiagnosis& d) { return encoding(d); }},
       GRAVIFIX_COUNT("vertices", "V", d.header_vertices),
       GRAVIFIX_COUNT("faces", "F", d.header_faces),
       {"colour", "col", [](const FileDiagnosis& d) { return std::string(d.has_colors ? "yes" : "no"); }},
@@ -75,8 +87,9 @@ const std::vector<Column>& columns() {
   return c;
 }
 
-std::string short_encoding(PlyFormat f) {
-  switch (f) {
+std::string short_encoding(const FileDiagnosis& d) {
+  if (d.read.converted_from) return lower(d.read.converted_from);
+  switch (d.format) {
     case PlyFormat::ascii: return "ascii";
     case PlyFormat::binary_little_endian: return "bin_le";
     case PlyFormat::binary_big_endian: return "bin_be";
@@ -117,7 +130,7 @@ void print_table(std::ostream& out, const std::vector<DiagnoseRow>& rows, bool s
     if (!r.ok) continue;
     std::vector<std::string> line = {r.path};
     for (std::size_t c = 0; c < cols.size(); ++c)
-      line.push_back(c == 0 ? short_encoding(r.diagnosis.format) : cols[c].value(r.diagnosis));
+      line.push_back(c == 0 ? short_encoding(r.diagnosis) : cols[c].value(r.diagnosis));
     cells.push_back(line);
   }
   std::vector<std::size_t> width(head.size(), 0);

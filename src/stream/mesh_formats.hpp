@@ -15,8 +15,9 @@
 //    different texture coordinates is split into one copy per coordinate (a seam). Polygons are
 //    written as PLY polygons (the reader fan-triangulates them from their first corner); polygons
 //    of more than 255 corners are fanned here. `vn`, groups, materials, lines, points and curves
-//    are not read. Coordinates are float when every coordinate's text is a float written to its
-//    digits (the float nearest to it is within half a unit of its last digit), else double.
+//    are not read. Coordinates are float when every coordinate's text is what a writer of floats
+//    prints (at most 9 significant digits; the nearest float rounds to the text at its digits, or
+//    prints back as it in the shortest form), else double (obj_input.cpp, fits_float).
 #include <cstdint>
 #include <filesystem>
 #include <string>

@@ -44,24 +44,38 @@ double power_of_ten(int k) {
   return table[std::size_t(std::clamp(k, -350, 349) + 350)];
 }
 
-// Whether `d`, parsed from `tok`, is as well kept by a float as its text claims: the float nearest
-// to d lies within half a unit of the text's last digit. That holds exactly when the text is what
-// a writer of a float prints at that many digits (shortest, %.6f, %.9g alike), and fails for the
-// extra digits of a double (a georeferenced scan), which then keeps double coordinates.
+// Whether `d`, parsed from `tok`, is kept by a float as well as its text claims: at most 9
+// significant digits (what a float needs), and the float nearest to d either lies within half a
+// unit of the text's last digit (a float printed to that many digits: %.6f, %.9g) or prints back
+// as d (the shortest round-trip form). Extra digits of a double (a georeferenced scan written
+// with centimetres at 4e6) fail both, and the file keeps double coordinates.
 bool fits_float(std::string_view tok, double d) {
   if (!std::isfinite(d)) return true;
   const std::size_t e = tok.find_first_of("eE");
   const std::string_view mant = tok.substr(0, e);
   const std::size_t dot = mant.find('.');
   int decimals = dot == std::string_view::npos ? 0 : int(mant.size() - dot - 1);
+  int digits = 0;
+  bool leading = true;
+  for (char c : mant) {
+    if (c < '0' || c > '9') continue;
+    leading = leading && c == '0';
+    digits += !leading;
+  }
+  if (digits > 9) return false;
   int exponent = 0;
   if (e != std::string_view::npos) {
     std::string_view x = tok.substr(e + 1);
     if (!x.empty() && x.front() == '+') x.remove_prefix(1);
     std::from_chars(x.data(), x.data() + x.size(), exponent);
   }
-  const double resolution = power_of_ten(exponent - decimals);
-  return std::abs(double(float(d)) - d) <= 0.5 * resolution;
+  const float f = static_cast<float>(d);
+  if (std::abs(double(f) - d) <= 0.5 * power_of_ten(exponent - decimals)) return true;
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, f);
+  double back = 0;
+  std::from_chars(buf, r.ptr, back);
+  return back == d;
 }
 
 // One `v` line: x y z [w], or x y z r g b [a].
