@@ -11,7 +11,7 @@ CXX=${FUZZ_CXX:-clang++} cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebI
 cmake --build build-fuzz -j"$(nproc)" --target fuzz_harnesses
 scale=${FUZZ_RUNS:-1}
 mkdir -p build-fuzz/findings
-# harness, seed folder, inputs per run: sized so that all five take about a minute on one core.
+# harness, seed folder, inputs per run: sized so that all of them take about a minute on one core.
 while read -r harness seeds runs; do
   corpus=build-fuzz/corpus/$harness
   mkdir -p "$corpus"
@@ -26,4 +26,6 @@ fuzz_ply_reader ply 40000
 fuzz_mapped_ply ply 40000
 fuzz_status_string status 200000
 fuzz_clean_simplify mesh 5000
+fuzz_stl_reader stl 4000
+fuzz_obj_reader obj 4000
 LIST

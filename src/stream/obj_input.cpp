@@ -7,6 +7,7 @@
 #include <cmath>
 #include <charconv>
 #include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <unordered_map>
 
@@ -26,7 +27,11 @@ constexpr std::size_t kMaxCorners = std::size_t(1) << 20;
 
 struct ObjData {
   std::vector<double> xyz;
-  std::vector<float> rgba;    // 4 per vertex when some vertex has colour (else empty)
+  // Per vertex when some vertex has colour (else empty): r g b a as bytes twice, read as 0..1
+  // (times 255) and as 0..255, since which one the file uses is known only at its end (max_colour).
+  std::vector<uint8_t> rgba;
+  float max_colour = 0;
+  uint64_t expected_vertices = 0;  // `v` lines, counted before parsing to size the arrays
   std::vector<float> uv;      // 2 per `vt`
   uint64_t face_records = 0;  // records in the side file
   bool alpha = false;
@@ -93,11 +98,22 @@ void read_vertex(std::string_view rest, ObjData& d, const std::function<void(con
   const std::size_t index = d.xyz.size() / 3;
   d.xyz.insert(d.xyz.end(), v, v + 3);
   if (n >= 6) {
-    if (d.rgba.empty()) d.rgba.assign(4 * index, -1.0f);  // earlier vertices had none
-    d.rgba.insert(d.rgba.end(), {float(v[3]), float(v[4]), float(v[5]), n == 7 ? float(v[6]) : -1.0f});
+    if (d.rgba.empty()) {
+      d.rgba.reserve(8 * std::max<uint64_t>(d.expected_vertices, index + 1));
+      d.rgba.assign(8 * index, 255);  // earlier vertices had none: white
+    }
+    uint8_t b[8];
+    for (int k = 0; k < 4; ++k) {
+      const double raw = k < 3 ? v[3 + k] : n == 7 ? v[6] : -1.0;  // no alpha: opaque
+      const double c = std::isnan(raw) ? 0.0 : raw;
+      b[k] = c < 0 ? 255 : static_cast<uint8_t>(std::lround(std::clamp(c * 255.0, 0.0, 255.0)));
+      b[4 + k] = c < 0 ? 255 : static_cast<uint8_t>(std::lround(std::clamp(c, 0.0, 255.0)));
+      d.max_colour = std::max(d.max_colour, float(c));
+    }
+    d.rgba.insert(d.rgba.end(), b, b + 8);
     d.alpha = d.alpha || n == 7;
   } else if (!d.rgba.empty()) {
-    d.rgba.insert(d.rgba.end(), 4, -1.0f);
+    d.rgba.insert(d.rgba.end(), 8, 255);
   }
 }
 
@@ -143,9 +159,31 @@ void read_face(std::string_view rest, ObjData& d, BufferedFile& side, const Conv
   ++d.face_records;
 }
 
+// `v` and `vt` lines, counted at memory speed so the arrays are allocated once at their size
+// (grown by doubling, they would hold up to twice that at the end).
+std::pair<uint64_t, uint64_t> count_vertex_lines(const MappedFile& f) {
+  uint64_t v = 0, vt = 0;
+  const char* p = f.data();
+  const char* end = p + f.size();
+  while (p < end) {
+    while (p < end && spill::is_space(*p)) ++p;
+    if (end - p > 2 && p[0] == 'v') {
+      v += spill::is_space(p[1]);
+      vt += p[1] == 't' && spill::is_space(p[2]);
+    }
+    const char* nl = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
+    p = nl ? nl + 1 : end;
+  }
+  return {v, vt};
+}
+
 ObjData parse(const MappedFile& f, const std::string& path, BufferedFile& side, const ConvertOptions& opt,
               ConvertStats& stats) {
   ObjData d;
+  const auto [nv, nvt] = count_vertex_lines(f);
+  d.expected_vertices = nv;
+  d.xyz.reserve(3 * nv);
+  d.uv.reserve(2 * nvt);
   spill::Lines lines(f.data(), f.data() + f.size());
   const std::function<void(const std::string&)> fail = [&](const std::string& what) {
     throw PlyError(path, spill::at_line(lines.number()), what);
@@ -256,16 +294,6 @@ uint32_t corner_vertex(const Seams& s, const ObjData& d, uint32_t v, uint32_t t)
   return v;
 }
 
-// 0..1 floats scale to 0..255; a file where some value exceeds 1 already uses 0..255. A vertex
-// without colour (in a file where others have it) is white; a missing alpha is opaque.
-void colour_bytes(const float* c, float scale, bool alpha, uint8_t out[4]) {
-  for (int k = 0; k < 4; ++k) {
-    const float x = c[k] < 0 ? 255.0f : std::clamp(c[k] * scale, 0.0f, 255.0f);
-    out[k] = static_cast<uint8_t>(std::lround(std::isnan(x) ? 255.0f : x));
-  }
-  if (!alpha) out[3] = 255;
-}
-
 void write_spill(const ObjData& d, const Seams& s, const std::string& path, const std::string& side_path,
                  const std::string& ply_path, ConvertStats& stats) {
   const std::size_t nv = d.xyz.size() / 3;
@@ -280,8 +308,9 @@ void write_spill(const ObjData& d, const Seams& s, const std::string& path, cons
     faces += n > 255 ? n - 2 : 1;
     stats.large_polygons += n > 255;
   });
-  const float max_colour = d.rgba.empty() ? 0.0f : *std::max_element(d.rgba.begin(), d.rgba.end());
-  const float scale = max_colour > 1.0f ? 1.0f : 255.0f;
+  // 0..1 floats scale to 0..255; a file where some value exceeds 1 already uses 0..255. A vertex
+  // without colour (in a file where others have it) is white; a missing alpha is opaque; NaN is 0.
+  const std::size_t colour_half = d.max_colour > 1.0f ? 4 : 0;
   const spill::Remover partial{ply_path + ".tmp." + std::to_string(::getpid())};
   {
     BufferedFile out(partial.path, true);
@@ -289,8 +318,7 @@ void write_spill(const ObjData& d, const Seams& s, const std::string& path, cons
         layout, faces, "converted by gravifix from OBJ " + std::filesystem::path(path).filename().string());
     out.write(head.data(), head.size());
     auto vertex = [&](std::size_t v, uint32_t t) {
-      uint8_t rgba[4] = {255, 255, 255, 255};
-      if (layout.colors) colour_bytes(&d.rgba[4 * v], scale, layout.alpha, rgba);
+      const uint8_t* rgba = layout.colors ? &d.rgba[8 * v + colour_half] : nullptr;
       float uv[2] = {0, 0};
       if (layout.texture && t != kNone) uv[0] = d.uv[2 * std::size_t(t)], uv[1] = d.uv[2 * std::size_t(t) + 1];
       spill::write_vertex(out, layout, &d.xyz[3 * v], rgba, uv);

@@ -1,7 +1,10 @@
 // STL (binary and ascii) into a binary PLY spill: the soup welded as clean welds (mesh_formats.hpp).
 #include <bit>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
+
+#include <unistd.h>
 
 #include "mapped_file.hpp"
 #include "mesh_formats.hpp"
@@ -21,12 +24,15 @@ class Welder {
  public:
   Welder() : slots_(std::size_t(1) << 16, kEmpty), mask_(slots_.size() - 1) {}
 
-  uint32_t add(const float p[3], const std::string& path) {
+  uint32_t add(const float p[3], const std::string& path) { return add(p, hash(p), path); }
+
+  /// `h` is hash(p), computed ahead so its slot could be prefetched (see StlSpill::facets).
+  uint32_t add(const float p[3], uint64_t h, const std::string& path) {
     if (count() >= kEmpty - 1) throw InputError(path + ": more than 4294967294 distinct vertices");
     const bool finite = std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
     if (!finite) return append(p);
     if (2 * (count() + 1) > slots_.size()) grow();
-    for (std::size_t s = hash(p) & mask_;; s = (s + 1) & mask_) {
+    for (std::size_t s = h & mask_;; s = (s + 1) & mask_) {
       const uint32_t id = slots_[s];
       if (id == kEmpty) {
         slots_[s] = static_cast<uint32_t>(count());
@@ -39,6 +45,25 @@ class Welder {
       }
     }
   }
+  /// Sizes the table and the positions for `vertices` distinct ones (a closed mesh has about half
+  /// as many vertices as triangles), so neither is copied while it grows to that.
+  void reserve(std::size_t vertices) {
+    xyz.reserve(3 * vertices);
+    std::size_t slots = slots_.size();
+    while (slots < 2 * vertices) slots *= 2;
+    if (slots != slots_.size()) {
+      slots_.assign(slots, kEmpty);
+      mask_ = slots - 1;
+      rehash();
+    }
+  }
+  void prefetch(uint64_t h) const { __builtin_prefetch(&slots_[h & mask_]); }
+  static uint64_t hash(const float* p) {
+    uint64_t h = bits(p[0]) * 0x9E3779B97F4A7C15ull ^ bits(p[1]) * 0xC2B2AE3D27D4EB4Full ^ bits(p[2]) * 0x165667B19E3779F9ull;
+    h ^= h >> 29;
+    h *= 0xBF58476D1CE4E5B9ull;
+    return h ^ (h >> 32);
+  }
   std::size_t count() const { return xyz.size() / 3; }
 
   std::vector<float> xyz;
@@ -47,12 +72,6 @@ class Welder {
  private:
   static constexpr uint32_t kEmpty = UINT32_MAX;
   static uint64_t bits(float f) { return f == 0.0f ? 0 : std::bit_cast<uint32_t>(f); }
-  static uint64_t hash(const float* p) {
-    uint64_t h = bits(p[0]) * 0x9E3779B97F4A7C15ull ^ bits(p[1]) * 0xC2B2AE3D27D4EB4Full ^ bits(p[2]) * 0x165667B19E3779F9ull;
-    h ^= h >> 29;
-    h *= 0xBF58476D1CE4E5B9ull;
-    return h ^ (h >> 32);
-  }
   uint32_t append(const float p[3]) {
     xyz.insert(xyz.end(), p, p + 3);
     return static_cast<uint32_t>(count() - 1);
@@ -60,6 +79,9 @@ class Welder {
   void grow() {
     slots_.assign(slots_.size() * 2, kEmpty);
     mask_ = slots_.size() - 1;
+    rehash();
+  }
+  void rehash() {
     for (std::size_t id = 0; id < count(); ++id) {
       const float* p = &xyz[3 * id];
       if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]))) continue;
@@ -79,6 +101,27 @@ class StlSpill {
   StlSpill(const std::string& path, const std::string& ply_path)
       : path_(path), ply_path_(ply_path), faces_{ply_path + ".faces." + std::to_string(::getpid())},
         face_file_(faces_.path, true) {}
+
+  /// `n` triangles, 9 floats each: the table slots of a block of corners are fetched ahead, since
+  /// the hash sends consecutive corners to random slots (a cache miss each otherwise).
+  void triangles(const float* corners, std::size_t n) {
+    constexpr std::size_t kBlock = 64;
+    uint64_t h[3 * kBlock];
+    for (std::size_t first = 0; first < n; first += kBlock) {
+      const std::size_t m = std::min(kBlock, n - first);
+      const float* c = corners + 9 * first;
+      for (std::size_t k = 0; k < 3 * m; ++k) weld_.prefetch(h[k] = Welder::hash(c + 3 * k));
+      for (std::size_t t = 0; t < m; ++t) {
+        int32_t idx[3];
+        for (int k = 0; k < 3; ++k) idx[k] = static_cast<int32_t>(weld_.add(c + 9 * t + 3 * k, h[3 * t + k], path_));
+        spill::write_face(face_file_, idx, 3);
+      }
+    }
+    stats.input_faces += n;
+    stats.input_vertices += 3 * n;
+  }
+
+  void expect_vertices(std::size_t n) { weld_.reserve(n); }
 
   void facet(const float* corners, uint8_t n) {
     int32_t idx[3];
@@ -126,11 +169,14 @@ class StlSpill {
 };
 
 void read_binary(const MappedFile& f, const std::string& path, uint64_t n, StlSpill& out) {
+  constexpr std::size_t kBlock = 4096;
+  std::vector<float> corners(9 * kBlock);
   const char* d = f.data() + kBinaryHeader;
-  float corners[9];
-  for (uint64_t i = 0; i < n; ++i, d += kBinaryFacet) {
-    std::memcpy(corners, d + 12, sizeof corners);  // after the facet normal
-    out.facet(corners, 3);
+  for (uint64_t first = 0; first < n; first += kBlock) {
+    const std::size_t m = std::min<uint64_t>(kBlock, n - first);
+    for (std::size_t i = 0; i < m; ++i, d += kBinaryFacet)
+      std::memcpy(&corners[9 * i], d + 12, 9 * sizeof(float));  // after the facet normal
+    out.triangles(corners.data(), m);
   }
   (void)path;
 }
@@ -200,6 +246,7 @@ ConvertStats convert_stl(const MappedFile& f, const std::string& path, const std
                        " (and it is not an ascii STL: no \"solid\")");
   }
   StlSpill out(path, ply_path);
+  if (binary) out.expect_vertices(n / 2 + 16);  // the count is checked against the size: no garbage claim
   if (binary) read_binary(f, path, n, out);
   else read_ascii(f, path, out);
   if (out.stats.input_faces == 0) throw InputError(path + ": an STL with no facets: there is no surface");
