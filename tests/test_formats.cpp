@@ -407,6 +407,18 @@ TEST_CASE("formats: OBJ texture coordinates; a seam vertex is split, and clean a
     CHECK(dl.shells == 1);
     CHECK(dl.nonmanifold_edges == 0);
   }
+  // The same through `run` (clusters, border band, stitch, global pass).
+  gftest::TempDir scratch;
+  const Run r = run_gravifix(dir.path().string(), "run sphere.obj --out out --quiet --targets 400 --min-vertices 100 --cluster-faces 500",
+                             dir.path().string(), scratch);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  for (const std::string out : {"out/sphere_clean.ply", "out/sphere_400.ply"}) {
+    INFO(out);
+    const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(gravifix::read_ply(dir.file(out)).mesh);
+    CHECK(d.boundary_edges == 0);
+    CHECK(d.shells == 1);
+  }
 }
 
 TEST_CASE("formats: bad STL and OBJ: errors name the file and the line or byte; bounded cost; nothing left",
