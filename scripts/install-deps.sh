@@ -11,6 +11,7 @@ if [ "${1:-}" != "--runtime" ]; then
   # and the tools of the scripts.
   pkgs+=(catch2 libcgal-dev python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest
          libopenmesh-dev libmeshoptimizer-dev time parallel
+         libtinyobjloader-dev libassimp-dev  # the OBJ readers bench/format_read measures ours against
          chromium python3  # the browser test of the report pages (ctest browser)
          slurmctld slurmd slurm-client munge  # the Slurm test (tests/slurm/): a one-node cluster
          clang libclang-rt-14-dev)  # libFuzzer and the sanitizer runtimes for clang (scripts/fuzz.sh)
