@@ -5,7 +5,7 @@
 //   format_read convert FILE      only the conversion into a binary PLY spill, as run reads
 //   format_read tinyobj FILE      tinyobjloader 2.0.0rc10 ObjReader, then positions + triangles arrays
 //   format_read assimp FILE       assimp 5.2.5 ReadFile(aiProcess_Triangulate), then the same arrays
-// Prints: reader, seconds, MB/s of the file, vertices, triangles, peak RSS MiB.
+// Prints: reader, wall seconds, MB/s of the file, CPU seconds, vertices, triangles, peak RSS MiB.
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <sys/resource.h>
@@ -34,6 +34,13 @@ double peak_mib() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss / 1024.0;
+}
+
+// User + system CPU seconds of the process so far: on a shared machine, steadier than wall time.
+double cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 Arrays with_tinyobj(const std::string& path) {
@@ -88,6 +95,7 @@ int main(int argc, char** argv) {
     }
     const double mb = std::filesystem::file_size(path) / 1e6;
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = cpu_seconds();
     std::size_t nv = 0, nf = 0;
     if (mode == "gravifix") {
       const gravifix::PlyData d = gravifix::read_ply(path);
@@ -104,8 +112,8 @@ int main(int argc, char** argv) {
       throw std::runtime_error("unknown mode " + mode);
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s %s: %.2f s, %.0f MB/s, %zu vertices, %zu triangles, peak %.0f MiB\n", mode.c_str(),
-                std::filesystem::path(path).filename().c_str(), s, mb / s, nv, nf, peak_mib());
+    std::printf("%s %s: %.2f s, %.0f MB/s, cpu %.2f s, %zu vertices, %zu triangles, peak %.0f MiB\n", mode.c_str(),
+                std::filesystem::path(path).filename().c_str(), s, mb / s, cpu_seconds() - c0, nv, nf, peak_mib());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "format_read: %s\n", e.what());
     return 1;
