@@ -6,6 +6,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <limits>
 #include <vector>
@@ -32,7 +33,9 @@ MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : pat
     // An STL or OBJ is streamed once into a binary spill, which is what is read (mesh_formats.hpp).
     namespace fs = std::filesystem;
     const fs::path dir = temp_dir.empty() ? fs::temp_directory_path() : fs::path(temp_dir);
-    const std::string spill = (dir / (fs::path(path).stem().string() + ".converted." + std::to_string(::getpid()) + ".ply")).string();
+    static std::atomic<unsigned> counter{0};  // two views of one input in one folder get two spills
+    const std::string spill = (dir / (fs::path(path).stem().string() + ".converted." + std::to_string(::getpid()) + "-" +
+                                      std::to_string(counter++) + ".ply")).string();
     convert_to_ply(path, mf, spill);
     spill_ = spill;
     try {
