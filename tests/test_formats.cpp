@@ -289,6 +289,12 @@ TEST_CASE("formats: OBJ forms: colour, w, v/vt/vn corners, negative indices, pol
     const gravifix::PlyData e = gravifix::read_ply(p3);
     CHECK(e.mesh.double_precision);
     CHECK(e.mesh.positions[0] == 4123456.789);
+    // Found only at the third vertex: the earlier ones are read again as doubles too.
+    const std::string p4 = dir.file("late.obj");
+    gftest::write_bytes(p4, "v 0.1 0 0\nv 1 0.3 0\nv 0 1 4123456.789\nf 1 2 3\n");
+    const gravifix::PlyData late = gravifix::read_ply(p4);
+    CHECK(late.mesh.double_precision);
+    CHECK(late.mesh.positions == std::vector<double>{0.1, 0, 0, 1, 0.3, 0, 0, 1, 4123456.789});
   }
 }
 

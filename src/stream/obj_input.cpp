@@ -25,8 +25,42 @@ constexpr uint32_t kNone = UINT32_MAX;  // no texture coordinate / an invalid ve
 // No scan has faces near this; the cap keeps a garbage line from holding gigabytes of corners.
 constexpr std::size_t kMaxCorners = std::size_t(1) << 20;
 
+// Vertex positions as floats (fits_float: the common case, half the memory) or doubles.
+class Positions {
+ public:
+  void reserve(std::size_t vertices) {
+    reserved_ = vertices;
+    f_.reserve(3 * vertices);
+  }
+  /// From now on (before the first vertex), doubles.
+  void use_double() {
+    double_ = true;
+    f_ = {};
+    d_.reserve(3 * reserved_);
+  }
+  void add(const double p[3]) {
+    if (!double_) f_.insert(f_.end(), {float(p[0]), float(p[1]), float(p[2])});
+    else d_.insert(d_.end(), p, p + 3);
+  }
+  std::size_t size() const { return (double_ ? d_.size() : f_.size()) / 3; }
+  bool is_double() const { return double_; }
+  void get(std::size_t v, double p[3]) const {
+    for (int a = 0; a < 3; ++a) p[a] = double_ ? d_[3 * v + a] : double(f_[3 * v + a]);
+  }
+
+ private:
+  std::vector<float> f_;
+  std::vector<double> d_;
+  std::size_t reserved_ = 0;
+  bool double_ = false;
+};
+
+// Thrown when a coordinate does not fit a float after vertices were kept as floats: the file is
+// read again with doubles from its start, so every vertex gets its text's own double value.
+struct ReadAgainAsDouble {};
+
 struct ObjData {
-  std::vector<double> xyz;
+  Positions xyz;
   // Per vertex when some vertex has colour (else empty): r g b a as bytes twice, read as 0..1
   // (times 255) and as 0..255, since which one the file uses is known only at its end (max_colour).
   std::vector<uint8_t> rgba;
@@ -36,7 +70,6 @@ struct ObjData {
   uint64_t face_records = 0;  // records in the side file
   bool alpha = false;
   bool any_vt_corner = false;
-  bool float_exact = true;    // every coordinate's text is a float written to its digits (fits_float)
 };
 
 // 10^k for the exponents a double can hold, so the resolution of a token costs a lookup.
@@ -90,13 +123,16 @@ void read_vertex(std::string_view rest, ObjData& d, const std::function<void(con
   for (std::string_view tok = spill::next_token(rest); !tok.empty(); tok = spill::next_token(rest)) {
     if (n == 7) fail("a vertex with more than 7 values (x y z [w], or x y z r g b [a])");
     if (!spill::parse_number(tok, v[n])) fail("vertex value " + spill::quoted(tok) + " is not a number");
-    if (n < 3 && d.float_exact) d.float_exact = fits_float(tok, v[n]);
+    if (n < 3 && !d.xyz.is_double() && !fits_float(tok, v[n])) {
+      if (d.xyz.size() > 0) throw ReadAgainAsDouble{};
+      d.xyz.use_double();
+    }
     ++n;
   }
   if (n != 3 && n != 4 && n != 6 && n != 7)
     fail("a vertex with " + std::to_string(n) + " values (x y z [w], or x y z r g b [a])");
-  const std::size_t index = d.xyz.size() / 3;
-  d.xyz.insert(d.xyz.end(), v, v + 3);
+  const std::size_t index = d.xyz.size();
+  d.xyz.add(v);
   if (n >= 6) {
     if (d.rgba.empty()) {
       d.rgba.reserve(8 * std::max<uint64_t>(d.expected_vertices, index + 1));
@@ -132,7 +168,7 @@ bool resolve_index(std::string_view tok, uint64_t count, uint32_t& out) {
 // One `f` line into the side file: n, then n (vertex, texture coordinate) pairs.
 void read_face(std::string_view rest, ObjData& d, BufferedFile& side, const ConvertOptions& opt,
                std::vector<uint32_t>& corners, const std::function<void(const std::string&)>& fail) {
-  const uint64_t nv = d.xyz.size() / 3, nvt = d.uv.size() / 2;
+  const uint64_t nv = d.xyz.size(), nvt = d.uv.size() / 2;
   corners.clear();
   for (std::string_view tok = spill::next_token(rest); !tok.empty(); tok = spill::next_token(rest)) {
     const std::size_t s1 = tok.find('/');
@@ -178,11 +214,12 @@ std::pair<uint64_t, uint64_t> count_vertex_lines(const MappedFile& f) {
 }
 
 ObjData parse(const MappedFile& f, const std::string& path, BufferedFile& side, const ConvertOptions& opt,
-              ConvertStats& stats) {
+              bool as_double, ConvertStats& stats) {
   ObjData d;
   const auto [nv, nvt] = count_vertex_lines(f);
   d.expected_vertices = nv;
-  d.xyz.reserve(3 * nv);
+  d.xyz.reserve(nv);
+  if (as_double) d.xyz.use_double();
   d.uv.reserve(2 * nvt);
   spill::Lines lines(f.data(), f.data() + f.size());
   const std::function<void(const std::string&)> fail = [&](const std::string& what) {
@@ -206,8 +243,8 @@ ObjData parse(const MappedFile& f, const std::string& path, BufferedFile& side, 
     }
     // Anything else (vn, vp, o, g, s, usemtl, mtllib, l, p, curves, comments) is not geometry we keep.
   }
-  if (d.xyz.size() / 3 >= kNone) throw InputError(path + ": more than 4294967294 vertices");
-  stats.input_vertices = d.xyz.size() / 3;
+  if (d.xyz.size() >= kNone) throw InputError(path + ": more than 4294967294 vertices");
+  stats.input_vertices = d.xyz.size();
   stats.input_faces = d.face_records;
   return d;
 }
@@ -256,7 +293,7 @@ void for_each_record(const std::string& side_path, uint64_t records, Fn&& fn) {
 uint32_t valid_vt(uint32_t t, std::size_t nvt) { return t < nvt ? t : kNone; }
 
 Seams find_seams(const ObjData& d, const std::string& side_path) {
-  const std::size_t nv = d.xyz.size() / 3, nvt = d.uv.size() / 2;
+  const std::size_t nv = d.xyz.size(), nvt = d.uv.size() / 2;
   Seams s;
   s.vt_of.assign(nv, kNone);
   s.seam.assign(nv, 0);
@@ -284,7 +321,7 @@ Seams find_seams(const ObjData& d, const std::string& side_path) {
 }
 
 uint32_t corner_vertex(const Seams& s, const ObjData& d, uint32_t v, uint32_t t) {
-  const std::size_t nv = d.xyz.size() / 3;
+  const std::size_t nv = d.xyz.size();
   if (v >= nv) return kNone;
   t = valid_vt(t, d.uv.size() / 2);
   if (!s.seam.empty() && s.seam[v] && t != kNone && uv_bits(d.uv, t) != uv_bits(d.uv, s.vt_of[v])) {
@@ -296,10 +333,10 @@ uint32_t corner_vertex(const Seams& s, const ObjData& d, uint32_t v, uint32_t t)
 
 void write_spill(const ObjData& d, const Seams& s, const std::string& path, const std::string& side_path,
                  const std::string& ply_path, ConvertStats& stats) {
-  const std::size_t nv = d.xyz.size() / 3;
+  const std::size_t nv = d.xyz.size();
   spill::VertexLayout layout;
   layout.count = nv + s.copy_source.size();
-  layout.double_precision = !d.float_exact;
+  layout.double_precision = d.xyz.is_double();
   layout.colors = !d.rgba.empty();
   layout.alpha = d.alpha;
   layout.texture = d.any_vt_corner && !d.uv.empty();
@@ -321,7 +358,9 @@ void write_spill(const ObjData& d, const Seams& s, const std::string& path, cons
       const uint8_t* rgba = layout.colors ? &d.rgba[8 * v + colour_half] : nullptr;
       float uv[2] = {0, 0};
       if (layout.texture && t != kNone) uv[0] = d.uv[2 * std::size_t(t)], uv[1] = d.uv[2 * std::size_t(t) + 1];
-      spill::write_vertex(out, layout, &d.xyz[3 * v], rgba, uv);
+      double p[3];
+      d.xyz.get(v, p);
+      spill::write_vertex(out, layout, p, rgba, uv);
     };
     for (std::size_t v = 0; v < nv; ++v) vertex(v, s.vt_of.empty() ? kNone : s.vt_of[v]);
     for (std::size_t c = 0; c < s.copy_source.size(); ++c) vertex(s.copy_source[c], s.copy_vt[c]);
@@ -355,13 +394,17 @@ ConvertStats convert_obj(const MappedFile& f, const std::string& path, const std
   ConvertStats stats;
   const spill::Remover side{ply_path + ".faces." + std::to_string(::getpid())};
   ObjData d;
-  {
-    BufferedFile out(side.path, true);
-    d = parse(f, path, out, opt, stats);
-    out.close();
+  for (bool as_double : {false, true}) {
+    try {
+      BufferedFile out(side.path, true);
+      d = parse(f, path, out, opt, as_double, stats);
+      out.close();
+      break;
+    } catch (const ReadAgainAsDouble&) {
+    }
   }
   f.check_unchanged();
-  if (d.xyz.empty()) throw InputError(path + ": an OBJ with no vertices (no \"v\" line)");
+  if (d.xyz.size() == 0) throw InputError(path + ": an OBJ with no vertices (no \"v\" line)");
   Seams s;
   if (d.any_vt_corner && !d.uv.empty()) s = find_seams(d, side.path);
   write_spill(d, s, path, side.path, ply_path, stats);

@@ -149,7 +149,11 @@ inline void commit(const std::string& from, const std::string& to) {
 
 }  // namespace gravifix::spill
 
+#include <sys/mman.h>
+#include <unistd.h>
+
 #include <charconv>
+#include <cstddef>
 #include <string_view>
 
 namespace gravifix::spill {
@@ -163,11 +167,37 @@ bool parse_number(std::string_view tok, T& v) {
   return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
 }
 
-/// The lines of a text body, with their 1-based numbers; "\r\n" ends a line too.
+/// Hands the whole pages of [begin, end) of a read-only mapping back (they stay in the page
+/// cache), so that a conversion's resident set does not grow with the file it reads.
+inline void release_pages(const char* begin, const char* end) {
+  const uintptr_t page = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const uintptr_t lo = (reinterpret_cast<uintptr_t>(begin) + page - 1) & ~(page - 1);
+  const uintptr_t hi = reinterpret_cast<uintptr_t>(end) & ~(page - 1);
+  if (hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
+}
+
+/// Releases a mapped input's pages behind a reader, 64 MiB at a time.
+class PageReleaser {
+ public:
+  explicit PageReleaser(const char* begin) : released_(begin) {}
+  void read_up_to(const char* p) {
+    if (p - released_ < kStep) return;
+    release_pages(released_, p);
+    released_ = p;
+  }
+
+ private:
+  static constexpr std::ptrdiff_t kStep = std::ptrdiff_t(64) << 20;
+  const char* released_;
+};
+
+/// The lines of a mapped text body, with their 1-based numbers; "\r\n" ends a line too. The
+/// pages read are handed back as it goes (PageReleaser).
 class Lines {
  public:
-  Lines(const char* begin, const char* end) : p_(begin), end_(end) {}
+  Lines(const char* begin, const char* end) : p_(begin), end_(end), pages_(begin) {}
   bool next(std::string_view& line) {
+    pages_.read_up_to(p_);
     if (p_ >= end_) return false;
     const char* nl = static_cast<const char*>(std::memchr(p_, '\n', std::size_t(end_ - p_)));
     const char* e = nl ? nl : end_;
@@ -182,6 +212,7 @@ class Lines {
  private:
   const char* p_;
   const char* end_;
+  PageReleaser pages_;
   uint64_t number_ = 0;
 };
 

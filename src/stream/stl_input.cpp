@@ -172,7 +172,8 @@ void read_binary(const MappedFile& f, const std::string& path, uint64_t n, StlSp
   constexpr std::size_t kBlock = 4096;
   std::vector<float> corners(9 * kBlock);
   const char* d = f.data() + kBinaryHeader;
-  for (uint64_t first = 0; first < n; first += kBlock) {
+  spill::PageReleaser pages(f.data());
+  for (uint64_t first = 0; first < n; first += kBlock, pages.read_up_to(d)) {
     const std::size_t m = std::min<uint64_t>(kBlock, n - first);
     for (std::size_t i = 0; i < m; ++i, d += kBinaryFacet)
       std::memcpy(&corners[9 * i], d + 12, 9 * sizeof(float));  // after the facet normal
