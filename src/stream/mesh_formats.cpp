@@ -1,5 +1,7 @@
 #include "mesh_formats.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cstring>
 
@@ -38,6 +40,7 @@ std::pair<uint64_t, uint64_t> count_lines(const MappedFile& f, std::string_view 
   uint64_t nv = 0, nf = 0;
   const char* p = f.data();
   const char* end = p + f.size();
+  spill::PageReleaser pages(p);
   auto word_is = [&](const char* at, std::string_view w) {
     return std::size_t(end - at) > w.size() && std::memcmp(at, w.data(), w.size()) == 0 &&
            (spill::is_space(at[w.size()]) || at[w.size()] == '\n');
@@ -50,6 +53,7 @@ std::pair<uint64_t, uint64_t> count_lines(const MappedFile& f, std::string_view 
     }
     const char* nl = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
     p = nl ? nl + 1 : end;
+    pages.read_up_to(p);
   }
   return {nv, nf};
 }
@@ -79,7 +83,9 @@ bool is_mesh_file_name(const std::filesystem::path& p) {
 ConvertStats convert_to_ply(const std::string& path, MeshFormat format, const std::string& ply_path,
                             const ConvertOptions& options) {
   const MappedFile f(path);
-  f.advise_sequential(0, f.size());
+  // Read front to back once; not MappedFile::advise_sequential, which maps the whole file in at
+  // once: the converters hand pages back behind them (spill::PageReleaser) instead.
+  if (f.size()) ::madvise(const_cast<char*>(f.data()), f.size(), MADV_SEQUENTIAL);
   return read_checked(f, [&] {
     return format == MeshFormat::stl ? detail::convert_stl(f, path, ply_path)
                                      : detail::convert_obj(f, path, ply_path, options);

@@ -201,6 +201,7 @@ std::pair<uint64_t, uint64_t> count_vertex_lines(const MappedFile& f) {
   uint64_t v = 0, vt = 0;
   const char* p = f.data();
   const char* end = p + f.size();
+  spill::PageReleaser pages(p);
   while (p < end) {
     while (p < end && spill::is_space(*p)) ++p;
     if (end - p > 2 && p[0] == 'v') {
@@ -209,6 +210,7 @@ std::pair<uint64_t, uint64_t> count_vertex_lines(const MappedFile& f) {
     }
     const char* nl = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
     p = nl ? nl + 1 : end;
+    pages.read_up_to(p);
   }
   return {v, vt};
 }
