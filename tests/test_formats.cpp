@@ -481,6 +481,18 @@ TEST_CASE("formats: bad STL and OBJ: errors name the file and the line or byte; 
   for (std::size_t i = 0; i < noise.size(); ++i) noise[i] = char((i * 2654435761u) >> 13);
   CHECK_THAT(read_error(dir, write("noise.obj", noise)), Contains("noise.obj:"));
   CHECK_THAT(read_error(dir, write("noise.stl", noise)), Contains("noise.stl: byte 80: not an STL"));
+  // Found by fuzz_stl_reader: an ascii loop of more than three vertices is a polygon (it overran a
+  // triangle's index array); by fuzz_obj_reader: a face line without corners is a face too short.
+  {
+    const gravifix::PlyData quad = gravifix::read_ply(write(
+        "quad.stl", "solid q\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\nvertex 0 1 0\n"
+                    "endloop\nendfacet\nendsolid q\n"));
+    CHECK(quad.mesh.triangles == std::vector<uint32_t>{0, 1, 2, 0, 2, 3});
+    CHECK(quad.stats.polygons_triangulated == 1);
+    const gravifix::PlyData bare = gravifix::read_ply(write("bare.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf\n"));
+    CHECK(bare.mesh.face_count() == 1);
+    CHECK(bare.stats.faces_too_short == 1);
+  }
   // A missing file is an IoError naming it.
   CHECK_THAT(read_error(dir, dir.file("missing.obj")), Contains("missing.obj"));
 }

@@ -31,6 +31,7 @@ class BufferedFile {
   BufferedFile& operator=(const BufferedFile&) = delete;
 
   void write(const void* p, std::size_t n) {
+    if (n == 0) return;  // p may be null (an empty array's data())
     if (used_ + n > kBuffer) flush();
     if (n > kBuffer) return put(p, n);
     std::memcpy(buf_.data() + used_, p, n);

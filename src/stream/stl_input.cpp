@@ -116,6 +116,7 @@ class StlSpill {
         for (int k = 0; k < 3; ++k) idx[k] = static_cast<int32_t>(weld_.add(c + 9 * t + 3 * k, h[3 * t + k], path_));
         spill::write_face(face_file_, idx, 3);
       }
+      face_bytes_ += m * 13;
     }
     stats.input_faces += n;
     stats.input_vertices += 3 * n;
@@ -124,9 +125,10 @@ class StlSpill {
   void expect_vertices(std::size_t n) { weld_.reserve(n); }
 
   void facet(const float* corners, uint8_t n) {
-    int32_t idx[3];
+    int32_t idx[255];  // an ascii loop may have up to 255 vertices
     for (uint8_t k = 0; k < n; ++k) idx[k] = static_cast<int32_t>(weld_.add(corners + 3 * k, path_));
     spill::write_face(face_file_, idx, n);
+    face_bytes_ += 1 + 4 * uint64_t(n);
     ++stats.input_faces;
     stats.input_vertices += n;
   }
@@ -148,7 +150,7 @@ class StlSpill {
       weld_.xyz = {};
       BufferedFile in(faces_.path, false);
       char buf[1 << 16];
-      for (uint64_t left = stats.faces * 13; left > 0;) {
+      for (uint64_t left = face_bytes_; left > 0;) {
         const std::size_t k = std::min<uint64_t>(left, sizeof buf);
         if (!in.read(buf, k)) throw IoError(faces_.path + ": the side file of faces is shorter than written");
         out.write(buf, k);
@@ -165,6 +167,7 @@ class StlSpill {
   std::string path_, ply_path_;
   spill::Remover faces_;
   BufferedFile face_file_;
+  uint64_t face_bytes_ = 0;  // written to face_file_
   Welder weld_;
 };
 
