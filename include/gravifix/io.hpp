@@ -18,7 +18,8 @@ struct ReadReport {
   uint64_t nonfinite_vertices = 0;     // vertices with a NaN or Inf coordinate (kept)
 };
 
-/// Reads a PLY file into memory. Normals and unknown properties are not kept.
+/// Reads a PLY file into memory. Normals and unknown properties are not kept. A path ending in
+/// .stl or .obj (any case) is read as binary/ascii STL or Wavefront OBJ (docs/formats.md).
 /// \throw PlyError (malformed file: element and line / byte offset), IoError (cannot open).
 Mesh read_ply(const std::string& path, ReadReport* report = nullptr);
 
