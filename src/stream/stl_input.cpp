@@ -171,7 +171,7 @@ class StlSpill {
   Welder weld_;
 };
 
-void read_binary(const MappedFile& f, const std::string& path, uint64_t n, StlSpill& out) {
+void read_binary(const MappedFile& f, uint64_t n, StlSpill& out) {
   constexpr std::size_t kBlock = 4096;
   std::vector<float> corners(9 * kBlock);
   const char* d = f.data() + kBinaryHeader;
@@ -182,7 +182,6 @@ void read_binary(const MappedFile& f, const std::string& path, uint64_t n, StlSp
       std::memcpy(&corners[9 * i], d + 12, 9 * sizeof(float));  // after the facet normal
     out.triangles(corners.data(), m);
   }
-  (void)path;
 }
 
 // solid NAME / facet normal nx ny nz / outer loop / vertex x y z (3 or more) / endloop / endfacet /
@@ -251,7 +250,7 @@ ConvertStats convert_stl(const MappedFile& f, const std::string& path, const std
   }
   StlSpill out(path, ply_path);
   if (binary) out.expect_vertices(n / 2 + 16);  // the count is checked against the size: no garbage claim
-  if (binary) read_binary(f, path, n, out);
+  if (binary) read_binary(f, n, out);
   else read_ascii(f, path, out);
   if (out.stats.input_faces == 0) throw InputError(path + ": an STL with no facets: there is no surface");
   f.check_unchanged();
