@@ -1,24 +1,24 @@
 # Benchmarks (opt-in, not tests). Peers are linked here only, never into the library.
 add_executable(bench_read bench_read.cpp)
-target_link_libraries(bench_read PRIVATE gravifix_mesh gravifix_stream OpenMeshCore)
+target_link_libraries(bench_read PRIVATE gravifix_sample gravifix_mesh gravifix_stream OpenMeshCore)
 target_compile_definitions(bench_read PRIVATE _USE_MATH_DEFINES)
 # OpenMesh's own headers trip g++ 12's -Wmaybe-uninitialized (Property.hh); not our code.
 target_compile_options(bench_read PRIVATE -Wno-maybe-uninitialized)
 
-add_executable(bench_clean bench_clean.cpp ${CMAKE_SOURCE_DIR}/tests/defect_injector.cpp)
-target_link_libraries(bench_clean PRIVATE gravifix_mesh gravifix_stream)
+add_executable(bench_clean bench_clean.cpp)
+target_link_libraries(bench_clean PRIVATE gravifix_sample gravifix_mesh gravifix_stream)
 
 find_package(CGAL QUIET)
 if(CGAL_FOUND)
   add_executable(bench_intersections bench_intersections.cpp)
-  target_link_libraries(bench_intersections PRIVATE gravifix_mesh gravifix_stream CGAL::CGAL TBB::tbb)
+  target_link_libraries(bench_intersections PRIVATE gravifix_sample gravifix_mesh gravifix_stream CGAL::CGAL TBB::tbb)
   target_compile_definitions(bench_intersections PRIVATE CGAL_LINKED_WITH_TBB)
 endif()
 
 find_package(meshoptimizer QUIET)
 if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
   add_executable(bench_simplify bench_simplify.cpp)
-  target_link_libraries(bench_simplify PRIVATE gravifix_simplify gravifix_mesh gravifix_stream OpenMeshCore
+  target_link_libraries(bench_simplify PRIVATE gravifix_sample gravifix_simplify gravifix_mesh gravifix_stream OpenMeshCore
                         OpenMeshTools meshoptimizer::meshoptimizer)
   target_compile_definitions(bench_simplify PRIVATE _USE_MATH_DEFINES)
   target_compile_options(bench_simplify PRIVATE -Wno-maybe-uninitialized)
@@ -26,7 +26,7 @@ endif()
 
 # Streams a scan-like PLY of any size straight to disk (no mesh in memory), for the scale runs.
 add_executable(gen_scan gen_scan.cpp)
-target_link_libraries(gen_scan PRIVATE gravifix_stream Threads::Threads)
+target_link_libraries(gen_scan PRIVATE gravifix_sample gravifix_stream Threads::Threads)
 
 # The in-core reference of bench/run_scale.sh: OpenMesh read_mesh + Decimater, no cleaning.
 add_executable(ref_openmesh ref_openmesh.cpp)
@@ -40,12 +40,12 @@ add_executable(first_touch first_touch.cpp)
 # Where a level's simplification error sits (bench/simplify_probe.cpp).
 if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
   add_executable(simplify_probe simplify_probe.cpp)
-  target_link_libraries(simplify_probe PRIVATE gravifix_simplify gravifix_mesh gravifix_stream meshoptimizer::meshoptimizer)
+  target_link_libraries(simplify_probe PRIVATE gravifix_sample gravifix_simplify gravifix_mesh gravifix_stream meshoptimizer::meshoptimizer)
 endif()
 
 # Thin plates with and without the intersection guard (bench/thin_plates.cpp).
 add_executable(thin_plates thin_plates.cpp)
-target_link_libraries(thin_plates PRIVATE gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
+target_link_libraries(thin_plates PRIVATE gravifix_sample gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
 
 # Shuffled copies and noisy refinements of a PLY: inputs in an order the project did not make.
 add_executable(mesh_variants mesh_variants.cpp)
@@ -56,4 +56,4 @@ add_executable(bench_api_simplify bench_api_simplify.cpp)
 target_link_libraries(bench_api_simplify PRIVATE gravifix::gravifix)
 # The report's renderer: one 1024x768 picture of a 1M-vertex level (docs/benchmarks.md).
 add_executable(bench_render bench_render.cpp)
-target_link_libraries(bench_render PRIVATE gravifix_report gravifix_mesh gravifix_stream)
+target_link_libraries(bench_render PRIVATE gravifix_sample gravifix_report gravifix_mesh gravifix_stream)

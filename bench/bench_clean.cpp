@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <string>
 
-#include "../tests/defect_injector.hpp"
+#include "sample/defect_injector.hpp"
 #include "mesh/clean.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "stream/heap_policy.hpp"
 #include "mesh/status_string.hpp"
 

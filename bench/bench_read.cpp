@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 

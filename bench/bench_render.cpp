@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/surface_distance.hpp"
 #include "report/heat_map.hpp"
 #include "report/png_file.hpp"

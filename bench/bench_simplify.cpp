@@ -18,7 +18,7 @@
 
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "stream/heap_policy.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"

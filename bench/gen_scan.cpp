@@ -55,6 +55,10 @@
 #include <thread>
 #include <vector>
 
+#include "mesh/vec3.hpp"
+#include "sample/noise.hpp"
+#include "sample/outline.hpp"
+#include "sample/random.hpp"
 #include "stream/errors.hpp"
 
 namespace {
@@ -64,88 +68,17 @@ static_assert(std::endian::native == std::endian::little, "records are copied in
 constexpr double kPi = std::numbers::pi;
 constexpr double kTwoPi = 2.0 * kPi;
 
-// ---------------------------------------------------------------------------------------------
-// Deterministic numbers (own hash: the file must be the same on every library and machine).
-
-uint64_t mix64(uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-uint64_t hash_of(uint64_t key, uint64_t a, uint64_t b) {
-  return mix64(key ^ mix64(a + 0x9E3779B97F4A7C15ull) ^ (b * 0xC2B2AE3D27D4EB4Full));
-}
-
-double unit(uint64_t h) {
-  return static_cast<double>(h >> 11) * 0x1.0p-53;
-}
-
-class Stream {
- public:
-  explicit Stream(uint64_t seed) : state_(mix64(seed ^ 0x6A09E667F3BCC909ull)) {}
-  double next() {
-    state_ += 0x9E3779B97F4A7C15ull;
-    return unit(mix64(state_));
-  }
-  double range(double lo, double hi) { return lo + (hi - lo) * next(); }
-
- private:
-  uint64_t state_;
-};
-
-double smoothstep(double e0, double e1, double x) {
-  const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
-}
-
-// Smooth value noise in [-1, 1], features about cell_mm apart.
-class Noise {
- public:
-  Noise() = default;
-  Noise(uint64_t key, double cell_mm) : key_(key), inv_cell_(1.0 / cell_mm) {}
-  double operator()(double x, double y) const {
-    x *= inv_cell_;
-    y *= inv_cell_;
-    const double fx = std::floor(x), fy = std::floor(y);
-    const auto ix = static_cast<uint64_t>(static_cast<int64_t>(fx));
-    const auto iy = static_cast<uint64_t>(static_cast<int64_t>(fy));
-    const double tx = ease(x - fx), ty = ease(y - fy);
-    const double a = corner(ix, iy), b = corner(ix + 1, iy);
-    const double c = corner(ix, iy + 1), d = corner(ix + 1, iy + 1);
-    const double lo = a + (b - a) * tx, hi = c + (d - c) * tx;
-    return lo + (hi - lo) * ty;
-  }
-
- private:
-  static double ease(double t) { return t * t * (3.0 - 2.0 * t); }
-  double corner(uint64_t i, uint64_t j) const { return 2.0 * unit(hash_of(key_, i, j)) - 1.0; }
-  uint64_t key_ = 0;
-  double inv_cell_ = 1.0;
-};
-
-struct V3 {
-  double x = 0, y = 0, z = 0;
-};
-V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-V3 operator*(V3 a, double s) {
-  return {a.x * s, a.y * s, a.z * s};
-}
-double dot(V3 a, V3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-V3 unit_vector(V3 a) {
-  const double n = std::sqrt(dot(a, a));
-  return n > 0 ? a * (1.0 / n) : a;
-}
-V3 mix(V3 a, V3 b, double t) {
-  return a + (b - a) * t;
-}
+using gravifix::lerp;
+using gravifix::normalized;
+using gravifix::Vec3;
+using gravifix::sample::jag_weight;
+using gravifix::sample::lattice_hash_premixed;
+using gravifix::sample::mix64;
+using gravifix::sample::Rng;
+using gravifix::sample::smoothstep;
+using gravifix::sample::StreamedNoise;
+using gravifix::sample::to_unit;
+using Outline = gravifix::sample::Outline<5>;
 
 // ---------------------------------------------------------------------------------------------
 // The grid.
@@ -188,51 +121,16 @@ Grid grid_for(uint64_t faces) {
 // ---------------------------------------------------------------------------------------------
 // The shape.
 
-// A broken edge's offset (mm) along one side, as a function of t in [0, 1] along it: a few
-// straight fracture segments and two small jag waves (faded in from the edge by the caller).
-class Outline {
- public:
-  Outline() = default;
-  Outline(Stream& rng, double knot_amp, double jag_amp) {
-    for (double& k : knots_) k = rng.range(-knot_amp, knot_amp);
-    amp_[0] = jag_amp * rng.range(0.7, 1.0);
-    amp_[1] = 0.4 * jag_amp * rng.range(0.7, 1.0);
-    len_[0] = rng.range(6.0, 8.0);
-    len_[1] = rng.range(2.6, 3.4);
-    phase_[0] = rng.range(0.0, kTwoPi);
-    phase_[1] = rng.range(0.0, kTwoPi);
-  }
-  double base(double t) const {
-    const double x = std::clamp(t, 0.0, 1.0) * static_cast<double>(knots_.size() - 1);
-    const auto seg = std::min<std::size_t>(static_cast<std::size_t>(x), knots_.size() - 2);
-    return knots_[seg] + (knots_[seg + 1] - knots_[seg]) * (x - static_cast<double>(seg));
-  }
-  double jag(double mm) const {
-    return amp_[0] * std::sin(kTwoPi * mm / len_[0] + phase_[0]) + amp_[1] * std::sin(kTwoPi * mm / len_[1] + phase_[1]);
-  }
-
- private:
-  std::array<double, 5> knots_{};
-  double amp_[2]{}, len_[2]{1.0, 1.0}, phase_[2]{};
-};
-
-constexpr double kJagFade = 6.0;  // mm: the jags of a break fade out this far into the face
-
-double jag_weight(double distance_mm) {
-  const double t = std::max(0.0, 1.0 - distance_mm / kJagFade);
-  return t * t;
-}
-
 // An incision: centre line z = z0 + slope (s - s_mid) + amp sin(wavenumber s + phase), s in (s0, s1).
 struct Incision {
   double z0 = 0, slope = 0, s_mid = 0, amp = 0, wavenumber = 0, phase = 0, s0 = 0, s1 = 0;
 };
 
 struct Sample {
-  V3 p;    // position
-  V3 n;    // the vessel's outward normal at the sample's face point (the outer face's)
-  V3 up;   // the profile's tangent, towards the rim
-  V3 rgb;  // 0 .. 255
+  Vec3 p;    // position
+  Vec3 n;    // the vessel's outward normal at the sample's face point (the outer face's)
+  Vec3 up;   // the profile's tangent, towards the rim
+  Vec3 rgb;  // 0 .. 255
 };
 
 // Surface of revolution about z with a convex belly.
@@ -250,10 +148,10 @@ Sample vessel(double s, double z) {
   return f;
 }
 
-constexpr V3 kTerracotta{186.0, 100.0, 63.0};
-constexpr V3 kInnerTone{168.0, 93.0, 62.0};
-constexpr V3 kCloud{102.0, 80.0, 66.0};
-constexpr V3 kGreyCore{124.0, 110.0, 101.0};
+constexpr Vec3 kTerracotta{186.0, 100.0, 63.0};
+constexpr Vec3 kInnerTone{168.0, 93.0, 62.0};
+constexpr Vec3 kCloud{102.0, 80.0, 66.0};
+constexpr Vec3 kGreyCore{124.0, 110.0, 101.0};
 constexpr double kGrooveDepth = 0.25;
 constexpr double kLipRise = 2.2;   // mm: the rim arches this far above the chord across the wall
 constexpr double kSpikeMm = 9.5;   // wall (7 +- 0.6) plus bumps (< 0.5), with room to spare
@@ -261,7 +159,7 @@ constexpr double kSpikeMm = 9.5;   // wall (7 +- 0.6) plus bumps (< 0.5), with r
 class Sherd {
  public:
   Sherd(const Grid& g, uint64_t seed) : g_(g) {
-    Stream rng(seed);
+    Rng rng = Rng::mixed(seed);
     const Outline left(rng, 5.0, 0.25), right(rng, 5.0, 0.25);
     bottom_ = Outline(rng, 4.0, 0.25);
     for (uint32_t i = 0; i <= g_.C; ++i) {
@@ -275,34 +173,34 @@ class Sherd {
       c.bottom_fade = jag_weight(i * g_.hz);
       columns_.push_back(c);
     }
-    for (double& p : phase_) p = rng.range(0.0, kTwoPi);
+    for (double& p : phase_) p = rng.uniform(0.0, kTwoPi);
     for (int w = 0; w < 2; ++w) {
-      const double angle = rng.range(0.35, 1.25) * (w == 0 ? 1.0 : -1.0);
-      const double k = kTwoPi / (w == 0 ? rng.range(15.0, 19.0) : rng.range(9.0, 12.0));
+      const double angle = rng.uniform(0.35, 1.25) * (w == 0 ? 1.0 : -1.0);
+      const double k = kTwoPi / (w == 0 ? rng.uniform(15.0, 19.0) : rng.uniform(9.0, 12.0));
       wave_[2 * w] = k * std::cos(angle);
       wave_[2 * w + 1] = k * std::sin(angle);
     }
     // Two wheel-turned lines below the shoulder, a combed wave, one oblique stroke.
-    const double line = 82.0 + rng.range(-3.0, 3.0);
-    incisions_.push_back({line, 0.0, 60.0, 0.4, kTwoPi / 95.0, rng.range(0.0, kTwoPi), -20.0, 140.0});
-    incisions_.push_back({line - 6.0 + rng.range(-0.5, 0.5), 0.0, 60.0, 0.4, kTwoPi / 95.0, rng.range(0.0, kTwoPi),
+    const double line = 82.0 + rng.uniform(-3.0, 3.0);
+    incisions_.push_back({line, 0.0, 60.0, 0.4, kTwoPi / 95.0, rng.uniform(0.0, kTwoPi), -20.0, 140.0});
+    incisions_.push_back({line - 6.0 + rng.uniform(-0.5, 0.5), 0.0, 60.0, 0.4, kTwoPi / 95.0, rng.uniform(0.0, kTwoPi),
                           -20.0, 140.0});
-    incisions_.push_back({57.0 + rng.range(-3.0, 3.0), 0.0, 60.0, 4.5, kTwoPi / rng.range(22.0, 27.0),
-                          rng.range(0.0, kTwoPi), 12.0, 108.0});
-    incisions_.push_back({30.0 + rng.range(-3.0, 3.0), 0.28, 60.0, 0.0, 0.0, 0.0, 32.0 + rng.range(-4.0, 4.0),
-                          88.0 + rng.range(-4.0, 4.0)});
+    incisions_.push_back({57.0 + rng.uniform(-3.0, 3.0), 0.0, 60.0, 4.5, kTwoPi / rng.uniform(22.0, 27.0),
+                          rng.uniform(0.0, kTwoPi), 12.0, 108.0});
+    incisions_.push_back({30.0 + rng.uniform(-3.0, 3.0), 0.28, 60.0, 0.0, 0.0, 0.0, 32.0 + rng.uniform(-4.0, 4.0),
+                          88.0 + rng.uniform(-4.0, 4.0)});
     const double h_max = std::max(g_.hs, g_.hz);
     groove_half_width_ = std::max(0.35, 1.5 * h_max);  // never narrower than the grid can show
     crease_ = std::max(1.0, 2.0 * h_max);
-    const auto key = [&](uint64_t n) { return hash_of(seed, 0x5EED, n); };
-    bumps_ = Noise(key(1), 4.5);
-    inner_bumps_ = Noise(key(2), 6.0);
-    wall_ = Noise(key(3), 25.0);
-    rough_ = Noise(key(4), 1.2);
-    tone_ = Noise(key(5), 14.0);
-    tone_fine_ = Noise(key(6), 3.0);
-    cloud_ = Noise(key(7), 22.0);
-    core_ = Noise(key(8), 5.0);
+    const auto key = [&](uint64_t n) { return lattice_hash_premixed(seed, 0x5EED, n); };
+    bumps_ = StreamedNoise(key(1), 4.5);
+    inner_bumps_ = StreamedNoise(key(2), 6.0);
+    wall_ = StreamedNoise(key(3), 25.0);
+    rough_ = StreamedNoise(key(4), 1.2);
+    tone_ = StreamedNoise(key(5), 14.0);
+    tone_fine_ = StreamedNoise(key(6), 3.0);
+    cloud_ = StreamedNoise(key(7), 22.0);
+    core_ = StreamedNoise(key(8), 5.0);
   }
 
   // Caches what every sample of ring r shares.
@@ -326,8 +224,8 @@ class Sherd {
                         0.09 * std::sin(wave_[0] * s + wave_[1] * z + phase_[1]) +
                         0.06 * std::sin(wave_[2] * s + wave_[3] * z + phase_[2]) + 0.09 * bumps_(s, z);
     out.p = out.p + out.n * (bump - kGrooveDepth * cut);
-    V3 c = kTerracotta * (1.0 + 0.08 * tone_(s, z) + 0.035 * tone_fine_(s, z));
-    c = mix(c, kCloud, 0.5 * smoothstep(0.2, 0.8, cloud_(s, z)));
+    Vec3 c = kTerracotta * (1.0 + 0.08 * tone_(s, z) + 0.035 * tone_fine_(s, z));
+    c = lerp(c, kCloud, 0.5 * smoothstep(0.2, 0.8, cloud_(s, z)));
     out.rgb = c * (1.0 - 0.45 * cut);  // soil and shadow in the incisions
     return out;
   }
@@ -348,12 +246,12 @@ class Sherd {
   // along the faces only, never across the wall, so their cells next to a face stay registered
   // with that face's bumps.
   Sample rim(const Sample& o, const Sample& n, uint32_t j) const {
-    const V3 across = unit_vector(n.p - o.p);
-    const V3 up = unit_vector(o.up - across * dot(o.up, across));
+    const Vec3 across = normalized(n.p - o.p);
+    const Vec3 up = normalized(o.up - across * dot(o.up, across));
     const double w = static_cast<double>(j) / g_.T;
     Sample out = o;
-    out.p = mix(o.p, n.p, w) + up * (kLipRise * std::sin(kPi * w));
-    out.rgb = mix(o.rgb, n.rgb, w) * 1.04;  // worn lighter
+    out.p = lerp(o.p, n.p, w) + up * (kLipRise * std::sin(kPi * w));
+    out.rgb = lerp(o.rgb, n.rgb, w) * 1.04;  // worn lighter
     return out;
   }
 
@@ -361,9 +259,9 @@ class Sherd {
   Sample bottom(const Sample& o, const Sample& n, uint32_t j) const {
     const double w = static_cast<double>(j) / g_.T;
     const double along = r_ * g_.hs;
-    const V3 down = unit_vector((o.up + n.up) * -0.5);
+    const Vec3 down = normalized((o.up + n.up) * -0.5);
     Sample out = o;
-    out.p = mix(o.p, n.p, w) + down * (0.3 * bell(w) * rough_(along, w * kWall));
+    out.p = lerp(o.p, n.p, w) + down * (0.3 * bell(w) * rough_(along, w * kWall));
     out.rgb = break_colour(w, along);
     return out;
   }
@@ -372,11 +270,11 @@ class Sherd {
   Sample side(const std::vector<Sample>& ring, bool right_end, uint32_t i, uint32_t j) const {
     const uint32_t C = g_.C, T = g_.T, L = g_.L;
     const double t = static_cast<double>(i) / C, w = static_cast<double>(j) / T;
-    const V3 o = ring[i].p, n = ring[g_.inner_k(i)].p, b = ring[L - j].p, top = ring[C + j].p;
-    const V3 o0 = ring[0].p, n0 = ring[g_.inner_k(0)].p, oc = ring[C].p, nc = ring[C + T].p;
+    const Vec3 o = ring[i].p, n = ring[g_.inner_k(i)].p, b = ring[L - j].p, top = ring[C + j].p;
+    const Vec3 o0 = ring[0].p, n0 = ring[g_.inner_k(0)].p, oc = ring[C].p, nc = ring[C + T].p;
     // Coons patch: linear across the wall, plus the bottom's and the rim's bulges blended up the face.
-    V3 p = mix(o, n, w) + (b - mix(o0, n0, w)) * (1.0 - t) + (top - mix(oc, nc, w)) * t;
-    const V3 out_dir = unit_vector(V3{-p.y, p.x, 0.0}) * (right_end ? 1.0 : -1.0);  // +-e_theta
+    Vec3 p = lerp(o, n, w) + (b - lerp(o0, n0, w)) * (1.0 - t) + (top - lerp(oc, nc, w)) * t;
+    const Vec3 out_dir = normalized(Vec3{-p.y, p.x, 0.0}) * (right_end ? 1.0 : -1.0);  // +-e_theta
     const double along = i * g_.hz + (right_end ? 2000.0 : 1000.0);
     const double fade = smoothstep(0.0, 3.0, std::min(i, C - i) * g_.hz);
     p = p + out_dir * (0.2 * bell(w) * fade * rough_(along, w * kWall));
@@ -394,9 +292,9 @@ class Sherd {
   static double bell(double w) { return 4.0 * w * (1.0 - w); }
 
   // Terracotta at the faces, the reduced grey core in the middle of the wall.
-  V3 break_colour(double w, double along) const {
+  Vec3 break_colour(double w, double along) const {
     const double core = smoothstep(0.35, 0.85, bell(w) + 0.15 * core_(along, w * kWall));
-    return mix(kTerracotta * 1.02, kGreyCore, core);
+    return lerp(kTerracotta * 1.02, kGreyCore, core);
   }
 
   // Where grid point (r_, i) of a face lands in (arc length s, height z).
@@ -434,7 +332,7 @@ class Sherd {
   std::vector<Incision> incisions_;
   double phase_[5]{}, wave_[4]{};
   double groove_half_width_ = 0.35, crease_ = 1.0;
-  Noise bumps_, inner_bumps_, wall_, rough_, tone_, tone_fine_, cloud_, core_;
+  StreamedNoise bumps_, inner_bumps_, wall_, rough_, tone_, tone_fine_, cloud_, core_;
   uint32_t r_ = 0;
   double u_ = 0, fade_left_ = 0, fade_right_ = 0, bottom_base_ = 0, bottom_jag_ = 0;
 };
@@ -548,7 +446,7 @@ class Plan {
 
  private:
   void place_holes(uint64_t seed) {
-    Stream rng(seed ^ 0x401E5ull);
+    Rng rng = Rng::mixed(seed ^ 0x401E5ull);
     const double h_max = std::max(g_.hs, g_.hz);
     const struct {
       bool outer;
@@ -557,9 +455,9 @@ class Plan {
     for (const auto& s : spec) {
       Hole h;
       h.outer = s.outer;
-      h.rc = (s.u + rng.range(-0.04, 0.04)) * g_.V;
-      h.ic = (s.t + rng.range(-0.04, 0.04)) * g_.C;
-      h.radius_mm = std::max(s.radius * rng.range(0.85, 1.15), 2.5 * h_max);
+      h.rc = (s.u + rng.uniform(-0.04, 0.04)) * g_.V;
+      h.ic = (s.t + rng.uniform(-0.04, 0.04)) * g_.C;
+      h.radius_mm = std::max(s.radius * rng.uniform(0.85, 1.15), 2.5 * h_max);
       holes_.push_back(h);
       cut_hole(h);
     }
@@ -617,8 +515,8 @@ class Plan {
       const bool outer = face == 0;
       for (uint32_t a = 0; a < nu; ++a) {
         for (uint32_t b = 0; b + (outer ? 0 : 1) < nt; ++b) {
-          const uint64_t h = hash_of(seed ^ 0xDEFEC7ull, (uint64_t{a} << 32) | b, face);
-          const double ju = 0.16 * (unit(h) - 0.5), jt = 0.16 * (unit(mix64(h)) - 0.5);
+          const uint64_t h = lattice_hash_premixed(seed ^ 0xDEFEC7ull, (uint64_t{a} << 32) | b, face);
+          const double ju = 0.16 * (to_unit(h) - 0.5), jt = 0.16 * (to_unit(mix64(h)) - 0.5);
           const double u = (a + 0.5 + ju) / nu, t = (b + (outer ? 0.5 : 1.0) + jt) / nt;
           const auto r = static_cast<uint32_t>(std::lround(u * g_.V));
           const auto i = static_cast<uint32_t>(std::lround(t * g_.C));
@@ -638,9 +536,9 @@ class Plan {
         }
       }
     }
-    Stream rng(seed ^ 0x5A1E5ull);
+    Rng rng = Rng::mixed(seed ^ 0x5A1E5ull);
     for (std::size_t n = sites.size(); n > 1; --n)
-      std::swap(sites[n - 1], sites[static_cast<std::size_t>(rng.next() * static_cast<double>(n))]);
+      std::swap(sites[n - 1], sites[static_cast<std::size_t>(rng.uniform() * static_cast<double>(n))]);
     for (std::size_t n = 0; n < sites.size(); ++n)
       sites[n].kind = n < kFlipped ? Kind::flipped : static_cast<Kind>((n - kFlipped) % 5);
     std::sort(sites.begin(), sites.end(), [](const Defect& x, const Defect& y) {

@@ -17,7 +17,7 @@
 #include <meshoptimizer.h>
 
 #include "mesh/clean.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/surface_distance.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/ply_reader.hpp"

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
 #include "pipeline/levels.hpp"

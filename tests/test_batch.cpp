@@ -25,7 +25,7 @@
 // are read back by the same parser that `batch` and `merge` use.
 #include "cli/batch_csv.cpp"
 #include "cli/batch_row.cpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/ply_writer.hpp"
 #include "shared_data.hpp"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "stream/ply_writer.hpp"
 #include "test_util.hpp"
 

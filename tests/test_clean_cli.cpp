@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "mesh/diagnose.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/ply_reader.hpp"

@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "defect_injector.hpp"
+#include "sample/defect_injector.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/exact_predicates.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/triangle_intersection.hpp"
 
 using gravifix::IndexedMesh;

@@ -5,9 +5,9 @@
 
 #include <cstring>
 
-#include "defect_injector.hpp"
+#include "sample/defect_injector.hpp"
 #include "mesh/clean.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "pipeline/levels.hpp"
 #include "simplify/qem_simplify.hpp"
 

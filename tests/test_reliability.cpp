@@ -21,7 +21,7 @@
 #include <thread>
 #include <vector>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/vertex_extent.hpp"
 #include "stream/errors.hpp"
 #include "stream/mapped_file.hpp"

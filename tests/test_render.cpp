@@ -6,7 +6,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "report/colour_map.hpp"
 #include "report/mesh_marks.hpp"
 #include "report/streamed_distance.hpp"

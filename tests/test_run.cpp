@@ -17,11 +17,11 @@
 #include <vector>
 
 #include "clean_checks.hpp"
-#include "defect_injector.hpp"
+#include "sample/defect_injector.hpp"
 #include "test_meshes.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/status_string.hpp"
 #include "pipeline/run_pipeline.hpp"

@@ -13,7 +13,7 @@
 #include <string>
 #include <thread>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/ply_writer.hpp"
 #include "test_util.hpp"

@@ -10,7 +10,7 @@
 #include <set>
 #include <vector>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 
 using gravifix::IndexedMesh;
 using gravifix::ScanSampleOptions;

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "mesh/diagnose.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
 #include "pipeline/levels.hpp"

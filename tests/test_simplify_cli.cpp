@@ -10,7 +10,7 @@
 #include <set>
 #include <string>
 
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include <unistd.h>
 

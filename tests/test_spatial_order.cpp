@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "mesh/clean.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "sample/mesh_variants.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "mesh/spatial_order.hpp"

@@ -10,7 +10,7 @@
 
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/status_string.hpp"
 

@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "mesh/clean.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/surface_distance.hpp"
 #include "pipeline/level_error.hpp"
 #include "simplify/qem_simplify.hpp"

@@ -21,7 +21,7 @@ add_executable(gravifix
   report_format.cpp
   report_command.cpp
 )
-target_link_libraries(gravifix PRIVATE gravifix_report gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream
+target_link_libraries(gravifix PRIVATE gravifix_sample gravifix_report gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream
                       embree TBB::tbb Boost::boost)
 set_target_properties(gravifix PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "report_format.hpp"
 #include "stream/errors.hpp"
 #include "stream/ply_writer.hpp"

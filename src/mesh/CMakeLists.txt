@@ -12,7 +12,6 @@ add_library(gravifix_mesh
   patch_refine.cpp
   triangle_intersection.cpp
   self_intersections.cpp
-  scan_sample.cpp
   spatial_order.cpp
   surface_distance.cpp
   status_string.cpp

@@ -8,64 +8,27 @@
 #include <utility>
 #include <vector>
 
+#include "mesh/vec3.hpp"
+#include "random.hpp"
+
 namespace gravifix::inject {
 
 namespace {
 
-// ---------------------------------------------------------------------------------------------
-// Randomness: our own generator, so the result is bit-identical with every standard library.
+using sample::Rng;
+using sample::splitmix64;
 
-uint64_t splitmix64(uint64_t& state) {
-  uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : state_(seed) {}
-  uint64_t next() { return splitmix64(state_); }
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  /// Uniform in [0, n), n > 0 (multiply-shift; the bias is far below anything a test sees).
-  uint64_t below(uint64_t n) {
-    const unsigned __int128 p = static_cast<unsigned __int128>(next()) * n;
-    return static_cast<uint64_t>(p >> 64);
-  }
-
- private:
-  uint64_t state_;
-};
-
-// ---------------------------------------------------------------------------------------------
-
-struct V3 {
-  double x = 0, y = 0, z = 0;
-};
-V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-V3 operator*(V3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
-double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
-double norm(V3 a) { return std::sqrt(dot(a, a)); }
-V3 normalized(V3 a) {
-  const double n = norm(a);
-  return n > 0 ? a * (1.0 / n) : a;
-}
-bool is_finite(V3 a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
-
-V3 closest_on_triangle(V3 p, V3 a, V3 b, V3 c) {
+Vec3 closest_on_triangle(Vec3 p, Vec3 a, Vec3 b, Vec3 c) {
   // Ericson, Real-Time Collision Detection, 5.1.5.
-  const V3 ab = b - a, ac = c - a, ap = p - a;
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = dot(ab, ap), d2 = dot(ac, ap);
   if (d1 <= 0 && d2 <= 0) return a;
-  const V3 bp = p - b;
+  const Vec3 bp = p - b;
   const double d3 = dot(ab, bp), d4 = dot(ac, bp);
   if (d3 >= 0 && d4 <= d3) return b;
   const double vc = d1 * d4 - d3 * d2;
   if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-  const V3 cp = p - c;
+  const Vec3 cp = p - c;
   const double d5 = dot(ab, cp), d6 = dot(ac, cp);
   if (d6 >= 0 && d5 <= d6) return c;
   const double vb = d5 * d2 - d1 * d6;
@@ -97,7 +60,7 @@ bool exact_midpoint(double a, double b, bool float_coords, double& m) {
 // A site: a regular vertex with a flat neighbourhood, and its CCW fan.
 struct Site {
   uint32_t v = 0;
-  V3 p, n;                      // position, unit normal (area-weighted)
+  Vec3 p, n;                      // position, unit normal (area-weighted)
   double h = 0;                 // mean length of its edges
   std::vector<uint32_t> ring;   // neighbours, counter-clockwise about n
   std::vector<uint32_t> fan;    // fan[j] = face (v, ring[j], ring[j+1])
@@ -133,7 +96,7 @@ class Injector {
 
  private:
   // --- the original mesh ------------------------------------------------------------------
-  V3 pos(uint32_t v) const {
+  Vec3 pos(uint32_t v) const {
     const double* q = &m_.positions[3 * static_cast<std::size_t>(v)];
     return {q[0], q[1], q[2]};
   }
@@ -152,11 +115,11 @@ class Injector {
   double store(double x) const {
     return m_.double_precision || !std::isfinite(x) ? x : float_round(x);
   }
-  uint32_t add_vertex(V3 p, uint32_t like, InjectedDefect& d, bool exact = false);
+  uint32_t add_vertex(Vec3 p, uint32_t like, InjectedDefect& d, bool exact = false);
   uint32_t add_face(uint32_t a, uint32_t b, uint32_t c, InjectedDefect& d);
   void set_face(uint32_t f, uint32_t a, uint32_t b, uint32_t c, InjectedDefect& d);
   void remove_face(uint32_t f, InjectedDefect& d);
-  void frame(const Site& s, V3& t1, V3& t2);
+  void frame(const Site& s, Vec3& t1, Vec3& t2);
   void finish_defect(InjectedDefect& d);
   void finalize(InjectionReport& r);
 
@@ -164,6 +127,17 @@ class Injector {
   bool build(DefectKind kind, uint32_t instance, const Site& s, InjectedDefect& d);
   bool crack(const Site& s, InjectedDefect& d);
   bool zero_area(const Site& s, InjectedDefect& d);
+  bool add_duplicate_face(uint32_t instance, const Site& s, InjectedDefect& d);
+  bool add_repeated_index_face(const Site& s, InjectedDefect& d);
+  bool add_piercing_triangle(const Site& s, InjectedDefect& d);
+  bool add_fin(const Site& s, InjectedDefect& d);
+  bool add_bow_tie(const Site& s, InjectedDefect& d);
+  bool add_floating_island(const Site& s, InjectedDefect& d);
+  bool add_overlapping_layer(const Site& s, InjectedDefect& d);
+  bool add_flipped_patch(const Site& s, InjectedDefect& d);
+  bool add_nan_vertex(const Site& s, InjectedDefect& d);
+  bool add_out_of_range_index(uint32_t instance, const Site& s, InjectedDefect& d);
+  bool add_native_hole(const Site& s, InjectedDefect& d);
 
   IndexedMesh& m_;
   const InjectionOptions& opt_;
@@ -182,7 +156,7 @@ class Injector {
   std::size_t cursor_ = 0;
   std::vector<Site> deferred_;       // good sites a kind could not use
 
-  std::vector<V3> centers_;
+  std::vector<Vec3> centers_;
   std::vector<uint8_t> face_removed_, vertex_removed_;
   struct BadIndex {
     uint32_t face;
@@ -283,8 +257,8 @@ bool Injector::regular(uint32_t u) {
 
 bool Injector::spaced(uint32_t v) const {
   if (blocked_[v]) return false;
-  const V3 p = pos(v);
-  for (const V3& c : centers_)
+  const Vec3 p = pos(v);
+  for (const Vec3& c : centers_)
     if (norm(p - c) < spacing_) return false;
   return true;
 }
@@ -331,10 +305,10 @@ bool Injector::examine(uint32_t v, Site& s) {
   s.v = v;
   s.p = pos(v);
   fan_of(v, &s.ring, &s.fan);
-  V3 n;
+  Vec3 n;
   double h = 0;
   for (std::size_t j = 0; j < s.ring.size(); ++j) {
-    const V3 a = pos(s.ring[j]), b = pos(s.ring[(j + 1) % s.ring.size()]);
+    const Vec3 a = pos(s.ring[j]), b = pos(s.ring[(j + 1) % s.ring.size()]);
     n = n + cross(a - s.p, b - s.p);
     h += norm(a - s.p);
   }
@@ -346,7 +320,7 @@ bool Injector::examine(uint32_t v, Site& s) {
     if (level > 2) break;  // BFS order: levels are non-decreasing
     for (std::size_t i = vf_off_[u]; i < vf_off_[u + 1]; ++i) {
       const uint32_t* t = tri(vf_[i]);
-      const V3 fn = cross(pos(t[1]) - pos(t[0]), pos(t[2]) - pos(t[0]));
+      const Vec3 fn = cross(pos(t[1]) - pos(t[0]), pos(t[2]) - pos(t[0]));
       const double len = norm(fn);
       if (!(len > 1e-12 * s.h * s.h)) return false;
       if (dot(fn, s.n) < min_cos * len) return false;
@@ -445,7 +419,7 @@ Patch Injector::disk_patch(const Site& s) {
 }
 
 // `exact`: p is stored as given (a copy of a vertex), else rounded to float for a float mesh.
-uint32_t Injector::add_vertex(V3 p, uint32_t like, InjectedDefect& d, bool exact) {
+uint32_t Injector::add_vertex(Vec3 p, uint32_t like, InjectedDefect& d, bool exact) {
   const auto v = static_cast<uint32_t>(m_.vertex_count());
   if (exact) m_.positions.insert(m_.positions.end(), {p.x, p.y, p.z});
   else m_.positions.insert(m_.positions.end(), {store(p.x), store(p.y), store(p.z)});
@@ -477,9 +451,9 @@ void Injector::remove_face(uint32_t f, InjectedDefect& d) {
 }
 
 // A random unit tangent t1 and t2 = n x t1.
-void Injector::frame(const Site& s, V3& t1, V3& t2) {
-  const V3 r = pos(s.ring[0]) - s.p;
-  const V3 e1 = normalized(r - s.n * dot(r, s.n)), e2 = cross(s.n, e1);
+void Injector::frame(const Site& s, Vec3& t1, Vec3& t2) {
+  const Vec3 r = pos(s.ring[0]) - s.p;
+  const Vec3 e1 = normalized(r - s.n * dot(r, s.n)), e2 = cross(s.n, e1);
   const double angle = rng_.uniform(0.0, 2.0 * std::numbers::pi);
   t1 = e1 * std::cos(angle) + e2 * std::sin(angle);
   t1 = normalized(t1 - s.n * dot(t1, s.n));
@@ -487,7 +461,7 @@ void Injector::frame(const Site& s, V3& t1, V3& t2) {
 }
 
 bool Injector::crack(const Site& s, InjectedDefect& d) {
-  V3 t1, t2;
+  Vec3 t1, t2;
   frame(s, t1, t2);
   // Path p0 p1 [p2 = site] p3 p4, walking along +t1 and -t1, without chords.
   auto ring_of = [&](uint32_t u) {
@@ -495,12 +469,12 @@ bool Injector::crack(const Site& s, InjectedDefect& d) {
     fan_of(u, &r, nullptr);
     return r;
   };
-  auto best_step = [&](uint32_t from, V3 dir, const std::vector<uint32_t>& avoid) -> uint32_t {
+  auto best_step = [&](uint32_t from, Vec3 dir, const std::vector<uint32_t>& avoid) -> uint32_t {
     uint32_t best = kPlaceholder;
     double best_cos = 0.3;  // must make progress along dir
     for (uint32_t w : ring_of(from)) {
       if (std::find(avoid.begin(), avoid.end(), w) != avoid.end()) continue;
-      const V3 e = pos(w) - pos(from);
+      const Vec3 e = pos(w) - pos(from);
       const double c = dot(e, dir) / norm(e);
       if (c > best_cos) best_cos = c, best = w;
     }
@@ -572,8 +546,8 @@ bool Injector::zero_area(const Site& s, InjectedDefect& d) {
     const uint32_t* t = tri(f);
     for (int e = 0; e < 3; ++e) {
       const uint32_t a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
-      const V3 pa = pos(a), pb = pos(b);
-      V3 mid;
+      const Vec3 pa = pos(a), pb = pos(b);
+      Vec3 mid;
       const bool fl = !m_.double_precision;
       if (!exact_midpoint(pa.x, pb.x, fl, mid.x) || !exact_midpoint(pa.y, pb.y, fl, mid.y) ||
           !exact_midpoint(pa.z, pb.z, fl, mid.z))
@@ -595,199 +569,255 @@ bool Injector::zero_area(const Site& s, InjectedDefect& d) {
   return false;
 }
 
+// The defect of `kind` at site s (each kind's comment in defect_injector.hpp).
 bool Injector::build(DefectKind kind, uint32_t instance, const Site& s, InjectedDefect& d) {
-  ExpectedEffect& e = d.effect;
-  const std::size_t k = s.ring.size();
-  const double h = s.h;
-  const V3 P = s.p, N = s.n;
   switch (kind) {
     case DefectKind::crack:
       return crack(s, d);
     case DefectKind::zero_area_face:
       return zero_area(s, d);
-    case DefectKind::duplicate_face: {
-      const uint32_t f = s.fan[rng_.below(k)];
-      const uint32_t a = tri(f)[0], b = tri(f)[1], c = tri(f)[2];
-      d.variant = instance % 2;
-      if (d.variant == 0) add_face(a, b, c, d);
-      else add_face(a, c, b, d);
-      d.description = std::string("duplicate_face: face ") + std::to_string(f) + " repeated with " +
-                      (d.variant == 0 ? "the same winding" : "reversed winding") +
-                      " (variant alternates by instance); its 3 edges get 3 faces each";
-      e.faces = 1;
-      e.duplicate_faces = 1;
-      e.nonmanifold_edges = 3;
-      e.euler_characteristic = 1;
-      return true;
-    }
-    case DefectKind::repeated_index_face: {
-      const uint32_t b = s.ring[rng_.below(k)];
-      add_face(s.v, s.v, b, d);
-      d.description = "repeated_index_face: face (v, v, w) on the site v and a neighbour w";
-      e.faces = 1;
-      e.degenerate_faces = 1;
-      e.repeated_index_faces = 1;
-      return true;
-    }
-    case DefectKind::piercing_triangle: {
-      V3 t1, t2;
-      frame(s, t1, t2);
-      const uint32_t p = add_vertex(P + t1 * (0.4 * h) + N * (0.5 * h), s.v, d);
-      const uint32_t q = add_vertex(P + t1 * (0.4 * h) - N * (0.5 * h), s.v, d);
-      add_face(s.v, p, q, d);
-      d.description = "piercing_triangle: face (v, p, q) with p, q at 0.5 h above and below the surface, "
-                      "0.4 h sideways of the site v: it cuts the site's faces along a segment from v";
-      e.vertices = 2;
-      e.faces = 1;
-      e.boundary_edges = 3;
-      e.boundary_loops = 1;
-      e.nonmanifold_vertices = 1;
-      e.intersecting_defects = 1;
-      return true;
-    }
-    case DefectKind::fin: {
-      const uint32_t b = s.ring[rng_.below(k)];
-      const uint32_t apex = add_vertex((P + pos(b)) * 0.5 + N * (0.6 * h), s.v, d);
-      add_face(s.v, b, apex, d);
-      d.description = "fin: a third face (v, w, apex) on the interior edge (v, w), apex 0.6 h above the "
-                      "edge's midpoint along the site normal";
-      e.vertices = 1;
-      e.faces = 1;
-      e.nonmanifold_edges = 1;
-      e.boundary_edges = 2;
-      e.boundary_loops = 1;
-      return true;
-    }
-    case DefectKind::bow_tie: {
-      V3 t1, t2;
-      frame(s, t1, t2);
-      uint32_t r[3];
-      for (int i = 0; i < 3; ++i) {
-        const double a = 2.0 * std::numbers::pi * i / 3.0;
-        r[i] = add_vertex(P + N * (0.6 * h) + (t1 * std::cos(a) + t2 * std::sin(a)) * (0.3 * h), s.v, d);
-      }
-      for (int i = 0; i < 3; ++i) add_face(s.v, r[(i + 1) % 3], r[i], d);
-      add_face(r[0], r[1], r[2], d);
-      d.description = "bow_tie: a closed, outward-oriented tetrahedron (cone of 3 sides + cap) standing on "
-                      "the site vertex only: base 0.6 h up the normal, radius 0.3 h";
-      e.vertices = 3;
-      e.faces = 4;
-      e.nonmanifold_vertices = 1;
-      e.euler_characteristic = 1;
-      return true;
-    }
-    case DefectKind::floating_island: {
-      V3 t1, t2;
-      frame(s, t1, t2);
-      uint32_t g[3][3];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-          g[i][j] = add_vertex(P + N * (0.5 * h) + t1 * (0.25 * h * (i - 1)) + t2 * (0.25 * h * (j - 1)), s.v, d);
-      for (int i = 0; i < 2; ++i)
-        for (int j = 0; j < 2; ++j) {
-          add_face(g[i][j], g[i + 1][j], g[i + 1][j + 1], d);
-          add_face(g[i][j], g[i + 1][j + 1], g[i][j + 1], d);
-        }
-      d.description = "floating_island: a flat 3 x 3 vertex grid (8 faces, 0.5 h square) parallel to the "
-                      "tangent plane, 0.5 h above the site, facing out; touches nothing";
-      e.vertices = 9;
-      e.faces = 8;
-      e.shells = 1;
-      e.boundary_edges = 8;
-      e.boundary_loops = 1;
-      e.euler_characteristic = 1;
-      return true;
-    }
-    case DefectKind::overlapping_layer: {
-      const Patch patch = disk_patch(s);
-      std::vector<uint32_t> copy(patch.vertices.size());
-      const double offset = 0.02 * h;
-      for (std::size_t i = 0; i < patch.vertices.size(); ++i)
-        copy[i] = add_vertex(pos(patch.vertices[i]) + N * offset, patch.vertices[i], d);
-      footprint_ = patch.vertices;
-      auto copy_of = [&](uint32_t v) {
-        return copy[static_cast<std::size_t>(std::lower_bound(patch.vertices.begin(), patch.vertices.end(), v) -
-                                             patch.vertices.begin())];
-      };
-      for (uint32_t f : patch.faces) add_face(copy_of(tri(f)[0]), copy_of(tri(f)[1]), copy_of(tri(f)[2]), d);
-      d.variant = patch.two_ring ? 1 : 0;
-      d.description = "overlapping_layer: a copy of the " + std::to_string(patch.faces.size()) + " faces " +
-                      (patch.two_ring ? "around the site and its neighbours" : "around the site") +
-                      " (a disk), translated 0.02 h along the site normal (outwards): near-coincident, "
-                      "separate shell, does not intersect the surface";
-      e.vertices = static_cast<int64_t>(patch.vertices.size());
-      e.faces = static_cast<int64_t>(patch.faces.size());
-      e.shells = 1;
-      e.boundary_edges = patch.boundary_edges;
-      e.boundary_loops = 1;
-      e.euler_characteristic = 1;
-      return true;
-    }
-    case DefectKind::flipped_patch: {
-      const Patch patch = disk_patch(s);
-      for (uint32_t f : patch.faces) {
-        const uint32_t* t = tri(f);
-        set_face(f, t[0], t[2], t[1], d);
-      }
-      d.variant = patch.two_ring ? 1 : 0;
-      d.description = "flipped_patch: the winding of the " + std::to_string(patch.faces.size()) + " faces " +
-                      (patch.two_ring ? "around the site and its neighbours" : "around the site") +
-                      " (a disk) reversed; every edge on the disk's rim becomes inconsistent";
-      e.inconsistent_edges = patch.boundary_edges;
-      return true;
-    }
-    case DefectKind::nan_vertex: {
-      const uint32_t f = s.fan[rng_.below(k)];
-      const uint32_t a = tri(f)[0], b = tri(f)[1], c = tri(f)[2];
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      const uint32_t w = add_vertex({nan, nan, nan}, a, d);
-      set_face(f, a, b, w, d);
-      add_face(b, c, w, d);
-      add_face(c, a, w, d);
-      d.description = "nan_vertex: face " + std::to_string(f) +
-                      " split 1-to-3 about a new vertex whose coordinates are all NaN (topology stays closed)";
-      e.vertices = 1;
-      e.faces = 2;
-      e.invalid_vertices = 1;
-      return true;
-    }
-    case DefectKind::out_of_range_index: {
-      const uint32_t b = s.ring[rng_.below(k)];
-      d.variant = instance % 2;
-      const uint32_t f = add_face(s.v, b, kPlaceholder, d);
-      bad_.push_back({f, d.variant});
-      d.description = std::string("out_of_range_index: face (v, w, bad) on the edge (v, w) with bad = ") +
-                      (d.variant == 0 ? "the final vertex count (one past the end)"
-                                      : "UINT32_MAX (a PLY index of -1)") +
-                      " (variant alternates by instance); the PLY reader drops such faces, consumers of "
-                      "the in-memory mesh must check";
-      e.out_of_range_faces = 1;
-      return true;
-    }
-    case DefectKind::native_hole: {
-      const Patch patch = disk_patch(s);
-      for (uint32_t f : patch.faces) remove_face(f, d);
-      if (opt_.remove_orphaned_vertices)
-        for (uint32_t v : patch.interior) {
-          vertex_removed_[v] = 1;
-          d.removed_vertices.push_back(v);
-        }
-      d.variant = patch.two_ring ? 1 : 0;
-      d.description = "native_hole: the " + std::to_string(patch.faces.size()) + " faces " +
-                      (patch.two_ring ? "around the site and its neighbours" : "around the site") +
-                      " removed, leaving one simple loop of " + std::to_string(patch.boundary_edges) +
-                      " edges; the " + std::to_string(patch.interior.size()) + " inner vertices " +
-                      (opt_.remove_orphaned_vertices ? "removed" : "left unreferenced");
-      e.faces = -static_cast<int64_t>(patch.faces.size());
-      if (opt_.remove_orphaned_vertices) e.vertices = -static_cast<int64_t>(patch.interior.size());
-      else e.unreferenced_vertices = static_cast<int64_t>(patch.interior.size());
-      e.boundary_edges = patch.boundary_edges;
-      e.boundary_loops = 1;
-      e.euler_characteristic = -1;
-      return true;
-    }
+    case DefectKind::duplicate_face:
+      return add_duplicate_face(instance, s, d);
+    case DefectKind::repeated_index_face:
+      return add_repeated_index_face(s, d);
+    case DefectKind::piercing_triangle:
+      return add_piercing_triangle(s, d);
+    case DefectKind::fin:
+      return add_fin(s, d);
+    case DefectKind::bow_tie:
+      return add_bow_tie(s, d);
+    case DefectKind::floating_island:
+      return add_floating_island(s, d);
+    case DefectKind::overlapping_layer:
+      return add_overlapping_layer(s, d);
+    case DefectKind::flipped_patch:
+      return add_flipped_patch(s, d);
+    case DefectKind::nan_vertex:
+      return add_nan_vertex(s, d);
+    case DefectKind::out_of_range_index:
+      return add_out_of_range_index(instance, s, d);
+    case DefectKind::native_hole:
+      return add_native_hole(s, d);
   }
   return false;
+}
+
+bool Injector::add_duplicate_face(uint32_t instance, const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const std::size_t k = s.ring.size();
+  const uint32_t f = s.fan[rng_.below(k)];
+  const uint32_t a = tri(f)[0], b = tri(f)[1], c = tri(f)[2];
+  d.variant = instance % 2;
+  if (d.variant == 0) add_face(a, b, c, d);
+  else add_face(a, c, b, d);
+  d.description = std::string("duplicate_face: face ") + std::to_string(f) + " repeated with " +
+                  (d.variant == 0 ? "the same winding" : "reversed winding") +
+                  " (variant alternates by instance); its 3 edges get 3 faces each";
+  e.faces = 1;
+  e.duplicate_faces = 1;
+  e.nonmanifold_edges = 3;
+  e.euler_characteristic = 1;
+  return true;
+}
+
+bool Injector::add_repeated_index_face(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const std::size_t k = s.ring.size();
+  const uint32_t b = s.ring[rng_.below(k)];
+  add_face(s.v, s.v, b, d);
+  d.description = "repeated_index_face: face (v, v, w) on the site v and a neighbour w";
+  e.faces = 1;
+  e.degenerate_faces = 1;
+  e.repeated_index_faces = 1;
+  return true;
+}
+
+bool Injector::add_piercing_triangle(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const double h = s.h;
+  const Vec3 P = s.p, N = s.n;
+  Vec3 t1, t2;
+  frame(s, t1, t2);
+  const uint32_t p = add_vertex(P + t1 * (0.4 * h) + N * (0.5 * h), s.v, d);
+  const uint32_t q = add_vertex(P + t1 * (0.4 * h) - N * (0.5 * h), s.v, d);
+  add_face(s.v, p, q, d);
+  d.description = "piercing_triangle: face (v, p, q) with p, q at 0.5 h above and below the surface, "
+                  "0.4 h sideways of the site v: it cuts the site's faces along a segment from v";
+  e.vertices = 2;
+  e.faces = 1;
+  e.boundary_edges = 3;
+  e.boundary_loops = 1;
+  e.nonmanifold_vertices = 1;
+  e.intersecting_defects = 1;
+  return true;
+}
+
+bool Injector::add_fin(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const std::size_t k = s.ring.size();
+  const double h = s.h;
+  const Vec3 P = s.p, N = s.n;
+  const uint32_t b = s.ring[rng_.below(k)];
+  const uint32_t apex = add_vertex((P + pos(b)) * 0.5 + N * (0.6 * h), s.v, d);
+  add_face(s.v, b, apex, d);
+  d.description = "fin: a third face (v, w, apex) on the interior edge (v, w), apex 0.6 h above the "
+                  "edge's midpoint along the site normal";
+  e.vertices = 1;
+  e.faces = 1;
+  e.nonmanifold_edges = 1;
+  e.boundary_edges = 2;
+  e.boundary_loops = 1;
+  return true;
+}
+
+bool Injector::add_bow_tie(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const double h = s.h;
+  const Vec3 P = s.p, N = s.n;
+  Vec3 t1, t2;
+  frame(s, t1, t2);
+  uint32_t r[3];
+  for (int i = 0; i < 3; ++i) {
+    const double a = 2.0 * std::numbers::pi * i / 3.0;
+    r[i] = add_vertex(P + N * (0.6 * h) + (t1 * std::cos(a) + t2 * std::sin(a)) * (0.3 * h), s.v, d);
+  }
+  for (int i = 0; i < 3; ++i) add_face(s.v, r[(i + 1) % 3], r[i], d);
+  add_face(r[0], r[1], r[2], d);
+  d.description = "bow_tie: a closed, outward-oriented tetrahedron (cone of 3 sides + cap) standing on "
+                  "the site vertex only: base 0.6 h up the normal, radius 0.3 h";
+  e.vertices = 3;
+  e.faces = 4;
+  e.nonmanifold_vertices = 1;
+  e.euler_characteristic = 1;
+  return true;
+}
+
+bool Injector::add_floating_island(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const double h = s.h;
+  const Vec3 P = s.p, N = s.n;
+  Vec3 t1, t2;
+  frame(s, t1, t2);
+  uint32_t g[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      g[i][j] = add_vertex(P + N * (0.5 * h) + t1 * (0.25 * h * (i - 1)) + t2 * (0.25 * h * (j - 1)), s.v, d);
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      add_face(g[i][j], g[i + 1][j], g[i + 1][j + 1], d);
+      add_face(g[i][j], g[i + 1][j + 1], g[i][j + 1], d);
+    }
+  d.description = "floating_island: a flat 3 x 3 vertex grid (8 faces, 0.5 h square) parallel to the "
+                  "tangent plane, 0.5 h above the site, facing out; touches nothing";
+  e.vertices = 9;
+  e.faces = 8;
+  e.shells = 1;
+  e.boundary_edges = 8;
+  e.boundary_loops = 1;
+  e.euler_characteristic = 1;
+  return true;
+}
+
+bool Injector::add_overlapping_layer(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const double h = s.h;
+  const Vec3 N = s.n;
+  const Patch patch = disk_patch(s);
+  std::vector<uint32_t> copy(patch.vertices.size());
+  const double offset = 0.02 * h;
+  for (std::size_t i = 0; i < patch.vertices.size(); ++i)
+    copy[i] = add_vertex(pos(patch.vertices[i]) + N * offset, patch.vertices[i], d);
+  footprint_ = patch.vertices;
+  auto copy_of = [&](uint32_t v) {
+    return copy[static_cast<std::size_t>(std::lower_bound(patch.vertices.begin(), patch.vertices.end(), v) -
+                                         patch.vertices.begin())];
+  };
+  for (uint32_t f : patch.faces) add_face(copy_of(tri(f)[0]), copy_of(tri(f)[1]), copy_of(tri(f)[2]), d);
+  d.variant = patch.two_ring ? 1 : 0;
+  d.description = "overlapping_layer: a copy of the " + std::to_string(patch.faces.size()) + " faces " +
+                  (patch.two_ring ? "around the site and its neighbours" : "around the site") +
+                  " (a disk), translated 0.02 h along the site normal (outwards): near-coincident, "
+                  "separate shell, does not intersect the surface";
+  e.vertices = static_cast<int64_t>(patch.vertices.size());
+  e.faces = static_cast<int64_t>(patch.faces.size());
+  e.shells = 1;
+  e.boundary_edges = patch.boundary_edges;
+  e.boundary_loops = 1;
+  e.euler_characteristic = 1;
+  return true;
+}
+
+bool Injector::add_flipped_patch(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const Patch patch = disk_patch(s);
+  for (uint32_t f : patch.faces) {
+    const uint32_t* t = tri(f);
+    set_face(f, t[0], t[2], t[1], d);
+  }
+  d.variant = patch.two_ring ? 1 : 0;
+  d.description = "flipped_patch: the winding of the " + std::to_string(patch.faces.size()) + " faces " +
+                  (patch.two_ring ? "around the site and its neighbours" : "around the site") +
+                  " (a disk) reversed; every edge on the disk's rim becomes inconsistent";
+  e.inconsistent_edges = patch.boundary_edges;
+  return true;
+}
+
+bool Injector::add_nan_vertex(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const std::size_t k = s.ring.size();
+  const uint32_t f = s.fan[rng_.below(k)];
+  const uint32_t a = tri(f)[0], b = tri(f)[1], c = tri(f)[2];
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const uint32_t w = add_vertex({nan, nan, nan}, a, d);
+  set_face(f, a, b, w, d);
+  add_face(b, c, w, d);
+  add_face(c, a, w, d);
+  d.description = "nan_vertex: face " + std::to_string(f) +
+                  " split 1-to-3 about a new vertex whose coordinates are all NaN (topology stays closed)";
+  e.vertices = 1;
+  e.faces = 2;
+  e.invalid_vertices = 1;
+  return true;
+}
+
+bool Injector::add_out_of_range_index(uint32_t instance, const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const std::size_t k = s.ring.size();
+  const uint32_t b = s.ring[rng_.below(k)];
+  d.variant = instance % 2;
+  const uint32_t f = add_face(s.v, b, kPlaceholder, d);
+  bad_.push_back({f, d.variant});
+  d.description = std::string("out_of_range_index: face (v, w, bad) on the edge (v, w) with bad = ") +
+                  (d.variant == 0 ? "the final vertex count (one past the end)"
+                                  : "UINT32_MAX (a PLY index of -1)") +
+                  " (variant alternates by instance); the PLY reader drops such faces, consumers of "
+                  "the in-memory mesh must check";
+  e.out_of_range_faces = 1;
+  return true;
+}
+
+bool Injector::add_native_hole(const Site& s, InjectedDefect& d) {
+  ExpectedEffect& e = d.effect;
+  const Patch patch = disk_patch(s);
+  for (uint32_t f : patch.faces) remove_face(f, d);
+  if (opt_.remove_orphaned_vertices)
+    for (uint32_t v : patch.interior) {
+      vertex_removed_[v] = 1;
+      d.removed_vertices.push_back(v);
+    }
+  d.variant = patch.two_ring ? 1 : 0;
+  d.description = "native_hole: the " + std::to_string(patch.faces.size()) + " faces " +
+                  (patch.two_ring ? "around the site and its neighbours" : "around the site") +
+                  " removed, leaving one simple loop of " + std::to_string(patch.boundary_edges) +
+                  " edges; the " + std::to_string(patch.interior.size()) + " inner vertices " +
+                  (opt_.remove_orphaned_vertices ? "removed" : "left unreferenced");
+  e.faces = -static_cast<int64_t>(patch.faces.size());
+  if (opt_.remove_orphaned_vertices) e.vertices = -static_cast<int64_t>(patch.interior.size());
+  else e.unreferenced_vertices = static_cast<int64_t>(patch.interior.size());
+  e.boundary_edges = patch.boundary_edges;
+  e.boundary_loops = 1;
+  e.euler_characteristic = -1;
+  return true;
 }
 
 // Footprint (original faces around every original vertex the defect uses) and extent.
@@ -799,8 +829,8 @@ void Injector::finish_defect(InjectedDefect& d) {
     for (int c = 0; c < 3; ++c)
       if (t[c] < m_.vertex_count()) {
         verts.push_back(t[c]);
-        const V3 q = pos(t[c]);
-        const V3 centre{d.center[0], d.center[1], d.center[2]};
+        const Vec3 q = pos(t[c]);
+        const Vec3 centre{d.center[0], d.center[1], d.center[2]};
         if (is_finite(q)) d.extent = std::max(d.extent, norm(q - centre));
       }
   };
@@ -1017,14 +1047,14 @@ std::vector<uint8_t> near_defect_faces(const IndexedMesh& original, const Inject
       if (f < nf) near[f] = 1;
   auto p = [&](uint32_t v) {
     const double* q = &original.positions[3 * static_cast<std::size_t>(v)];
-    return V3{q[0], q[1], q[2]};
+    return Vec3{q[0], q[1], q[2]};
   };
   for (std::size_t f = 0; f < nf; ++f) {
     if (near[f]) continue;
     const uint32_t* t = &original.triangles[3 * f];
     const bool ok = t[0] < nv && t[1] < nv && t[2] < nv && is_finite(p(t[0])) && is_finite(p(t[1])) && is_finite(p(t[2]));
     for (const InjectedDefect& d : report.defects) {
-      const V3 c{d.center[0], d.center[1], d.center[2]};
+      const Vec3 c{d.center[0], d.center[1], d.center[2]};
       double dist = std::numeric_limits<double>::infinity();
       if (ok) {
         dist = norm(closest_on_triangle(c, p(t[0]), p(t[1]), p(t[2])) - c);

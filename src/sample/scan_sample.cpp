@@ -13,6 +13,11 @@
 #include <sys/mman.h>
 #endif
 
+#include "mesh/vec3.hpp"
+#include "noise.hpp"
+#include "outline.hpp"
+#include "random.hpp"
+
 namespace gravifix {
 namespace {
 
@@ -35,138 +40,14 @@ constexpr uint32_t kDefectSlots = 7;
 constexpr uint32_t kDefectFaces = 14;
 constexpr uint32_t kIslandVertices = 9;
 
-// ---------------------------------------------------------------------------------------------
-// Randomness: our own generator and hash, because std:: distributions differ between library
-// versions and the sample must be bit-identical everywhere.
-
-uint64_t splitmix64(uint64_t& state) {
-  uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-uint64_t hash3(uint64_t key, uint64_t a, uint64_t b) {
-  uint64_t s = key ^ (a * 0x9E3779B97F4A7C15ull) ^ (b * 0xC2B2AE3D27D4EB4Full);
-  return splitmix64(s);
-}
-
-double to_unit(uint64_t h) {
-  return static_cast<double>(h >> 11) * 0x1.0p-53;
-}
-
-class Rng {
- public:
-  explicit Rng(uint64_t seed) : state_(seed) {}
-  double uniform() { return to_unit(splitmix64(state_)); }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  uint32_t below(uint32_t n) { return static_cast<uint32_t>(((splitmix64(state_) >> 32) * n) >> 32); }
-
- private:
-  uint64_t state_;
-};
-
-// ---------------------------------------------------------------------------------------------
-
-struct Vec3 {
-  double x = 0, y = 0, z = 0;
-};
-Vec3 operator+(Vec3 a, Vec3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-Vec3 operator-(Vec3 a, Vec3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-Vec3 operator*(Vec3 a, double s) {
-  return {a.x * s, a.y * s, a.z * s};
-}
-Vec3 cross(Vec3 a, Vec3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-Vec3 normalized(Vec3 a) {
-  const double n = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z);
-  return n > 0 ? a * (1.0 / n) : a;
-}
-Vec3 lerp(Vec3 a, Vec3 b, double t) {
-  return a + (b - a) * t;
-}
-
-double smoothstep(double e0, double e1, double x) {
-  const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
-  return t * t * (3.0 - 2.0 * t);
-}
-
-// Smooth lattice noise in [-1, 1] with features about `cell_mm` apart.
-class ValueNoise {
- public:
-  ValueNoise() = default;
-  ValueNoise(uint64_t key, double cell_mm) : key_(key), inv_cell_(1.0 / cell_mm) {}
-  double operator()(double x, double y) const {
-    x *= inv_cell_;
-    y *= inv_cell_;
-    const double fx = std::floor(x), fy = std::floor(y);
-    const auto ix = static_cast<uint64_t>(static_cast<int64_t>(fx));
-    const auto iy = static_cast<uint64_t>(static_cast<int64_t>(fy));
-    double tx = x - fx, ty = y - fy;
-    tx = tx * tx * (3.0 - 2.0 * tx);
-    ty = ty * ty * (3.0 - 2.0 * ty);
-    const double v00 = to_unit(hash3(key_, ix, iy)), v10 = to_unit(hash3(key_, ix + 1, iy));
-    const double v01 = to_unit(hash3(key_, ix, iy + 1)), v11 = to_unit(hash3(key_, ix + 1, iy + 1));
-    const double v = (v00 + (v10 - v00) * tx) + ((v01 + (v11 - v01) * tx) - (v00 + (v10 - v00) * tx)) * ty;
-    return 2.0 * v - 1.0;
-  }
-
- private:
-  uint64_t key_ = 0;
-  double inv_cell_ = 1.0;
-};
-
-// A broken edge's outline as an offset (mm) along one side of the sherd: a few straight-ish
-// fracture segments (piecewise linear, blended across the whole face) and small jags (faded out
-// within kJagFade of the edge, so their shear stays local and never adds up with the other sides').
-class Outline {
- public:
-  Outline() = default;
-  Outline(Rng& rng, double knot_amp, double jag_amp) {
-    for (double& k : knots_) k = rng.uniform(-knot_amp, knot_amp);
-    jag_amp_[0] = jag_amp * rng.uniform(0.7, 1.0);
-    jag_amp_[1] = 0.4 * jag_amp * rng.uniform(0.7, 1.0);
-    jag_len_[0] = rng.uniform(6.0, 8.0);
-    jag_len_[1] = rng.uniform(2.6, 3.4);
-    jag_phase_[0] = rng.uniform(0.0, kTwoPi);
-    jag_phase_[1] = rng.uniform(0.0, kTwoPi);
-  }
-  // The inner face's outline: the outer one shifted by a smooth slant (the fracture is not
-  // perpendicular to the wall) with its own jags.
-  Outline slanted(Rng& rng, double slant_amp) const {
-    Outline o(rng, slant_amp, jag_amp_[0] / 0.85);
-    for (std::size_t k = 0; k < knots_.size(); ++k) o.knots_[k] += knots_[k];
-    return o;
-  }
-  double base(double t) const {
-    const double x = std::clamp(t, 0.0, 1.0) * static_cast<double>(knots_.size() - 1);
-    const auto seg = std::min(static_cast<std::size_t>(x), knots_.size() - 2);
-    const double f = x - static_cast<double>(seg);
-    return knots_[seg] + (knots_[seg + 1] - knots_[seg]) * f;
-  }
-  double jag(double t, double length_mm) const {
-    const double mm = t * length_mm;
-    return jag_amp_[0] * std::sin(kTwoPi * mm / jag_len_[0] + jag_phase_[0]) +
-           jag_amp_[1] * std::sin(kTwoPi * mm / jag_len_[1] + jag_phase_[1]);
-  }
-
- private:
-  std::array<double, 4> knots_{};
-  std::array<double, 2> jag_amp_{}, jag_len_{1.0, 1.0}, jag_phase_{};
-};
-
-constexpr double kJagFade = 6.0;  // mm
-
-// 1 on the edge, 0 from kJagFade inward, smooth in between.
-double jag_weight(double distance_mm) {
-  const double t = std::max(0.0, 1.0 - distance_mm / kJagFade);
-  return t * t;
-}
+using sample::jag_weight;
+using sample::lattice_hash;
+using sample::Rng;
+using sample::smoothstep;
+using sample::splitmix64;
+using sample::to_unit;
+using sample::ValueNoise;
+using Outline = sample::Outline<4>;
 
 // One side's outline sampled per grid line.
 struct Side {
@@ -177,7 +58,7 @@ struct Side {
     for (uint32_t k = 0; k <= n; ++k) {
       const double t = static_cast<double>(k) / n;
       base[k] = o.base(t);
-      jag[k] = o.jag(t, length_mm);
+      jag[k] = o.jag(t * length_mm);
     }
   }
 };
@@ -301,7 +182,7 @@ class Generator {
   double groove_profile(double s, double z) const;
   void face_coordinates(const FaceOutline& f, uint32_t r, uint32_t i, double& s, double& z) const;
   double grain(uint64_t tag, uint64_t a, uint64_t b) const {
-    return 2.0 * to_unit(hash3(grain_key_, (tag << 40) ^ a, b)) - 1.0;
+    return 2.0 * to_unit(lattice_hash(grain_key_, (tag << 40) ^ a, b)) - 1.0;
   }
 
   void plan_sites();
@@ -421,15 +302,15 @@ Generator::Generator(const ScanSampleOptions& options) : options_(options), lay_
   grooves_.push_back({28.0 + geo.uniform(-3.0, 3.0), 0.3, 60.0, 0.0, 0.0, 0.0, 30.0 + geo.uniform(-4.0, 4.0),
                       90.0 + geo.uniform(-4.0, 4.0)});
 
-  bump_noise_ = ValueNoise(hash3(noise_key, 1, 0), 4.5);
-  inner_noise_ = ValueNoise(hash3(noise_key, 2, 0), 6.0);
-  thick_noise_ = ValueNoise(hash3(noise_key, 3, 0), 25.0);
-  rough_noise_ = ValueNoise(hash3(noise_key, 4, 0), 1.2);
-  tone_noise_ = ValueNoise(hash3(noise_key, 5, 0), 14.0);
-  tone_fine_ = ValueNoise(hash3(noise_key, 6, 0), 3.0);
-  cloud_noise_ = ValueNoise(hash3(noise_key, 7, 0), 22.0);
-  core_noise_ = ValueNoise(hash3(noise_key, 8, 0), 5.0);
-  grain_key_ = hash3(noise_key, 9, 0);
+  bump_noise_ = ValueNoise(lattice_hash(noise_key, 1, 0), 4.5);
+  inner_noise_ = ValueNoise(lattice_hash(noise_key, 2, 0), 6.0);
+  thick_noise_ = ValueNoise(lattice_hash(noise_key, 3, 0), 25.0);
+  rough_noise_ = ValueNoise(lattice_hash(noise_key, 4, 0), 1.2);
+  tone_noise_ = ValueNoise(lattice_hash(noise_key, 5, 0), 14.0);
+  tone_fine_ = ValueNoise(lattice_hash(noise_key, 6, 0), 3.0);
+  cloud_noise_ = ValueNoise(lattice_hash(noise_key, 7, 0), 22.0);
+  core_noise_ = ValueNoise(lattice_hash(noise_key, 8, 0), 5.0);
+  grain_key_ = lattice_hash(noise_key, 9, 0);
 }
 
 // Surface of revolution about z: a convex belly (profile curvature radius ~170 mm).
@@ -597,7 +478,7 @@ void Generator::plan_sites() {
     }
   }
   for (std::size_t k = slots.size(); k > 1; --k)
-    std::swap(slots[k - 1], slots[rng.below(static_cast<uint32_t>(k))]);
+    std::swap(slots[k - 1], slots[rng.below32(static_cast<uint32_t>(k))]);
 
   std::size_t next = options_.holes;  // holes take the first slots, placed after the defects
   dup_ = slots[next++];
@@ -1035,12 +916,8 @@ ScanSampleOptions scan_sample_options_for_faces(uint64_t target_faces) {
 IndexedMesh make_thin_plate(uint32_t n, double t, uint32_t seed) {
   IndexedMesh m;
   uint64_t state = 0x9e3779b97f4a7c15ull * (seed + 1);
-  auto noise = [&] {  // splitmix64, uniform in [-1, 1)
-    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return double((z ^ (z >> 31)) >> 11) / double(uint64_t(1) << 52) - 1.0;
-  };
+  auto noise = [&] { return 2.0 * to_unit(splitmix64(state)) - 1.0; };  // uniform in [-1, 1)
+
   for (int side = 0; side < 2; ++side)
     for (uint32_t j = 0; j < n; ++j)
       for (uint32_t i = 0; i < n; ++i) {
