@@ -521,22 +521,14 @@ struct ChunkResult {
 
 namespace {
 
-SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
-  SelfIntersectionResult result;
+// Faces that can take part, in increasing order: indices in range, three distinct corners, finite
+// coordinates, not collinear. The others are never reported, so they stay out of the BVH and the
+// incidence lists.
+std::vector<uint32_t> usable_faces(const IndexedMesh& mesh) {
   const std::size_t face_count = mesh.face_count();
   const std::size_t vertex_count = mesh.vertex_count();
   const uint32_t* tris = mesh.triangles.data();
   const double* pos = mesh.positions.data();
-  if (face_count < 2) return result;
-  if (face_count > std::numeric_limits<uint32_t>::max())
-    throw std::length_error("find_self_intersections: more than 2^32-1 faces");
-#ifdef GRAVIFIX_SI_TIMING
-  auto tick_ = std::chrono::steady_clock::now();
-#endif
-
-  // Faces that can take part: indices in range, three distinct corners, finite coordinates, not
-  // collinear. The others are never reported, so they stay out of the BVH and the incidence
-  // lists.
   std::vector<uint8_t> usable(face_count, 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, face_count, 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
@@ -555,15 +547,18 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
                         usable[f] = finite && !exact::collinear3d(a, b, c);
                       }
                     });
-  SI_TICK("usable flags");
-  Clusters clusters;
-  std::vector<uint32_t>& prim_face = clusters.face;
+  std::vector<uint32_t> prim_face;
   prim_face.reserve(face_count);
   for (std::size_t f = 0; f < face_count; ++f)
     if (usable[f]) prim_face.push_back(static_cast<uint32_t>(f));
-  std::vector<uint8_t>().swap(usable);
-  const std::size_t prim_count = prim_face.size();
-  if (prim_count < 2) return result;
+  return prim_face;
+}
+
+// The usable faces' boxes, grouped into the BVH's clusters.
+void build_clusters(const IndexedMesh& mesh, Clusters& clusters) {
+  const uint32_t* tris = mesh.triangles.data();
+  const double* pos = mesh.positions.data();
+  const std::vector<uint32_t>& prim_face = clusters.face;
   // Centre and extent of the robust box of the vertices (vertex_extent.hpp), not of the bounding
   // box: a few vertices decoded as 1e38 would scale the scan itself below a float step, every
   // face's box would then be the same, and the candidates all pairs (a 4.6K-face file with 16
@@ -576,42 +571,31 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
   }
   // 2^-e with 2^e >= the extent: exact in double, and overlaps are invariant under it.
   const double scale = extent > 0 && std::isfinite(extent) ? std::ldexp(1.0, -std::ilogb(extent) - 1) : 1.0;
-  clusters.box.resize(prim_count);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_count, 4096),
+  clusters.box.resize(prim_face.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_face.size(), 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for (std::size_t i = r.begin(); i != r.end(); ++i)
                         clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale);
                     });
-  SI_TICK("boxes");
   form_clusters(clusters);
   form_members(clusters, [&](std::size_t i) { return face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale); });
-  SI_TICK("clusters");
+}
 
-  // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
-  // the pairs inside each cluster.
-  CollideContext ctx{tris, &clusters, ++query_generation, {}};
-  collide(ctx, clusters.count());
-  SI_TICK("rtcCollide");
-  const std::size_t cluster_count = clusters.count();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      PairBlocks& out = ctx.pairs.local();
-                      for (std::size_t c = r.begin(); c != r.end(); ++c) expand(ctx, out, c, c);
-                    });
-  Uninitialised<MemberBoxes>().swap(clusters.members);
-  Uninitialised<uint32_t>().swap(clusters.begin);
-  SI_TICK("collide");
-
-  // Pairs sharing a vertex: vertex -> usable faces, each list in increasing face order.
+// Pairs sharing a vertex: per vertex, its usable faces (each list in increasing face order) two
+// by two, each pair visited once, at its smallest shared vertex; none at a vertex whose fan
+// projects one-to-one (fan_projects_one_to_one). `prim_face` (the usable faces) is released once
+// the lists are built.
+std::vector<ChunkResult> pairs_sharing_a_vertex(const IndexedMesh& mesh, std::vector<uint32_t> prim_face) {
+  const std::size_t vertex_count = mesh.vertex_count();
+  const uint32_t* tris = mesh.triangles.data();
+  const double* pos = mesh.positions.data();
   Uninitialised<uint32_t> incident;
-  std::vector<uint64_t> incidence_offsets =
+  const std::vector<uint64_t> incidence_offsets =
       parallel_bucket<uint64_t>(prim_face.size(), vertex_count, incident, [&](std::size_t i, auto&& emit) {
         const uint32_t f = prim_face[i];
         for (int k = 0; k < 3; ++k) emit(tris[3 * std::size_t{f} + k], f);
       });
   std::vector<uint32_t>().swap(prim_face);
-  SI_TICK("incidence");
-
   constexpr std::size_t kVertexChunk = 4096;
   std::vector<ChunkResult> vertex_chunks((vertex_count + kVertexChunk - 1) / kVertexChunk);
   tbb::parallel_for(
@@ -641,13 +625,15 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
           }
         }
       });
-  Uninitialised<uint32_t>().swap(incident);
-  std::vector<uint64_t>().swap(incidence_offsets);
-  SI_TICK("adjacent");
+  return vertex_chunks;
+}
 
-  // Pairs without a shared vertex: the BVH's reports, sorted and deduplicated. They are few (a
-  // quarter of all candidates); arrays indexed by face to bucket them cost more, at first touch,
-  // than sorting the keys.
+// Pairs without a shared vertex: the BVH's reports, sorted and deduplicated, then decided. They
+// are few (a quarter of all candidates); arrays indexed by face to bucket them cost more, at
+// first touch, than sorting the keys. The reports are released as they are gathered.
+std::vector<ChunkResult> separate_pairs(const IndexedMesh& mesh, CollideContext& ctx) {
+  const uint32_t* tris = mesh.triangles.data();
+  const double* pos = mesh.positions.data();
   std::size_t reported = 0;
   for (const PairBlocks& local : ctx.pairs)
     for (const std::vector<uint64_t>& block : local.blocks) reported += block.size();
@@ -678,8 +664,12 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
                         }
                       }
                     });
-  SI_TICK("separate");
+  return face_chunks;
+}
 
+// Every chunk's pairs, sorted, and their candidates counted.
+void gather_pairs(const std::vector<ChunkResult>& vertex_chunks, const std::vector<ChunkResult>& face_chunks,
+                  SelfIntersectionResult& result) {
   std::size_t total = 0;
   for (const auto* chunks : {&vertex_chunks, &face_chunks})
     for (const ChunkResult& chunk : *chunks) {
@@ -691,6 +681,44 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
     for (const ChunkResult& chunk : *chunks)
       result.pairs.insert(result.pairs.end(), chunk.pairs.begin(), chunk.pairs.end());
   std::sort(result.pairs.begin(), result.pairs.end());
+}
+
+SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
+  SelfIntersectionResult result;
+  const uint32_t* tris = mesh.triangles.data();
+  if (mesh.face_count() < 2) return result;
+  if (mesh.face_count() > std::numeric_limits<uint32_t>::max())
+    throw std::length_error("find_self_intersections: more than 2^32-1 faces");
+#ifdef GRAVIFIX_SI_TIMING
+  auto tick_ = std::chrono::steady_clock::now();
+#endif
+  Clusters clusters;
+  clusters.face = usable_faces(mesh);
+  SI_TICK("usable flags");
+  if (clusters.face.size() < 2) return result;
+  build_clusters(mesh, clusters);
+  SI_TICK("clusters");
+
+  // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
+  // the pairs inside each cluster.
+  CollideContext ctx{tris, &clusters, ++query_generation, {}};
+  collide(ctx, clusters.count());
+  SI_TICK("rtcCollide");
+  const std::size_t cluster_count = clusters.count();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      PairBlocks& out = ctx.pairs.local();
+                      for (std::size_t c = r.begin(); c != r.end(); ++c) expand(ctx, out, c, c);
+                    });
+  Uninitialised<MemberBoxes>().swap(clusters.members);
+  Uninitialised<uint32_t>().swap(clusters.begin);
+  SI_TICK("collide");
+
+  const std::vector<ChunkResult> vertex_chunks = pairs_sharing_a_vertex(mesh, std::move(clusters.face));
+  SI_TICK("adjacent");
+  const std::vector<ChunkResult> face_chunks = separate_pairs(mesh, ctx);
+  SI_TICK("separate");
+  gather_pairs(vertex_chunks, face_chunks, result);
   return result;
 }
 
