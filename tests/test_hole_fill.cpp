@@ -19,7 +19,7 @@
 
 #include "mesh/exact_predicates.hpp"
 #include "mesh/hole_fill.hpp"
-#include "test_geometry.hpp"
+#include "mesh/vec3.hpp"
 #include "test_util.hpp"
 
 using gravifix::HoleFillOptions;
@@ -32,10 +32,10 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-using gftest::V3;
-using gftest::cross;
-using gftest::dot;
-using gftest::norm;
+using V3 = gravifix::Vec3;
+using gravifix::cross;
+using gravifix::dot;
+using gravifix::norm;
 
 /// Uniform double in [lo, hi) from the raw generator output, which the standard fixes (unlike
 /// std::uniform_real_distribution), so the test data is the same with every standard library.

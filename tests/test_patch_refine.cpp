@@ -17,7 +17,7 @@
 
 #include "mesh/exact_predicates.hpp"
 #include "mesh/hole_fill.hpp"
-#include "test_geometry.hpp"
+#include "mesh/vec3.hpp"
 #include "test_util.hpp"
 #include "mesh/patch_refine.hpp"
 
@@ -33,10 +33,10 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-using gftest::V3;
-using gftest::cross;
-using gftest::dot;
-using gftest::norm;
+using V3 = gravifix::Vec3;
+using gravifix::cross;
+using gravifix::dot;
+using gravifix::norm;
 
 uint64_t directed(uint32_t a, uint32_t b) { return (static_cast<uint64_t>(a) << 32) | b; }
 uint64_t undirected(uint32_t a, uint32_t b) { return a < b ? directed(a, b) : directed(b, a); }

@@ -47,6 +47,7 @@
 #include <utility>
 
 #include "exact_predicates.hpp"
+#include "vec3.hpp"
 
 namespace gravifix {
 namespace {
@@ -56,16 +57,7 @@ constexpr std::size_t kExhaustiveSplit = 2048;
 /// Candidate vertices per side of the sampled split search for longer pieces.
 constexpr std::size_t kSplitSamples = 1024;
 
-struct Vec3 {
-  double x = 0, y = 0, z = 0;
-};
-
 inline Vec3 sub(const double* a, const double* b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-inline Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-inline double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline bool is_zero(const Vec3& a) { return a.x == 0 && a.y == 0 && a.z == 0; }
 
 /// Dihedral measure |u - v|^2 between two unit normals; a zero vector stands for "no neighbour"
 /// (no existing face, or a degenerate one whose normal means nothing) and contributes nothing.

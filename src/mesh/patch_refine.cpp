@@ -46,6 +46,7 @@
 #include <utility>
 
 #include "exact_predicates.hpp"
+#include "vec3.hpp"
 
 namespace gravifix {
 namespace {
@@ -59,17 +60,6 @@ constexpr double kFlipTolerance = 1e-10;
 /// relaxation none, so only flips cycling on a curved patch are expected to exhaust them.
 constexpr std::size_t kSplitFlipBudget = 256;
 constexpr std::size_t kFlipsPerTriangle = 16;
-
-struct V3 {
-  double x = 0, y = 0, z = 0;
-};
-inline V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline V3 operator+(const V3& a, const V3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline V3 cross(const V3& a, const V3& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-inline double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline double norm(const V3& a) { return std::sqrt(dot(a, a)); }
 
 inline uint64_t directed_key(uint32_t a, uint32_t b) { return (static_cast<uint64_t>(a) << 32) | b; }
 inline uint64_t undirected_key(uint32_t a, uint32_t b) { return a < b ? directed_key(a, b) : directed_key(b, a); }
@@ -188,7 +178,7 @@ class Refiner {
       for (uint32_t v = num_loop_; v < nv; ++v) {
         const std::size_t b = begin[v], e = begin[v + 1];
         if (b == e) continue;
-        V3 sum;
+        Vec3 sum;
         for (std::size_t k = b; k < e; ++k) sum = sum + at(pairs[k].second);
         const double inv = 1.0 / static_cast<double>(e - b);
         xyz_[3 * v] = sum.x * inv, xyz_[3 * v + 1] = sum.y * inv, xyz_[3 * v + 2] = sum.z * inv;
@@ -209,7 +199,7 @@ class Refiner {
 
  private:
   const double* p(uint32_t v) const { return &xyz_[3 * static_cast<std::size_t>(v)]; }
-  V3 at(uint32_t v) const { return {xyz_[3 * v], xyz_[3 * v + 1], xyz_[3 * v + 2]}; }
+  Vec3 at(uint32_t v) const { return {xyz_[3 * v], xyz_[3 * v + 1], xyz_[3 * v + 2]}; }
 
   static uint32_t next(uint32_t h) { return h % 3 == 2 ? h - 2 : h + 1; }
   static uint32_t prev(uint32_t h) { return h % 3 == 0 ? h + 2 : h - 1; }
@@ -241,9 +231,9 @@ class Refiner {
   /// on a side). Queues the triangle's old edges for relaxing.
   bool try_split(uint32_t t, double alpha) {
     const auto [i, j, k] = tri_[t];
-    const V3 pi = at(i), pj = at(j), pk = at(k);
+    const Vec3 pi = at(i), pj = at(j), pk = at(k);
     const double c[3] = {(pi.x + pj.x + pk.x) / 3, (pi.y + pj.y + pk.y) / 3, (pi.z + pj.z + pk.z) / 3};
-    const V3 pc{c[0], c[1], c[2]};
+    const Vec3 pc{c[0], c[1], c[2]};
     const double sc = (sigma_[i] + sigma_[j] + sigma_[k]) / 3;
     for (const uint32_t m : {i, j, k}) {
       const double d = alpha * norm(pc - at(m));
@@ -295,8 +285,8 @@ class Refiner {
     if (t1 == t2 || c == d) return false;
     if (c < num_loop_ && d < num_loop_) return false;  // the host mesh may already hold edge (c, d)
 
-    const V3 pa = at(a), pb = at(b), pc = at(c), pd = at(d);
-    const V3 ca = pa - pc, cb = pb - pc, da = pa - pd, db = pb - pd;
+    const Vec3 pa = at(a), pb = at(b), pc = at(c), pd = at(d);
+    const Vec3 ca = pa - pc, cb = pb - pc, da = pa - pd, db = pb - pd;
     const double cos_c = dot(ca, cb), sin_c = norm(cross(ca, cb));  // both times |ca| |cb|
     const double cos_d = dot(da, db), sin_d = norm(cross(da, db));  // both times |da| |db|
     const double scale = norm(ca) * norm(cb) * norm(da) * norm(db);
@@ -308,8 +298,8 @@ class Refiner {
     if (exact::collinear3d(p(a), p(d), p(c)) || exact::collinear3d(p(d), p(b), p(c))) return false;
     // The new triangles must face the way the quad faces and not fold against each other; in the
     // plane this rejects exactly the flips of non-convex quads, which would overlap.
-    const V3 n = cross(pb - pa, pc - pa) + cross(pa - pb, pd - pb);
-    const V3 m1 = cross(pd - pa, pc - pa), m2 = cross(pb - pd, pc - pd);
+    const Vec3 n = cross(pb - pa, pc - pa) + cross(pa - pb, pd - pb);
+    const Vec3 m1 = cross(pd - pa, pc - pa), m2 = cross(pb - pd, pc - pd);
     if (!(dot(m1, n) > 0 && dot(m2, n) > 0 && dot(m1, m2) > 0)) return false;
 
     // t1 = (a, d, c), t2 = (d, b, c); the outer edges keep their twins.

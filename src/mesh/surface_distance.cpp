@@ -13,54 +13,13 @@
 #include <limits>
 #include <stdexcept>
 
+#include "closest_point.hpp"
 #include "embree_device.hpp"
+#include "vec3.hpp"
 
 namespace gravifix {
 
 namespace {
-
-struct V3 {
-  double x, y, z;
-};
-V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-V3 operator*(double s, V3 a) { return {s * a.x, s * a.y, s * a.z}; }
-double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-
-// Closest point of triangle abc to p, by the Voronoi regions of the triangle's features
-// (Ericson, Real-Time Collision Detection, 5.1.5).
-V3 closest_on_triangle(V3 p, V3 a, V3 b, V3 c) {
-  const V3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const V3 bp = p - b;
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const V3 cp = p - c;
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = 1.0 / (va + vb + vc);
-  if (!std::isfinite(denom)) {  // degenerate triangle: the closest of its three edges' points
-    double best = INFINITY;
-    V3 out = a;
-    for (auto [s, t] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
-      const V3 st = t - s;
-      const double l = dot(st, st);
-      const double u = l > 0 ? std::clamp(dot(p - s, st) / l, 0.0, 1.0) : 0.0;
-      const V3 q = s + u * st;
-      const double d = dot(p - q, p - q);
-      if (d < best) best = d, out = q;
-    }
-    return out;
-  }
-  return a + (vb * denom) * ab + (vc * denom) * ac;
-}
 
 struct Surface {
   const IndexedMesh* mesh;
@@ -74,7 +33,7 @@ struct Surface {
   // culled every box (distances came out inf). Distances are computed in double, in place.
   double centre[3] = {0, 0, 0};
   double scale = 1;
-  V3 corner(uint32_t prim, int k) const {
+  Vec3 corner(uint32_t prim, int k) const {
     const std::size_t f = faces.empty() ? prim : faces[prim];
     const double* p = &mesh->positions[3 * std::size_t(mesh->triangles[3 * f + k])];
     return {p[0], p[1], p[2]};
@@ -83,7 +42,7 @@ struct Surface {
 
 struct Query {
   const Surface* surface;
-  V3 p;
+  Vec3 p;
   double best2 = INFINITY;
   uint32_t prim = UINT32_MAX;  // the primitive at best2
   float slack = 0;  // covers the rounding of the query point to float (relative to the centre)
@@ -99,7 +58,7 @@ float up(double x) {
 }
 double distance2(const Query& q, uint32_t prim) {
   const Surface& s = *q.surface;
-  const V3 c = closest_on_triangle(q.p, s.corner(prim, 0), s.corner(prim, 1), s.corner(prim, 2));
+  const Vec3 c = closest_on_triangle(q.p, s.corner(prim, 0), s.corner(prim, 1), s.corner(prim, 2));
   return dot(q.p - c, q.p - c);
 }
 
@@ -116,9 +75,9 @@ float up_from(double x, double c, double scale) { return std::nextafter(up((x - 
 
 void bounds(const RTCBoundsFunctionArguments* args) {
   const Surface* s = static_cast<const Surface*>(args->geometryUserPtr);
-  V3 lo = s->corner(args->primID, 0), hi = lo;
+  Vec3 lo = s->corner(args->primID, 0), hi = lo;
   for (int k = 1; k < 3; ++k) {
-    const V3 c = s->corner(args->primID, k);
+    const Vec3 c = s->corner(args->primID, k);
     lo = {std::min(lo.x, c.x), std::min(lo.y, c.y), std::min(lo.z, c.z)};
     hi = {std::max(hi.x, c.x), std::max(hi.y, c.y), std::max(hi.z, c.z)};
   }
@@ -137,7 +96,7 @@ bool point_query(RTCPointQueryFunctionArguments* args) {
   // distance is a lower bound of the triangle's (bit for bit: the same differences, squared and
   // summed in the same order, each no larger), so nothing closer is skipped.
   const Surface& s = *q->surface;
-  const V3 a = s.corner(args->primID, 0), b = s.corner(args->primID, 1), c = s.corner(args->primID, 2);
+  const Vec3 a = s.corner(args->primID, 0), b = s.corner(args->primID, 1), c = s.corner(args->primID, 2);
   auto gap = [](double p, double x, double y, double z) {
     const double lo = std::min({x, y, z}), hi = std::max({x, y, z});
     return p < lo ? lo - p : (p > hi ? p - hi : 0.0);
@@ -203,7 +162,7 @@ SurfaceIndex::SurfaceIndex(const IndexedMesh& mesh) : impl_(std::make_unique<Imp
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (std::size_t i = 0; i < finite; ++i)
       for (int c = 0; c < 3; ++c) {
-        const V3 p = s.corner(static_cast<uint32_t>(i), c);
+        const Vec3 p = s.corner(static_cast<uint32_t>(i), c);
         lo[0] = std::min(lo[0], p.x), lo[1] = std::min(lo[1], p.y), lo[2] = std::min(lo[2], p.z);
         hi[0] = std::max(hi[0], p.x), hi[1] = std::max(hi[1], p.y), hi[2] = std::max(hi[2], p.z);
       }
