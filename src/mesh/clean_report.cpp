@@ -1,3 +1,4 @@
+// The clean log as text for people and as JSON for machines (the format is in clean_report.hpp).
 #include "clean_report.hpp"
 
 #include <cstdio>

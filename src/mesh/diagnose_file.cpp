@@ -1,3 +1,4 @@
+// One file's diagnosis: read, diagnose_mesh, the optional intersection search, with step timings.
 #include "diagnose_file.hpp"
 
 #include <chrono>

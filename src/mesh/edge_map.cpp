@@ -1,3 +1,4 @@
+// EdgeMap::build: the half-edges of the faces sorted by undirected edge key.
 #include "edge_map.hpp"
 
 #include "parallel_bucket.hpp"

@@ -1,3 +1,4 @@
+// The process's one Embree device, made on first use.
 #include "embree_device.hpp"
 
 #include <stdexcept>

@@ -1,3 +1,4 @@
+// The canonical numbering of a mesh: vertices along a Morton curve, faces rotated and sorted.
 #include "spatial_order.hpp"
 
 #include "parallel_bucket.hpp"

@@ -1,3 +1,4 @@
+// The status string of a model: writing it from the counts and parsing it back.
 #include "status_string.hpp"
 
 #include <charconv>

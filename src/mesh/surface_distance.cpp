@@ -1,3 +1,5 @@
+// Point-to-surface distances through Embree point queries, and the sampled comparison of two
+// surfaces built on them.
 #include "surface_distance.hpp"
 
 #include "spatial_order.hpp"

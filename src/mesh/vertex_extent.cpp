@@ -1,3 +1,4 @@
+// The robust box of a scan's vertices and the count of vertices far outside it.
 #include "vertex_extent.hpp"
 
 #include <algorithm>

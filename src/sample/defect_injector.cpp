@@ -1,3 +1,4 @@
+// The defect injector: site selection, one builder per defect kind, and the expected effect of each.
 #include "defect_injector.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// Shuffled copies and noisy refinements of a mesh.
 #include "mesh_variants.hpp"
 
 #include <algorithm>

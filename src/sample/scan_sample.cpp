@@ -1,3 +1,4 @@
+// The in-core synthetic sherd (make_scan_sample) and the thin plate (make_thin_plate).
 #include "scan_sample.hpp"
 
 #include <algorithm>
