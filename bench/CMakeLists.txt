@@ -24,9 +24,9 @@ if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
   target_compile_options(bench_simplify PRIVATE -Wno-maybe-uninitialized)
 endif()
 
-# Streams a scan-like PLY of any size straight to disk (no mesh in memory), for the scale runs.
+# Streams a scan-like PLY of any size straight to disk (src/sample/streamed_sherd), for the scale runs.
 add_executable(gen_scan gen_scan.cpp)
-target_link_libraries(gen_scan PRIVATE gravifix_sample gravifix_stream Threads::Threads)
+target_link_libraries(gen_scan PRIVATE gravifix_sample gravifix_stream)
 
 # The in-core reference of bench/run_scale.sh: OpenMesh read_mesh + Decimater, no cleaning.
 add_executable(ref_openmesh ref_openmesh.cpp)
