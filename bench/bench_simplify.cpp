@@ -4,10 +4,6 @@
 // vertex count. One peer per process (--peer), so peak RSS is the peer's own; bench/simplify_peers.sh
 // runs them all. Error: `compare` (symmetric, % of the input's bounding-box diagonal).
 // Usage: bench_simplify --peer gravifix|openmesh|meshopt --input FILE.ply | --faces N  --target V
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
-#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
-#include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
-#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <meshoptimizer.h>
 #include <sys/resource.h>
 
@@ -16,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "openmesh_decimate.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "sample/scan_sample.hpp"
@@ -28,7 +25,6 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using OMesh = OpenMesh::TriMesh_ArrayKernelT<>;
 
 double peak_mib() {
   rusage ru{};
@@ -56,14 +52,7 @@ gravifix::IndexedMesh run_openmesh(const gravifix::IndexedMesh& in, uint64_t tar
                                            float(in.positions[3 * v + 2]))));
   for (std::size_t f = 0; f < in.face_count(); ++f)
     m.add_face(vh[in.triangles[3 * f]], vh[in.triangles[3 * f + 1]], vh[in.triangles[3 * f + 2]]);
-  OpenMesh::Decimater::DecimaterT<OMesh> dec(m);
-  OpenMesh::Decimater::ModQuadricT<OMesh>::Handle quadric;
-  OpenMesh::Decimater::ModNormalFlippingT<OMesh>::Handle flipping;
-  dec.add(quadric);
-  dec.add(flipping);
-  dec.initialize();
-  dec.decimate_to(target);
-  m.garbage_collection();
+  openmesh_decimate(m, target);
   gravifix::IndexedMesh out;
   for (auto v : m.vertices()) {
     const auto p = m.point(v);

@@ -4,19 +4,16 @@
 // No cleaning. Prints one line: input, time per step, peak RSS (getrusage).
 // Usage: ref_openmesh IN.ply OUT.ply TARGET_VERTICES
 #include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
-#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
-#include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
-#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <sys/resource.h>
 
 #include <chrono>
 #include <cstdio>
 #include <string>
 
+#include "openmesh_decimate.hpp"
+
 namespace {
 
-using OMesh = OpenMesh::TriMesh_ArrayKernelT<>;
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 double peak_mib() {
@@ -45,14 +42,7 @@ int main(int argc, char** argv) {
   const double t_read = since(t0);
   const std::size_t nf = m.n_faces();
   t0 = Clock::now();
-  OpenMesh::Decimater::DecimaterT<OMesh> dec(m);
-  OpenMesh::Decimater::ModQuadricT<OMesh>::Handle quadric;
-  OpenMesh::Decimater::ModNormalFlippingT<OMesh>::Handle flipping;
-  dec.add(quadric);
-  dec.add(flipping);
-  dec.initialize();
-  dec.decimate_to(target);
-  m.garbage_collection();
+  openmesh_decimate(m, target);
   const double t_dec = since(t0);
   t0 = Clock::now();
   OpenMesh::IO::Options wopt = OpenMesh::IO::Options::Binary | OpenMesh::IO::Options::VertexColor;
