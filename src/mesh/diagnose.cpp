@@ -17,6 +17,7 @@
 #include "exact_predicates.hpp"
 #include "spatial_order.hpp"
 #include "union_find.hpp"
+#include "vec3.hpp"
 #include "vertex_fans.hpp"
 
 namespace gravifix {
@@ -164,10 +165,8 @@ void Diagnoser::count_face_shapes() {
             ++s.degenerate;
             continue;
           }
-          const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-          const double w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-          const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-          s.area += 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+          const Vec3 pa = vec3_at(a, 0);
+          s.area += 0.5 * norm(cross(vec3_at(b, 0) - pa, vec3_at(c, 0) - pa));
         }
         return s;
       },

@@ -8,6 +8,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "mesh/vec3.hpp"
+
 namespace gravifix {
 namespace {
 
@@ -21,13 +23,12 @@ std::vector<double> vertex_normals(const IndexedMesh& m) {
   std::vector<double> n(m.positions.size(), 0.0);
   for (std::size_t f = 0; f < m.face_count(); ++f) {
     const uint32_t* t = &m.triangles[3 * f];
-    const double* a = &m.positions[3 * std::size_t(t[0])];
-    const double* b = &m.positions[3 * std::size_t(t[1])];
-    const double* c = &m.positions[3 * std::size_t(t[2])];
-    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    const double x[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    for (int k = 0; k < 3; ++k)
-      for (int j = 0; j < 3; ++j) n[3 * std::size_t(t[k]) + j] += x[j];  // area-weighted
+    const Vec3 a = vec3_at(m.positions.data(), t[0]);
+    const Vec3 x = cross(vec3_at(m.positions.data(), t[1]) - a, vec3_at(m.positions.data(), t[2]) - a);
+    for (int k = 0; k < 3; ++k) {  // area-weighted
+      double* p = &n[3 * std::size_t(t[k])];
+      p[0] += x.x, p[1] += x.y, p[2] += x.z;
+    }
   }
   for (std::size_t v = 0; v < m.vertex_count(); ++v) {
     double* p = &n[3 * v];
