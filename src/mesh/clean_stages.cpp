@@ -16,6 +16,7 @@
 #include "clean_work.hpp"
 #include "parallel_bucket.hpp"
 #include "union_find.hpp"
+#include "vec3.hpp"
 
 namespace gravifix::clean_detail {
 
@@ -81,11 +82,8 @@ std::vector<std::vector<uint32_t>> group_by_position(const double* P, const std:
 }
 
 double face_area(const Work& w, std::size_t f) {
-  const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]), *c = w.pos(w.T[3 * f + 2]);
-  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-  const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-  const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-  return 0.5 * std::sqrt(dot3(n, n));
+  const Vec3 a = vec3_at(w.pos(w.T[3 * f]), 0);
+  return 0.5 * norm(cross(vec3_at(w.pos(w.T[3 * f + 1]), 0) - a, vec3_at(w.pos(w.T[3 * f + 2]), 0) - a));
 }
 
 // Drops faces with a repeated index and all but the first of faces with the same vertex set.
@@ -446,13 +444,11 @@ std::vector<FanRange> minor_fans(const std::vector<FanCorner>& cs, const Work* f
 }
 
 void face_normal(const Work& w, std::size_t f, double n[3]) {
-  const double *a = w.pos(w.T[3 * f]), *b = w.pos(w.T[3 * f + 1]), *c = w.pos(w.T[3 * f + 2]);
-  const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-  const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-  n[0] = u[1] * v[2] - u[2] * v[1];
-  n[1] = u[2] * v[0] - u[0] * v[2];
-  n[2] = u[0] * v[1] - u[1] * v[0];
-  const double l = std::sqrt(dot3(n, n));
+  const Vec3 a = vec3_at(w.pos(w.T[3 * f]), 0);
+  const Vec3 x = cross(vec3_at(w.pos(w.T[3 * f + 1]), 0) - a, vec3_at(w.pos(w.T[3 * f + 2]), 0) - a);
+  const double l = norm(x);
+  n[0] = x.x, n[1] = x.y, n[2] = x.z;
+  // Divided by l, not normalized(): that scales by 1 / l, which rounds differently.
   if (l > 0) n[0] /= l, n[1] /= l, n[2] /= l;
 }
 
