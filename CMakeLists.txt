@@ -54,6 +54,7 @@ add_subdirectory(src/simplify)
 add_subdirectory(src/pipeline)
 add_subdirectory(src/sample)
 add_subdirectory(src/report)
+add_subdirectory(src/batch)
 add_subdirectory(src/cli)
 # The public library (include/gravifix), its installation, package and Python module.
 include(GNUInstallDirs)

@@ -1,7 +1,7 @@
 # One Catch2 binary for the fast suite; test files mirror the source files they test.
 file(GLOB GRAVIFIX_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(gravifix_tests main.cpp defect_injector.cpp ${GRAVIFIX_TEST_SOURCES})
-target_link_libraries(gravifix_tests PRIVATE gravifix_report gravifix_sample gravifix_pipeline gravifix_mesh gravifix_simplify gravifix_stream Catch2::Catch2 TBB::tbb)
+target_link_libraries(gravifix_tests PRIVATE gravifix_batch gravifix_report gravifix_sample gravifix_pipeline gravifix_mesh gravifix_simplify gravifix_stream Catch2::Catch2 TBB::tbb)
 target_compile_definitions(gravifix_tests PRIVATE
   GRAVIFIX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   GRAVIFIX_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"

@@ -23,8 +23,8 @@
 
 // The test binary does not link the CLI's objects; the table code is compiled in here so the rows
 // are read back by the same parser that `batch` and `merge` use.
-#include "cli/batch_csv.cpp"
-#include "cli/batch_row.cpp"
+#include "batch/csv.hpp"
+#include "batch/row.hpp"
 #include "mesh/scan_sample.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/ply_writer.hpp"
@@ -32,7 +32,7 @@
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
-using gravifix::cli::BatchRow;
+using gravifix::batch::BatchRow;
 
 extern char** environ;
 
@@ -134,7 +134,7 @@ void build_collection(const fs::path& in) {
 
 std::map<std::string, BatchRow> rows_by_path(const std::string& csv_file) {
   std::map<std::string, BatchRow> rows;
-  for (auto& r : gravifix::cli::parse_rows_csv(gftest::read_bytes(csv_file), csv_file)) rows[r.path] = r;
+  for (auto& r : gravifix::batch::parse_rows_csv(gftest::read_bytes(csv_file), csv_file)) rows[r.path] = r;
   return rows;
 }
 
@@ -208,8 +208,8 @@ void check_same_outputs(const std::string& a, const std::string& b) {
     INFO(rel);
     if (varies_by_design(pa)) {
       if (pa.filename() == ".batch-row.csv")  // the same row, apart from durations
-        CHECK(gravifix::cli::rows_csv(gravifix::cli::parse_rows_csv(gftest::read_bytes(pa), rel), {false, true}) ==
-              gravifix::cli::rows_csv(gravifix::cli::parse_rows_csv(gftest::read_bytes(pb), rel), {false, true}));
+        CHECK(gravifix::batch::rows_csv(gravifix::batch::parse_rows_csv(gftest::read_bytes(pa), rel), {false, true}) ==
+              gravifix::batch::rows_csv(gravifix::batch::parse_rows_csv(gftest::read_bytes(pb), rel), {false, true}));
       continue;
     }
     CHECK(gftest::read_bytes(pa.string()) == gftest::read_bytes(pb.string()));
@@ -349,7 +349,7 @@ TEST_CASE("batch: a triangle soup (every face with its own corners) is one surfa
   CHECK(fs::exists(dir.file("out") + "/soup/soup_clean.ply"));
   // A record from an older build has no welded count: its rerun keeps the model too.
   const std::string record = dir.file("out") + "/soup/.batch-row.csv";
-  std::vector<gravifix::cli::CsvRecord> cells = gravifix::cli::parse_csv(gftest::read_bytes(record), record);
+  std::vector<gravifix::batch::CsvRecord> cells = gravifix::batch::parse_csv(gftest::read_bytes(record), record);
   REQUIRE(cells.size() == 2);
   const auto col = std::find(cells[0].begin(), cells[0].end(), "welded_shells");
   REQUIRE(col != cells[0].end());
@@ -357,7 +357,7 @@ TEST_CASE("batch: a triangle soup (every face with its own corners) is one surfa
   std::string legacy;
   for (auto& row : cells) {
     row.erase(row.begin() + at);
-    legacy += gravifix::cli::csv_line(row);
+    legacy += gravifix::batch::csv_line(row);
   }
   gftest::write_bytes(record, legacy);
   const Finished third = batch(dir.file("in"), dir.file("out"));

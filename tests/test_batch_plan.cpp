@@ -8,12 +8,12 @@
 #include <vector>
 
 // The test binary does not link the CLI's objects: the plan and its hash are compiled in here.
-#include "cli/batch_hash.cpp"
-#include "cli/batch_plan.cpp"
+#include "batch/hash.hpp"
+#include "batch/plan.hpp"
 
-using gravifix::cli::assign_shards;
-using gravifix::cli::model_cost;
-using gravifix::cli::PlanItem;
+using gravifix::batch::assign_shards;
+using gravifix::batch::model_cost;
+using gravifix::batch::PlanItem;
 
 namespace {
 
@@ -75,11 +75,11 @@ TEST_CASE("shard plan: a pure function of paths, costs and N, whatever the order
   std::vector<PlanItem> reversed(items.rbegin(), items.rend());
   const std::vector<unsigned> second = assign_shards(reversed, 5);
   for (std::size_t i = 0; i < items.size(); ++i) CHECK(second[items.size() - 1 - i] == first[i]);
-  CHECK(gravifix::cli::plan_fingerprint(items, 5) == gravifix::cli::plan_fingerprint(reversed, 5));
+  CHECK(gravifix::batch::plan_fingerprint(items, 5) == gravifix::batch::plan_fingerprint(reversed, 5));
   // Another N, or another cost, is another split: the fingerprint says so.
-  CHECK(gravifix::cli::plan_fingerprint(items, 4) != gravifix::cli::plan_fingerprint(items, 5));
+  CHECK(gravifix::batch::plan_fingerprint(items, 4) != gravifix::batch::plan_fingerprint(items, 5));
   items[7].cost += 1;
-  CHECK(gravifix::cli::plan_fingerprint(items, 5) != gravifix::cli::plan_fingerprint(reversed, 5));
+  CHECK(gravifix::batch::plan_fingerprint(items, 5) != gravifix::batch::plan_fingerprint(reversed, 5));
 }
 
 TEST_CASE("shard plan: equal costs go round the shards in path order, ties to the lowest index", "[batch_plan]") {
@@ -93,10 +93,10 @@ TEST_CASE("shard plan: equal costs go round the shards in path order, ties to th
 }
 
 TEST_CASE("shard plan: costs, times and the suggested array size", "[batch_plan]") {
-  CHECK(model_cost(0) == gravifix::cli::kModelOverheadFaces);  // an unreadable header still costs a model
-  CHECK(model_cost(100) == gravifix::cli::kModelOverheadFaces + 100);
-  CHECK(gravifix::cli::estimated_seconds(27000000) == Approx(1.0 + 27e6 * gravifix::cli::kSecondsPerFace));
-  using gravifix::cli::suggested_shards;
+  CHECK(model_cost(0) == gravifix::batch::kModelOverheadFaces);  // an unreadable header still costs a model
+  CHECK(model_cost(100) == gravifix::batch::kModelOverheadFaces + 100);
+  CHECK(gravifix::batch::estimated_seconds(27000000) == Approx(1.0 + 27e6 * gravifix::batch::kSecondsPerFace));
+  using gravifix::batch::suggested_shards;
   CHECK(suggested_shards(0, 0, 0) == 1);
   CHECK(suggested_shards(10, 600, 100) == 1);         // ten minutes in all: one task
   CHECK(suggested_shards(647, 144000, 300) == 40);    // 40 hours: tasks of an hour

@@ -2,6 +2,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "args.hpp"
 #include "commands.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/clean_report.hpp"
@@ -27,23 +28,15 @@ std::string default_output(const std::string& input, const std::string& suffix) 
 }  // namespace
 
 int clean_command(const std::vector<std::string>& args) {
-  std::string input, output, log_json;
+  std::string output, log_json;
   CleanOptions opt;
   bool quiet = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw std::invalid_argument("clean: " + a + " needs a value");
-      return args[++i];
-    };
-    if (a == "-o" || a == "--output") output = value();
-    else if (a == "--log-json") log_json = value();
-    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(parse_count(value(), "clean: --max-iterations", 0, 1000));
-    else if (a == "--quiet") quiet = true;
-    else if (a.starts_with("-")) throw std::invalid_argument("clean: unknown option " + a);
-    else if (input.empty()) input = a;
-    else throw std::invalid_argument("clean: one input file at a time (use batch for folders)");
-  }
+  const std::string input = Args("clean")
+                                .text({"-o", "--output"}, output)
+                                .text("--log-json", log_json)
+                                .count("--max-iterations", opt.max_iterations, 0, 1000)
+                                .flag("--quiet", quiet)
+                                .parse_one(args, "clean: one input file at a time (use batch for folders)");
   if (input.empty()) throw std::invalid_argument("clean: give the PLY file to clean");
   if (output.empty()) output = default_output(input, "_clean");
 

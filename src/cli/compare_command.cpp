@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "args.hpp"
 #include "commands.hpp"
 #include "mesh/surface_distance.hpp"
 #include "stream/errors.hpp"
@@ -37,22 +38,11 @@ void print_line(const char* what, const DistanceStats& s, double diag) {
 }  // namespace
 
 int compare_command(const std::vector<std::string>& args) {
-  std::string a_path, b_path, heatmap;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--heatmap") {
-      if (i + 1 >= args.size()) throw std::invalid_argument("compare: --heatmap needs a file name");
-      heatmap = args[++i];
-    } else if (args[i].starts_with("-")) {
-      throw std::invalid_argument("compare: unknown option " + args[i]);
-    } else if (a_path.empty()) {
-      a_path = args[i];
-    } else if (b_path.empty()) {
-      b_path = args[i];
-    } else {
-      throw std::invalid_argument("compare: give exactly two PLY files");
-    }
-  }
-  if (b_path.empty()) throw std::invalid_argument("compare: give two PLY files, A (reference) and B");
+  std::string heatmap;
+  const std::vector<std::string> files = Args("compare").text("--heatmap", heatmap).parse(args);
+  if (files.size() > 2) throw std::invalid_argument("compare: give exactly two PLY files");
+  if (files.size() < 2) throw std::invalid_argument("compare: give two PLY files, A (reference) and B");
+  const std::string &a_path = files[0], &b_path = files[1];
   PlyData a = read_ply(a_path), b = read_ply(b_path);
   // The surface is the faces with three finite corners (surface_distance.hpp).
   for (const auto& [path, data] : {std::pair{&a_path, &a}, std::pair{&b_path, &b}}) {

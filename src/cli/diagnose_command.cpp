@@ -3,11 +3,10 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "args.hpp"
 #include "commands.hpp"
-#include "mesh/scan_sample.hpp"
 #include "report_format.hpp"
 #include "stream/errors.hpp"
-#include "stream/ply_writer.hpp"
 
 namespace gravifix::cli {
 
@@ -49,16 +48,13 @@ int diagnose_command(const std::vector<std::string>& args) {
   DiagnoseOptions opt;
   enum { kTable, kJson, kCsv } format = kTable;
   bool steps = false;
-  std::vector<std::string> paths;
-  for (const auto& a : args) {
-    if (a == "--intersections") opt.intersections = true;
-    else if (a == "--json") format = kJson;
-    else if (a == "--csv") format = kCsv;
-    else if (a == "--steps") steps = true;
-    else if (a == "--strict") opt.read.strict_indices = true;
-    else if (a.starts_with("--")) throw std::invalid_argument("diagnose: unknown option " + a);
-    else paths.push_back(a);
-  }
+  const std::vector<std::string> paths = Args("diagnose")
+                                             .flag("--intersections", opt.intersections)
+                                             .flag("--json", [&] { format = kJson; })
+                                             .flag("--csv", [&] { format = kCsv; })
+                                             .flag("--steps", steps)
+                                             .flag("--strict", opt.read.strict_indices)
+                                             .parse(args);
   if (paths.empty()) throw std::invalid_argument("diagnose: give at least one PLY file or folder");
 
   std::vector<DiagnoseRow> rows;
@@ -90,33 +86,6 @@ int diagnose_command(const std::vector<std::string>& args) {
     return kInputError;
   }
   return failed ? kInputError : kOk;
-}
-
-int sample_command(const std::vector<std::string>& args) {
-  ScanSampleOptions opt;
-  std::string out;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const auto& a = args[i];
-    if (a == "--faces" && i + 1 < args.size()) {
-      const uint64_t faces = parse_count(args[++i], "sample: --faces", 1, uint64_t(1) << 31);
-      const bool defects = opt.defects;
-      opt = scan_sample_options_for_faces(faces);
-      opt.defects = defects;
-    } else if (a == "--clean") {
-      opt.defects = false;
-    } else if (a.starts_with("--")) {
-      throw std::invalid_argument("sample: unknown option " + a);
-    } else {
-      out = a;
-    }
-  }
-  if (out.empty()) throw std::invalid_argument("sample: give the output file name");
-  IndexedMesh m = make_scan_sample(opt);
-  WriteOptions wo;
-  wo.comments.push_back("gravifix built-in scan-like sample (synthetic terracotta sherd)");
-  write_ply(out, m, wo);
-  std::cout << "wrote " << out << ": " << m.vertex_count() << " vertices, " << m.face_count() << " faces\n";
-  return kOk;
 }
 
 }  // namespace gravifix::cli

@@ -10,6 +10,7 @@
 #include "stream/errors.hpp"
 
 int main(int argc, char** argv) {
+  using namespace gravifix;
   using namespace gravifix::cli;
   if (argc < 2) {
     std::cerr << usage_text();

@@ -2,7 +2,6 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -12,43 +11,14 @@
 #include <stdexcept>
 #include <thread>
 
+#include "args.hpp"
 #include "commands.hpp"
 #include "stream/atomic_write.hpp"
-#include "pipeline/levels.hpp"
 #include "pipeline/chunk_store.hpp"
 #include "pipeline/run_pipeline.hpp"
 #include "report/run_report.hpp"
 
 namespace gravifix::cli {
-
-uint64_t parse_byte_size(const std::string& text, const std::string& option) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  uint64_t unit = 1;
-  const std::string suffix = text.substr(used);
-  if (suffix == "K" || suffix == "k") unit = uint64_t(1) << 10;
-  else if (suffix == "M" || suffix == "m") unit = uint64_t(1) << 20;
-  else if (suffix == "G" || suffix == "g") unit = uint64_t(1) << 30;
-  else if (!suffix.empty()) used = 0;
-  if (used == 0 || v <= 0) throw std::invalid_argument(option + ": \"" + text + "\" is not a size (e.g. 4G, 512M)");
-  return static_cast<uint64_t>(v * double(unit));
-}
-
-uint64_t parse_count(const std::string& text, const std::string& option, uint64_t min, uint64_t max) {
-  const bool digits = !text.empty() && text.size() <= 19 && std::all_of(text.begin(), text.end(), [](char c) {
-    return c >= '0' && c <= '9';
-  });
-  const uint64_t v = digits ? std::stoull(text) : 0;
-  if (!digits || v < min || v > max)
-    throw std::invalid_argument(option + ": \"" + text + "\" is not a whole number from " + std::to_string(min) +
-                                (max == UINT64_MAX ? std::string(" up") : " to " + std::to_string(max)));
-  return v;
-}
 
 namespace {
 
@@ -131,33 +101,25 @@ class ProgressDisplay {
 }  // namespace
 
 int run_command(const std::vector<std::string>& args) {
-  std::string input;
   RunOptions opt;
   bool quiet = false, with_report = false;
   unsigned threads = 0;
   report::RunReportOptions report_opt;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw std::invalid_argument("run: " + a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--out" || a == "-o") opt.out_dir = value();
-    else if (a == "--memory-budget") opt.memory_budget = parse_byte_size(value(), "run: --memory-budget");
-    else if (a == "--threads") threads = static_cast<unsigned>(parse_count(value(), "run: --threads", 1, 4096));
-    else if (a == "--targets") opt.targets = parse_level_targets(value(), "run");
-    else if (a == "--min-vertices") opt.min_vertices = parse_count(value(), "run: --min-vertices");
-    else if (a == "--cluster-faces") opt.cluster_faces = parse_count(value(), "run: --cluster-faces", 1, 1u << 30);
-    else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(parse_count(value(), "run: --max-iterations", 0, 1000));
-    else if (a == "--temp-dir") opt.temp_dir = value();
-    else if (a == "--no-error") opt.measure_error = false;
-    else if (a == "--quiet") quiet = true;
-    else if (a == "--report") with_report = true;
-    else if (a == "--report-size") parse_report_size(value(), "run: --report-size", report_opt.width, report_opt.height);
-    else if (a.starts_with("-")) throw std::invalid_argument("run: unknown option " + a);
-    else if (input.empty()) input = a;
-    else throw std::invalid_argument("run: one input file at a time (use batch for folders)");
-  }
+  const std::string input =
+      Args("run")
+          .text({"--out", "-o"}, opt.out_dir)
+          .size("--memory-budget", opt.memory_budget)
+          .count("--threads", threads, 1, 4096)
+          .targets("--targets", opt.targets)
+          .count("--min-vertices", opt.min_vertices)
+          .count("--cluster-faces", opt.cluster_faces, 1, 1u << 30)
+          .count("--max-iterations", opt.max_iterations, 0, 1000)
+          .text("--temp-dir", opt.temp_dir)
+          .flag("--no-error", opt.measure_error, false)
+          .flag("--quiet", quiet)
+          .flag("--report", with_report)
+          .picture_size("--report-size", report_opt.width, report_opt.height)
+          .parse_one(args, "run: one input file at a time (use batch for folders)");
   if (input.empty()) throw std::invalid_argument("run: give the PLY scan to process");
   g_out_dir = opt.out_dir.empty() ? std::filesystem::path(input).parent_path().string() : opt.out_dir;
   take_interrupts();  // before any worker thread exists, so they all inherit the blocked signals

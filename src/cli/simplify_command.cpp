@@ -3,6 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "args.hpp"
 #include "commands.hpp"
 #include "mesh/diagnose.hpp"
 #include "mesh/status_string.hpp"
@@ -18,22 +19,14 @@ namespace gravifix::cli {
 namespace fs = std::filesystem;
 
 int simplify_command(const std::vector<std::string>& args) {
-  std::string input, out_dir;
+  std::string out_dir;
   std::vector<uint64_t> targets = {1000000, 100000, 50000};
   uint64_t min_vertices = 50000;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw std::invalid_argument("simplify: " + a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--targets") targets = parse_level_targets(value(), "simplify");
-    else if (a == "--out") out_dir = value();
-    else if (a == "--min-vertices") min_vertices = parse_count(value(), "simplify: --min-vertices");
-    else if (a.starts_with("-")) throw std::invalid_argument("simplify: unknown option " + a);
-    else if (input.empty()) input = a;
-    else throw std::invalid_argument("simplify: one input file at a time");
-  }
+  const std::string input = Args("simplify")
+                                .targets("--targets", targets)
+                                .text("--out", out_dir)
+                                .count("--min-vertices", min_vertices)
+                                .parse_one(args, "simplify: one input file at a time");
   if (input.empty()) throw std::invalid_argument("simplify: give the (clean) PLY file to simplify");
   const fs::path in_path(input);
   if (out_dir.empty()) out_dir = in_path.parent_path().string();

@@ -31,26 +31,6 @@ std::string level_name(uint64_t target) {
   return std::to_string(target);
 }
 
-std::vector<uint64_t> parse_level_targets(const std::string& text, const std::string& command) {
-  std::vector<uint64_t> t;
-  std::stringstream in(text);
-  std::string item;
-  // Digits only: std::stoull takes "-5" (and wraps it) and getline drops a trailing empty item.
-  auto bad = [&](const std::string& what) {
-    return std::invalid_argument(command + ": bad target \"" + what + "\" in --targets");
-  };
-  if (!text.empty() && text.back() == ',') throw bad("");
-  while (std::getline(in, item, ',')) {
-    const bool digits = !item.empty() && item.size() <= 19 &&
-                        std::all_of(item.begin(), item.end(), [](char c) { return c >= '0' && c <= '9'; });
-    const uint64_t v = digits ? std::stoull(item) : 0;
-    if (v == 0) throw bad(item);
-    t.push_back(v);
-  }
-  if (t.empty()) throw std::invalid_argument(command + ": --targets is empty");
-  return t;
-}
-
 std::string LevelOutcome::log_line() const {
   std::ostringstream s;
   s << "level " << name << ": " << vertices << " vertices, " << faces << " faces" << (reached ? "" : " (target not reached)")

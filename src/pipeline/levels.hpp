@@ -17,9 +17,6 @@ namespace gravifix {
 /// 1000000 -> "1M", 100000 -> "100K", 12345 -> "12345".
 std::string level_name(uint64_t target);
 
-/// Parses "1000000,100000,50000"; throws std::invalid_argument naming the bad item.
-std::vector<uint64_t> parse_level_targets(const std::string& text, const std::string& command);
-
 struct LevelOutcome {
   std::string name;                  // "100K"
   std::string path;                  // written file

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `gravifix --version`, `help`, `help COMMAND`, `COMMAND --help`; and every option the commands'
-# parsers accept (src/cli/*.cpp) appears in some command's help text, so the help (and the man
-# page made from it) cannot silently fall behind the parsers.
+# parsers accept appears in some command's help text, so the help (and the man page made from it)
+# cannot silently fall behind the parsers. The options are the string literals of src/cli/*.cpp
+# that are option names: each command declares its options so (src/cli/args.hpp).
 # usage: cli_help.sh GRAVIFIX SOURCE_DIR
 set -euo pipefail
 gfx=$1 src=$2
@@ -20,8 +21,10 @@ for cmd in diagnose clean simplify run batch merge report compare sample; do
 done
 if "$gfx" help nosuchcommand >/dev/null 2>&1; then fail "help of an unknown command exits 0"; fi
 missing=""
-for opt in $(grep -ohE '(a|args\[i\]) == "-[-a-z]+"' "$src"/src/cli/*.cpp | grep -oE '"-[-a-z]+"' | tr -d '"' | sort -u); do
-  case $opt in --help|-h) continue;; esac
+opts=$(grep -ohE '"-[-a-z]+"' "$src"/src/cli/*.cpp | tr -d '"' | sort -u)
+[ "$(wc -w <<<"$opts")" -ge 30 ] || fail "found only $(wc -w <<<"$opts") option names in src/cli/*.cpp: the pattern no longer matches how options are declared"
+for opt in $opts; do
+  case $opt in --help|-h|--version) continue;; esac  # main.cpp's own, in the usage text
   grep -qE -- "(^|[ ,])$opt([ ,=]|$)" <<<"$all" || missing+=" $opt"
 done
 [ -z "$missing" ] || fail "options accepted but missing from every help text:$missing"

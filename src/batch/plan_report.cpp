@@ -1,19 +1,19 @@
-// `gravifix batch --plan IN_DIR [--max-memory M] [--memory-budget B] [--jobs J] [--shard I/N]`: what
-// the collection will need, so a user asks the scheduler for it. See docs/scale-out.md.
+// What a collection will need (`gravifix batch --plan IN_DIR [--max-memory M] [--memory-budget B]
+// [--jobs J] [--shard I/N]`), so a user asks the scheduler for it. See docs/scale-out.md.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <iomanip>
-#include <iostream>
+#include <ostream>
 #include <sstream>
 
-#include "batch_options.hpp"
-#include "batch_plan.hpp"
-#include "commands.hpp"
+#include "batch/options.hpp"
+#include "batch/plan.hpp"
+#include "batch/exit_code.hpp"
 #include "stream/errors.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace fs = std::filesystem;
 
@@ -31,7 +31,7 @@ std::string seconds_text(double s) {
 
 }  // namespace
 
-int print_batch_plan(const BatchOptions& opt) {
+int print_batch_plan(const BatchOptions& opt, std::ostream& out) {
   std::error_code ec;
   if (!fs::is_directory(opt.in_dir, ec)) throw IoError(opt.in_dir + ": not a folder (batch needs a folder of *.ply)");
   const fs::path in_dir = fs::canonical(opt.in_dir);
@@ -58,7 +58,7 @@ int print_batch_plan(const BatchOptions& opt) {
 
   std::size_t width = 4;
   for (const auto& m : models) width = std::max(width, m.rel.size());
-  std::cout << std::left << std::setw(int(width)) << "path" << std::right << std::setw(12) << "faces" << std::setw(12)
+  out << std::left << std::setw(int(width)) << "path" << std::right << std::setw(12) << "faces" << std::setw(12)
             << "vertices" << std::setw(10) << "peak_MiB" << std::setw(10) << "est_s" << std::setw(7) << "shard" << "\n";
   std::vector<double> load(shards, 0);
   std::size_t too_big = 0;
@@ -66,7 +66,7 @@ int print_batch_plan(const BatchOptions& opt) {
     const HeaderCounts& c = plan.counts[m];
     load[plan.shard[m]] += seconds[m];
     if (peaks[m] > opt.memory_budget) ++too_big;
-    std::cout << std::left << std::setw(int(width)) << models[m].rel << std::right << std::setw(12)
+    out << std::left << std::setw(int(width)) << models[m].rel << std::right << std::setw(12)
               << (c.readable ? std::to_string(c.faces) : "?") << std::setw(12)
               << (c.readable ? std::to_string(c.vertices) : "?") << std::setw(10) << mib_up(peaks[m]) << std::setw(10)
               << std::fixed << std::setprecision(1) << seconds[m] << std::setw(7) << plan.shard[m]
@@ -80,7 +80,7 @@ int print_batch_plan(const BatchOptions& opt) {
   for (std::size_t i = 0; i < std::min<std::size_t>(jobs, sorted.size()); ++i) at_once += sorted[i];
   const uint64_t task_mib = mib_up(at_once + kBatchProcessBytes);
 
-  std::cout << models.size() << " models, " << faces << " faces; estimated " << seconds_text(total)
+  out << models.size() << " models, " << faces << " faces; estimated " << seconds_text(total)
             << " one model at a time on two cores (" << kSecondsPerFace * 1e6 << " us a face + 1 s a model)\n"
             << "memory budget " << (opt.memory_budget >> 20) << " MiB"
             << (opt.max_memory ? " (--max-memory " + std::to_string(opt.max_memory >> 20) + " MiB less the batch's 64)" : "")
@@ -91,4 +91,4 @@ int print_batch_plan(const BatchOptions& opt) {
   return too_big ? kNotClean : kOk;
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

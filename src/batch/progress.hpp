@@ -7,9 +7,9 @@
 #include <map>
 #include <string>
 
-#include "batch_row.hpp"
+#include "batch/row.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 class BatchProgress {
  public:
@@ -42,4 +42,4 @@ class BatchProgress {
 /// 75 s -> "1:15", 3725 s -> "1:02:05".
 std::string clock_text(double seconds);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -1,8 +1,8 @@
-#include "batch_csv.hpp"
+#include "batch/csv.hpp"
 
 #include "stream/errors.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace {
 
@@ -75,4 +75,4 @@ std::vector<CsvRecord> parse_csv(const std::string& text, const std::string& sou
   return records;
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 using CsvRecord = std::vector<std::string>;
 
@@ -17,4 +17,4 @@ std::string csv_line(const CsvRecord& fields);
 /// naming `source` and the line of an unterminated quote or of garbage after a closing quote.
 std::vector<CsvRecord> parse_csv(const std::string& text, const std::string& source);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

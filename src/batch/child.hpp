@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 struct ChildSpec {
   std::vector<std::string> argv;  // argv[0]: path of the program
@@ -79,4 +79,4 @@ class InterruptGuard {
   static int wake_fd();          // readable once a signal arrived
 };
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -1,13 +1,13 @@
-#include "batch_plan.hpp"
+#include "batch/plan.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
-#include "batch_hash.hpp"
+#include "batch/hash.hpp"
 #include "stream/ply_reader.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 uint64_t model_cost(uint64_t faces) { return kModelOverheadFaces + faces; }
 
@@ -72,4 +72,4 @@ CollectionPlan plan_models(const std::vector<BatchModel>& models, unsigned shard
   return plan;
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

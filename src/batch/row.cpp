@@ -1,4 +1,4 @@
-#include "batch_row.hpp"
+#include "batch/row.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -7,12 +7,12 @@
 #include <map>
 #include <sstream>
 
-#include "batch_csv.hpp"
+#include "batch/csv.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/errors.hpp"
 #include "stream/json_text.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace {
 
@@ -267,4 +267,4 @@ std::string rows_json(const std::vector<BatchRow>& rows, const std::string& opti
   return o.str();
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -1,4 +1,4 @@
-#include "batch_models.hpp"
+#include "batch/models.hpp"
 
 #include <sys/stat.h>
 
@@ -8,12 +8,12 @@
 #include <iterator>
 #include <map>
 
-#include "batch_hash.hpp"
-#include "batch_options.hpp"
+#include "batch/hash.hpp"
+#include "batch/options.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace fs = std::filesystem;
 
@@ -157,4 +157,4 @@ void publish_model(const BatchModel& model, const BatchRow& row, bool settled, c
   if (settled) write_record(model, row);
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -4,12 +4,13 @@
 // every array task of one submission, and a rerun of one index, computes the same split without
 // talking to the others. See docs/scale-out.md (the cost-balanced assignment).
 #include <cstdint>
+#include <ostream>
 #include <string>
 #include <vector>
 
-#include "batch_models.hpp"
+#include "batch/models.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 struct PlanItem {
   std::string rel;     // relative path, '/'-separated: the tie-break
@@ -60,8 +61,8 @@ CollectionPlan plan_models(const std::vector<BatchModel>& models, unsigned shard
 
 struct BatchOptions;
 /// `gravifix batch --plan IN_DIR`: one line per model (faces, vertices, planned peak at the budget,
-/// estimated time, shard), then the suggested array size and per-task memory, on stdout. Reads
-/// headers only; runs nothing, writes nothing.
-int print_batch_plan(const BatchOptions& options);
+/// estimated time, shard), then the suggested array size and per-task memory, on `out`. Reads
+/// headers only; runs nothing, writes nothing. Returns kNotClean when a model is over the budget.
+int print_batch_plan(const BatchOptions& options, std::ostream& out);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -1,4 +1,4 @@
-#include "batch_options.hpp"
+#include "batch/options.hpp"
 
 #include <unistd.h>
 
@@ -7,26 +7,11 @@
 #include <stdexcept>
 #include <thread>
 
-#include "commands.hpp"
-#include "pipeline/levels.hpp"
 #include "pipeline/run_pipeline.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace {
-
-// "3/8" -> {3, 8}, with 0 <= 3 < 8.
-std::pair<unsigned, unsigned> parse_shard(const std::string& text) {
-  const std::size_t slash = text.find('/');
-  try {
-    if (slash != std::string::npos) {
-      const unsigned long i = std::stoul(text.substr(0, slash)), n = std::stoul(text.substr(slash + 1));
-      if (n >= 1 && i < n) return {unsigned(i), unsigned(n)};
-    }
-  } catch (const std::logic_error&) {
-  }
-  throw std::invalid_argument("batch: --shard \"" + text + "\" must be I/N with 0 <= I < N (e.g. 0/4)");
-}
 
 // A path that a child's option parser cannot take for an option.
 std::string as_operand(const std::string& rel) { return rel.starts_with("-") ? "./" + rel : rel; }
@@ -40,53 +25,9 @@ std::string targets_text(const std::vector<uint64_t>& targets) {
   return text;
 }
 
-double parse_seconds(const std::string& text, const std::string& option) {
-  std::size_t used = 0;
-  double s = -1;
-  try {
-    s = std::stod(text, &used);
-  } catch (const std::logic_error&) {
-  }
-  if (used != text.size() || !(s > 0)) throw std::invalid_argument("batch: " + option + " \"" + text + "\" is not a number of seconds");
-  return s;
-}
-
 }  // namespace
 
-BatchOptions parse_batch_options(const std::vector<std::string>& args) {
-  BatchOptions o;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw std::invalid_argument("batch: " + a + " needs a value");
-      return args[++i];
-    };
-    auto count = [&](const std::string& text) { return parse_count(text, "batch: " + a); };
-    if (a == "--out" || a == "-o") o.out_dir = value();
-    else if (a == "--jobs" || a == "-j") o.jobs = unsigned(std::max<uint64_t>(1, count(value()))), o.jobs_given = true;
-    else if (a == "--memory-budget") o.memory_budget = parse_byte_size(value(), "batch: --memory-budget"), o.budget_given = true;
-    else if (a == "--max-memory") o.max_memory = parse_byte_size(value(), "batch: --max-memory");
-    else if (a == "--plan") o.plan = true;
-    else if (a == "--time-limit") o.time_limit_seconds = parse_seconds(value(), a);
-    else if (a == "--max-shells") o.max_shells = count(value());
-    else if (a == "--require-colour" || a == "--require-color") o.require_colour = true;
-    else if (a == "--shard") std::tie(o.shard_index, o.shard_count) = parse_shard(value());
-    else if (a == "--targets") o.targets = parse_level_targets(value(), "batch");
-    else if (a == "--min-vertices") o.min_vertices = count(value());
-    else if (a == "--max-iterations") o.max_iterations = uint32_t(count(value()));
-    else if (a == "--no-error") o.measure_error = false;
-    else if (a == "--cluster-faces") o.cluster_faces = count(value());
-    else if (a == "--threads") o.threads = unsigned(count(value()));
-    else if (a == "--no-timings") o.timings = false;
-    else if (a == "--quiet") o.quiet = true;
-    else if (a == "--rehash") o.rehash = true;
-    else if (a == "--redo") o.redo = true;
-    else if (a == "--report") o.report = true;
-    else if (a == "--gravifix") o.gravifix = value();
-    else if (a.starts_with("-")) throw std::invalid_argument("batch: unknown option " + a);
-    else if (o.in_dir.empty()) o.in_dir = a;
-    else throw std::invalid_argument("batch: one input folder at a time (got \"" + o.in_dir + "\" and \"" + a + "\")");
-  }
+void complete_options(BatchOptions& o) {
   if (o.in_dir.empty()) throw std::invalid_argument("batch: give the folder of PLY scans");
   if (o.out_dir.empty() && !o.plan) throw std::invalid_argument("batch: give the output folder with --out DIR");
   if (o.max_memory && !o.budget_given) {
@@ -105,7 +46,6 @@ BatchOptions parse_batch_options(const std::vector<std::string>& args) {
   else o.gravifix = std::filesystem::absolute(o.gravifix).string();  // children run in IN_DIR
   if (::access(o.gravifix.c_str(), X_OK) != 0)  // else every model would fail the same way
     throw std::invalid_argument("batch: --gravifix " + o.gravifix + " is not an executable file");
-  return o;
 }
 
 std::string run_options_text(const BatchOptions& o) {
@@ -179,4 +119,4 @@ std::vector<std::string> run_argv(const BatchOptions& o, const std::string& rel,
   return argv;
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

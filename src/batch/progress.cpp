@@ -1,10 +1,10 @@
-#include "batch_progress.hpp"
+#include "batch/progress.hpp"
 
 #include <unistd.h>
 
 #include <cstdio>
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace {
 
@@ -106,4 +106,4 @@ void BatchProgress::redraw() {
   line_shown_ = true;
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -1,4 +1,4 @@
-#include "batch_hash.hpp"
+#include "batch/hash.hpp"
 
 #include <cerrno>
 #include <cstdio>
@@ -10,7 +10,7 @@
 
 #include "stream/errors.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 uint64_t fnv1a64(std::string_view bytes, uint64_t hash) {
   for (unsigned char c : bytes) {
@@ -47,4 +47,4 @@ std::string hex64(uint64_t value) {
   return text;
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -1,4 +1,4 @@
-#include "batch_runner.hpp"
+#include "batch/runner.hpp"
 
 #include <poll.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <memory>
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace {
 
@@ -94,4 +94,4 @@ bool run_tasks(std::vector<BatchTask> tasks, const RunnerLimits& limits, const T
   return true;
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

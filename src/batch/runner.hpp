@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "batch_child.hpp"
+#include "batch/child.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 struct BatchTask {
   std::size_t model = 0;  // index into the batch's list of models
@@ -35,4 +35,4 @@ struct TaskEvents {
 /// still running were killed and reaped, and their `finished` was not called.
 bool run_tasks(std::vector<BatchTask> tasks, const RunnerLimits& limits, const TaskEvents& events);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

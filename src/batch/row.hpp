@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 struct BatchRow {
   std::string path;     // relative to IN_DIR, '/'-separated: the row's key
@@ -60,4 +60,4 @@ std::string rows_json(const std::vector<BatchRow>& rows, const std::string& opti
 /// Sorts by path, the order of every summary.
 void sort_rows(std::vector<BatchRow>& rows);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

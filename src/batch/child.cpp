@@ -1,4 +1,4 @@
-#include "batch_child.hpp"
+#include "batch/child.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -13,7 +13,7 @@
 
 #include "stream/errors.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace {
 
@@ -188,4 +188,4 @@ InterruptGuard::~InterruptGuard() {
 int InterruptGuard::signal_received() { return g_signal.load(); }
 int InterruptGuard::wake_fd() { return g_wake[0]; }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "batch_row.hpp"
+#include "batch/row.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 struct BatchModel {
   std::string rel;         // path relative to IN_DIR, '/'-separated ("sub/scan.ply")
@@ -55,4 +55,4 @@ BatchRow new_row(BatchModel& model, const std::string& options);
 void publish_model(const BatchModel& model, const BatchRow& row, bool settled,
                    const std::filesystem::path& staged = {}, bool all_staged = false);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

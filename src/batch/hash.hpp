@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 uint64_t fnv1a64(std::string_view bytes, uint64_t hash = 0xcbf29ce484222325ULL);
 
@@ -16,4 +16,4 @@ uint64_t fnv1a64_file(const std::string& path);
 /// 16 lower-case hex digits.
 std::string hex64(uint64_t value);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

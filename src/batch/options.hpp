@@ -1,14 +1,14 @@
 #pragma once
-// The command line of `gravifix batch`, the options text that a model's record is made for, and the
+// The options of `gravifix batch` (cli/batch_command.cpp parses them), the options text that a model's record is made for, and the
 // children's command lines with the memory each may use.
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "batch_row.hpp"
+#include "batch/row.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 struct BatchOptions {
   std::string in_dir, out_dir;
@@ -35,9 +35,11 @@ struct BatchOptions {
   std::string gravifix;                      // the binary the children run; empty: this one
 };
 
-/// Parses the arguments after `batch`; throws std::invalid_argument for a bad command line. With
-/// --max-memory M and no --memory-budget, the budget is M less kBatchProcessBytes.
-BatchOptions parse_batch_options(const std::vector<std::string>& args);
+/// Checks the options as parsed and fills in what was left to the batch: with --max-memory M and no
+/// --memory-budget, the budget is M less kBatchProcessBytes; no --jobs, one per core; no
+/// --gravifix, this binary. Throws std::invalid_argument (a bad command line) for a missing input
+/// or output folder, a budget the allocation cannot hold, or a --gravifix that is not executable.
+void complete_options(BatchOptions& options);
 
 /// What decides a model's outputs and its outcome, the `options` column: the run options
 /// ("targets=...;min_vertices=...;...;cluster_faces=N"), then ";", then the skip rules
@@ -84,4 +86,4 @@ std::vector<std::string> diagnose_argv(const BatchOptions& options, const std::s
 std::vector<std::string> run_argv(const BatchOptions& options, const std::string& rel, const std::string& staging,
                                   uint64_t memory, unsigned threads);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch
