@@ -29,6 +29,7 @@
 #include "mesh/status_string.hpp"
 #include "stream/ply_writer.hpp"
 #include "shared_data.hpp"
+#include "gravifix_process.hpp"
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
@@ -45,49 +46,15 @@ namespace fs = std::filesystem;
 const std::vector<std::string> kBatchOptions = {"--targets", "1000", "--min-vertices", "1000", "--no-timings",
                                                 "--memory-budget", "1G"};
 
-struct Finished {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-/// Starts `gravifix args...` without a shell, stdout and stderr into the named files.
-pid_t start_gravifix(const std::vector<std::string>& args, const std::string& out, const std::string& err) {
-  std::vector<std::string> argv = {GRAVIFIX_BINARY};
-  argv.insert(argv.end(), args.begin(), args.end());
-  std::vector<char*> cargv;
-  for (auto& a : argv) cargv.push_back(a.data());
-  cargv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, cargv[0], &actions, nullptr, cargv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  REQUIRE(rc == 0);
-  return pid;
-}
-
-int exit_code_of(pid_t pid) {
-  int status = 0;
-  REQUIRE(waitpid(pid, &status, 0) == pid);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-Finished gravifix_cli(const std::vector<std::string>& args) {
-  gftest::TempDir scratch;
-  Finished f;
-  f.exit_code = exit_code_of(start_gravifix(args, scratch.file("out"), scratch.file("err")));
-  f.out = gftest::read_bytes(scratch.file("out"));
-  f.err = gftest::read_bytes(scratch.file("err"));
-  return f;
-}
+using Finished = gftest::GravifixRun;
+using gftest::exit_code_of;
+using gftest::start_gravifix;
 
 Finished batch(const std::string& in, const std::string& out, std::vector<std::string> extra = {}) {
   std::vector<std::string> args = {"batch", in, "--out", out};
   args.insert(args.end(), kBatchOptions.begin(), kBatchOptions.end());
   args.insert(args.end(), extra.begin(), extra.end());
-  return gravifix_cli(args);
+  return gftest::run_gravifix(args);
 }
 
 /// A mesh of `n` separate tetrahedra: `n` shells, nothing else wrong.
@@ -516,7 +483,7 @@ TEST_CASE("batch: two shards at once under GNU parallel, merged, equal one unsha
   CHECK(shard0 > 0);
   CHECK(shard0 < 9);
 
-  const Finished merged = gravifix_cli({"merge", out});
+  const Finished merged = gftest::run_gravifix({"merge", out});
   INFO("merge stdout:\n" << merged.out << "\nstderr:\n" << merged.err);
   CHECK(merged.exit_code == 0);
   CHECK(gftest::read_bytes(out + "/summary.csv") == gftest::read_bytes(ref.out + "/summary.csv"));
@@ -526,19 +493,19 @@ TEST_CASE("batch: two shards at once under GNU parallel, merged, equal one unsha
   // A shard missing is an error that names it.
   gftest::TempDir half;
   fs::copy_file(out + "/summary.shard-0-of-2.csv", half.file("summary.shard-0-of-2.csv"));
-  const Finished incomplete = gravifix_cli({"merge", half.path().string()});
+  const Finished incomplete = gftest::run_gravifix({"merge", half.path().string()});
   CHECK(incomplete.exit_code == 5);
   CHECK_THAT(incomplete.err, Contains("missing shard summaries: 1/2"));
 }
 
 TEST_CASE("batch: bad command lines exit 1, a missing folder 2", "[batch]") {
   gftest::TempDir dir;
-  CHECK(gravifix_cli({"batch"}).exit_code == 1);
-  CHECK(gravifix_cli({"batch", dir.path().string()}).exit_code == 1);  // no --out
-  CHECK(gravifix_cli({"batch", dir.path().string(), "--out", dir.file("o"), "--shard", "2/2"}).exit_code == 1);
-  CHECK(gravifix_cli({"batch", dir.path().string(), "--out", dir.file("o"), "--jobs", "many"}).exit_code == 1);
-  const Finished missing = gravifix_cli({"batch", dir.file("nowhere"), "--out", dir.file("o")});
+  CHECK(gftest::run_gravifix({"batch"}).exit_code == 1);
+  CHECK(gftest::run_gravifix({"batch", dir.path().string()}).exit_code == 1);  // no --out
+  CHECK(gftest::run_gravifix({"batch", dir.path().string(), "--out", dir.file("o"), "--shard", "2/2"}).exit_code == 1);
+  CHECK(gftest::run_gravifix({"batch", dir.path().string(), "--out", dir.file("o"), "--jobs", "many"}).exit_code == 1);
+  const Finished missing = gftest::run_gravifix({"batch", dir.file("nowhere"), "--out", dir.file("o")});
   CHECK(missing.exit_code == 2);
   CHECK_THAT(missing.err, Contains("nowhere"));
-  CHECK(gravifix_cli({"merge"}).exit_code == 1);
+  CHECK(gftest::run_gravifix({"merge"}).exit_code == 1);
 }

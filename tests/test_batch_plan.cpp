@@ -1,4 +1,4 @@
-// The batch's shard assignment (src/cli/batch_plan.cpp): longest processing time first over the
+// The batch's shard assignment (src/batch/plan.cpp): longest processing time first over the
 // models' planned costs, a pure function of the paths, the costs and the shard count.
 #include <catch2/catch.hpp>
 

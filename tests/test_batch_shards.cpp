@@ -12,6 +12,7 @@
 
 #include "mesh/scan_sample.hpp"
 #include "stream/ply_writer.hpp"
+#include "gravifix_process.hpp"
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
@@ -20,29 +21,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Ran {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-Ran run_gravifix(const std::vector<std::string>& args) {
-  gftest::TempDir scratch;
-  std::string cmd = quoted(GRAVIFIX_BINARY);
-  for (const auto& a : args) cmd += " " + quoted(a);
-  cmd += " >" + quoted(scratch.file("out")) + " 2>" + quoted(scratch.file("err"));
-  const int status = std::system(cmd.c_str());
-  Ran r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = gftest::read_bytes(scratch.file("out"));
-  r.err = gftest::read_bytes(scratch.file("err"));
-  return r;
-}
+using Ran = gftest::GravifixRun;
+using gftest::run_gravifix;
 
 void put_sample(const fs::path& to, uint64_t faces) {
   fs::create_directories(to.parent_path());

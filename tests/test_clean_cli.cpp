@@ -20,6 +20,7 @@
 #include "mesh/status_string.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
+#include "gravifix_process.hpp"
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
@@ -27,31 +28,19 @@ using Catch::Matchers::StartsWith;
 
 namespace {
 
-struct Run {
-  int exit_code = -1;
-  std::string out, err;
-};
+using Run = gftest::GravifixRun;
 
-std::string quoted(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
+/// The words of `line`, split at white space.
+std::vector<std::string> words(const std::string& line) {
+  std::vector<std::string> w;
+  std::istringstream in(line);
+  for (std::string x; in >> x;) w.push_back(x);
+  return w;
 }
 
-/// Runs `gravifix <args>` in `cwd`; stdout and stderr go to files in `scratch` (not in cwd, so
-/// cwd's listing shows only what gravifix wrote).
-Run run_gravifix(const std::string& cwd, const std::string& args, const gftest::TempDir& scratch) {
-  const std::string out = scratch.file("stdout.txt"), err = scratch.file("stderr.txt");
-  const std::string cmd = "cd " + quoted(cwd) + " && " + quoted(GRAVIFIX_BINARY) + " " + args + " >" + quoted(out) +
-                          " 2>" + quoted(err);
-  const int status = std::system(cmd.c_str());
-  Run r;
-  REQUIRE(status != -1);
-  REQUIRE(WIFEXITED(status));
-  r.exit_code = WEXITSTATUS(status);
-  r.out = gftest::read_bytes(out);
-  r.err = gftest::read_bytes(err);
-  return r;
+/// `gravifix COMMAND_LINE` in `cwd` ("clean X.ply --quiet": no argument here has a space).
+Run run_gravifix(const std::string& cwd, const std::string& command_line) {
+  return gftest::run_gravifix(words(command_line), cwd);
 }
 
 gravifix::IndexedMesh sample(bool defects) {
@@ -87,10 +76,10 @@ Coord coord(const gravifix::IndexedMesh& m, std::size_t v) {
 }  // namespace
 
 TEST_CASE("cli clean: writes X_clean.ply and X_clean.log next to the input", "[cli]") {
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   const gravifix::IndexedMesh in = sample(true);
   gravifix::write_ply(dir.file("X.ply"), in);
-  const Run r = run_gravifix(dir.path().string(), "clean X.ply", scratch);
+  const Run r = run_gravifix(dir.path().string(), "clean X.ply");
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 0);
   CHECK(dir.entries() == std::vector<std::string>{"X.ply", "X_clean.log", "X_clean.ply"});
@@ -155,7 +144,7 @@ TEST_CASE("cli clean: writes X_clean.ply and X_clean.log next to the input", "[c
 TEST_CASE("cli clean and run: 32-bit integer coordinates are written exactly as double", "[cli]") {
   // x = 2^24 + 1 has no float: written as float it became 2^24, two vertices coincided and two
   // faces collapsed in the file while the in-memory checks said clean.
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   std::string ply = "ply\nformat ascii 1.0\nelement vertex 6\nproperty int x\nproperty int y\nproperty int z\n"
                     "element face 4\nproperty list uchar int vertex_indices\nend_header\n";
   const int x0 = 16777216;
@@ -163,10 +152,10 @@ TEST_CASE("cli clean and run: 32-bit integer coordinates are written exactly as 
     for (int i = 0; i < 3; ++i) ply += std::to_string(x0 + i) + " " + std::to_string(j) + " 0\n";
   ply += "3 0 1 4\n3 0 4 3\n3 1 2 5\n3 1 5 4\n";
   gftest::write_bytes(dir.file("I.ply"), ply);
-  const Run c = run_gravifix(dir.path().string(), "clean I.ply --quiet", scratch);
+  const Run c = run_gravifix(dir.path().string(), "clean I.ply --quiet");
   INFO("stdout:\n" << c.out << "\nstderr:\n" << c.err);
   CHECK(c.exit_code == 0);
-  const Run r = run_gravifix(dir.path().string(), "run I.ply --out R --quiet --min-vertices 3", scratch);
+  const Run r = run_gravifix(dir.path().string(), "run I.ply --out R --quiet --min-vertices 3");
   INFO("run stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 0);
   for (const std::string& path : {dir.file("I_clean.ply"), dir.file("R/I_clean.ply")}) {
@@ -187,9 +176,9 @@ TEST_CASE("cli clean and run: 32-bit integer coordinates are written exactly as 
 }
 
 TEST_CASE("cli clean: -o, --log-json and --quiet", "[cli]") {
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   gravifix::write_ply(dir.file("scan.ply"), sample(false));
-  const Run r = run_gravifix(dir.path().string(), "clean scan.ply -o fixed.ply --log-json report.json --quiet", scratch);
+  const Run r = run_gravifix(dir.path().string(), "clean scan.ply -o fixed.ply --log-json report.json --quiet");
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 0);
   CHECK(dir.entries() == std::vector<std::string>{"fixed.log", "fixed.ply", "report.json", "scan.ply"});
@@ -209,7 +198,7 @@ TEST_CASE("cli clean: -o, --log-json and --quiet", "[cli]") {
 }
 
 TEST_CASE("cli clean: a corrupt PLY exits 2, names the file and leaves nothing behind", "[cli]") {
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   SECTION("truncated binary body") {
     gravifix::write_ply(dir.file("broken.ply"), sample(false));
     std::string bytes = gftest::read_bytes(dir.file("broken.ply"));
@@ -228,7 +217,7 @@ TEST_CASE("cli clean: a corrupt PLY exits 2, names the file and leaves nothing b
                         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                         "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n");
   }
-  const Run r = run_gravifix(dir.path().string(), "clean broken.ply", scratch);
+  const Run r = run_gravifix(dir.path().string(), "clean broken.ply");
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("broken.ply"));
@@ -237,7 +226,7 @@ TEST_CASE("cli clean: a corrupt PLY exits 2, names the file and leaves nothing b
 }
 
 TEST_CASE("cli clean: faces but no usable triangle exit 2, say why and leave nothing behind", "[cli]") {
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   // An ascii PLY of 4 vertices (the last one given) and the 2 faces given.
   auto write = [&](const std::string& last_vertex, const std::string& faces) {
     gftest::write_bytes(dir.file("bad.ply"),
@@ -255,7 +244,7 @@ TEST_CASE("cli clean: faces but no usable triangle exit 2, say why and leave not
     write("nan 1 1", "3 0 1 3\n3 1 2 3\n");
     why = "2 triangles with a corner at a NaN/Inf vertex";
   }
-  const Run r = run_gravifix(dir.path().string(), "clean bad.ply", scratch);
+  const Run r = run_gravifix(dir.path().string(), "clean bad.ply");
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("bad.ply: no usable triangle in its 2 face records") && Contains(why));
@@ -263,8 +252,8 @@ TEST_CASE("cli clean: faces but no usable triangle exit 2, say why and leave not
 }
 
 TEST_CASE("cli clean: a missing input exits 2 and names it", "[cli]") {
-  gftest::TempDir dir, scratch;
-  const Run r = run_gravifix(dir.path().string(), "clean nowhere.ply", scratch);
+  gftest::TempDir dir;
+  const Run r = run_gravifix(dir.path().string(), "clean nowhere.ply");
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("nowhere.ply"));
@@ -273,9 +262,9 @@ TEST_CASE("cli clean: a missing input exits 2 and names it", "[cli]") {
 
 TEST_CASE("cli clean: a result that fails a check exits 4 but is still written", "[cli]") {
   // No loop iterations: the sample's piercing triangle stays, so verification fails.
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   gravifix::write_ply(dir.file("X.ply"), sample(true));
-  const Run r = run_gravifix(dir.path().string(), "clean X.ply --max-iterations 0 --quiet", scratch);
+  const Run r = run_gravifix(dir.path().string(), "clean X.ply --max-iterations 0 --quiet");
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 4);
   CHECK_THAT(r.err, Contains("X.ply"));
@@ -287,31 +276,24 @@ TEST_CASE("cli clean: a result that fails a check exits 4 but is still written",
 }
 
 TEST_CASE("cli clean: bad command lines exit 1", "[cli]") {
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   gravifix::write_ply(dir.file("X.ply"), sample(false));
-  CHECK(run_gravifix(dir.path().string(), "clean", scratch).exit_code == 1);
-  CHECK(run_gravifix(dir.path().string(), "clean X.ply --bogus", scratch).exit_code == 1);
-  CHECK(run_gravifix(dir.path().string(), "clean X.ply -o", scratch).exit_code == 1);
+  CHECK(run_gravifix(dir.path().string(), "clean").exit_code == 1);
+  CHECK(run_gravifix(dir.path().string(), "clean X.ply --bogus").exit_code == 1);
+  CHECK(run_gravifix(dir.path().string(), "clean X.ply -o").exit_code == 1);
   CHECK(dir.entries() == std::vector<std::string>{"X.ply"});
 }
 
 TEST_CASE("cli diagnose: the table has a header for every column, the CSV the same columns", "[cli]") {
   gftest::TempDir dir;
-  const gftest::TempDir scratch;
   std::filesystem::copy_file(gftest::data_file("bowtie.ply"), dir.file("bowtie.ply"));
-  auto words = [](const std::string& line) {
-    std::vector<std::string> w;
-    std::istringstream in(line);
-    for (std::string x; in >> x;) w.push_back(x);
-    return w;
-  };
   auto lines = [](const std::string& text) {
     std::vector<std::string> l;
     std::istringstream in(text);
     for (std::string x; std::getline(in, x);) l.push_back(x);
     return l;
   };
-  const Run table = run_gravifix(dir.path(), "diagnose bowtie.ply", scratch);
+  const Run table = run_gravifix(dir.path(), "diagnose bowtie.ply");
   INFO(table.out << table.err);
   REQUIRE(table.exit_code == 0);
   const auto t = lines(table.out);
@@ -322,7 +304,7 @@ TEST_CASE("cli diagnose: the table has a header for every column, the CSV the sa
   CHECK(head.back() == "other");
   CHECK(row.size() + 1 == head.size());
   CHECK(std::find(head.begin(), head.end(), "wshells") != head.end());
-  const Run csv = run_gravifix(dir.path(), "diagnose --csv bowtie.ply", scratch);
+  const Run csv = run_gravifix(dir.path(), "diagnose --csv bowtie.ply");
   REQUIRE(csv.exit_code == 0);
   const auto c = lines(csv.out);
   REQUIRE(c.size() >= 2);
@@ -331,7 +313,7 @@ TEST_CASE("cli diagnose: the table has a header for every column, the CSV the sa
 }
 
 TEST_CASE("cli compare: unreferenced and NaN vertices are no samples; no usable face exits 2", "[cli][compare]") {
-  gftest::TempDir dir, scratch;
+  gftest::TempDir dir;
   const gravifix::IndexedMesh a = sample(false);
   gravifix::IndexedMesh b = a;
   const auto n = static_cast<uint32_t>(b.vertex_count());
@@ -342,7 +324,7 @@ TEST_CASE("cli compare: unreferenced and NaN vertices are no samples; no usable 
   gravifix::write_ply(dir.file("a.ply"), a);
   gravifix::write_ply(dir.file("b.ply"), b);
   for (const char* args : {"compare a.ply b.ply", "compare b.ply a.ply"}) {
-    const Run r = run_gravifix(dir.path().string(), args, scratch);
+    const Run r = run_gravifix(dir.path().string(), args);
     INFO(args << "\nstdout:\n" << r.out << "\nstderr:\n" << r.err);
     CHECK(r.exit_code == 0);
     // Was "hausdorff 1000" (or inf), and b's diagonal counted the far vertex.
@@ -355,7 +337,7 @@ TEST_CASE("cli compare: unreferenced and NaN vertices are no samples; no usable 
   nan_only.positions = {0, 0, 0, 1, 0, 0, std::nan(""), 1, 0};
   nan_only.triangles = {0, 1, 2};
   gravifix::write_ply(dir.file("nan_only.ply"), nan_only);
-  const Run r = run_gravifix(dir.path().string(), "compare a.ply nan_only.ply", scratch);
+  const Run r = run_gravifix(dir.path().string(), "compare a.ply nan_only.ply");
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("nan_only.ply") && Contains("NaN/Inf"));

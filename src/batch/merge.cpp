@@ -26,18 +26,24 @@ struct SummaryFile {
   unsigned shard = 0, shards = 1;  // 1: an unsharded (or already merged) summary
 };
 
-// The shard summaries of `dir`, or its summary.csv when it holds no shards.
-std::vector<SummaryFile> summaries_in(const fs::path& dir, bool may_be_empty) {
-  static const std::regex shard_name(R"(summary\.shard-(\d+)-of-(\d+)\.csv)");
+// The files summary.shard-I-of-N.EXT of `dir` (EXT: "csv" or "plan"), with I and N.
+std::vector<SummaryFile> shard_files(const fs::path& dir, const std::string& ext) {
+  static const std::regex shard_name(R"(summary\.shard-(\d+)-of-(\d+)\.(csv|plan))");
   std::vector<SummaryFile> found;
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     std::smatch m;
     const std::string name = e.path().filename().string();
-    if (std::regex_match(name, m, shard_name))
+    if (std::regex_match(name, m, shard_name) && m[3] == ext)
       found.push_back({e.path(), unsigned(std::stoul(m[1])), unsigned(std::stoul(m[2]))});
   }
   if (ec) throw IoError(dir.string() + ": cannot list: " + ec.message());
+  return found;
+}
+
+// The shard summaries of `dir`, or its summary.csv when it holds no shards.
+std::vector<SummaryFile> summaries_in(const fs::path& dir, bool may_be_empty) {
+  std::vector<SummaryFile> found = shard_files(dir, "csv");
   if (found.empty() && fs::is_regular_file(dir / "summary.csv")) found.push_back({dir / "summary.csv"});
   if (found.empty() && !may_be_empty) throw IoError(dir.string() + ": no batch summary here (summary.csv or summary.shard-I-of-N.csv)");
   return found;
@@ -72,16 +78,10 @@ std::optional<ShardPlan> read_plan(const fs::path& summary) {
 
 // The shard plans of `dir` whose summary is not there: tasks that started and did not finish.
 std::vector<SummaryFile> unfinished_in(const fs::path& dir) {
-  static const std::regex plan_name(R"(summary\.shard-(\d+)-of-(\d+)\.plan)");
   std::vector<SummaryFile> found;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    std::smatch m;
-    const std::string name = e.path().filename().string();
-    fs::path csv = e.path();
-    csv.replace_extension(".csv");
-    if (std::regex_match(name, m, plan_name) && !fs::exists(csv))
-      found.push_back({csv, unsigned(std::stoul(m[1])), unsigned(std::stoul(m[2]))});
+  for (SummaryFile& plan : shard_files(dir, "plan")) {
+    plan.path.replace_extension(".csv");
+    if (!fs::exists(plan.path)) found.push_back(std::move(plan));
   }
   return found;
 }

@@ -22,7 +22,7 @@ struct BatchRow {
   std::string status;   // the run's GFX1 status string (done rows)
   uint64_t input_bytes = 0;
   std::string input_hash;  // FNV-1a 64 of the whole input file, 16 hex digits
-  std::string options;     // the options that decide outputs and outcome (batch_options.cpp)
+  std::string options;     // the options that decide outputs and outcome (batch/options.cpp)
   uint64_t run_memory = 0;  // the --memory-budget its run was given: the run's clusters follow it
   int64_t input_mtime_ns = 0;  // record only: with input_bytes, a rerun's quick check of the input
   // Vary from run to run, so they are last and `--no-timings` leaves them out.
