@@ -21,12 +21,6 @@ namespace {
 
 constexpr const char* kRecordName = ".batch-row.csv";
 
-bool ends_with_ply(const fs::path& p) {
-  const std::string e = p.extension().string();
-  return e.size() == 4 && e[0] == '.' && std::tolower(e[1]) == 'p' && std::tolower(e[2]) == 'l' &&
-         std::tolower(e[3]) == 'y';
-}
-
 bool is_under(const fs::path& p, const fs::path& folder) {
   if (folder.empty()) return false;  // no output folder (batch --plan)
   const auto [f, _] = std::mismatch(folder.begin(), folder.end(), p.begin(), p.end());
@@ -42,6 +36,12 @@ void stat_input(BatchModel& m) {
 
 }  // namespace
 
+bool has_ply_extension(const fs::path& p) {
+  const std::string e = p.extension().string();
+  return e.size() == 4 && e[0] == '.' && std::tolower(e[1]) == 'p' && std::tolower(e[2]) == 'l' &&
+         std::tolower(e[3]) == 'y';
+}
+
 std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_dir) {
   std::vector<BatchModel> models;
   std::error_code ec;
@@ -53,7 +53,7 @@ std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_
       it.disable_recursion_pending();
       continue;
     }
-    if (!it->is_regular_file(ec) || !ends_with_ply(it->path())) continue;
+    if (!it->is_regular_file(ec) || !has_ply_extension(it->path())) continue;
     BatchModel m;
     const fs::path rel = it->path().lexically_relative(in_dir);
     m.rel = rel.generic_string();

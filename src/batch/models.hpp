@@ -26,6 +26,9 @@ struct BatchModel {
   std::string clashes_with;  // another model with the same folder (scan.ply and scan.PLY)
 };
 
+/// The name ends in .ply, in any case: what `batch` and `diagnose FOLDER` take from a folder.
+bool has_ply_extension(const std::filesystem::path& path);
+
 /// Every *.ply (any case) under `in_dir`, recursively, sorted by relative path, leaving out
 /// `out_dir` when it lies inside `in_dir` (outputs are not inputs on a rerun).
 std::vector<BatchModel> find_models(const std::filesystem::path& in_dir, const std::filesystem::path& out_dir);

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "args.hpp"
+#include "batch/models.hpp"
 #include "commands.hpp"
 #include "report_format.hpp"
 #include "stream/errors.hpp"
@@ -13,12 +14,6 @@ namespace gravifix::cli {
 namespace fs = std::filesystem;
 
 namespace {
-
-bool has_ply_extension(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e == ".ply";
-}
 
 // Files named on the command line are taken as they are; folders give their *.ply files, sorted so
 // the output order does not depend on the file system.
@@ -31,7 +26,7 @@ std::vector<std::string> collect_inputs(const std::vector<std::string>& paths) {
       for (auto it = fs::recursive_directory_iterator(p, fs::directory_options::skip_permission_denied, ec);
            it != fs::recursive_directory_iterator(); it.increment(ec)) {
         if (ec) break;
-        if (it->is_regular_file(ec) && has_ply_extension(it->path())) found.push_back(it->path().string());
+        if (it->is_regular_file(ec) && batch::has_ply_extension(it->path())) found.push_back(it->path().string());
       }
       std::sort(found.begin(), found.end());
       out.insert(out.end(), found.begin(), found.end());
