@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,7 @@ extern char** environ;
 namespace gftest {
 
 struct GravifixRun {
-  int exit_code = -1;  // 128 + the signal when one ended it
+  int exit_code = -1;
   std::string out, err;
 };
 
@@ -43,11 +44,20 @@ inline pid_t start_gravifix(const std::vector<std::string>& args, const std::str
   return pid;
 }
 
-/// Waits for the child: its exit code, or 128 + the signal that ended it.
-inline int exit_code_of(pid_t pid) {
+/// Waits for the child: its exit code, or 128 + the signal that ended it (for a test that kills it).
+inline int end_code_of(pid_t pid) {
   int status = 0;
   REQUIRE(waitpid(pid, &status, 0) == pid);
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/// Waits for the child, which must exit by itself (a signal's end fails the test), and returns
+/// its exit code: a command that handles a signal exits with 128 + N of its own accord.
+inline int exit_code_of(pid_t pid) {
+  int status = 0;
+  REQUIRE(waitpid(pid, &status, 0) == pid);
+  REQUIRE(WIFEXITED(status));
+  return WEXITSTATUS(status);
 }
 
 /// Runs `gravifix args...` in `cwd` to its end.
@@ -58,6 +68,20 @@ inline GravifixRun run_gravifix(const std::vector<std::string>& args, const std:
   r.out = read_bytes(scratch.file("out"));
   r.err = read_bytes(scratch.file("err"));
   return r;
+}
+
+/// The words of `line`, split at white space.
+inline std::vector<std::string> words(const std::string& line) {
+  std::vector<std::string> w;
+  std::istringstream in(line);
+  for (std::string x; in >> x;) w.push_back(x);
+  return w;
+}
+
+/// run_gravifix of the words of `command_line` ("clean X.ply --quiet"): for tests whose
+/// arguments have no white space in them.
+inline GravifixRun run_gravifix_line(const std::string& command_line, const std::string& cwd = {}) {
+  return run_gravifix(words(command_line), cwd);
 }
 
 }  // namespace gftest

@@ -391,7 +391,7 @@ TEST_CASE("batch: killed midway with SIGKILL, the rerun finishes the rest; outpu
   // The first model is done: kill the batch while the next one runs.
   const pid_t pid = start_batch_until(ref.in, out, err, ": done (");
   REQUIRE(kill(pid, SIGKILL) == 0);
-  CHECK(exit_code_of(pid) == 128 + SIGKILL);
+  CHECK(gftest::end_code_of(pid) == 128 + SIGKILL);
   INFO("stderr of the killed batch:\n" << gftest::read_bytes(err));
   REQUIRE_FALSE(fs::exists(out + "/summary.csv"));  // it did not get to the end
   // Its children died with it (PR_SET_PDEATHSIG): nothing goes on writing into OUT_DIR.

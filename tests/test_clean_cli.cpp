@@ -30,19 +30,6 @@ namespace {
 
 using Run = gftest::GravifixRun;
 
-/// The words of `line`, split at white space.
-std::vector<std::string> words(const std::string& line) {
-  std::vector<std::string> w;
-  std::istringstream in(line);
-  for (std::string x; in >> x;) w.push_back(x);
-  return w;
-}
-
-/// `gravifix COMMAND_LINE` in `cwd` ("clean X.ply --quiet": no argument here has a space).
-Run run_gravifix(const std::string& cwd, const std::string& command_line) {
-  return gftest::run_gravifix(words(command_line), cwd);
-}
-
 gravifix::IndexedMesh sample(bool defects) {
   gravifix::ScanSampleOptions o;
   o.rows = 40;
@@ -79,7 +66,7 @@ TEST_CASE("cli clean: writes X_clean.ply and X_clean.log next to the input", "[c
   gftest::TempDir dir;
   const gravifix::IndexedMesh in = sample(true);
   gravifix::write_ply(dir.file("X.ply"), in);
-  const Run r = run_gravifix(dir.path().string(), "clean X.ply");
+  const Run r = gftest::run_gravifix_line("clean X.ply", dir.path().string());
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 0);
   CHECK(dir.entries() == std::vector<std::string>{"X.ply", "X_clean.log", "X_clean.ply"});
@@ -152,10 +139,10 @@ TEST_CASE("cli clean and run: 32-bit integer coordinates are written exactly as 
     for (int i = 0; i < 3; ++i) ply += std::to_string(x0 + i) + " " + std::to_string(j) + " 0\n";
   ply += "3 0 1 4\n3 0 4 3\n3 1 2 5\n3 1 5 4\n";
   gftest::write_bytes(dir.file("I.ply"), ply);
-  const Run c = run_gravifix(dir.path().string(), "clean I.ply --quiet");
+  const Run c = gftest::run_gravifix_line("clean I.ply --quiet", dir.path().string());
   INFO("stdout:\n" << c.out << "\nstderr:\n" << c.err);
   CHECK(c.exit_code == 0);
-  const Run r = run_gravifix(dir.path().string(), "run I.ply --out R --quiet --min-vertices 3");
+  const Run r = gftest::run_gravifix_line("run I.ply --out R --quiet --min-vertices 3", dir.path().string());
   INFO("run stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 0);
   for (const std::string& path : {dir.file("I_clean.ply"), dir.file("R/I_clean.ply")}) {
@@ -178,7 +165,7 @@ TEST_CASE("cli clean and run: 32-bit integer coordinates are written exactly as 
 TEST_CASE("cli clean: -o, --log-json and --quiet", "[cli]") {
   gftest::TempDir dir;
   gravifix::write_ply(dir.file("scan.ply"), sample(false));
-  const Run r = run_gravifix(dir.path().string(), "clean scan.ply -o fixed.ply --log-json report.json --quiet");
+  const Run r = gftest::run_gravifix_line("clean scan.ply -o fixed.ply --log-json report.json --quiet", dir.path().string());
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 0);
   CHECK(dir.entries() == std::vector<std::string>{"fixed.log", "fixed.ply", "report.json", "scan.ply"});
@@ -217,7 +204,7 @@ TEST_CASE("cli clean: a corrupt PLY exits 2, names the file and leaves nothing b
                         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                         "property float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n");
   }
-  const Run r = run_gravifix(dir.path().string(), "clean broken.ply");
+  const Run r = gftest::run_gravifix_line("clean broken.ply", dir.path().string());
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("broken.ply"));
@@ -244,7 +231,7 @@ TEST_CASE("cli clean: faces but no usable triangle exit 2, say why and leave not
     write("nan 1 1", "3 0 1 3\n3 1 2 3\n");
     why = "2 triangles with a corner at a NaN/Inf vertex";
   }
-  const Run r = run_gravifix(dir.path().string(), "clean bad.ply");
+  const Run r = gftest::run_gravifix_line("clean bad.ply", dir.path().string());
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("bad.ply: no usable triangle in its 2 face records") && Contains(why));
@@ -253,7 +240,7 @@ TEST_CASE("cli clean: faces but no usable triangle exit 2, say why and leave not
 
 TEST_CASE("cli clean: a missing input exits 2 and names it", "[cli]") {
   gftest::TempDir dir;
-  const Run r = run_gravifix(dir.path().string(), "clean nowhere.ply");
+  const Run r = gftest::run_gravifix_line("clean nowhere.ply", dir.path().string());
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("nowhere.ply"));
@@ -264,7 +251,7 @@ TEST_CASE("cli clean: a result that fails a check exits 4 but is still written",
   // No loop iterations: the sample's piercing triangle stays, so verification fails.
   gftest::TempDir dir;
   gravifix::write_ply(dir.file("X.ply"), sample(true));
-  const Run r = run_gravifix(dir.path().string(), "clean X.ply --max-iterations 0 --quiet");
+  const Run r = gftest::run_gravifix_line("clean X.ply --max-iterations 0 --quiet", dir.path().string());
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 4);
   CHECK_THAT(r.err, Contains("X.ply"));
@@ -278,9 +265,9 @@ TEST_CASE("cli clean: a result that fails a check exits 4 but is still written",
 TEST_CASE("cli clean: bad command lines exit 1", "[cli]") {
   gftest::TempDir dir;
   gravifix::write_ply(dir.file("X.ply"), sample(false));
-  CHECK(run_gravifix(dir.path().string(), "clean").exit_code == 1);
-  CHECK(run_gravifix(dir.path().string(), "clean X.ply --bogus").exit_code == 1);
-  CHECK(run_gravifix(dir.path().string(), "clean X.ply -o").exit_code == 1);
+  CHECK(gftest::run_gravifix_line("clean", dir.path().string()).exit_code == 1);
+  CHECK(gftest::run_gravifix_line("clean X.ply --bogus", dir.path().string()).exit_code == 1);
+  CHECK(gftest::run_gravifix_line("clean X.ply -o", dir.path().string()).exit_code == 1);
   CHECK(dir.entries() == std::vector<std::string>{"X.ply"});
 }
 
@@ -293,18 +280,18 @@ TEST_CASE("cli diagnose: the table has a header for every column, the CSV the sa
     for (std::string x; std::getline(in, x);) l.push_back(x);
     return l;
   };
-  const Run table = run_gravifix(dir.path(), "diagnose bowtie.ply");
+  const Run table = gftest::run_gravifix_line("diagnose bowtie.ply", dir.path());
   INFO(table.out << table.err);
   REQUIRE(table.exit_code == 0);
   const auto t = lines(table.out);
   REQUIRE(t.size() >= 2);
   // The data row ends with an empty `other` cell here, so it has one word fewer than the header.
-  const auto head = words(t[0]), row = words(t[1]);
+  const auto head = gftest::words(t[0]), row = gftest::words(t[1]);
   CHECK(head.front() == "file");
   CHECK(head.back() == "other");
   CHECK(row.size() + 1 == head.size());
   CHECK(std::find(head.begin(), head.end(), "wshells") != head.end());
-  const Run csv = run_gravifix(dir.path(), "diagnose --csv bowtie.ply");
+  const Run csv = gftest::run_gravifix_line("diagnose --csv bowtie.ply", dir.path());
   REQUIRE(csv.exit_code == 0);
   const auto c = lines(csv.out);
   REQUIRE(c.size() >= 2);
@@ -324,7 +311,7 @@ TEST_CASE("cli compare: unreferenced and NaN vertices are no samples; no usable 
   gravifix::write_ply(dir.file("a.ply"), a);
   gravifix::write_ply(dir.file("b.ply"), b);
   for (const char* args : {"compare a.ply b.ply", "compare b.ply a.ply"}) {
-    const Run r = run_gravifix(dir.path().string(), args);
+    const Run r = gftest::run_gravifix_line(args, dir.path().string());
     INFO(args << "\nstdout:\n" << r.out << "\nstderr:\n" << r.err);
     CHECK(r.exit_code == 0);
     // Was "hausdorff 1000" (or inf), and b's diagonal counted the far vertex.
@@ -337,7 +324,7 @@ TEST_CASE("cli compare: unreferenced and NaN vertices are no samples; no usable 
   nan_only.positions = {0, 0, 0, 1, 0, 0, std::nan(""), 1, 0};
   nan_only.triangles = {0, 1, 2};
   gravifix::write_ply(dir.file("nan_only.ply"), nan_only);
-  const Run r = run_gravifix(dir.path().string(), "compare a.ply nan_only.ply");
+  const Run r = gftest::run_gravifix_line("compare a.ply nan_only.ply", dir.path().string());
   INFO("stdout:\n" << r.out << "\nstderr:\n" << r.err);
   CHECK(r.exit_code == 2);
   CHECK_THAT(r.err, Contains("nan_only.ply") && Contains("NaN/Inf"));

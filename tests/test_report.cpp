@@ -13,18 +13,18 @@
 #include <unistd.h>
 
 #include "report/png_file.hpp"
+#include "gravifix_process.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-// Runs `gravifix ARGS` (a shell command line), stdout to /dev/null, stderr into `err`.
-int run_gravifix(const std::string& args, std::string* err = nullptr,
-                 const std::string& err_file = "/tmp/gfx_report_err." + std::to_string(::getpid())) {
-  const int status = std::system((std::string(GRAVIFIX_BINARY) + " " + args + " >/dev/null 2>" + err_file).c_str());
-  if (err) *err = gftest::read_bytes(err_file);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+// `gravifix ARGS`; its stderr into `err`.
+int run_gravifix(const std::string& args, std::string* err = nullptr) {
+  const gftest::GravifixRun r = gftest::run_gravifix_line(args);
+  if (err) *err = r.err;
+  return r.exit_code;
 }
 
 // Every src="..." of the page.

@@ -16,6 +16,7 @@
 #include "mesh/scan_sample.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/ply_writer.hpp"
+#include "gravifix_process.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -28,30 +29,10 @@ std::set<std::string> listing(const std::string& dir) {
   return s;
 }
 
-// Starts `gravifix run ARGS...` with stdout/stderr to /dev/null; returns the child's pid.
-pid_t spawn(const std::vector<std::string>& args) {
-  std::fflush(stdout);  // or the child would print the parent's buffered output again
-  std::fflush(stderr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(GRAVIFIX_BINARY));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    freopen("/dev/null", "w", stdout);
-    freopen("/dev/null", "w", stderr);
-    execv(GRAVIFIX_BINARY, argv.data());
-    _exit(127);
-  }
-  return pid;
-}
+// Starts `gravifix ARGS...` with stdout and stderr to /dev/null.
+pid_t spawn(const std::vector<std::string>& args) { return gftest::start_gravifix(args, "/dev/null", "/dev/null"); }
 
-int wait_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  REQUIRE(WIFEXITED(status));
-  return WEXITSTATUS(status);
-}
+using gftest::exit_code_of;
 
 }  // namespace
 
@@ -60,7 +41,7 @@ TEST_CASE("cli run: writes the clean mesh, the levels, the log, the JSON lines a
   const std::string in = tmp.file("scan.ply"), out = tmp.file("out");
   fs::create_directories(out);
   gravifix::write_ply(in, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(60000)));
-  CHECK(wait_exit(spawn({"run", in, "--out", out, "--targets", "20000,10000", "--min-vertices", "1000", "--quiet"})) == 0);
+  CHECK(exit_code_of(spawn({"run", in, "--out", out, "--targets", "20000,10000", "--min-vertices", "1000", "--quiet"})) == 0);
   CHECK(listing(out) == std::set<std::string>{"scan.log", "scan.log.jsonl", "scan.status", "scan_clean.ply",
                                               "scan_20K.ply", "scan_10K.ply"});
   const std::string status = gftest::read_bytes(out + "/scan.status");
@@ -87,7 +68,7 @@ TEST_CASE("cli run: a point cloud exits 2 and writes nothing", "[cli][run]") {
   gravifix::IndexedMesh m = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(20000));
   m.triangles.clear();
   gravifix::write_ply(in, m);
-  CHECK(wait_exit(spawn({"run", in, "--out", out})) == 2);
+  CHECK(exit_code_of(spawn({"run", in, "--out", out})) == 2);
   CHECK(fs::is_empty(out));
 }
 
@@ -100,8 +81,8 @@ TEST_CASE("cli run: faces but no usable triangle exit 2 and write nothing", "[cl
   std::vector<std::vector<double>> faces;
   for (std::size_t f = 0; f < m.face_count(); ++f) faces.push_back({double(m.triangles[3 * f]), double(m.triangles[3 * f + 1])});
   gftest::write_bytes(in, gftest::make_ply(gftest::simple_mesh_elements(m.positions, faces)));
-  CHECK(wait_exit(spawn({"run", in, "--out", out, "--quiet"})) == 2);
-  CHECK(wait_exit(spawn({"run", in, "--out", out, "--quiet", "--cluster-faces", "100"})) == 2);
+  CHECK(exit_code_of(spawn({"run", in, "--out", out, "--quiet"})) == 2);
+  CHECK(exit_code_of(spawn({"run", in, "--out", out, "--quiet", "--cluster-faces", "100"})) == 2);
   CHECK(fs::is_empty(out));
 }
 
@@ -116,7 +97,7 @@ TEST_CASE("cli run: Ctrl-C leaves no temporary file and no half-written output",
     const pid_t pid = spawn({"run", in, "--out", out, "--cluster-faces", "50000", "--targets", "100000"});
     std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     kill(pid, SIGINT);
-    const int code = wait_exit(pid);
+    const int code = exit_code_of(pid);
     CHECK((code == 130 || code == 0));  // 0: it finished before the signal
     interrupted += code == 130;
     for (const std::string& f : listing(out)) {
@@ -134,14 +115,14 @@ TEST_CASE("cli run and simplify: a missing --out folder is made; a missing input
   const std::string in = tmp.file("scan.ply");
   gravifix::write_ply(in, gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(20000)));
   const std::string out = tmp.file("new/deeper");
-  CHECK(wait_exit(spawn({"run", in, "--out", out, "--targets", "5000", "--min-vertices", "1000", "--quiet"})) == 0);
+  CHECK(exit_code_of(spawn({"run", in, "--out", out, "--targets", "5000", "--min-vertices", "1000", "--quiet"})) == 0);
   CHECK(fs::is_regular_file(out + "/scan_clean.ply"));
   const std::string levels = tmp.file("levels");
-  CHECK(wait_exit(spawn({"simplify", out + "/scan_clean.ply", "--targets", "5000", "--min-vertices", "1000", "--out", levels})) == 0);
+  CHECK(exit_code_of(spawn({"simplify", out + "/scan_clean.ply", "--targets", "5000", "--min-vertices", "1000", "--out", levels})) == 0);
   CHECK(fs::is_regular_file(levels + "/scan_5K.ply"));
-  CHECK(wait_exit(spawn({"run", tmp.file("absent.ply"), "--out", tmp.file("not_made")})) == 2);
+  CHECK(exit_code_of(spawn({"run", tmp.file("absent.ply"), "--out", tmp.file("not_made")})) == 2);
   CHECK_FALSE(fs::exists(tmp.file("not_made")));
-  CHECK(wait_exit(spawn({"simplify", tmp.file("absent.ply"), "--out", tmp.file("not_made_either")})) == 2);
+  CHECK(exit_code_of(spawn({"simplify", tmp.file("absent.ply"), "--out", tmp.file("not_made_either")})) == 2);
   CHECK_FALSE(fs::exists(tmp.file("not_made_either")));
 }
 
@@ -160,7 +141,7 @@ TEST_CASE("cli: negative or malformed counts are a bad command line (exit 1), no
            {"clean", in, "-o", tmp.file("c.ply"), "--max-iterations", "-1"},
            {"sample", tmp.file("s.ply"), "--faces", "-3"}}) {
     INFO(args[0] << " " << args[args.size() - 2] << " " << args.back());
-    CHECK(wait_exit(spawn(args)) == 1);
+    CHECK(exit_code_of(spawn(args)) == 1);
   }
   CHECK_FALSE(fs::exists(out));
   CHECK_FALSE(fs::exists(tmp.file("c.ply")));

@@ -16,19 +16,18 @@
 
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
+#include "gravifix_process.hpp"
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
 
 namespace {
 
+// `gravifix ARGS`; its stdout, then its stderr, into `out`.
 int run(const std::string& args, std::string* out = nullptr) {
-  // One file per process: two test runs on one machine must not read each other's output.
-  const std::string file = std::filesystem::temp_directory_path() /
-                           ("gravifix-simplify-cli-out." + std::to_string(::getpid()) + ".txt");
-  const int rc = std::system((std::string(GRAVIFIX_BINARY) + " " + args + " > " + file + " 2>&1").c_str());
-  if (out) *out = gftest::read_bytes(file);
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  const gftest::GravifixRun r = gftest::run_gravifix_line(args);
+  if (out) *out = r.out + r.err;
+  return r.exit_code;
 }
 
 std::set<std::array<double, 3>> positions(const gravifix::IndexedMesh& m) {
