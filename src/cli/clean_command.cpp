@@ -4,15 +4,9 @@
 
 #include "args.hpp"
 #include "commands.hpp"
-#include "mesh/clean.hpp"
-#include "mesh/clean_report.hpp"
+#include "mesh/clean_file.hpp"
 #include "mesh/status_string.hpp"
-#include "mesh/vertex_extent.hpp"
-#include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
 #include "stream/heap_policy.hpp"
-#include "stream/ply_reader.hpp"
-#include "stream/ply_writer.hpp"
 
 namespace gravifix::cli {
 
@@ -41,30 +35,8 @@ int clean_command(const std::vector<std::string>& args) {
   if (output.empty()) output = default_output(input, "_clean");
 
   keep_freed_heap_memory();  // in core: reuse freed arrays (stream/heap_policy.hpp)
-  PlyData data = read_ply(input);
-  const PlyElement* face_element = data.header.element("face");
-  if (!face_element || face_element->count == 0)
-    throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
-  uint64_t at_nonfinite = 0;
-  for (std::size_t f = 0; f < data.mesh.face_count(); ++f) at_nonfinite += !data.mesh.finite_face(f);
-  if (at_nonfinite == data.mesh.face_count())
-    throw no_usable_triangle_error(input, face_element->count, data.stats.faces_too_short, data.stats.invalid_faces,
-                                   at_nonfinite);
-  if (const VertexExtent e = measure_vertex_extent(data.mesh); e.misread()) throw InputError(misread_message(input, e));
-  CleanResult r = clean_mesh(data.mesh, opt);
-  if (data.stats.invalid_faces) {
-    // The reader already dropped faces with bad indices; they count as dropped invalid faces.
-    r.log.invalid_faces_dropped += data.stats.invalid_faces;
-  }
-  WriteOptions wo;
-  wo.comments.push_back("gravifix clean of " + fs::path(input).filename().string());
-  wo.comments.push_back("face property 'filled' = 1 marks faces made by filling holes that cleaning created");
-  write_ply(output, r.mesh, wo);
-  const std::string text = clean_log_text(input, r.log);
-  const fs::path out_path(output);
-  write_text_atomic((out_path.parent_path() / (out_path.stem().string() + ".log")).string(), text);
-  if (!log_json.empty()) write_text_atomic(log_json, clean_log_json(input, r.log));
-  if (!quiet) std::cout << text;
+  const CleanFileResult r = clean_file(input, output, opt, log_json);
+  if (!quiet) std::cout << r.log_text;
   else std::cout << clean_status(r.log).str() << "\n";
   if (!r.log.success) {
     std::cerr << "gravifix: warning: " << input << ": the result did not pass every check; wrote the best result to "

@@ -1,5 +1,6 @@
 add_library(gravifix_mesh
   clean.cpp
+  clean_file.cpp
   clean_loop.cpp
   clean_report.cpp
   clean_stages.cpp

@@ -1,0 +1,43 @@
+#include "mesh/clean_file.hpp"
+
+#include <filesystem>
+
+#include "mesh/clean_report.hpp"
+#include "mesh/vertex_extent.hpp"
+#include "stream/atomic_write.hpp"
+#include "stream/errors.hpp"
+#include "stream/ply_reader.hpp"
+#include "stream/ply_writer.hpp"
+
+namespace gravifix {
+
+namespace fs = std::filesystem;
+
+CleanFileResult clean_file(const std::string& input, const std::string& output, const CleanOptions& options,
+                           const std::string& log_json) {
+  PlyData data = read_ply(input);
+  const PlyElement* face_element = data.header.element("face");
+  if (!face_element || face_element->count == 0)
+    throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
+  uint64_t at_nonfinite = 0;
+  for (std::size_t f = 0; f < data.mesh.face_count(); ++f) at_nonfinite += !data.mesh.finite_face(f);
+  if (at_nonfinite == data.mesh.face_count())
+    throw no_usable_triangle_error(input, face_element->count, data.stats.faces_too_short, data.stats.invalid_faces,
+                                   at_nonfinite);
+  if (const VertexExtent e = measure_vertex_extent(data.mesh); e.misread()) throw InputError(misread_message(input, e));
+  CleanResult r = clean_mesh(data.mesh, options);
+  // The reader already dropped faces with bad indices; they count as dropped invalid faces.
+  r.log.invalid_faces_dropped += data.stats.invalid_faces;
+  WriteOptions wo;
+  wo.comments.push_back("gravifix clean of " + fs::path(input).filename().string());
+  wo.comments.push_back("face property 'filled' = 1 marks faces made by filling holes that cleaning created");
+  write_ply(output, r.mesh, wo);
+  CleanFileResult result{std::move(r.log), {}};
+  result.log_text = clean_log_text(input, result.log);
+  const fs::path out_path(output);
+  write_text_atomic((out_path.parent_path() / (out_path.stem().string() + ".log")).string(), result.log_text);
+  if (!log_json.empty()) write_text_atomic(log_json, clean_log_json(input, result.log));
+  return result;
+}
+
+}  // namespace gravifix
