@@ -1,5 +1,3 @@
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -8,6 +6,7 @@
 
 #include "args.hpp"
 #include "commands.hpp"
+#include "mesh/distance_heatmap.hpp"
 #include "mesh/surface_distance.hpp"
 #include "stream/errors.hpp"
 #include "stream/ply_reader.hpp"
@@ -16,18 +15,6 @@
 namespace gravifix::cli {
 
 namespace {
-
-// Blue (0) -> cyan -> green -> yellow -> red (max): the usual error ramp.
-void ramp(double t, uint8_t* rgba) {
-  t = std::clamp(t, 0.0, 1.0);
-  const double r = std::clamp(2.0 * t - 0.5, 0.0, 1.0);
-  const double g = t < 0.5 ? std::clamp(2.0 * t, 0.0, 1.0) : std::clamp(2.0 - 2.0 * t, 0.0, 1.0);
-  const double b = std::clamp(1.0 - 2.0 * t, 0.0, 1.0);
-  rgba[0] = static_cast<uint8_t>(std::lround(255 * r));
-  rgba[1] = static_cast<uint8_t>(std::lround(255 * g));
-  rgba[2] = static_cast<uint8_t>(std::lround(255 * b));
-  rgba[3] = 255;
-}
 
 void print_line(const char* what, const DistanceStats& s, double diag) {
   auto pct = [diag](double x) { return diag > 0 ? 100.0 * x / diag : 0.0; };
@@ -60,14 +47,10 @@ int compare_command(const std::vector<std::string>& args) {
   std::printf("hausdorff %.6g (%.4f %% of the diagonal)\n", c.hausdorff,
               c.diagonal_a > 0 ? 100.0 * c.hausdorff / c.diagonal_a : 0.0);
   if (!heatmap.empty()) {
-    IndexedMesh out = b.mesh;
-    out.quality.assign(c.b_vertex_distance.begin(), c.b_vertex_distance.end());
-    out.colors.resize(4 * out.vertex_count());
-    const double top = c.b_to_a.max > 0 ? c.b_to_a.max : 1;
-    for (std::size_t v = 0; v < out.vertex_count(); ++v) ramp(c.b_vertex_distance[v] / top, &out.colors[4 * v]);
+    const IndexedMesh out = distance_heatmap(b.mesh, c);
     WriteOptions wo;
     wo.comments.push_back("gravifix compare heatmap: quality = distance to " + a_path +
-                          ", colour ramp blue (0) to red (" + std::to_string(top) + ")");
+                          ", colour ramp blue (0) to red (" + std::to_string(heatmap_top(c)) + ")");
     write_ply(heatmap, out, wo);
     std::printf("heatmap written to %s\n", heatmap.c_str());
   }

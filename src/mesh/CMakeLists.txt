@@ -6,6 +6,7 @@ add_library(gravifix_mesh
   clean_stages.cpp
   diagnose.cpp
   diagnose_file.cpp
+  distance_heatmap.cpp
   edge_map.cpp
   embree_device.cpp
   exact_predicates.cpp
