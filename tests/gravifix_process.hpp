@@ -2,11 +2,11 @@
 // The gravifix binary as a child process, as the CLI tests run it: no shell (arguments are passed
 // as they are), stdout and stderr captured in files outside the working folder, so a test that
 // lists that folder sees only what gravifix wrote.
-#include <catch2/catch.hpp>
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <sstream>
 #include <string>
@@ -25,8 +25,8 @@ struct GravifixRun {
 
 /// Starts `gravifix args...` in `cwd` (empty: this process's folder), stdout and stderr into the
 /// named files.
-inline pid_t start_gravifix(const std::vector<std::string>& args, const std::string& out, const std::string& err,
-                            const std::string& cwd = {}) {
+inline pid_t start_gravifix(const std::vector<std::string>& args, const std::string& out,
+                            const std::string& err, const std::string& cwd = {}) {
   std::vector<std::string> argv = {GRAVIFIX_BINARY};
   argv.insert(argv.end(), args.begin(), args.end());
   std::vector<char*> cargv;

@@ -17,7 +17,7 @@ namespace gravifix::batch {
 /// every summary has them. The merged line and totals go to `log`. Returns kOk, or kIncomplete
 /// with one line per missing or unfinished shard on `err` (nothing written). Throws InputError
 /// for shards given twice, of different splits or options, IoError for a folder without summaries.
-int merge_summaries(const std::vector<std::filesystem::path>& dirs, std::string out, bool timings, std::ostream& log,
-                    std::ostream& err);
+int merge_summaries(const std::vector<std::filesystem::path>& dirs, std::string out, bool timings,
+                    std::ostream& log, std::ostream& err);
 
 }  // namespace gravifix::batch

@@ -42,18 +42,22 @@ class Args {
     return value(std::move(names), [&target](const std::string& t, const std::string&) { target = t; });
   }
   Args& size(OptionNames names, uint64_t& target) {
-    return value(std::move(names), [&target](const std::string& t, const std::string& o) { target = parse_byte_size(t, o); });
+    return value(std::move(names),
+                 [&target](const std::string& t, const std::string& o) { target = parse_byte_size(t, o); });
   }
   /// A whole number in [min, max] (parse_count), stored in an unsigned of any width.
   template <class T>
   Args& count(OptionNames names, T& target, uint64_t min = 0, uint64_t max = std::numeric_limits<T>::max()) {
-    return value(std::move(names),
-                 [&target, min, max](const std::string& t, const std::string& o) { target = T(parse_count(t, o, min, max)); });
+    return value(std::move(names), [&target, min, max](const std::string& t, const std::string& o) {
+      target = T(parse_count(t, o, min, max));
+    });
   }
 
   /// Level targets, "1000000,100000,50000" (parse_level_targets).
   Args& targets(OptionNames names, std::vector<uint64_t>& target) {
-    return value(std::move(names), [&target](const std::string& t, const std::string& o) { target = parse_level_targets(t, o); });
+    return value(std::move(names), [&target](const std::string& t, const std::string& o) {
+      target = parse_level_targets(t, o);
+    });
   }
   /// A picture size, "1024x768" (parse_report_size).
   Args& picture_size(OptionNames names, int& width, int& height) {

@@ -29,10 +29,16 @@ batch::BatchOptions parse_batch_options(const std::vector<std::string>& args) {
                  })
           .size("--max-memory", o.max_memory)
           .flag("--plan", o.plan)
-          .value("--time-limit", [&](const std::string& t, const std::string& opt) { o.time_limit_seconds = parse_seconds(t, opt); })
+          .value("--time-limit",
+                 [&](const std::string& t, const std::string& opt) {
+                   o.time_limit_seconds = parse_seconds(t, opt);
+                 })
           .count("--max-shells", o.max_shells)
           .flag({"--require-colour", "--require-color"}, o.require_colour)
-          .value("--shard", [&](const std::string& t, const std::string& opt) { std::tie(o.shard_index, o.shard_count) = parse_shard(t, opt); })
+          .value("--shard",
+                 [&](const std::string& t, const std::string& opt) {
+                   std::tie(o.shard_index, o.shard_count) = parse_shard(t, opt);
+                 })
           .targets("--targets", o.targets)
           .count("--min-vertices", o.min_vertices)
           .count("--max-iterations", o.max_iterations)
@@ -47,7 +53,8 @@ batch::BatchOptions parse_batch_options(const std::vector<std::string>& args) {
           .text("--gravifix", o.gravifix)
           .parse(args);
   if (dirs.size() > 1)
-    throw std::invalid_argument("batch: one input folder at a time (got \"" + dirs[0] + "\" and \"" + dirs[1] + "\")");
+    throw std::invalid_argument("batch: one input folder at a time (got \"" + dirs[0] + "\" and \"" +
+                                dirs[1] + "\")");
   if (!dirs.empty()) o.in_dir = dirs[0];
   batch::complete_options(o);
   return o;

@@ -12,15 +12,16 @@ namespace gravifix::cli {
 
 int sample_command(const std::vector<std::string>& args) {
   ScanSampleOptions opt;
-  const std::string out = Args("sample")
-                              .value("--faces",
-                                     [&](const std::string& text, const std::string& option) {
-                                       const bool defects = opt.defects;  // --clean may come first
-                                       opt = scan_sample_options_for_faces(parse_count(text, option, 1, uint64_t(1) << 31));
-                                       opt.defects = defects;
-                                     })
-                              .flag("--clean", opt.defects, false)
-                              .parse_one(args, "sample: one output file at a time");
+  const std::string out =
+      Args("sample")
+          .value("--faces",
+                 [&](const std::string& text, const std::string& option) {
+                   const bool defects = opt.defects;  // --clean may come first
+                   opt = scan_sample_options_for_faces(parse_count(text, option, 1, uint64_t(1) << 31));
+                   opt.defects = defects;
+                 })
+          .flag("--clean", opt.defects, false)
+          .parse_one(args, "sample: one output file at a time");
   if (out.empty()) throw std::invalid_argument("sample: give the output file name");
   IndexedMesh m = make_scan_sample(opt);
   WriteOptions wo;

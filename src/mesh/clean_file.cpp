@@ -22,9 +22,10 @@ CleanFileResult clean_file(const std::string& input, const std::string& output, 
   uint64_t at_nonfinite = 0;
   for (std::size_t f = 0; f < data.mesh.face_count(); ++f) at_nonfinite += !data.mesh.finite_face(f);
   if (at_nonfinite == data.mesh.face_count())
-    throw no_usable_triangle_error(input, face_element->count, data.stats.faces_too_short, data.stats.invalid_faces,
-                                   at_nonfinite);
-  if (const VertexExtent e = measure_vertex_extent(data.mesh); e.misread()) throw InputError(misread_message(input, e));
+    throw no_usable_triangle_error(input, face_element->count, data.stats.faces_too_short,
+                                   data.stats.invalid_faces, at_nonfinite);
+  if (const VertexExtent e = measure_vertex_extent(data.mesh); e.misread())
+    throw InputError(misread_message(input, e));
   CleanResult r = clean_mesh(data.mesh, options);
   // The reader already dropped faces with bad indices; they count as dropped invalid faces.
   r.log.invalid_faces_dropped += data.stats.invalid_faces;

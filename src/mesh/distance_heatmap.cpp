@@ -21,7 +21,9 @@ void ramp(double t, uint8_t* rgba) {
 
 }  // namespace
 
-double heatmap_top(const SurfaceComparison& c) { return c.b_to_a.max > 0 ? c.b_to_a.max : 1; }
+double heatmap_top(const SurfaceComparison& c) {
+  return c.b_to_a.max > 0 ? c.b_to_a.max : 1;
+}
 
 IndexedMesh distance_heatmap(const IndexedMesh& b, const SurfaceComparison& c) {
   IndexedMesh out = b;
