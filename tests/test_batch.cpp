@@ -21,18 +21,18 @@
 #include <thread>
 #include <vector>
 
-// The test binary does not link the CLI's objects; the table code is compiled in here so the rows
-// are read back by the same parser that `batch` and `merge` use.
-#include "cli/batch_csv.cpp"
-#include "cli/batch_row.cpp"
+// The rows are read back by the same parser (gravifix_batch) that `batch` and `merge` use.
+#include "batch/csv.hpp"
+#include "batch/row.hpp"
 #include "sample/scan_sample.hpp"
 #include "mesh/status_string.hpp"
 #include "stream/ply_writer.hpp"
 #include "shared_data.hpp"
+#include "gravifix_process.hpp"
 #include "test_util.hpp"
 
 using Catch::Matchers::Contains;
-using gravifix::cli::BatchRow;
+using gravifix::batch::BatchRow;
 
 extern char** environ;
 
@@ -45,49 +45,15 @@ namespace fs = std::filesystem;
 const std::vector<std::string> kBatchOptions = {"--targets", "1000", "--min-vertices", "1000", "--no-timings",
                                                 "--memory-budget", "1G"};
 
-struct Finished {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-/// Starts `gravifix args...` without a shell, stdout and stderr into the named files.
-pid_t start_gravifix(const std::vector<std::string>& args, const std::string& out, const std::string& err) {
-  std::vector<std::string> argv = {GRAVIFIX_BINARY};
-  argv.insert(argv.end(), args.begin(), args.end());
-  std::vector<char*> cargv;
-  for (auto& a : argv) cargv.push_back(a.data());
-  cargv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, cargv[0], &actions, nullptr, cargv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  REQUIRE(rc == 0);
-  return pid;
-}
-
-int exit_code_of(pid_t pid) {
-  int status = 0;
-  REQUIRE(waitpid(pid, &status, 0) == pid);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-Finished gravifix_cli(const std::vector<std::string>& args) {
-  gftest::TempDir scratch;
-  Finished f;
-  f.exit_code = exit_code_of(start_gravifix(args, scratch.file("out"), scratch.file("err")));
-  f.out = gftest::read_bytes(scratch.file("out"));
-  f.err = gftest::read_bytes(scratch.file("err"));
-  return f;
-}
+using Finished = gftest::GravifixRun;
+using gftest::exit_code_of;
+using gftest::start_gravifix;
 
 Finished batch(const std::string& in, const std::string& out, std::vector<std::string> extra = {}) {
   std::vector<std::string> args = {"batch", in, "--out", out};
   args.insert(args.end(), kBatchOptions.begin(), kBatchOptions.end());
   args.insert(args.end(), extra.begin(), extra.end());
-  return gravifix_cli(args);
+  return gftest::run_gravifix(args);
 }
 
 /// A mesh of `n` separate tetrahedra: `n` shells, nothing else wrong.
@@ -134,7 +100,7 @@ void build_collection(const fs::path& in) {
 
 std::map<std::string, BatchRow> rows_by_path(const std::string& csv_file) {
   std::map<std::string, BatchRow> rows;
-  for (auto& r : gravifix::cli::parse_rows_csv(gftest::read_bytes(csv_file), csv_file)) rows[r.path] = r;
+  for (auto& r : gravifix::batch::parse_rows_csv(gftest::read_bytes(csv_file), csv_file)) rows[r.path] = r;
   return rows;
 }
 
@@ -208,8 +174,8 @@ void check_same_outputs(const std::string& a, const std::string& b) {
     INFO(rel);
     if (varies_by_design(pa)) {
       if (pa.filename() == ".batch-row.csv")  // the same row, apart from durations
-        CHECK(gravifix::cli::rows_csv(gravifix::cli::parse_rows_csv(gftest::read_bytes(pa), rel), {false, true}) ==
-              gravifix::cli::rows_csv(gravifix::cli::parse_rows_csv(gftest::read_bytes(pb), rel), {false, true}));
+        CHECK(gravifix::batch::rows_csv(gravifix::batch::parse_rows_csv(gftest::read_bytes(pa), rel), {false, true}) ==
+              gravifix::batch::rows_csv(gravifix::batch::parse_rows_csv(gftest::read_bytes(pb), rel), {false, true}));
       continue;
     }
     CHECK(gftest::read_bytes(pa.string()) == gftest::read_bytes(pb.string()));
@@ -349,7 +315,7 @@ TEST_CASE("batch: a triangle soup (every face with its own corners) is one surfa
   CHECK(fs::exists(dir.file("out") + "/soup/soup_clean.ply"));
   // A record from an older build has no welded count: its rerun keeps the model too.
   const std::string record = dir.file("out") + "/soup/.batch-row.csv";
-  std::vector<gravifix::cli::CsvRecord> cells = gravifix::cli::parse_csv(gftest::read_bytes(record), record);
+  std::vector<gravifix::batch::CsvRecord> cells = gravifix::batch::parse_csv(gftest::read_bytes(record), record);
   REQUIRE(cells.size() == 2);
   const auto col = std::find(cells[0].begin(), cells[0].end(), "welded_shells");
   REQUIRE(col != cells[0].end());
@@ -357,7 +323,7 @@ TEST_CASE("batch: a triangle soup (every face with its own corners) is one surfa
   std::string legacy;
   for (auto& row : cells) {
     row.erase(row.begin() + at);
-    legacy += gravifix::cli::csv_line(row);
+    legacy += gravifix::batch::csv_line(row);
   }
   gftest::write_bytes(record, legacy);
   const Finished third = batch(dir.file("in"), dir.file("out"));
@@ -424,7 +390,7 @@ TEST_CASE("batch: killed midway with SIGKILL, the rerun finishes the rest; outpu
   // The first model is done: kill the batch while the next one runs.
   const pid_t pid = start_batch_until(ref.in, out, err, ": done (");
   REQUIRE(kill(pid, SIGKILL) == 0);
-  CHECK(exit_code_of(pid) == 128 + SIGKILL);
+  CHECK(gftest::end_code_of(pid) == 128 + SIGKILL);
   INFO("stderr of the killed batch:\n" << gftest::read_bytes(err));
   REQUIRE_FALSE(fs::exists(out + "/summary.csv"));  // it did not get to the end
   // Its children died with it (PR_SET_PDEATHSIG): nothing goes on writing into OUT_DIR.
@@ -516,7 +482,7 @@ TEST_CASE("batch: two shards at once under GNU parallel, merged, equal one unsha
   CHECK(shard0 > 0);
   CHECK(shard0 < 9);
 
-  const Finished merged = gravifix_cli({"merge", out});
+  const Finished merged = gftest::run_gravifix({"merge", out});
   INFO("merge stdout:\n" << merged.out << "\nstderr:\n" << merged.err);
   CHECK(merged.exit_code == 0);
   CHECK(gftest::read_bytes(out + "/summary.csv") == gftest::read_bytes(ref.out + "/summary.csv"));
@@ -526,19 +492,19 @@ TEST_CASE("batch: two shards at once under GNU parallel, merged, equal one unsha
   // A shard missing is an error that names it.
   gftest::TempDir half;
   fs::copy_file(out + "/summary.shard-0-of-2.csv", half.file("summary.shard-0-of-2.csv"));
-  const Finished incomplete = gravifix_cli({"merge", half.path().string()});
+  const Finished incomplete = gftest::run_gravifix({"merge", half.path().string()});
   CHECK(incomplete.exit_code == 5);
   CHECK_THAT(incomplete.err, Contains("missing shard summaries: 1/2"));
 }
 
 TEST_CASE("batch: bad command lines exit 1, a missing folder 2", "[batch]") {
   gftest::TempDir dir;
-  CHECK(gravifix_cli({"batch"}).exit_code == 1);
-  CHECK(gravifix_cli({"batch", dir.path().string()}).exit_code == 1);  // no --out
-  CHECK(gravifix_cli({"batch", dir.path().string(), "--out", dir.file("o"), "--shard", "2/2"}).exit_code == 1);
-  CHECK(gravifix_cli({"batch", dir.path().string(), "--out", dir.file("o"), "--jobs", "many"}).exit_code == 1);
-  const Finished missing = gravifix_cli({"batch", dir.file("nowhere"), "--out", dir.file("o")});
+  CHECK(gftest::run_gravifix({"batch"}).exit_code == 1);
+  CHECK(gftest::run_gravifix({"batch", dir.path().string()}).exit_code == 1);  // no --out
+  CHECK(gftest::run_gravifix({"batch", dir.path().string(), "--out", dir.file("o"), "--shard", "2/2"}).exit_code == 1);
+  CHECK(gftest::run_gravifix({"batch", dir.path().string(), "--out", dir.file("o"), "--jobs", "many"}).exit_code == 1);
+  const Finished missing = gftest::run_gravifix({"batch", dir.file("nowhere"), "--out", dir.file("o")});
   CHECK(missing.exit_code == 2);
   CHECK_THAT(missing.err, Contains("nowhere"));
-  CHECK(gravifix_cli({"merge"}).exit_code == 1);
+  CHECK(gftest::run_gravifix({"merge"}).exit_code == 1);
 }

@@ -3,23 +3,17 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "args.hpp"
+#include "batch/models.hpp"
 #include "commands.hpp"
-#include "sample/scan_sample.hpp"
 #include "report_format.hpp"
 #include "stream/errors.hpp"
-#include "stream/ply_writer.hpp"
 
 namespace gravifix::cli {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-bool has_ply_extension(const fs::path& p) {
-  std::string e = p.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
-  return e == ".ply";
-}
 
 // Files named on the command line are taken as they are; folders give their *.ply files, sorted so
 // the output order does not depend on the file system.
@@ -32,7 +26,7 @@ std::vector<std::string> collect_inputs(const std::vector<std::string>& paths) {
       for (auto it = fs::recursive_directory_iterator(p, fs::directory_options::skip_permission_denied, ec);
            it != fs::recursive_directory_iterator(); it.increment(ec)) {
         if (ec) break;
-        if (it->is_regular_file(ec) && has_ply_extension(it->path())) found.push_back(it->path().string());
+        if (it->is_regular_file(ec) && batch::has_ply_extension(it->path())) found.push_back(it->path().string());
       }
       std::sort(found.begin(), found.end());
       out.insert(out.end(), found.begin(), found.end());
@@ -49,16 +43,13 @@ int diagnose_command(const std::vector<std::string>& args) {
   DiagnoseOptions opt;
   enum { kTable, kJson, kCsv } format = kTable;
   bool steps = false;
-  std::vector<std::string> paths;
-  for (const auto& a : args) {
-    if (a == "--intersections") opt.intersections = true;
-    else if (a == "--json") format = kJson;
-    else if (a == "--csv") format = kCsv;
-    else if (a == "--steps") steps = true;
-    else if (a == "--strict") opt.read.strict_indices = true;
-    else if (a.starts_with("--")) throw std::invalid_argument("diagnose: unknown option " + a);
-    else paths.push_back(a);
-  }
+  const std::vector<std::string> paths = Args("diagnose")
+                                             .flag("--intersections", opt.intersections)
+                                             .flag("--json", [&] { format = kJson; })
+                                             .flag("--csv", [&] { format = kCsv; })
+                                             .flag("--steps", steps)
+                                             .flag("--strict", opt.read.strict_indices)
+                                             .parse(args);
   if (paths.empty()) throw std::invalid_argument("diagnose: give at least one PLY file or folder");
 
   std::vector<DiagnoseRow> rows;
@@ -90,33 +81,6 @@ int diagnose_command(const std::vector<std::string>& args) {
     return kInputError;
   }
   return failed ? kInputError : kOk;
-}
-
-int sample_command(const std::vector<std::string>& args) {
-  ScanSampleOptions opt;
-  std::string out;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const auto& a = args[i];
-    if (a == "--faces" && i + 1 < args.size()) {
-      const uint64_t faces = parse_count(args[++i], "sample: --faces", 1, uint64_t(1) << 31);
-      const bool defects = opt.defects;
-      opt = scan_sample_options_for_faces(faces);
-      opt.defects = defects;
-    } else if (a == "--clean") {
-      opt.defects = false;
-    } else if (a.starts_with("--")) {
-      throw std::invalid_argument("sample: unknown option " + a);
-    } else {
-      out = a;
-    }
-  }
-  if (out.empty()) throw std::invalid_argument("sample: give the output file name");
-  IndexedMesh m = make_scan_sample(opt);
-  WriteOptions wo;
-  wo.comments.push_back("gravifix built-in scan-like sample (synthetic terracotta sherd)");
-  write_ply(out, m, wo);
-  std::cout << "wrote " << out << ": " << m.vertex_count() << " vertices, " << m.face_count() << " faces\n";
-  return kOk;
 }
 
 }  // namespace gravifix::cli

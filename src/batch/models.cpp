@@ -1,4 +1,4 @@
-#include "batch_models.hpp"
+#include "batch/models.hpp"
 
 #include <sys/stat.h>
 
@@ -8,24 +8,18 @@
 #include <iterator>
 #include <map>
 
-#include "batch_hash.hpp"
-#include "batch_options.hpp"
+#include "batch/hash.hpp"
+#include "batch/options.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 namespace fs = std::filesystem;
 
 namespace {
 
 constexpr const char* kRecordName = ".batch-row.csv";
-
-bool ends_with_ply(const fs::path& p) {
-  const std::string e = p.extension().string();
-  return e.size() == 4 && e[0] == '.' && std::tolower(e[1]) == 'p' && std::tolower(e[2]) == 'l' &&
-         std::tolower(e[3]) == 'y';
-}
 
 bool is_under(const fs::path& p, const fs::path& folder) {
   if (folder.empty()) return false;  // no output folder (batch --plan)
@@ -42,6 +36,12 @@ void stat_input(BatchModel& m) {
 
 }  // namespace
 
+bool has_ply_extension(const fs::path& p) {
+  const std::string e = p.extension().string();
+  return e.size() == 4 && e[0] == '.' && std::tolower(e[1]) == 'p' && std::tolower(e[2]) == 'l' &&
+         std::tolower(e[3]) == 'y';
+}
+
 std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_dir) {
   std::vector<BatchModel> models;
   std::error_code ec;
@@ -53,7 +53,7 @@ std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_
       it.disable_recursion_pending();
       continue;
     }
-    if (!it->is_regular_file(ec) || !ends_with_ply(it->path())) continue;
+    if (!it->is_regular_file(ec) || !has_ply_extension(it->path())) continue;
     BatchModel m;
     const fs::path rel = it->path().lexically_relative(in_dir);
     m.rel = rel.generic_string();
@@ -157,4 +157,4 @@ void publish_model(const BatchModel& model, const BatchRow& row, bool settled, c
   if (settled) write_record(model, row);
 }
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch

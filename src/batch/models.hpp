@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "batch_row.hpp"
+#include "batch/row.hpp"
 
-namespace gravifix::cli {
+namespace gravifix::batch {
 
 struct BatchModel {
   std::string rel;         // path relative to IN_DIR, '/'-separated ("sub/scan.ply")
@@ -25,6 +25,9 @@ struct BatchModel {
   std::string hash;        // FNV-1a of the file, hex; empty until input_hash() computed it
   std::string clashes_with;  // another model with the same folder (scan.ply and scan.PLY)
 };
+
+/// The name ends in .ply, in any case: what `batch` and `diagnose FOLDER` take from a folder.
+bool has_ply_extension(const std::filesystem::path& path);
 
 /// Every *.ply (any case) under `in_dir`, recursively, sorted by relative path, leaving out
 /// `out_dir` when it lies inside `in_dir` (outputs are not inputs on a rerun).
@@ -55,4 +58,4 @@ BatchRow new_row(BatchModel& model, const std::string& options);
 void publish_model(const BatchModel& model, const BatchRow& row, bool settled,
                    const std::filesystem::path& staged = {}, bool all_staged = false);
 
-}  // namespace gravifix::cli
+}  // namespace gravifix::batch
