@@ -2,6 +2,7 @@
 #include <tbb/global_control.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -141,6 +142,37 @@ TEST_CASE("edges are drawn where they are seen and hidden behind the surface", "
     }
   CHECK(blue_top >= 40);
   CHECK(changed_bottom == 0);
+}
+
+TEST_CASE("viridis is its authors' 256-entry table, its lightness rising end to end", "[render]") {
+  // Entries as matplotlib's viridis gives them at 0, 1/4, 1/2, 3/4 and 1 (#440154 ... #fde725).
+  CHECK(hex(viridis_entry(0)) == "#440154");
+  CHECK(hex(viridis_entry(64)) == "#3b528b");
+  CHECK(hex(viridis_entry(128)) == "#21918c");
+  CHECK(hex(viridis_entry(192)) == "#5ec962");
+  CHECK(hex(viridis_entry(255)) == "#fde725");
+  CHECK(viridis(0.5) == viridis_entry(128));
+  CHECK(viridis(-1) == viridis_entry(0));
+  CHECK(viridis(std::nan("")) == viridis_entry(0));
+  CHECK(viridis(2) == viridis_entry(255));
+  // CIE L* of each entry: from about 15 to 91, no step down beyond the 8-bit rounding (0.05).
+  auto lightness = [](Rgb c) {
+    auto lin = [](uint8_t v) {
+      const double x = v / 255.0;
+      return x <= 0.04045 ? x / 12.92 : std::pow((x + 0.055) / 1.055, 2.4);
+    };
+    const double y = 0.2126 * lin(c.r) + 0.7152 * lin(c.g) + 0.0722 * lin(c.b);
+    return y > 0.008856 ? 116 * std::cbrt(y) - 16 : 903.3 * y;
+  };
+  double previous = lightness(viridis_entry(0));
+  CHECK(previous == Approx(14.9).margin(0.1));
+  for (int i = 1; i < 256; ++i) {
+    const double l = lightness(viridis_entry(i));
+    CHECK(l > previous - 0.05);
+    CHECK(l < previous + 0.7);
+    previous = l;
+  }
+  CHECK(previous == Approx(90.9).margin(0.1));
 }
 
 TEST_CASE("a heat map of a mesh against itself is uniformly the colour of 0", "[render]") {
