@@ -7,6 +7,12 @@ target_compile_definitions(gravifix_tests PRIVATE
   GRAVIFIX_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
   GRAVIFIX_BINARY="$<TARGET_FILE:gravifix>")
 add_dependencies(gravifix_tests gravifix)
+# Preloaded into a child `gravifix` to make its input's pages unreadable (EIO) from an offset.
+add_library(gravifix_eio_shim MODULE shim/eio_input.cpp)
+target_compile_options(gravifix_eio_shim PRIVATE -fno-sanitize=all)
+target_link_libraries(gravifix_eio_shim PRIVATE ${CMAKE_DL_LIBS})
+target_compile_definitions(gravifix_tests PRIVATE GRAVIFIX_EIO_SHIM="$<TARGET_FILE:gravifix_eio_shim>")
+add_dependencies(gravifix_tests gravifix_eio_shim)
 
 # CGAL is a test-only oracle for the exact intersection decision: required, so a machine without
 # libcgal-dev fails to configure instead of passing with the oracle left out.

@@ -6,7 +6,9 @@
 #include <catch2/catch.hpp>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/mount.h>
 #include <sys/resource.h>
+#include <sys/statvfs.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,14 +16,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <map>
+#include <random>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "mesh/scan_sample.hpp"
+#include "mesh/self_intersections.hpp"
 #include "mesh/vertex_extent.hpp"
 #include "stream/errors.hpp"
 #include "stream/mapped_file.hpp"
@@ -352,6 +357,21 @@ std::string misread_sample(const std::string& path, uint64_t faces, bool double_
   return path;
 }
 
+// `n` triangles whose boxes all overlap and most of which cross each other (a triangle soup:
+// within the robust extent, so not a misread), written as a PLY.
+std::string soup_file(const std::string& path, uint32_t n) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  gravifix::IndexedMesh m;
+  for (uint32_t i = 0; i < n; ++i) {
+    m.positions.insert(m.positions.end(), {-1.0, -1.0 + u(rng) * 0.1, u(rng), 1.0, 1.0 + u(rng) * 0.1, u(rng),
+                                           u(rng), u(rng), 1.0});
+    m.triangles.insert(m.triangles.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+  }
+  gravifix::write_ply(path, m);
+  return path;
+}
+
 }  // namespace
 
 TEST_CASE("reliability: the robust extent: a scanner's rim outlier is far but no misread; a flat scan is one scan",
@@ -441,3 +461,155 @@ TEST_CASE("reliability: a few vertices decoded far out (fewer than a misread) ar
   CHECK(r.code == 0);
   check_bounded(r, 2, 200);
 }
+
+TEST_CASE("reliability: a soup of 4,000 crossing triangles: diagnose stops its count at the cap, clean and run refuse it, "
+          "in bounded time and memory",
+          "[reliability]") {
+  // All 8M pairs of boxes overlap and millions of pairs cross: the exact count is quadratic
+  // (before the cap: 4,540 such faces took `diagnose --intersections` 21.5 s).
+  gftest::TempDir tmp;
+  const std::string in = soup_file(tmp.file("soup.ply"), 4000);
+  REQUIRE_FALSE(gravifix::measure_vertex_extent(gravifix::read_ply(in).mesh).misread());
+  const uint64_t cap = gravifix::intersection_candidate_cap(4000);
+  const std::string json = tmp.file("d.json");
+  const Finished d = wait_for(spawn({"diagnose", "--intersections", "--json", in}, tmp.file("err_d.txt")));
+  CHECK(d.code == 0);
+  check_bounded(d, 2, 200);
+  REQUIRE(std::system((std::string(GRAVIFIX_BINARY) + " diagnose --intersections --json " + in + " > " + json).c_str()) == 0);
+  const std::string j = gftest::read_bytes(json);
+  CHECK_THAT(j, Catch::Contains("\"intersecting_pairs\": null"));
+  CHECK_THAT(j, Catch::Contains("\"intersections_capped\": true"));
+  CHECK_THAT(j, Catch::Contains("\"intersection_candidate_cap\": " + std::to_string(cap)));
+  CHECK_THAT(j, Catch::Contains("\"needs_cleaning\": true"));
+  const std::string csv = tmp.file("d.csv");
+  REQUIRE(std::system((std::string(GRAVIFIX_BINARY) + " diagnose --intersections --csv " + in + " > " + csv).c_str()) == 0);
+  CHECK_THAT(gftest::read_bytes(csv), Catch::Contains(",capped,") &&
+                                          Catch::Contains("more than " + std::to_string(cap) + " face pairs overlap"));
+  const Finished c = wait_for(spawn({"clean", in, "-o", tmp.file("c.ply"), "--quiet"}, tmp.file("err_c.txt")));
+  INFO("clean: " << c.err);
+  CHECK(c.code == 2);
+  CHECK_THAT(c.err, Catch::Contains(in) && Catch::Contains("triangle soup"));
+  CHECK_FALSE(fs::exists(tmp.file("c.ply")));
+  check_bounded(c, 2, 200);
+  const Finished r = wait_for(spawn({"run", in, "--out", tmp.file("out"), "--quiet"}, tmp.file("err_r.txt")));
+  INFO("run: " << r.err);
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Catch::Contains(in) && Catch::Contains("triangle soup"));
+  CHECK(listing(tmp.file("out")).empty());
+  check_bounded(r, 2, 200);
+}
+
+namespace {
+
+// A tmpfs of `mib` MiB mounted at `dir` for the test's lifetime (the tests run as root in CI;
+// elsewhere the test fails saying why, it does not skip).
+struct SmallDisk {
+  std::string dir;
+  SmallDisk(const std::string& d, int mib) : dir(d) {
+    fs::create_directories(dir);
+    const std::string opts = "size=" + std::to_string(mib) + "m";
+    const int rc = ::mount("tmpfs", dir.c_str(), "tmpfs", 0, opts.c_str());
+    INFO("mounting a " << mib << " MiB tmpfs at " << dir << " needs root (CAP_SYS_ADMIN): " << std::strerror(errno));
+    REQUIRE(rc == 0);
+  }
+  ~SmallDisk() { ::umount2(dir.c_str(), MNT_DETACH); }
+  uint64_t free_bytes() const {
+    struct statvfs v {};
+    ::statvfs(dir.c_str(), &v);
+    return uint64_t(v.f_bavail) * v.f_frsize;
+  }
+  // Leaves about `left` bytes free (one more filler file each time).
+  void fill_leaving(uint64_t left) {
+    const uint64_t n = free_bytes() > left ? free_bytes() - left : 0;
+    gftest::write_bytes(dir + "/filler" + std::to_string(fillers++), std::string(n, 'f'));
+  }
+  int fillers = 0;
+};
+
+std::map<std::string, std::string> file_contents(const std::string& dir) {
+  std::map<std::string, std::string> m;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) m[e.path().string()] = gftest::read_bytes(e.path().string());
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("reliability: a full disk (ENOSPC) stops run and clean with exit 2, naming the file, removing their "
+          "temporaries, keeping the old output",
+          "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), go = tmp.file("go");
+  write_sample(in, 20000);
+  SmallDisk disk(tmp.file("disk"), 32);
+  const std::string out = disk.dir + "/out";
+  const std::vector<std::string> run = {"run", in, "--out", out, "--cluster-faces", "3000", "--targets", "5000",
+                                        "--min-vertices", "100", "--quiet"};
+  REQUIRE(wait_for(spawn(run, tmp.file("err0.txt"))).code == 0);
+  const std::string clean_out = out + "/cleaned.ply";
+  REQUIRE(wait_for(spawn({"clean", in, "-o", clean_out, "--quiet"}, tmp.file("err1.txt"))).code == 0);
+  const auto before = file_contents(out);
+  // The disk filled while the run is paused before the stitch: its chunk files are written, the
+  // stitch's and the outputs' writes fail.
+  const Child paused = spawn(run, tmp.file("err.txt"), {{{"GRAVIFIX_TEST_PAUSE_AT", "band and stitch"}, {"GRAVIFIX_TEST_PAUSE_FILE", go}}});
+  wait_paused(go);
+  disk.fill_leaving(0);
+  gftest::write_bytes(go, "");
+  const Finished f = wait_for(paused);
+  INFO("run: " << f.err);
+  CHECK(f.signal == 0);
+  CHECK(f.code == 2);
+  CHECK_THAT(f.err, Catch::Contains(out + "/") && Catch::Contains("No space left on device"));
+  CHECK(file_contents(out) == before);  // the old outputs byte for byte, no temporary, nothing new
+  check_bounded(f);
+  // clean into the full disk (the failed run's temporaries, removed, had left room).
+  disk.fill_leaving(0);
+  const Finished c = wait_for(spawn({"clean", in, "-o", clean_out, "--quiet"}, tmp.file("err_c.txt")));
+  INFO("clean: " << c.err);
+  CHECK(c.code == 2);
+  CHECK_THAT(c.err, Catch::Contains(clean_out) && Catch::Contains("No space left on device"));
+  CHECK(file_contents(out) == before);
+  check_bounded(c);
+  // A run that starts on the full disk is refused before it writes anything, by its estimate.
+  const Finished e = wait_for(spawn(run, tmp.file("err_e.txt")));
+  INFO("run on the full disk: " << e.err);
+  CHECK(e.code == 2);
+  CHECK_THAT(e.err, Catch::Contains(out + " has 0") && Catch::Contains("MiB free"));
+  CHECK(file_contents(out) == before);
+  check_bounded(e);
+}
+
+TEST_CASE("reliability: an input whose pages fail to read (EIO) stops run and clean with exit 2, naming it, "
+          "leaving nothing and the old output",
+          "[reliability]") {
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("scan.ply"), out = tmp.file("out");
+  write_sample(in, 20000);
+  const std::vector<std::string> run = {"run", in, "--out", out, "--targets", "5000", "--min-vertices", "100", "--quiet"};
+  REQUIRE(wait_for(spawn(run, tmp.file("err0.txt"))).code == 0);
+  const auto before = file_contents(out);
+  // Every page of the input from its middle on is unreadable (tests/shim/eio_input.cpp).
+  ChildSetup eio;
+  eio.env = {{"LD_PRELOAD", GRAVIFIX_EIO_SHIM},
+             {"GRAVIFIX_TEST_EIO_PATH", in},
+             {"GRAVIFIX_TEST_EIO_FROM", std::to_string(fs::file_size(in) / 2)},
+             {"ASAN_OPTIONS", "verify_asan_link_order=0"}};
+  const Finished f = wait_for(spawn(run, tmp.file("err.txt"), eio));
+  INFO("run: " << f.err);
+  CHECK(f.signal == 0);
+  CHECK(f.code == 2);
+  CHECK_THAT(f.err, Catch::Contains(in + ": the input changed while it was being read") &&
+                        Catch::Contains("the disk returned a read error"));
+  CHECK(file_contents(out) == before);
+  check_bounded(f);
+  const Finished c = wait_for(spawn({"clean", in, "-o", tmp.file("c.ply"), "--quiet"}, tmp.file("err_c.txt"), eio));
+  INFO("clean: " << c.err);
+  CHECK(c.signal == 0);
+  CHECK(c.code == 2);
+  CHECK_THAT(c.err, Catch::Contains(in + ": the input changed while it was being read"));
+  for (const std::string& name : listing(tmp.path().string())) CHECK(name.rfind("c.ply", 0) == std::string::npos);
+  check_bounded(c);
+  // Without the shim the same input reads as before: the failure was the reads', not the file's.
+  CHECK(wait_for(spawn({"clean", in, "-o", tmp.file("c.ply"), "--quiet"}, tmp.file("err_ok.txt"))).code == 0);
+}
+

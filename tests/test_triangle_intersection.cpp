@@ -377,3 +377,74 @@ TEST_CASE("find_self_intersections: features far below float resolution", "[inte
   CHECK(r.pairs == brute_force(m));
   CHECK(r.pairs == std::vector<std::pair<uint32_t, uint32_t>>{{0, 1}, {2, 3}});
 }
+
+namespace {
+
+// `n` triangles, each from x = -1 to 1, y = -1 to 1 and z = 0.5 to 1 at least: every pair of
+// boxes overlaps, and most pairs cross (a triangle soup).
+IndexedMesh soup(uint32_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  IndexedMesh m;
+  for (uint32_t i = 0; i < n; ++i) {
+    m.positions.insert(m.positions.end(), {-1.0, -1.0 + u(rng) * 0.1, u(rng), 1.0, 1.0 + u(rng) * 0.1, u(rng),
+                                           u(rng), u(rng), 1.0});
+    m.triangles.insert(m.triangles.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("find_self_intersections: the candidate cap stops exactly past the cap, whatever the thread count",
+          "[intersection]") {
+  const IndexedMesh m = soup(300, 7);
+  const auto exact = find_self_intersections(m);
+  REQUIRE(exact.complete);
+  REQUIRE(exact.candidate_pairs == 300u * 299u / 2u);  // every pair of boxes overlaps
+  REQUIRE(exact.pairs.size() > 10000);                // and most pairs cross
+  const int threads = GENERATE(1, 2);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+  // At the cap: the whole count, the same pairs.
+  const auto at = find_self_intersections(m, exact.candidate_pairs);
+  CHECK(at.complete);
+  CHECK(at.pairs == exact.pairs);
+  CHECK(at.candidate_pairs == exact.candidate_pairs);
+  // One below: nothing decided, and the result says so.
+  for (uint64_t cap : {exact.candidate_pairs - 1, uint64_t{1000}, uint64_t{1}}) {
+    const auto over = find_self_intersections(m, cap);
+    CHECK_FALSE(over.complete);
+    CHECK(over.pairs.empty());
+    CHECK(over.candidate_pairs == cap + 1);
+  }
+}
+
+TEST_CASE("find_self_intersections: pairs sharing corners count toward the cap", "[intersection]") {
+  // A fan of 200 faces around one vertex, folded so that neighbours cross: the candidates are the
+  // pairs at the shared centre (19,900), not the BVH's.
+  IndexedMesh m;
+  m.positions = {0, 0, 0};
+  const uint32_t n = 200;
+  for (uint32_t i = 0; i <= n; ++i) {
+    const double a = 7.0 * std::numbers::pi * i / n;  // winds around three and a half times
+    m.positions.insert(m.positions.end(), {std::cos(a), std::sin(a), 0.01 * i});
+  }
+  for (uint32_t i = 1; i <= n; ++i) m.triangles.insert(m.triangles.end(), {0, i, i + 1});
+  const auto exact = find_self_intersections(m);
+  REQUIRE(exact.complete);
+  REQUIRE(exact.candidate_pairs >= n * (n - 1) / 2);
+  CHECK(find_self_intersections(m, exact.candidate_pairs).pairs == exact.pairs);
+  CHECK_FALSE(find_self_intersections(m, exact.candidate_pairs - 1).complete);
+  CHECK_FALSE(find_self_intersections(m, 100).complete);  // past 3x the cap at the corner alone
+}
+
+TEST_CASE("find_self_intersections: a scanned surface is far inside the cap, and capped finds the same", "[intersection]") {
+  IndexedMesh m = grid(60, [](double x, double y) { return 0.1 * std::sin(5 * x) * std::cos(3 * y); });
+  const auto exact = find_self_intersections(m);
+  CHECK(exact.candidate_pairs < 16 * m.face_count());
+  const auto capped = find_self_intersections(m, gravifix::intersection_candidate_cap(m.face_count()));
+  CHECK(capped.complete);
+  CHECK(capped.pairs == exact.pairs);
+  CHECK(capped.candidate_pairs == exact.candidate_pairs);
+}
+

@@ -58,7 +58,12 @@ int clean_command(const std::vector<std::string>& args) {
     throw no_usable_triangle_error(input, face_element->count, data.stats.faces_too_short, data.stats.invalid_faces,
                                    at_nonfinite);
   if (const VertexExtent e = measure_vertex_extent(data.mesh); e.misread()) throw InputError(misread_message(input, e));
-  CleanResult r = clean_mesh(data.mesh, opt);
+  CleanResult r;
+  try {
+    r = clean_mesh(data.mesh, opt);
+  } catch (const FaceSoupError& e) {
+    throw InputError(input + ": " + e.what());
+  }
   if (data.stats.invalid_faces) {
     // The reader already dropped faces with bad indices; they count as dropped invalid faces.
     r.log.invalid_faces_dropped += data.stats.invalid_faces;

@@ -28,6 +28,9 @@ std::string extras(const FileDiagnosis& d) {
   if (!d.other_elements.empty()) parts.push_back("elements:" + join(d.other_elements, ","));
   if (d.vertex_records_misread)
     parts.push_back("vertex records probably misread: " + std::to_string(d.far_vertices) + " far vertices");
+  if (d.intersections_capped)
+    parts.push_back("intersections not counted: more than " + std::to_string(d.intersection_cap) +
+                    " face pairs overlap (a triangle soup)");
   return join(parts, " ");
 }
 
@@ -66,7 +69,11 @@ const std::vector<Column>& columns() {
       GRAVIFIX_COUNT("short_faces", "shortF", d.read.faces_too_short),
       GRAVIFIX_COUNT("polygons_triangulated", "polys", d.read.polygons_triangulated),
       {"intersecting_pairs", "isect",
-       [](const FileDiagnosis& d) { return d.intersections_checked ? std::to_string(d.intersecting_pairs) : "-"; }},
+       [](const FileDiagnosis& d) {
+         if (!d.intersections_checked) return std::string("-");
+         // Not counted: the search stopped at its cap (the `other` column says which).
+         return d.intersections_capped ? std::string("capped") : std::to_string(d.intersecting_pairs);
+       }},
       {"needs_cleaning", "fix?",
        [](const FileDiagnosis& d) { return std::string(d.point_cloud ? "-" : d.needs_cleaning() ? "yes" : "no"); }},
       {"seconds", "sec", [](const FileDiagnosis& d) { return fixed(d.total_seconds(), 3); }},
@@ -168,7 +175,7 @@ void print_json(std::ostream& out, const std::vector<DiagnoseRow>& rows) {
         out << ", " << json_string(c.name) << ": ";
         if (boolean) out << (v == "yes" ? "true" : "false");
         else if (numeric) out << v;
-        else if (v == "-") out << "null";
+        else if (v == "-" || v == "capped") out << "null";
         else out << json_string(v);
       }
       out << ", \"normals\": " << (d.has_normals ? "true" : "false");
@@ -176,7 +183,10 @@ void print_json(std::ostream& out, const std::vector<DiagnoseRow>& rows) {
       out << ", \"euler_characteristic\": " << d.mesh.euler_characteristic;
       out << ", \"repeated_index_faces\": " << d.mesh.repeated_index_faces;
       out << ", \"area\": " << d.mesh.area << ", \"bbox_diagonal\": " << d.mesh.bbox_diagonal;
-      if (d.intersections_checked) out << ", \"intersection_candidates\": " << d.intersection_candidates;
+      if (d.intersections_checked)
+        out << ", \"intersection_candidates\": " << d.intersection_candidates
+            << ", \"intersection_candidate_cap\": " << d.intersection_cap
+            << ", \"intersections_capped\": " << (d.intersections_capped ? "true" : "false");
       out << ", \"far_vertices\": " << d.far_vertices
           << ", \"vertex_records_misread\": " << (d.vertex_records_misread ? "true" : "false");
       out << ", \"other_vertex_properties\": [";

@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "clean_work.hpp"
+#include "stream/errors.hpp"
 #include "self_intersections.hpp"
 #include "spatial_order.hpp"
 
@@ -178,8 +179,14 @@ static CleanResult clean_numbered(const IndexedMesh& input, const CleanOptions& 
   tbb::task_group pairs_task, diagnosis_task;
   pairs_task.run([&] {
     timed(pairs_seconds, [&] {
-      if (options.input_pairs) input_pairs = *options.input_pairs;
-      else input_pairs = find_self_intersections(valid).pairs;
+      if (options.input_pairs) {
+        input_pairs = *options.input_pairs;
+        return;
+      }
+      const uint64_t cap = intersection_candidate_cap(valid.face_count());
+      SelfIntersectionResult si = find_self_intersections(valid, cap);
+      if (!si.complete) throw FaceSoupError(valid.face_count(), cap);
+      input_pairs = std::move(si.pairs);
     });
   });
   w.float_positions = !input.double_precision;

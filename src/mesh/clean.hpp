@@ -134,7 +134,9 @@ uint64_t open_created_edges(uint64_t boundary_edges, uint64_t native_edges, uint
 
 /// Cleans `input` (which may contain out-of-range indices and NaN vertices). Never throws on bad
 /// geometry: what cannot be fixed within the iterations is listed in log.remaining and
-/// log.success is false.
+/// log.success is false. The one exception is a triangle soup: when more face pairs overlap than
+/// intersection_candidate_cap (and options.input_pairs is not given) it throws FaceSoupError
+/// rather than decide them all.
 CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options = {});
 
 }  // namespace gravifix

@@ -30,7 +30,8 @@ bool FileDiagnosis::needs_cleaning() const {
   const MeshDiagnosis& m = mesh;
   return m.nonmanifold_edges || m.nonmanifold_vertices || m.degenerate_faces || m.duplicate_vertices ||
          m.duplicate_faces || m.unreferenced_vertices || m.invalid_vertices || read.invalid_faces ||
-         read.faces_too_short || m.shells > 1 || m.inconsistent_edges || intersecting_pairs || vertex_records_misread;
+         read.faces_too_short || m.shells > 1 || m.inconsistent_edges || intersecting_pairs || intersections_capped ||
+         vertex_records_misread;
 }
 
 double FileDiagnosis::total_seconds() const {
@@ -83,8 +84,11 @@ FileDiagnosis diagnose_file(const std::string& path, const DiagnoseOptions& opti
   // quadratic in the faces and says nothing about the scan, so it is not made.
   if (options.intersections && !r.point_cloud && !r.vertex_records_misread) {
     t0 = std::chrono::steady_clock::now();
-    SelfIntersectionResult si = find_self_intersections(data.mesh);
+    // Capped: when most faces cross most others the exact count is quadratic in the faces.
+    r.intersection_cap = intersection_candidate_cap(data.mesh.face_count());
+    SelfIntersectionResult si = find_self_intersections(data.mesh, r.intersection_cap);
     r.intersections_checked = true;
+    r.intersections_capped = !si.complete;
     r.intersecting_pairs = si.pairs.size();
     r.intersection_candidates = si.candidate_pairs;
     r.timings.push_back({"self-intersections", seconds_since(t0)});

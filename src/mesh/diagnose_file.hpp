@@ -33,11 +33,16 @@ struct FileDiagnosis {
   bool intersections_checked = false;
   uint64_t intersecting_pairs = 0;
   uint64_t intersection_candidates = 0;
+  /// The search stopped at its cap (intersection_candidate_cap): more than `intersection_cap`
+  /// pairs of faces overlap, a triangle soup rather than a surface; intersecting_pairs is then
+  /// not counted (0), intersection_candidates is the cap + 1.
+  bool intersections_capped = false;
+  uint64_t intersection_cap = 0;
   std::vector<StepTiming> timings;
 
   /// Anything that `clean` would change: non-manifold elements, degenerate or duplicate elements,
   /// unreferenced or invalid vertices, dropped faces, several shells, inconsistent orientation,
-  /// self-intersections (when checked).
+  /// self-intersections (when checked, or when the search stopped at its cap).
   bool needs_cleaning() const;
   double total_seconds() const;
 };

@@ -276,12 +276,14 @@ void form_clusters(Clusters& c) {
 struct PairBlocks {
   static constexpr std::size_t kBlock = std::size_t{1} << 16;
   std::vector<std::vector<uint64_t>> blocks;  // (min face << 32) | max face
-  void push(uint64_t key) {
+  /// True when the key filled a block.
+  bool push(uint64_t key) {
     if (blocks.empty() || blocks.back().size() == kBlock) {
       blocks.emplace_back();
       blocks.back().reserve(kBlock);
     }
     blocks.back().push_back(key);
+    return blocks.back().size() == kBlock;
   }
 };
 
@@ -292,6 +294,19 @@ struct CollideContext {
   const Clusters* clusters;
   uint64_t generation;  // unique per query, keys the per-thread cache below
   tbb::enumerable_thread_specific<PairBlocks> pairs;
+  // The cap on stored keys (0: none). Embree reports a pair of clusters once or twice, so a key
+  // is stored at most twice: past 2 * cap stored keys the distinct candidates are past the cap
+  // too, and the search stops storing. Counted by full blocks, so a thread touches the shared
+  // counter once per kBlock keys.
+  uint64_t key_limit = 0;
+  std::atomic<uint64_t> keys_in_full_blocks{0};
+  std::atomic<bool> over{false};
+
+  bool stopped() const { return over.load(std::memory_order_relaxed); }
+  void count_full_block() {
+    const uint64_t n = keys_in_full_blocks.fetch_add(PairBlocks::kBlock, std::memory_order_relaxed) + PairBlocks::kBlock;
+    if (key_limit && n > key_limit) over.store(true, std::memory_order_relaxed);
+  }
 };
 
 // enumerable_thread_specific::local() is a hash lookup and Embree calls the collision callback
@@ -314,7 +329,8 @@ PairBlocks& local_blocks(CollideContext& ctx) {
 // s < t of one cluster): boxes overlap and no shared vertex (those pairs come from the incidence
 // lists). The box tests go without branches: their outcomes are unpredictable, and
 // mispredictions were most of this function's time.
-void expand(const CollideContext& ctx, PairBlocks& out, std::size_t c0, std::size_t c1) {
+void expand(CollideContext& ctx, PairBlocks& out, std::size_t c0, std::size_t c1) {
+  if (ctx.stopped()) return;
   const Clusters& c = *ctx.clusters;
   const MemberBoxes& a = c.members[c0];
   const MemberBoxes& b = c.members[c1];
@@ -330,7 +346,7 @@ void expand(const CollideContext& ctx, PairBlocks& out, std::size_t c0, std::siz
     for (; hits; hits &= hits - 1) {
       const uint64_t g = c.face[j0 + std::countr_zero(hits)];
       if (share_an_index(tf, ctx.tris + 3 * g)) continue;
-      out.push(f < g ? (f << 32 | g) : (g << 32 | f));
+      if (out.push(f < g ? (f << 32 | g) : (g << 32 | f))) ctx.count_full_block();
     }
   }
 }
@@ -521,7 +537,7 @@ struct ChunkResult {
 
 namespace {
 
-SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
+SelfIntersectionResult find_in_order(const IndexedMesh& mesh, uint64_t candidate_cap) {
   SelfIntersectionResult result;
   const std::size_t face_count = mesh.face_count();
   const std::size_t vertex_count = mesh.vertex_count();
@@ -590,6 +606,7 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
   // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
   // the pairs inside each cluster.
   CollideContext ctx{tris, &clusters, ++query_generation, {}};
+  ctx.key_limit = 2 * candidate_cap;
   collide(ctx, clusters.count());
   SI_TICK("rtcCollide");
   const std::size_t cluster_count = clusters.count();
@@ -601,6 +618,35 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
   Uninitialised<MemberBoxes>().swap(clusters.members);
   Uninitialised<uint32_t>().swap(clusters.begin);
   SI_TICK("collide");
+  // Past the cap, nothing is decided (see the header): the result says only that.
+  auto stop = [&] {
+    SelfIntersectionResult over;
+    over.complete = false;
+    over.candidate_pairs = candidate_cap + 1;
+    return over;
+  };
+  if (ctx.stopped()) return stop();
+
+  // Pairs without a shared vertex: the BVH's reports, sorted and deduplicated. They are few (a
+  // quarter of all candidates); arrays indexed by face to bucket them cost more, at first touch,
+  // than sorting the keys.
+  std::size_t reported = 0;
+  for (const PairBlocks& local : ctx.pairs)
+    for (const std::vector<uint64_t>& block : local.blocks) reported += block.size();
+  Uninitialised<uint64_t> keys(reported);
+  {
+    std::size_t at = 0;
+    for (PairBlocks& local : ctx.pairs)
+      for (std::vector<uint64_t>& block : local.blocks) {
+        std::copy(block.begin(), block.end(), keys.begin() + at);
+        at += block.size();
+        std::vector<uint64_t>().swap(block);
+      }
+  }
+  tbb::parallel_sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  if (candidate_cap && keys.size() > candidate_cap) return stop();
+
 
   // Pairs sharing a vertex: vertex -> usable faces, each list in increasing face order.
   Uninitialised<uint32_t> incident;
@@ -611,6 +657,16 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
       });
   std::vector<uint32_t>().swap(prim_face);
   SI_TICK("incidence");
+  if (candidate_cap) {
+    // A pair of faces shares at most 3 corners, so it is counted at most 3 times here: past
+    // 3 * cap the pairs sharing a corner are past the cap, and are not visited.
+    uint64_t at_corners = 0;
+    for (std::size_t v = 0; v < vertex_count; ++v) {
+      const uint64_t d = incidence_offsets[v + 1] - incidence_offsets[v];
+      at_corners += d * (d - 1) / 2;
+    }
+    if (at_corners > 3 * candidate_cap) return stop();
+  }
 
   constexpr std::size_t kVertexChunk = 4096;
   std::vector<ChunkResult> vertex_chunks((vertex_count + kVertexChunk - 1) / kVertexChunk);
@@ -644,25 +700,12 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
   Uninitialised<uint32_t>().swap(incident);
   std::vector<uint64_t>().swap(incidence_offsets);
   SI_TICK("adjacent");
-
-  // Pairs without a shared vertex: the BVH's reports, sorted and deduplicated. They are few (a
-  // quarter of all candidates); arrays indexed by face to bucket them cost more, at first touch,
-  // than sorting the keys.
-  std::size_t reported = 0;
-  for (const PairBlocks& local : ctx.pairs)
-    for (const std::vector<uint64_t>& block : local.blocks) reported += block.size();
-  Uninitialised<uint64_t> keys(reported);
-  {
-    std::size_t at = 0;
-    for (PairBlocks& local : ctx.pairs)
-      for (std::vector<uint64_t>& block : local.blocks) {
-        std::copy(block.begin(), block.end(), keys.begin() + at);
-        at += block.size();
-        std::vector<uint64_t>().swap(block);
-      }
+  if (candidate_cap) {
+    uint64_t adjacent = 0;
+    for (const ChunkResult& chunk : vertex_chunks) adjacent += chunk.candidates;
+    if (adjacent + keys.size() > candidate_cap) return stop();
   }
-  tbb::parallel_sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+
   constexpr std::size_t kPairChunk = 8192;
   std::vector<ChunkResult> face_chunks((keys.size() + kPairChunk - 1) / kPairChunk);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, face_chunks.size(), 1),
@@ -700,14 +743,18 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh) {
 // in a numbering that jumps about (a shuffled file) they hold far-apart faces, and a 4.4M-face
 // shuffled scan took 4.4x the time and 2.7x the memory. Such a mesh is searched in canonical
 // order and the pairs mapped back (the pairs are the same; only their numbering differs).
-SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) {
-  if (numbering_is_local(mesh)) return find_in_order(mesh);
+SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh, uint64_t candidate_cap) {
+  if (numbering_is_local(mesh)) return find_in_order(mesh, candidate_cap);
   IndexedMesh canonical;
   const CanonicalMesh c = canonical_order(mesh, canonical);
-  SelfIntersectionResult r = find_in_order(canonical);
+  SelfIntersectionResult r = find_in_order(canonical, candidate_cap);
   for (auto& pair : r.pairs) pair = std::minmax(c.face_order[pair.first], c.face_order[pair.second]);
   std::sort(r.pairs.begin(), r.pairs.end());
   return r;
 }
+
+SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) { return find_self_intersections(mesh, 0); }
+
+uint64_t intersection_candidate_cap(uint64_t faces) { return (uint64_t{1} << 21) + 64 * faces; }
 
 }  // namespace gravifix

@@ -12,11 +12,26 @@ namespace gravifix {
 struct SelfIntersectionResult {
   std::vector<std::pair<uint32_t, uint32_t>> pairs;  // face index pairs (a < b), sorted
   uint64_t candidate_pairs = 0;                      // pairs proposed by the BVH
+  /// False when the candidates passed the cap: then `pairs` is empty (nothing was decided) and
+  /// `candidate_pairs` is more than the cap (how many were seen before the search stopped).
+  bool complete = true;
 };
 
 /// Every pair of faces of `mesh` that meet other than at a shared vertex or edge (see
 /// faces_intersect_improperly). Faces with out-of-range indices are ignored. Deterministic:
 /// the result is sorted whatever the thread count.
 SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh);
+
+/// The same, but stops without deciding any pair when more than `candidate_cap` pairs of faces
+/// have overlapping boxes (0: no cap). Time and memory stay O(F + cap) for F faces however the
+/// faces overlap, where the exact count is quadratic when every face crosses every other (a
+/// triangle soup). Whether the cap is passed does not depend on the thread count.
+SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh, uint64_t candidate_cap);
+
+/// The cap `diagnose --intersections` and `clean` use for a mesh of `faces` faces:
+/// 2^21 + 64 per face. A scanned surface has 6 to 8 candidate pairs per face (its faces' boxes
+/// overlap their neighbours' and little else: 5.6 to 7.8 on the 15 meshes of ../shared/data), so
+/// only a soup reaches it.
+uint64_t intersection_candidate_cap(uint64_t faces);
 
 }  // namespace gravifix

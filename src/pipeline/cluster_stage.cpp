@@ -11,6 +11,7 @@
 #include "mesh/edge_map.hpp"
 #include "mesh/self_intersections.hpp"
 #include "simplify/qem_simplify.hpp"
+#include "stream/errors.hpp"
 
 namespace gravifix {
 
@@ -223,7 +224,12 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   scope.boundary_edges = &s.input_boundary;
   s.input = diagnose_mesh(L.mesh, nullptr, &scope);
   for (auto& [a, b] : s.input_boundary) a = L.global_vertex[a], b = L.global_vertex[b];
-  std::vector<std::pair<uint32_t, uint32_t>> pairs = find_self_intersections(L.mesh).pairs;
+  // Capped as clean's own search is: a cluster of a triangle soup would cost time quadratic in
+  // its faces, and the run is refused as `clean` refuses the file.
+  const uint64_t cap = intersection_candidate_cap(L.mesh.face_count());
+  SelfIntersectionResult found = find_self_intersections(L.mesh, cap);
+  if (!found.complete) throw FaceSoupError(L.mesh.face_count(), cap, "the cluster's");
+  std::vector<std::pair<uint32_t, uint32_t>> pairs = std::move(found.pairs);
   s.input_intersecting_pairs = counted_pairs(L, pairs);
   s.seconds_diagnose = since(t0);
 

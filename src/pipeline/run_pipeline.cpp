@@ -611,6 +611,8 @@ RunResult run_pipeline(const std::string& input, const RunOptions& opt) {
     return run_stages(input, opt);
   } catch (const InputChangedError&) {
     throw;
+  } catch (const FaceSoupError& e) {
+    throw InputError(input + ": " + e.what());
   } catch (...) {
     if (take_read_fault(input))
       throw InputChangedError(input, "a read of it failed: it was truncated or the disk returned a read error");

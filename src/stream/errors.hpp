@@ -43,6 +43,19 @@ class InputChangedError : public IoError {
   std::string file_;
 };
 
+/// A mesh whose faces overlap in more pairs than the intersection search's cap
+/// (intersection_candidate_cap): most faces cross most others, a triangle soup rather than a
+/// scanned surface, and deciding every pair would be quadratic in the faces. `clean` refuses it.
+/// The message names no file (the library is given a mesh); the command adds the file's name.
+/// `whose` says whose faces they are ("its": the file's; a run's cluster says so).
+class FaceSoupError : public InputError {
+ public:
+  FaceSoupError(uint64_t faces, uint64_t cap, const std::string& whose = "its")
+      : InputError("more than " + std::to_string(cap) + " pairs of " + whose + " " + std::to_string(faces) +
+                   " faces overlap: a triangle soup, not a scanned surface; not cleaned (deciding "
+                   "every pair would take time quadratic in the faces)") {}
+};
+
 /// A mesh with face records but no usable triangle, which `clean` and `run` refuse as they refuse a
 /// point cloud: every record has fewer than 3 corners or a bad index (the reader drops those), or
 /// every triangle left has a corner at a NaN/Inf vertex (no part of the surface).
