@@ -41,8 +41,10 @@ std::string encode(std::FILE* f, const Image& image, const std::vector<png_bytep
     return error.empty() ? std::string("libpng failed") : error;
   }
   png_init_io(png, f);
-  // Fixed settings: the same picture always compresses to the same bytes.
-  png_set_compression_level(png, 6);
+  // Fixed settings: the same picture always compresses to the same bytes. Level 3, not zlib's
+  // default 6: a 1024x768 render compresses 3.5 times faster for 8 % more bytes (measured,
+  // docs/benchmarks.md), and zlib is serial per picture.
+  png_set_compression_level(png, 3);
   png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_ALL_FILTERS);
   png_set_IHDR(png, info, png_uint_32(image.width), png_uint_32(image.height), 8, PNG_COLOR_TYPE_RGB,
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);

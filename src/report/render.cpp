@@ -53,17 +53,21 @@ RenderScene::RenderScene(const IndexedMesh& mesh) : mesh_(mesh), impl_(std::make
   }
   vb[0] = vb[1] = vb[2] = 0;
   ib[0] = ib[1] = ib[2] = 0;
+  // One byte per vertex for the faces' test below: their corners are read in face order, and a
+  // byte array stays in cache where the positions (24 bytes a vertex) do not.
+  std::vector<uint8_t> finite(nv);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 1 << 16), [&](const auto& r) {
     for (std::size_t v = r.begin(); v < r.end(); ++v) {
       const double* p = &mesh.positions[3 * v];
-      for (int k = 0; k < 3; ++k) vb[3 * v + std::size_t(k)] = finite3(p) ? float(p[k] - impl_->origin[std::size_t(k)]) : 0.f;
+      finite[v] = finite3(p);
+      for (int k = 0; k < 3; ++k) vb[3 * v + std::size_t(k)] = finite[v] ? float(p[k] - impl_->origin[std::size_t(k)]) : 0.f;
     }
   });
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 1 << 16), [&](const auto& r) {
     for (std::size_t f = r.begin(); f < r.end(); ++f) {
       const uint32_t* t = &mesh.triangles[3 * f];
       bool ok = t[0] < nv && t[1] < nv && t[2] < nv;
-      for (int k = 0; k < 3 && ok; ++k) ok = finite3(&mesh.positions[3 * std::size_t(t[k])]);
+      for (int k = 0; k < 3 && ok; ++k) ok = finite[t[k]] != 0;
       // A face that must not be hit becomes a point, which Embree never hits.
       for (int k = 0; k < 3; ++k) ib[3 * f + std::size_t(k)] = ok ? t[k] : 0;
     }
