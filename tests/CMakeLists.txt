@@ -9,7 +9,10 @@ target_compile_definitions(gravifix_tests PRIVATE
 add_dependencies(gravifix_tests gravifix)
 # Preloaded into a child `gravifix` to make its input's pages unreadable (EIO) from an offset.
 add_library(gravifix_eio_shim MODULE shim/eio_input.cpp)
-target_compile_options(gravifix_eio_shim PRIVATE -fno-sanitize=all)
+# Never instrumented (a sanitized build's flags are directory-wide): preloaded into a sanitized
+# child it would otherwise drag its own sanitizer runtime in ahead of the child's.
+set_property(TARGET gravifix_eio_shim PROPERTY COMPILE_OPTIONS "")
+set_property(TARGET gravifix_eio_shim PROPERTY LINK_OPTIONS "")
 target_link_libraries(gravifix_eio_shim PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(gravifix_tests PRIVATE GRAVIFIX_EIO_SHIM="$<TARGET_FILE:gravifix_eio_shim>")
 add_dependencies(gravifix_tests gravifix_eio_shim)

@@ -83,6 +83,47 @@ TEST_CASE("a unit cube seen along an axis covers exactly its square of pixels", 
   CHECK(count_hits(scene.trace(wide, 200, 100)) == 2500);
 }
 
+TEST_CASE("every hit's face and barycentrics give a point on the pixel's ray, in any face order", "[render]") {
+  // The scene pairs consecutive faces into quads: the face and the corner weights it reports
+  // must be the face's own, whichever triangle of a quad the ray met, and faces alone too.
+  ScanSampleOptions so;
+  so.rows = 30;
+  so.cols = 50;
+  IndexedMesh sherd = make_scan_sample(so);
+  const bool shuffled = GENERATE(false, true);
+  if (shuffled) {  // no two consecutive faces share an edge any more: every face alone
+    const std::size_t nf = sherd.face_count();
+    std::vector<uint32_t> t(sherd.triangles.size());
+    for (std::size_t f = 0; f < nf; ++f) {
+      const std::size_t g = (f * 7919) % nf;
+      // corners rotated too, so the weights' mapping is checked for every corner order
+      for (int k = 0; k < 3; ++k) t[3 * f + std::size_t(k)] = sherd.triangles[3 * g + std::size_t((k + f) % 3)];
+    }
+    sherd.triangles = t;
+  }
+  RenderScene scene(sherd);
+  for (const View& v : principal_views(sherd, 160, 120)) {
+    const Hits h = scene.trace(v, 160, 120);
+    REQUIRE(count_hits(h) > 2000);
+    std::vector<uint32_t> pixel_of;
+    const std::vector<double> p = hit_points(h, sherd, &pixel_of);
+    const double px = 2 * v.half_width / 160, py = 2 * v.half_height / 120;
+    for (std::size_t k = 0; k < pixel_of.size(); ++k) {
+      const std::size_t i = pixel_of[k];
+      INFO("pixel " << i << " face " << h.face[i] << " u " << h.u[i] << " v " << h.v[i]);
+      REQUIRE(h.u[i] >= -1e-5f);
+      REQUIRE(h.v[i] >= -1e-5f);
+      REQUIRE(h.u[i] + h.v[i] <= 1 + 1e-5f);
+      const double d[3] = {p[3 * k] - v.center[0], p[3 * k + 1] - v.center[1], p[3 * k + 2] - v.center[2]};
+      const double sx = d[0] * v.right[0] + d[1] * v.right[1] + d[2] * v.right[2];
+      const double sy = d[0] * v.up[0] + d[1] * v.up[1] + d[2] * v.up[2];
+      const double x = (sx + v.half_width) / px - 0.5, y = (v.half_height - sy) / py - 0.5;
+      REQUIRE(std::abs(x - double(i % 160)) < 1e-3);
+      REQUIRE(std::abs(y - double(i / 160)) < 1e-3);
+    }
+  }
+}
+
 TEST_CASE("shading: a face towards the light is brighter than one at a slant; background stays", "[render]") {
   const IndexedMesh cube = unit_cube();
   RenderScene scene(cube);

@@ -19,10 +19,42 @@ bool finite3(const double* p) { return std::isfinite(p[0]) && std::isfinite(p[1]
 
 }  // namespace
 
+// The BVH's primitives are quads, each two faces that follow each other in the mesh and share an
+// edge (or one face alone): Embree's build, most of a picture's cost, takes half the primitives
+// (a scan's consecutive faces are nearly always such pairs). Embree treats a quad v0 v1 v2 v3 as
+// exactly the triangles (v0, v1, v3) and (v2, v3, v1), so a pair (a, b, c) + (d, c, b) is the
+// quad a b d c, and a face alone (a, b, c) is a b c c, whose second triangle has no area. A hit
+// reports the quad's parameters (u, v): the first triangle when u + v <= 1, with weights
+// (1 - u - v, u, v) on (v0, v1, v3); else the second, with weights (u + v - 1, 1 - u, 1 - v) on
+// (v2, v3, v1) (Embree's quad parametrisation, p0 + u (p1 - p0) + v (p3 - p0) on the first).
 struct RenderScene::Impl {
   RTCScene scene = nullptr;
   Vec3 origin{};  // the mesh's box centre: Embree's floats are relative to it (georeferenced scans)
+  std::vector<uint32_t> quad;       // 4 vertex indices per quad
+  std::vector<uint32_t> quad_face;  // per quad: the faces of its first and second triangle (kNoHit: none)
 };
+
+namespace {
+
+// The corner of face `a` (3 indices) that face `b` does not have, when the two share exactly an
+// edge; -1 otherwise.
+int corner_off_shared_edge(const uint32_t* a, const uint32_t* b) {
+  int off = -1, shared = 0;
+  for (int k = 0; k < 3; ++k) {
+    const bool in_b = a[k] == b[0] || a[k] == b[1] || a[k] == b[2];
+    shared += in_b;
+    if (!in_b) off = k;
+  }
+  return shared == 2 ? off : -1;
+}
+
+uint32_t corner_not_in(const uint32_t* b, const uint32_t* a) {
+  for (int k = 0; k < 3; ++k)
+    if (b[k] != a[0] && b[k] != a[1] && b[k] != a[2]) return b[k];
+  return b[0];
+}
+
+}  // namespace
 
 RenderScene::RenderScene(const IndexedMesh& mesh) : mesh_(mesh), impl_(std::make_unique<Impl>()) {
   const std::size_t nv = mesh.vertex_count(), nf = mesh.face_count();
@@ -41,18 +73,15 @@ RenderScene::RenderScene(const IndexedMesh& mesh) : mesh_(mesh), impl_(std::make
   // One picture traces under a million rays: the quick Morton build costs less than the rays it
   // would save (measured in docs/benchmarks.md).
   rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_LOW);
-  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_QUAD);
   auto* vb = static_cast<float*>(
       rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), std::max<std::size_t>(nv, 1)));
-  auto* ib = static_cast<uint32_t*>(
-      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), std::max<std::size_t>(nf, 1)));
-  if (!vb || !ib) {
+  if (!vb) {
     rtcReleaseGeometry(geom);
     rtcReleaseScene(impl_->scene);
     throw std::runtime_error("Embree could not allocate the render buffers");
   }
   vb[0] = vb[1] = vb[2] = 0;
-  ib[0] = ib[1] = ib[2] = 0;
   // One byte per vertex for the faces' test below: their corners are read in face order, and a
   // byte array stays in cache where the positions (24 bytes a vertex) do not.
   std::vector<uint8_t> finite(nv);
@@ -63,15 +92,37 @@ RenderScene::RenderScene(const IndexedMesh& mesh) : mesh_(mesh), impl_(std::make
       for (int k = 0; k < 3; ++k) vb[3 * v + std::size_t(k)] = finite[v] ? float(p[k] - impl_->origin[std::size_t(k)]) : 0.f;
     }
   });
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nf, 1 << 16), [&](const auto& r) {
-    for (std::size_t f = r.begin(); f < r.end(); ++f) {
-      const uint32_t* t = &mesh.triangles[3 * f];
-      bool ok = t[0] < nv && t[1] < nv && t[2] < nv;
-      for (int k = 0; k < 3 && ok; ++k) ok = finite[t[k]] != 0;
-      // A face that must not be hit becomes a point, which Embree never hits.
-      for (int k = 0; k < 3; ++k) ib[3 * f + std::size_t(k)] = ok ? t[k] : 0;
+  // A face that must not be hit (an index out of range, a corner at NaN/Inf, a repeated index:
+  // no area) is left out.
+  auto usable = [&](std::size_t f) {
+    const uint32_t* t = &mesh.triangles[3 * f];
+    if (t[0] >= nv || t[1] >= nv || t[2] >= nv || t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return false;
+    return finite[t[0]] && finite[t[1]] && finite[t[2]];
+  };
+  std::vector<uint32_t>& quad = impl_->quad;
+  std::vector<uint32_t>& quad_face = impl_->quad_face;
+  quad.reserve(2 * nf + 4);
+  quad_face.reserve(nf + 2);
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!usable(f)) continue;
+    const uint32_t* a = &mesh.triangles[3 * f];
+    const int k = f + 1 < nf && usable(f + 1) ? corner_off_shared_edge(a, a + 3) : -1;
+    if (k < 0) {
+      quad.insert(quad.end(), {a[0], a[1], a[2], a[2]});
+      quad_face.insert(quad_face.end(), {uint32_t(f), kNoHit});
+      continue;
     }
-  });
+    const uint32_t v0 = a[k], v1 = a[(k + 1) % 3], v3 = a[(k + 2) % 3];
+    quad.insert(quad.end(), {v0, v1, corner_not_in(a + 3, a), v3});
+    quad_face.insert(quad_face.end(), {uint32_t(f), uint32_t(f + 1)});
+    ++f;
+  }
+  if (quad.empty()) {  // Embree wants a buffer: one quad at a point, never hit
+    quad.assign(4, 0);
+    quad_face.assign(2, kNoHit);
+  }
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, quad.data(), 0, 4 * sizeof(uint32_t),
+                             quad.size() / 4);
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl_->scene, geom);
   rtcReleaseGeometry(geom);
@@ -115,9 +166,23 @@ Hits RenderScene::trace(const View& view, int width, int height) const {
         rtcIntersect1(impl_->scene, &ctx, &rh);
         if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
         const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-        h.face[i] = rh.hit.primID;
-        h.u[i] = rh.hit.u;
-        h.v[i] = rh.hit.v;
+        const uint32_t* q = &impl_->quad[4 * std::size_t(rh.hit.primID)];
+        const float u = rh.hit.u, v = rh.hit.v;
+        // A face alone has no second triangle: a u + v rounded past 1 on its far edge is its own.
+        const uint32_t* faces = &impl_->quad_face[2 * std::size_t(rh.hit.primID)];
+        const bool second = u + v > 1.0f && faces[1] != kNoHit;
+        const uint32_t f = faces[second ? 1 : 0];
+        if (f == kNoHit) continue;
+        // The weights on the hit triangle's quad corners, then on the face's own corners.
+        const uint32_t corner[3] = {second ? q[2] : q[0], second ? q[3] : q[1], second ? q[1] : q[3]};
+        const float weight[3] = {second ? u + v - 1.0f : 1.0f - u - v, second ? 1.0f - u : u, second ? 1.0f - v : v};
+        auto weight_of = [&](uint32_t vertex) {
+          return vertex == corner[0] ? weight[0] : vertex == corner[1] ? weight[1] : weight[2];
+        };
+        const uint32_t* t = &mesh_.triangles[3 * std::size_t(f)];
+        h.face[i] = f;
+        h.u[i] = weight_of(t[1]);
+        h.v[i] = weight_of(t[2]);
         h.depth[i] = rh.ray.tfar;
       }
     }
