@@ -38,20 +38,30 @@ struct Box {
   }
 };
 
-// One block of the file's faces as a compact mesh (its vertices renumbered in increasing order).
-IndexedMesh block_mesh(const MappedPly& in, const uint32_t* tris, std::size_t n) {
-  std::vector<uint32_t> ids(tris, tris + 3 * n);
-  std::sort(ids.begin(), ids.end());
-  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+constexpr uint32_t kUnseen = UINT32_MAX;
+
+// One block of the file's faces as a compact mesh, its vertices numbered in the order the faces
+// first use them. `local` (one entry per vertex of the file, kUnseen outside a call) maps the
+// file's ids to the block's and is reset before returning: one pass over the corners, where
+// sorting them and searching each (as this did) was a fifth of a 27M-face report's time.
+IndexedMesh block_mesh(const MappedPly& in, const uint32_t* tris, std::size_t n, std::vector<uint32_t>& local) {
+  std::vector<uint32_t> ids;
   IndexedMesh m;
+  m.triangles.resize(3 * n);
+  for (std::size_t i = 0; i < 3 * n; ++i) {
+    uint32_t& l = local[tris[i]];
+    if (l == kUnseen) {
+      l = uint32_t(ids.size());
+      ids.push_back(tris[i]);
+    }
+    m.triangles[i] = l;
+  }
   m.positions.resize(3 * ids.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, ids.size(), 4096), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i < r.end(); ++i) in.position(ids[i], &m.positions[3 * i]);
-  });
-  m.triangles.resize(3 * n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, 3 * n, 1 << 14), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i < r.end(); ++i)
-      m.triangles[i] = uint32_t(std::lower_bound(ids.begin(), ids.end(), tris[i]) - ids.begin());
+    for (std::size_t i = r.begin(); i < r.end(); ++i) {
+      in.position(ids[i], &m.positions[3 * i]);
+      local[ids[i]] = kUnseen;
+    }
   });
   return m;
 }
@@ -67,9 +77,10 @@ FileDistances distances_to_file_surface(const std::string& path, const std::vect
   for (std::size_t i = 0; i < np; ++i) run_box[i / kRun].add(&points[3 * i]);
   Box surface;
   MappedPly in(path, temp_dir);
+  std::vector<uint32_t> local(in.vertex_count(), kUnseen);
   in.for_each_triangle_block(
       [&](uint64_t, const uint32_t* tris, std::size_t n) {
-        const IndexedMesh block = block_mesh(in, tris, n);
+        const IndexedMesh block = block_mesh(in, tris, n, local);
         Box box;
         bool any = false;
         for (std::size_t f = 0; f < block.face_count(); ++f)

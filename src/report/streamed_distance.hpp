@@ -4,7 +4,7 @@
 // block gets its own distance index, and each point keeps a running minimum. Points are taken in
 // runs of consecutive ones (a picture's pixels, spatially coherent) with a box each: a run whose
 // box is farther from a block's box than its largest minimum is not looked at, nor a point farther
-// from it than its own minimum. Memory: one block and the points.
+// from it than its own minimum. Memory: one block, the points and 4 bytes per vertex of the file.
 #include <cstdint>
 #include <string>
 #include <vector>
