@@ -589,11 +589,14 @@ TEST_CASE("reliability: an input whose pages fail to read (EIO) stops run and cl
   REQUIRE(wait_for(spawn(run, tmp.file("err0.txt"))).code == 0);
   const auto before = file_contents(out);
   // Every page of the input from its middle on is unreadable (tests/shim/eio_input.cpp).
+  // In a sanitized build the shim comes before the sanitizer's runtime, which AddressSanitizer
+  // refuses unless told (the shim itself is never instrumented).
+  const char* asan = std::getenv("ASAN_OPTIONS");
   ChildSetup eio;
   eio.env = {{"LD_PRELOAD", GRAVIFIX_EIO_SHIM},
              {"GRAVIFIX_TEST_EIO_PATH", in},
              {"GRAVIFIX_TEST_EIO_FROM", std::to_string(fs::file_size(in) / 2)},
-             {"ASAN_OPTIONS", "verify_asan_link_order=0"}};
+             {"ASAN_OPTIONS", std::string(asan ? asan : "") + (asan && *asan ? ":" : "") + "verify_asan_link_order=0"}};
   const Finished f = wait_for(spawn(run, tmp.file("err.txt"), eio));
   INFO("run: " << f.err);
   CHECK(f.signal == 0);
