@@ -62,6 +62,20 @@ struct CleanIteration {
   /// pairs than the defects they replaced, so the loop undid that fill and stopped.
   uint64_t faces_undone = 0;
   double seconds = 0;
+
+  /// Adds another part's counts and seconds of the same iteration (`index` stays).
+  CleanIteration& operator+=(const CleanIteration& b) {
+    degenerate_faces += b.degenerate_faces;
+    topology_defects += b.topology_defects;
+    intersecting_pairs += b.intersecting_pairs;
+    faces_removed += b.faces_removed;
+    holes_filled += b.holes_filled;
+    faces_added += b.faces_added;
+    faces_undone += b.faces_undone;
+    vertices_added += b.vertices_added;
+    seconds += b.seconds;
+    return *this;
+  }
 };
 
 struct CleanLog {
@@ -107,6 +121,31 @@ struct CleanLog {
   std::vector<std::string> remaining;      // what the verification still found, one item each
   std::vector<StepTiming> timings;
 };
+
+/// Adds what a part of a mesh's clean removed, changed and filled (the counts of steps 1-2 that
+/// are per face or vertex, the pinches, the created holes and each iteration's counts): the sum
+/// over the clusters and the band of a split run. The input, the components, the natives and
+/// the verification are the whole mesh's, joined by the caller.
+inline void add_clean_counts(CleanLog& total, const CleanLog& c) {
+  total.repeated_index_faces_dropped += c.repeated_index_faces_dropped;
+  total.duplicate_faces_dropped += c.duplicate_faces_dropped;
+  total.nonmanifold_edge_faces_dropped += c.nonmanifold_edge_faces_dropped;
+  total.rim_edges_made_native += c.rim_edges_made_native;
+  total.nonmanifold_vertices_split += c.nonmanifold_vertices_split;
+  total.faces_flipped += c.faces_flipped;
+  total.nonorientable_faces_dropped += c.nonorientable_faces_dropped;
+  total.pinch_vertices += c.pinch_vertices;
+  total.pinch_faces_removed += c.pinch_faces_removed;
+  total.created_holes_filled += c.created_holes_filled;
+  total.filled_faces += c.filled_faces;
+  total.filled_vertices += c.filled_vertices;
+  for (const CleanIteration& it : c.iterations) {
+    if (total.iterations.size() < it.index) total.iterations.resize(it.index);
+    CleanIteration& t = total.iterations[it.index - 1];
+    t.index = it.index;
+    t += it;
+  }
+}
 
 struct CleanResult {
   IndexedMesh mesh;  // face_flags: bit 0 set on faces made by hole filling

@@ -50,6 +50,20 @@ struct DiagnoseScope {
   std::vector<std::pair<uint32_t, uint32_t>>* boundary_edges = nullptr;
 };
 
+/// Adds the counts a DiagnoseScope restricts (per vertex, edge and face, and the area): summing
+/// the scoped diagnoses of the parts gives the whole's. The global counts are left as they are.
+inline void add_scoped_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
+  a.boundary_edges += b.boundary_edges;
+  a.nonmanifold_edges += b.nonmanifold_edges;
+  a.nonmanifold_vertices += b.nonmanifold_vertices;
+  a.inconsistent_edges += b.inconsistent_edges;
+  a.degenerate_faces += b.degenerate_faces;
+  a.repeated_index_faces += b.repeated_index_faces;
+  a.duplicate_vertices += b.duplicate_vertices;
+  a.duplicate_faces += b.duplicate_faces;
+  a.area += b.area;
+}
+
 /// Computes every count of MeshDiagnosis. `timings`, when given, receives one entry per step.
 /// Faces must have in-range indices (the reader drops the others and counts them).
 MeshDiagnosis diagnose_mesh(const IndexedMesh& mesh, std::vector<StepTiming>* timings = nullptr,

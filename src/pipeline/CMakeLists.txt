@@ -1,14 +1,22 @@
 # The whole pipeline: partition, per-cluster clean and pre-simplification, stitching,
 # the global QEM pass and the levels. Depends on every other library; the CLI stays thin.
 add_library(gravifix_pipeline
-  levels.cpp
   run_pipeline.cpp
+  run_plan.cpp
+  partition_stage.cpp
+  cluster_stage.cpp
+  band_stage.cpp
+  stitch_stage.cpp
+  verify_stage.cpp
+  simplify_stage.cpp
+  levels_stage.cpp
+  run_report.cpp
+  levels.cpp
   kd_cells.cpp
   chunk_store.cpp
   partition.cpp
   component_join.cpp
-  cluster_stage.cpp
-  stitch_stage.cpp
+  local_mesh.cpp
   verify_output.cpp
   level_error.cpp
   stage_peak.cpp

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -54,5 +55,14 @@ class ChunkStore {
   std::vector<uint8_t> on_disk_;  // per cluster: its file was written (so it must be there to read)
   std::atomic<uint64_t> written_{0};
 };
+
+/// A cluster's records as the array of `T` they were appended as.
+template <class T>
+std::vector<T> read_records(const ChunkStore& store, uint32_t cluster) {
+  const std::vector<char> b = store.read(cluster);
+  std::vector<T> out(b.size() / sizeof(T));
+  if (!out.empty()) std::memcpy(out.data(), b.data(), out.size() * sizeof(T));
+  return out;
+}
 
 }  // namespace gravifix

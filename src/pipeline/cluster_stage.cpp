@@ -4,13 +4,22 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <atomic>
+#include <mutex>
 #include <unordered_set>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "id_rank.hpp"
 #include "levels.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/self_intersections.hpp"
+#include "run_plan.hpp"
+#include "run_report.hpp"
 #include "simplify/qem_simplify.hpp"
+#include "stage_peak.hpp"
+#include "verify_output.hpp"
 
 namespace gravifix {
 
@@ -18,98 +27,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-}  // namespace
-
-LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n, const std::vector<NewVertex>* created) {
-  LocalMesh L;
-  uint32_t lo = UINT32_MAX, hi = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) lo = std::min(lo, rec[i].v[k]), hi = std::max(hi, rec[i].v[k]);
-  IdRank rank(lo, hi);
-  for (std::size_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) rank.mark(rec[i].v[k]);
-  rank.finish();
-  std::vector<uint32_t>& gv = L.global_vertex;
-  gv = rank.ids();
-  IndexedMesh& m = L.mesh;
-  m.double_precision = mesh.double_precision();
-  m.positions.resize(3 * gv.size());
-  if (mesh.has_colors()) m.colors.resize(4 * gv.size());
-  if (mesh.has_quality()) m.quality.resize(gv.size());
-  const uint64_t nv = mesh.vertex_count();
-  uint64_t next_release = uint64_t(1) << 20;
-  for (std::size_t i = 0; i < gv.size(); ++i) {
-    // Ids ascend, so the file is read front to back: what is behind goes back every 1M vertex ids
-    // (the band's vertices span the whole file, a page each; they would all stay resident).
-    if (gv[i] >= next_release) {
-      mesh.release_pages();
-      next_release = uint64_t(gv[i]) + (uint64_t(1) << 20);
-    }
-    if (gv[i] >= nv) {
-      const NewVertex& x = created->at(gv[i] - nv);
-      std::memcpy(&m.positions[3 * i], x.p, sizeof x.p);
-      if (mesh.has_colors()) std::memcpy(&m.colors[4 * i], x.rgba, 4);
-      if (mesh.has_quality()) m.quality[i] = x.quality;
-      continue;
-    }
-    mesh.position(gv[i], &m.positions[3 * i]);
-    if (mesh.has_colors()) mesh.color(gv[i], &m.colors[4 * i]);
-    if (mesh.has_quality()) m.quality[i] = mesh.quality(gv[i]);
-  }
-  m.triangles.resize(3 * n);
-  L.global_face.resize(n);
-  L.ghost.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int k = 0; k < 3; ++k)
-      m.triangles[3 * i + k] = rank(rec[i].v[k]);
-    L.global_face[i] = rec[i].index();
-    L.ghost[i] = rec[i].ghost() ? 1 : 0;
-  }
-  return L;
-}
-
-std::vector<uint8_t> counted_vertices(const LocalMesh& L) {
-  const std::size_t nv = L.global_vertex.size();
-  std::vector<uint32_t> lowest(nv, UINT32_MAX);
-  std::vector<uint8_t> owned(nv, 0);
-  for (std::size_t f = 0; f < L.global_face.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t v = L.mesh.triangles[3 * f + k];
-      if (L.global_face[f] < lowest[v]) lowest[v] = L.global_face[f], owned[v] = !L.ghost[f];
-    }
-  return owned;
-}
-
-uint64_t counted_pairs(const LocalMesh& L, const std::vector<std::pair<uint32_t, uint32_t>>& pairs) {
-  uint64_t n = 0;
-  for (auto [a, b] : pairs) n += !L.ghost[L.global_face[a] < L.global_face[b] ? a : b];
-  return n;
-}
-
-std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
-                                        std::vector<NewVertex>& created) {
-  std::vector<uint32_t> gid(r.mesh.vertex_count());
-  std::vector<uint8_t> taken(global_vertex.size(), 0);
-  for (std::size_t u = 0; u < gid.size(); ++u) {
-    const uint32_t o = r.original_vertex[u];
-    if (o != kNoVertex && !taken[o]) {
-      taken[o] = 1;
-      gid[u] = global_vertex[o];
-      continue;
-    }
-    NewVertex x{};
-    std::memcpy(x.p, &r.mesh.positions[3 * u], sizeof x.p);
-    if (r.mesh.has_colors()) std::memcpy(x.rgba, &r.mesh.colors[4 * u], 4);
-    else x.rgba[0] = x.rgba[1] = x.rgba[2] = x.rgba[3] = 255;
-    x.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
-    gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(created.size());
-    created.push_back(x);
-  }
-  return gid;
-}
-
-namespace {
 
 // Whether a vertex of the local mesh has a NaN or Inf coordinate.
 bool has_nonfinite_vertex(const LocalMesh& L) {
@@ -436,6 +353,107 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   }
   s.seconds_simplify = since(t0);
   return s;
+}
+
+namespace {
+
+// The scan's clean log from the clusters' and the partition's: the input's diagnosis (each element
+// counted once; shells and loops joined globally), what the clusters changed, and the components
+// (a single cluster's clean saw them whole; a split scan's partition joined and selected them).
+CleanLog sum_clusters(uint64_t nv, const PartitionStats& ps, std::vector<ClusterSummary>& summaries) {
+  CleanLog total;
+  MeshDiagnosis& din = total.input;
+  din.vertices = nv;
+  din.faces = ps.faces.triangles;
+  din.shells = ps.shells;
+  din.invalid_vertices = ps.nonfinite_vertices;
+  std::vector<std::pair<uint32_t, uint32_t>> input_boundary;
+  for (ClusterSummary& s : summaries) {
+    add_scoped_counts(din, s.input);
+    total.input_intersecting_pairs += s.input_intersecting_pairs;
+    input_boundary.insert(input_boundary.end(), s.input_boundary.begin(), s.input_boundary.end());
+    s.input_boundary = {};
+    add_clean_counts(total, s.clean);
+  }
+  din.duplicate_vertices = ps.vertices_welded;
+  din.boundary_loops = count_edge_loops(input_boundary);
+  total.vertices_welded = ps.vertices_welded;
+  total.invalid_vertices_dropped = ps.nonfinite_vertices;
+  total.invalid_faces_dropped = ps.faces.invalid_faces + ps.faces_at_nonfinite;
+  for (const auto& [faces, area] : ps.dropped_components) total.removed_components.push_back({faces, area});
+  if (summaries.size() == 1) {
+    const CleanLog& c = summaries[0].clean;
+    total.components_in = c.components_in;
+    total.components_joined = c.components_joined;
+    total.vertices_snapped = c.vertices_snapped;
+    total.join_tolerance = c.join_tolerance;
+    total.median_edge_length = c.median_edge_length;
+    total.removed_components.insert(total.removed_components.end(), c.removed_components.begin(),
+                                    c.removed_components.end());
+  } else {
+    total.components_in = ps.shells;
+    total.components_joined = ps.components_joined;
+    total.vertices_snapped = ps.vertices_snapped;
+    total.join_tolerance = ps.join_tolerance;
+    total.median_edge_length = ps.median_edge_length;
+  }
+  return total;
+}
+
+}  // namespace
+
+ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter& report) {
+  const auto t0 = Clock::now();
+  const MappedPly& in = run.in();
+  const uint32_t nc = part.cells->cell_count();
+  const ClusterPlan plan = run.plan.cluster_plan(nc);
+  const std::string& folder = run.temp_path();
+  const std::size_t buf = std::max<std::size_t>(1 << 16, run.plan.buffer_bytes / (4 * std::max<uint32_t>(1, nc)));
+  ClusterOutputs o;
+  o.full = std::make_unique<ChunkStore>(folder, "full", nc, buf);
+  o.pre = std::make_unique<ChunkStore>(folder, "pre", nc, buf);
+  o.band = std::make_unique<ChunkStore>(folder, "band", nc, buf);
+  o.rim = std::make_unique<ChunkStore>(folder, "rim", nc, 1 << 16);
+  o.created = std::make_unique<ChunkStore>(folder, "created", nc, 1 << 16);
+  o.native = std::make_unique<ChunkStore>(folder, "native", nc, 1 << 16);
+  const ClusterStores stores = o.stores();
+  o.summaries.resize(nc);
+  std::atomic<uint32_t> done{0};
+  std::mutex progress_lock;
+  report.progress("clusters", 0, nc);
+  tbb::task_arena arena(static_cast<int>(run.plan.in_flight));
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, nc, 1), [&](const tbb::blocked_range<uint32_t>& range) {
+      for (uint32_t c = range.begin(); c < range.end(); ++c) {
+        // Isolated: a thread waiting inside the cluster's own parallel loops must not start
+        // another cluster, or more clusters than planned would be in memory at once.
+        tbb::this_task_arena::isolate([&] { o.summaries[c] = process_cluster(in, part, c, plan, stores); });
+        part.chunks->remove(c);
+        trim_heap();
+        in.release_pages();  // the vertices it read; others fault in again from the page cache
+        const uint32_t d = ++done;
+        std::lock_guard<std::mutex> lock(progress_lock);
+        // After the clusters, the rest of a run took about 1.7x the cluster stage (27M faces,
+        // docs/benchmarks.md): the estimate of the whole run follows from the clusters' pace.
+        const double el = since(t0);
+        report.predict_total((report.elapsed() - el) + el / d * nc * 2.7);
+        report.progress("clusters", d, nc);
+      }
+    });
+  });
+  for (ChunkStore* st : {o.full.get(), o.pre.get(), o.band.get(), o.rim.get(), o.created.get(), o.native.get()}) st->flush();
+  in.release_pages();
+  in.check_unchanged();
+  o.created_per_cluster.resize(nc);
+  for (uint32_t c = 0; c < nc; ++c) o.created_per_cluster[c] = o.summaries[c].created_vertices;
+  o.seconds = since(t0);
+  report.step("clusters", o.seconds, JsonFields().add("clusters", nc).add("in_flight", run.plan.in_flight), take_stage_peak());
+  for (const ClusterSummary& s : o.summaries)
+    report.routine("cluster", s.seconds_load + s.seconds_diagnose + s.seconds_clean + s.seconds_simplify, to_json(s));
+  if (nc > 1 || run.plan.fixed_cluster_faces)
+    for (const ClusterSummary& s : o.summaries) report.log() << log_text(s);
+  o.log = sum_clusters(run.plan.vertices, part.stats, o.summaries);
+  return o;
 }
 
 }  // namespace gravifix

@@ -1,33 +1,21 @@
 #pragma once
-// Stage 3 of `run`: one cluster, cleaned and pre-simplified on its own (run in parallel over the
-// clusters). The cluster's mesh is its own faces plus the ghosts around them; faces within two
-// rings of a vertex that another cluster's faces also use are frozen: the clean loop leaves them
-// as they are and they go to the border band, cleaned after all clusters (band_stage). The rest —
-// the interior — is cleaned here, written at full resolution, and pre-simplified with the vertices
-// it shares with the band locked.
+// Stage 3 of `run` (docs/run.md): clean the clusters, each on its own and in parallel. A
+// cluster's mesh is its own faces plus the ghosts around them; faces within two rings of a vertex
+// that another cluster's faces also use are frozen: the clean loop leaves them as they are and
+// they go to the border band, cleaned after all clusters (stage 4, band_stage.hpp). The rest — the
+// interior — is cleaned here, written at full resolution, and pre-simplified with the vertices it
+// shares with the band locked.
 #include <cstdint>
+#include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
+#include "local_mesh.hpp"
 #include "mesh/clean.hpp"
 #include "partition.hpp"
 
 namespace gravifix {
-
-/// A face of a stage's output. Vertex ids are global input ids, or kNewVertex | k for the k-th
-/// vertex this cluster created (inside a filled patch, or a copy made by splitting a vertex).
-struct OutFace {
-  uint32_t v[3];
-  uint32_t filled;
-  static constexpr uint32_t kNewVertex = 0x80000000u;
-};
-static_assert(sizeof(OutFace) == 16);
-
-struct NewVertex {
-  double p[3];
-  uint8_t rgba[4];
-  float quality;
-};
 
 /// Where the clusters' outputs go (one ChunkStore entry per cluster).
 struct ClusterStores {
@@ -65,28 +53,22 @@ struct ClusterSummary {
 ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uint32_t cluster,
                                const ClusterPlan& plan, const ClusterStores& out);
 
-/// The local mesh of a list of face records: vertices in ascending global id (so the lowest local
-/// id is the lowest global id), positions, colours and quality read from `mesh`, or for ids at or
-/// above its vertex count from `created` (vertices the clusters made).
-struct LocalMesh {
-  IndexedMesh mesh;
-  std::vector<uint32_t> global_vertex;   // per local vertex
-  std::vector<uint32_t> global_face;     // per local face (record index, ghost bit cleared)
-  std::vector<uint8_t> ghost;            // per local face
+/// What stage 3 leaves for the band and the stitch: the clusters' chunk stores and summaries, and
+/// the scan's clean log as far as the clusters and the partition know it.
+struct ClusterOutputs {
+  std::unique_ptr<ChunkStore> full, pre, band, rim, created, native;
+  std::vector<ClusterSummary> summaries;
+  std::vector<uint64_t> created_per_cluster;
+  CleanLog log;
+  double seconds = 0;
+  ClusterStores stores() const { return {full.get(), pre.get(), band.get(), rim.get(), created.get(), native.get()}; }
 };
-LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* records, std::size_t n,
-                     const std::vector<NewVertex>* created = nullptr);
 
-/// Global ids of a clean result's vertices: its input vertex's global id, or kNewVertex | k for
-/// the k-th vertex appended to `created` — patch vertices, and split copies (the first result
-/// vertex standing for an input vertex keeps its id).
-std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
-                                        std::vector<NewVertex>& created);
+class RunReporter;
+struct RunInput;
 
-/// Counting rules shared by the input diagnosis and the output verification: a face counts in
-/// its owner; a vertex in the owner of its lowest-indexed face (every face at a vertex is visible
-/// wherever one of them is owned); a pair of intersecting faces in the owner of the lower one.
-std::vector<uint8_t> counted_vertices(const LocalMesh& local);
-uint64_t counted_pairs(const LocalMesh& local, const std::vector<std::pair<uint32_t, uint32_t>>& pairs);
+/// Stage 3: every cluster of `part` through process_cluster, `in_flight` at a time (each chunk
+/// removed once read). Logs each cluster and sums their counts into ClusterOutputs::log.
+ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter& report);
 
 }  // namespace gravifix

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <chrono>
+#include <filesystem>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -313,6 +314,24 @@ void remake_levels_below(std::vector<SimplifyLevel>& levels, std::size_t k, cons
     next.seconds = levels[i].seconds;
     levels[i] = std::move(next);
   }
+}
+
+std::string LevelOutput::path(uint64_t target) const {
+  if (stem.empty()) return "";
+  return (std::filesystem::path(folder) / (stem + "_" + level_name(target) + ".ply")).string();
+}
+
+std::vector<LevelOutcome> make_levels(SimplifyResult& r, const SimplifyOptions& options, const LevelOutput& out,
+                                      const SurfaceComparer* reference, const LevelHooks& hooks) {
+  std::vector<LevelOutcome> outcomes;
+  for (std::size_t i = 0; i < r.levels.size(); ++i) {
+    if (hooks.before) hooks.before(i);
+    SimplifyLevel& level = r.levels[i];
+    outcomes.push_back(finish_level(reference, level, out.path(level.target), out.source_name, out.index_map));
+    if (outcomes.back().repaired) remake_levels_below(r.levels, i, options);
+    if (hooks.after) hooks.after(i, outcomes.back());
+  }
+  return outcomes;
 }
 
 }  // namespace gravifix

@@ -4,6 +4,7 @@
 // error against the full-resolution mesh, and the atomic write with `int orig_index`.
 // Shared by `simplify` and `run`, so both write identical levels.
 #include <cstdint>
+#include <functional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -63,5 +64,25 @@ SimplifyResult simplify_levels(const IndexedMesh& mesh, const SimplifyOptions& o
 /// `options` with its targets replaced), so every level stays nested in the next finer one. A
 /// target the repaired level is already at or below becomes a copy of it (not reached).
 void remake_levels_below(std::vector<SimplifyLevel>& levels, std::size_t k, const SimplifyOptions& options);
+
+/// Where make_levels writes: folder/stem_1M.ply and so on; an empty stem writes no file.
+struct LevelOutput {
+  std::string folder, stem;
+  std::string source_name;                           // named in each file's comment
+  const std::vector<uint32_t>* index_map = nullptr;  // as finish_level's
+  std::string path(uint64_t target) const;
+};
+
+/// Called before level i is finished, and after with its outcome.
+struct LevelHooks {
+  std::function<void(std::size_t)> before;
+  std::function<void(std::size_t, const LevelOutcome&)> after;
+};
+
+/// Every level of `result` in order through finish_level (measured against `reference` when
+/// given), the coarser ones made again after a repair (remake_levels_below with `options`): the
+/// level loop of `run`, `simplify` and the library's simplify.
+std::vector<LevelOutcome> make_levels(SimplifyResult& result, const SimplifyOptions& options, const LevelOutput& out,
+                                      const SurfaceComparer* reference, const LevelHooks& hooks = {});
 
 }  // namespace gravifix

@@ -10,8 +10,10 @@
 #include "id_rank.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/union_find.hpp"
-#include "stream/ply_writer.hpp"
+#include "run_plan.hpp"
+#include "run_report.hpp"
 #include "stage_peak.hpp"
+#include "stream/ply_writer.hpp"
 #include "vertex_bits.hpp"
 
 namespace gravifix {
@@ -21,166 +23,46 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-template <class T>
-std::vector<T> read_all(const ChunkStore& store, uint32_t c) {
-  const std::vector<char> b = store.read(c);
-  std::vector<T> out(b.size() / sizeof(T));
-  if (!out.empty()) std::memcpy(out.data(), b.data(), out.size() * sizeof(T));
-  return out;
-}
+// Every stage's faces with global vertex ids, in output order: cell by cell, its interior then
+// its share of the band. The input pages a cell's faces read go back after it.
+struct OutputFaces {
+  const MappedPly& in;
+  uint32_t nc;
+  const BandResult& band;
+  uint64_t nv = in.vertex_count();
+  uint64_t total = nv + band.created.size();  // input and created vertices
 
-}  // namespace
-
-StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_t nc, const ClusterStores& st,
-                              const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
-                              const std::string& clean_path, const std::vector<std::string>& comments) {
-  StitchResult R;
-  const uint64_t nv = in.vertex_count();
-
-  // --- new vertex ids: after the input's, cluster by cluster, then the band's ------------------------
-  auto t0 = Clock::now();
-  std::vector<uint64_t> base(nc + 1, 0);
-  std::vector<NewVertex> created;
-  for (uint32_t c = 0; c < nc; ++c) {
-    base[c] = created.size();
-    auto v = read_all<NewVertex>(*st.created, c);
-    if (v.size() != created_per_cluster[c]) throw std::logic_error("run: created-vertex chunk of a cluster is short");
-    created.insert(created.end(), v.begin(), v.end());
-  }
-  base[nc] = created.size();
-  auto resolve_cluster = [&](uint32_t id, uint32_t c) -> uint32_t {
-    return (id & OutFace::kNewVertex) ? static_cast<uint32_t>(nv + base[c] + (id & ~OutFace::kNewVertex)) : id;
-  };
-
-  // --- the band: every cluster's frozen faces, with the interior faces at its rim as frozen ghosts
-  // (so the band sees whole fans at the rim vertices and can change any band face) ---------------------
-  std::vector<OutFace> band_out;        // vertex ids: global, or kNewVertex | k among band_created
-  std::vector<uint32_t> band_cell;      // per band_out face: the kd cell of its centroid
-  std::vector<NewVertex> band_created;
-  std::vector<uint32_t> band_native;    // native half-edges a pinch exposed in the band, ids as in band_out
-  std::unordered_set<uint64_t> unnative;  // edges (global ids) of faces the band removed at pinches
-  {
-    std::vector<FaceRecord> recs;
-    std::vector<uint32_t> rim;
-    for (uint32_t c = 0; c < nc; ++c) {
-      for (FaceRecord f : read_all<FaceRecord>(*st.band, c)) {
-        for (uint32_t& v : f.v) v = resolve_cluster(v, c);
-        recs.push_back(f);
-      }
-      auto v = read_all<uint32_t>(*st.rim, c);
-      rim.insert(rim.end(), v.begin(), v.end());
-    }
-    std::sort(rim.begin(), rim.end());
-    rim.erase(std::unique(rim.begin(), rim.end()), rim.end());
-    R.band_faces = recs.size();
-    R.band_rim_vertices = rim.size();
-    if (!recs.empty()) {
-      uint32_t serial = 0;
-      for (FaceRecord& f : recs) f.face = serial++;
-      for (uint32_t c = 0; c < nc && !rim.empty(); ++c)
-        for (const OutFace& f : read_all<OutFace>(*st.full, c)) {
-          if (!std::binary_search(rim.begin(), rim.end(), f.v[0]) && !std::binary_search(rim.begin(), rim.end(), f.v[1]) &&
-              !std::binary_search(rim.begin(), rim.end(), f.v[2]))
-            continue;
-          recs.push_back({serial++ | FaceRecord::kGhost,
-                          {resolve_cluster(f.v[0], c), resolve_cluster(f.v[1], c), resolve_cluster(f.v[2], c)}});
-        }
-      LocalMesh L = local_mesh(in, recs.data(), recs.size(), &created);
-      recs.clear();
-      recs.shrink_to_fit();
-      for (uint8_t g : L.ghost) R.band_frozen_faces += g;
-      CleanOptions co;
-      co.max_iterations = max_iterations;
-      co.frozen_faces = &L.ghost;
-      co.keep_all_components = true;
-      co.verify = false;
-      CleanResult r = clean_mesh(L.mesh, co);
-      R.band_clean = r.log;
-      const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created);
-      // The clusters reported the native edges as they tagged them. The band may have widened a
-      // native hole at a pinch on a wall since: the edges of the faces it removed there are no
-      // longer native, and the edges that exposed are.
-      for (auto [a, b] : r.native_exposed)
-        if (!(gid[a] & OutFace::kNewVertex) && !(gid[b] & OutFace::kNewVertex)) band_native.insert(band_native.end(), {gid[a], gid[b]});
-      for (uint32_t o : r.pinch_removed_faces) {
-        if (L.ghost[o]) continue;
-        for (int k = 0; k < 3; ++k)
-          unnative.insert(edge_key(L.global_vertex[L.mesh.triangles[3 * std::size_t(o) + k]],
-                                   L.global_vertex[L.mesh.triangles[3 * std::size_t(o) + (k + 1) % 3]]));
-      }
-      for (auto [a, b] : r.native_edges)  // still native after the band: kept
-        if (!(gid[a] & OutFace::kNewVertex) && !(gid[b] & OutFace::kNewVertex)) unnative.erase(edge_key(gid[a], gid[b]));
-      for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
-        const uint32_t o = r.original_face[f];
-        if (o != kNoVertex && L.ghost[o]) continue;  // an interior face: written with its cluster
-        OutFace of{};
-        double centre[3] = {0, 0, 0};
-        for (int k = 0; k < 3; ++k) {
-          const uint32_t u = r.mesh.triangles[3 * f + k];
-          of.v[k] = gid[u];
-          for (int a = 0; a < 3; ++a) centre[a] += r.mesh.positions[3 * std::size_t(u) + a] / 3.0;
-        }
-        of.filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
-        band_out.push_back(of);
-        band_cell.push_back(std::isfinite(centre[0] + centre[1] + centre[2]) ? cells.cell_of(centre) : 0);
-      }
-    }
-  }
-  // The band's faces are written with the cell of their centroid, after its interior: the clean
-  // file's faces then follow the cells, and with vertices numbered by first use, a block of faces
-  // reads a compact range of vertices (the band last would reach across the whole file).
-  std::vector<std::size_t> band_start(nc + 1, 0);
-  {
-    std::vector<uint32_t> at(band_out.size());
-    for (std::size_t i = 0; i < at.size(); ++i) at[i] = static_cast<uint32_t>(i);
-    std::stable_sort(at.begin(), at.end(), [&](uint32_t a, uint32_t b) { return band_cell[a] < band_cell[b]; });
-    std::vector<OutFace> sorted(band_out.size());
-    for (std::size_t i = 0; i < at.size(); ++i) {
-      sorted[i] = band_out[at[i]];
-      ++band_start[std::min(band_cell[at[i]], nc - 1) + 1];
-    }
-    band_out.swap(sorted);
-    for (uint32_t c = 0; c < nc; ++c) band_start[c + 1] += band_start[c];
-    std::vector<uint32_t>().swap(band_cell);
-  }
-  R.band_created_vertices = band_created.size();
-  R.seconds_band = since(t0);
-  R.peak_band = take_stage_peak();
-  trim_heap();
-  t0 = Clock::now();
-  created.insert(created.end(), band_created.begin(), band_created.end());
-  band_created.clear();
-  const uint64_t total = nv + created.size();
-  if (total >= OutFace::kNewVertex) throw std::length_error(in.path() + ": too many vertices for 31-bit ids");
-  auto resolve = resolve_cluster;
-  auto position = [&](uint32_t g, double p[3]) {
+  uint32_t resolve(uint32_t id, uint32_t c) const { return global_id(band, nv, id, c); }
+  void position(uint32_t g, double p[3]) const {
     if (g < nv) in.position(g, p);
-    else std::memcpy(p, created[g - nv].p, 3 * sizeof(double));
-  };
-  // Every stage's faces, in output order: cell by cell, its interior then its share of the band.
-  // The input pages a cell's faces read go back after it.
-  auto for_each_face = [&](const ChunkStore& store, auto&& fn) {
+    else std::memcpy(p, band.created[g - nv].p, 3 * sizeof(double));
+  }
+  template <class Fn>
+  void for_each(const ChunkStore& store, Fn&& fn) const {
     for (uint32_t c = 0; c < nc; ++c) {
-      for (const OutFace& f : read_all<OutFace>(store, c)) fn(f, c);
-      for (std::size_t i = band_start[c]; i < band_start[c + 1]; ++i) fn(band_out[i], nc);
+      for (const OutFace& f : read_records<OutFace>(store, c)) fn(f, c);
+      for (std::size_t i = band.cell_start[c]; i < band.cell_start[c + 1]; ++i) fn(band.out[i], nc);
       in.release_pages();
     }
-  };
+  }
+};
 
-  // --- components ---------------------------------------------------------------------------------
-  UnionFind uf(total);
-  for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
-    uf.unite(resolve(f.v[0], c), resolve(f.v[1], c));
-    uf.unite(resolve(f.v[0], c), resolve(f.v[2], c));
+// Components by union-find over every output face; the largest by area (the lower root on a tie)
+// is kept, the others are listed largest first. Returns the kept component as a bit per vertex.
+VertexBits keep_largest_component(const OutputFaces& F, const ChunkStore& full, StitchResult& R) {
+  UnionFind uf(F.total);
+  F.for_each(full, [&](const OutFace& f, uint32_t c) {
+    uf.unite(F.resolve(f.v[0], c), F.resolve(f.v[1], c));
+    uf.unite(F.resolve(f.v[0], c), F.resolve(f.v[2], c));
   });
   std::unordered_map<uint32_t, std::pair<double, uint64_t>> comp;  // root -> (area, faces)
-  for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
+  F.for_each(full, [&](const OutFace& f, uint32_t c) {
     double p[3][3];
-    for (int k = 0; k < 3; ++k) position(resolve(f.v[k], c), p[k]);
+    for (int k = 0; k < 3; ++k) F.position(F.resolve(f.v[k], c), p[k]);
     const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
     const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
     const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    auto& e = comp[uf.find(resolve(f.v[0], c))];
+    auto& e = comp[uf.find(F.resolve(f.v[0], c))];
     e.first += 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     ++e.second;
   });
@@ -189,93 +71,98 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   for (const auto& [r, e] : comp)
     if (largest == kNoVertex || e.first > comp[largest].first || (e.first == comp[largest].first && r < largest))
       largest = r;
-  {
-    std::vector<std::pair<double, uint64_t>> dropped;
-    for (const auto& [r, e] : comp)
-      if (r != largest) dropped.push_back(e);
-    std::sort(dropped.begin(), dropped.end(), [](const auto& a, const auto& b) {
-      return a.first != b.first ? a.first > b.first : a.second > b.second;
-    });
-    for (const auto& [area, faces] : dropped) R.dropped.push_back({faces, area});
-  }
-  // The kept component as a bit per vertex: the union-find (4 B per vertex) goes before the
-  // output ids (4 B per vertex) come.
-  VertexBits kept(total);
-  for (uint64_t g = 0; g < total; ++g)
+  std::vector<std::pair<double, uint64_t>> dropped;
+  for (const auto& [r, e] : comp)
+    if (r != largest) dropped.push_back(e);
+  std::sort(dropped.begin(), dropped.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second > b.second;
+  });
+  for (const auto& [area, faces] : dropped) R.dropped.push_back({faces, area});
+  // A bit per vertex: the union-find (4 B per vertex) goes before the output ids (4 B) come.
+  VertexBits kept(F.total);
+  for (uint64_t g = 0; g < F.total; ++g)
     if (uf.find(static_cast<uint32_t>(g)) == largest) kept.set(g);
-  uf = UnionFind(0);
-  auto kept_face = [&](const OutFace& f, uint32_t c) { return kept[resolve(f.v[0], c)]; };
-  // Clean vertex ids by first use in the output's face order (see band_start); the writer walks
-  // the faces again in the same order and writes each vertex at its first use.
-  std::vector<uint32_t> out_id(total, kNoVertex);
-  for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
-    if (!kept_face(f, c)) return;
+  return kept;
+}
+
+// Clean vertex ids by first use in the output's face order (BandResult::cell_start); the writer
+// walks the faces again in the same order and writes each vertex at its first use.
+std::vector<uint32_t> number_by_first_use(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
+                                          StitchResult& R) {
+  std::vector<uint32_t> out_id(F.total, kNoVertex);
+  F.for_each(full, [&](const OutFace& f, uint32_t c) {
+    if (!kept[F.resolve(f.v[0], c)]) return;
     ++R.clean_faces;
     R.filled_faces += f.filled != 0;
     for (int k = 0; k < 3; ++k) {
-      const uint32_t g = resolve(f.v[k], c);
+      const uint32_t g = F.resolve(f.v[k], c);
       if (out_id[g] == kNoVertex) out_id[g] = static_cast<uint32_t>(R.clean_vertices++);
     }
   });
-  R.seconds_components = since(t0);
+  return out_id;
+}
 
-  // --- the clean mesh, streamed -----------------------------------------------------------------------
-  t0 = Clock::now();
-  {
-    PlyLayout layout;
-    layout.vertices = R.clean_vertices;
-    layout.faces = R.clean_faces;
-    layout.double_precision = in.double_precision();
-    layout.colors = in.has_colors();
-    layout.quality = in.has_quality();
-    layout.face_flags = true;
-    WriteOptions wo;
-    wo.comments = comments;
-    PlyStreamWriter w(clean_path, layout, wo);
-    VertexBits written(total);
-    uint64_t next = 0;
-    for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
-      if (!kept_face(f, c)) return;
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t g = resolve(f.v[k], c);
-        if (written[g]) continue;
-        written.set(g);
-        if (out_id[g] != next++) throw std::logic_error("run: clean vertex order differs between passes");
-        double p[3];
-        uint8_t rgba[4] = {255, 255, 255, 255};
-        float q = 0;
-        if (g < nv) {
-          in.position(g, p);
-          if (layout.colors) in.color(g, rgba);
-          if (layout.quality) q = in.quality(g);
-        } else {
-          const NewVertex& x = created[g - nv];
-          std::memcpy(p, x.p, sizeof p);
-          std::memcpy(rgba, x.rgba, 4);
-          q = x.quality;
-        }
-        w.vertex(p, rgba, q);
+// The clean mesh, streamed: binary, the input's precision, colours and quality, the `filled` flag.
+void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept, const std::vector<uint32_t>& out_id,
+                 const std::string& clean_path, const std::vector<std::string>& comments, const StitchResult& R) {
+  const MappedPly& in = F.in;
+  PlyLayout layout;
+  layout.vertices = R.clean_vertices;
+  layout.faces = R.clean_faces;
+  layout.double_precision = in.double_precision();
+  layout.colors = in.has_colors();
+  layout.quality = in.has_quality();
+  layout.face_flags = true;
+  WriteOptions wo;
+  wo.comments = comments;
+  PlyStreamWriter w(clean_path, layout, wo);
+  VertexBits written(F.total);
+  uint64_t next = 0;
+  F.for_each(full, [&](const OutFace& f, uint32_t c) {
+    if (!kept[F.resolve(f.v[0], c)]) return;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t g = F.resolve(f.v[k], c);
+      if (written[g]) continue;
+      written.set(g);
+      if (out_id[g] != next++) throw std::logic_error("run: clean vertex order differs between passes");
+      double p[3];
+      uint8_t rgba[4] = {255, 255, 255, 255};
+      float q = 0;
+      if (g < F.nv) {
+        in.position(g, p);
+        if (layout.colors) in.color(g, rgba);
+        if (layout.quality) q = in.quality(g);
+      } else {
+        const NewVertex& x = F.band.created[g - F.nv];
+        std::memcpy(p, x.p, sizeof p);
+        std::memcpy(rgba, x.rgba, 4);
+        q = x.quality;
       }
-    });
-    for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
-      if (!kept_face(f, c)) return;
-      const uint32_t v[3] = {out_id[resolve(f.v[0], c)], out_id[resolve(f.v[1], c)], out_id[resolve(f.v[2], c)]};
-      w.face(v, static_cast<uint8_t>(f.filled));
-    });
-    in.check_unchanged();  // not renamed into place when made from a changed input
-    w.commit();
-  }
+      w.vertex(p, rgba, q);
+    }
+  });
+  F.for_each(full, [&](const OutFace& f, uint32_t c) {
+    if (!kept[F.resolve(f.v[0], c)]) return;
+    const uint32_t v[3] = {out_id[F.resolve(f.v[0], c)], out_id[F.resolve(f.v[1], c)], out_id[F.resolve(f.v[2], c)]};
+    w.face(v, static_cast<uint8_t>(f.filled));
+  });
+  in.check_unchanged();  // not renamed into place when made from a changed input
+  w.commit();
   in.release_pages();
-  R.seconds_write = since(t0);
+}
 
-  // --- native edges in clean ids ---------------------------------------------------------------------
-  for (uint32_t c = 0; c <= nc; ++c) {  // c == nc: the band's
-    const auto e = c < nc ? read_all<uint32_t>(*st.native, c) : band_native;
+// The native edges the clusters tagged, corrected by the band (BandResult::unnative, ::native),
+// in clean ids.
+void native_edges_in_clean_ids(const OutputFaces& F, const ChunkStore& native, const std::vector<uint32_t>& out_id,
+                               StitchResult& R) {
+  const std::unordered_set<uint64_t>& unnative = F.band.unnative;
+  for (uint32_t c = 0; c <= F.nc; ++c) {  // c == nc: the band's
+    const auto e = c < F.nc ? read_records<uint32_t>(native, c) : F.band.native;
     for (std::size_t i = 0; i + 1 < e.size(); i += 2) {
-      if (c < nc && !unnative.empty() && !(e[i] & OutFace::kNewVertex) && !(e[i + 1] & OutFace::kNewVertex) &&
+      if (c < F.nc && !unnative.empty() && !(e[i] & OutFace::kNewVertex) && !(e[i + 1] & OutFace::kNewVertex) &&
           unnative.count(edge_key(e[i], e[i + 1])))
         continue;
-      const uint32_t a = out_id[resolve(e[i], c)], b = out_id[resolve(e[i + 1], c)];
+      const uint32_t a = out_id[F.resolve(e[i], c)], b = out_id[F.resolve(e[i + 1], c)];
       // Undirected: a cluster tags an edge in the winding its face had then, and the band may
       // flip that face later for a consistent orientation (a flap stored twice on a rim, through
       // 1000-face clusters: its two native edges were then "missing" and "open" at once).
@@ -284,14 +171,18 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   }
   std::sort(R.native_edges.begin(), R.native_edges.end());
   R.native_edges.erase(std::unique(R.native_edges.begin(), R.native_edges.end()), R.native_edges.end());
+}
 
-  // --- the stitched pre-simplified mesh ---------------------------------------------------------------
-  t0 = Clock::now();
+// The pre-simplified interiors and the band joined in memory, vertices in ascending global id:
+// the global pass's input.
+void stitch_presimplified(const OutputFaces& F, const ChunkStore& pre, const VertexBits& kept,
+                          const std::vector<uint32_t>& out_id, StitchResult& R) {
+  const MappedPly& in = F.in;
   std::vector<uint32_t> tris;  // global ids first
   std::vector<uint8_t> flags;
-  for_each_face(*st.pre, [&](const OutFace& f, uint32_t c) {
-    if (!kept_face(f, c)) return;
-    for (int k = 0; k < 3; ++k) tris.push_back(resolve(f.v[k], c));
+  F.for_each(pre, [&](const OutFace& f, uint32_t c) {
+    if (!kept[F.resolve(f.v[0], c)]) return;
+    for (int k = 0; k < 3; ++k) tris.push_back(F.resolve(f.v[k], c));
     flags.push_back(static_cast<uint8_t>(f.filled));
   });
   IdRank rank(tris.empty() ? 1 : *std::min_element(tris.begin(), tris.end()),
@@ -308,13 +199,13 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
     const uint32_t g = ids[i];
     if (g >= next_release) in.release_pages(), next_release = std::size_t(g) + (std::size_t(1) << 20);  // ids ascend
-    position(g, &S.positions[3 * i]);
-    if (g < nv) {
+    F.position(g, &S.positions[3 * i]);
+    if (g < F.nv) {
       if (in.has_colors()) in.color(g, &S.colors[4 * i]);
       if (in.has_quality()) S.quality[i] = in.quality(g);
     } else {
-      if (in.has_colors()) std::memcpy(&S.colors[4 * i], created[g - nv].rgba, 4);
-      if (in.has_quality()) S.quality[i] = created[g - nv].quality;
+      if (in.has_colors()) std::memcpy(&S.colors[4 * i], F.band.created[g - F.nv].rgba, 4);
+      if (in.has_quality()) S.quality[i] = F.band.created[g - F.nv].quality;
     }
     R.stitched_clean_index[i] = out_id[g];
   }
@@ -322,7 +213,39 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   S.triangles = std::move(tris);
   S.face_flags = std::move(flags);
   in.release_pages();
+}
+
+}  // namespace
+
+StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& clusters, const BandResult& band,
+                              CleanLog& clean, RunReporter& report) {
+  const MappedPly& in = run.in();
+  const uint32_t nc = static_cast<uint32_t>(clusters.summaries.size());
+  const ClusterStores st = clusters.stores();
+  const std::string& clean_path = run.files.clean_path;
+  const std::vector<std::string> comments = {
+      "gravifix run: clean mesh of " + run.files.name,
+      "face property 'filled' = 1 marks faces made by filling holes that cleaning created"};
+  StitchResult R;
+  const OutputFaces F{in, nc, band};
+  if (F.total >= OutFace::kNewVertex) throw std::length_error(in.path() + ": too many vertices for 31-bit ids");
+  auto t0 = Clock::now();
+  const VertexBits kept = keep_largest_component(F, *st.full, R);
+  const std::vector<uint32_t> out_id = number_by_first_use(F, *st.full, kept, R);
+  R.seconds_components = since(t0);
+  t0 = Clock::now();
+  write_clean(F, *st.full, kept, out_id, clean_path, comments, R);
+  R.seconds_write = since(t0);
+  native_edges_in_clean_ids(F, *st.native, out_id, R);
+  t0 = Clock::now();
+  stitch_presimplified(F, *st.pre, kept, out_id, R);
   R.seconds_stitch = since(t0);
+  trim_heap();
+  clean.removed_components.insert(clean.removed_components.end(), R.dropped.begin(), R.dropped.end());
+  report.step("stitch and write clean", R.seconds_components + R.seconds_write + R.seconds_stitch, to_json(R, clean_path),
+              take_stage_peak());
+  report.log() << "stitched: " << R.components << " component(s), kept the largest: " << R.clean_vertices
+               << " vertices, " << R.clean_faces << " faces -> " << clean_path << "\n";
   return R;
 }
 

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <mutex>
 
-#include "cluster_stage.hpp"
+#include "local_mesh.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/union_find.hpp"
 #include "partition.hpp"
@@ -62,15 +62,7 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
     const MeshDiagnosis x = diagnose_mesh(L.mesh, nullptr, &scope);
     const uint64_t si = counted_pairs(L, find_self_intersections(L.mesh).pairs);
     std::lock_guard<std::mutex> lock(merge);
-    d.boundary_edges += x.boundary_edges;
-    d.nonmanifold_edges += x.nonmanifold_edges;
-    d.nonmanifold_vertices += x.nonmanifold_vertices;
-    d.inconsistent_edges += x.inconsistent_edges;
-    d.degenerate_faces += x.degenerate_faces;
-    d.repeated_index_faces += x.repeated_index_faces;
-    d.duplicate_vertices += x.duplicate_vertices;
-    d.duplicate_faces += x.duplicate_faces;
-    d.area += x.area;
+    add_scoped_counts(d, x);
     out.intersecting_pairs += si;
     for (auto [a, b] : be) {
       const uint32_t ga = L.global_vertex[a], gb = L.global_vertex[b];

@@ -192,6 +192,14 @@ void write_text_atomic(const std::string& path, const std::string& text) {
   f.commit();
 }
 
+void make_output_folder(const std::string& dir) {
+  if (dir.empty() || std::filesystem::is_directory(dir)) return;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    throw IoError(dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
+}
+
 struct PlyStreamWriter::Impl {
   AtomicFile file;
   explicit Impl(const std::string& path) : file(path) {}
