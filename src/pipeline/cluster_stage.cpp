@@ -103,103 +103,148 @@ std::vector<uint32_t> faces_at_open_holes(const IndexedMesh& input, const CleanR
 
 }  // namespace
 
-ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uint32_t c, const ClusterPlan& plan,
-                               const ClusterStores& out) {
-  ClusterSummary s;
-  s.cluster = c;
-  auto t0 = Clock::now();
-  LocalMesh L;
-  std::vector<char> bytes = part.chunks->read(c);
-  L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
-  std::size_t nv = L.global_vertex.size(), nf = L.global_face.size();
-  for (uint8_t g : L.ghost) s.ghost_faces += g;
-  s.owned_faces = nf - s.ghost_faces;
-  s.seconds_load = since(t0);
-  if (nf == 0) return s;
+namespace {
 
-  // Frozen: ghosts, and own faces within two rings of a vertex another cluster's faces use.
-  std::vector<uint8_t> shared(nv, 0), near(nv, 0), frozen(nf, 0);
-  for (std::size_t v = 0; v < nv; ++v) shared[v] = part.shared[L.global_vertex[v]];
-  const uint32_t* T = L.mesh.triangles.data();
+// One cluster's work, step by step in the order process_cluster runs them; each step leaves what
+// the next one reads as a member, and the large arrays go as soon as no later step needs them
+// (two clusters are in flight, and the pre-simplification is the largest allocation).
+class ClusterWork {
+ public:
+  ClusterWork(const MappedPly& mesh, const Partition& part, uint32_t c, const ClusterPlan& plan, const ClusterStores& out)
+      : mesh_(mesh), part_(part), c_(c), plan_(plan), out_(out) {
+    s_.cluster = c;
+  }
+  ClusterSummary run();
+
+ private:
+  void load();
+  void freeze();
+  void diagnose_input();
+  void hand_nonfinite_faces();
+  void clean();
+  void write_created_and_natives();
+  void split_band_and_interior();
+  void pre_simplify();
+  bool to_band(std::size_t f) const {
+    const uint32_t o = r_.original_face[f];
+    return (o != kNoVertex && frozen_[o]) || (!r_.face_deferred.empty() && r_.face_deferred[f]);
+  }
+  void append_pre(const IndexedMesh& m, const std::vector<uint32_t>* original_index);
+
+  const MappedPly& mesh_;
+  const Partition& part_;
+  const uint32_t c_;
+  const ClusterPlan& plan_;
+  const ClusterStores& out_;
+  ClusterSummary s_;
+  std::vector<char> bytes_;       // the cluster's records, until the NaN faces are handed over
+  LocalMesh L_;
+  std::vector<uint8_t> frozen_;   // per local face
+  std::vector<uint8_t> cv_;       // counted vertices (per local vertex)
+  std::vector<std::pair<uint32_t, uint32_t>> pairs_;  // the input's intersecting pairs
+  std::unordered_set<uint64_t> handed_edges_;   // of faces handed over: their edges are not native
+  std::unordered_set<uint32_t> handed_corners_;  // their finite corners (global ids): band rim
+  CleanResult r_;
+  std::vector<uint32_t> gid_;     // per result vertex: global id or OutFace::kNewVertex | k
+  std::vector<NewVertex> created_;
+  IndexedMesh interior_;
+  std::vector<uint32_t> interior_gid_;  // per interior vertex
+  std::vector<uint8_t> locked_;   // per interior vertex: shared with the band
+  std::vector<OutFace> full_;     // the interior at full resolution
+};
+
+void ClusterWork::load() {
+  const auto t0 = Clock::now();
+  bytes_ = part_.chunks->read(c_);
+  L_ = local_mesh(mesh_, reinterpret_cast<const FaceRecord*>(bytes_.data()), bytes_.size() / sizeof(FaceRecord));
+  for (uint8_t g : L_.ghost) s_.ghost_faces += g;
+  s_.owned_faces = L_.global_face.size() - s_.ghost_faces;
+  s_.seconds_load = since(t0);
+}
+
+// Frozen: ghosts, and own faces within two rings of a vertex another cluster's faces use.
+void ClusterWork::freeze() {
+  const std::size_t nv = L_.global_vertex.size(), nf = L_.global_face.size();
+  std::vector<uint8_t> shared(nv, 0), near(nv, 0);
+  frozen_.assign(nf, 0);
+  for (std::size_t v = 0; v < nv; ++v) shared[v] = part_.shared[L_.global_vertex[v]];
+  const uint32_t* T = L_.mesh.triangles.data();
   for (std::size_t f = 0; f < nf; ++f)
     if (shared[T[3 * f]] || shared[T[3 * f + 1]] || shared[T[3 * f + 2]])
       near[T[3 * f]] = near[T[3 * f + 1]] = near[T[3 * f + 2]] = 1;
   for (std::size_t f = 0; f < nf; ++f) {
-    frozen[f] = L.ghost[f] || near[T[3 * f]] || near[T[3 * f + 1]] || near[T[3 * f + 2]];
-    s.frozen_faces += frozen[f] && !L.ghost[f];
+    frozen_[f] = L_.ghost[f] || near[T[3 * f]] || near[T[3 * f + 1]] || near[T[3 * f + 2]];
+    s_.frozen_faces += frozen_[f] && !L_.ghost[f];
   }
+}
 
-  // The input's diagnosis, each element counted in one cluster only.
-  t0 = Clock::now();
-  std::vector<uint8_t> cv = counted_vertices(L);
+// The input's diagnosis, each element counted in one cluster only.
+void ClusterWork::diagnose_input() {
+  const auto t0 = Clock::now();
+  const std::size_t nf = L_.global_face.size();
+  cv_ = counted_vertices(L_);
   std::vector<uint8_t> cf(nf);
-  for (std::size_t f = 0; f < nf; ++f) cf[f] = !L.ghost[f];
+  for (std::size_t f = 0; f < nf; ++f) cf[f] = !L_.ghost[f];
   DiagnoseScope scope;
-  scope.counted_vertex = &cv;
+  scope.counted_vertex = &cv_;
   scope.counted_face = &cf;
-  scope.boundary_edges = &s.input_boundary;
-  s.input = diagnose_mesh(L.mesh, nullptr, &scope);
-  for (auto& [a, b] : s.input_boundary) a = L.global_vertex[a], b = L.global_vertex[b];
-  std::vector<std::pair<uint32_t, uint32_t>> pairs = find_self_intersections(L.mesh).pairs;
-  s.input_intersecting_pairs = counted_pairs(L, pairs);
-  s.seconds_diagnose = since(t0);
+  scope.boundary_edges = &s_.input_boundary;
+  s_.input = diagnose_mesh(L_.mesh, nullptr, &scope);
+  for (auto& [a, b] : s_.input_boundary) a = L_.global_vertex[a], b = L_.global_vertex[b];
+  pairs_ = find_self_intersections(L_.mesh).pairs;
+  s_.input_intersecting_pairs = counted_pairs(L_, pairs_);
+  s_.seconds_diagnose = since(t0);
+}
 
-  std::unordered_set<uint64_t> handed_edges;  // of faces handed over: their edges are not native
-  std::unordered_set<uint32_t> handed_corners;  // their finite corners (global ids): band rim
-  // A face at a NaN/Inf vertex is removed by every clean that holds it, and the hole refilled: on
-  // the border (frozen, or a ghost) two clusters would both do it. Every such face goes to the
-  // band as it is (once, from its owner), and the cluster goes on without it: the faces around
-  // one NaN vertex are placed by their finite corners and can fall into different clusters, and
-  // a hole is only closed by a pass that removed all of them (one that removed some left an
-  // outline through the NaN vertex, which no patch can use: seen as an open 3-edge hole).
-  if (!plan.single && has_nonfinite_vertex(L)) {
-    const FaceRecord* rec = reinterpret_cast<const FaceRecord*>(bytes.data());
-    std::vector<FaceRecord> keep;
-    std::vector<uint8_t> keep_frozen;
-    bool removed = false;
-    for (std::size_t f = 0; f < nf; ++f) {
-      bool finite = true;
-      for (int k = 0; k < 3; ++k) {
-        const double* p = &L.mesh.positions[3 * std::size_t(L.mesh.triangles[3 * f + k])];
-        finite &= std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
-      }
-      if (!finite) {
-        if (!L.ghost[f]) out.band->append(c, &rec[f], sizeof rec[f]), ++s.band_faces;
-        for (int k = 0; k < 3; ++k) {
-          handed_edges.insert(edge_key(rec[f].v[k], rec[f].v[(k + 1) % 3]));
-          const double* p = &L.mesh.positions[3 * std::size_t(L.mesh.triangles[3 * f + k])];
-          if (std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])) handed_corners.insert(rec[f].v[k]);
-        }
-        removed = true;
-        continue;
-      }
+// A face at a NaN/Inf vertex is removed by every clean that holds it, and the hole refilled: on
+// the border (frozen, or a ghost) two clusters would both do it. Every such face goes to the band
+// as it is (once, from its owner), and the cluster goes on without it: the faces around one NaN
+// vertex are placed by their finite corners and can fall into different clusters, and a hole is
+// only closed by a pass that removed all of them (one that removed some left an outline through
+// the NaN vertex, which no patch can use: an open 3-edge hole).
+void ClusterWork::hand_nonfinite_faces() {
+  if (plan_.single || !has_nonfinite_vertex(L_)) return;
+  const FaceRecord* rec = reinterpret_cast<const FaceRecord*>(bytes_.data());
+  const std::size_t nf = L_.global_face.size();
+  auto finite_corner = [&](std::size_t f, int k) {
+    const double* p = &L_.mesh.positions[3 * std::size_t(L_.mesh.triangles[3 * f + k])];
+    return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+  };
+  std::vector<FaceRecord> keep;
+  std::vector<uint8_t> keep_frozen;
+  bool removed = false;
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (finite_corner(f, 0) && finite_corner(f, 1) && finite_corner(f, 2)) {
       keep.push_back(rec[f]);
-      keep_frozen.push_back(frozen[f]);
+      keep_frozen.push_back(frozen_[f]);
+      continue;
     }
-    if (removed) {
-      L = local_mesh(mesh, keep.data(), keep.size());
-      frozen.swap(keep_frozen);
-      nv = L.global_vertex.size();
-      nf = L.global_face.size();
-      T = L.mesh.triangles.data();
-      pairs = find_self_intersections(L.mesh).pairs;
-      cv = counted_vertices(L);  // the native-edge rule below indexes the new local mesh
+    if (!L_.ghost[f]) out_.band->append(c_, &rec[f], sizeof rec[f]), ++s_.band_faces;
+    for (int k = 0; k < 3; ++k) {
+      handed_edges_.insert(edge_key(rec[f].v[k], rec[f].v[(k + 1) % 3]));
+      if (finite_corner(f, k)) handed_corners_.insert(rec[f].v[k]);
     }
+    removed = true;
   }
-  bytes.clear();
-  bytes.shrink_to_fit();
+  if (!removed) return;
+  L_ = local_mesh(mesh_, keep.data(), keep.size());
+  frozen_.swap(keep_frozen);
+  pairs_ = find_self_intersections(L_.mesh).pairs;
+  cv_ = counted_vertices(L_);  // the native-edge rule indexes the new local mesh
+}
 
-  t0 = Clock::now();
+void ClusterWork::clean() {
+  const auto t0 = Clock::now();
   CleanOptions co;
-  co.max_iterations = plan.max_iterations;
-  co.input_pairs = &pairs;
+  co.max_iterations = plan_.max_iterations;
+  co.input_pairs = &pairs_;
   co.verify = false;
-  if (!plan.single) {
-    co.frozen_faces = &frozen;
+  if (!plan_.single) {
+    co.frozen_faces = &frozen_;
     co.keep_all_components = true;
     co.defer_blocked_defects = true;
   }
-  CleanResult r = clean_mesh(L.mesh, co);
+  r_ = clean_mesh(L_.mesh, co);
   // A created hole the loop left open (it undid a fill whose patches met the surface in more
   // pairs than the defects they replaced: its frozen border kept it from removing more) can be
   // closed by no later pass: its faces are interior, and the band would see only the part of its
@@ -207,152 +252,166 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
   // refilled the same way every iteration). Its input faces go to the band as they were, with
   // two rings: the cluster is cleaned again with them frozen. (A second try for a hole that
   // opens elsewhere then.)
-  for (int round = 0; round < 2 && !plan.single && loop_may_have_left_holes(r.log); ++round) {
-    const std::vector<uint32_t> hand = faces_at_open_holes(L.mesh, r);
+  for (int round = 0; round < 2 && !plan_.single && loop_may_have_left_holes(r_.log); ++round) {
+    const std::vector<uint32_t> hand = faces_at_open_holes(L_.mesh, r_);
     if (hand.empty()) break;
-    for (uint32_t f : hand) frozen[f] = 1;
-    s.handed_open_hole_faces += hand.size();
-    r = clean_mesh(L.mesh, co);
+    for (uint32_t f : hand) frozen_[f] = 1;
+    s_.handed_open_hole_faces += hand.size();
+    r_ = clean_mesh(L_.mesh, co);
   }
-  s.clean = r.log;
-  pairs.clear();
-  pairs.shrink_to_fit();
-  s.seconds_clean = since(t0);
+  s_.clean = r_.log;
+  std::vector<std::pair<uint32_t, uint32_t>>().swap(pairs_);
+  s_.seconds_clean = since(t0);
+}
 
-  const std::size_t rv = r.mesh.vertex_count(), rf = r.mesh.face_count();
-  std::vector<NewVertex> created;
-  std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, created);
-  s.created_vertices = created.size();
-  if (!created.empty()) out.created->append(c, created.data(), created.size() * sizeof(NewVertex));
-
-  // Native edges this cluster counts (its counted vertex rule on the lower end).
-  {
-    std::vector<uint32_t> pairs_out;
-    for (auto [a, b] : r.native_edges) {
-      const uint32_t oa = r.original_vertex[a], ob = r.original_vertex[b];
-      if (oa == kNoVertex || ob == kNoVertex) continue;
-      const uint32_t lower = L.global_vertex[oa] < L.global_vertex[ob] ? oa : ob;
-      if (!cv[lower]) continue;
-      if (!handed_edges.empty() && handed_edges.count(edge_key(L.global_vertex[oa], L.global_vertex[ob]))) continue;
-      pairs_out.push_back(gid[a]);
-      pairs_out.push_back(gid[b]);
-    }
-    if (!pairs_out.empty()) out.native->append(c, pairs_out.data(), pairs_out.size() * sizeof(uint32_t));
+// The vertices the clean made, and the native edges this cluster counts (its counted-vertex rule
+// on the lower end).
+void ClusterWork::write_created_and_natives() {
+  gid_ = result_vertex_ids(r_, L_.global_vertex, created_);
+  s_.created_vertices = created_.size();
+  if (!created_.empty()) out_.created->append(c_, created_.data(), created_.size() * sizeof(NewVertex));
+  std::vector<uint32_t> pairs_out;
+  for (auto [a, b] : r_.native_edges) {
+    const uint32_t oa = r_.original_vertex[a], ob = r_.original_vertex[b];
+    if (oa == kNoVertex || ob == kNoVertex) continue;
+    const uint32_t lower = L_.global_vertex[oa] < L_.global_vertex[ob] ? oa : ob;
+    if (!cv_[lower]) continue;
+    if (!handed_edges_.empty() && handed_edges_.count(edge_key(L_.global_vertex[oa], L_.global_vertex[ob]))) continue;
+    pairs_out.push_back(gid_[a]);
+    pairs_out.push_back(gid_[b]);
   }
+  if (!pairs_out.empty()) out_.native->append(c_, pairs_out.data(), pairs_out.size() * sizeof(uint32_t));
+}
 
-  // Split the result into band faces (frozen, unchanged) and the interior.
-  IndexedMesh interior;
-  std::vector<uint32_t> interior_gid;          // per interior vertex
+// The result split into band faces (frozen, unchanged; deferred) and the interior, written at full
+// resolution; the interior's vertices on the band's rim are locked.
+void ClusterWork::split_band_and_interior() {
+  const std::size_t rv = r_.mesh.vertex_count(), rf = r_.mesh.face_count();
+  const IndexedMesh& m = r_.mesh;
   std::vector<uint32_t> to_interior(rv, kNoVertex);
   std::vector<uint8_t> in_band(rv, 0);
-  auto to_band = [&](std::size_t f) {
-    const uint32_t o = r.original_face[f];
-    return (o != kNoVertex && frozen[o]) || (!r.face_deferred.empty() && r.face_deferred[f]);
-  };
   for (std::size_t f = 0; f < rf; ++f) {
-    const uint32_t o = r.original_face[f];
-    if (!to_band(f) || (o != kNoVertex && L.ghost[o])) continue;
-    FaceRecord rec{o != kNoVertex ? L.global_face[o] : 0, {gid[r.mesh.triangles[3 * f]], gid[r.mesh.triangles[3 * f + 1]], gid[r.mesh.triangles[3 * f + 2]]}};
-    out.band->append(c, &rec, sizeof rec);
-    for (int k = 0; k < 3; ++k) in_band[r.mesh.triangles[3 * f + k]] = 1;
-    ++s.band_faces;
+    const uint32_t o = r_.original_face[f];
+    if (!to_band(f) || (o != kNoVertex && L_.ghost[o])) continue;
+    FaceRecord rec{o != kNoVertex ? L_.global_face[o] : 0, {gid_[m.triangles[3 * f]], gid_[m.triangles[3 * f + 1]], gid_[m.triangles[3 * f + 2]]}};
+    out_.band->append(c_, &rec, sizeof rec);
+    for (int k = 0; k < 3; ++k) in_band[m.triangles[3 * f + k]] = 1;
+    ++s_.band_faces;
   }
   // The corners of handed faces are on the band's rim: the faces around them go to the band as
   // ghosts (the hole the band opens is closed against them) and they stay out of pre-simplification.
-  if (!handed_corners.empty())
+  if (!handed_corners_.empty())
     for (std::size_t u = 0; u < rv; ++u)
-      if (!(gid[u] & OutFace::kNewVertex) && handed_corners.count(gid[u])) in_band[u] = 1;
-  std::vector<OutFace> full;
+      if (!(gid_[u] & OutFace::kNewVertex) && handed_corners_.count(gid_[u])) in_band[u] = 1;
   for (std::size_t f = 0; f < rf; ++f) {
     if (to_band(f)) continue;
     OutFace of{};
     for (int k = 0; k < 3; ++k) {
-      const uint32_t u = r.mesh.triangles[3 * f + k];
-      of.v[k] = gid[u];
+      const uint32_t u = m.triangles[3 * f + k];
+      of.v[k] = gid_[u];
       if (to_interior[u] == kNoVertex) {
-        to_interior[u] = static_cast<uint32_t>(interior_gid.size());
-        interior_gid.push_back(gid[u]);
-        interior.positions.insert(interior.positions.end(), &r.mesh.positions[3 * u], &r.mesh.positions[3 * u] + 3);
-        if (r.mesh.has_colors())
-          interior.colors.insert(interior.colors.end(), &r.mesh.colors[4 * u], &r.mesh.colors[4 * u] + 4);
-        if (!r.mesh.quality.empty()) interior.quality.push_back(r.mesh.quality[u]);
+        to_interior[u] = static_cast<uint32_t>(interior_gid_.size());
+        interior_gid_.push_back(gid_[u]);
+        interior_.positions.insert(interior_.positions.end(), &m.positions[3 * u], &m.positions[3 * u] + 3);
+        if (m.has_colors()) interior_.colors.insert(interior_.colors.end(), &m.colors[4 * u], &m.colors[4 * u] + 4);
+        if (!m.quality.empty()) interior_.quality.push_back(m.quality[u]);
       }
-      interior.triangles.push_back(to_interior[u]);
+      interior_.triangles.push_back(to_interior[u]);
     }
-    of.filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
-    interior.face_flags.push_back(static_cast<uint8_t>(of.filled));
-    full.push_back(of);
+    of.filled = m.face_flags.empty() ? 0 : m.face_flags[f];
+    interior_.face_flags.push_back(static_cast<uint8_t>(of.filled));
+    full_.push_back(of);
   }
-  s.interior_faces = full.size();
-  if (!full.empty()) out.full->append(c, full.data(), full.size() * sizeof(OutFace));
+  s_.interior_faces = full_.size();
+  if (!full_.empty()) out_.full->append(c_, full_.data(), full_.size() * sizeof(OutFace));
+  locked_.assign(interior_gid_.size(), 0);
+  std::vector<uint32_t> rim;
+  for (std::size_t u = 0; u < rv; ++u)
+    if (in_band[u] && to_interior[u] != kNoVertex) {
+      locked_[to_interior[u]] = 1;
+      rim.push_back(gid_[u]);
+    }
+  s_.rim_vertices = rim.size();
+  if (!rim.empty()) out_.rim->append(c_, rim.data(), rim.size() * sizeof(uint32_t));
+}
 
-  std::vector<uint8_t> locked(interior_gid.size(), 0);
-  {
-    std::vector<uint32_t> rim;
-    for (std::size_t u = 0; u < rv; ++u)
-      if (in_band[u] && to_interior[u] != kNoVertex) {
-        locked[to_interior[u]] = 1;
-        rim.push_back(gid[u]);
-      }
-    s.rim_vertices = rim.size();
-    if (!rim.empty()) out.rim->append(c, rim.data(), rim.size() * sizeof(uint32_t));
+// The interior's faces in global ids as the pre-simplified output: `m` is the interior itself
+// (no `original_index`) or a level of it.
+void ClusterWork::append_pre(const IndexedMesh& m, const std::vector<uint32_t>* original_index) {
+  std::vector<OutFace> pre(m.face_count());
+  for (std::size_t f = 0; f < pre.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = m.triangles[3 * f + k];
+      pre[f].v[k] = interior_gid_[original_index ? (*original_index)[u] : u];
+    }
+    pre[f].filled = m.face_flags.empty() ? 0 : m.face_flags[f];
   }
-  r = CleanResult();
+  if (!pre.empty()) out_.pre->append(c_, pre.data(), pre.size() * sizeof(OutFace));
+}
 
-  // Pre-simplification of the interior, the shared vertices locked. What the clean needed goes
-  // first: the QEM pass is the cluster's largest allocation, and two clusters are in flight.
-  t0 = Clock::now();
-  s.pre_vertices_in = s.pre_vertices_out = interior_gid.size();
+// Pre-simplification of the interior, the shared vertices locked, to the plan's ratio.
+void ClusterWork::pre_simplify() {
+  const auto t0 = Clock::now();
+  s_.pre_vertices_in = s_.pre_vertices_out = interior_gid_.size();
   const uint64_t target = std::max<uint64_t>(
-      s.rim_vertices + 4, static_cast<uint64_t>(plan.keep_ratio * double(interior_gid.size())));
-  const bool simplify = plan.keep_ratio < 1.0 && target < interior_gid.size();
-  if (!simplify && !full.empty()) out.pre->append(c, full.data(), full.size() * sizeof(OutFace));
-  L = LocalMesh();
-  for (auto* a : {&shared, &near, &frozen, &cv, &cf, &in_band}) std::vector<uint8_t>().swap(*a);
-  std::vector<uint32_t>().swap(to_interior);
-  std::vector<uint32_t>().swap(gid);
-  std::vector<NewVertex>().swap(created);
-  std::vector<OutFace>().swap(full);
-  handed_edges = {};
+      s_.rim_vertices + 4, static_cast<uint64_t>(plan_.keep_ratio * double(interior_gid_.size())));
+  const bool simplify = plan_.keep_ratio < 1.0 && target < interior_gid_.size();
+  if (!simplify && !full_.empty()) out_.pre->append(c_, full_.data(), full_.size() * sizeof(OutFace));
+  std::vector<OutFace>().swap(full_);
   bool simplified = false;
   if (simplify) {
-    const MeshDiagnosis d = diagnose_mesh(interior);
+    const MeshDiagnosis d = diagnose_mesh(interior_);
     if (d.nonmanifold_edges || d.nonmanifold_vertices || d.inconsistent_edges) {
-      s.pre_skipped_not_manifold = true;  // QEM needs a manifold; the global pass gets it as is
+      s_.pre_skipped_not_manifold = true;  // QEM needs a manifold; the global pass gets it as is
     } else {
       SimplifyOptions so;
       so.targets = {target};
-      so.locked = &locked;
-      SimplifyResult sr = simplify_levels(interior, so);  // guarded where collapses would cross
-      s.pre_guarded_faces = sr.guarded_faces;
-      s.pre_guard_rejections = sr.rejections.intersection;
+      so.locked = &locked_;
+      SimplifyResult sr = simplify_levels(interior_, so);  // guarded where collapses would cross
+      s_.pre_guarded_faces = sr.guarded_faces;
+      s_.pre_guard_rejections = sr.rejections.intersection;
       if (!sr.levels.empty()) {
         const SimplifyLevel& lv = sr.levels.front();
-        std::vector<OutFace> pre(lv.mesh.face_count());
-        for (std::size_t f = 0; f < pre.size(); ++f) {
-          for (int k = 0; k < 3; ++k) pre[f].v[k] = interior_gid[lv.original_index[lv.mesh.triangles[3 * f + k]]];
-          pre[f].filled = lv.mesh.face_flags.empty() ? 0 : lv.mesh.face_flags[f];
-        }
-        s.pre_vertices_out = lv.mesh.vertex_count();
-        s.pre_faces = pre.size();
-        if (!pre.empty()) out.pre->append(c, pre.data(), pre.size() * sizeof(OutFace));
+        append_pre(lv.mesh, &lv.original_index);
+        s_.pre_vertices_out = lv.mesh.vertex_count();
+        s_.pre_faces = lv.mesh.face_count();
         simplified = true;
       }
     }
   }
   if (!simplified) {
-    s.pre_faces = s.interior_faces;
-    if (simplify) {  // not done after all: the interior as it is
-      std::vector<OutFace> pre(interior.face_count());
-      for (std::size_t f = 0; f < pre.size(); ++f) {
-        for (int k = 0; k < 3; ++k) pre[f].v[k] = interior_gid[interior.triangles[3 * f + k]];
-        pre[f].filled = interior.face_flags[f];
-      }
-      if (!pre.empty()) out.pre->append(c, pre.data(), pre.size() * sizeof(OutFace));
-    }
+    s_.pre_faces = s_.interior_faces;
+    if (simplify) append_pre(interior_, nullptr);  // not done after all: the interior as it is
   }
-  s.seconds_simplify = since(t0);
-  return s;
+  s_.seconds_simplify = since(t0);
+}
+
+ClusterSummary ClusterWork::run() {
+  load();
+  if (L_.global_face.empty()) return s_;
+  freeze();
+  diagnose_input();
+  hand_nonfinite_faces();
+  std::vector<char>().swap(bytes_);
+  clean();
+  write_created_and_natives();
+  split_band_and_interior();
+  // What the clean needed goes before the QEM pass, the cluster's largest allocation.
+  r_ = CleanResult();
+  L_ = LocalMesh();
+  for (auto* a : {&frozen_, &cv_}) std::vector<uint8_t>().swap(*a);
+  std::vector<uint32_t>().swap(gid_);
+  std::vector<NewVertex>().swap(created_);
+  handed_edges_ = {};
+  pre_simplify();
+  return s_;
+}
+
+}  // namespace
+
+ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uint32_t c, const ClusterPlan& plan,
+                               const ClusterStores& out) {
+  return ClusterWork(mesh, part, c, plan, out).run();
 }
 
 namespace {
