@@ -90,31 +90,58 @@ struct CentroidGrid {
   }
 };
 
-}  // namespace
+// The centroid of face f of m.
+void face_centroid(const IndexedMesh& m, std::size_t f, double c[3]) {
+  for (int k = 0; k < 3; ++k)
+    c[k] = (m.positions[3 * m.triangles[3 * f] + k] + m.positions[3 * m.triangles[3 * f + 1] + k] +
+            m.positions[3 * m.triangles[3 * f + 2] + k]) / 3.0;
+}
 
-std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
-                                             const std::string& temp_dir, uint64_t block_faces,
-                                             uint64_t centroid_face_limit) {
-  MappedPly clean(clean_path, temp_dir);
-  const std::size_t nl = levels.size();
-  std::vector<LevelError> out(nl);
-  const bool centroids = clean.face_records() <= centroid_face_limit;
-  // Level face centroids (computed where needed, not stored: 24 B per face of the 1M level) and
-  // their running minimum distance to the clean surface.
-  auto centroid = [&](std::size_t l, std::size_t f, double c[3]) {
-    const IndexedMesh& m = *levels[l];
-    for (int k = 0; k < 3; ++k)
-      c[k] = (m.positions[3 * m.triangles[3 * f] + k] + m.positions[3 * m.triangles[3 * f + 1] + k] +
-              m.positions[3 * m.triangles[3 * f + 2] + k]) / 3.0;
-  };
+// One streamed pass over the clean file against every level; the steps in the order
+// measure_level_errors runs them.
+class LevelErrorPass {
+ public:
+  LevelErrorPass(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels, const std::string& temp_dir,
+                 uint64_t centroid_face_limit)
+      : clean_(clean_path, temp_dir), levels_(levels), nl_(levels.size()), out_(nl_),
+        centroids_(clean_.face_records() <= centroid_face_limit), sum_(nl_, 0.0), seen_(clean_.vertex_count()) {}
+  void prepare();
+  void stream(uint64_t block_faces);
+  std::vector<LevelError> finish();
+
+ private:
+  // Level face centroids are computed where needed, not stored (24 B per face of the 1M level).
+  void centroid(std::size_t l, std::size_t f, double c[3]) const { face_centroid(*levels_[l], f, c); }
+  std::vector<double> distances_to_level(std::size_t l, const std::vector<double>& pts) const;
+  IndexedMesh block_mesh(std::vector<uint32_t>& ids) const;
+  void process_block();
+  void search_centroids(std::size_t l, const SurfaceIndex& block_index, const double* blo, const double* bhi);
+
+  MappedPly clean_;
+  const std::vector<const IndexedMesh*>& levels_;
+  const std::size_t nl_;
+  std::vector<LevelError> out_;
+  const bool centroids_;                      // clean face centroids are samples too
+  std::vector<std::vector<double>> best_;     // per level face: running minimum distance to the clean surface
+  std::vector<CentroidGrid> grid_;
+  std::vector<std::unique_ptr<SurfaceIndex>> index_;
+  std::vector<double> radius_;                // per level: the first search radius
+  std::vector<double> sum_;                   // per level: the clean samples' distances
+  VertexBits seen_;                           // clean vertices already sampled
+  double lo_[3] = {INFINITY, INFINITY, INFINITY}, hi_[3] = {-INFINITY, -INFINITY, -INFINITY};
+  uint64_t samples_ = 0;
+  std::vector<uint32_t> block_;               // the current block's corners (clean ids)
+};
+
+void LevelErrorPass::prepare() {
   // Each centroid's running minimum starts at its distance to its nearest corner: the corners are
   // clean vertices (see the header), so no point of the clean surface is farther than that, and
   // only blocks whose box comes closer are searched (starting at infinity, every centroid was
   // searched in the first block and again in most of the others).
-  std::vector<std::vector<double>> best(nl);
-  for (std::size_t l = 0; l < nl; ++l) {
-    const IndexedMesh& m = *levels[l];
-    best[l].assign(m.face_count(), std::numeric_limits<double>::infinity());
+  best_.resize(nl_);
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const IndexedMesh& m = *levels_[l];
+    best_[l].assign(m.face_count(), std::numeric_limits<double>::infinity());
     for (std::size_t f = 0; f < m.face_count(); ++f) {
       if (!m.finite_face(f)) continue;
       double c[3];
@@ -124,24 +151,23 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
         const double* p = &m.positions[3 * std::size_t(m.triangles[3 * f + k])];
         d2 = std::min(d2, (c[0] - p[0]) * (c[0] - p[0]) + (c[1] - p[1]) * (c[1] - p[1]) + (c[2] - p[2]) * (c[2] - p[2]));
       }
-      best[l][f] = std::sqrt(d2);
+      best_[l][f] = std::sqrt(d2);
     }
   }
   // Each level's faces bucketed by centroid in a coarse grid, each cell with its centroids' box
   // and their largest starting minimum: a block visits only the cells that could hold a centroid
   // closer to it than that centroid's minimum (minimums only fall, so the starting one stays a
-  // bound). Testing every centroid of every level against every block was serial and 15 % of the
-  // stage at 27M (54 blocks x 2.3M centroids).
-  std::vector<CentroidGrid> grid(nl);
-  for (std::size_t l = 0; l < nl; ++l) grid[l] = CentroidGrid(*levels[l], best[l], [&](std::size_t f, double* c) { centroid(l, f, c); });
-  std::vector<std::unique_ptr<SurfaceIndex>> index;
-  for (const IndexedMesh* m : levels) index.push_back(std::make_unique<SurfaceIndex>(*m));
+  // bound), instead of testing every centroid of every level against every block.
+  grid_.resize(nl_);
+  for (std::size_t l = 0; l < nl_; ++l)
+    grid_[l] = CentroidGrid(*levels_[l], best_[l], [&](std::size_t f, double* c) { centroid(l, f, c); });
+  for (const IndexedMesh* m : levels_) index_.push_back(std::make_unique<SurfaceIndex>(*m));
   // A first search radius per level (twice its mean edge length, from a sample of faces): almost
   // every clean sample lies closer than that to the level, and a bounded search visits far fewer
   // BVH nodes; the few points with nothing inside it are searched again without a bound (exact).
-  std::vector<double> radius(nl, 0.0);
-  for (std::size_t l = 0; l < nl; ++l) {
-    const IndexedMesh& m = *levels[l];
+  radius_.assign(nl_, 0.0);
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const IndexedMesh& m = *levels_[l];
     double sum = 0;
     uint64_t n = 0;
     for (std::size_t f = 0; f < m.face_count(); f += 1 + m.face_count() / 4096, ++n) {
@@ -149,127 +175,151 @@ std::vector<LevelError> measure_level_errors(const std::string& clean_path, cons
       const double* b = &m.positions[3 * std::size_t(m.triangles[3 * f + 1])];
       sum += std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
     }
-    radius[l] = n ? 2 * sum / double(n) : 0;
+    radius_[l] = n ? 2 * sum / double(n) : 0;
   }
-  auto distances_to_level = [&](std::size_t l, const std::vector<double>& pts) {
-    const std::vector<double> lim(pts.size() / 3, radius[l]);
-    std::vector<double> d = index[l]->distances(pts, radius[l] > 0 ? &lim : nullptr);
-    std::vector<double> again;
-    std::vector<std::size_t> which;
-    for (std::size_t i = 0; i < d.size(); ++i)
-      if (!std::isfinite(d[i])) {
-        again.insert(again.end(), &pts[3 * i], &pts[3 * i] + 3);
-        which.push_back(i);
+}
+
+std::vector<double> LevelErrorPass::distances_to_level(std::size_t l, const std::vector<double>& pts) const {
+  const std::vector<double> lim(pts.size() / 3, radius_[l]);
+  std::vector<double> d = index_[l]->distances(pts, radius_[l] > 0 ? &lim : nullptr);
+  std::vector<double> again;
+  std::vector<std::size_t> which;
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (!std::isfinite(d[i])) {
+      again.insert(again.end(), &pts[3 * i], &pts[3 * i] + 3);
+      which.push_back(i);
+    }
+  if (!which.empty()) {
+    const std::vector<double> d2 = index_[l]->distances(again);
+    for (std::size_t k = 0; k < which.size(); ++k) d[which[k]] = d2[k];
+  }
+  return d;
+}
+
+// The block as a small mesh, its vertices in increasing clean id (`ids`: their clean ids); only
+// its faces with three finite corners (as in compare_surfaces, the others are no surface).
+IndexedMesh LevelErrorPass::block_mesh(std::vector<uint32_t>& ids) const {
+  const auto [mn, mx] = std::minmax_element(block_.begin(), block_.end());
+  IdRank rank(*mn, *mx);
+  for (uint32_t v : block_) rank.mark(v);
+  rank.finish();
+  ids = rank.ids();
+  IndexedMesh B;
+  B.triangles.resize(block_.size());
+  for (std::size_t i = 0; i < block_.size(); ++i) B.triangles[i] = rank(block_[i]);
+  B.positions.resize(3 * ids.size());
+  for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
+    if (ids[i] >= next_release) clean_.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
+    clean_.position(ids[i], &B.positions[3 * i]);
+  }
+  std::size_t kept = 0;
+  for (std::size_t f = 0; f < B.face_count(); ++f)
+    if (B.finite_face(f)) std::copy_n(&B.triangles[3 * f], 3, &B.triangles[3 * kept++]);
+  B.triangles.resize(3 * kept);
+  return B;
+}
+
+// Level centroids against the block, only where the block could be closer.
+void LevelErrorPass::search_centroids(std::size_t l, const SurfaceIndex& block_index, const double* blo,
+                                      const double* bhi) {
+  std::vector<double> q, limit;
+  std::vector<std::size_t> which;
+  const CentroidGrid& g = grid_[l];
+  for (std::size_t k = 0; k + 1 < g.start.size(); ++k) {
+    if (box_distance2(&g.box[6 * k], &g.box[6 * k + 3], blo, bhi) >= g.bound[k] * g.bound[k]) continue;
+    for (uint32_t i = g.start[k]; i < g.start[k + 1]; ++i) {
+      const uint32_t f = g.faces[i];
+      double x3[3];
+      centroid(l, f, x3);
+      if (box_distance2(x3, x3, blo, bhi) < best_[l][f] * best_[l][f]) {
+        q.insert(q.end(), x3, x3 + 3);
+        limit.push_back(best_[l][f]);
+        which.push_back(f);
       }
-    if (!which.empty()) {
-      const std::vector<double> d2 = index[l]->distances(again);
-      for (std::size_t k = 0; k < which.size(); ++k) d[which[k]] = d2[k];
     }
-    return d;
-  };
-  std::vector<double> sum(nl, 0.0);
-  VertexBits seen(clean.vertex_count());
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  uint64_t samples = 0;
-  std::vector<uint32_t> block;
-  auto process = [&]() {
-    if (block.empty()) return;
-    // The block as a small mesh, its vertices in increasing clean id.
-    const auto [mn, mx] = std::minmax_element(block.begin(), block.end());
-    IdRank rank(*mn, *mx);
-    for (uint32_t v : block) rank.mark(v);
-    rank.finish();
-    const std::vector<uint32_t> ids = rank.ids();
-    IndexedMesh B;
-    B.triangles.resize(block.size());
-    for (std::size_t i = 0; i < block.size(); ++i) B.triangles[i] = rank(block[i]);
-    B.positions.resize(3 * ids.size());
-    for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
-      if (ids[i] >= next_release) clean.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
-      clean.position(ids[i], &B.positions[3 * i]);
+  }
+  if (q.empty()) return;
+  const std::vector<double> d = block_index.distances(q, &limit);
+  for (std::size_t i = 0; i < which.size(); ++i) best_[l][which[i]] = std::min(best_[l][which[i]], d[i]);
+}
+
+void LevelErrorPass::process_block() {
+  if (block_.empty()) return;
+  std::vector<uint32_t> ids;
+  const IndexedMesh B = block_mesh(ids);
+  // Only the vertices of surface faces are samples and count for the box.
+  const std::vector<uint8_t> used = surface_vertices(B);
+  double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  // Samples of the clean mesh: vertices seen here first, and the block's face centroids.
+  std::vector<double> pts;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (!used[i]) continue;
+    for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
+    if (!seen_[ids[i]]) {
+      seen_.set(ids[i]);
+      pts.insert(pts.end(), &B.positions[3 * i], &B.positions[3 * i] + 3);
     }
-    // A face with a NaN/Inf corner is no part of the surface (as in compare_surfaces): only the
-    // vertices of the other faces are samples and count for the box.
-    std::size_t kept = 0;
-    for (std::size_t f = 0; f < B.face_count(); ++f)
-      if (B.finite_face(f)) std::copy_n(&B.triangles[3 * f], 3, &B.triangles[3 * kept++]);
-    B.triangles.resize(3 * kept);
-    const std::vector<uint8_t> used = surface_vertices(B);
-    double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    // Samples of the clean mesh: vertices seen here first, and the block's face centroids.
-    std::vector<double> pts;
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      if (!used[i]) continue;
-      for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
-      if (!seen[ids[i]]) {
-        seen.set(ids[i]);
-        pts.insert(pts.end(), &B.positions[3 * i], &B.positions[3 * i] + 3);
-      }
+  }
+  for (int c = 0; c < 3; ++c) lo_[c] = std::min(lo_[c], blo[c]), hi_[c] = std::max(hi_[c], bhi[c]);
+  block_.clear();
+  if (B.face_count() == 0) return;
+  if (centroids_)
+    for (std::size_t f = 0; f < B.face_count(); ++f) {
+      double c[3];
+      face_centroid(B, f, c);
+      pts.insert(pts.end(), c, c + 3);
     }
-    for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], blo[c]), hi[c] = std::max(hi[c], bhi[c]);
-    if (kept == 0) {
-      block.clear();
-      return;
+  samples_ += pts.size() / 3;
+  const SurfaceIndex block_index(B);
+  for (std::size_t l = 0; l < nl_; ++l) {
+    for (double d : distances_to_level(l, pts)) {
+      out_[l].max = std::max(out_[l].max, d);
+      sum_[l] += d;
     }
-    if (centroids)
-      for (std::size_t f = 0; f < B.face_count(); ++f)
-        for (int c = 0; c < 3; ++c)
-          pts.push_back((B.positions[3 * B.triangles[3 * f] + c] + B.positions[3 * B.triangles[3 * f + 1] + c] +
-                         B.positions[3 * B.triangles[3 * f + 2] + c]) / 3.0);
-    samples += pts.size() / 3;
-    const SurfaceIndex block_index(B);
-    for (std::size_t l = 0; l < nl; ++l) {
-      for (double d : distances_to_level(l, pts)) {
-        out[l].max = std::max(out[l].max, d);
-        sum[l] += d;
-      }
-      // Level centroids against the block, only where the block could be closer.
-      std::vector<double> q, limit;
-      std::vector<std::size_t> which;
-      const CentroidGrid& g = grid[l];
-      for (std::size_t k = 0; k + 1 < g.start.size(); ++k) {
-        if (box_distance2(&g.box[6 * k], &g.box[6 * k + 3], blo, bhi) >= g.bound[k] * g.bound[k]) continue;
-        for (uint32_t i = g.start[k]; i < g.start[k + 1]; ++i) {
-          const uint32_t f = g.faces[i];
-          double x3[3];
-          centroid(l, f, x3);
-          if (box_distance2(x3, x3, blo, bhi) < best[l][f] * best[l][f]) {
-            q.insert(q.end(), x3, x3 + 3);
-            limit.push_back(best[l][f]);
-            which.push_back(f);
-          }
-        }
-      }
-      if (q.empty()) continue;
-      const std::vector<double> d = block_index.distances(q, &limit);
-      for (std::size_t i = 0; i < which.size(); ++i) best[l][which[i]] = std::min(best[l][which[i]], d[i]);
-    }
-    block.clear();
-  };
-  clean.for_each_triangle_block([&](uint64_t, const uint32_t* t, std::size_t n) {
-    block.insert(block.end(), t, t + 3 * n);
-    if (block.size() >= 3 * block_faces) process();
+    search_centroids(l, block_index, blo, bhi);
+  }
+}
+
+void LevelErrorPass::stream(uint64_t block_faces) {
+  clean_.for_each_triangle_block([&](uint64_t, const uint32_t* t, std::size_t n) {
+    block_.insert(block_.end(), t, t + 3 * n);
+    if (block_.size() >= 3 * block_faces) process_block();
   }, 1 << 18);
-  process();
-  clean.release_pages();
-  const double diag = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
-  for (std::size_t l = 0; l < nl; ++l) {
-    LevelError& e = out[l];
+  process_block();
+  clean_.release_pages();
+}
+
+std::vector<LevelError> LevelErrorPass::finish() {
+  const double diag = std::sqrt((hi_[0] - lo_[0]) * (hi_[0] - lo_[0]) + (hi_[1] - lo_[1]) * (hi_[1] - lo_[1]) +
+                                (hi_[2] - lo_[2]) * (hi_[2] - lo_[2]));
+  for (std::size_t l = 0; l < nl_; ++l) {
+    LevelError& e = out_[l];
     e.diagonal = diag;
-    e.clean_samples = samples;
-    e.centroids_sampled = centroids;
-    e.mean_clean_to_level = samples ? sum[l] / double(samples) : 0;
+    e.clean_samples = samples_;
+    e.centroids_sampled = centroids_;
+    e.mean_clean_to_level = samples_ ? sum_[l] / double(samples_) : 0;
     double s = 0, m = 0;
     uint64_t faces = 0;
-    for (std::size_t f = 0; f < best[l].size(); ++f)
-      if (levels[l]->finite_face(f)) s += best[l][f], m = std::max(m, best[l][f]), ++faces;
+    for (std::size_t f = 0; f < best_[l].size(); ++f)
+      if (levels_[l]->finite_face(f)) s += best_[l][f], m = std::max(m, best_[l][f]), ++faces;
     e.max = std::max(e.max, m);
     // The level's surface vertices are clean vertices: samples at distance 0.
-    const std::vector<uint8_t> used = surface_vertices(*levels[l]);
+    const std::vector<uint8_t> used = surface_vertices(*levels_[l]);
     e.level_samples = uint64_t(std::count(used.begin(), used.end(), uint8_t(1))) + faces;
     e.mean_level_to_clean = e.level_samples ? s / double(e.level_samples) : 0;
   }
-  return out;
+  return out_;
+}
+
+}  // namespace
+
+std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
+                                             const std::string& temp_dir, uint64_t block_faces,
+                                             uint64_t centroid_face_limit) {
+  LevelErrorPass pass(clean_path, levels, temp_dir, centroid_face_limit);
+  pass.prepare();
+  pass.stream(block_faces);
+  return pass.finish();
 }
 
 }  // namespace gravifix
