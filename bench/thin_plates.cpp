@@ -1,10 +1,10 @@
 // Thin closed plates (make_thin_plate: the shape of a thin sherd) simplified to 1/4, 1/10, 1/30
 // and 1/100 of their vertices, two ways in one process: simplify_mesh alone (what `simplify` did
-// before the intersection guard) and simplify_levels (the guarded reruns where collapses made
+// before the intersection guard) and simplify_guarded (the guarded reruns where collapses made
 // crossings). Per plate and level: intersecting pairs, max error (% of the diagonal, symmetric
 // Hausdorff against the plate) and the time of each way. The unguarded levels are measured as
 // they come, before any repair. Times: simplify_mesh plus the search of its levels (which the
-// level check does anyway), against simplify_levels (its searches and reruns).
+// level check does anyway), against simplify_guarded (its searches and reruns).
 // Usage: thin_plates [--seeds N] [--n 120]
 #include <chrono>
 #include <cstdio>
@@ -14,7 +14,7 @@
 #include "mesh/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
-#include "pipeline/levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
 
 int main(int argc, char** argv) {
@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
     for (const auto& l : plain.levels) plain_pairs.push_back(gravifix::find_self_intersections(l.mesh).pairs.size());
     const double s_plain = std::chrono::duration<double>(Clock::now() - t0).count();
     t0 = Clock::now();
-    const gravifix::SimplifyResult guarded = gravifix::simplify_levels(m, so);
+    const gravifix::SimplifyResult guarded = gravifix::simplify_guarded(m, so);
     const double s_guarded = std::chrono::duration<double>(Clock::now() - t0).count();
     const gravifix::SurfaceComparer ref(m);
     for (std::size_t i = 0; i < plain.levels.size() && i < guarded.levels.size(); ++i) {

@@ -8,7 +8,7 @@
 #include "defect_injector.hpp"
 #include "mesh/clean.hpp"
 #include "mesh/scan_sample.hpp"
-#include "pipeline/levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
 
 namespace {
@@ -101,7 +101,7 @@ TEST_CASE("guarded simplify of a thin plate gives identical levels with 1 and 2 
     gravifix::SimplifyOptions o;
     o.targets = {2500, 1000, 333, 100};
     o.parallel_from_vertices = 0;
-    return gravifix::simplify_levels(m, o);
+    return gravifix::simplify_guarded(m, o);
   };
   const auto one = levels(1), two = levels(2);
   CHECK(one.guarded_faces > 0);  // the guard ran

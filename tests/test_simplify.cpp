@@ -18,7 +18,7 @@
 #include "mesh/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
-#include "pipeline/levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/intersection_guard.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/ply_reader.hpp"
@@ -444,7 +444,7 @@ std::vector<uint64_t> plate_targets(const IndexedMesh& m) {
 
 }  // namespace
 
-TEST_CASE("a thin plate: the unguarded sequence crosses its sides, simplify_levels does not", "[simplify][guard]") {
+TEST_CASE("a thin plate: the unguarded sequence crosses its sides, simplify_guarded does not", "[simplify][guard]") {
   const IndexedMesh m = gravifix::make_thin_plate(100, 0.004, 8);
   REQUIRE(gravifix::diagnose_mesh(m).nonmanifold_edges == 0);
   REQUIRE(gravifix::find_self_intersections(m).pairs.empty());
@@ -455,7 +455,7 @@ TEST_CASE("a thin plate: the unguarded sequence crosses its sides, simplify_leve
   for (const auto& level : simplify_mesh(m, o).levels) crossings += gravifix::find_self_intersections(level.mesh).pairs.size();
   CHECK(crossings > 0);  // what the guard is for: without it the levels need the clean loop's repair
 
-  const SimplifyResult r = gravifix::simplify_levels(m, o);
+  const SimplifyResult r = gravifix::simplify_guarded(m, o);
   REQUIRE(r.levels.size() == o.targets.size());
   CHECK(r.guarded_faces > 0);
   CHECK(r.rejections.intersection > 0);

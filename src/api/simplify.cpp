@@ -4,6 +4,7 @@
 #include "convert.hpp"
 #include "gravifix/simplify.hpp"
 #include "pipeline/levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
 
 namespace gravifix::api {
@@ -22,15 +23,14 @@ std::vector<Level> simplify(Mesh mesh, const SimplifyOptions& options, const Pro
     gravifix::SimplifyOptions so;
     so.targets = options.targets;
     std::ostringstream guard_log;
-    SimplifyResult r = simplify_levels(in, so, &guard_log);
+    SimplifyResult r = simplify_guarded(in, so, &guard_log);
     if (!guard_log.str().empty()) report("simplify", 0, r.levels.size(), guard_log.str());
     std::unique_ptr<SurfaceComparer> reference;
     if (options.measure_error) reference = std::make_unique<SurfaceComparer>(in);
     std::vector<Level> out;
-    for (std::size_t i = 0; i < r.levels.size(); ++i) {
-      SimplifyLevel& level = r.levels[i];
-      const LevelOutcome o = finish_level(reference.get(), level, "", "mesh");
-      if (o.repaired) remake_levels_below(r.levels, i, so);
+    LevelHooks hooks;
+    hooks.after = [&](std::size_t i, const LevelOutcome& o) {
+      const SimplifyLevel& level = r.levels[i];
       Level l;
       l.target = level.target;
       l.name = o.name;
@@ -44,7 +44,8 @@ std::vector<Level> simplify(Mesh mesh, const SimplifyOptions& options, const Pro
       l.log_line = o.log_line();
       report("level", i + 1, r.levels.size(), l.log_line);
       out.push_back(std::move(l));
-    }
+    };
+    make_levels(r, so, LevelOutput{.source_name = "mesh"}, reference.get(), hooks);  // no files
     // Moved out only now: remake_levels_below reads the finer level it starts from.
     for (std::size_t i = 0; i < r.levels.size(); ++i) {
       out[i].mesh = detail::to_public(std::move(r.levels[i].mesh));

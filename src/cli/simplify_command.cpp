@@ -7,6 +7,7 @@
 #include "mesh/diagnose.hpp"
 #include "mesh/status_string.hpp"
 #include "pipeline/levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
@@ -37,13 +38,9 @@ int simplify_command(const std::vector<std::string>& args) {
   if (input.empty()) throw std::invalid_argument("simplify: give the (clean) PLY file to simplify");
   const fs::path in_path(input);
   if (out_dir.empty()) out_dir = in_path.parent_path().string();
-  if (!out_dir.empty() && !fs::is_directory(out_dir)) {
-    if (!fs::is_regular_file(in_path)) throw IoError(input + ": no such file");  // before making a folder for it
-    std::error_code ec;
-    fs::create_directories(out_dir, ec);  // made when missing, as `batch` does
-    if (ec || !fs::is_directory(out_dir))
-      throw IoError(out_dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
-  }
+  if (!out_dir.empty() && !fs::is_directory(out_dir) && !fs::is_regular_file(in_path))
+    throw IoError(input + ": no such file");  // before making a folder for it
+  make_output_folder(out_dir);
   std::string stem = in_path.stem().string();
   if (stem.size() > 6 && stem.ends_with("_clean")) stem.resize(stem.size() - 6);
 
@@ -71,7 +68,7 @@ int simplify_command(const std::vector<std::string>& args) {
   SimplifyOptions so;
   so.targets = targets;
   std::ostringstream guard_log;
-  SimplifyResult r = simplify_levels(mesh, so, &guard_log);
+  SimplifyResult r = simplify_guarded(mesh, so, &guard_log);
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
       << " faces; " << r.collapses << " collapses in " << r.seconds << " s (" << r.passes << " passes, "
       << r.parallel_passes << " of them on all cores, " << r.serial_leftovers << " candidates left to serial sweeps)\n"
@@ -79,11 +76,8 @@ int simplify_command(const std::vector<std::string>& args) {
   bool all_ok = true;
   std::string fields;
   const SurfaceComparer reference(mesh);  // the clean mesh's index, built once for every level
-  for (std::size_t i = 0; i < r.levels.size(); ++i) {
-    SimplifyLevel& level = r.levels[i];
-    const std::string out = (fs::path(out_dir) / (stem + "_" + level_name(level.target) + ".ply")).string();
-    const LevelOutcome o = finish_level(&reference, level, out, in_path.filename().string());
-    if (o.repaired) remake_levels_below(r.levels, i, so);
+  const LevelOutput files{out_dir, stem, in_path.filename().string()};
+  for (const LevelOutcome& o : make_levels(r, so, files, &reference)) {
     log << o.log_line() << "\n";
     if (!o.clean) all_ok = false;
     fields += (fields.empty() ? "" : ";") + o.status.key + "=" + o.status.value;

@@ -12,7 +12,7 @@
 #include <tbb/task_arena.h>
 
 #include "id_rank.hpp"
-#include "levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/self_intersections.hpp"
 #include "run_plan.hpp"
@@ -367,7 +367,7 @@ void ClusterWork::pre_simplify() {
       SimplifyOptions so;
       so.targets = {target};
       so.locked = &locked_;
-      SimplifyResult sr = simplify_levels(interior_, so);  // guarded where collapses would cross
+      SimplifyResult sr = simplify_guarded(interior_, so);  // guarded where collapses would cross
       s_.pre_guarded_faces = sr.guarded_faces;
       s_.pre_guard_rejections = sr.rejections.intersection;
       if (!sr.levels.empty()) {

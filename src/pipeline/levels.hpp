@@ -1,8 +1,9 @@
 #pragma once
-// Finishing one simplification level: the clean checks on the snapshot, a repair with the clean
-// loop when a collapse broke something (no refinement, so every vertex stays an original one), the
-// error against the full-resolution mesh, and the atomic write with `int orig_index`.
-// Shared by `simplify` and `run`, so both write identical levels.
+// Finishing the levels of a (guarded) collapse sequence: the clean checks on each snapshot, a
+// repair with the clean loop when a collapse broke something (no refinement, so every vertex
+// stays an original one), the coarser levels made again from a repaired one, the error against
+// the full-resolution mesh, and the atomic write with `int orig_index`. One level loop
+// (make_levels) for `simplify`, `run` and the library, so all write identical levels.
 #include <cstdint>
 #include <functional>
 #include <ostream>
@@ -11,6 +12,7 @@
 
 #include "mesh/status_string.hpp"
 #include "mesh/surface_distance.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
 
 namespace gravifix {
@@ -46,18 +48,6 @@ struct LevelOutcome {
 /// nothing (the library's simplify returns the levels instead).
 LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level, const std::string& path,
                           const std::string& source_name, const std::vector<uint32_t>* index_map = nullptr);
-
-/// The levels of `mesh` (simplify_mesh with `options`), each searched for self-intersections.
-/// Where a level has some, the whole collapse sequence runs again with SimplifyOptions::watch
-/// flagging the input faces around them, so the collapses there are tested exactly and the ones
-/// that would cut through a nearby part are rejected; the regions of any crossings left are
-/// added and it runs again, at most kGuardRounds times. A mesh whose first run makes no crossing
-/// costs the search only, which finish_level then skips (the levels carry their pair counts).
-/// No rerun when the crossings outnumber the levels' faces (a soup: watching it is slow and
-/// cannot make it clean).
-/// `log`, when given, gets one line per run that found crossings.
-constexpr int kGuardRounds = 3;
-SimplifyResult simplify_levels(const IndexedMesh& mesh, const SimplifyOptions& options, std::ostream* log = nullptr);
 
 /// After finish_level repaired levels[k], the coarser levels of the same collapse sequence may
 /// hold vertices the repair removed: they are made again from the repaired level (one sequence,

@@ -4,7 +4,7 @@
 #include <chrono>
 #include <cmath>
 
-#include "levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "mesh/diagnose.hpp"
 #include "simplify/qem_simplify.hpp"
 
@@ -86,7 +86,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
         SimplifyOptions so;
         so.targets = {std::max<uint64_t>(piece_target, locked_count + 4)};
         so.locked = &locked;
-        SimplifyResult sr = simplify_levels(P, so);  // guarded where collapses would cross
+        SimplifyResult sr = simplify_guarded(P, so);  // guarded where collapses would cross
         if (!sr.levels.empty()) {
           const SimplifyLevel& lv = sr.levels.front();
           for (std::size_t f = 0; f < lv.mesh.face_count(); ++f) {

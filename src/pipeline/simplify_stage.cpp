@@ -3,7 +3,7 @@
 #include <chrono>
 #include <sstream>
 
-#include "levels.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "piecewise_simplify.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
@@ -43,7 +43,7 @@ SimplifyResult simplify_stitched(const RunInput& run, const KdCells& cells, Stit
   SimplifyOptions so;
   so.targets = run.plan.targets;
   std::ostringstream guard_log;
-  SimplifyResult sr = simplify_levels(S, so, &guard_log);
+  SimplifyResult sr = simplify_guarded(S, so, &guard_log);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   JsonFields j;
   j.add("input_vertices", S.vertex_count()).add("collapses", sr.collapses).add("levels", sr.levels.size());

@@ -1,5 +1,6 @@
 # QEM simplification: half-edge collapse to nested levels that keep original vertices.
 add_library(gravifix_simplify
+  guarded_simplify.cpp
   intersection_guard.cpp
   qem_simplify.cpp
 )

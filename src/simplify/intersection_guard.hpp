@@ -3,7 +3,7 @@
 // thin sherd, a knife-edge rim, the lips of a narrow crack): each collapse that moves a watched
 // face has its moved faces tested exactly against the watched faces near them, and is rejected
 // when they would meet other than at a shared vertex or edge. Which faces to watch is the
-// caller's choice (simplify_levels watches the regions where an unguarded run made crossings);
+// caller's choice (simplify_guarded watches the regions where an unguarded run made crossings);
 // faces a watched collapse moves stay watched. Watched faces sit in a uniform grid whose cell
 // size follows their mean edge length, rebuilt as collapses make them fewer and larger; a face
 // far larger than the cells is kept in a short list every query looks at.

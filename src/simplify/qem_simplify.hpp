@@ -48,7 +48,7 @@ struct SimplifyOptions {
   /// Optional, one flag per input face: collapses that move a flagged face (or a face such a
   /// collapse moved before) are tested exactly against the other flagged faces near them, and
   /// rejected when the moved faces would cut through one (simplify/intersection_guard.hpp).
-  /// simplify_levels (pipeline/levels.hpp) sets it around the crossings of an unguarded run.
+  /// simplify_guarded (guarded_simplify.hpp) sets it around the crossings of an unguarded run.
   const std::vector<uint8_t>* watch = nullptr;
 };
 
@@ -81,7 +81,7 @@ struct SimplifyLevel {
   uint64_t collapses = 0;               // performed from the input to this level
   SimplifyRejections rejections;        // cumulative, from the input to this level
   double seconds = 0;                   // since simplify_mesh started, snapshot included
-  /// Pairs of faces that meet improperly, when a caller already searched (simplify_levels);
+  /// Pairs of faces that meet improperly, when a caller already searched (simplify_guarded);
   /// -1: not searched yet.
   int64_t intersecting_pairs = -1;
 };
