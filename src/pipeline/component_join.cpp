@@ -64,19 +64,15 @@ bool any_within(const Grid& grid, const Cells& cells, const std::function<void(u
   return false;
 }
 
-}  // namespace
-
-ComponentJoin join_close_components(const ComponentFaces& faces, const std::function<void(uint32_t, double*)>& position,
-                                    uint32_t largest, const std::vector<uint32_t>& candidates, double tol,
-                                    std::size_t max_boundary_vertices, uint64_t& skipped) {
-  ComponentJoin out;
-  if (!(tol > 0) || candidates.empty()) return out;
-  const Cells cells{tol};
+// The candidates' boundary edges, the largest candidates first while their boundary vertices
+// fit `max_boundary_vertices`; `root_of` gets each kept boundary vertex's component. The
+// candidates left out are counted in `skipped`.
+std::vector<HalfEdge> candidate_boundary(const ComponentFaces& faces, uint32_t largest, const std::vector<uint32_t>& candidates,
+                                         std::size_t max_boundary_vertices, std::unordered_map<uint32_t, uint32_t>& root_of,
+                                         uint64_t& skipped) {
   std::unordered_map<uint32_t, std::size_t> rank;  // candidate root -> place in the order
   for (std::size_t i = 0; i < candidates.size(); ++i) rank.emplace(candidates[i], i);
-
-  // The candidates' boundary edges (their faces are few: the caller bounds them).
-  std::vector<HalfEdge> he;
+  std::vector<HalfEdge> he;  // the candidates' faces are few: the caller bounds them
   faces([&](const uint32_t* v, uint32_t root) {
     if (root == largest || degenerate(v)) return;  // most faces: no lookup
     const auto it = rank.find(root);
@@ -85,11 +81,9 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
     for (int k = 0; k < 3; ++k) he.push_back({undirected(v[k], v[(k + 1) % 3]), v[k], v[(k + 1) % 3], root, r});
   });
   std::vector<HalfEdge> other = boundary_of(he);
-  // The largest candidates first, while their boundary vertices fit.
   std::sort(other.begin(), other.end(), [](const HalfEdge& x, const HalfEdge& y) {
     return x.rank != y.rank ? x.rank < y.rank : x.key < y.key;
   });
-  std::unordered_map<uint32_t, uint32_t> root_of;  // candidates' boundary vertices
   for (std::size_t i = 0; i < other.size();) {
     std::size_t j = i;
     std::vector<uint32_t> verts;
@@ -100,54 +94,72 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
     for (uint32_t v : verts) root_of.emplace(v, other[i].root);
     i = j;
   }
-  {
-    std::unordered_set<uint32_t> kept_roots;
-    for (const auto& [v, r] : root_of) kept_roots.insert(r);
-    std::unordered_set<uint32_t> dropped_roots;
-    for (const HalfEdge& e : other)
-      if (!kept_roots.count(e.root)) dropped_roots.insert(e.root);
-    skipped += dropped_roots.size();
-    std::erase_if(other, [&](const HalfEdge& e) { return !kept_roots.count(e.root); });
-  }
-  if (other.empty()) return out;
-  // Where the largest's faces can matter: within tol of one of those vertices. A bitmap of
-  // coarse cells (at most 256 per side of their box, none smaller than tol), each marked with
-  // its neighbours, rules out most points in one lookup; then the exact test in cells of tol.
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  Grid other_grid;
-  for (const auto& [v, r] : root_of) {
-    double p[3];
-    position(v, p);
-    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p[k] - tol), hi[k] = std::max(hi[k], p[k] + tol);
-    other_grid.emplace(cells.key(p), v);
-  }
-  constexpr int64_t kSide = 256;
-  double g = tol;
-  for (int k = 0; k < 3; ++k) g = std::max(g, (hi[k] - lo[k]) / double(kSide - 2));
-  auto coarse = [&](const double* p, int k) { return std::clamp<int64_t>(static_cast<int64_t>((p[k] - lo[k]) / g), 0, kSide - 1); };
-  std::vector<uint64_t> bitmap(kSide * kSide * kSide / 64, 0);
-  auto bit = [&](int64_t x, int64_t y, int64_t z) { return (x * kSide + y) * kSide + z; };
-  for (const auto& [v, r] : root_of) {
-    double p[3];
-    position(v, p);
-    const int64_t x = coarse(p, 0), y = coarse(p, 1), z = coarse(p, 2);
-    for (int64_t a = std::max<int64_t>(0, x - 1); a <= std::min(kSide - 1, x + 1); ++a)
-      for (int64_t b = std::max<int64_t>(0, y - 1); b <= std::min(kSide - 1, y + 1); ++b)
-        for (int64_t c = std::max<int64_t>(0, z - 1); c <= std::min(kSide - 1, z + 1); ++c) {
-          const int64_t i = bit(a, b, c);
-          bitmap[i / 64] |= uint64_t(1) << (i % 64);
-        }
-  }
-  auto near = [&](const double* p) {
-    for (int k = 0; k < 3; ++k)
-      if (p[k] < lo[k] || p[k] > hi[k]) return false;
-    const int64_t i = bit(coarse(p, 0), coarse(p, 1), coarse(p, 2));
-    if (!((bitmap[i / 64] >> (i % 64)) & 1)) return false;
-    return any_within(other_grid, cells, position, p, [](uint32_t, double) { return true; });
-  };
+  std::unordered_set<uint32_t> kept_roots;
+  for (const auto& [v, r] : root_of) kept_roots.insert(r);
+  std::unordered_set<uint32_t> dropped_roots;
+  for (const HalfEdge& e : other)
+    if (!kept_roots.count(e.root)) dropped_roots.insert(e.root);
+  skipped += dropped_roots.size();
+  std::erase_if(other, [&](const HalfEdge& e) { return !kept_roots.count(e.root); });
+  return other;
+}
 
-  // The largest's boundary edges near them: an edge with both ends near has all its faces among
-  // the faces with two or more corners near, so its face count there is its true count.
+// Whether a point lies within tol of one of the candidates' boundary vertices. A bitmap of coarse
+// cells (at most 256 per side of their box, none smaller than tol), each marked with its
+// neighbours, rules out most points in one lookup; then the exact test in cells of tol.
+class NearCandidates {
+ public:
+  NearCandidates(const std::unordered_map<uint32_t, uint32_t>& root_of, const Cells& cells,
+                 const std::function<void(uint32_t, double*)>& position)
+      : cells_(cells), position_(position), bitmap_(kSide * kSide * kSide / 64, 0) {
+    const double tol = cells.tol;
+    for (const auto& [v, r] : root_of) {
+      double p[3];
+      position(v, p);
+      for (int k = 0; k < 3; ++k) lo_[k] = std::min(lo_[k], p[k] - tol), hi_[k] = std::max(hi_[k], p[k] + tol);
+      grid_.emplace(cells.key(p), v);
+    }
+    g_ = tol;
+    for (int k = 0; k < 3; ++k) g_ = std::max(g_, (hi_[k] - lo_[k]) / double(kSide - 2));
+    for (const auto& [v, r] : root_of) {
+      double p[3];
+      position(v, p);
+      const int64_t x = coarse(p, 0), y = coarse(p, 1), z = coarse(p, 2);
+      for (int64_t a = std::max<int64_t>(0, x - 1); a <= std::min(kSide - 1, x + 1); ++a)
+        for (int64_t b = std::max<int64_t>(0, y - 1); b <= std::min(kSide - 1, y + 1); ++b)
+          for (int64_t c = std::max<int64_t>(0, z - 1); c <= std::min(kSide - 1, z + 1); ++c) {
+            const int64_t i = bit(a, b, c);
+            bitmap_[i / 64] |= uint64_t(1) << (i % 64);
+          }
+    }
+  }
+  bool operator()(const double* p) const {
+    for (int k = 0; k < 3; ++k)
+      if (p[k] < lo_[k] || p[k] > hi_[k]) return false;
+    const int64_t i = bit(coarse(p, 0), coarse(p, 1), coarse(p, 2));
+    if (!((bitmap_[i / 64] >> (i % 64)) & 1)) return false;
+    return any_within(grid_, cells_, position_, p, [](uint32_t, double) { return true; });
+  }
+
+ private:
+  static constexpr int64_t kSide = 256;
+  int64_t coarse(const double* p, int k) const {
+    return std::clamp<int64_t>(static_cast<int64_t>((p[k] - lo_[k]) / g_), 0, kSide - 1);
+  }
+  static int64_t bit(int64_t x, int64_t y, int64_t z) { return (x * kSide + y) * kSide + z; }
+  const Cells& cells_;
+  const std::function<void(uint32_t, double*)>& position_;
+  Grid grid_;
+  double lo_[3] = {INFINITY, INFINITY, INFINITY}, hi_[3] = {-INFINITY, -INFINITY, -INFINITY};
+  double g_ = 0;
+  std::vector<uint64_t> bitmap_;
+};
+
+// The largest's boundary edges near the candidates: an edge with both ends near has all its
+// faces among the faces with two or more corners near, so its face count there is its true count.
+std::vector<HalfEdge> largest_boundary_near(const ComponentFaces& faces, uint32_t largest, const NearCandidates& near,
+                                            const std::function<void(uint32_t, double*)>& position) {
+  std::vector<HalfEdge> he;
   faces([&](const uint32_t* v, uint32_t root) {
     if (root != largest || degenerate(v)) return;
     bool at[3];
@@ -161,25 +173,26 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
     for (int k = 0; k < 3; ++k)
       if (at[k] && at[(k + 1) % 3]) he.push_back({undirected(v[k], v[(k + 1) % 3]), v[k], v[(k + 1) % 3], root});
   });
-  const std::vector<HalfEdge> main = boundary_of(he);
-  std::unordered_set<uint64_t> main_edges;
+  return boundary_of(he);
+}
+
+// Each candidate boundary vertex's target: the nearest boundary vertex of the largest within
+// tol, ties to the lower id (as in core).
+std::unordered_map<uint32_t, uint32_t> nearest_targets(const std::unordered_map<uint32_t, uint32_t>& root_of,
+                                                       const std::vector<HalfEdge>& main, const Cells& cells,
+                                                       const std::function<void(uint32_t, double*)>& position) {
   Grid grid;  // the largest's boundary vertices near
-  for (const HalfEdge& e : main) {
-    main_edges.insert(e.key);
+  for (const HalfEdge& e : main)
     for (uint32_t x : {e.a, e.b}) {
       double p[3];
       position(x, p);
       grid.emplace(cells.key(p), x);
     }
-  }
-
-  // Each candidate boundary vertex's target: the nearest boundary vertex of the largest within
-  // tol, ties to the lower id (as in core).
   std::unordered_map<uint32_t, uint32_t> target;
   for (const auto& [v, r] : root_of) {
     double p[3];
     position(v, p);
-    double best = tol * tol;
+    double best = cells.tol * cells.tol;
     uint32_t best_v = UINT32_MAX;
     any_within(grid, cells, position, p, [&](uint32_t x, double d2) {
       if (d2 <= best && (best_v == UINT32_MAX || d2 < best || x < best_v)) best = d2, best_v = x;
@@ -187,7 +200,25 @@ ComponentJoin join_close_components(const ComponentFaces& faces, const std::func
     });
     if (best_v != UINT32_MAX) target.emplace(v, best_v);
   }
+  return target;
+}
 
+}  // namespace
+
+ComponentJoin join_close_components(const ComponentFaces& faces, const std::function<void(uint32_t, double*)>& position,
+                                    uint32_t largest, const std::vector<uint32_t>& candidates, double tol,
+                                    std::size_t max_boundary_vertices, uint64_t& skipped) {
+  ComponentJoin out;
+  if (!(tol > 0) || candidates.empty()) return out;
+  const Cells cells{tol};
+  std::unordered_map<uint32_t, uint32_t> root_of;  // candidates' boundary vertices
+  const std::vector<HalfEdge> other = candidate_boundary(faces, largest, candidates, max_boundary_vertices, root_of, skipped);
+  if (other.empty()) return out;
+  const NearCandidates near(root_of, cells, position);
+  const std::vector<HalfEdge> main = largest_boundary_near(faces, largest, near, position);
+  std::unordered_set<uint64_t> main_edges;
+  for (const HalfEdge& e : main) main_edges.insert(e.key);
+  const std::unordered_map<uint32_t, uint32_t> target = nearest_targets(root_of, main, cells, position);
   // Seam edges, and the components with at least two of them (one would make a hinge).
   std::unordered_map<uint32_t, uint64_t> seam_edges;
   std::unordered_set<uint32_t> on_seam;
