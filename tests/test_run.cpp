@@ -25,6 +25,7 @@
 #include "mesh/self_intersections.hpp"
 #include "mesh/status_string.hpp"
 #include "pipeline/run_pipeline.hpp"
+#include "pipeline/run_plan.hpp"
 #include "stream/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
@@ -782,4 +783,34 @@ TEST_CASE("run: a thin plate's levels are made without crossings through cluster
     REQUIRE(o.result.level_paths.size() == 4);
     for (const std::string& path : o.result.level_paths) check_level_vertices(path, o.clean.mesh);
   }
+}
+
+TEST_CASE("run: the plan comes from the budget and the input, not the thread count", "[run][plan]") {
+  // The 27M-face sample (13.4M vertices) at the default budget: clusters of about 0.70M faces,
+  // 39 of them, 2 in flight (docs/run.md, stage 1).
+  gravifix::RunOptions opt;
+  opt.threads = 2;
+  const gravifix::RunPlan p = gravifix::plan_run(13400000, 27000000, opt);
+  CHECK(p.cluster_faces == 698106);
+  CHECK(p.clusters == 39);
+  CHECK(p.in_flight == 2);
+  // The targets' largest under the vertex count sizes the global pass: 2.5x it, as far as 60 %
+  // of the budget holds at 500 B per vertex (966K here), never under 1.1x it.
+  CHECK(p.largest_target == 1000000);
+  CHECK(p.global_keep(39) == 1100000);
+  CHECK(p.global_keep(1) == 0);  // a single cluster: no pre-simplification
+  CHECK(p.cluster_plan(39).keep_ratio == Approx(1100000.0 / 13400000));
+  CHECK(p.cluster_plan(1).keep_ratio == 1.0);
+  for (unsigned threads : {1u, 32u}) {
+    opt.threads = threads;
+    const gravifix::RunPlan q = gravifix::plan_run(13400000, 27000000, opt);
+    CHECK(q.cluster_faces == p.cluster_faces);
+    CHECK(q.clusters == p.clusters);
+    CHECK(q.in_flight == std::min(threads, 2u));
+  }
+  // --cluster-faces overrides the budget's size, and the verification then uses as many cells.
+  opt.cluster_faces = 1000000;
+  const gravifix::RunPlan f = gravifix::plan_run(13400000, 27000000, opt);
+  CHECK(f.clusters == 27);
+  CHECK(f.verify_cells(26000000, 27) == 27);
 }

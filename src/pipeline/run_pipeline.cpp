@@ -37,7 +37,7 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
   // The output folder is made when missing, as `batch` does (not for an input that is not there:
   // its error comes when it is opened).
   if (std::filesystem::is_regular_file(input)) make_output_folder(opt.out_dir);
-  const RunInput run = map_and_plan(run_files(input, opt), opt, report);  // 1. plan
+  const RunInput run = map_and_plan(run_files(input, opt), opt, report);  // 1. map and plan
   Partition part = partition_input(run, report);                           // 2. partition
   r.clusters = part.cells->cell_count();
   ClusterOutputs clusters = clean_clusters(run, part, report);             // 3. clean clusters
@@ -45,10 +45,15 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
   const std::unique_ptr<KdCells> cells = std::move(part.cells);
   part = Partition();
   trim_heap();
-  const BandResult band = clean_band(run, *cells, clusters, clean, report);    // 4. clean band
-  StitchResult st = stitch_and_write(run, clusters, band, clean, report);      // 5. stitch and write
+  StitchResult st;
+  double band_seconds = 0;
+  {  // the band's faces and the created vertices go once the clean mesh is written
+    const BandResult band = clean_band(run, *cells, clusters, clean, report);  // 4. clean band
+    band_seconds = band.seconds;
+    st = stitch_and_write(run, clusters, band, clean, report);                 // 5. stitch and write
+  }
   verify_written(run, r.clusters, st, clean, report);                          // 6. verify written
-  report_clean_log(report, input, clean, clusters.seconds + band.seconds);
+  report_clean_log(report, input, clean, clusters.seconds + band_seconds);
   r.clean_ok = clean.success;
   r.clean_path = run.files.clean_path;
   StatusString status = clean_status(clean);
