@@ -19,7 +19,7 @@
 
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "sample/mesh_exports.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/errors.hpp"

@@ -1,10 +1,12 @@
 add_library(gravifix_mesh
   clean.cpp
+  clean_file.cpp
   clean_loop.cpp
   clean_report.cpp
   clean_stages.cpp
   diagnose.cpp
   diagnose_file.cpp
+  distance_heatmap.cpp
   edge_map.cpp
   embree_device.cpp
   exact_predicates.cpp
@@ -12,7 +14,6 @@ add_library(gravifix_mesh
   patch_refine.cpp
   triangle_intersection.cpp
   self_intersections.cpp
-  scan_sample.cpp
   spatial_order.cpp
   surface_distance.cpp
   status_string.cpp
