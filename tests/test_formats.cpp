@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -438,11 +437,11 @@ TEST_CASE("formats: bad STL and OBJ: errors name the file and the line or byte; 
   std::string huge(200, '\0');
   const uint32_t n = UINT32_MAX;
   std::memcpy(&huge[80], &n, 4);
-  const auto t0 = std::chrono::steady_clock::now();
+  const double t0 = gftest::cpu_seconds();
   CHECK_THAT(read_error(dir, write("huge.stl", huge)),
              Contains("huge.stl: byte 80: not an STL: the binary header declares 4294967295 triangles, which take "
                       "214748364834 bytes, but the file has 200"));
-  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 2.0);
+  CHECK(gftest::cpu_seconds() - t0 < 0.5 * gftest::kBuildSlowdown);
   // Truncated by one byte.
   {
     std::string one(84 + 50, '\0');
