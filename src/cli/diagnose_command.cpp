@@ -16,8 +16,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Files named on the command line are taken as they are; folders give their *.ply, *.stl and *.obj
-// files (stream/mesh_formats.hpp), sorted so
-// the output order does not depend on the file system.
+// files (stream/mesh_formats.hpp), sorted so the output order does not depend on the file system.
 std::vector<std::string> collect_inputs(const std::vector<std::string>& paths) {
   std::vector<std::string> out;
   for (const auto& p : paths) {

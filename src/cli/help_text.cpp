@@ -64,8 +64,8 @@ const std::map<std::string, std::string>& command_texts() {
       {"batch",
        "usage: gravifix batch IN_DIR --out OUT_DIR [options]\n"
        "       gravifix batch --plan IN_DIR [--max-memory M] [--jobs N] [--shard I/N]\n"
-       "Every *.ply, *.stl, *.obj under IN_DIR: diagnose, skip rules, `run` in child processes; OUT_DIR/<model>/,\n"
-       "OUT_DIR/summary.csv and summary.json; a rerun does only what is missing.\n"
+       "Every *.ply, *.stl, *.obj under IN_DIR: diagnose, skip rules, `run` in child processes;\n"
+       "OUT_DIR/<model>/, OUT_DIR/summary.csv and summary.json; a rerun does only what is missing.\n"
        "  -o, --out DIR          output folder (must not be IN_DIR)\n"
        "  -j, --jobs N           children at a time (default: one per core)\n"
        "  --memory-budget SIZE   memory all children together may use (default 4G)\n"
