@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,6 @@ class BufferedFile {
   BufferedFile(const std::string& path, bool write) : path_(path), write_(write) {
     f_ = std::fopen(path.c_str(), write ? "wb" : "rb");
     if (!f_) throw IoError(path + ": cannot " + (write ? "create" : "open") + " the file: " + std::strerror(errno));
-    buf_.resize(kBuffer);
   }
   ~BufferedFile() {
     if (f_) std::fclose(f_);
@@ -34,7 +34,7 @@ class BufferedFile {
     if (n == 0) return;  // p may be null (an empty array's data())
     if (used_ + n > kBuffer) flush();
     if (n > kBuffer) return put(p, n);
-    std::memcpy(buf_.data() + used_, p, n);
+    std::memcpy(buf_.get() + used_, p, n);
     used_ += n;
   }
   template <class T>
@@ -46,7 +46,7 @@ class BufferedFile {
     char* out = static_cast<char*>(p);
     while (n > 0) {
       if (pos_ == used_) {
-        used_ = std::fread(buf_.data(), 1, kBuffer, f_);
+        used_ = std::fread(buf_.get(), 1, kBuffer, f_);
         pos_ = 0;
         if (used_ == 0) {
           if (std::ferror(f_)) throw IoError(path_ + ": cannot read the file: " + std::strerror(errno));
@@ -55,7 +55,7 @@ class BufferedFile {
         }
       }
       const std::size_t k = std::min(n, used_ - pos_);
-      std::memcpy(out, buf_.data() + pos_, k);
+      std::memcpy(out, buf_.get() + pos_, k);
       pos_ += k, out += k, n -= k;
     }
     return true;
@@ -75,7 +75,7 @@ class BufferedFile {
 
  private:
   void flush() {
-    if (used_ > 0) put(buf_.data(), used_);
+    if (used_ > 0) put(buf_.get(), used_);
     used_ = 0;
   }
   void put(const void* p, std::size_t n) {
@@ -86,7 +86,8 @@ class BufferedFile {
   std::string path_;
   bool write_;
   std::FILE* f_ = nullptr;
-  std::vector<char> buf_;
+  // Not zero-filled: a small file touches only the pages it uses (a conversion has several).
+  std::unique_ptr<char[]> buf_{new char[kBuffer]};
   std::size_t used_ = 0, pos_ = 0;
 };
 

@@ -22,7 +22,7 @@ constexpr std::size_t kBinaryHeader = 84, kBinaryFacet = 50;
 // corners always get an id of their own, as clean's weld leaves them alone.
 class Welder {
  public:
-  Welder() : slots_(std::size_t(1) << 16, kEmpty), mask_(slots_.size() - 1) {}
+  Welder() : slots_(std::size_t(1) << 10, kEmpty), mask_(slots_.size() - 1) {}
 
   uint32_t add(const float p[3], const std::string& path) { return add(p, hash(p), path); }
 
