@@ -48,6 +48,7 @@ gravifix_require(TBB "libtbb-dev")
 gravifix_require(embree "libembree-dev" 3)
 find_package(Threads REQUIRED)
 
+add_subdirectory(src/core)
 add_subdirectory(src/stream)
 add_subdirectory(src/mesh)
 add_subdirectory(src/simplify)

@@ -9,7 +9,7 @@
 #include "sample/defect_injector.hpp"
 #include "mesh/clean.hpp"
 #include "sample/scan_sample.hpp"
-#include "stream/heap_policy.hpp"
+#include "core/memory.hpp"
 #include "mesh/status_string.hpp"
 
 int main(int argc, char** argv) {

@@ -16,7 +16,7 @@
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "sample/scan_sample.hpp"
-#include "stream/heap_policy.hpp"
+#include "core/memory.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
 #include "simplify/qem_simplify.hpp"

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "sample/streamed_sherd.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace {
 

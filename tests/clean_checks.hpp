@@ -7,7 +7,7 @@
 
 #include "mesh/diagnose.hpp"
 #include "mesh/self_intersections.hpp"
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gftest {
 

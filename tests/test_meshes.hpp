@@ -2,7 +2,7 @@
 // Small generated meshes shared by several test files.
 #include <cstdint>
 
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gftest {
 

@@ -2,7 +2,7 @@
 #include <catch2/catch.hpp>
 #include <string>
 
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_header.hpp"
 #include "stream/ply_reader.hpp"
 #include "test_util.hpp"

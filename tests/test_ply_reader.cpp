@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "mesh/diagnose.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "test_util.hpp"
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "mesh/diagnose.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 #include "shared_data.hpp"

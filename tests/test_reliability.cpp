@@ -28,7 +28,7 @@
 #include "sample/scan_sample.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/vertex_extent.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/mapped_file.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"

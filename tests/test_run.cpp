@@ -26,7 +26,7 @@
 #include "mesh/status_string.hpp"
 #include "pipeline/run_pipeline.hpp"
 #include "pipeline/run_plan.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 #include "shared_data.hpp"

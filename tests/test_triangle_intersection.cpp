@@ -12,7 +12,7 @@
 
 #include "mesh/self_intersections.hpp"
 #include "mesh/triangle_intersection.hpp"
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace {
 

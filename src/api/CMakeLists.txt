@@ -29,8 +29,8 @@ set_target_properties(gravifix_api PROPERTIES
 add_dependencies(gravifix_api gravifix_git_revision)
 # A shared library carries the internal static libraries' code: it must be position independent.
 # Without semantic interposition the code is the same as the executables' (-fPIE) code.
-set_target_properties(gravifix_api gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream
+set_target_properties(gravifix_api gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream gravifix_core
                       PROPERTIES POSITION_INDEPENDENT_CODE ON)
-foreach(t gravifix_api gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream)
+foreach(t gravifix_api gravifix_pipeline gravifix_simplify gravifix_mesh gravifix_stream gravifix_core)
   target_compile_options(${t} PRIVATE -fno-semantic-interposition)
 endforeach()

@@ -8,8 +8,8 @@
 #include "gravifix/errors.hpp"
 #include "gravifix/mesh.hpp"
 #include "gravifix/progress.hpp"
-#include "stream/errors.hpp"
-#include "stream/indexed_mesh.hpp"
+#include "core/errors.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix::api::detail {
 

@@ -29,7 +29,7 @@
 #include "pipeline/run_lock.hpp"
 #include "report/batch_report.hpp"
 #include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::batch {
 

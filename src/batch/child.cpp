@@ -11,7 +11,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::batch {
 

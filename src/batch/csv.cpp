@@ -1,6 +1,6 @@
 #include "batch/csv.hpp"
 
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::batch {
 

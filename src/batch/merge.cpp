@@ -13,7 +13,7 @@
 #include "batch/exit_code.hpp"
 #include "batch/merge.hpp"
 #include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::batch {
 

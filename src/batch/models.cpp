@@ -11,7 +11,7 @@
 #include "batch/hash.hpp"
 #include "batch/options.hpp"
 #include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::batch {
 

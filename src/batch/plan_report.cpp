@@ -11,7 +11,7 @@
 #include "batch/options.hpp"
 #include "batch/plan.hpp"
 #include "batch/exit_code.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::batch {
 

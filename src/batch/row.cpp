@@ -9,7 +9,7 @@
 
 #include "batch/csv.hpp"
 #include "mesh/status_string.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/json_text.hpp"
 
 namespace gravifix::batch {

@@ -6,7 +6,7 @@
 #include "commands.hpp"
 #include "mesh/clean_file.hpp"
 #include "mesh/status_string.hpp"
-#include "stream/heap_policy.hpp"
+#include "core/memory.hpp"
 
 namespace gravifix::cli {
 

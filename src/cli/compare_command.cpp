@@ -8,7 +8,7 @@
 #include "commands.hpp"
 #include "mesh/distance_heatmap.hpp"
 #include "mesh/surface_distance.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 

@@ -7,7 +7,7 @@
 #include "batch/models.hpp"
 #include "commands.hpp"
 #include "report_format.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::cli {
 

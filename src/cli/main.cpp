@@ -7,7 +7,7 @@
 
 #include "commands.hpp"
 #include "help_text.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 int main(int argc, char** argv) {
   using namespace gravifix;

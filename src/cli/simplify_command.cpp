@@ -11,8 +11,8 @@
 #include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
 #include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
-#include "stream/heap_policy.hpp"
+#include "core/errors.hpp"
+#include "core/memory.hpp"
 #include "stream/ply_reader.hpp"
 
 namespace gravifix::cli {

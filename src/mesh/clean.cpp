@@ -11,7 +11,7 @@
 #include <unordered_map>
 
 #include "clean_work.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "self_intersections.hpp"
 #include "spatial_order.hpp"
 

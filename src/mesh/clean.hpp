@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "../stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 #include "diagnose.hpp"
 #include "hole_fill.hpp"
 #include "patch_refine.hpp"

@@ -5,7 +5,7 @@
 #include "mesh/clean_report.hpp"
 #include "mesh/vertex_extent.hpp"
 #include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 

@@ -1,6 +1,7 @@
 // diagnose_mesh: every count of MeshDiagnosis, one pass per step (vertices, face shapes,
 // duplicate faces, shells, edges and boundary loops, non-manifold vertices), each timed.
 #include "diagnose.hpp"
+#include "core/memory.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

@@ -3,7 +3,7 @@
 // quality and a colour ramp from blue (0) through cyan, green and yellow to red (the largest
 // distance from B to A).
 #include "mesh/surface_distance.hpp"
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

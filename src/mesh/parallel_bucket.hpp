@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "stream/mapped_file.hpp"
+#include "core/memory.hpp"
 
 namespace gravifix {
 

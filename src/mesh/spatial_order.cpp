@@ -2,7 +2,7 @@
 #include "spatial_order.hpp"
 
 #include "parallel_bucket.hpp"
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "../stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

@@ -13,7 +13,7 @@
 #include <functional>
 #include <string>
 
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

@@ -19,7 +19,6 @@ add_library(gravifix_pipeline
   local_mesh.cpp
   verify_output.cpp
   level_error.cpp
-  stage_peak.cpp
   parked_mesh.cpp
   piecewise_simplify.cpp
   test_pause.cpp

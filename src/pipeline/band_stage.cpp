@@ -8,7 +8,7 @@
 #include "mesh/edge_map.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
-#include "stage_peak.hpp"
+#include "core/memory.hpp"
 
 namespace gravifix {
 

@@ -9,7 +9,7 @@
 #include <mutex>
 #include <set>
 
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix {
 

@@ -18,8 +18,8 @@
 #include "run_plan.hpp"
 #include "run_report.hpp"
 #include "simplify/qem_simplify.hpp"
-#include "stream/errors.hpp"
-#include "stage_peak.hpp"
+#include "core/errors.hpp"
+#include "core/memory.hpp"
 #include "verify_output.hpp"
 
 namespace gravifix {

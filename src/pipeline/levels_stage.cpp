@@ -6,7 +6,7 @@
 #include "levels.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
-#include "stage_peak.hpp"
+#include "core/memory.hpp"
 
 namespace gravifix {
 

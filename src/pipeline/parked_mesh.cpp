@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix {
 

@@ -3,7 +3,7 @@
 // `run` parks the stitched pre-simplified mesh during the verification of the written clean mesh.
 #include <string>
 
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

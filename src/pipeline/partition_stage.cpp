@@ -4,8 +4,8 @@
 
 #include "run_plan.hpp"
 #include "run_report.hpp"
-#include "stage_peak.hpp"
-#include "stream/errors.hpp"
+#include "core/memory.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix {
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "kd_cells.hpp"
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

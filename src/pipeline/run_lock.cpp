@@ -12,7 +12,7 @@
 #include <mutex>
 #include <optional>
 
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix {
 

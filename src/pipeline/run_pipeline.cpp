@@ -12,20 +12,14 @@
 #include "run_plan.hpp"
 #include "run_report.hpp"
 #include "simplify_stage.hpp"
-#include "stage_peak.hpp"
+#include "core/memory.hpp"
 #include "stitch_stage.hpp"
 #include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/mapped_file.hpp"
 #include "verify_stage.hpp"
 
 namespace gravifix {
-
-uint64_t peak_rss_bytes() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return uint64_t(u.ru_maxrss) * 1024;
-}
 
 namespace {
 

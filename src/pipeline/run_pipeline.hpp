@@ -59,7 +59,5 @@ RunResult run_pipeline(const std::string& input, const RunOptions& options);
 /// works but goes over its budget.
 uint64_t run_memory_floor(uint64_t vertices, uint64_t faces);
 
-/// Largest resident set size of this process so far, in bytes (getrusage).
-uint64_t peak_rss_bytes();
 
 }  // namespace gravifix

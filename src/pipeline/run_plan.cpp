@@ -9,8 +9,8 @@
 #include "levels.hpp"
 #include "mesh/vertex_extent.hpp"
 #include "run_report.hpp"
-#include "stage_peak.hpp"
-#include "stream/errors.hpp"
+#include "core/memory.hpp"
+#include "core/errors.hpp"
 #include "stream/json_text.hpp"
 #include "stream/ply_reader.hpp"
 

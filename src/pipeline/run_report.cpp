@@ -1,4 +1,5 @@
 #include "run_report.hpp"
+#include "core/memory.hpp"
 
 #include <algorithm>
 

@@ -7,7 +7,7 @@
 #include "piecewise_simplify.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
-#include "stage_peak.hpp"
+#include "core/memory.hpp"
 
 namespace gravifix {
 

@@ -12,7 +12,7 @@
 #include "mesh/union_find.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
-#include "stage_peak.hpp"
+#include "core/memory.hpp"
 #include "stream/ply_writer.hpp"
 #include "vertex_bits.hpp"
 

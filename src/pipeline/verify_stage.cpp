@@ -8,7 +8,7 @@
 #include "parked_mesh.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
-#include "stage_peak.hpp"
+#include "core/memory.hpp"
 #include "verify_output.hpp"
 
 namespace gravifix {

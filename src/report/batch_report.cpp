@@ -10,7 +10,7 @@
 
 #include "../mesh/status_string.hpp"
 #include "../stream/atomic_write.hpp"
-#include "../stream/errors.hpp"
+#include "core/errors.hpp"
 #include "run_log.hpp"
 #include "svg_charts.hpp"
 

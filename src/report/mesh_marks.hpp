@@ -4,7 +4,7 @@
 #include <utility>
 #include <vector>
 
-#include "../stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix::report {
 

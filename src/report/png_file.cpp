@@ -8,7 +8,7 @@
 #include <memory>
 #include <vector>
 
-#include "../stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::report {
 namespace {

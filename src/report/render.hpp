@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "../stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 #include "image.hpp"
 #include "views.hpp"
 

@@ -4,7 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "../stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::report {
 

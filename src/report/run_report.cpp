@@ -17,7 +17,7 @@
 #include "../mesh/status_string.hpp"
 #include "../mesh/surface_distance.hpp"
 #include "../stream/atomic_write.hpp"
-#include "../stream/errors.hpp"
+#include "core/errors.hpp"
 #include "../stream/ply_reader.hpp"
 #include "colour_map.hpp"
 #include "heat_map.hpp"

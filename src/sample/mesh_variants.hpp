@@ -3,7 +3,7 @@
 // as other tools might write them. Not part of the runtime library.
 #include <cstdint>
 
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

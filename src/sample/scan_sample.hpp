@@ -24,7 +24,7 @@
 // writing the mesh with float coordinates loses nothing.
 #include <cstdint>
 
-#include "../stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

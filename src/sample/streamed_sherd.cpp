@@ -23,7 +23,7 @@
 #include "noise.hpp"
 #include "outline.hpp"
 #include "random.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::sample {
 namespace {

@@ -60,6 +60,7 @@
 // The link condition guarantees that v was adjacent to none of c, a, d (only to b and x), so
 // no edge gains a third face.
 #include "qem_simplify.hpp"
+#include "core/memory.hpp"
 
 #include <algorithm>
 #include <array>

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

@@ -5,7 +5,6 @@ add_library(gravifix_stream
   mapped_file.cpp
   input_watch.cpp
   mapped_ply.cpp
-  heap_policy.cpp
 )
 target_include_directories(gravifix_stream PUBLIC ${CMAKE_SOURCE_DIR}/src)
-target_link_libraries(gravifix_stream PUBLIC Boost::boost PRIVATE TBB::tbb)
+target_link_libraries(gravifix_stream PUBLIC gravifix_core Boost::boost PRIVATE TBB::tbb)

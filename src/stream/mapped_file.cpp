@@ -10,7 +10,7 @@
 #include <set>
 #include <system_error>
 
-#include "errors.hpp"
+#include "core/errors.hpp"
 #include "input_watch.hpp"
 
 namespace gravifix {
@@ -112,14 +112,6 @@ void MappedFile::advise_sequential(std::size_t offset, std::size_t length) const
 #define MADV_POPULATE_READ 22  // Linux 5.14; older kernels answer EINVAL, which is harmless here
 #endif
   ::madvise(const_cast<char*>(data_) + start, end - start, MADV_POPULATE_READ);
-}
-
-void advise_huge_pages(void* data, std::size_t bytes) {
-  constexpr std::size_t kHuge = std::size_t(2) << 20;
-  if (bytes < 2 * kHuge) return;
-  auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) / kHuge * kHuge;
-  auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) / kHuge * kHuge;
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
 }  // namespace gravifix

@@ -8,10 +8,6 @@
 
 namespace gravifix {
 
-/// Asks for transparent huge pages on a large buffer about to be filled: on a 4M-face read, the
-/// 4 KB page faults of fresh output arrays cost more than decoding (measured: docs/benchmarks.md).
-void advise_huge_pages(void* data, std::size_t bytes);
-
 class MappedFile {
  public:
   /// Maps `path` read-only. Throws IoError naming the path when it cannot be opened or mapped.

@@ -9,7 +9,7 @@
 #include <limits>
 #include <vector>
 
-#include "errors.hpp"
+#include "core/errors.hpp"
 #include "mapped_file.hpp"
 #include "ply_layout.hpp"
 #include "ply_reader.hpp"

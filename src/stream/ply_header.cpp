@@ -2,7 +2,7 @@
 
 #include <charconv>
 
-#include "errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <string_view>
 
-#include "errors.hpp"
+#include "core/errors.hpp"
 #include "ply_header.hpp"
 
 namespace gravifix::ply_layout {

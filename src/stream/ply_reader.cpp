@@ -1,4 +1,5 @@
 #include "ply_reader.hpp"
+#include "core/memory.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -13,7 +14,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "errors.hpp"
+#include "core/errors.hpp"
 #include "mapped_file.hpp"
 #include "ply_layout.hpp"
 

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 #include "ply_header.hpp"
 
 namespace gravifix {

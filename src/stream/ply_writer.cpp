@@ -9,7 +9,7 @@
 #include <filesystem>
 
 #include "atomic_write.hpp"
-#include "errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix {
 

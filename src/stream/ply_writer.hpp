@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

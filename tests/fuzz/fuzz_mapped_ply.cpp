@@ -4,7 +4,7 @@
 #include <cstdint>
 
 #include "fuzz_common.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/mapped_ply.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {

@@ -2,7 +2,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_header.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {

@@ -26,7 +26,7 @@
 #include "mesh/exact_predicates.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/triangle_intersection.hpp"
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace {
 

@@ -1,9 +1,13 @@
-#include "heap_policy.hpp"
+#include "core/memory.hpp"
+
+#include <sys/mman.h>
+#include <sys/resource.h>
 
 #include <climits>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
-
-#include "mapped_file.hpp"
+#include <cstring>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -31,6 +35,49 @@ void keep_freed_heap_memory() {
     advise_huge_pages(p, std::size_t{1536} << 20);
     std::free(p);
   }
+#endif
+}
+
+void advise_huge_pages(void* data, std::size_t bytes) {
+  constexpr std::size_t kHuge = std::size_t(2) << 20;
+  if (bytes < 2 * kHuge) return;
+  auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) / kHuge * kHuge;
+  auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) / kHuge * kHuge;
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+uint64_t peak_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return uint64_t(u.ru_maxrss) * 1024;
+}
+
+uint64_t take_stage_peak() {
+  static const bool enabled = [] {
+    const char* e = std::getenv("GRAVIFIX_STAGE_PEAKS");
+    return e && std::strcmp(e, "1") == 0;
+  }();
+  if (!enabled) return 0;
+  uint64_t kib = 0;
+  if (std::FILE* f = std::fopen("/proc/self/status", "r")) {
+    char line[256];
+    while (std::fgets(line, sizeof line, f))
+      if (std::strncmp(line, "VmHWM:", 6) == 0) {
+        kib = std::strtoull(line + 6, nullptr, 10);
+        break;
+      }
+    std::fclose(f);
+  }
+  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+    std::fputs("5", f);
+    std::fclose(f);
+  }
+  return kib * 1024;
+}
+
+void trim_heap() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
 #endif
 }
 
