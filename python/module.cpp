@@ -180,6 +180,9 @@ struct PyProgress {
 
 }  // namespace
 
+// The module's whole surface, one binding after another: longer than a function should be, but a
+// list to read top to bottom (the errors, then one `m.def` per public call), with the work in the
+// helpers above.
 PYBIND11_MODULE(_gravifix, m) {
   m.doc() = "gravifix: clean and simplify 3D scans (the C++ library's Python binding)";
   static py::exception<gfx::InputError> input_error(m, "InputError", PyExc_RuntimeError);

@@ -144,7 +144,8 @@ std::vector<std::string> remaining_checks(const MeshDiagnosis& o, uint64_t inter
   return r;
 }
 
-// clean_mesh on a mesh already in canonical order.
+// clean_mesh on a mesh already in canonical order: the stages of docs/clean.md as one list of
+// calls, with the input's checks started beside the first ones (so slightly past 120 lines).
 static CleanResult clean_numbered(const IndexedMesh& input, const CleanOptions& options) {
   CleanLog log;
   Clock clock(log.timings);
