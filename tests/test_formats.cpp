@@ -21,7 +21,7 @@
 #include "sample/scan_sample.hpp"
 #include "sample/mesh_exports.hpp"
 #include "simplify/qem_simplify.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/mapped_ply.hpp"
 #include "stream/mesh_formats.hpp"
 #include "stream/ply_reader.hpp"

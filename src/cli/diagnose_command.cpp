@@ -6,7 +6,7 @@
 #include "args.hpp"
 #include "commands.hpp"
 #include "report_format.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/mesh_formats.hpp"
 
 namespace gravifix::cli {

@@ -4,7 +4,7 @@
 // reading them back gives the same floats (shortest round-trip decimal for text).
 #include <string>
 
-#include "stream/indexed_mesh.hpp"
+#include "core/indexed_mesh.hpp"
 
 namespace gravifix {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix::spill {
 

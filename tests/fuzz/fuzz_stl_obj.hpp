@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "fuzz_common.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/mapped_ply.hpp"
 #include "stream/ply_reader.hpp"
 
