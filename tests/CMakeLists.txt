@@ -23,7 +23,7 @@ add_test(NAME oracle COMMAND gravifix_oracle_tests -w NoTests)
 # tag is added here; an entry of its own when it is heavy, else it may share one with a near tag.
 set(GRAVIFIX_TEST_TAGS
   batch run real clean determinism simplify reliability cli compare diagnose intersection exact holefill refine
-  injector sample status ply render batch_plan batch_shards)
+  injector sample status ply render batch_plan batch_shards attributes)
 set(_excluded "")
 foreach(tag IN LISTS GRAVIFIX_TEST_TAGS)
   add_test(NAME unit.${tag} COMMAND gravifix_tests -w NoTests "[${tag}]${_excluded}")

@@ -6,6 +6,7 @@
 #include "mesh/clean.hpp"
 #include "mesh/clean_report.hpp"
 #include "mesh/status_string.hpp"
+#include "mesh/vertex_normals.hpp"
 #include "mesh/vertex_extent.hpp"
 #include "stream/atomic_write.hpp"
 #include "stream/errors.hpp"
@@ -24,12 +25,27 @@ std::string default_output(const std::string& input, const std::string& suffix) 
   return (p.parent_path() / (p.stem().string() + suffix + ".ply")).string();
 }
 
+// The clean mesh's vertex attributes as written: normals recomputed when asked, and, when the
+// input had attributes, where each vertex came from (provenance_layout).
+void finish_attributes(IndexedMesh& m, const std::vector<uint32_t>& original_vertex, bool input_had_attributes,
+                       bool recompute, std::vector<std::string>& comments) {
+  if (recompute) {
+    add_normal_attributes(m);
+    recompute_normals(m);
+    comments.push_back("nx ny nz: area-weighted normals of this mesh (--recompute-normals)");
+  }
+  if (!input_had_attributes) return;
+  add_provenance(m.attributes, original_vertex);
+  comments.push_back("vertex property 'input_index' = index of the input vertex, -1 and 'created' = 1 for a vertex "
+                     "cleaning made");
+}
+
 }  // namespace
 
 int clean_command(const std::vector<std::string>& args) {
   std::string input, output, log_json;
   CleanOptions opt;
-  bool quiet = false;
+  bool quiet = false, recompute = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string& {
@@ -40,6 +56,7 @@ int clean_command(const std::vector<std::string>& args) {
     else if (a == "--log-json") log_json = value();
     else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(parse_count(value(), "clean: --max-iterations", 0, 1000));
     else if (a == "--quiet") quiet = true;
+    else if (a == "--recompute-normals") recompute = true;
     else if (a.starts_with("-")) throw std::invalid_argument("clean: unknown option " + a);
     else if (input.empty()) input = a;
     else throw std::invalid_argument("clean: one input file at a time (use batch for folders)");
@@ -66,6 +83,8 @@ int clean_command(const std::vector<std::string>& args) {
   WriteOptions wo;
   wo.comments.push_back("gravifix clean of " + fs::path(input).filename().string());
   wo.comments.push_back("face property 'filled' = 1 marks faces made by filling holes that cleaning created");
+  finish_attributes(r.mesh, r.original_vertex, !data.mesh.attributes.empty(), recompute, wo.comments);
+  wo.extra_elements = &data.extra_elements;
   write_ply(output, r.mesh, wo);
   const std::string text = clean_log_text(input, r.log);
   const fs::path out_path(output);

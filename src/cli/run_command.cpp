@@ -151,6 +151,7 @@ int run_command(const std::vector<std::string>& args) {
     else if (a == "--max-iterations") opt.max_iterations = static_cast<uint32_t>(parse_count(value(), "run: --max-iterations", 0, 1000));
     else if (a == "--temp-dir") opt.temp_dir = value();
     else if (a == "--no-error") opt.measure_error = false;
+    else if (a == "--recompute-normals") opt.recompute_normals = true;
     else if (a == "--quiet") quiet = true;
     else if (a == "--report") with_report = true;
     else if (a == "--report-size") parse_report_size(value(), "run: --report-size", report_opt.width, report_opt.height);

@@ -21,6 +21,7 @@ int simplify_command(const std::vector<std::string>& args) {
   std::string input, out_dir;
   std::vector<uint64_t> targets = {1000000, 100000, 50000};
   uint64_t min_vertices = 50000;
+  bool recompute_normals = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&]() -> const std::string& {
@@ -30,6 +31,7 @@ int simplify_command(const std::vector<std::string>& args) {
     if (a == "--targets") targets = parse_level_targets(value(), "simplify");
     else if (a == "--out") out_dir = value();
     else if (a == "--min-vertices") min_vertices = parse_count(value(), "simplify: --min-vertices");
+    else if (a == "--recompute-normals") recompute_normals = true;
     else if (a.starts_with("-")) throw std::invalid_argument("simplify: unknown option " + a);
     else if (input.empty()) input = a;
     else throw std::invalid_argument("simplify: one input file at a time");
@@ -70,6 +72,7 @@ int simplify_command(const std::vector<std::string>& args) {
            "intended levels\n";
   SimplifyOptions so;
   so.targets = targets;
+  so.recompute_normals = recompute_normals;
   std::ostringstream guard_log;
   SimplifyResult r = simplify_levels(mesh, so, &guard_log);
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()

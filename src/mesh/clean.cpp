@@ -13,6 +13,7 @@
 #include "clean_work.hpp"
 #include "self_intersections.hpp"
 #include "spatial_order.hpp"
+#include "vertex_normals.hpp"
 
 namespace gravifix {
 
@@ -59,6 +60,12 @@ CleanResult compact(const Work& w, const std::vector<uint32_t>& loaded_face, std
       for (int c = 0; c < 4; ++c) m.colors[4 * std::size_t(id) + c] = w.C[4 * v + c];
     if (!w.Q.empty()) m.quality[id] = w.Q[v];
     r.original_vertex[id] = w.origin[v];
+  }
+  if (w.input_attributes) {
+    m.attributes = w.input_attributes->layout();
+    m.attributes.bytes.resize(std::size_t(n) * m.attributes.stride);
+    for (std::size_t v = 0; v < w.nv(); ++v)
+      if (new_id[v] != kNoVertex) std::copy_n(w.attributes_of(uint32_t(v)), m.attributes.stride, m.attributes.of(new_id[v]));
   }
   for (std::size_t f = 0; f < w.nf(); ++f) {
     if (!w.alive[f]) continue;
@@ -144,10 +151,18 @@ std::vector<std::string> remaining_checks(const MeshDiagnosis& o, uint64_t inter
 }
 
 // clean_mesh on a mesh already in canonical order.
-static CleanResult clean_numbered(const IndexedMesh& input, const CleanOptions& options) {
+// `attributes`: the vertex attributes of the input before renumbering, item input_of[v] for
+// vertex v of `input` (null: none).
+static CleanResult clean_numbered(const IndexedMesh& input, const CleanOptions& options,
+                                  const PropertyBlock* attributes, const std::vector<uint32_t>* input_of) {
   CleanLog log;
   Clock clock(log.timings);
   Work w;
+  if (attributes && !attributes->empty()) {
+    w.input_attributes = attributes;
+    w.input_of = input_of;
+    w.made = attributes->layout();
+  }
   // The input's checks (diagnosis and the full intersection search) read only the input, and
   // nothing before the loop needs them: they run beside stages 1-4, which are mostly serial.
   // Faces with out-of-range indices cannot be diagnosed; they are counted by the weld stage.
@@ -291,6 +306,7 @@ void restore_input_order(CleanResult& r) {
   permute(m.positions, vo, 3);
   permute(m.colors, vo, 4);
   permute(m.quality, vo, 1);
+  permute(m.attributes.bytes, vo, m.attributes.stride);
   permute(r.original_vertex, vo, 1);
   for (uint32_t& v : m.triangles) v = at[v];
   for (auto* edges : {&r.native_edges, &r.native_exposed})
@@ -328,7 +344,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
     std::sort(pairs.begin(), pairs.end());
     o.input_pairs = &pairs;
   }
-  CleanResult r = clean_numbered(mesh, o);
+  CleanResult r = clean_numbered(mesh, o, &input.attributes, &c.vertex_order);
   for (uint32_t& v : r.original_vertex)
     if (v != kNoVertex) v = c.vertex_order[v];
   for (std::size_t f = 0; f < r.original_face.size(); ++f) {
@@ -344,6 +360,20 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   for (uint32_t& f : r.pinch_removed_faces) f = c.face_order[f];
   std::sort(r.pinch_removed_faces.begin(), r.pinch_removed_faces.end());
   restore_input_order(r);
+  if (!input.face_attributes.empty()) {
+    // A face that comes from an input face keeps its values; one cleaning made (filled) gets 0s.
+    PropertyBlock& fa = r.mesh.face_attributes;
+    fa = input.face_attributes.layout();
+    fa.bytes.assign(r.mesh.face_count() * fa.stride, 0);
+    for (std::size_t f = 0; f < r.mesh.face_count(); ++f)
+      if (r.original_face[f] != kNoVertex) std::copy_n(input.face_attributes.of(r.original_face[f]), fa.stride, fa.of(f));
+  }
+  if (!r.mesh.attributes.empty()) {
+    // A made vertex's normal is the surface's there, not its loop's blend.
+    std::vector<uint8_t> made(r.mesh.vertex_count(), 0);
+    for (std::size_t v = 0; v < made.size(); ++v) made[v] = r.original_vertex[v] == kNoVertex;
+    recompute_normals(r.mesh, &made);
+  }
   return r;
 }
 

@@ -439,8 +439,16 @@ uint64_t fill_created_holes(Work& w, const CleanOptions& opt, CleanIteration& ci
           refine_patch(w.P.data(), static_cast<uint32_t>(w.nv()), cycle, scale, tris, refine_options);
       uint8_t rgba[4];
       for (int c = 0; c < 4; ++c) rgba[c] = static_cast<uint8_t>(std::lround(color[c] / double(cycle.size())));
+      std::vector<uint8_t> attributes;  // the loop's blend (blend_items), as colour and quality
+      if (w.input_attributes) {
+        std::vector<const uint8_t*> from;
+        for (uint32_t v : cycle) from.push_back(w.attributes_of(v));
+        attributes.resize(w.made.stride);
+        blend_items(w.made, from.data(), from.size(), attributes.data());
+      }
       for (std::size_t k = 0; k < rp.new_positions.size() / 3; ++k) {
-        w.add_vertex(&rp.new_positions[3 * k], rgba, static_cast<float>(quality / double(cycle.size())));
+        w.add_vertex(&rp.new_positions[3 * k], rgba, static_cast<float>(quality / double(cycle.size())),
+                     attributes.empty() ? nullptr : attributes.data());
         ++ci.vertices_added;
       }
       tris = rp.triangles;

@@ -18,6 +18,13 @@ struct Work {
   std::vector<double> P;         // xyz per vertex; vertices are never deleted before compaction
   std::vector<uint8_t> C;        // rgba per vertex, or empty
   std::vector<float> Q;          // quality per vertex, or empty
+  /// Vertex attributes (IndexedMesh::attributes), when the input has them: an input vertex's are
+  /// the input's, item input_of[origin] of `input_attributes` (they are not copied into the work
+  /// state); a vertex cleaning made has its own item in `made`, at made_slot[v].
+  const PropertyBlock* input_attributes = nullptr;
+  const std::vector<uint32_t>* input_of = nullptr;
+  PropertyBlock made;
+  std::vector<uint32_t> made_slot;
   std::vector<uint32_t> origin;  // input index of each vertex (copies made by splits share it)
   std::vector<uint32_t> base;    // welded vertex each vertex stands for (a split copy: its source's)
   std::vector<uint32_t> T;       // 3 per face
@@ -67,19 +74,34 @@ struct Work {
     if (!C.empty())
       for (int c = 0; c < 4; ++c) C.push_back(C[4 * std::size_t(v) + c]);
     if (!Q.empty()) Q.push_back(Q[v]);
+    if (input_attributes && origin[v] == kNoVertex) slot(id) = slot(v);
     origin.push_back(origin[v]);
     base.push_back(base[v]);
     return id;
   }
-  /// A vertex that no input vertex stands for (inside a refined patch).
-  uint32_t add_vertex(const double* p, const uint8_t* rgba, float quality) {
+  /// A vertex that no input vertex stands for (inside a refined patch); `attributes`: its
+  /// attribute bytes when the input has attributes.
+  uint32_t add_vertex(const double* p, const uint8_t* rgba, float quality, const uint8_t* attributes = nullptr) {
     const uint32_t id = static_cast<uint32_t>(nv());
     for (int c = 0; c < 3; ++c) P.push_back(float_positions ? double(static_cast<float>(p[c])) : p[c]);
     if (!C.empty()) C.insert(C.end(), rgba, rgba + 4);
     if (!Q.empty()) Q.push_back(quality);
+    if (input_attributes) {
+      slot(id) = static_cast<uint32_t>(made.items());
+      if (attributes) made.bytes.insert(made.bytes.end(), attributes, attributes + made.stride);
+      else made.bytes.resize(made.bytes.size() + made.stride, 0);
+    }
     origin.push_back(kNoVertex);
     base.push_back(id);
     return id;
+  }
+  uint32_t& slot(uint32_t v) {
+    if (v >= made_slot.size()) made_slot.resize(std::size_t(v) + 1, kNoVertex);
+    return made_slot[v];
+  }
+  /// Vertex v's attribute bytes (input_attributes set).
+  const uint8_t* attributes_of(uint32_t v) const {
+    return origin[v] != kNoVertex ? input_attributes->of((*input_of)[origin[v]]) : made.of(made_slot[v]);
   }
   /// An upper bound of every alive face's largest box extent once known (< 0: not computed yet);
   /// faces added later raise it, removed ones leave it.

@@ -21,7 +21,12 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 
 }  // namespace
 
-LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n, const std::vector<NewVertex>* created) {
+PropertyBlock run_attributes(const MappedPly& mesh) {
+  return mesh.attribute_layout().empty() ? PropertyBlock{} : provenance_layout(mesh.attribute_layout());
+}
+
+LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n, const std::vector<NewVertex>* created,
+                     const PropertyBlock* created_attributes) {
   LocalMesh L;
   uint32_t lo = UINT32_MAX, hi = 0;
   for (std::size_t i = 0; i < n; ++i)
@@ -37,6 +42,9 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
   m.positions.resize(3 * gv.size());
   if (mesh.has_colors()) m.colors.resize(4 * gv.size());
   if (mesh.has_quality()) m.quality.resize(gv.size());
+  m.attributes = run_attributes(mesh);
+  PropertyBlock& A = m.attributes;
+  A.bytes.resize(gv.size() * A.stride);
   const uint64_t nv = mesh.vertex_count();
   uint64_t next_release = uint64_t(1) << 20;
   for (std::size_t i = 0; i < gv.size(); ++i) {
@@ -51,11 +59,16 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
       std::memcpy(&m.positions[3 * i], x.p, sizeof x.p);
       if (mesh.has_colors()) std::memcpy(&m.colors[4 * i], x.rgba, 4);
       if (mesh.has_quality()) m.quality[i] = x.quality;
+      if (A.stride) std::memcpy(A.of(i), created_attributes->of(gv[i] - nv), A.stride);
       continue;
     }
     mesh.position(gv[i], &m.positions[3 * i]);
     if (mesh.has_colors()) mesh.color(gv[i], &m.colors[4 * i]);
     if (mesh.has_quality()) m.quality[i] = mesh.quality(gv[i]);
+    if (A.stride) {
+      mesh.attributes(gv[i], A.of(i));
+      set_provenance(A, A.of(i), gv[i]);
+    }
   }
   m.triangles.resize(3 * n);
   L.global_face.resize(n);
@@ -88,7 +101,9 @@ uint64_t counted_pairs(const LocalMesh& L, const std::vector<std::pair<uint32_t,
 }
 
 std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
-                                        std::vector<NewVertex>& created) {
+                                        std::vector<NewVertex>& created, PropertyBlock* created_attributes) {
+  const PropertyBlock& A = r.mesh.attributes;
+  const bool attributes = created_attributes && !A.empty();
   std::vector<uint32_t> gid(r.mesh.vertex_count());
   std::vector<uint8_t> taken(global_vertex.size(), 0);
   for (std::size_t u = 0; u < gid.size(); ++u) {
@@ -105,6 +120,10 @@ std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<
     x.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
     gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(created.size());
     created.push_back(x);
+    if (attributes) {
+      created_attributes->append_from(A, u);
+      if (o == kNoVertex) set_provenance(A, created_attributes->of(created_attributes->items() - 1), UINT32_MAX);
+    }
   }
   return gid;
 }
@@ -304,9 +323,12 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
 
   const std::size_t rv = r.mesh.vertex_count(), rf = r.mesh.face_count();
   std::vector<NewVertex> created;
-  std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, created);
+  PropertyBlock created_attributes = r.mesh.attributes.layout();
+  std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, created, &created_attributes);
   s.created_vertices = created.size();
   if (!created.empty()) out.created->append(c, created.data(), created.size() * sizeof(NewVertex));
+  if (!created_attributes.bytes.empty())
+    out.created_attributes->append(c, created_attributes.bytes.data(), created_attributes.bytes.size());
 
   // Native edges this cluster counts (its counted vertex rule on the lower end).
   {

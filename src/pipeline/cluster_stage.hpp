@@ -37,7 +37,14 @@ struct ClusterStores {
   ChunkStore* rim;       // uint32 global ids: vertices shared by the interior and the band
   ChunkStore* created;   // NewVertex
   ChunkStore* native;    // pairs of uint32 global ids: the counted boundary edges of the input
+  /// Per NewVertex, its attributes (run_attributes' stride), when the input has vertex attributes.
+  ChunkStore* created_attributes = nullptr;
 };
+
+/// The vertex attributes every stage of `run` carries: the input's, with provenance_layout's
+/// input_index and created (set from the global id: the input vertex's, -1 for a made vertex),
+/// or an empty layout when the input has no attributes.
+PropertyBlock run_attributes(const MappedPly& mesh);
 
 struct ClusterPlan {
   bool single = false;           // the only cluster: the complete clean (components, verification)
@@ -75,13 +82,15 @@ struct LocalMesh {
   std::vector<uint8_t> ghost;            // per local face
 };
 LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* records, std::size_t n,
-                     const std::vector<NewVertex>* created = nullptr);
+                     const std::vector<NewVertex>* created = nullptr, const PropertyBlock* created_attributes = nullptr);
 
 /// Global ids of a clean result's vertices: its input vertex's global id, or kNewVertex | k for
 /// the k-th vertex appended to `created` — patch vertices, and split copies (the first result
 /// vertex standing for an input vertex keeps its id).
+/// `created_attributes` (run_attributes' layout, when the result has attributes) gets their
+/// attributes: a split copy's are its source's, a made vertex's clean's rule's, marked created.
 std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
-                                        std::vector<NewVertex>& created);
+                                        std::vector<NewVertex>& created, PropertyBlock* created_attributes = nullptr);
 
 /// Counting rules shared by the input diagnosis and the output verification: a face counts in
 /// its owner; a vertex in the owner of its lowest-indexed face (every face at a vertex is visible

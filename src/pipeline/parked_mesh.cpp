@@ -28,6 +28,31 @@ void get(std::FILE* f, std::vector<T>& a, const std::string& path) {
   if (n && std::fread(a.data(), sizeof(T), n, f) != n) throw IoError(path + ": parked mesh is short");
 }
 
+// A block's layout as "name type" lines, then its bytes.
+void put_block(std::FILE* f, const PropertyBlock& b, const std::string& path) {
+  std::string layout;
+  for (const auto& p : b.properties) layout += p.name + " " + std::string(to_string(p.type)) + "\n";
+  put(f, std::vector<char>(layout.begin(), layout.end()), path);
+  put(f, b.bytes, path);
+}
+
+void get_block(std::FILE* f, PropertyBlock& b, const std::string& path) {
+  std::vector<char> text;
+  get(f, text, path);
+  b = PropertyBlock();
+  std::size_t at = 0;
+  const std::string layout(text.begin(), text.end());
+  while (at < layout.size()) {
+    const std::size_t space = layout.find(' ', at), end = layout.find('\n', at);
+    if (space == std::string::npos || end == std::string::npos || space > end) throw IoError(path + ": parked mesh is damaged");
+    const auto type = parse_scalar(std::string_view(layout).substr(space + 1, end - space - 1));
+    if (!type) throw IoError(path + ": parked mesh is damaged");
+    b.add(layout.substr(at, space - at), *type);
+    at = end + 1;
+  }
+  get(f, b.bytes, path);
+}
+
 }  // namespace
 
 void park_mesh(IndexedMesh& mesh, const std::string& path) {
@@ -41,6 +66,8 @@ void park_mesh(IndexedMesh& mesh, const std::string& path) {
     put(f.get(), mesh.face_flags, path);
     const std::vector<uint8_t> dp = {uint8_t(mesh.double_precision)};
     put(f.get(), dp, path);
+    put_block(f.get(), mesh.attributes, path);
+    put_block(f.get(), mesh.face_attributes, path);
     if (std::fflush(f.get()) != 0) throw IoError(path + ": cannot write the parked mesh");
   }
   mesh = IndexedMesh();
@@ -59,6 +86,8 @@ IndexedMesh unpark_mesh(const std::string& path) {
     std::vector<uint8_t> dp;
     get(f.get(), dp, path);
     m.double_precision = !dp.empty() && dp[0];
+    get_block(f.get(), m.attributes, path);
+    get_block(f.get(), m.face_attributes, path);
   }
   std::error_code ec;
   std::filesystem::remove(path, ec);

@@ -112,6 +112,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
   for (uint32_t v : out_tris) id[v] = 0;
   IndexedMesh& M = R.mesh;
   M.double_precision = mesh.double_precision;
+  M.attributes = mesh.attributes.layout();
   for (std::size_t v = 0; v < nv; ++v) {
     if (id[v] == kNone) continue;
     id[v] = static_cast<uint32_t>(R.original_index.size());
@@ -119,6 +120,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
     M.positions.insert(M.positions.end(), &mesh.positions[3 * v], &mesh.positions[3 * v] + 3);
     if (mesh.has_colors()) M.colors.insert(M.colors.end(), &mesh.colors[4 * v], &mesh.colors[4 * v] + 4);
     if (!mesh.quality.empty()) M.quality.push_back(mesh.quality[v]);
+    if (!mesh.attributes.empty()) M.attributes.append_from(mesh.attributes, v);
   }
   for (uint32_t& v : out_tris) v = id[v];
   M.triangles = std::move(out_tris);

@@ -314,8 +314,8 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
   const std::size_t buf = std::max<std::size_t>(1 << 16, po.buffer_bytes / (4 * std::max<uint32_t>(1, nc)));
   ChunkStore full(temp.path(), "full", nc, buf), pre(temp.path(), "pre", nc, buf), band(temp.path(), "band", nc, buf),
       rim(temp.path(), "rim", nc, 1 << 16), created(temp.path(), "created", nc, 1 << 16),
-      native(temp.path(), "native", nc, 1 << 16);
-  ClusterStores stores{&full, &pre, &band, &rim, &created, &native};
+      native(temp.path(), "native", nc, 1 << 16), created_attributes(temp.path(), "created_attributes", nc, 1 << 16);
+  ClusterStores stores{&full, &pre, &band, &rim, &created, &native, &created_attributes};
   std::vector<ClusterSummary> summaries(nc);
   std::atomic<uint32_t> done{0};
   std::mutex progress_lock;
@@ -341,7 +341,7 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
       }
     });
   });
-  full.flush(), pre.flush(), band.flush(), rim.flush(), created.flush(), native.flush();
+  full.flush(), pre.flush(), band.flush(), rim.flush(), created.flush(), native.flush(), created_attributes.flush();
   in.release_pages();
   in.check_unchanged();
   std::vector<uint64_t> created_per_cluster(nc);
@@ -526,6 +526,7 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
     t0 = Clock::now();
     SimplifyOptions so;
     so.targets = opt.targets;
+    so.recompute_normals = opt.recompute_normals;
     std::ostringstream guard_log;
     SimplifyResult sr = simplify_levels(S, so, &guard_log);
     json("simplify", since(t0), "\"input_vertices\": " + std::to_string(S.vertex_count()) + ", \"collapses\": " +

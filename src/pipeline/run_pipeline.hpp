@@ -32,6 +32,7 @@ struct RunOptions {
   uint64_t cluster_faces = 0;
   uint32_t max_iterations = 10;
   bool measure_error = true;     // each level's distance to the clean mesh
+  bool recompute_normals = false;  // nx ny nz of the clean mesh and the levels: their own area-weighted normals
   std::string temp_dir;          // for chunk files; empty: the output folder
   std::function<void(const RunProgress&)> progress;
 };

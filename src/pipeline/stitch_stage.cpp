@@ -41,11 +41,18 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   auto t0 = Clock::now();
   std::vector<uint64_t> base(nc + 1, 0);
   std::vector<NewVertex> created;
+  PropertyBlock created_attributes = run_attributes(in);  // per created vertex, when the input has attributes
+  const uint32_t stride = created_attributes.stride;
   for (uint32_t c = 0; c < nc; ++c) {
     base[c] = created.size();
     auto v = read_all<NewVertex>(*st.created, c);
     if (v.size() != created_per_cluster[c]) throw std::logic_error("run: created-vertex chunk of a cluster is short");
     created.insert(created.end(), v.begin(), v.end());
+    if (stride) {
+      const std::vector<char> a = st.created_attributes->read(c);
+      if (a.size() != v.size() * stride) throw std::logic_error("run: created-vertex attributes of a cluster are short");
+      created_attributes.bytes.insert(created_attributes.bytes.end(), a.begin(), a.end());
+    }
   }
   base[nc] = created.size();
   auto resolve_cluster = [&](uint32_t id, uint32_t c) -> uint32_t {
@@ -85,7 +92,7 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
           recs.push_back({serial++ | FaceRecord::kGhost,
                           {resolve_cluster(f.v[0], c), resolve_cluster(f.v[1], c), resolve_cluster(f.v[2], c)}});
         }
-      LocalMesh L = local_mesh(in, recs.data(), recs.size(), &created);
+      LocalMesh L = local_mesh(in, recs.data(), recs.size(), &created, &created_attributes);
       recs.clear();
       recs.shrink_to_fit();
       for (uint8_t g : L.ghost) R.band_frozen_faces += g;
@@ -96,7 +103,7 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
       co.verify = false;
       CleanResult r = clean_mesh(L.mesh, co);
       R.band_clean = r.log;
-      const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created);
+      const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created, &created_attributes);
       // The clusters reported the native edges as they tagged them. The band may have widened a
       // native hole at a pinch on a wall since: the edges of the faces it removed there are no
       // longer native, and the edges that exposed are.
@@ -156,6 +163,10 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   auto position = [&](uint32_t g, double p[3]) {
     if (g < nv) in.position(g, p);
     else std::memcpy(p, created[g - nv].p, 3 * sizeof(double));
+  };
+  auto vertex_attributes = [&](uint32_t g, uint8_t* out) {  // an input vertex's (stride > 0)
+    in.attributes(g, out);
+    set_provenance(created_attributes, out, g);
   };
   // Every stage's faces, in output order: cell by cell, its interior then its share of the band.
   // The input pages a cell's faces read go back after it.
@@ -229,9 +240,13 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     layout.colors = in.has_colors();
     layout.quality = in.has_quality();
     layout.face_flags = true;
+    layout.vertex_attributes = created_attributes.layout();
     WriteOptions wo;
     wo.comments = comments;
+    const std::vector<RawElement> extra = in.extra_elements();
+    wo.extra_elements = &extra;
     PlyStreamWriter w(clean_path, layout, wo);
+    std::vector<uint8_t> a(stride);
     VertexBits written(total);
     uint64_t next = 0;
     for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
@@ -248,13 +263,15 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
           in.position(g, p);
           if (layout.colors) in.color(g, rgba);
           if (layout.quality) q = in.quality(g);
+          if (stride) vertex_attributes(g, a.data());
         } else {
           const NewVertex& x = created[g - nv];
           std::memcpy(p, x.p, sizeof p);
           std::memcpy(rgba, x.rgba, 4);
           q = x.quality;
+          if (stride) std::memcpy(a.data(), created_attributes.of(g - nv), stride);
         }
-        w.vertex(p, rgba, q);
+        w.vertex(p, rgba, q, a.data());
       }
     });
     for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
@@ -304,6 +321,8 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   S.positions.resize(3 * ids.size());
   if (in.has_colors()) S.colors.resize(4 * ids.size());
   if (in.has_quality()) S.quality.resize(ids.size());
+  S.attributes = created_attributes.layout();
+  S.attributes.bytes.resize(ids.size() * stride);
   R.stitched_clean_index.resize(ids.size());
   for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
     const uint32_t g = ids[i];
@@ -312,9 +331,11 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     if (g < nv) {
       if (in.has_colors()) in.color(g, &S.colors[4 * i]);
       if (in.has_quality()) S.quality[i] = in.quality(g);
+      if (stride) vertex_attributes(g, S.attributes.of(i));
     } else {
       if (in.has_colors()) std::memcpy(&S.colors[4 * i], created[g - nv].rgba, 4);
       if (in.has_quality()) S.quality[i] = created[g - nv].quality;
+      if (stride) std::memcpy(S.attributes.of(i), created_attributes.of(g - nv), stride);
     }
     R.stitched_clean_index[i] = out_id[g];
   }

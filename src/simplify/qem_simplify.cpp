@@ -61,6 +61,8 @@
 // no edge gains a third face.
 #include "qem_simplify.hpp"
 
+#include "mesh/vertex_normals.hpp"
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -1105,6 +1107,14 @@ void Simplifier::snapshot(SimplifyLevel& level) {
     if (in_.has_colors()) std::copy_n(&in_.colors[4 * o], 4, &m.colors[4 * i]);
     if (!in_.quality.empty()) m.quality[i] = in_.quality[o];
   }
+  const PropertyBlock& va = in_.attributes;
+  m.attributes = va.layout();
+  if (!va.empty()) {
+    m.attributes.bytes.resize(n * va.stride);
+    for (std::size_t i = 0; i < n; ++i) std::copy_n(va.of(level.original_index[i]), va.stride, m.attributes.of(i));
+  }
+  const PropertyBlock& fa = in_.face_attributes;
+  m.face_attributes = fa.layout();
   m.triangles.clear();
   m.triangles.reserve(3 * live_faces_);
   m.face_flags.clear();
@@ -1114,6 +1124,21 @@ void Simplifier::snapshot(SimplifyLevel& level) {
     if (!face_alive_[f]) continue;
     for (int k = 0; k < 3; ++k) m.triangles.push_back(remap_[T_[3 * std::size_t(f) + k]]);
     if (flags) m.face_flags.push_back(in_.face_flags[face_order_[f]]);
+    if (!fa.empty()) {
+      // A face keeps its values while its corners are its input corners; a face a collapse
+      // re-pointed gets 0s.
+      const uint32_t* t = &T_[3 * std::size_t(f)];
+      const uint32_t* o = &in_.triangles[3 * std::size_t(face_order_[f])];
+      bool same = true;
+      for (int k = 0; k < 3; ++k) same &= t[k] == rank_[o[0]] || t[k] == rank_[o[1]] || t[k] == rank_[o[2]];
+      const std::size_t at = m.face_attributes.bytes.size();
+      m.face_attributes.bytes.resize(at + fa.stride, 0);
+      if (same) std::copy_n(fa.of(face_order_[f]), fa.stride, &m.face_attributes.bytes[at]);
+    }
+  }
+  if (opt_.recompute_normals) {
+    add_normal_attributes(m);
+    recompute_normals(m);
   }
   level.vertices = n;
   level.faces = m.face_count();
@@ -1505,7 +1530,7 @@ SimplifyResult Simplifier::run() {
   build_adjacency();
   build_quadrics_and_boundary();
   build_guard();
-  if (in_.face_flags.empty()) std::vector<uint32_t>().swap(face_order_);  // only snapshots' flags need it
+  if (in_.face_flags.empty() && in_.face_attributes.empty()) std::vector<uint32_t>().swap(face_order_);  // only snapshots' flags need it
 
   emit_reached();
   if (next_ == targets_.size()) {  // every target at or above the referenced vertices

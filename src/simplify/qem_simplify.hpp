@@ -50,6 +50,9 @@ struct SimplifyOptions {
   /// rejected when the moved faces would cut through one (simplify/intersection_guard.hpp).
   /// simplify_levels (pipeline/levels.hpp) sets it around the crossings of an unguarded run.
   const std::vector<uint8_t>* watch = nullptr;
+  /// Each level's nx ny nz are its own area-weighted normals (added as float when the input has
+  /// none) instead of the input vertices' values (`--recompute-normals`).
+  bool recompute_normals = false;
 };
 
 /// Collapses rejected per reason. `locked` and `boundary` are static rules applied when a

@@ -6,6 +6,7 @@ add_library(gravifix_stream
   input_watch.cpp
   mapped_ply.cpp
   heap_policy.cpp
+  vertex_attributes.cpp
 )
 target_include_directories(gravifix_stream PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_stream PUBLIC Boost::boost PRIVATE TBB::tbb)

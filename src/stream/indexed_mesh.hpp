@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "vertex_attributes.hpp"
+
 namespace gravifix {
 
 struct IndexedMesh {
@@ -14,6 +16,10 @@ struct IndexedMesh {
   std::vector<uint32_t> triangles;  // 3 vertex indices per face, counter-clockwise as in the file
   std::vector<uint8_t> face_flags;  // one per face, or empty (bit 0: face made by hole filling)
   bool double_precision = false;    // the file's coordinates need double (double, int32, uint32): write them as double
+  /// The file's other scalar vertex properties (normals, confidence, texture_u, ...), raw, or empty.
+  PropertyBlock attributes;
+  /// The file's scalar face properties beyond the corner list, raw, or empty.
+  PropertyBlock face_attributes;
 
   std::size_t vertex_count() const { return positions.size() / 3; }
   std::size_t face_count() const { return triangles.size() / 3; }

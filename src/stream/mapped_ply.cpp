@@ -89,6 +89,8 @@ MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : pat
   for (int c = 0; c < 3; ++c) xyz_[c] = copy(L.xyz[c]);
   for (int c = 0; c < 4; ++c) rgba_[c] = copy(L.rgba[c]);
   q_ = copy(L.quality);
+  for (const auto& f : L.kept) kept_.push_back(copy(f));
+  attributes_ = block_layout(ve, L.kept);
   color_ = rgba_[0].property >= 0;
   quality_ = q_.property >= 0;
   double_ = L.double_coordinates();
@@ -140,6 +142,22 @@ void MappedPly::color(uint64_t v, uint8_t rgba[4]) const {
 float MappedPly::quality(uint64_t v) const {
   const char* rec = file_->data() + vertex_begin_ + v * vertex_stride_;
   return static_cast<float>(load_real(rec + q_.offset, q_.type, swap_));
+}
+
+void MappedPly::attributes(uint64_t v, uint8_t* out) const {
+  const char* rec = file_->data() + vertex_begin_ + v * vertex_stride_;
+  for (const Field& f : kept_) {
+    const std::size_t n = scalar_size(f.type);
+    if (swap_)
+      for (std::size_t k = 0; k < n; ++k) out[k] = static_cast<uint8_t>(rec[f.offset + n - 1 - k]);
+    else
+      std::memcpy(out, rec + f.offset, n);
+    out += n;
+  }
+}
+
+std::vector<RawElement> MappedPly::extra_elements() const {
+  return read_extra_elements(file_->data(), file_->size(), header_, path_);
 }
 
 FaceStreamStats MappedPly::for_each_triangle_block(

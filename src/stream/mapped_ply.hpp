@@ -9,6 +9,8 @@
 #include <string>
 
 #include "ply_header.hpp"
+#include "vertex_attributes.hpp"
+#include <vector>
 
 namespace gravifix {
 
@@ -45,6 +47,12 @@ class MappedPly {
   void position(uint64_t v, double p[3]) const;
   void color(uint64_t v, uint8_t rgba[4]) const;  // 255 alpha when the file has none
   float quality(uint64_t v) const;
+  /// The layout of the vertex properties kept raw (IndexedMesh::attributes), without bytes.
+  const PropertyBlock& attribute_layout() const { return attributes_; }
+  /// Vertex v's kept properties, attribute_layout().stride bytes, little endian.
+  void attributes(uint64_t v, uint8_t* out) const;
+  /// The elements other than vertex and face, as read_ply gives them (PlyData::extra_elements).
+  std::vector<RawElement> extra_elements() const;
 
   /// Streams the faces in file order as triangles (polygons fan-triangulated), `block` records at
   /// a time: fn(first_triangle_index, tris, count). Faces with an out-of-range index or fewer than
@@ -76,6 +84,8 @@ class MappedPly {
     std::size_t offset = 0;
   };
   Field xyz_[3], rgba_[4], q_;
+  std::vector<Field> kept_;
+  PropertyBlock attributes_;
   // x, y, z as three native-order floats (or doubles) side by side: positions are read with one
   // copy instead of a type switch per coordinate (they are read several times per face per pass).
   enum class Packed : uint8_t { no, float3, double3 } packed_ = Packed::no;

@@ -9,9 +9,11 @@
 #include <initializer_list>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "errors.hpp"
 #include "ply_header.hpp"
+#include "vertex_attributes.hpp"
 
 namespace gravifix::ply_layout {
 
@@ -82,6 +84,7 @@ struct VertexLayout {
   Field xyz[3];
   Field rgba[4];
   Field quality;
+  std::vector<Field> kept;  // every other scalar property, in the file's order: kept raw
   bool has_normals = false;
   /// Whether the coordinates must be written back as double: a float holds every value of the 8-
   /// and 16-bit integer types exactly, but not every double, int32 or uint32 value (16777217 does
@@ -108,6 +111,19 @@ inline Field field_of(const PlyElement& e, std::initializer_list<std::string_vie
   return f;
 }
 
+/// Every scalar property of e whose index is not in `used`, in order (offsets as field_of's).
+inline std::vector<Field> kept_fields(const PlyElement& e, const std::vector<int>& used) {
+  std::vector<Field> out;
+  std::size_t off = 0;
+  for (std::size_t i = 0; i < e.properties.size(); ++i) {
+    const PlyProperty& p = e.properties[i];
+    const bool taken = std::find(used.begin(), used.end(), static_cast<int>(i)) != used.end();
+    if (!p.is_list && !taken) out.push_back(Field{static_cast<int>(i), p.type, off});
+    off += scalar_size(p.is_list ? p.count_type : p.type);
+  }
+  return out;
+}
+
 inline VertexLayout vertex_layout(const PlyElement& e, const std::string& file) {
   VertexLayout L;
   L.xyz[0] = field_of(e, {"x"});
@@ -130,7 +146,33 @@ inline VertexLayout vertex_layout(const PlyElement& e, const std::string& file) 
   L.quality = field_of(e, {"quality", "scalar_quality"});
   if (L.quality.property >= 0 && e.properties[L.quality.property].is_list) L.quality.property = -1;
   L.has_normals = e.find("nx") >= 0 && e.find("ny") >= 0 && e.find("nz") >= 0;
+  std::vector<int> used = {L.xyz[0].property, L.xyz[1].property, L.xyz[2].property, L.quality.property};
+  for (const Field& f : L.rgba) used.push_back(f.property);
+  L.kept = kept_fields(e, used);
   return L;
+}
+
+/// The block layout of `fields` (names and types of element e's properties).
+inline PropertyBlock block_layout(const PlyElement& e, const std::vector<Field>& fields) {
+  PropertyBlock b;
+  for (const Field& f : fields) b.add(e.properties[f.property].name, f.type);
+  return b;
+}
+
+/// Copies `fields` of one record (at `rec`; `offs`: each property's offset from rec, or null for
+/// fixed records) into `out` in the block's layout, little endian: bytes are only reordered when
+/// the file is big endian, never converted.
+inline void copy_fields(const char* rec, const std::size_t* offs, const std::vector<Field>& fields, bool swap,
+                        uint8_t* out) {
+  for (const Field& f : fields) {
+    const char* from = rec + (offs ? offs[f.property] : f.offset);
+    const std::size_t n = scalar_size(f.type);
+    if (swap)
+      for (std::size_t k = 0; k < n; ++k) out[k] = static_cast<uint8_t>(from[n - 1 - k]);
+    else
+      std::memcpy(out, from, n);
+    out += n;
+  }
 }
 
 inline int face_list_property(const PlyElement& e) {

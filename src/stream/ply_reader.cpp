@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <bit>
 #include <charconv>
@@ -40,6 +41,14 @@ class BinaryBody {
         swap_((h.format == PlyFormat::binary_big_endian) != (std::endian::native == std::endian::big)),
         from_ascii_(from_ascii) {}
 
+  // Only the elements other than vertex and face, copied; the others skipped.
+  void copy_extra(PlyData& out) {
+    std::size_t pos = h_.body_offset;
+    preflight();
+    for (const PlyElement& e : h_.elements)
+      pos = (e.name == "vertex" || e.name == "face") ? skip_element(e, pos) : copy_element(e, pos, out);
+  }
+
   void decode(PlyData& out) {
     std::size_t pos = h_.body_offset;
     preflight();
@@ -52,7 +61,7 @@ class BinaryBody {
       else if (e.name == "face")
         pos = read_faces(e, pos, out);
       else
-        pos = skip_element(e, pos);
+        pos = copy_element(e, pos, out);
     }
   }
 
@@ -121,6 +130,32 @@ class BinaryBody {
     return pos;
   }
 
+  // An element the mesh does not use, kept as little-endian bytes for the clean mesh.
+  std::size_t copy_element(const PlyElement& e, std::size_t pos, PlyData& out) const {
+    const std::size_t end = skip_element(e, pos);
+    RawElement x{e, std::vector<char>(d_ + pos, d_ + end)};
+    if (swap_) {
+      char* b = x.bytes.data();
+      std::size_t at = 0;
+      auto flip = [&](std::size_t n) {
+        std::reverse(b + at, b + at + n);
+        at += n;
+      };
+      for (uint64_t r = 0; r < e.count; ++r)
+        for (const auto& p : e.properties) {
+          if (!p.is_list) {
+            flip(scalar_size(p.type));
+            continue;
+          }
+          const auto n = static_cast<std::size_t>(load_int(b + at, p.count_type, true));
+          flip(scalar_size(p.count_type));
+          for (std::size_t k = 0; k < n; ++k) flip(scalar_size(p.type));
+        }
+    }
+    out.extra_elements.push_back(std::move(x));
+    return end;
+  }
+
   std::size_t read_vertices(const PlyElement& e, std::size_t pos, PlyData& out) {
     const VertexLayout L = vertex_layout(e, file_);
     if (e.count >= std::numeric_limits<uint32_t>::max())
@@ -140,6 +175,11 @@ class BinaryBody {
     }
     const bool quality = L.quality.property >= 0;
     if (quality) m.quality.resize(n);
+    const bool kept = !L.kept.empty();
+    if (kept) {
+      m.attributes = block_layout(e, L.kept);
+      m.attributes.bytes.resize(n * m.attributes.stride);
+    }
     out.stats.has_colors = color;
     out.stats.has_normals = L.has_normals;
 
@@ -161,6 +201,7 @@ class BinaryBody {
         const Field& f = L.quality;
         m.quality[i] = static_cast<float>(load_real(rec + (offs ? offs[f.property] : f.offset), f.type, swap_));
       }
+      if (kept) copy_fields(rec, offs, L.kept, swap_, m.attributes.of(i));
     };
 
     const std::size_t rs = e.fixed_record_size();
@@ -185,6 +226,8 @@ class BinaryBody {
             for (std::size_t i = r.begin(); i < r.end(); ++i)
               for (int c = 0; c < 4; ++c)
                 m.colors[4 * i + c] = L.rgba[c].property < 0 ? 255 : static_cast<uint8_t>(base[i * rs + L.rgba[c].offset]);
+          if (kept)
+            for (std::size_t i = r.begin(); i < r.end(); ++i) copy_fields(base + i * rs, nullptr, L.kept, false, m.attributes.of(i));
           return;
         }
         for (std::size_t i = r.begin(); i < r.end(); ++i) decode_one(i, base + i * rs, nullptr);
@@ -280,6 +323,9 @@ class BinaryBody {
     int flag_prop = e.find("filled");
     if (flag_prop >= 0 && e.properties[flag_prop].is_list) flag_prop = -1;
     auto& flags = out.mesh.face_flags;
+    const std::vector<Field> face_kept = kept_fields(e, {li, flag_prop});
+    PropertyBlock& fa = out.mesh.face_attributes;
+    if (!face_kept.empty()) fa = block_layout(e, face_kept);
 
     // Fast path for the overwhelmingly common layout: only the index list, uchar count, 32-bit
     // native-endian indices. Everything else takes the general walk below.
@@ -331,6 +377,13 @@ class BinaryBody {
       if (flag_prop >= 0) {
         const auto flag = static_cast<uint8_t>(load_int(d_ + offs[flag_prop], e.properties[flag_prop].type, swap_));
         flags.insert(flags.end(), (tri.size() - before) / 3, flag);
+      }
+      if (!face_kept.empty()) {
+        for (auto& o : offs) o -= pos;
+        for (std::size_t t = before; t < tri.size(); t += 3) {  // each triangle of a polygon gets its values
+          fa.bytes.resize(fa.bytes.size() + fa.stride);
+          copy_fields(d_ + pos, offs.data(), face_kept, swap_, fa.bytes.data() + fa.bytes.size() - fa.stride);
+        }
       }
       pos = next;
     }
@@ -651,6 +704,14 @@ PlyData read_mapped_ply(const MappedFile& f, const std::string& path, const Read
 }
 
 }  // namespace
+
+std::vector<RawElement> read_extra_elements(const char* data, std::size_t size, const PlyHeader& header,
+                                            const std::string& file) {
+  PlyData out;
+  const ReadOptions options;
+  BinaryBody(data, size, header, file, options, false).copy_extra(out);
+  return std::move(out.extra_elements);
+}
 
 PlyData read_ply(const std::string& path, const ReadOptions& options) {
   MappedFile f(path);

@@ -4,6 +4,7 @@
 // than ReadOptions::ascii_spill_bytes is first converted into a binary spill file that is mapped.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "indexed_mesh.hpp"
 #include "ply_header.hpp"
@@ -36,6 +37,7 @@ struct PlyData {
   PlyHeader header;
   IndexedMesh mesh;
   ReadStats stats;
+  std::vector<RawElement> extra_elements;  // elements other than vertex and face, in file order
 };
 
 /// Reads only the header (maps the file, parses, unmaps). Throws PlyError / IoError.
@@ -45,6 +47,11 @@ PlyHeader read_ply_header(const std::string& path);
 /// first problem, and IoError when the file cannot be opened. Declared counts that cannot fit in
 /// the file are refused before any allocation.
 PlyData read_ply(const std::string& path, const ReadOptions& options = {});
+
+/// The elements other than vertex and face of a binary body (`data`: the whole file), little
+/// endian. Throws PlyError when the body is shorter than the header declares.
+std::vector<RawElement> read_extra_elements(const char* data, std::size_t size, const PlyHeader& header,
+                                            const std::string& file);
 
 /// Converts an ascii PLY body into a binary_little_endian PLY with the same elements and
 /// properties, streaming (bounded memory). Throws PlyError on malformed input.

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <stdexcept>
 
 #include "atomic_write.hpp"
 #include "errors.hpp"
@@ -81,10 +82,23 @@ std::string header_text(const PlyLayout& L, const WriteOptions& o, const char* f
   for (const char* axis : {"x", "y", "z"}) s += std::string("property ") + ct + " " + axis + "\n";
   if (L.colors) s += "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n";
   if (L.quality) s += "property float quality\n";
+  auto properties = [&](const PropertyBlock& b) {
+    for (const auto& p : b.properties) s += "property " + std::string(to_string(p.type)) + " " + p.name + "\n";
+  };
+  properties(L.vertex_attributes);
   for (const auto& x : o.extra_vertex_ints) s += "property int " + x.name + "\n";
   s += "element face " + std::to_string(L.faces) + "\n";
   s += "property list uchar int vertex_indices\n";
   if (L.face_flags) s += "property uchar filled\n";  // not "flags": MeshLab reads that name as its own face flags
+  properties(L.face_attributes);
+  if (o.extra_elements)
+    for (const RawElement& x : *o.extra_elements) {
+      s += "element " + x.element.name + " " + std::to_string(x.element.count) + "\n";
+      for (const auto& p : x.element.properties)
+        s += p.is_list ? "property list " + std::string(to_string(p.count_type)) + " " + std::string(to_string(p.type)) +
+                             " " + p.name + "\n"
+                       : "property " + std::string(to_string(p.type)) + " " + p.name + "\n";
+    }
   s += "end_header\n";
   return s;
 }
@@ -97,6 +111,8 @@ PlyLayout layout_of(const IndexedMesh& m, const WriteOptions& o) {
   L.colors = o.write_colors && m.has_colors();
   L.quality = o.write_quality && !m.quality.empty();
   L.face_flags = o.write_face_flags && !m.face_flags.empty();
+  L.vertex_attributes = m.attributes.layout();
+  L.face_attributes = m.face_attributes.layout();
   return L;
 }
 
@@ -106,8 +122,23 @@ void check_sizes(const std::string& path, const IndexedMesh& m, const WriteOptio
   if (m.has_colors() && m.colors.size() != 4 * nv) bad("colour array size does not match the vertex count");
   if (!m.quality.empty() && m.quality.size() != nv) bad("quality array size does not match the vertex count");
   if (!m.face_flags.empty() && m.face_flags.size() != m.face_count()) bad("face flag count does not match");
+  if (!m.attributes.empty() && m.attributes.bytes.size() != nv * m.attributes.stride)
+    bad("vertex attribute bytes do not match the vertex count");
+  if (!m.face_attributes.empty() && m.face_attributes.bytes.size() != m.face_count() * m.face_attributes.stride)
+    bad("face attribute bytes do not match the face count");
   for (const auto& x : o.extra_vertex_ints)
     if (!x.values || x.values->size() != nv) bad("vertex property " + x.name + " does not match the vertex count");
+}
+
+// Item i's attributes as ascii values (%.9g round-trips a float, %.17g a double).
+void append_ascii(std::string& s, const PropertyBlock& b, std::size_t i) {
+  for (std::size_t p = 0; p < b.properties.size(); ++p) {
+    const double v = get_value(b, b.of(i), static_cast<int>(p));
+    char text[40];
+    const PlyScalar t = b.properties[p].type;
+    std::snprintf(text, sizeof text, t == PlyScalar::float64 ? " %.17g" : t == PlyScalar::float32 ? " %.9g" : " %.0f", v);
+    s += text;
+  }
 }
 
 }  // namespace
@@ -130,6 +161,7 @@ void write_ply(const std::string& path, const IndexedMesh& m, const WriteOptions
     }
     if (colors) f.write(&m.colors[4 * i], 4);
     if (quality) f.put(m.quality[i]);
+    if (!m.attributes.empty()) f.write(m.attributes.of(i), m.attributes.stride);
     for (const auto& x : o.extra_vertex_ints) f.put((*x.values)[i]);
   }
   const std::size_t nf = m.face_count();
@@ -139,12 +171,17 @@ void write_ply(const std::string& path, const IndexedMesh& m, const WriteOptions
     std::memcpy(rec + 1, &m.triangles[3 * i], 12);
     f.write(rec, sizeof rec);
     if (flags) f.put(m.face_flags[i]);
+    if (!m.face_attributes.empty()) f.write(m.face_attributes.of(i), m.face_attributes.stride);
   }
+  if (o.extra_elements)
+    for (const RawElement& x : *o.extra_elements) f.write(x.bytes.data(), x.bytes.size());
   f.commit();
 }
 
 void write_ply_ascii(const std::string& path, const IndexedMesh& m, const WriteOptions& o) {
   check_sizes(path, m, o);
+  if (o.extra_elements && !o.extra_elements->empty())
+    throw std::invalid_argument(path + ": the ascii writer takes no extra elements");
   const bool colors = o.write_colors && m.has_colors();
   const bool quality = o.write_quality && !m.quality.empty();
   const bool flags = o.write_face_flags && !m.face_flags.empty();
@@ -166,6 +203,7 @@ void write_ply_ascii(const std::string& path, const IndexedMesh& m, const WriteO
       std::snprintf(line, sizeof line, " %.9g", m.quality[i]);
       s += line;
     }
+    append_ascii(s, m.attributes, i);
     for (const auto& x : o.extra_vertex_ints) s += " " + std::to_string((*x.values)[i]);
     s += "\n";
     f.write(s);
@@ -174,6 +212,7 @@ void write_ply_ascii(const std::string& path, const IndexedMesh& m, const WriteO
     std::string s = "3 " + std::to_string(m.triangles[3 * i]) + " " + std::to_string(m.triangles[3 * i + 1]) + " " +
                     std::to_string(m.triangles[3 * i + 2]);
     if (flags) s += " " + std::to_string(m.face_flags[i]);
+    append_ascii(s, m.face_attributes, i);
     s += "\n";
     f.write(s);
   }
@@ -198,7 +237,7 @@ struct PlyStreamWriter::Impl {
 };
 
 PlyStreamWriter::PlyStreamWriter(const std::string& path, const PlyLayout& layout, const WriteOptions& options)
-    : impl_(std::make_unique<Impl>(path)), layout_(layout), path_(path) {
+    : impl_(std::make_unique<Impl>(path)), layout_(layout), path_(path), extra_elements_(options.extra_elements) {
   if (!options.extra_vertex_ints.empty())
     throw std::invalid_argument(path + ": the streaming writer takes no extra vertex properties");
   impl_->file.write(header_text(layout, options, "binary_little_endian"));
@@ -206,7 +245,7 @@ PlyStreamWriter::PlyStreamWriter(const std::string& path, const PlyLayout& layou
 
 PlyStreamWriter::~PlyStreamWriter() = default;
 
-void PlyStreamWriter::vertex(const double p[3], const uint8_t* rgba, float quality) {
+void PlyStreamWriter::vertex(const double p[3], const uint8_t* rgba, float quality, const uint8_t* attributes) {
   if (faces_ > 0 || vertices_ == layout_.vertices) throw std::logic_error(path_ + ": vertex out of order");
   if (layout_.double_precision) {
     impl_->file.write(p, 3 * sizeof(double));
@@ -216,16 +255,18 @@ void PlyStreamWriter::vertex(const double p[3], const uint8_t* rgba, float quali
   }
   if (layout_.colors) impl_->file.write(rgba, 4);
   if (layout_.quality) impl_->file.put(quality);
+  if (!layout_.vertex_attributes.empty()) impl_->file.write(attributes, layout_.vertex_attributes.stride);
   ++vertices_;
 }
 
-void PlyStreamWriter::face(const uint32_t v[3], uint8_t flags) {
+void PlyStreamWriter::face(const uint32_t v[3], uint8_t flags, const uint8_t* attributes) {
   if (vertices_ != layout_.vertices || faces_ == layout_.faces) throw std::logic_error(path_ + ": face out of order");
   char rec[13];
   rec[0] = 3;
   std::memcpy(rec + 1, v, 12);
   impl_->file.write(rec, sizeof rec);
   if (layout_.face_flags) impl_->file.put(flags);
+  if (!layout_.face_attributes.empty()) impl_->file.write(attributes, layout_.face_attributes.stride);
   ++faces_;
 }
 
@@ -234,6 +275,8 @@ void PlyStreamWriter::commit() {
     throw std::logic_error(path_ + ": wrote " + std::to_string(vertices_) + " vertices and " + std::to_string(faces_) +
                            " faces, the header declares " + std::to_string(layout_.vertices) + " and " +
                            std::to_string(layout_.faces));
+  if (extra_elements_)
+    for (const RawElement& x : *extra_elements_) impl_->file.write(x.bytes.data(), x.bytes.size());
   impl_->file.commit();
 }
 

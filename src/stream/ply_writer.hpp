@@ -21,16 +21,21 @@ struct WriteOptions {
   bool write_face_flags = true;      // when the mesh has face flags ("property uchar filled")
   std::vector<std::string> comments;
   std::vector<ExtraVertexInt> extra_vertex_ints;
+  /// Elements written after the faces as they are (the input's camera, material, ...), or null.
+  const std::vector<RawElement>* extra_elements = nullptr;
 };
 
 /// Writes `mesh` as binary little endian PLY: float coordinates (double when
-/// mesh.double_precision), uchar rgba colour when present. Throws IoError.
+/// mesh.double_precision), uchar rgba colour when present, float quality, the mesh's vertex
+/// attributes (raw, with their names and types), the extra ints; per face the corner list, uchar
+/// filled, the face attributes. Throws IoError.
 void write_ply(const std::string& path, const IndexedMesh& mesh, const WriteOptions& options = {});
 
 /// What a streamed PLY will hold; counts must be known before the first vertex.
 struct PlyLayout {
   uint64_t vertices = 0, faces = 0;
   bool double_precision = false, colors = false, quality = false, face_flags = false;
+  PropertyBlock vertex_attributes, face_attributes;  // layouts only: each vertex()/face() passes its bytes
 };
 
 /// The binary writer for meshes that do not fit in memory: vertices, then faces, in order, to a
@@ -39,8 +44,8 @@ class PlyStreamWriter {
  public:
   PlyStreamWriter(const std::string& path, const PlyLayout& layout, const WriteOptions& options = {});
   ~PlyStreamWriter();
-  void vertex(const double p[3], const uint8_t* rgba, float quality);
-  void face(const uint32_t v[3], uint8_t flags);
+  void vertex(const double p[3], const uint8_t* rgba, float quality, const uint8_t* attributes = nullptr);
+  void face(const uint32_t v[3], uint8_t flags, const uint8_t* attributes = nullptr);
   /// Throws std::logic_error when the counts differ from the layout's, IoError on a write error.
   void commit();
 
@@ -49,6 +54,7 @@ class PlyStreamWriter {
   std::unique_ptr<Impl> impl_;
   PlyLayout layout_;
   std::string path_;
+  const std::vector<RawElement>* extra_elements_ = nullptr;
   uint64_t vertices_ = 0, faces_ = 0;
 };
 
