@@ -337,14 +337,14 @@ TEST_CASE("attributes: clean and simplify keep them; --recompute-normals writes 
 
   const std::string levels = tmp.file("levels");
   REQUIRE(std::system((bin + " simplify " + out + " --targets 5000 --min-vertices 100 --out " + levels + " > /dev/null").c_str()) == 0);
-  check_level(levels + "/scan_5k.ply", clean.mesh, in);
+  check_level(levels + "/scan_5K.ply", clean.mesh, in);
 
   // --recompute-normals: every vertex's normal is its mesh's, in the clean mesh and the level.
   const std::string rout = tmp.file("r_clean.ply"), rlevels = tmp.file("rlevels");
   REQUIRE(std::system((bin + " clean --quiet --recompute-normals " + input + " -o " + rout + " > /dev/null").c_str()) == 0);
   REQUIRE(std::system((bin + " simplify --recompute-normals " + rout + " --targets 5000 --min-vertices 100 --out " + rlevels +
                        " > /dev/null").c_str()) == 0);
-  for (const std::string& path : {rout, rlevels + "/r_5k.ply"}) {
+  for (const std::string& path : {rout, rlevels + "/r_5K.ply"}) {
     INFO(path);
     const gravifix::PlyData d = gravifix::read_ply(path);
     std::size_t off = 0;
