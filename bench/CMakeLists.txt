@@ -57,3 +57,7 @@ target_link_libraries(bench_api_simplify PRIVATE gravifix::gravifix)
 # The report's renderer: one 1024x768 picture of a 1M-vertex level (docs/benchmarks.md).
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE gravifix_report gravifix_mesh gravifix_stream)
+
+# A copy of a scan with normals and two scalar fields, for bench/attributes_run.sh.
+add_executable(add_vertex_fields add_vertex_fields.cpp)
+target_link_libraries(add_vertex_fields PRIVATE gravifix_mesh gravifix_stream)

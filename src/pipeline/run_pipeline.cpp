@@ -241,19 +241,26 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
   const unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
   const uint64_t nv = in.vertex_count(), nf_declared = in.face_records();
   const uint64_t fixed = nv * kBytesPerVertex;
+  // The vertex attributes are read from the map where needed, never held per input vertex; a
+  // cluster holds them twice per vertex (its mesh and its clean result: about once per face), the
+  // global pass twice per vertex (the stitched mesh and a level).
+  const uint64_t attribute_bytes = run_attributes(in).stride;
+  const uint64_t cluster_bytes_per_face = kClusterBytesPerFace + attribute_bytes;
+  const uint64_t global_bytes_per_vertex = kGlobalBytesPerVertex + 2 * attribute_bytes;
   const uint64_t for_clusters = opt.memory_budget > fixed ? (opt.memory_budget - fixed) * 6 / 10 : opt.memory_budget / 4;
   uint64_t cluster_faces = opt.cluster_faces;
-  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(kMinClusterFaces, for_clusters / (kPlannedInFlight * kClusterBytesPerFace));
+  if (cluster_faces == 0) cluster_faces = std::max<uint64_t>(kMinClusterFaces, for_clusters / (kPlannedInFlight * cluster_bytes_per_face));
   // At most 2^16 clusters (per-cluster buffers and files; tiny --cluster-faces on a big scan).
   const uint32_t clusters = static_cast<uint32_t>(
       std::clamp<uint64_t>((nf_declared + cluster_faces - 1) / cluster_faces, 1, uint64_t(kMaxCells)));
   const unsigned in_flight = static_cast<unsigned>(std::clamp<uint64_t>(
-      for_clusters / std::max<uint64_t>(1, std::min(cluster_faces, nf_declared) * kClusterBytesPerFace), 1, threads));
+      for_clusters / std::max<uint64_t>(1, std::min(cluster_faces, nf_declared) * cluster_bytes_per_face), 1, threads));
   json("map", since(t0), "\"vertices\": " + std::to_string(nv) + ", \"face_records\": " + std::to_string(nf_declared) +
                              ", \"spilled\": " + (in.spilled() ? "true" : "false") + ", \"clusters_planned\": " +
                              std::to_string(clusters) + ", \"cluster_faces\": " + std::to_string(cluster_faces) +
                              ", \"clusters_in_flight\": " + std::to_string(in_flight) +
-                             ", \"memory_budget\": " + std::to_string(opt.memory_budget),
+                             ", \"memory_budget\": " + std::to_string(opt.memory_budget) +
+                             (attribute_bytes ? ", \"vertex_attribute_bytes\": " + std::to_string(attribute_bytes) : std::string()),
        take_stage_peak());
   timings.push_back({"map", since(t0)});
 
@@ -306,7 +313,7 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
   // resolution until the piecewise pass before the global one.
   uint64_t global_keep = 0;  // vertices the global pass is planned to start from (0: no plan)
   if (!plan.single && target_max > 0 && nv >= opt.min_vertices) {
-    const double fits = 0.6 * double(opt.memory_budget) / double(kGlobalBytesPerVertex);
+    const double fits = 0.6 * double(opt.memory_budget) / double(global_bytes_per_vertex);
     const double keep = std::max(1.1 * double(target_max), std::min(2.5 * double(target_max), fits));
     plan.keep_ratio = std::min(1.0, keep / double(nv));
     global_keep = static_cast<uint64_t>(keep);

@@ -2,6 +2,7 @@
 // a typed error or positions and triangles with indices in range.
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "fuzz_common.hpp"
 #include "stream/errors.hpp"
@@ -14,11 +15,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     const uint64_t nv = m.vertex_count();
     double p[3];
     uint8_t rgba[4];
+    std::vector<uint8_t> a(m.attribute_layout().stride);
     for (uint64_t v = 0; v < nv && v < 100000; ++v) {
       m.position(v, p);
       m.color(v, rgba);
       (void)m.quality(v);
+      m.attributes(v, a.data());
     }
+    (void)m.extra_elements();
     if (m.has_faces())
       m.for_each_triangle_block([&](uint64_t, const uint32_t* t, std::size_t n) {
         for (std::size_t i = 0; i < 3 * n; ++i)
