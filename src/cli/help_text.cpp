@@ -36,6 +36,7 @@ const std::map<std::string, std::string>& command_texts() {
        "  -o, --output OUT.ply   output file (the log becomes OUT.log)\n"
        "  --log-json FILE        also write the log as JSON\n"
        "  --max-iterations N     iterations of the clean loop (default 10)\n"
+       "  --recompute-normals    write area-weighted normals of the clean mesh (default: the scanner's)\n"
        "  --quiet                print only the status string\n"},
       {"simplify",
        "usage: gravifix simplify SCAN_clean.ply [options]\n"
@@ -43,7 +44,8 @@ const std::map<std::string, std::string>& command_texts() {
        "orig_index) and SCAN_simplify.log.\n"
        "  --targets A,B,...      vertex counts of the levels (default 1000000,100000,50000)\n"
        "  --out DIR              output folder (default: beside the input; made when missing)\n"
-       "  --min-vertices N       inputs with fewer vertices are not simplified (default 50000)\n"},
+       "  --min-vertices N       inputs with fewer vertices are not simplified (default 50000)\n"
+       "  --recompute-normals    write each level's area-weighted normals (default: the input's)\n"},
       {"run",
        "usage: gravifix run SCAN.ply [options]\n"
        "The whole pipeline in bounded memory: DIR/SCAN_clean.ply, the levels, SCAN.log,\n"
@@ -57,6 +59,7 @@ const std::map<std::string, std::string>& command_texts() {
        "  --max-iterations N     iterations of the clean loop (default 10)\n"
        "  --temp-dir DIR         folder for the chunk files (default: the output folder)\n"
        "  --no-error             do not measure the levels' errors\n"
+       "  --recompute-normals    write each level's area-weighted normals (default: the scanner's)\n"
        "  --report               also write the run's visual report (see `gravifix help report`)\n"
        "  --report-size WxH      size of the report's pictures (default 1024x768)\n"
        "  --quiet                no progress; print only the status string\n"},

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <unordered_set>
 
 #include "id_rank.hpp"
@@ -46,6 +47,8 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
   PropertyBlock& A = m.attributes;
   A.bytes.resize(gv.size() * A.stride);
   const uint64_t nv = mesh.vertex_count();
+  std::optional<Provenance> mark;
+  if (A.stride) mark.emplace(A);
   uint64_t next_release = uint64_t(1) << 20;
   for (std::size_t i = 0; i < gv.size(); ++i) {
     // Ids ascend, so the file is read front to back: what is behind goes back every 1M vertex ids
@@ -67,7 +70,7 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
     if (mesh.has_quality()) m.quality[i] = mesh.quality(gv[i]);
     if (A.stride) {
       mesh.attributes(gv[i], A.of(i));
-      set_provenance(A, A.of(i), gv[i]);
+      mark->set(A.of(i), gv[i]);
     }
   }
   m.triangles.resize(3 * n);
@@ -122,7 +125,7 @@ std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<
     created.push_back(x);
     if (attributes) {
       created_attributes->append_from(A, u);
-      if (o == kNoVertex) set_provenance(A, created_attributes->of(created_attributes->items() - 1), UINT32_MAX);
+      if (o == kNoVertex) Provenance(A).set(created_attributes->of(created_attributes->items() - 1), UINT32_MAX);
     }
   }
   return gid;

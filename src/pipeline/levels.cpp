@@ -86,6 +86,12 @@ void write_level(const SimplifyLevel& level, const std::string& path, const std:
   wo.comments.push_back("gravifix level of " + source_name + " at " + std::to_string(level.target) +
                         " vertices; orig_index = vertex index in the clean mesh");
   wo.extra_vertex_ints.push_back({"orig_index", &orig});
+  if (level.mesh.attributes.find("orig_index") >= 0) {  // a level simplified again: its own orig_index goes
+    IndexedMesh m = level.mesh;
+    m.attributes = without_property(m.attributes, "orig_index");
+    write_ply(path, m, wo);
+    return;
+  }
   write_ply(path, level.mesh, wo);
 }
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -164,9 +165,11 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     if (g < nv) in.position(g, p);
     else std::memcpy(p, created[g - nv].p, 3 * sizeof(double));
   };
+  std::optional<Provenance> mark;
+  if (stride) mark.emplace(created_attributes);
   auto vertex_attributes = [&](uint32_t g, uint8_t* out) {  // an input vertex's (stride > 0)
     in.attributes(g, out);
-    set_provenance(created_attributes, out, g);
+    mark->set(out, g);
   };
   // Every stage's faces, in output order: cell by cell, its interior then its share of the band.
   // The input pages a cell's faces read go back after it.

@@ -89,6 +89,21 @@ NormalFields normal_fields(const PropertyBlock& L) {
   return n;
 }
 
+PropertyBlock without_property(const PropertyBlock& block, std::string_view name) {
+  const int drop = block.find(name);
+  if (drop < 0) return block;
+  PropertyBlock b;
+  for (std::size_t p = 0; p < block.properties.size(); ++p)
+    if (int(p) != drop) b.add(block.properties[p].name, block.properties[p].type);
+  const uint32_t at = block.properties[drop].offset, size = static_cast<uint32_t>(scalar_size(block.properties[drop].type));
+  b.bytes.reserve(block.items() * b.stride);
+  for (std::size_t i = 0; i < block.items(); ++i) {
+    b.bytes.insert(b.bytes.end(), block.of(i), block.of(i) + at);
+    b.bytes.insert(b.bytes.end(), block.of(i) + at + size, block.of(i) + block.stride);
+  }
+  return b;
+}
+
 PropertyBlock provenance_layout(const PropertyBlock& layout) {
   PropertyBlock b = layout.layout();
   if (b.find("input_index") < 0) b.add("input_index", PlyScalar::int32);
@@ -96,18 +111,24 @@ PropertyBlock provenance_layout(const PropertyBlock& layout) {
   return b;
 }
 
-void set_provenance(const PropertyBlock& L, uint8_t* item, uint32_t input_index) {
+Provenance::Provenance(const PropertyBlock& layout)
+    : layout_(layout), index_(layout.find("input_index")), created_(layout.find("created")) {
+  if (index_ < 0 || created_ < 0) throw std::logic_error("Provenance: the layout has no input_index and created");
+}
+
+void Provenance::set(uint8_t* item, uint32_t input_index) const {
   const bool made = input_index == UINT32_MAX;
-  set_value(L, item, L.find("input_index"), made ? -1.0 : double(input_index));
-  set_value(L, item, L.find("created"), made ? 1.0 : 0.0);
+  set_value(layout_, item, index_, made ? -1.0 : double(input_index));
+  set_value(layout_, item, created_, made ? 1.0 : 0.0);
 }
 
 void add_provenance(PropertyBlock& block, const std::vector<uint32_t>& original) {
   PropertyBlock b = provenance_layout(block);
   b.bytes.assign(original.size() * b.stride, 0);
+  const Provenance mark(b);
   for (std::size_t v = 0; v < original.size(); ++v) {
     if (block.stride) std::memcpy(b.of(v), block.of(v), block.stride);
-    set_provenance(b, b.of(v), original[v]);
+    mark.set(b.of(v), original[v]);
   }
   block = std::move(b);
 }

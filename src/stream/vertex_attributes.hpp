@@ -46,6 +46,9 @@ struct RawElement {
   std::vector<char> bytes;
 };
 
+/// The block without the property `name` (the same block when it has none).
+PropertyBlock without_property(const PropertyBlock& block, std::string_view name);
+
 /// The value of an item made between `n` others (a vertex inside a filled hole: its loop's
 /// vertices), written to `out` (stride bytes): floating-point properties the mean of the n values
 /// (nx ny nz then scaled to unit length, though clean recomputes them from the surface afterwards);
@@ -58,7 +61,15 @@ void blend_items(const PropertyBlock& layout, const uint8_t* const* from, std::s
 /// that has both already, a clean mesh cleaned again, keeps them in place); set_provenance fills
 /// them in one item (`input_index`: UINT32_MAX for a made vertex).
 PropertyBlock provenance_layout(const PropertyBlock& layout);
-void set_provenance(const PropertyBlock& layout, uint8_t* item, uint32_t input_index);
+class Provenance {
+ public:
+  explicit Provenance(const PropertyBlock& layout);  // a provenance_layout
+  void set(uint8_t* item, uint32_t input_index) const;
+
+ private:
+  const PropertyBlock& layout_;
+  int index_, created_;
+};
 /// The whole block with provenance: `original`, per item, its input index or UINT32_MAX.
 void add_provenance(PropertyBlock& block, const std::vector<uint32_t>& original);
 
