@@ -301,6 +301,48 @@ TEST_CASE("attributes: run keeps every input vertex's bytes in the clean mesh an
   }
 }
 
+namespace {
+
+// Every `step`-th vertex's nx ny nz are the area-weighted normal of its mesh.
+void check_own_normals(const std::string& path, std::size_t step) {
+  INFO(path);
+  const gravifix::PlyData d = gravifix::read_ply(path);
+  REQUIRE(gravifix::normal_fields(d.mesh.attributes).present());
+  const gravifix::NormalFields nf = gravifix::normal_fields(d.mesh.attributes);
+  std::size_t off = 0, checked = 0;
+  for (std::size_t v = 0; v < d.mesh.vertex_count(); v += step, ++checked) {
+    const auto n = surface_normal(d.mesh, v);
+    for (int c = 0; c < 3; ++c) off += std::abs(gravifix::get_value(d.mesh.attributes, d.mesh.attributes.of(v), nf.axis[c]) - n[c]) > 1e-5;
+  }
+  CHECK(checked > 10);
+  CHECK(off == 0);
+}
+
+}  // namespace
+
+TEST_CASE("attributes: run --recompute-normals writes the clean mesh's and each level's own", "[attributes]") {
+  gftest::TempDir tmp;
+  const std::string input = tmp.file("scan.ply");
+  gravifix::write_ply(input, attributed_sample(20000, 3));
+  IndexedMesh plain = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(20000));
+  const std::string plain_input = tmp.file("plain.ply");  // no normals: they are added
+  gravifix::write_ply(plain_input, plain);
+  for (const std::string& in : {input, plain_input}) {
+    const std::string dir = tmp.file(fs::path(in).stem().string() + "_out");
+    fs::create_directories(dir);
+    gravifix::RunOptions o;
+    o.out_dir = dir;
+    o.cluster_faces = 2500;
+    o.targets = {5000};
+    o.min_vertices = 1000;
+    o.recompute_normals = true;
+    const gravifix::RunResult r = gravifix::run_pipeline(in, o);
+    check_own_normals(r.clean_path, 13);
+    REQUIRE(r.level_paths.size() == 1);
+    check_own_normals(r.level_paths[0], 7);
+  }
+}
+
 TEST_CASE("attributes: clean and simplify keep them; --recompute-normals writes the surface's", "[attributes]") {
   gftest::TempDir tmp;
   const IndexedMesh in = attributed_sample(20000, 9);
@@ -344,16 +386,7 @@ TEST_CASE("attributes: clean and simplify keep them; --recompute-normals writes 
   REQUIRE(std::system((bin + " clean --quiet --recompute-normals " + input + " -o " + rout + " > /dev/null").c_str()) == 0);
   REQUIRE(std::system((bin + " simplify --recompute-normals " + rout + " --targets 5000 --min-vertices 100 --out " + rlevels +
                        " > /dev/null").c_str()) == 0);
-  for (const std::string& path : {rout, rlevels + "/r_5K.ply"}) {
-    INFO(path);
-    const gravifix::PlyData d = gravifix::read_ply(path);
-    std::size_t off = 0;
-    for (std::size_t v = 0; v < d.mesh.vertex_count(); v += 17) {
-      const auto n = surface_normal(d.mesh, v);
-      for (int c = 0; c < 3; ++c) off += std::abs(gravifix::get_value(d.mesh.attributes, d.mesh.attributes.of(v), c) - n[c]) > 1e-5;
-    }
-    CHECK(off == 0);
-  }
+  for (const std::string& path : {rout, rlevels + "/r_5K.ply"}) check_own_normals(path, 17);
 }
 
 TEST_CASE("attributes: recompute_normals gives unit area-weighted normals, adding nx ny nz when absent", "[attributes]") {

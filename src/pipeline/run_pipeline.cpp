@@ -435,7 +435,8 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
   const std::vector<std::string> comments = {
       "gravifix run: clean mesh of " + name,
       "face property 'filled' = 1 marks faces made by filling holes that cleaning created"};
-  StitchResult st = stitch_and_write(in, *cells, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments);
+  StitchResult st = stitch_and_write(in, *cells, nc, stores, created_per_cluster, opt.max_iterations, r.clean_path, comments,
+                                     opt.recompute_normals);
   trim_heap();
   add_clean_log(total, st.band_clean);
   total.components_in = components_in;  // not the band's

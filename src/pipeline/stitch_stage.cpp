@@ -34,7 +34,8 @@ std::vector<T> read_all(const ChunkStore& store, uint32_t c) {
 
 StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_t nc, const ClusterStores& st,
                               const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
-                              const std::string& clean_path, const std::vector<std::string>& comments) {
+                              const std::string& clean_path, const std::vector<std::string>& comments,
+                              bool recompute_normals) {
   StitchResult R;
   const uint64_t nv = in.vertex_count();
 
@@ -233,6 +234,30 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
   });
   R.seconds_components = since(t0);
 
+  // --recompute-normals: `layout` gets nx ny nz when it has none; the sums of the kept faces' cross
+  // products per clean vertex.
+  auto clean_normals = [&](PropertyBlock& layout) {
+    if (!normal_fields(layout).present())
+      for (const char* name : {"nx", "ny", "nz"})
+        if (layout.find(name) < 0) layout.add(name, PlyScalar::float32);
+    std::vector<float> sum;
+    if (!normal_fields(layout).present()) return sum;  // an integer nx: left as it is
+    sum.assign(3 * R.clean_vertices, 0.0f);
+    for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
+      if (!kept_face(f, c)) return;
+      double p[3][3];
+      uint32_t g[3];
+      for (int k = 0; k < 3; ++k) position(g[k] = resolve(f.v[k], c), p[k]);
+      const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+      const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+      const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+      if (!std::isfinite(n[0] + n[1] + n[2])) return;
+      for (int k = 0; k < 3; ++k)
+        for (int d = 0; d < 3; ++d) sum[3 * std::size_t(out_id[g[k]]) + d] += static_cast<float>(n[d]);
+    });
+    return sum;
+  };
+
   // --- the clean mesh, streamed -----------------------------------------------------------------------
   t0 = Clock::now();
   {
@@ -244,12 +269,15 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
     layout.quality = in.has_quality();
     layout.face_flags = true;
     layout.vertex_attributes = created_attributes.layout();
+    const std::vector<float> normals = recompute_normals ? clean_normals(layout.vertex_attributes) : std::vector<float>();
+    const NormalFields nf = normal_fields(layout.vertex_attributes);
     WriteOptions wo;
     wo.comments = comments;
+    if (recompute_normals) wo.comments.push_back("nx ny nz: area-weighted normals of this mesh (--recompute-normals)");
     const std::vector<RawElement> extra = in.extra_elements();
     wo.extra_elements = &extra;
     PlyStreamWriter w(clean_path, layout, wo);
-    std::vector<uint8_t> a(stride);
+    std::vector<uint8_t> a(layout.vertex_attributes.stride);
     VertexBits written(total);
     uint64_t next = 0;
     for_each_face(*st.full, [&](const OutFace& f, uint32_t c) {
@@ -273,6 +301,12 @@ StitchResult stitch_and_write(const MappedPly& in, const KdCells& cells, uint32_
           std::memcpy(rgba, x.rgba, 4);
           q = x.quality;
           if (stride) std::memcpy(a.data(), created_attributes.of(g - nv), stride);
+        }
+        if (!normals.empty()) {
+          const float* n = &normals[3 * std::size_t(out_id[g])];
+          const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
+          for (int d = 0; d < 3; ++d)
+            if (len > 0 || a.size() > stride) set_value(layout.vertex_attributes, a.data(), nf.axis[d], len > 0 ? n[d] / len : 0.0);
         }
         w.vertex(p, rgba, q, a.data());
       }

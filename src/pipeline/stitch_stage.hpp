@@ -31,8 +31,11 @@ struct StitchResult {
 };
 
 /// `cells`: the partition's kd cells (cluster c is cell c); the clean file is written cell by cell.
+/// `recompute_normals`: the clean file's nx ny nz are its own area-weighted normals (added as
+/// float when the input has none; 12 more bytes per clean vertex while it is written).
 StitchResult stitch_and_write(const MappedPly& input, const KdCells& cells, uint32_t clusters, const ClusterStores& stores,
                               const std::vector<uint64_t>& created_per_cluster, uint32_t max_iterations,
-                              const std::string& clean_path, const std::vector<std::string>& comments);
+                              const std::string& clean_path, const std::vector<std::string>& comments,
+                              bool recompute_normals = false);
 
 }  // namespace gravifix

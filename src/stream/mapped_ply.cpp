@@ -157,6 +157,9 @@ void MappedPly::attributes(uint64_t v, uint8_t* out) const {
 }
 
 std::vector<RawElement> MappedPly::extra_elements() const {
+  bool any = false;  // else no walk over the faces
+  for (const PlyElement& e : header_.elements) any |= e.name != "vertex" && e.name != "face";
+  if (!any) return {};
   return read_extra_elements(file_->data(), file_->size(), header_, path_);
 }
 
