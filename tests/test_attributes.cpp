@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -12,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "defect_injector.hpp"
+#include "sample/defect_injector.hpp"
 #include "mesh/clean.hpp"
-#include "mesh/scan_sample.hpp"
+#include "sample/scan_sample.hpp"
 #include "mesh/vertex_normals.hpp"
 #include "pipeline/run_pipeline.hpp"
 #include "stream/ply_reader.hpp"
