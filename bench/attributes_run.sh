@@ -11,8 +11,8 @@ attributed="$work/$(basename "${scan%.ply}")_attr.ply"
 for input in "$scan" "$attributed"; do
   name=$(basename "${input%.ply}")
   rm -rf "$work/$name.out"; mkdir -p "$work/$name.out"
-  /usr/bin/time -f "%e %M" -o "$work/$name.time" "$bin" run "$input" --out "$work/$name.out" --quiet >/dev/null
-  read -r seconds kib < "$work/$name.time"
-  echo "$name: $(stat -c %s "$input") bytes, run ${seconds} s, peak RSS $((kib / 1024)) MiB," \
+  /usr/bin/time -f "%e %M %U %S" -o "$work/$name.time" "$bin" run "$input" --out "$work/$name.out" --quiet >/dev/null
+  read -r seconds kib user sys < "$work/$name.time"
+  echo "$name: $(stat -c %s "$input") bytes, run ${seconds} s (CPU ${user} + ${sys} s), peak RSS $((kib / 1024)) MiB," \
        "status $(cat "$work/$name.out/$name.status")"
 done

@@ -437,6 +437,7 @@ TEST_CASE("run: a real scan cracked in two is joined back through clusters", "[r
   std::nth_element(len.begin(), len.begin() + len.size() / 2, len.end());
   const double shift = 0.05 * len[len.size() / 2];
   gravifix::IndexedMesh cracked = bunny;
+  cracked.attributes = {};  // the copies below get no confidence or intensity
   std::vector<uint32_t> copy(bunny.vertex_count(), UINT32_MAX);
   uint32_t copies = 0;
   for (std::size_t f = 0; f < nf; ++f) {
