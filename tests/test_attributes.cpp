@@ -407,3 +407,40 @@ TEST_CASE("attributes: recompute_normals gives unit area-weighted normals, addin
   CHECK(std::abs(n(1, 0)) == Approx(std::sqrt(0.5)).epsilon(1e-6));
   CHECK(n(1, 2) == Approx(std::sqrt(0.5)).epsilon(1e-6));
 }
+
+TEST_CASE("attributes: run's plan counts their bytes per vertex", "[attributes]") {
+  gftest::TempDir tmp;
+  IndexedMesh plain = gravifix::make_scan_sample(gravifix::scan_sample_options_for_faces(20000));
+  IndexedMesh attributed = plain;
+  for (const auto& [name, type] : kSampleProperties) attributed.attributes.add(name, type);
+  attributed.attributes.bytes.assign(attributed.vertex_count() * attributed.attributes.stride, 0);
+  // The planned cluster size of the map line (budget 256M: above the 100K-face floor).
+  auto planned = [&](const IndexedMesh& m, const std::string& name, std::string& attribute_bytes) {
+    const std::string input = tmp.file(name + ".ply"), dir = tmp.file(name + "_out");
+    gravifix::write_ply(input, m);
+    fs::create_directories(dir);
+    gravifix::RunOptions o;
+    o.out_dir = dir;
+    o.memory_budget = uint64_t(256) << 20;
+    o.targets = {};
+    gravifix::run_pipeline(input, o);
+    const std::string log = gftest::read_bytes(dir + "/" + name + ".log.jsonl");
+    auto field = [&](const std::string& key) {
+      const std::size_t at = log.find("\"" + key + "\": ");
+      if (at == std::string::npos) return std::string();
+      const std::size_t from = at + key.size() + 4;
+      return log.substr(from, log.find_first_of(",}", from) - from);
+    };
+    attribute_bytes = field("vertex_attribute_bytes");
+    return std::stoull(field("cluster_faces"));
+  };
+  std::string plain_bytes, attributed_bytes;
+  const uint64_t plain_faces = planned(plain, "plain", plain_bytes);
+  const uint64_t attributed_faces = planned(attributed, "attributed", attributed_bytes);
+  CHECK(plain_bytes.empty());                                // no field when there are none
+  CHECK(attributed_bytes == std::to_string(4 * 3 + 4 + 8 + 1 + 4 + 4 + 4 + 1));  // + input_index, created
+  // 0.6 x (budget - 8 B per vertex) / (2 x (300 + bytes)) faces per cluster.
+  const double for_clusters = 0.6 * double((uint64_t(256) << 20) - 8 * plain.vertex_count());
+  CHECK(plain_faces == uint64_t(for_clusters / (2 * 300)));
+  CHECK(attributed_faces == uint64_t(for_clusters / (2 * (300 + 38))));
+}
