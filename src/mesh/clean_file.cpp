@@ -46,7 +46,12 @@ CleanFileResult clean_file(const std::string& input, const std::string& output, 
                                    data.stats.invalid_faces, at_nonfinite);
   if (const VertexExtent e = measure_vertex_extent(data.mesh); e.misread())
     throw InputError(misread_message(input, e));
-  CleanResult r = clean_mesh(data.mesh, options);
+  CleanResult r;
+  try {
+    r = clean_mesh(data.mesh, options);
+  } catch (const FaceSoupError& e) {
+    throw InputError(input + ": " + e.what());  // the library does not know the file's name
+  }
   // The reader already dropped faces with bad indices; they count as dropped invalid faces.
   r.log.invalid_faces_dropped += data.stats.invalid_faces;
   WriteOptions wo;

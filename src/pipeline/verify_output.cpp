@@ -8,7 +8,7 @@
 #include <cmath>
 #include <mutex>
 
-#include "cluster_stage.hpp"
+#include "local_mesh.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/union_find.hpp"
 #include "partition.hpp"
@@ -49,7 +49,8 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
   // cell (the cells in memory at once are what the budget planned).
   tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) { tbb::this_task_arena::isolate([&] {
     const std::vector<char> bytes = part.chunks->read(c);
-    const LocalMesh L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
+    const LocalMesh L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord),
+                                   nullptr, nullptr, false);
     if (L.global_face.empty()) return;
     const std::vector<uint8_t> cv = counted_vertices(L);
     std::vector<uint8_t> cf(L.ghost.size());
@@ -62,15 +63,7 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
     const MeshDiagnosis x = diagnose_mesh(L.mesh, nullptr, &scope);
     const uint64_t si = counted_pairs(L, find_self_intersections(L.mesh).pairs);
     std::lock_guard<std::mutex> lock(merge);
-    d.boundary_edges += x.boundary_edges;
-    d.nonmanifold_edges += x.nonmanifold_edges;
-    d.nonmanifold_vertices += x.nonmanifold_vertices;
-    d.inconsistent_edges += x.inconsistent_edges;
-    d.degenerate_faces += x.degenerate_faces;
-    d.repeated_index_faces += x.repeated_index_faces;
-    d.duplicate_vertices += x.duplicate_vertices;
-    d.duplicate_faces += x.duplicate_faces;
-    d.area += x.area;
+    add_scoped_counts(d, x);
     out.intersecting_pairs += si;
     for (auto [a, b] : be) {
       const uint32_t ga = L.global_vertex[a], gb = L.global_vertex[b];
