@@ -444,3 +444,50 @@ TEST_CASE("attributes: run's plan counts their bytes per vertex", "[attributes]"
   CHECK(plain_faces == uint64_t(for_clusters / (2 * 300)));
   CHECK(attributed_faces == uint64_t(for_clusters / (2 * (300 + 38))));
 }
+
+TEST_CASE("attributes: run writes the same clean mesh from an ascii, little- or big-endian input", "[attributes]") {
+  using gftest::GenElement;
+  GenElement v{"vertex",
+               {{"x", "float", ""}, {"y", "float", ""}, {"z", "float", ""}, {"nx", "float", ""}, {"ny", "float", ""},
+                {"nz", "float", ""}, {"confidence", "double", ""}, {"segment", "ushort", ""}},
+               {}};
+  const int n = 30;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      v.records.push_back({{0.5 * i}, {0.5 * j}, {0.25 * ((i * 7 + j * 3) % 5)}, {0}, {0.5}, {0.75}, {1.0 / (1 + i + j)},
+                           {double(1000 + i + n * j)}});
+  GenElement f{"face", {{"vertex_indices", "int", "uchar"}}, {}};
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const double a = i + n * j, b = a + 1, c = a + n, d = c + 1;
+      f.records.push_back({{a, b, d}});
+      f.records.push_back({{a, d, c}});
+    }
+  GenElement cam{"camera", {{"focal", "float", ""}, {"k1", "double", ""}}, {{{0.5}, {-1e-3}}}};
+  gftest::TempDir tmp;
+  std::vector<std::string> written;
+  for (gftest::Enc enc : {gftest::Enc::ascii, gftest::Enc::binary_le, gftest::Enc::binary_be}) {
+    const std::string dir = tmp.file(gftest::format_name(enc));
+    fs::create_directories(dir);
+    gftest::GenStyle style;
+    style.enc = enc;
+    const std::string input = dir + "/grid.ply";
+    gftest::write_bytes(input, gftest::make_ply({v, f, cam}, style));
+    gravifix::RunOptions o;
+    o.out_dir = dir;
+    o.cluster_faces = 300;
+    o.targets = {};
+    written.push_back(gftest::read_bytes(gravifix::run_pipeline(input, o).clean_path));
+  }
+  CHECK(written[0] == written[1]);
+  CHECK(written[2] == written[1]);
+  const gravifix::PlyData d = gravifix::read_ply(tmp.file("binary_big_endian/grid_clean.ply"));
+  REQUIRE(d.mesh.vertex_count() == std::size_t(n * n));
+  for (std::size_t k = 0; k < d.mesh.vertex_count(); ++k) {
+    const auto i = static_cast<std::size_t>(value(d.mesh.attributes, k, "input_index"));
+    CHECK(value(d.mesh.attributes, k, "segment") == 1000 + i);
+    CHECK(value(d.mesh.attributes, k, "confidence") == 1.0 / double(1 + i % n + i / n));
+  }
+  REQUIRE(d.extra_elements.size() == 1);
+  CHECK(d.extra_elements[0].element.name == "camera");
+}
