@@ -59,7 +59,7 @@ const std::map<std::string, std::string>& command_texts() {
        "  --max-iterations N     iterations of the clean loop (default 10)\n"
        "  --temp-dir DIR         folder for the chunk files (default: the output folder)\n"
        "  --no-error             do not measure the levels' errors\n"
-       "  --recompute-normals    write each level's area-weighted normals (default: the scanner's)\n"
+       "  --recompute-normals    the clean mesh's and each level's own normals (default: the scanner's)\n"
        "  --report               also write the run's visual report (see `gravifix help report`)\n"
        "  --report-size WxH      size of the report's pictures (default 1024x768)\n"
        "  --quiet                no progress; print only the status string\n"},
