@@ -6,7 +6,7 @@
 #include "mesh/vertex_extent.hpp"
 #include "mesh/vertex_normals.hpp"
 #include "stream/atomic_write.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 

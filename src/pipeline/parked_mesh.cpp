@@ -5,7 +5,9 @@
 #include <filesystem>
 #include <memory>
 
-#include "stream/errors.hpp"
+#include "stream/ply_header.hpp"
+
+#include "core/errors.hpp"
 
 namespace gravifix {
 

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "ply_header.hpp"
-#include "vertex_attributes.hpp"
+#include "core/property_block.hpp"
 #include <vector>
 
 namespace gravifix {

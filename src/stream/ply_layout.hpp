@@ -11,9 +11,9 @@
 #include <string_view>
 #include <vector>
 
-#include "errors.hpp"
+#include "core/errors.hpp"
 #include "ply_header.hpp"
-#include "vertex_attributes.hpp"
+#include "core/property_block.hpp"
 
 namespace gravifix::ply_layout {
 

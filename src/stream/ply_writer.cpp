@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "atomic_write.hpp"
-#include "errors.hpp"
+#include "core/errors.hpp"
 
 namespace gravifix {
 

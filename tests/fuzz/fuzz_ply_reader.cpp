@@ -6,7 +6,7 @@
 #include <cstdint>
 
 #include "fuzz_common.hpp"
-#include "stream/errors.hpp"
+#include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
 #include "stream/ply_writer.hpp"
 

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "vertex_attributes.hpp"
+#include "property_block.hpp"
 
 namespace gravifix {
 

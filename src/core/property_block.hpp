@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "ply_header.hpp"
+#include "scalar_type.hpp"
 
 namespace gravifix {
 
@@ -37,13 +37,6 @@ struct PropertyBlock {
   bool same_layout(const PropertyBlock& o) const;
   /// Appends item i of `from` (same layout) to this block's bytes.
   void append_from(const PropertyBlock& from, std::size_t i) { bytes.insert(bytes.end(), from.of(i), from.of(i) + stride); }
-};
-
-/// An element other than vertex and face (camera, material, range grid): its header and its
-/// records' bytes, little endian, copied through unchanged.
-struct RawElement {
-  PlyElement element;
-  std::vector<char> bytes;
 };
 
 /// The block without the property `name` (the same block when it has none).

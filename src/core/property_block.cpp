@@ -1,4 +1,4 @@
-#include "vertex_attributes.hpp"
+#include "property_block.hpp"
 
 #include <cmath>
 #include <cstring>
