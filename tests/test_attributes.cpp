@@ -491,3 +491,24 @@ TEST_CASE("attributes: run writes the same clean mesh from an ascii, little- or 
   REQUIRE(d.extra_elements.size() == 1);
   CHECK(d.extra_elements[0].element.name == "camera");
 }
+
+TEST_CASE("attributes: an extra element without records is copied as an empty element", "[attributes]") {
+  // Found by the reader's fuzz harness: its empty bytes reached the writer as a null pointer.
+  gftest::TempDir tmp;
+  const std::string path = tmp.file("empty.ply"), back = tmp.file("back.ply");
+  gftest::GenStyle style;
+  style.enc = gftest::Enc::binary_be;
+  auto elements = gftest::simple_mesh_elements({0, 0, 0, 1, 0, 0, 0, 1, 0}, {{0, 1, 2}});
+  elements.push_back({"camera", {{"focal", "float", ""}}, {}});
+  gftest::write_bytes(path, gftest::make_ply(elements, style));
+  const gravifix::PlyData d = gravifix::read_ply(path);
+  REQUIRE(d.extra_elements.size() == 1);
+  CHECK(d.extra_elements[0].bytes.empty());
+  gravifix::WriteOptions wo;
+  wo.extra_elements = &d.extra_elements;
+  gravifix::write_ply(back, d.mesh, wo);
+  const gravifix::PlyData again = gravifix::read_ply(back);
+  REQUIRE(again.extra_elements.size() == 1);
+  CHECK(again.extra_elements[0].element.name == "camera");
+  CHECK(again.extra_elements[0].element.count == 0);
+}

@@ -37,6 +37,7 @@ class AtomicFile {
     }
   }
   void write(const void* p, std::size_t n) {
+    if (n == 0) return;  // an empty extra element's bytes: no pointer to copy from
     const std::size_t at = buf_.size();
     buf_.resize(at + n);
     std::memcpy(buf_.data() + at, p, n);
