@@ -116,6 +116,7 @@ int run_command(const std::vector<std::string>& args) {
           .count("--max-iterations", opt.max_iterations, 0, 1000)
           .text("--temp-dir", opt.temp_dir)
           .flag("--no-error", opt.measure_error, false)
+          .flag("--recompute-normals", opt.recompute_normals)
           .flag("--quiet", quiet)
           .flag("--report", with_report)
           .picture_size("--report-size", report_opt.width, report_opt.height)

@@ -20,6 +20,7 @@ struct BandResult {
   CleanLog clean;
   /// Every vertex the clusters and the band made: global id = input vertex count + index.
   std::vector<NewVertex> created;
+  PropertyBlock created_attributes;    // theirs, when the input has vertex attributes (run_attributes)
   std::vector<uint64_t> cluster_base;  // per cluster, then the band: the index in `created` of its first vertex
   /// The cleaned band's faces, grouped by the kd cell of their centroid (cell c's are
   /// [cell_start[c], cell_start[c + 1])). Their vertex ids are those of a cluster's output, the

@@ -273,9 +273,12 @@ void ClusterWork::clean() {
 // The vertices the clean made, and the native edges this cluster counts (its counted-vertex rule
 // on the lower end).
 void ClusterWork::write_created_and_natives() {
-  gid_ = result_vertex_ids(r_, L_.global_vertex, created_);
+  PropertyBlock created_attributes = r_.mesh.attributes.layout();
+  gid_ = result_vertex_ids(r_, L_.global_vertex, created_, &created_attributes);
   s_.created_vertices = created_.size();
   if (!created_.empty()) out_.created->append(c_, created_.data(), created_.size() * sizeof(NewVertex));
+  if (!created_attributes.bytes.empty())
+    out_.created_attributes->append(c_, created_attributes.bytes.data(), created_attributes.bytes.size());
   std::vector<uint32_t> pairs_out;
   for (auto [a, b] : r_.native_edges) {
     const uint32_t oa = r_.original_vertex[a], ob = r_.original_vertex[b];
@@ -481,6 +484,7 @@ ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter&
   o.rim = std::make_unique<ChunkStore>(folder, "rim", nc, 1 << 16);
   o.created = std::make_unique<ChunkStore>(folder, "created", nc, 1 << 16);
   o.native = std::make_unique<ChunkStore>(folder, "native", nc, 1 << 16);
+  o.created_attributes = std::make_unique<ChunkStore>(folder, "created_attributes", nc, 1 << 16);
   const ClusterStores stores = o.stores();
   o.summaries.resize(nc);
   std::atomic<uint32_t> done{0};
@@ -506,7 +510,9 @@ ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter&
       }
     });
   });
-  for (ChunkStore* st : {o.full.get(), o.pre.get(), o.band.get(), o.rim.get(), o.created.get(), o.native.get()}) st->flush();
+  for (ChunkStore* st : {o.full.get(), o.pre.get(), o.band.get(), o.rim.get(), o.created.get(), o.native.get(),
+                         o.created_attributes.get()})
+    st->flush();
   in.release_pages();
   in.check_unchanged();
   o.created_per_cluster.resize(nc);

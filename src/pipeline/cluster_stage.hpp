@@ -25,6 +25,8 @@ struct ClusterStores {
   ChunkStore* rim;       // uint32 global ids: vertices shared by the interior and the band
   ChunkStore* created;   // NewVertex
   ChunkStore* native;    // pairs of uint32 global ids: the counted boundary edges of the input
+  /// Per NewVertex, its attributes (run_attributes' stride), when the input has vertex attributes.
+  ChunkStore* created_attributes = nullptr;
 };
 
 struct ClusterPlan {
@@ -56,12 +58,14 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
 /// What stage 3 leaves for the band and the stitch: the clusters' chunk stores and summaries, and
 /// the scan's clean log as far as the clusters and the partition know it.
 struct ClusterOutputs {
-  std::unique_ptr<ChunkStore> full, pre, band, rim, created, native;
+  std::unique_ptr<ChunkStore> full, pre, band, rim, created, native, created_attributes;
   std::vector<ClusterSummary> summaries;
   std::vector<uint64_t> created_per_cluster;
   CleanLog log;
   double seconds = 0;
-  ClusterStores stores() const { return {full.get(), pre.get(), band.get(), rim.get(), created.get(), native.get()}; }
+  ClusterStores stores() const {
+    return {full.get(), pre.get(), band.get(), rim.get(), created.get(), native.get(), created_attributes.get()};
+  }
 };
 
 class RunReporter;

@@ -35,14 +35,23 @@ struct LocalMesh {
   std::vector<uint32_t> global_face;     // per local face (record index, ghost bit cleared)
   std::vector<uint8_t> ghost;            // per local face
 };
+/// `attributes`: with the vertex attributes (run_attributes; a check that only counts needs none).
 LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* records, std::size_t n,
-                     const std::vector<NewVertex>* created = nullptr);
+                     const std::vector<NewVertex>* created = nullptr, const PropertyBlock* created_attributes = nullptr,
+                     bool attributes = true);
+
+/// The vertex attributes every stage of `run` carries: the input's, with provenance_layout's
+/// input_index and created (set from the global id: the input vertex's, -1 for a made vertex),
+/// or an empty layout when the input has no attributes (docs/attributes.md).
+PropertyBlock run_attributes(const MappedPly& mesh);
 
 /// Global ids of a clean result's vertices: its input vertex's global id, or kNewVertex | k for
 /// the k-th vertex appended to `created` — patch vertices, and split copies (the first result
 /// vertex standing for an input vertex keeps its id).
+/// `created_attributes` (run_attributes' layout, when the result has attributes) gets theirs: a
+/// split copy's are its source's, a made vertex's clean's rule's, marked created.
 std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
-                                        std::vector<NewVertex>& created);
+                                        std::vector<NewVertex>& created, PropertyBlock* created_attributes = nullptr);
 
 /// Counting rules shared by the input diagnosis and the output verification: a face counts in
 /// its owner; a vertex in the owner of its lowest-indexed face (every face at a vertex is visible

@@ -112,8 +112,11 @@ RunFiles run_files(const std::string& input, const RunOptions& opt) {
   return f;
 }
 
-RunPlan plan_run(uint64_t nv, uint64_t nf_declared, const RunOptions& opt) {
+RunPlan plan_run(uint64_t nv, uint64_t nf_declared, const RunOptions& opt, uint64_t attribute_bytes) {
   RunPlan p;
+  p.attribute_bytes = attribute_bytes;
+  p.recompute_normals = opt.recompute_normals;
+  const uint64_t cluster_bytes_per_face = kClusterBytesPerFace + attribute_bytes;
   p.vertices = nv;
   p.face_records = nf_declared;
   p.memory_budget = opt.memory_budget;
@@ -127,12 +130,12 @@ RunPlan plan_run(uint64_t nv, uint64_t nf_declared, const RunOptions& opt) {
   p.for_clusters = opt.memory_budget > fixed ? (opt.memory_budget - fixed) * 6 / 10 : opt.memory_budget / 4;
   p.cluster_faces = opt.cluster_faces;
   if (p.cluster_faces == 0)
-    p.cluster_faces = std::max<uint64_t>(kMinClusterFaces, p.for_clusters / (kPlannedInFlight * kClusterBytesPerFace));
+    p.cluster_faces = std::max<uint64_t>(kMinClusterFaces, p.for_clusters / (kPlannedInFlight * cluster_bytes_per_face));
   // At most 2^16 clusters (per-cluster buffers and files; tiny --cluster-faces on a big scan).
   p.clusters = static_cast<uint32_t>(
       std::clamp<uint64_t>((nf_declared + p.cluster_faces - 1) / p.cluster_faces, 1, uint64_t(kMaxCells)));
   p.in_flight = static_cast<unsigned>(std::clamp<uint64_t>(
-      p.for_clusters / std::max<uint64_t>(1, std::min(p.cluster_faces, nf_declared) * kClusterBytesPerFace), 1, p.threads));
+      p.for_clusters / std::max<uint64_t>(1, std::min(p.cluster_faces, nf_declared) * cluster_bytes_per_face), 1, p.threads));
   p.buffer_bytes = std::min<uint64_t>(uint64_t(256) << 20, std::max<uint64_t>(kMinBufferBytes, opt.memory_budget / 16));
   for (uint64_t t : opt.targets)
     if (t < nv) p.largest_target = std::max(p.largest_target, t);
@@ -145,7 +148,7 @@ double RunPlan::planned_keep(uint32_t nc) const {
   // about kGlobalBytesPerVertex), never under 1.1x the largest level; the band stays at full
   // resolution until the piecewise pass before the global one.
   if (nc == 1 || largest_target == 0 || vertices < min_vertices) return 0;
-  const double fits = 0.6 * double(memory_budget) / double(kGlobalBytesPerVertex);
+  const double fits = 0.6 * double(memory_budget) / double(kGlobalBytesPerVertex + 2 * attribute_bytes);
   return std::max(1.1 * double(largest_target), std::min(2.5 * double(largest_target), fits));
 }
 
@@ -185,12 +188,13 @@ RunInput map_and_plan(const RunFiles& files, const RunOptions& opt, RunReporter&
   // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp).
   const VertexExtent extent = measure_vertex_extent(in.vertex_count(), [&](uint64_t v, double p[3]) { in.position(v, p); });
   if (extent.misread()) throw InputError(misread_message(input, extent));
-  run.plan = plan_run(in.vertex_count(), in.face_records(), opt);
+  run.plan = plan_run(in.vertex_count(), in.face_records(), opt, run_attributes(in).stride);
   const RunPlan& p = run.plan;
   JsonFields j;
   j.add("vertices", p.vertices).add("face_records", p.face_records).add("spilled", in.spilled());
   j.add("clusters_planned", p.clusters).add("cluster_faces", p.cluster_faces).add("clusters_in_flight", p.in_flight);
   j.add("memory_budget", p.memory_budget);
+  if (p.attribute_bytes) j.add("vertex_attribute_bytes", p.attribute_bytes);
   report.step("map", since(t0), j, take_stage_peak());
   return run;
 }

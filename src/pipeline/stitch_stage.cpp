@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -102,9 +103,37 @@ std::vector<uint32_t> number_by_first_use(const OutputFaces& F, const ChunkStore
   return out_id;
 }
 
-// The clean mesh, streamed: binary, the input's precision, colours and quality, the `filled` flag.
+// --recompute-normals: `layout` gets float nx ny nz when it has none; returns the sums of the kept
+// faces' cross products per clean vertex (3 floats each; empty for an integer nx, left as it is).
+std::vector<float> clean_normal_sums(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
+                                     const std::vector<uint32_t>& out_id, uint64_t clean_vertices, PropertyBlock& layout) {
+  if (!normal_fields(layout).present())
+    for (const char* name : {"nx", "ny", "nz"})
+      if (layout.find(name) < 0) layout.add(name, PlyScalar::float32);
+  std::vector<float> sum;
+  if (!normal_fields(layout).present()) return sum;
+  sum.assign(3 * clean_vertices, 0.0f);
+  F.for_each(full, [&](const OutFace& f, uint32_t c) {
+    if (!kept[F.resolve(f.v[0], c)]) return;
+    double p[3][3];
+    uint32_t g[3];
+    for (int k = 0; k < 3; ++k) F.position(g[k] = F.resolve(f.v[k], c), p[k]);
+    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    if (!std::isfinite(n[0] + n[1] + n[2])) return;
+    for (int k = 0; k < 3; ++k)
+      for (int d = 0; d < 3; ++d) sum[3 * std::size_t(out_id[g[k]]) + d] += static_cast<float>(n[d]);
+  });
+  return sum;
+}
+
+// The clean mesh, streamed: binary, the input's precision, colours and quality, the vertex
+// attributes (raw, with input_index and created; docs/attributes.md), the `filled` flag, the
+// input's extra elements.
 void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept, const std::vector<uint32_t>& out_id,
-                 const std::string& clean_path, const std::vector<std::string>& comments, const StitchResult& R) {
+                 const std::string& clean_path, std::vector<std::string> comments, const StitchResult& R,
+                 bool recompute_normals) {
   const MappedPly& in = F.in;
   PlyLayout layout;
   layout.vertices = R.clean_vertices;
@@ -113,9 +142,22 @@ void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits&
   layout.colors = in.has_colors();
   layout.quality = in.has_quality();
   layout.face_flags = true;
+  const PropertyBlock& created_attributes = F.band.created_attributes;
+  const uint32_t stride = created_attributes.stride;
+  layout.vertex_attributes = created_attributes.layout();
+  const std::vector<float> normals =
+      recompute_normals ? clean_normal_sums(F, full, kept, out_id, R.clean_vertices, layout.vertex_attributes)
+                        : std::vector<float>();
+  const NormalFields nf = normal_fields(layout.vertex_attributes);
+  if (recompute_normals) comments.push_back("nx ny nz: area-weighted normals of this mesh (--recompute-normals)");
   WriteOptions wo;
   wo.comments = comments;
+  const std::vector<RawElement> extra = in.extra_elements();
+  wo.extra_elements = &extra;
   PlyStreamWriter w(clean_path, layout, wo);
+  std::vector<uint8_t> a(layout.vertex_attributes.stride);
+  std::optional<Provenance> mark;
+  if (stride) mark.emplace(created_attributes);
   VertexBits written(F.total);
   uint64_t next = 0;
   F.for_each(full, [&](const OutFace& f, uint32_t c) {
@@ -132,13 +174,25 @@ void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits&
         in.position(g, p);
         if (layout.colors) in.color(g, rgba);
         if (layout.quality) q = in.quality(g);
+        if (stride) {
+          in.attributes(g, a.data());
+          mark->set(a.data(), g);
+        }
       } else {
         const NewVertex& x = F.band.created[g - F.nv];
         std::memcpy(p, x.p, sizeof p);
         std::memcpy(rgba, x.rgba, 4);
         q = x.quality;
+        if (stride) std::memcpy(a.data(), created_attributes.of(g - F.nv), stride);
       }
-      w.vertex(p, rgba, q);
+      if (!normals.empty()) {
+        const float* n = &normals[3 * std::size_t(out_id[g])];
+        const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
+        // A vertex whose faces sum to zero keeps the scanner's normal, or 0 where there was none.
+        for (int d = 0; d < 3; ++d)
+          if (len > 0 || a.size() > stride) set_value(layout.vertex_attributes, a.data(), nf.axis[d], len > 0 ? n[d] / len : 0.0);
+      }
+      w.vertex(p, rgba, q, a.data());
     }
   });
   F.for_each(full, [&](const OutFace& f, uint32_t c) {
@@ -195,6 +249,12 @@ void stitch_presimplified(const OutputFaces& F, const ChunkStore& pre, const Ver
   S.positions.resize(3 * ids.size());
   if (in.has_colors()) S.colors.resize(4 * ids.size());
   if (in.has_quality()) S.quality.resize(ids.size());
+  const PropertyBlock& created_attributes = F.band.created_attributes;
+  const uint32_t stride = created_attributes.stride;
+  S.attributes = created_attributes.layout();
+  S.attributes.bytes.resize(ids.size() * stride);
+  std::optional<Provenance> mark;
+  if (stride) mark.emplace(S.attributes);
   R.stitched_clean_index.resize(ids.size());
   for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
     const uint32_t g = ids[i];
@@ -203,9 +263,14 @@ void stitch_presimplified(const OutputFaces& F, const ChunkStore& pre, const Ver
     if (g < F.nv) {
       if (in.has_colors()) in.color(g, &S.colors[4 * i]);
       if (in.has_quality()) S.quality[i] = in.quality(g);
+      if (stride) {
+        in.attributes(g, S.attributes.of(i));
+        mark->set(S.attributes.of(i), g);
+      }
     } else {
       if (in.has_colors()) std::memcpy(&S.colors[4 * i], F.band.created[g - F.nv].rgba, 4);
       if (in.has_quality()) S.quality[i] = F.band.created[g - F.nv].quality;
+      if (stride) std::memcpy(S.attributes.of(i), created_attributes.of(g - F.nv), stride);
     }
     R.stitched_clean_index[i] = out_id[g];
   }
@@ -234,7 +299,7 @@ StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& cluster
   const std::vector<uint32_t> out_id = number_by_first_use(F, *st.full, kept, R);
   R.seconds_components = since(t0);
   t0 = Clock::now();
-  write_clean(F, *st.full, kept, out_id, clean_path, comments, R);
+  write_clean(F, *st.full, kept, out_id, clean_path, comments, R, run.plan.recompute_normals);
   R.seconds_write = since(t0);
   native_edges_in_clean_ids(F, *st.native, out_id, R);
   t0 = Clock::now();

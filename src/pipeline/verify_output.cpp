@@ -49,7 +49,8 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
   // cell (the cells in memory at once are what the budget planned).
   tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) { tbb::this_task_arena::isolate([&] {
     const std::vector<char> bytes = part.chunks->read(c);
-    const LocalMesh L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord));
+    const LocalMesh L = local_mesh(mesh, reinterpret_cast<const FaceRecord*>(bytes.data()), bytes.size() / sizeof(FaceRecord),
+                                   nullptr, nullptr, false);
     if (L.global_face.empty()) return;
     const std::vector<uint8_t> cv = counted_vertices(L);
     std::vector<uint8_t> cf(L.ghost.size());

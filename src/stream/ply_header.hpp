@@ -9,14 +9,13 @@
 #include <string_view>
 #include <vector>
 
+#include "core/scalar_type.hpp"
+
 namespace gravifix {
 
 enum class PlyFormat { ascii, binary_little_endian, binary_big_endian };
 std::string_view to_string(PlyFormat f);
 
-enum class PlyScalar : uint8_t { int8, uint8, int16, uint16, int32, uint32, float32, float64 };
-/// Size in bytes of one value of the type.
-std::size_t scalar_size(PlyScalar t);
 std::string_view to_string(PlyScalar t);
 /// Accepts both the classic names (char, uchar, ... double) and the sized ones (int8 ... float64).
 std::optional<PlyScalar> parse_scalar(std::string_view name);
@@ -36,6 +35,13 @@ struct PlyElement {
   std::size_t fixed_record_size() const;
   /// Index of the property of that name, or -1.
   int find(std::string_view property) const;
+};
+
+/// An element other than vertex and face (camera, material, range grid): its header and its
+/// records' bytes, little endian, copied through unchanged.
+struct RawElement {
+  PlyElement element;
+  std::vector<char> bytes;
 };
 
 struct PlyHeader {
