@@ -66,3 +66,7 @@ if(tinyobjloader_FOUND AND assimp_FOUND)
   add_executable(format_read format_read.cpp)
   target_link_libraries(format_read PRIVATE gravifix_sample gravifix_stream tinyobjloader::tinyobjloader assimp::assimp)
 endif()
+
+# A copy of a scan with normals and two scalar fields, for bench/attributes_run.sh.
+add_executable(add_vertex_fields add_vertex_fields.cpp)
+target_link_libraries(add_vertex_fields PRIVATE gravifix_mesh gravifix_stream)

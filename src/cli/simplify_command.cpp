@@ -23,10 +23,12 @@ int simplify_command(const std::vector<std::string>& args) {
   std::string out_dir;
   std::vector<uint64_t> targets = {1000000, 100000, 50000};
   uint64_t min_vertices = 50000;
+  bool recompute_normals = false;
   const std::string input = Args("simplify")
                                 .targets("--targets", targets)
                                 .text("--out", out_dir)
                                 .count("--min-vertices", min_vertices)
+                                .flag("--recompute-normals", recompute_normals)
                                 .parse_one(args, "simplify: one input file at a time");
   if (input.empty()) throw std::invalid_argument("simplify: give the (clean) PLY file to simplify");
   const fs::path in_path(input);
@@ -60,6 +62,7 @@ int simplify_command(const std::vector<std::string>& args) {
            "intended levels\n";
   SimplifyOptions so;
   so.targets = targets;
+  so.recompute_normals = recompute_normals;
   std::ostringstream guard_log;
   SimplifyResult r = simplify_guarded(mesh, so, &guard_log);
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()

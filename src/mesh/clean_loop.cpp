@@ -588,7 +588,8 @@ class HolePatcher {
     return mesh_edges;
   }
 
-  // Liepa's refinement of the patch `tris`; new vertices take the loop's mean colour and quality.
+  // Liepa's refinement of the patch `tris`; new vertices take the loop's mean colour, quality and
+  // attributes (blend_items).
   std::vector<std::array<uint32_t, 3>> refine(const std::vector<uint32_t>& cycle,
                                               const std::vector<std::array<uint32_t, 3>>& tris) {
     // Scale of a loop vertex: the mean length of its edges in the surrounding mesh.
@@ -614,8 +615,16 @@ class HolePatcher {
     const RefinedPatch rp = refine_patch(w_.P.data(), static_cast<uint32_t>(w_.nv()), cycle, scale, tris, refine_options);
     uint8_t rgba[4];
     for (int c = 0; c < 4; ++c) rgba[c] = static_cast<uint8_t>(std::lround(color[c] / double(cycle.size())));
+    std::vector<uint8_t> attributes;  // the loop's blend (blend_items), as colour and quality
+    if (w_.input_attributes) {
+      std::vector<const uint8_t*> from;
+      for (uint32_t v : cycle) from.push_back(w_.attributes_of(v));
+      attributes.resize(w_.made.stride);
+      blend_items(w_.made, from.data(), from.size(), attributes.data());
+    }
     for (std::size_t k = 0; k < rp.new_positions.size() / 3; ++k) {
-      w_.add_vertex(&rp.new_positions[3 * k], rgba, static_cast<float>(quality / double(cycle.size())));
+      w_.add_vertex(&rp.new_positions[3 * k], rgba, static_cast<float>(quality / double(cycle.size())),
+                    attributes.empty() ? nullptr : attributes.data());
       ++ci_.vertices_added;
     }
     return rp.triangles;

@@ -18,13 +18,19 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Every cluster's created vertices, in cluster order: the base of each cluster's global ids.
-void gather_created(const ChunkStore& store, uint32_t nc, const std::vector<uint64_t>& created_per_cluster, BandResult& B) {
+void gather_created(const ClusterStores& st, uint32_t nc, const std::vector<uint64_t>& created_per_cluster, BandResult& B) {
   B.cluster_base.assign(nc + 1, 0);
+  const uint32_t stride = B.created_attributes.stride;
   for (uint32_t c = 0; c < nc; ++c) {
     B.cluster_base[c] = B.created.size();
-    auto v = read_records<NewVertex>(store, c);
+    auto v = read_records<NewVertex>(*st.created, c);
     if (v.size() != created_per_cluster[c]) throw std::logic_error("run: created-vertex chunk of a cluster is short");
     B.created.insert(B.created.end(), v.begin(), v.end());
+    if (stride) {
+      const std::vector<char> a = st.created_attributes->read(c);
+      if (a.size() != v.size() * stride) throw std::logic_error("run: created-vertex attributes of a cluster are short");
+      B.created_attributes.bytes.insert(B.created_attributes.bytes.end(), a.begin(), a.end());
+    }
   }
   B.cluster_base[nc] = B.created.size();
 }
@@ -124,13 +130,14 @@ BandResult clean_band(const RunInput& run, const KdCells& cells, const ClusterOu
   const ClusterStores st = clusters.stores();
   BandResult B;
   const auto t0 = Clock::now();
-  gather_created(*st.created, nc, clusters.created_per_cluster, B);
+  B.created_attributes = run_attributes(in);
+  gather_created(st, nc, clusters.created_per_cluster, B);
   std::vector<uint32_t> cell_of_face;  // per B.out face
   std::vector<NewVertex> band_created;
   {
     std::vector<FaceRecord> recs = band_records(in, nc, st, B);
     if (!recs.empty()) {
-      LocalMesh L = local_mesh(in, recs.data(), recs.size(), &B.created);
+      LocalMesh L = local_mesh(in, recs.data(), recs.size(), &B.created, &B.created_attributes);
       std::vector<FaceRecord>().swap(recs);
       for (uint8_t g : L.ghost) B.frozen_faces += g;
       CleanOptions co;
@@ -140,7 +147,9 @@ BandResult clean_band(const RunInput& run, const KdCells& cells, const ClusterOu
       co.verify = false;
       const CleanResult r = clean_mesh(L.mesh, co);
       B.clean = r.log;
-      const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created);
+      // The band's made vertices' attributes go straight after the clusters', as band_created
+      // goes after B.created.
+      const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created, &B.created_attributes);
       correct_native_edges(L, r, gid, B);
       collect_band_faces(L, r, gid, cells, cell_of_face, B);
     }

@@ -41,6 +41,7 @@ void make_run_levels(const RunInput& run, SimplifyResult& sr, const StitchResult
                      RunResult& r, RunReporter& report) {
   SimplifyOptions so;
   so.targets = run.plan.targets;
+  so.recompute_normals = run.plan.recompute_normals;
   LevelOutput out;
   out.folder = run.files.out_dir.string();
   out.stem = run.files.stem;

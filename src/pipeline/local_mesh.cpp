@@ -2,12 +2,18 @@
 
 #include <algorithm>
 #include <cstring>
+#include <optional>
 
 #include "id_rank.hpp"
 
 namespace gravifix {
 
-LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n, const std::vector<NewVertex>* created) {
+PropertyBlock run_attributes(const MappedPly& mesh) {
+  return mesh.attribute_layout().empty() ? PropertyBlock{} : provenance_layout(mesh.attribute_layout());
+}
+
+LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n, const std::vector<NewVertex>* created,
+                     const PropertyBlock* created_attributes, bool attributes) {
   LocalMesh L;
   uint32_t lo = UINT32_MAX, hi = 0;
   for (std::size_t i = 0; i < n; ++i)
@@ -23,6 +29,11 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
   m.positions.resize(3 * gv.size());
   if (mesh.has_colors()) m.colors.resize(4 * gv.size());
   if (mesh.has_quality()) m.quality.resize(gv.size());
+  if (attributes) m.attributes = run_attributes(mesh);
+  PropertyBlock& A = m.attributes;
+  A.bytes.resize(gv.size() * A.stride);
+  std::optional<Provenance> mark;
+  if (A.stride) mark.emplace(A);
   const uint64_t nv = mesh.vertex_count();
   uint64_t next_release = uint64_t(1) << 20;
   for (std::size_t i = 0; i < gv.size(); ++i) {
@@ -37,11 +48,16 @@ LocalMesh local_mesh(const MappedPly& mesh, const FaceRecord* rec, std::size_t n
       std::memcpy(&m.positions[3 * i], x.p, sizeof x.p);
       if (mesh.has_colors()) std::memcpy(&m.colors[4 * i], x.rgba, 4);
       if (mesh.has_quality()) m.quality[i] = x.quality;
+      if (A.stride) std::memcpy(A.of(i), created_attributes->of(gv[i] - nv), A.stride);
       continue;
     }
     mesh.position(gv[i], &m.positions[3 * i]);
     if (mesh.has_colors()) mesh.color(gv[i], &m.colors[4 * i]);
     if (mesh.has_quality()) m.quality[i] = mesh.quality(gv[i]);
+    if (A.stride) {
+      mesh.attributes(gv[i], A.of(i));
+      mark->set(A.of(i), gv[i]);
+    }
   }
   m.triangles.resize(3 * n);
   L.global_face.resize(n);
@@ -74,7 +90,9 @@ uint64_t counted_pairs(const LocalMesh& L, const std::vector<std::pair<uint32_t,
 }
 
 std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<uint32_t>& global_vertex,
-                                        std::vector<NewVertex>& created) {
+                                        std::vector<NewVertex>& created, PropertyBlock* created_attributes) {
+  const PropertyBlock& A = r.mesh.attributes;
+  const bool attributes = created_attributes && !A.empty();
   std::vector<uint32_t> gid(r.mesh.vertex_count());
   std::vector<uint8_t> taken(global_vertex.size(), 0);
   for (std::size_t u = 0; u < gid.size(); ++u) {
@@ -91,6 +109,10 @@ std::vector<uint32_t> result_vertex_ids(const CleanResult& r, const std::vector<
     x.quality = r.mesh.quality.empty() ? 0.0f : r.mesh.quality[u];
     gid[u] = OutFace::kNewVertex | static_cast<uint32_t>(created.size());
     created.push_back(x);
+    if (attributes) {
+      created_attributes->append_from(A, u);
+      if (o == kNoVertex) Provenance(A).set(created_attributes->of(created_attributes->items() - 1), UINT32_MAX);
+    }
   }
   return gid;
 }

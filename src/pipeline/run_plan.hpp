@@ -47,6 +47,12 @@ struct RunPlan {
   uint32_t max_iterations = 10;
   bool measure_error = true;
   bool fixed_cluster_faces = false;  // --cluster-faces: the verification uses as many cells
+  bool recompute_normals = false;    // --recompute-normals (docs/attributes.md)
+  /// The vertex attributes' bytes per vertex (run_attributes: with input_index and created).
+  /// They are read from the map, never held per input vertex; a cluster holds them twice per
+  /// vertex (its mesh and its clean result: about once per face), the global pass twice per
+  /// vertex (the stitched mesh and a level): added to the per-face and per-vertex costs.
+  uint64_t attribute_bytes = 0;
 
   /// What each cluster does, once the partition made `clusters` cells.
   ClusterPlan cluster_plan(uint32_t clusters) const;
@@ -58,7 +64,7 @@ struct RunPlan {
  private:
   double planned_keep(uint32_t clusters) const;  // global_keep before rounding (0: none)
 };
-RunPlan plan_run(uint64_t vertices, uint64_t face_records, const RunOptions& options);
+RunPlan plan_run(uint64_t vertices, uint64_t face_records, const RunOptions& options, uint64_t attribute_bytes = 0);
 
 /// What stage 1 opens, held for the whole run (destroyed in reverse: the mapping, then the chunk
 /// folder, then the locks).

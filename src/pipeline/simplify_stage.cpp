@@ -42,6 +42,7 @@ SimplifyResult simplify_stitched(const RunInput& run, const KdCells& cells, Stit
   const auto t0 = std::chrono::steady_clock::now();
   SimplifyOptions so;
   so.targets = run.plan.targets;
+  so.recompute_normals = run.plan.recompute_normals;
   std::ostringstream guard_log;
   SimplifyResult sr = simplify_guarded(S, so, &guard_log);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -15,20 +15,6 @@ std::string_view to_string(PlyFormat f) {
   return "?";
 }
 
-std::size_t scalar_size(PlyScalar t) {
-  switch (t) {
-    case PlyScalar::int8:
-    case PlyScalar::uint8: return 1;
-    case PlyScalar::int16:
-    case PlyScalar::uint16: return 2;
-    case PlyScalar::int32:
-    case PlyScalar::uint32:
-    case PlyScalar::float32: return 4;
-    case PlyScalar::float64: return 8;
-  }
-  return 0;
-}
-
 std::string_view to_string(PlyScalar t) {
   switch (t) {
     case PlyScalar::int8: return "char";
