@@ -412,6 +412,40 @@ TEST_CASE("formats: OBJ texture coordinates; a seam vertex is split, and clean a
     CHECK(dl.shells == 1);
     CHECK(dl.nonmanifold_edges == 0);
   }
+  // Texture coordinates travel into the clean mesh (docs/attributes.md): each vertex has, for its
+  // input_index (its index in the converted mesh), the spill's texture coordinate bit for bit.
+  {
+    gftest::TempDir scratch0;
+    REQUIRE(run_gravifix(dir.path().string(), "clean sphere.obj --quiet", dir.path().string(), scratch0).exit_code == 0);
+    const std::string out = dir.file("sphere_clean.ply");
+    const gravifix::PlyHeader oh = gravifix::read_ply_header(out);
+    const gravifix::PlyElement* ov = oh.element("vertex");
+    REQUIRE(ov);
+    auto offset_of = [&](const char* name) {
+      std::size_t at = 0;
+      for (const auto& p : ov->properties) {
+        if (p.name == name) return at;
+        at += gravifix::scalar_size(p.type);
+      }
+      FAIL("no vertex property " << name);
+      return at;
+    };
+    const std::size_t ou = offset_of("texture_u"), ovv = offset_of("texture_v"), oi = offset_of("input_index");
+    const std::size_t stride = ov->fixed_record_size();
+    const std::string ob = gftest::read_bytes(out);
+    bool same = true;
+    for (uint64_t v = 0; v < ov->count; ++v) {
+      const std::size_t rec = oh.body_offset + v * stride;
+      int32_t input = 0;
+      std::memcpy(&input, ob.data() + rec + oi, 4);
+      REQUIRE(input >= 0);
+      const std::size_t src = h.body_offset + 20 * std::size_t(input);
+      same = same && std::memcmp(ob.data() + rec + ou, bytes.data() + src + 12, 4) == 0 &&
+             std::memcmp(ob.data() + rec + ovv, bytes.data() + src + 16, 4) == 0;
+    }
+    CHECK(ov->count == nv);
+    CHECK(same);
+  }
   // The same through `run` (clusters, border band, stitch, global pass).
   gftest::TempDir scratch;
   const Run r = run_gravifix(dir.path().string(), "run sphere.obj --out out --quiet --targets 400 --min-vertices 100 --cluster-faces 500",
