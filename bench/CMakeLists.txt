@@ -58,6 +58,15 @@ target_link_libraries(bench_api_simplify PRIVATE gravifix::gravifix)
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE gravifix_sample gravifix_report gravifix_mesh gravifix_stream)
 
+# STL and OBJ reading against PLY, and the OBJ reader libraries measured before choosing
+# (bench/format_read.cpp, docs/formats.md).
+find_package(tinyobjloader QUIET)
+find_package(assimp QUIET)
+if(tinyobjloader_FOUND AND assimp_FOUND)
+  add_executable(format_read format_read.cpp)
+  target_link_libraries(format_read PRIVATE gravifix_sample gravifix_stream tinyobjloader::tinyobjloader assimp::assimp)
+endif()
+
 # A copy of a scan with normals and two scalar fields, for bench/attributes_run.sh.
 add_executable(add_vertex_fields add_vertex_fields.cpp)
 target_link_libraries(add_vertex_fields PRIVATE gravifix_mesh gravifix_stream)

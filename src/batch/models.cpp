@@ -12,6 +12,7 @@
 #include "batch/options.hpp"
 #include "stream/atomic_write.hpp"
 #include "core/errors.hpp"
+#include "stream/mesh_formats.hpp"
 
 namespace gravifix::batch {
 
@@ -36,12 +37,6 @@ void stat_input(BatchModel& m) {
 
 }  // namespace
 
-bool has_ply_extension(const fs::path& p) {
-  const std::string e = p.extension().string();
-  return e.size() == 4 && e[0] == '.' && std::tolower(e[1]) == 'p' && std::tolower(e[2]) == 'l' &&
-         std::tolower(e[3]) == 'y';
-}
-
 std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_dir) {
   std::vector<BatchModel> models;
   std::error_code ec;
@@ -53,7 +48,7 @@ std::vector<BatchModel> find_models(const fs::path& in_dir, const fs::path& out_
       it.disable_recursion_pending();
       continue;
     }
-    if (!it->is_regular_file(ec) || !has_ply_extension(it->path())) continue;
+    if (!it->is_regular_file(ec) || !is_mesh_file_name(it->path())) continue;
     BatchModel m;
     const fs::path rel = it->path().lexically_relative(in_dir);
     m.rel = rel.generic_string();

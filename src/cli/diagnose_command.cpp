@@ -4,10 +4,10 @@
 #include <stdexcept>
 
 #include "args.hpp"
-#include "batch/models.hpp"
 #include "commands.hpp"
 #include "report_format.hpp"
 #include "core/errors.hpp"
+#include "stream/mesh_formats.hpp"
 
 namespace gravifix::cli {
 
@@ -15,8 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Files named on the command line are taken as they are; folders give their *.ply files, sorted so
-// the output order does not depend on the file system.
+// Files named on the command line are taken as they are; folders give their *.ply, *.stl and *.obj
+// files (stream/mesh_formats.hpp), sorted so the output order does not depend on the file system.
 std::vector<std::string> collect_inputs(const std::vector<std::string>& paths) {
   std::vector<std::string> out;
   for (const auto& p : paths) {
@@ -26,7 +26,7 @@ std::vector<std::string> collect_inputs(const std::vector<std::string>& paths) {
       for (auto it = fs::recursive_directory_iterator(p, fs::directory_options::skip_permission_denied, ec);
            it != fs::recursive_directory_iterator(); it.increment(ec)) {
         if (ec) break;
-        if (it->is_regular_file(ec) && batch::has_ply_extension(it->path())) found.push_back(it->path().string());
+        if (it->is_regular_file(ec) && is_mesh_file_name(it->path())) found.push_back(it->path().string());
       }
       std::sort(found.begin(), found.end());
       out.insert(out.end(), found.begin(), found.end());
@@ -77,7 +77,7 @@ int diagnose_command(const std::vector<std::string>& args) {
       if (format != kTable) std::cerr << "gravifix: error: " << r.error << "\n";
     }
   if (rows.empty()) {
-    std::cerr << "gravifix: no *.ply files found\n";
+    std::cerr << "gravifix: no *.ply, *.stl or *.obj files found\n";
     return kInputError;
   }
   return failed ? kInputError : kOk;

@@ -4,6 +4,7 @@
 add_library(gravifix_sample
   defect_injector.cpp
   mesh_variants.cpp
+  mesh_exports.cpp
   scan_sample.cpp
   streamed_sherd.cpp
 )
