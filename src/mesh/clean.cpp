@@ -367,7 +367,7 @@ CleanResult clean_mesh(const IndexedMesh& input, const CleanOptions& options) {
   }
   for (uint32_t& f : r.pinch_removed_faces) f = c.face_order[f];
   std::sort(r.pinch_removed_faces.begin(), r.pinch_removed_faces.end());
-  restore_input_order(r);
+  if (!options.keep_canonical_order) restore_input_order(r);
   if (!input.face_attributes.empty()) {
     // A face that comes from an input face keeps its values; one cleaning made (filled) gets 0s.
     PropertyBlock& fa = r.mesh.face_attributes;

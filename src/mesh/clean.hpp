@@ -42,6 +42,11 @@ struct CleanOptions {
   /// Loop iterations after the first re-check only where the previous one changed the mesh
   /// (same result as re-checking everything; off is for tests that show that).
   bool local_rechecks = true;
+  /// The result in the canonical numbering (vertices along the Morton curve, faces sorted by
+  /// their corners) instead of the input's order. `run`'s clusters set it: the clean file lists a
+  /// cell's faces in this order, so its vertices, numbered by first use, follow space within the
+  /// cell whatever order the input file had (a shuffled file's cells would list them at random).
+  bool keep_canonical_order = false;
 };
 
 struct RemovedComponent {

@@ -245,6 +245,7 @@ void ClusterWork::clean() {
   co.max_iterations = plan_.max_iterations;
   co.input_pairs = &pairs_;
   co.verify = false;
+  co.keep_canonical_order = true;  // the clean file's cells in space order (CleanOptions)
   if (!plan_.single) {
     co.frozen_faces = &frozen_;
     co.keep_all_components = true;
