@@ -1,4 +1,4 @@
-// The renderer's cost (docs/benchmarks.md, *Report*): a 1M-vertex level (a PLY, or the built-in
+// The renderer's cost (docs/benchmarks.md, *Pictures and report pages*): a 1M-vertex level (a PLY, or the built-in
 // sample at about 2M faces) drawn in one principal view at 1024x768: the Embree scene, the rays,
 // the shading, the PNG, and one heat map's distances against the same mesh. Median of 5 rounds.
 // Usage: bench_render [--input LEVEL.ply | --faces N] [--size 1024x768] [--rounds 5] [--threads N]
