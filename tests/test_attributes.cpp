@@ -215,6 +215,16 @@ std::vector<char> element_bytes(const gravifix::PlyData& d, const std::string& n
   return {};
 }
 
+// `in` with the scanner's extra elements, written as tmp/scan.ply; its path.
+std::string write_scan(gftest::TempDir& tmp, const IndexedMesh& in) {
+  const std::string input = tmp.file("scan.ply");
+  const std::vector<gravifix::RawElement> extra = scanner_elements();
+  gravifix::WriteOptions wo;
+  wo.extra_elements = &extra;
+  gravifix::write_ply(input, in, wo);
+  return input;
+}
+
 }  // namespace
 
 TEST_CASE("attributes: the reader keeps every scalar property raw in every encoding", "[attributes]") {
@@ -275,11 +285,7 @@ TEST_CASE("attributes: the reader keeps every scalar property raw in every encod
 TEST_CASE("attributes: run keeps every input vertex's bytes in the clean mesh and every level", "[attributes]") {
   gftest::TempDir tmp;
   const IndexedMesh in = attributed_sample(30000, 5);
-  const std::string input = tmp.file("scan.ply");
-  const std::vector<gravifix::RawElement> extra = scanner_elements();
-  gravifix::WriteOptions wo;
-  wo.extra_elements = &extra;
-  gravifix::write_ply(input, in, wo);
+  const std::string input = write_scan(tmp, in);
   const gravifix::PlyData input_read = gravifix::read_ply(input);
   for (uint64_t cluster_faces : {uint64_t(0), uint64_t(2500)}) {
     INFO("clusters of " << cluster_faces << " faces");
@@ -347,11 +353,7 @@ TEST_CASE("attributes: run --recompute-normals writes the clean mesh's and each 
 TEST_CASE("attributes: clean and simplify keep them; --recompute-normals writes the surface's", "[attributes]") {
   gftest::TempDir tmp;
   const IndexedMesh in = attributed_sample(20000, 9);
-  const std::string input = tmp.file("scan.ply");
-  const std::vector<gravifix::RawElement> extra = scanner_elements();
-  gravifix::WriteOptions wo;
-  wo.extra_elements = &extra;
-  gravifix::write_ply(input, in, wo);
+  const std::string input = write_scan(tmp, in);
   const gravifix::PlyData input_read = gravifix::read_ply(input);
   const std::string bin = GRAVIFIX_BINARY;
   const std::string out = tmp.file("scan_clean.ply");
