@@ -1,9 +1,13 @@
 #include "stitch_stage.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <optional>
 #include <unordered_map>
 #include <unordered_set>
@@ -25,7 +29,8 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Every stage's faces with global vertex ids, in output order: cell by cell, its interior then
-// its share of the band. The input pages a cell's faces read go back after it.
+// its share of the band. A cell's interior chunk is read on another thread while the cell before
+// it is worked on; the input pages a cell's faces read go back after it.
 struct OutputFaces {
   const MappedPly& in;
   uint32_t nc;
@@ -38,102 +43,187 @@ struct OutputFaces {
     if (g < nv) in.position(g, p);
     else std::memcpy(p, band.created[g - nv].p, 3 * sizeof(double));
   }
-  template <class Fn>
-  void for_each(const ChunkStore& store, Fn&& fn) const {
+  /// fn(f, c) for every face of cell c, c in order; then after_cell(c).
+  template <class Fn, class After>
+  void for_each(const ChunkStore& store, Fn&& fn, After&& after_cell) const {
+    if (nc == 0) return;
+    auto read = [&store](uint32_t c) { return read_records<OutFace>(store, c); };
+    std::future<std::vector<OutFace>> next = std::async(std::launch::async, read, 0u);
     for (uint32_t c = 0; c < nc; ++c) {
-      for (const OutFace& f : read_records<OutFace>(store, c)) fn(f, c);
+      const std::vector<OutFace> interior = next.get();
+      if (c + 1 < nc) next = std::async(std::launch::async, read, c + 1);
+      for (const OutFace& f : interior) fn(f, c);
       for (std::size_t i = band.cell_start[c]; i < band.cell_start[c + 1]; ++i) fn(band.out[i], nc);
+      after_cell(c);
       in.release_pages();
     }
+  }
+  template <class Fn>
+  void for_each(const ChunkStore& store, Fn&& fn) const {
+    for_each(store, std::forward<Fn>(fn), [](uint32_t) {});
+  }
+  double area(const OutFace& f, uint32_t c) const {
+    double p[3][3];
+    for (int k = 0; k < 3; ++k) position(resolve(f.v[k], c), p[k]);
+    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    return 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
   }
 };
 
 // Components by union-find over every output face; the largest by area (the lower root on a tie)
-// is kept, the others are listed largest first. Returns the kept component as a bit per vertex.
+// is kept, the others are listed largest first. Returns the kept component as a bit per vertex,
+// with the clean mesh's counts in `R`. The union-find's root is the lowest id of its set whatever
+// the order of the unions, so one pass counts the components; the areas, a second pass reading
+// every face's corners, are needed only when there is more than one.
 VertexBits keep_largest_component(const OutputFaces& F, const ChunkStore& full, StitchResult& R) {
   UnionFind uf(F.total);
+  VertexBits used(F.total);
+  uint64_t faces = 0, filled = 0;
   F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    uf.unite(F.resolve(f.v[0], c), F.resolve(f.v[1], c));
-    uf.unite(F.resolve(f.v[0], c), F.resolve(f.v[2], c));
+    const uint32_t g[3] = {F.resolve(f.v[0], c), F.resolve(f.v[1], c), F.resolve(f.v[2], c)};
+    uf.unite(g[0], g[1]);
+    uf.unite(g[0], g[2]);
+    for (uint32_t v : g) used.set(v);
+    ++faces;
+    filled += f.filled != 0;
   });
-  std::unordered_map<uint32_t, std::pair<double, uint64_t>> comp;  // root -> (area, faces)
+  for (uint64_t g = 0; g < F.total; ++g) R.components += used[g] && uf.find(static_cast<uint32_t>(g)) == g;
+  if (R.components <= 1) {
+    R.clean_faces = faces;
+    R.filled_faces = filled;
+    R.clean_vertices = used.count();
+    return used;
+  }
+  struct Component {
+    double area = 0;
+    uint64_t faces = 0, filled = 0;
+  };
+  std::unordered_map<uint32_t, Component> comp;  // by root
   F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    double p[3][3];
-    for (int k = 0; k < 3; ++k) F.position(F.resolve(f.v[k], c), p[k]);
-    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    auto& e = comp[uf.find(F.resolve(f.v[0], c))];
-    e.first += 0.5 * std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    ++e.second;
+    Component& e = comp[uf.find(F.resolve(f.v[0], c))];
+    e.area += F.area(f, c);
+    ++e.faces;
+    e.filled += f.filled != 0;
   });
-  R.components = comp.size();
   uint32_t largest = kNoVertex;
   for (const auto& [r, e] : comp)
-    if (largest == kNoVertex || e.first > comp[largest].first || (e.first == comp[largest].first && r < largest))
+    if (largest == kNoVertex || e.area > comp[largest].area || (e.area == comp[largest].area && r < largest))
       largest = r;
   std::vector<std::pair<double, uint64_t>> dropped;
   for (const auto& [r, e] : comp)
-    if (r != largest) dropped.push_back(e);
+    if (r != largest) dropped.push_back({e.area, e.faces});
   std::sort(dropped.begin(), dropped.end(), [](const auto& a, const auto& b) {
     return a.first != b.first ? a.first > b.first : a.second > b.second;
   });
-  for (const auto& [area, faces] : dropped) R.dropped.push_back({faces, area});
+  for (const auto& [area, n] : dropped) R.dropped.push_back({n, area});
+  R.clean_faces = comp[largest].faces;
+  R.filled_faces = comp[largest].filled;
   // A bit per vertex: the union-find (4 B per vertex) goes before the output ids (4 B) come.
+  used = VertexBits();
   VertexBits kept(F.total);
   for (uint64_t g = 0; g < F.total; ++g)
     if (uf.find(static_cast<uint32_t>(g)) == largest) kept.set(g);
+  R.clean_vertices = kept.count();
   return kept;
 }
 
-// Clean vertex ids by first use in the output's face order (BandResult::cell_start); the writer
-// walks the faces again in the same order and writes each vertex at its first use.
-std::vector<uint32_t> number_by_first_use(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
-                                          StitchResult& R) {
-  std::vector<uint32_t> out_id(F.total, kNoVertex);
-  F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    if (!kept[F.resolve(f.v[0], c)]) return;
-    ++R.clean_faces;
-    R.filled_faces += f.filled != 0;
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t g = F.resolve(f.v[k], c);
-      if (out_id[g] == kNoVertex) out_id[g] = static_cast<uint32_t>(R.clean_vertices++);
+// The clean file's vertex records: the input's precision, colours and quality, the vertex
+// attributes (raw, with input_index and created; docs/attributes.md), and with
+// --recompute-normals the normalized sums of the kept faces' cross products.
+class VertexRecords {
+ public:
+  VertexRecords(const OutputFaces& F, const PlyStreamWriter& w, const PropertyBlock& layout,
+                const std::vector<float>& normal_sums)
+      : F_(F), w_(w), layout_(layout), created_(F.band.created_attributes), sums_(normal_sums),
+        nf_(normal_fields(layout)) {
+    if (created_.stride) mark_.emplace(created_);
+  }
+  /// Vertex g's record (clean id o) into out; `a` is scratch of the layout's stride. Thread-safe.
+  void encode(uint32_t g, uint32_t o, char* out, std::vector<uint8_t>& a) const {
+    const uint32_t stride = created_.stride;
+    a.resize(layout_.stride);
+    double p[3];
+    uint8_t rgba[4] = {255, 255, 255, 255};
+    float q = 0;
+    if (g < F_.nv) {
+      F_.in.position(g, p);
+      if (F_.in.has_colors()) F_.in.color(g, rgba);
+      if (F_.in.has_quality()) q = F_.in.quality(g);
+      if (stride) {
+        F_.in.attributes(g, a.data());
+        mark_->set(a.data(), g);
+      }
+    } else {
+      const NewVertex& x = F_.band.created[g - F_.nv];
+      std::memcpy(p, x.p, sizeof p);
+      std::memcpy(rgba, x.rgba, 4);
+      q = x.quality;
+      if (stride) std::memcpy(a.data(), created_.of(g - F_.nv), stride);
     }
-  });
-  return out_id;
+    if (!sums_.empty()) {
+      const float* n = &sums_[3 * std::size_t(o)];
+      const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
+      // A vertex whose faces sum to zero keeps the scanner's normal, or 0 where there was none.
+      for (int d = 0; d < 3; ++d)
+        if (len > 0 || a.size() > stride) set_value(layout_, a.data(), nf_.axis[d], len > 0 ? n[d] / len : 0.0);
+    }
+    w_.encode_vertex(out, p, rgba, q, a.data());
+  }
+
+ private:
+  const OutputFaces& F_;
+  const PlyStreamWriter& w_;
+  const PropertyBlock& layout_;
+  const PropertyBlock& created_;
+  const std::vector<float>& sums_;
+  const NormalFields nf_;
+  std::optional<Provenance> mark_;
+};
+
+// Vertices ids[i] as clean vertices first + i, encoded in parallel (their reads of the mapped
+// input are the cost) and written a slice at a time.
+void write_vertex_block(const VertexRecords& records, PlyStreamWriter& w, const MappedPly& in, uint64_t first,
+                        const std::vector<uint32_t>& ids) {
+  constexpr std::size_t kSlice = std::size_t(1) << 20;
+  const std::size_t vb = w.vertex_bytes();
+  std::vector<char> buf;
+  for (std::size_t a = 0; a < ids.size(); a += kSlice) {
+    const std::size_t n = std::min(kSlice, ids.size() - a);
+    buf.resize(n * vb);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      std::vector<uint8_t> scratch;
+      for (std::size_t i = r.begin(); i < r.end(); ++i)
+        records.encode(ids[a + i], static_cast<uint32_t>(first + a + i), buf.data() + i * vb, scratch);
+    });
+    w.write_vertices(first + a, buf.data(), n);
+    if (ids.size() > kSlice) in.release_pages();
+  }
 }
 
-// --recompute-normals: `layout` gets float nx ny nz when it has none; returns the sums of the kept
-// faces' cross products per clean vertex (3 floats each; empty for an integer nx, left as it is).
-std::vector<float> clean_normal_sums(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
-                                     const std::vector<uint32_t>& out_id, uint64_t clean_vertices, PropertyBlock& layout) {
-  if (!normal_fields(layout).present())
-    for (const char* name : {"nx", "ny", "nz"})
-      if (layout.find(name) < 0) layout.add(name, PlyScalar::float32);
-  std::vector<float> sum;
-  if (!normal_fields(layout).present()) return sum;
-  sum.assign(3 * clean_vertices, 0.0f);
-  F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    if (!kept[F.resolve(f.v[0], c)]) return;
-    double p[3][3];
-    uint32_t g[3];
-    for (int k = 0; k < 3; ++k) F.position(g[k] = F.resolve(f.v[k], c), p[k]);
-    const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-    const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    if (!std::isfinite(n[0] + n[1] + n[2])) return;
-    for (int k = 0; k < 3; ++k)
-      for (int d = 0; d < 3; ++d) sum[3 * std::size_t(out_id[g[k]]) + d] += static_cast<float>(n[d]);
-  });
-  return sum;
+// --recompute-normals: the cross product of the face with corners g (clean ids v) added to each
+// corner's sum (non-finite ones are left out).
+void add_face_normal(const OutputFaces& F, const uint32_t g[3], const uint32_t v[3], std::vector<float>& sum) {
+  double p[3][3];
+  for (int k = 0; k < 3; ++k) F.position(g[k], p[k]);
+  const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+  const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+  const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+  if (!std::isfinite(n[0] + n[1] + n[2])) return;
+  for (int k = 0; k < 3; ++k)
+    for (int d = 0; d < 3; ++d) sum[3 * std::size_t(v[k]) + d] += static_cast<float>(n[d]);
 }
 
-// The clean mesh, streamed: binary, the input's precision, colours and quality, the vertex
-// attributes (raw, with input_index and created; docs/attributes.md), the `filled` flag, the
-// input's extra elements.
-void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept, const std::vector<uint32_t>& out_id,
-                 const std::string& clean_path, std::vector<std::string> comments, const StitchResult& R,
-                 bool recompute_normals) {
+// The clean mesh, streamed in one pass over the faces (the writer places vertices and faces in
+// their own sections, the counts being known): binary, the input's vertex properties
+// (VertexRecords), the `filled` flag, the input's extra elements. Clean vertex ids go by first
+// use in the output's face order, and each cell's new vertices are written as a block after its
+// faces are seen; with --recompute-normals all vertices wait until every face's normal is summed.
+// Returns the clean id per global id (kNoVertex: not in the clean mesh).
+std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
+                                  const std::string& clean_path, std::vector<std::string> comments,
+                                  const StitchResult& R, bool recompute_normals) {
   const MappedPly& in = F.in;
   PlyLayout layout;
   layout.vertices = R.clean_vertices;
@@ -142,67 +232,49 @@ void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits&
   layout.colors = in.has_colors();
   layout.quality = in.has_quality();
   layout.face_flags = true;
-  const PropertyBlock& created_attributes = F.band.created_attributes;
-  const uint32_t stride = created_attributes.stride;
-  layout.vertex_attributes = created_attributes.layout();
-  const std::vector<float> normals =
-      recompute_normals ? clean_normal_sums(F, full, kept, out_id, R.clean_vertices, layout.vertex_attributes)
-                        : std::vector<float>();
-  const NormalFields nf = normal_fields(layout.vertex_attributes);
+  layout.vertex_attributes = F.band.created_attributes.layout();
+  PropertyBlock& va = layout.vertex_attributes;
+  // --recompute-normals: float nx ny nz when the input has none; an integer nx is left as it is.
+  if (recompute_normals && !normal_fields(va).present())
+    for (const char* name : {"nx", "ny", "nz"})
+      if (va.find(name) < 0) va.add(name, PlyScalar::float32);
+  std::vector<float> sum;
+  if (recompute_normals && normal_fields(va).present()) sum.assign(3 * R.clean_vertices, 0.0f);
   if (recompute_normals) comments.push_back("nx ny nz: area-weighted normals of this mesh (--recompute-normals)");
   WriteOptions wo;
   wo.comments = comments;
   const std::vector<RawElement> extra = in.extra_elements();
   wo.extra_elements = &extra;
   PlyStreamWriter w(clean_path, layout, wo);
-  std::vector<uint8_t> a(layout.vertex_attributes.stride);
-  std::optional<Provenance> mark;
-  if (stride) mark.emplace(created_attributes);
-  VertexBits written(F.total);
-  uint64_t next = 0;
-  F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    if (!kept[F.resolve(f.v[0], c)]) return;
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t g = F.resolve(f.v[k], c);
-      if (written[g]) continue;
-      written.set(g);
-      if (out_id[g] != next++) throw std::logic_error("run: clean vertex order differs between passes");
-      double p[3];
-      uint8_t rgba[4] = {255, 255, 255, 255};
-      float q = 0;
-      if (g < F.nv) {
-        in.position(g, p);
-        if (layout.colors) in.color(g, rgba);
-        if (layout.quality) q = in.quality(g);
-        if (stride) {
-          in.attributes(g, a.data());
-          mark->set(a.data(), g);
+  const VertexRecords records(F, w, va, sum);
+  std::vector<uint32_t> out_id(F.total, kNoVertex);
+  std::vector<uint32_t> fresh;  // global ids by clean id, from clean id `first` on
+  uint64_t next = 0, first = 0;
+  F.for_each(
+      full,
+      [&](const OutFace& f, uint32_t c) {
+        const uint32_t g[3] = {F.resolve(f.v[0], c), F.resolve(f.v[1], c), F.resolve(f.v[2], c)};
+        if (!kept[g[0]]) return;
+        uint32_t v[3];
+        for (int k = 0; k < 3; ++k) {
+          if (out_id[g[k]] == kNoVertex) out_id[g[k]] = static_cast<uint32_t>(next++), fresh.push_back(g[k]);
+          v[k] = out_id[g[k]];
         }
-      } else {
-        const NewVertex& x = F.band.created[g - F.nv];
-        std::memcpy(p, x.p, sizeof p);
-        std::memcpy(rgba, x.rgba, 4);
-        q = x.quality;
-        if (stride) std::memcpy(a.data(), created_attributes.of(g - F.nv), stride);
-      }
-      if (!normals.empty()) {
-        const float* n = &normals[3 * std::size_t(out_id[g])];
-        const double len = std::sqrt(double(n[0]) * n[0] + double(n[1]) * n[1] + double(n[2]) * n[2]);
-        // A vertex whose faces sum to zero keeps the scanner's normal, or 0 where there was none.
-        for (int d = 0; d < 3; ++d)
-          if (len > 0 || a.size() > stride) set_value(layout.vertex_attributes, a.data(), nf.axis[d], len > 0 ? n[d] / len : 0.0);
-      }
-      w.vertex(p, rgba, q, a.data());
-    }
-  });
-  F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    if (!kept[F.resolve(f.v[0], c)]) return;
-    const uint32_t v[3] = {out_id[F.resolve(f.v[0], c)], out_id[F.resolve(f.v[1], c)], out_id[F.resolve(f.v[2], c)]};
-    w.face(v, static_cast<uint8_t>(f.filled));
-  });
+        w.face(v, static_cast<uint8_t>(f.filled));
+        if (!sum.empty()) add_face_normal(F, g, v, sum);
+      },
+      [&](uint32_t) {
+        if (!sum.empty()) return;
+        write_vertex_block(records, w, in, first, fresh);
+        first = next;
+        fresh.clear();
+      });
+  if (!sum.empty()) write_vertex_block(records, w, in, 0, fresh);
+  if (next != R.clean_vertices) throw std::logic_error("run: clean vertex count differs between passes");
   in.check_unchanged();  // not renamed into place when made from a changed input
   w.commit();
   in.release_pages();
+  return out_id;
 }
 
 // The native edges the clusters tagged, corrected by the band (BandResult::unnative, ::native),
@@ -294,12 +366,12 @@ StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& cluster
   StitchResult R;
   const OutputFaces F{in, nc, band};
   if (F.total >= OutFace::kNewVertex) throw std::length_error(in.path() + ": too many vertices for 31-bit ids");
-  auto t0 = Clock::now();
+  const auto start = Clock::now();
+  auto t0 = start;
   const VertexBits kept = keep_largest_component(F, *st.full, R);
-  const std::vector<uint32_t> out_id = number_by_first_use(F, *st.full, kept, R);
   R.seconds_components = since(t0);
   t0 = Clock::now();
-  write_clean(F, *st.full, kept, out_id, clean_path, comments, R, run.plan.recompute_normals);
+  const std::vector<uint32_t> out_id = write_clean(F, *st.full, kept, clean_path, comments, R, run.plan.recompute_normals);
   R.seconds_write = since(t0);
   native_edges_in_clean_ids(F, *st.native, out_id, R);
   t0 = Clock::now();
@@ -307,7 +379,7 @@ StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& cluster
   R.seconds_stitch = since(t0);
   trim_heap();
   clean.removed_components.insert(clean.removed_components.end(), R.dropped.begin(), R.dropped.end());
-  report.step("stitch and write clean", R.seconds_components + R.seconds_write + R.seconds_stitch, to_json(R, clean_path),
+  report.step("stitch and write clean", since(start), to_json(R, clean_path),
               take_stage_peak());
   report.log() << "stitched: " << R.components << " component(s), kept the largest: " << R.clean_vertices
                << " vertices, " << R.clean_faces << " faces -> " << clean_path << "\n";

@@ -48,6 +48,22 @@ class AtomicFile {
   void put(T v) {
     write(&v, sizeof v);
   }
+  /// `n` bytes at `offset`, beside the buffered stream (which they must not overlap); thread-safe.
+  void write_at(uint64_t offset, const void* p, std::size_t n) {
+    const char* c = static_cast<const char*>(p);
+    while (n > 0) {
+      const ssize_t k = ::pwrite(::fileno(f_), c, n, static_cast<off_t>(offset));
+      if (k < 0 && errno == EINTR) continue;
+      if (k <= 0) throw IoError(path_ + ": cannot write output file: " + std::strerror(errno));
+      c += k, n -= static_cast<std::size_t>(k), offset += static_cast<uint64_t>(k);
+    }
+  }
+  /// The buffered stream goes on at `offset`.
+  void seek(uint64_t offset) {
+    flush();
+    if (std::fflush(f_) != 0 || ::fseeko(f_, static_cast<off_t>(offset), SEEK_SET) != 0)
+      throw IoError(path_ + ": cannot write output file: " + std::strerror(errno));
+  }
   void commit() {
     flush();
     int rc = std::fclose(f_);
@@ -242,48 +258,105 @@ void make_output_folder(const std::string& dir) {
 
 struct PlyStreamWriter::Impl {
   AtomicFile file;
+  uint64_t vertex_at = 0, face_at = 0;  // where the vertex and face sections start
+  std::vector<char> vertices, faces;    // vertex() and face() records not yet written
+  uint64_t vertex_next = 0, face_next = 0;  // the next vertex() / face() record's index
+  std::atomic<uint64_t> vertex_records{0};  // written by vertex() and write_vertices()
   explicit Impl(const std::string& path) : file(path) {}
+  static constexpr std::size_t kBuffer = 1 << 20;
 };
 
 PlyStreamWriter::PlyStreamWriter(const std::string& path, const PlyLayout& layout, const WriteOptions& options)
     : impl_(std::make_unique<Impl>(path)), layout_(layout), path_(path), extra_elements_(options.extra_elements) {
   if (!options.extra_vertex_ints.empty())
     throw std::invalid_argument(path + ": the streaming writer takes no extra vertex properties");
-  impl_->file.write(header_text(layout, options, "binary_little_endian"));
+  const std::string header = header_text(layout, options, "binary_little_endian");
+  impl_->file.write(header);
+  impl_->file.seek(header.size());
+  impl_->vertex_at = header.size();
+  impl_->face_at = impl_->vertex_at + layout.vertices * vertex_bytes();
 }
 
 PlyStreamWriter::~PlyStreamWriter() = default;
 
-void PlyStreamWriter::vertex(const double p[3], const uint8_t* rgba, float quality, const uint8_t* attributes) {
-  if (faces_ > 0 || vertices_ == layout_.vertices) throw std::logic_error(path_ + ": vertex out of order");
+std::size_t PlyStreamWriter::vertex_bytes() const {
+  return (layout_.double_precision ? 24 : 12) + (layout_.colors ? 4 : 0) + (layout_.quality ? 4 : 0) +
+         layout_.vertex_attributes.stride;
+}
+
+std::size_t PlyStreamWriter::face_bytes() const {
+  return 13 + (layout_.face_flags ? 1 : 0) + layout_.face_attributes.stride;
+}
+
+void PlyStreamWriter::encode_vertex(char* out, const double p[3], const uint8_t* rgba, float quality,
+                                    const uint8_t* attributes) const {
   if (layout_.double_precision) {
-    impl_->file.write(p, 3 * sizeof(double));
+    std::memcpy(out, p, 3 * sizeof(double));
+    out += 3 * sizeof(double);
   } else {
     const float q[3] = {static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2])};
-    impl_->file.write(q, sizeof q);
+    std::memcpy(out, q, sizeof q);
+    out += sizeof q;
   }
-  if (layout_.colors) impl_->file.write(rgba, 4);
-  if (layout_.quality) impl_->file.put(quality);
-  if (!layout_.vertex_attributes.empty()) impl_->file.write(attributes, layout_.vertex_attributes.stride);
-  ++vertices_;
+  if (layout_.colors) std::memcpy(out, rgba, 4), out += 4;
+  if (layout_.quality) std::memcpy(out, &quality, 4), out += 4;
+  if (!layout_.vertex_attributes.empty()) std::memcpy(out, attributes, layout_.vertex_attributes.stride);
+}
+
+void PlyStreamWriter::write_vertices(uint64_t first, const char* records, std::size_t n) {
+  if (first + n > layout_.vertices) throw std::logic_error(path_ + ": vertex past the declared count");
+  impl_->file.write_at(impl_->vertex_at + first * vertex_bytes(), records, n * vertex_bytes());
+  impl_->vertex_records += n;
+}
+
+void PlyStreamWriter::vertex(const double p[3], const uint8_t* rgba, float quality, const uint8_t* attributes) {
+  Impl& m = *impl_;
+  if (m.vertex_next == layout_.vertices) throw std::logic_error(path_ + ": vertex past the declared count");
+  const std::size_t at = m.vertices.size();
+  m.vertices.resize(at + vertex_bytes());
+  encode_vertex(m.vertices.data() + at, p, rgba, quality, attributes);
+  ++m.vertex_next;
+  if (m.vertices.size() >= Impl::kBuffer) flush_vertices();
+}
+
+void PlyStreamWriter::flush_vertices() {
+  Impl& m = *impl_;
+  const std::size_t n = m.vertices.size() / vertex_bytes();
+  if (n) write_vertices(m.vertex_next - n, m.vertices.data(), n);
+  m.vertices.clear();
 }
 
 void PlyStreamWriter::face(const uint32_t v[3], uint8_t flags, const uint8_t* attributes) {
-  if (vertices_ != layout_.vertices || faces_ == layout_.faces) throw std::logic_error(path_ + ": face out of order");
-  char rec[13];
+  Impl& m = *impl_;
+  if (faces_ == layout_.faces) throw std::logic_error(path_ + ": face past the declared count");
+  const std::size_t at = m.faces.size();
+  m.faces.resize(at + face_bytes());
+  char* rec = m.faces.data() + at;
   rec[0] = 3;
   std::memcpy(rec + 1, v, 12);
-  impl_->file.write(rec, sizeof rec);
-  if (layout_.face_flags) impl_->file.put(flags);
-  if (!layout_.face_attributes.empty()) impl_->file.write(attributes, layout_.face_attributes.stride);
+  if (layout_.face_flags) rec[13] = static_cast<char>(flags);
+  if (!layout_.face_attributes.empty())
+    std::memcpy(rec + 13 + (layout_.face_flags ? 1 : 0), attributes, layout_.face_attributes.stride);
   ++faces_;
+  if (m.faces.size() >= Impl::kBuffer) flush_faces();
+}
+
+void PlyStreamWriter::flush_faces() {
+  Impl& m = *impl_;
+  m.file.write_at(m.face_at + m.face_next * face_bytes(), m.faces.data(), m.faces.size());
+  m.face_next = faces_;
+  m.faces.clear();
 }
 
 void PlyStreamWriter::commit() {
+  flush_vertices();
+  flush_faces();
+  vertices_ = impl_->vertex_records;
   if (vertices_ != layout_.vertices || faces_ != layout_.faces)
     throw std::logic_error(path_ + ": wrote " + std::to_string(vertices_) + " vertices and " + std::to_string(faces_) +
                            " faces, the header declares " + std::to_string(layout_.vertices) + " and " +
                            std::to_string(layout_.faces));
+  impl_->file.seek(impl_->face_at + layout_.faces * face_bytes());
   if (extra_elements_)
     for (const RawElement& x : *extra_elements_) impl_->file.write(x.bytes.data(), x.bytes.size());
   impl_->file.commit();

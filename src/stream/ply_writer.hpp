@@ -39,18 +39,30 @@ struct PlyLayout {
   PropertyBlock vertex_attributes, face_attributes;  // layouts only: each vertex()/face() passes its bytes
 };
 
-/// The binary writer for meshes that do not fit in memory: vertices, then faces, in order, to a
-/// temporary file renamed by commit() (destruction without commit removes it).
+/// The binary writer for meshes that do not fit in memory, to a temporary file renamed by
+/// commit() (destruction without commit removes it). The counts are the layout's, so each section
+/// has its place from the start: vertices and faces may come interleaved, each element in order
+/// (vertex(), face()), and vertex records may also be written as blocks in any order and from
+/// several threads (encode_vertex, write_vertices; not mixed with vertex()).
 class PlyStreamWriter {
  public:
   PlyStreamWriter(const std::string& path, const PlyLayout& layout, const WriteOptions& options = {});
   ~PlyStreamWriter();
   void vertex(const double p[3], const uint8_t* rgba, float quality, const uint8_t* attributes = nullptr);
   void face(const uint32_t v[3], uint8_t flags, const uint8_t* attributes = nullptr);
+  std::size_t vertex_bytes() const;  // of one vertex record
+  std::size_t face_bytes() const;
+  /// One vertex's record into `out` (vertex_bytes()); thread-safe.
+  void encode_vertex(char* out, const double p[3], const uint8_t* rgba, float quality,
+                     const uint8_t* attributes = nullptr) const;
+  /// `n` records from encode_vertex as vertices first .. first + n - 1; thread-safe.
+  void write_vertices(uint64_t first, const char* records, std::size_t n);
   /// Throws std::logic_error when the counts differ from the layout's, IoError on a write error.
   void commit();
 
  private:
+  void flush_vertices();
+  void flush_faces();
   struct Impl;
   std::unique_ptr<Impl> impl_;
   PlyLayout layout_;
