@@ -157,9 +157,9 @@ BandResult clean_band(const RunInput& run, const KdCells& cells, const ClusterOu
   group_by_cell(nc, cell_of_face, B);
   B.created_vertices = band_created.size();
   B.created.insert(B.created.end(), band_created.begin(), band_created.end());
-  B.seconds = since(t0);
   B.peak = take_stage_peak();
   trim_heap();
+  B.seconds = since(t0);
   add_clean_counts(clean, B.clean);
   report.step("band", B.seconds, to_json(B), B.peak);
   if (nc > 1) report.log() << log_text(B);

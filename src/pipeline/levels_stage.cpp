@@ -58,7 +58,9 @@ void make_run_levels(const RunInput& run, SimplifyResult& sr, const StitchResult
     level_peaks.push_back(take_stage_peak());
     r.level_paths.push_back(o.path);
   };
+  const auto t0 = std::chrono::steady_clock::now();
   std::vector<LevelOutcome> outcomes = make_levels(sr, so, out, nullptr, hooks);
+  report.routine("check and write levels", since(t0), JsonFields().add("levels", outcomes.size()));
   if (!sr.levels.empty() && run.plan.measure_error) {
     measure_errors(run, sr, outcomes, report);
   } else {

@@ -2,6 +2,7 @@
 
 #include <sys/resource.h>
 
+#include <chrono>
 #include <filesystem>
 #include <memory>
 
@@ -23,6 +24,14 @@ namespace gravifix {
 
 namespace {
 
+// What a stage's results leave to free runs between the stages' lines: timed as its own line.
+template <class Fn>
+void between(RunReporter& report, const char* after, Fn&& fn) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fn();
+  report.between(after, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
 // The stages of docs/run.md, in order; run_pipeline below reports a change of the input as what
 // went wrong.
 RunResult run_stages(const std::string& input, const RunOptions& opt) {
@@ -36,27 +45,45 @@ RunResult run_stages(const std::string& input, const RunOptions& opt) {
   r.clusters = part.cells->cell_count();
   ClusterOutputs clusters = clean_clusters(run, part, report);             // 3. clean clusters
   CleanLog& clean = clusters.log;
-  const std::unique_ptr<KdCells> cells = std::move(part.cells);
-  part = Partition();
-  trim_heap();
+  std::unique_ptr<KdCells> cells;
+  between(report, "clusters", [&] {
+    cells = std::move(part.cells);
+    part = Partition();
+    trim_heap();
+  });
   StitchResult st;
   double band_seconds = 0;
   {  // the band's faces and the created vertices go once the clean mesh is written
-    const BandResult band = clean_band(run, *cells, clusters, clean, report);  // 4. clean band
+    BandResult band = clean_band(run, *cells, clusters, clean, report);  // 4. clean band
     band_seconds = band.seconds;
-    st = stitch_and_write(run, clusters, band, clean, report);                 // 5. stitch and write
+    st = stitch_and_write(run, clusters, band, clean, report);           // 5. stitch and write
+    between(report, "stitch and write clean", [&] {  // and the clusters' chunk files
+      band = BandResult();
+      for (auto* store : {&clusters.full, &clusters.pre, &clusters.band, &clusters.rim, &clusters.created,
+                          &clusters.native, &clusters.created_attributes})
+        store->reset();
+      trim_heap();
+    });
   }
   verify_written(run, r.clusters, st, clean, report);                          // 6. verify written
-  report_clean_log(report, input, clean, clusters.seconds + band_seconds);
-  r.clean_ok = clean.success;
-  r.clean_path = run.files.clean_path;
-  StatusString status = clean_status(clean);
+  StatusString status;
+  between(report, "verify", [&] {
+    report_clean_log(report, input, clean, clusters.seconds + band_seconds);
+    r.clean_ok = clean.success;
+    r.clean_path = run.files.clean_path;
+    status = clean_status(clean);
+  });
   if (st.clean_vertices < run.plan.min_vertices) {
     report.log() << "clean mesh has " << st.clean_vertices << " vertices, under " << run.plan.min_vertices
                  << ": no levels made\n";
   } else {
     SimplifyResult levels = simplify_stitched(run, *cells, st, report);       // 7. simplify
     make_run_levels(run, levels, st, status, r, report);                       // 8. make levels
+    between(report, "make levels", [&] {
+      levels = SimplifyResult();
+      st = StitchResult();
+      trim_heap();
+    });
   }
   run.in().check_unchanged();
   write_run_logs(report, run.files.out_dir, run.files.stem, status.str(), r);  // 9. report

@@ -62,6 +62,16 @@ void RunReporter::routine(const std::string& name, double seconds, const JsonFie
   json_.push_back(j.str());
 }
 
+void RunReporter::between_stages_line() {
+  JsonFields j;
+  double total = 0;
+  for (const StepTiming& t : between_) {
+    j.add(("after " + t.step).c_str(), t.seconds);
+    total += t.seconds;
+  }
+  routine("between stages", total, j);
+}
+
 std::string byte_text(uint64_t b) {
   std::ostringstream s;
   s.precision(3);
@@ -157,6 +167,7 @@ void report_clean_log(RunReporter& report, const std::string& input, const Clean
 void write_run_logs(RunReporter& report, const std::filesystem::path& out_dir, const std::string& stem,
                       const std::string& status, RunResult& r) {
   r.status = status;
+  report.between_stages_line();
   r.seconds = report.elapsed();
   report.routine("run", r.seconds, JsonFields().add("clusters", r.clusters).add("status", r.status));
   report.log() << "status: " << r.status << "\n"

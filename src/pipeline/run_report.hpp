@@ -60,9 +60,14 @@ class RunReporter {
     timings_.push_back({name, seconds});
     routine(name, seconds, details, stage_peak);
   }
+  /// Time spent between two stages (freeing what one left, destructors), after stage `after`:
+  /// summed into the "between stages" line, so the stage lines add up to the run's wall time.
+  void between(const std::string& after, double seconds) { between_.push_back({after, seconds}); }
   std::ostringstream& log() { return log_; }
   double elapsed() const;
   const std::vector<StepTiming>& timings() const { return timings_; }
+  /// The "between stages" line: each gap reported by between(), and their sum.
+  void between_stages_line();
   const std::vector<std::string>& json_lines() const { return json_; }
   std::string text() const { return log_.str(); }
 
@@ -72,6 +77,7 @@ class RunReporter {
   double predicted_total_ = -1;  // set once clusters finish; later stages count down from it
   double eta_ = -1;
   std::vector<StepTiming> timings_;
+  std::vector<StepTiming> between_;
   std::vector<std::string> json_;
   std::ostringstream log_;
 };

@@ -45,16 +45,16 @@ SimplifyResult simplify_stitched(const RunInput& run, const KdCells& cells, Stit
   so.recompute_normals = run.plan.recompute_normals;
   std::ostringstream guard_log;
   SimplifyResult sr = simplify_guarded(S, so, &guard_log);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   JsonFields j;
   j.add("input_vertices", S.vertex_count()).add("collapses", sr.collapses).add("levels", sr.levels.size());
   j.add("guarded_faces", sr.guarded_faces).add("intersection_rejections", sr.rejections.intersection);
-  report.step("simplify", seconds, j, take_stage_peak());
   report.log() << "simplify: the stitched mesh (" << S.vertex_count() << " vertices, " << S.face_count() << " faces), "
                << sr.collapses << " collapses in " << sr.seconds << " s\n"
                << guard_log.str();
+  const uint64_t peak = take_stage_peak();
   S = IndexedMesh();
   trim_heap();
+  report.step("simplify", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), j, peak);
   return sr;
 }
 
