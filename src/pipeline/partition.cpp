@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -13,7 +14,7 @@
 #include <unordered_map>
 
 #include "component_join.hpp"
-#include "mesh/union_find.hpp"
+#include "concurrent_union_find.hpp"
 #include "vertex_bits.hpp"
 
 namespace gravifix {
@@ -81,13 +82,15 @@ class Partitioner {
   void weld_vertices();
   std::vector<std::pair<uint32_t, uint32_t>> weld_cell(const std::vector<uint32_t>& ids, uint64_t begin, uint64_t end) const;
   void place(const uint32_t* tris, std::size_t n);
-  void claim(const Placed& q);
+  template <class Keep>
+  void claim_faces(const Keep& keep);
   void place_faces();
   void keep_largest_component();
   using Components = std::unordered_map<uint32_t, std::pair<uint64_t, double>>;  // root -> (faces, area)
   std::vector<double> measure_components(Components& comp);
   void join_close_components(Components& comp, std::vector<double>& lengths);
   void write_records(const std::string& folder);
+  void append_block(uint64_t first, std::size_t n, const std::vector<std::vector<uint32_t>>& reach, uint64_t& kept_faces);
   bool finite(uint64_t v) const { return !nonfinite_[v]; }
   bool kept(const Placed& q) { return keep_root_ == kVertexUnused || shells_.find(q.v[0]) == keep_root_; }
   template <class Body>
@@ -104,7 +107,7 @@ class Partitioner {
   WeldMap weld_;  // identity when not welding
   std::vector<Box3> extent_;  // per cell: the boxes of the faces it owns
   std::vector<Placed> placed_;
-  UnionFind shells_{0};
+  ConcurrentUnionFind shells_;
   uint32_t keep_root_ = kVertexUnused;  // the component kept (kVertexUnused: all)
 };
 
@@ -263,27 +266,50 @@ void Partitioner::place(const uint32_t* tris, std::size_t n) {
   });
 }
 
-// A kept face: its owner's extent grows, and its vertices learn which clusters use them.
-void Partitioner::claim(const Placed& q) {
-  extent_[q.owner].add(q.box);
-  ++part_.owned_faces[q.owner];
-  for (uint32_t v : q.v) {
-    uint32_t& o = part_.vertex_owner[v];
-    if (o == kVertexUnused) o = q.owner;
-    else if (o != q.owner) o = kVertexShared;
-  }
+// The faces `keep` accepts are claimed: their owners' extents grow, and their vertices learn
+// which clusters use them. Each block's faces in parallel: a vertex's state ends the same whatever
+// the order (shared once two owners met it), as do the extents (min and max) and the counts.
+template <class Keep>
+void Partitioner::claim_faces(const Keep& keep) {
+  extent_.assign(nc_, Box3());
+  part_.owned_faces.assign(nc_, 0);
+  struct Claims {
+    std::vector<Box3> extent;
+    std::vector<uint64_t> owned;
+  };
+  tbb::enumerable_thread_specific<Claims> local([&] { return Claims{std::vector<Box3>(nc_), std::vector<uint64_t>(nc_, 0)}; });
+  uint32_t* owner = part_.vertex_owner.data();
+  mesh_.for_each_triangle_block([&](uint64_t, const uint32_t* tris, std::size_t n) {
+    place(tris, n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1 << 12), [&](const auto& r) {
+      Claims& mine = local.local();
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const Placed& q = placed_[i];
+        if (q.owner == nc_ || !keep(q)) continue;
+        mine.extent[q.owner].add(q.box);
+        ++mine.owned[q.owner];
+        for (uint32_t v : q.v) {
+          std::atomic_ref<uint32_t> o(owner[v]);
+          uint32_t seen = o.load(std::memory_order_relaxed);
+          while (seen != q.owner && seen != kVertexShared &&
+                 !o.compare_exchange_weak(seen, seen == kVertexUnused ? q.owner : kVertexShared, std::memory_order_relaxed)) {
+          }
+        }
+      }
+    });
+  }, kBlock);
+  for (const Claims& c : local)
+    for (uint32_t k = 0; k < nc_; ++k) extent_[k].add(c.extent[k]), part_.owned_faces[k] += c.owned[k];
 }
 
 // Faces, pass 1: owners, the boxes of owned faces, which vertices are shared, and the shells.
 void Partitioner::place_faces() {
   part_.vertex_owner.assign(nv_, kVertexUnused);
-  extent_.assign(nc_, Box3());
-  part_.owned_faces.assign(nc_, 0);
-  shells_ = UnionFind(nv_);
-  for_each_placed([&](const Placed& q) {
+  shells_ = ConcurrentUnionFind(nv_);
+  claim_faces([&](const Placed& q) {
     shells_.unite(q.v[0], q.v[1]);
     shells_.unite(q.v[0], q.v[2]);
-    claim(q);
+    return true;
   });
   for (uint64_t v = 0; v < nv_; ++v)
     part_.stats.shells += part_.vertex_owner[v] != kVertexUnused && shells_.find(static_cast<uint32_t>(v)) == v;
@@ -370,11 +396,60 @@ void Partitioner::keep_largest_component() {
             [](const auto& a, const auto& b) { return a.second != b.second ? a.second > b.second : a.first > b.first; });
   // Owner states and extents only of what is kept.
   std::fill(part_.vertex_owner.begin(), part_.vertex_owner.end(), kVertexUnused);
-  std::fill(part_.owned_faces.begin(), part_.owned_faces.end(), 0);
-  std::fill(extent_.begin(), extent_.end(), Box3());
-  for_each_placed([&](const Placed& q) {
-    if (shells_.find(q.v[0]) == keep_root_) claim(q);
+  claim_faces([&](const Placed& q) { return shells_.find(q.v[0]) == keep_root_; });
+}
+
+// One block's records (placed_, reach) to the chunks: per cluster its owned faces and its ghosts,
+// in face order. Ranges of the block are counted, then filled, in parallel; each cluster's records
+// are then appended at once, clusters in parallel (each has its own buffer and file).
+void Partitioner::append_block(uint64_t first, std::size_t n, const std::vector<std::vector<uint32_t>>& reach,
+                               uint64_t& kept_faces) {
+  constexpr std::size_t kRange = std::size_t(1) << 13;
+  const std::size_t ranges = (n + kRange - 1) / kRange;
+  auto records = [&](std::size_t i, auto&& emit) {  // emit(cluster, record)
+    const Placed& q = placed_[i];
+    if (q.owner == nc_ || !kept(q)) return;
+    FaceRecord rec{static_cast<uint32_t>(first + i), {q.v[0], q.v[1], q.v[2]}};
+    emit(q.owner, rec);
+    if (nc_ == 1) return;
+    rec.face |= FaceRecord::kGhost;
+    for (uint32_t c : reach[i])
+      if (c != q.owner) emit(c, rec);
+  };
+  auto for_ranges = [&](auto&& body) {  // body(range, begin, end)
+    tbb::parallel_for(std::size_t(0), ranges, [&](std::size_t r) { body(r, r * kRange, std::min(n, (r + 1) * kRange)); });
+  };
+  std::vector<uint64_t> at(ranges * nc_, 0);  // [range][cluster]: its count, then where its records go
+  std::vector<uint64_t> owned(ranges, 0);
+  for_ranges([&](std::size_t r, std::size_t a, std::size_t b) {
+    for (std::size_t i = a; i < b; ++i)
+      records(i, [&](uint32_t c, const FaceRecord& rec) {
+        ++at[r * nc_ + c];
+        owned[r] += !rec.ghost();
+      });
   });
+  std::vector<uint64_t> start(nc_ + 1, 0);  // cluster-major
+  for (uint32_t c = 0; c < nc_; ++c) {
+    start[c + 1] = start[c];
+    for (std::size_t r = 0; r < ranges; ++r) {
+      const uint64_t k = at[r * nc_ + c];
+      at[r * nc_ + c] = start[c + 1];
+      start[c + 1] += k;
+    }
+  }
+  std::vector<FaceRecord> recs(start[nc_]);
+  for_ranges([&](std::size_t r, std::size_t a, std::size_t b) {
+    uint64_t* next = &at[r * nc_];
+    for (std::size_t i = a; i < b; ++i) records(i, [&](uint32_t c, const FaceRecord& rec) { recs[next[c]++] = rec; });
+  });
+  tbb::parallel_for(uint32_t(0), nc_, [&](uint32_t c) {
+    if (start[c + 1] > start[c])
+      part_.chunks->append(c, &recs[start[c]], (start[c + 1] - start[c]) * sizeof(FaceRecord));
+  });
+  uint64_t block_owned = 0;
+  for (uint64_t k : owned) block_owned += k;
+  kept_faces += block_owned;
+  part_.stats.ghost_records += recs.size() - block_owned;
 }
 
 // Faces, pass 2: records to the owner's chunk and ghosts to every cell reached.
@@ -393,22 +468,8 @@ void Partitioner::write_records(const std::string& folder) {
         for (std::size_t i = r.begin(); i < r.end(); ++i)
           if (placed_[i].owner != nc_) kd.cells_reaching_owned(placed_[i].box, placed_[i].owner, reach[i]);
       });
-    for (std::size_t i = 0; i < n; ++i) {
-      const Placed& q = placed_[i];
-      at_nonfinite += q.nonfinite;
-      if (q.owner == nc_ || !kept(q)) continue;
-      const uint32_t face = static_cast<uint32_t>(first + i);
-      FaceRecord rec{face, {q.v[0], q.v[1], q.v[2]}};
-      part_.chunks->append(q.owner, &rec, sizeof rec);
-      ++kept_faces;
-      if (nc_ == 1) continue;
-      rec.face = face | FaceRecord::kGhost;
-      for (uint32_t c : reach[i])
-        if (c != q.owner) {
-          part_.chunks->append(c, &rec, sizeof rec);
-          ++st.ghost_records;
-        }
-    }
+    for (std::size_t i = 0; i < n; ++i) at_nonfinite += placed_[i].nonfinite;
+    append_block(first, n, reach, kept_faces);
   }, kBlock);
   part_.chunks->flush();
   st.triangles = kept_faces;
@@ -428,7 +489,7 @@ Partition Partitioner::run(const std::string& folder) {
   if (opt_.keep_largest_component && st.shells > 1) keep_largest_component();
   part_.cells->set_reach(extent_);
   write_records(folder);
-  shells_ = UnionFind(0);
+  shells_ = ConcurrentUnionFind();
   part_.shared = VertexBits(nv_);
   for (uint64_t v = 0; v < nv_; ++v)
     if (part_.vertex_owner[v] == kVertexShared) part_.shared.set(v);
