@@ -2,8 +2,10 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -12,9 +14,9 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "concurrent_union_find.hpp"
 #include "id_rank.hpp"
 #include "mesh/edge_map.hpp"
-#include "mesh/union_find.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
 #include "core/memory.hpp"
@@ -43,20 +45,27 @@ struct OutputFaces {
     if (g < nv) in.position(g, p);
     else std::memcpy(p, band.created[g - nv].p, 3 * sizeof(double));
   }
-  /// fn(f, c) for every face of cell c, c in order; then after_cell(c).
-  template <class Fn, class After>
-  void for_each(const ChunkStore& store, Fn&& fn, After&& after_cell) const {
+  /// cell(c, cluster c's interior faces) for every cell, in order.
+  template <class Cell>
+  void for_each_cell(const ChunkStore& store, Cell&& cell) const {
     if (nc == 0) return;
     auto read = [&store](uint32_t c) { return read_records<OutFace>(store, c); };
     std::future<std::vector<OutFace>> next = std::async(std::launch::async, read, 0u);
     for (uint32_t c = 0; c < nc; ++c) {
       const std::vector<OutFace> interior = next.get();
       if (c + 1 < nc) next = std::async(std::launch::async, read, c + 1);
+      cell(c, interior);
+      in.release_pages();
+    }
+  }
+  /// fn(f, c) for every face of cell c (the band's with c = nc), c in order; then after_cell(c).
+  template <class Fn, class After>
+  void for_each(const ChunkStore& store, Fn&& fn, After&& after_cell) const {
+    for_each_cell(store, [&](uint32_t c, const std::vector<OutFace>& interior) {
       for (const OutFace& f : interior) fn(f, c);
       for (std::size_t i = band.cell_start[c]; i < band.cell_start[c + 1]; ++i) fn(band.out[i], nc);
       after_cell(c);
-      in.release_pages();
-    }
+    });
   }
   template <class Fn>
   void for_each(const ChunkStore& store, Fn&& fn) const {
@@ -74,22 +83,39 @@ struct OutputFaces {
 
 // Components by union-find over every output face; the largest by area (the lower root on a tie)
 // is kept, the others are listed largest first. Returns the kept component as a bit per vertex,
-// with the clean mesh's counts in `R`. The union-find's root is the lowest id of its set whatever
-// the order of the unions, so one pass counts the components; the areas, a second pass reading
-// every face's corners, are needed only when there is more than one.
+// with the clean mesh's counts in `R`. A root is the lowest id of its set whatever the order of
+// the unions, so each cell's faces are united in parallel and one pass counts the components;
+// the areas, a second pass reading every face's corners in order, are needed only when there is
+// more than one.
 VertexBits keep_largest_component(const OutputFaces& F, const ChunkStore& full, StitchResult& R) {
-  UnionFind uf(F.total);
+  ConcurrentUnionFind uf(F.total);
   VertexBits used(F.total);
-  uint64_t faces = 0, filled = 0;
-  F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    const uint32_t g[3] = {F.resolve(f.v[0], c), F.resolve(f.v[1], c), F.resolve(f.v[2], c)};
-    uf.unite(g[0], g[1]);
-    uf.unite(g[0], g[2]);
-    for (uint32_t v : g) used.set(v);
-    ++faces;
-    filled += f.filled != 0;
+  std::atomic<uint64_t> faces{0}, filled{0};
+  auto unite = [&](const OutFace* f, std::size_t n, uint32_t c) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      uint64_t k = 0;
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const uint32_t g[3] = {F.resolve(f[i].v[0], c), F.resolve(f[i].v[1], c), F.resolve(f[i].v[2], c)};
+        uf.unite(g[0], g[1]);
+        uf.unite(g[0], g[2]);
+        for (uint32_t v : g) used.set_atomic(v);
+        k += f[i].filled != 0;
+      }
+      filled += k;
+      faces += r.size();
+    });
+  };
+  F.for_each_cell(full, [&](uint32_t c, const std::vector<OutFace>& interior) {
+    unite(interior.data(), interior.size(), c);
+    unite(F.band.out.data() + F.band.cell_start[c], F.band.cell_start[c + 1] - F.band.cell_start[c], F.nc);
   });
-  for (uint64_t g = 0; g < F.total; ++g) R.components += used[g] && uf.find(static_cast<uint32_t>(g)) == g;
+  R.components = tbb::parallel_reduce(
+      tbb::blocked_range<uint64_t>(0, F.total, 1 << 16), uint64_t(0),
+      [&](const tbb::blocked_range<uint64_t>& r, uint64_t n) {
+        for (uint64_t g = r.begin(); g < r.end(); ++g) n += used[g] && uf.find(static_cast<uint32_t>(g)) == g;
+        return n;
+      },
+      std::plus<uint64_t>());
   if (R.components <= 1) {
     R.clean_faces = faces;
     R.filled_faces = filled;
