@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "mesh/diagnose.hpp"
@@ -350,5 +351,62 @@ TEST_CASE("writer: atomic rename", "[ply][writer][errors]") {
     CHECK_THROWS_AS(write_ply(tmp.file("taken"), m, {}), gravifix::IoError);
     CHECK(tmp.entries() == std::vector<std::string>{"taken"});
     CHECK(std::filesystem::is_empty(tmp.path() / "taken"));
+  }
+}
+
+TEST_CASE("writer: the stream writer's interleaved faces and vertex blocks in any order give write_ply's bytes",
+          "[ply][writer]") {
+  IndexedMesh m = float_mesh(5000, 9000, 11);
+  m.quality.assign(m.vertex_count(), 0.5f);
+  m.face_flags.assign(m.face_count(), 0);
+  for (std::size_t f = 0; f < m.face_count(); f += 7) m.face_flags[f] = 1;
+  gftest::TempDir tmp;
+  WriteOptions wo;
+  wo.comments = {"a comment"};
+  const std::vector<gravifix::RawElement> none;
+  wo.extra_elements = &none;
+  write_ply(tmp.file("whole.ply"), m, wo);
+  gravifix::PlyLayout layout;
+  layout.vertices = m.vertex_count();
+  layout.faces = m.face_count();
+  layout.colors = layout.quality = layout.face_flags = true;
+  auto vertex = [&](std::size_t i) { return std::vector<double>(&m.positions[3 * i], &m.positions[3 * i] + 3); };
+  SECTION("vertex() and face() interleaved") {
+    gravifix::PlyStreamWriter w(tmp.file("stream.ply"), layout, wo);
+    for (std::size_t i = 0; i < std::max(m.vertex_count(), m.face_count()); ++i) {
+      if (i < m.face_count()) w.face(&m.triangles[3 * i], m.face_flags[i]);
+      if (i < m.vertex_count()) w.vertex(vertex(i).data(), &m.colors[4 * i], m.quality[i]);
+    }
+    w.commit();
+    CHECK(gftest::read_bytes(tmp.file("stream.ply")) == gftest::read_bytes(tmp.file("whole.ply")));
+  }
+  SECTION("vertex blocks written backwards, from two threads") {
+    gravifix::PlyStreamWriter w(tmp.file("stream.ply"), layout, wo);
+    for (std::size_t f = 0; f < m.face_count(); ++f) w.face(&m.triangles[3 * f], m.face_flags[f]);
+    const std::size_t block = 1000, vb = w.vertex_bytes();
+    CHECK(vb == 12 + 4 + 4);
+    auto write_block = [&](std::size_t first) {
+      const std::size_t n = std::min(block, m.vertex_count() - first);
+      std::vector<char> buf(n * vb);
+      for (std::size_t i = 0; i < n; ++i)
+        w.encode_vertex(buf.data() + i * vb, vertex(first + i).data(), &m.colors[4 * (first + i)], m.quality[first + i]);
+      w.write_vertices(first, buf.data(), n);
+    };
+    std::thread other([&] {
+      for (std::size_t b = 0; b < m.vertex_count(); b += 2 * block) write_block(b);
+    });
+    for (std::size_t b = block; b < m.vertex_count(); b += 2 * block) write_block(b);
+    other.join();
+    w.commit();
+    CHECK(gftest::read_bytes(tmp.file("stream.ply")) == gftest::read_bytes(tmp.file("whole.ply")));
+  }
+  SECTION("a vertex short: logic_error at commit, nothing left behind") {
+    {
+      gravifix::PlyStreamWriter w(tmp.file("short.ply"), layout, wo);
+      for (std::size_t f = 0; f < m.face_count(); ++f) w.face(&m.triangles[3 * f], m.face_flags[f]);
+      for (std::size_t i = 0; i + 1 < m.vertex_count(); ++i) w.vertex(vertex(i).data(), &m.colors[4 * i], m.quality[i]);
+      CHECK_THROWS_AS(w.commit(), std::logic_error);
+    }
+    CHECK(tmp.entries() == std::vector<std::string>{"whole.ply"});
   }
 }

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <sstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@
 #include "mesh/self_intersections.hpp"
 #include "mesh/status_string.hpp"
 #include "pipeline/run_pipeline.hpp"
+#include "report/run_log.hpp"
 #include "pipeline/run_plan.hpp"
 #include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
@@ -512,6 +514,28 @@ TEST_CASE("run: the output is byte-identical for 1 and 2 threads", "[run]") {
   CHECK(a.result.status == b.result.status);
   for (const char* f : {"sherd_clean.ply", "sherd_8K.ply", "sherd.status"})
     CHECK(gftest::read_bytes(a.dir + "/" + f) == gftest::read_bytes(b.dir + "/" + f));
+}
+
+TEST_CASE("run: the stage lines add up to the run's wall time", "[run]") {
+  // Each stage's line, the levels' checks and writes, and what the stages leave to free between
+  // them: nothing of the run is in no line (docs/run.md, stage 9).
+  gftest::TempDir tmp;
+  const std::string in = tmp.file("sherd.ply");
+  gravifix::write_ply(in, sample_with_defects(60000, 5));
+  const Outcome o = run_in(tmp, "a", in, 8000, {8000});
+  const gravifix::report::RunLog log = gravifix::report::read_run_log(o.dir + "/sherd.log.jsonl");
+  const std::set<std::string> stages = {"map", "partition", "clusters", "band", "stitch and write clean", "verify",
+                                        "simplify in pieces", "simplify", "check and write levels", "measure error",
+                                        "between stages"};
+  double sum = 0;
+  std::set<std::string> seen;
+  for (const auto& st : log.stages)
+    if (stages.count(st.routine)) sum += st.seconds, seen.insert(st.routine);
+  for (const std::string& st : stages)
+    if (st != "simplify in pieces") CHECK(seen.count(st) == 1);  // the pieces pass runs only for a large band
+  CHECK(log.seconds > 0);
+  CHECK(sum <= log.seconds);
+  CHECK(sum >= 0.98 * log.seconds);
 }
 
 TEST_CASE("run: at the default plan the thread count does not change a byte", "[run][determinism]") {
