@@ -8,6 +8,7 @@
 #include "mesh/edge_map.hpp"
 #include "run_plan.hpp"
 #include "run_report.hpp"
+#include "vertex_bits.hpp"
 #include "core/memory.hpp"
 
 namespace gravifix {
@@ -56,13 +57,24 @@ std::vector<FaceRecord> band_records(const MappedPly& in, uint32_t nc, const Clu
   if (recs.empty()) return recs;
   uint32_t serial = 0;
   for (FaceRecord& f : recs) f.face = serial++;
-  auto on_rim = [&](uint32_t v) { return std::binary_search(rim.begin(), rim.end(), v); };
-  for (uint32_t c = 0; c < nc && !rim.empty(); ++c)
-    for (const OutFace& f : read_records<OutFace>(*st.full, c)) {
-      if (!on_rim(f.v[0]) && !on_rim(f.v[1]) && !on_rim(f.v[2])) continue;
-      recs.push_back({serial++ | FaceRecord::kGhost,
-                      {global_id(B, nv, f.v[0], c), global_id(B, nv, f.v[1], c), global_id(B, nv, f.v[2], c)}});
-    }
+  // Membership of the rim's values, as they are (a created vertex's cluster-local id too): a bit
+  // per input vertex, the few others searched.
+  VertexBits rim_bits(nv);
+  std::vector<uint32_t> rim_other;
+  for (uint32_t v : rim)
+    if (v < nv) rim_bits.set(v);
+    else rim_other.push_back(v);
+  auto on_rim = [&](uint32_t v) {
+    return v < nv ? rim_bits[v] : std::binary_search(rim_other.begin(), rim_other.end(), v);
+  };
+  if (!rim.empty())
+    for_each_cluster_records<OutFace>(*st.full, nc, [&](uint32_t c, const std::vector<OutFace>& interior) {
+      for (const OutFace& f : interior) {
+        if (!on_rim(f.v[0]) && !on_rim(f.v[1]) && !on_rim(f.v[2])) continue;
+        recs.push_back({serial++ | FaceRecord::kGhost,
+                        {global_id(B, nv, f.v[0], c), global_id(B, nv, f.v[1], c), global_id(B, nv, f.v[2], c)}});
+      }
+    });
   return recs;
 }
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <future>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,20 @@ std::vector<T> read_records(const ChunkStore& store, uint32_t cluster) {
   std::vector<T> out(b.size() / sizeof(T));
   if (!out.empty()) std::memcpy(out.data(), b.data(), out.size() * sizeof(T));
   return out;
+}
+
+/// fn(c, the records of cluster c) for clusters 0 .. clusters - 1 in order; each cluster's file is
+/// read on another thread while fn works on the one before.
+template <class T, class Fn>
+void for_each_cluster_records(const ChunkStore& store, uint32_t clusters, Fn&& fn) {
+  if (clusters == 0) return;
+  auto read = [&store](uint32_t c) { return read_records<T>(store, c); };
+  std::future<std::vector<T>> next = std::async(std::launch::async, read, 0u);
+  for (uint32_t c = 0; c < clusters; ++c) {
+    const std::vector<T> records = next.get();
+    if (c + 1 < clusters) next = std::async(std::launch::async, read, c + 1);
+    fn(c, records);
+  }
 }
 
 }  // namespace gravifix

@@ -9,7 +9,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <future>
 #include <optional>
 #include <unordered_map>
 #include <unordered_set>
@@ -31,8 +30,8 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Every stage's faces with global vertex ids, in output order: cell by cell, its interior then
-// its share of the band. A cell's interior chunk is read on another thread while the cell before
-// it is worked on; the input pages a cell's faces read go back after it.
+// its share of the band (for_each_cluster_records reads the next cell's chunk meanwhile). The
+// input pages a cell's faces read go back after it.
 struct OutputFaces {
   const MappedPly& in;
   uint32_t nc;
@@ -48,15 +47,10 @@ struct OutputFaces {
   /// cell(c, cluster c's interior faces) for every cell, in order.
   template <class Cell>
   void for_each_cell(const ChunkStore& store, Cell&& cell) const {
-    if (nc == 0) return;
-    auto read = [&store](uint32_t c) { return read_records<OutFace>(store, c); };
-    std::future<std::vector<OutFace>> next = std::async(std::launch::async, read, 0u);
-    for (uint32_t c = 0; c < nc; ++c) {
-      const std::vector<OutFace> interior = next.get();
-      if (c + 1 < nc) next = std::async(std::launch::async, read, c + 1);
+    for_each_cluster_records<OutFace>(store, nc, [&](uint32_t c, const std::vector<OutFace>& interior) {
       cell(c, interior);
       in.release_pages();
-    }
+    });
   }
   /// fn(f, c) for every face of cell c (the band's with c = nc), c in order; then after_cell(c).
   template <class Fn, class After>
