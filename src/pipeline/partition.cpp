@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_sort.h>
 
@@ -311,8 +312,14 @@ void Partitioner::place_faces() {
     shells_.unite(q.v[0], q.v[2]);
     return true;
   });
-  for (uint64_t v = 0; v < nv_; ++v)
-    part_.stats.shells += part_.vertex_owner[v] != kVertexUnused && shells_.find(static_cast<uint32_t>(v)) == v;
+  part_.stats.shells = tbb::parallel_reduce(
+      tbb::blocked_range<uint64_t>(0, nv_, 1 << 16), uint64_t(0),
+      [&](const tbb::blocked_range<uint64_t>& r, uint64_t n) {
+        for (uint64_t v = r.begin(); v < r.end(); ++v)
+          n += part_.vertex_owner[v] != kVertexUnused && shells_.find(static_cast<uint32_t>(v)) == v;
+        return n;
+      },
+      std::plus<uint64_t>());
 }
 
 // Faces and area per shell, and a sample of edge lengths for the median.
@@ -491,8 +498,10 @@ Partition Partitioner::run(const std::string& folder) {
   write_records(folder);
   shells_ = ConcurrentUnionFind();
   part_.shared = VertexBits(nv_);
-  for (uint64_t v = 0; v < nv_; ++v)
-    if (part_.vertex_owner[v] == kVertexShared) part_.shared.set(v);
+  tbb::parallel_for(tbb::blocked_range<uint64_t>(0, nv_, 1 << 16), [&](const tbb::blocked_range<uint64_t>& r) {
+    for (uint64_t v = r.begin(); v < r.end(); ++v)
+      if (part_.vertex_owner[v] == kVertexShared) part_.shared.set_atomic(v);
+  });
   if (!opt_.keep_vertex_owner) std::vector<uint32_t>().swap(part_.vertex_owner);
   if (st.faces.triangles >= FaceRecord::kGhost) throw std::length_error(mesh_.path() + ": more than 2^31 triangles");
   st.seconds_faces = since(t0);
