@@ -114,9 +114,15 @@ void ChunkStore::flush() {
 
 std::vector<char> ChunkStore::read(uint32_t cluster) const {
   std::vector<char> out;
+  read_into(cluster, out);
+  return out;
+}
+
+void ChunkStore::read_into(uint32_t cluster, std::vector<char>& out) const {
+  out.clear();
   const std::string f = file(cluster);
   std::FILE* in = std::fopen(f.c_str(), "rb");
-  if (!in && !on_disk_[cluster]) return out;  // nothing was appended
+  if (!in && !on_disk_[cluster]) return;  // nothing was appended
   // Written, and gone: the folder was removed under the run (or the disk failed).
   if (!in) throw IoError(f + ": a chunk file of this run is gone: " + std::strerror(errno));
   std::fseek(in, 0, SEEK_END);
@@ -126,7 +132,6 @@ std::vector<char> ChunkStore::read(uint32_t cluster) const {
   const bool ok = std::fread(out.data(), 1, out.size(), in) == out.size();
   std::fclose(in);
   if (!ok) throw IoError(f + ": cannot read a chunk file back");
-  return out;
 }
 
 void ChunkStore::remove(uint32_t cluster) {

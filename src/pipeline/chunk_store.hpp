@@ -42,6 +42,8 @@ class ChunkStore {
   void flush();
   /// Everything appended to `cluster`, in order.
   std::vector<char> read(uint32_t cluster) const;
+  /// The same into `out` (resized; its capacity is kept for the next read).
+  void read_into(uint32_t cluster, std::vector<char>& out) const;
   /// Deletes a cluster's file once it has been read.
   void remove(uint32_t cluster);
   uint32_t clusters() const { return static_cast<uint32_t>(buffers_.size()); }
@@ -67,16 +69,22 @@ std::vector<T> read_records(const ChunkStore& store, uint32_t cluster) {
 }
 
 /// fn(c, the records of cluster c) for clusters 0 .. clusters - 1 in order; each cluster's file is
-/// read on another thread while fn works on the one before.
+/// read on another thread while fn works on the one before, into a buffer allocated here (one
+/// made on that short-lived thread would be freed into its own heap, kept resident after).
 template <class T, class Fn>
 void for_each_cluster_records(const ChunkStore& store, uint32_t clusters, Fn&& fn) {
   if (clusters == 0) return;
-  auto read = [&store](uint32_t c) { return read_records<T>(store, c); };
-  std::future<std::vector<T>> next = std::async(std::launch::async, read, 0u);
+  std::vector<char> bytes[2];
+  std::future<void> next = std::async(std::launch::async, [&] { store.read_into(0, bytes[0]); });
+  std::vector<T> records;
   for (uint32_t c = 0; c < clusters; ++c) {
-    const std::vector<T> records = next.get();
-    if (c + 1 < clusters) next = std::async(std::launch::async, read, c + 1);
-    fn(c, records);
+    next.get();
+    std::vector<char>& b = bytes[c % 2];
+    if (c + 1 < clusters)
+      next = std::async(std::launch::async, [&store, &bytes, c] { store.read_into(c + 1, bytes[(c + 1) % 2]); });
+    records.resize(b.size() / sizeof(T));
+    if (!records.empty()) std::memcpy(records.data(), b.data(), records.size() * sizeof(T));
+    fn(c, static_cast<const std::vector<T>&>(records));
   }
 }
 

@@ -408,7 +408,7 @@ void Partitioner::keep_largest_component() {
 
 // One block's records (placed_, reach) to the chunks: per cluster its owned faces and its ghosts,
 // in face order. Ranges of the block are counted, then filled, in parallel; each cluster's records
-// are then appended at once, clusters in parallel (each has its own buffer and file).
+// are then appended at once.
 void Partitioner::append_block(uint64_t first, std::size_t n, const std::vector<std::vector<uint32_t>>& reach,
                                uint64_t& kept_faces) {
   constexpr std::size_t kRange = std::size_t(1) << 13;
@@ -449,10 +449,10 @@ void Partitioner::append_block(uint64_t first, std::size_t n, const std::vector<
     uint64_t* next = &at[r * nc_];
     for (std::size_t i = a; i < b; ++i) records(i, [&](uint32_t c, const FaceRecord& rec) { recs[next[c]++] = rec; });
   });
-  tbb::parallel_for(uint32_t(0), nc_, [&](uint32_t c) {
-    if (start[c + 1] > start[c])
-      part_.chunks->append(c, &recs[start[c]], (start[c + 1] - start[c]) * sizeof(FaceRecord));
-  });
+  // Appended on this thread: the chunk buffers grown from worker threads would spread over their
+  // heaps (a higher resident set for the same bytes).
+  for (uint32_t c = 0; c < nc_; ++c)
+    if (start[c + 1] > start[c]) part_.chunks->append(c, &recs[start[c]], (start[c + 1] - start[c]) * sizeof(FaceRecord));
   uint64_t block_owned = 0;
   for (uint64_t k : owned) block_owned += k;
   kept_faces += block_owned;
