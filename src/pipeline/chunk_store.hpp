@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <future>
 #include <string>
 #include <vector>
 
@@ -68,22 +67,15 @@ std::vector<T> read_records(const ChunkStore& store, uint32_t cluster) {
   return out;
 }
 
-/// fn(c, the records of cluster c) for clusters 0 .. clusters - 1 in order; each cluster's file is
-/// read on another thread while fn works on the one before, into a buffer allocated here (one
-/// made on that short-lived thread would be freed into its own heap, kept resident after).
+/// fn(c, the records of cluster c) for clusters 0 .. clusters - 1 in order, one buffer reused.
 template <class T, class Fn>
 void for_each_cluster_records(const ChunkStore& store, uint32_t clusters, Fn&& fn) {
-  if (clusters == 0) return;
-  std::vector<char> bytes[2];
-  std::future<void> next = std::async(std::launch::async, [&] { store.read_into(0, bytes[0]); });
+  std::vector<char> bytes;
   std::vector<T> records;
   for (uint32_t c = 0; c < clusters; ++c) {
-    next.get();
-    std::vector<char>& b = bytes[c % 2];
-    if (c + 1 < clusters)
-      next = std::async(std::launch::async, [&store, &bytes, c] { store.read_into(c + 1, bytes[(c + 1) % 2]); });
-    records.resize(b.size() / sizeof(T));
-    if (!records.empty()) std::memcpy(records.data(), b.data(), records.size() * sizeof(T));
+    store.read_into(c, bytes);
+    records.resize(bytes.size() / sizeof(T));
+    if (!records.empty()) std::memcpy(records.data(), bytes.data(), records.size() * sizeof(T));
     fn(c, static_cast<const std::vector<T>&>(records));
   }
 }

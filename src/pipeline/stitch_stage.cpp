@@ -30,8 +30,7 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // Every stage's faces with global vertex ids, in output order: cell by cell, its interior then
-// its share of the band (for_each_cluster_records reads the next cell's chunk meanwhile). The
-// input pages a cell's faces read go back after it.
+// its share of the band. The input pages a cell's faces read go back after it.
 struct OutputFaces {
   const MappedPly& in;
   uint32_t nc;
