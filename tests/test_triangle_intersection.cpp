@@ -3,10 +3,12 @@
 #include <catch2/catch.hpp>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <random>
+#include <stdexcept>
 #include <utility>
 #include <vector>
 
@@ -448,3 +450,40 @@ TEST_CASE("find_self_intersections: a scanned surface is far inside the cap, and
   CHECK(capped.candidate_pairs == exact.candidate_pairs);
 }
 
+
+TEST_CASE("find_self_intersections_touching: the full search's pairs that have an open face", "[intersection]") {
+  // Folded grids (many pairs, adjacent and not) and a shuffled copy (searched in canonical order),
+  // each with open flags at random densities: the pairs found are exactly the full search's pairs
+  // with at least one open face, whatever the thread count.
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> jitter(-2, 2);
+  std::uniform_real_distribution<double> coin(0.0, 1.0);
+  int nonempty = 0;
+  for (int iter = 0; iter < 24; ++iter) {
+    IndexedMesh m = grid(iter < 12 ? 8 : 200, flat);
+    for (double& c : m.positions) c = c * 2 + jitter(rng);
+    if (iter % 3 == 2) {  // faces listed at random: not a local numbering
+      std::vector<uint32_t> order(m.face_count());
+      for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::shuffle(order.begin(), order.end(), rng);
+      std::vector<uint32_t> t(m.triangles.size());
+      for (std::size_t i = 0; i < order.size(); ++i) std::copy_n(&m.triangles[3 * std::size_t(order[i])], 3, &t[3 * i]);
+      m.triangles.swap(t);
+    }
+    const double density = iter % 4 == 0 ? 0.0 : (iter % 4 == 1 ? 0.02 : (iter % 4 == 2 ? 0.3 : 1.0));
+    std::vector<uint8_t> open(m.face_count());
+    for (uint8_t& o : open) o = coin(rng) < density;
+    const auto all = find_self_intersections(m).pairs;
+    std::vector<std::pair<uint32_t, uint32_t>> expected;
+    for (auto [a, b] : all)
+      if (open[a] || open[b]) expected.emplace_back(a, b);
+    INFO("grid " << iter << ", open density " << density << ", " << all.size() << " pairs in all");
+    REQUIRE(gravifix::find_self_intersections_touching(m, open).pairs == expected);
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    CHECK(gravifix::find_self_intersections_touching(m, open).pairs == expected);
+    nonempty += !expected.empty() && expected.size() < all.size();
+  }
+  CHECK(nonempty >= 8);  // open flags that keep some pairs and drop others
+  const IndexedMesh m = grid(4, flat);
+  CHECK_THROWS_AS(gravifix::find_self_intersections_touching(m, std::vector<uint8_t>(3, 1)), std::invalid_argument);
+}

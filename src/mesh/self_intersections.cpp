@@ -292,7 +292,8 @@ std::atomic<uint64_t> query_generation{0};
 
 struct CollideContext {
   const uint32_t* tris;
-  const Clusters* clusters;
+  const Clusters* clusters;   // the first scene's
+  const Clusters* clusters1;  // the second scene's: the same when the scene is collided with itself
   uint64_t generation;  // unique per query, keys the per-thread cache below
   tbb::enumerable_thread_specific<PairBlocks> pairs;
   // The cap on stored keys (0: none). Embree reports a pair of clusters once or twice, so a key
@@ -330,22 +331,26 @@ PairBlocks& local_blocks(CollideContext& ctx) {
 // s < t of one cluster): boxes overlap and no shared vertex (those pairs come from the incidence
 // lists). The box tests go without branches: their outcomes are unpredictable, and
 // mispredictions were most of this function's time.
+// With two scenes (c0 of the first, c1 of the second) every pair of members is a candidate: a
+// face in both is paired with itself, which shares its indices and is dropped like a neighbour.
 void expand(CollideContext& ctx, PairBlocks& out, std::size_t c0, std::size_t c1) {
   if (ctx.stopped()) return;
   const Clusters& c = *ctx.clusters;
+  const Clusters& d = *ctx.clusters1;
+  const bool same = &c == &d && c0 == c1;
   const MemberBoxes& a = c.members[c0];
-  const MemberBoxes& b = c.members[c1];
-  const std::size_t i0 = c.begin[c0], n0 = c.begin[c0 + 1] - i0, j0 = c.begin[c1];
+  const MemberBoxes& b = d.members[c1];
+  const std::size_t i0 = c.begin[c0], n0 = c.begin[c0 + 1] - i0, j0 = d.begin[c1];
   for (std::size_t s = 0; s < n0; ++s) {
     const float lo[3] = {a.lo[0][s], a.lo[1][s], a.lo[2][s]};
     const float hi[3] = {a.hi[0][s], a.hi[1][s], a.hi[2][s]};
     uint32_t hits = member_hits(b, lo, hi);
-    if (c0 == c1) hits &= ~((2u << s) - 1);  // members after s only
+    if (same) hits &= ~((2u << s) - 1);  // members after s only
     if (!hits) continue;
     const uint64_t f = c.face[i0 + s];
     const uint32_t* tf = ctx.tris + 3 * f;
     for (; hits; hits &= hits - 1) {
-      const uint64_t g = c.face[j0 + std::countr_zero(hits)];
+      const uint64_t g = d.face[j0 + std::countr_zero(hits)];
       if (share_an_index(tf, ctx.tris + 3 * g)) continue;
       if (out.push(f < g ? (f << 32 | g) : (g << 32 | f))) ctx.count_full_block();
     }
@@ -353,8 +358,8 @@ void expand(CollideContext& ctx, PairBlocks& out, std::size_t c0, std::size_t c1
 }
 
 void bounds_callback(const RTCBoundsFunctionArguments* args) {
-  const auto* ctx = static_cast<const CollideContext*>(args->geometryUserPtr);
-  const MemberBoxes& m = ctx->clusters->members[args->primID];
+  const auto* clusters = static_cast<const Clusters*>(args->geometryUserPtr);
+  const MemberBoxes& m = clusters->members[args->primID];
   float lo[3], hi[3];  // the union of the members (empty lanes do not count)
   for (int a = 0; a < 3; ++a) {
     lo[a] = std::min(std::min(m.lo[a][0], m.lo[a][1]), std::min(m.lo[a][2], m.lo[a][3]));
@@ -371,14 +376,16 @@ void bounds_callback(const RTCBoundsFunctionArguments* args) {
 
 // Called by Embree, possibly from several threads at once, with pairs of clusters whose boxes
 // may overlap. A cluster paired with itself is never reported (Embree drops equal primIDs when
-// a scene is collided with itself); those pairs are expanded separately.
+// a scene is collided with itself); those pairs are expanded separately. Two scenes report every
+// pair, equal primIDs included (they are different clusters).
 void collide_callback(void* user, RTCCollision* collisions, unsigned int count) {
   auto* ctx = static_cast<CollideContext*>(user);
   PairBlocks& out = local_blocks(*ctx);
+  const bool self = ctx->clusters == ctx->clusters1;
   for (unsigned int k = 0; k < count; ++k) {
     const unsigned int c0 = collisions[k].primID0;
     const unsigned int c1 = collisions[k].primID1;
-    if (c0 == c1) continue;
+    if (self && c0 == c1) continue;
     expand(*ctx, out, c0, c1);
   }
 }
@@ -389,40 +396,47 @@ void collide_callback(void* user, RTCCollision* collisions, unsigned int count) 
                            std::to_string(static_cast<int>(code)) + ")");
 }
 
-// Owns the Embree scene for the duration of one query (the device is the process's).
-struct EmbreeHandles {
-  RTCDevice device = nullptr;
+// Owns an Embree scene for the duration of one query (the device is the process's).
+struct EmbreeScene {
   RTCScene scene = nullptr;
-  ~EmbreeHandles() {
+  EmbreeScene() = default;
+  EmbreeScene(const EmbreeScene&) = delete;
+  EmbreeScene& operator=(const EmbreeScene&) = delete;
+  ~EmbreeScene() {
     if (scene) rtcReleaseScene(scene);
   }
 };
 
-void collide(CollideContext& ctx, std::size_t prim_count) {
-  EmbreeHandles embree;
-  embree.device = shared_embree_device();
-  embree.scene = rtcNewScene(embree.device);
-  if (!embree.scene) embree_failure(embree.device, "rtcNewScene");
+// A scene of one user geometry: the clusters' boxes.
+void build_scene(RTCDevice device, const Clusters& clusters, EmbreeScene& out) {
+  out.scene = rtcNewScene(device);
+  if (!out.scene) embree_failure(device, "rtcNewScene");
   // The low-quality (Morton) build is about twice as fast to build and, with its larger
   // leaves, also faster to collide than the SAH build: the BVH is used once.
-  rtcSetSceneBuildQuality(embree.scene, RTC_BUILD_QUALITY_LOW);
-  RTCGeometry geometry = rtcNewGeometry(embree.device, RTC_GEOMETRY_TYPE_USER);
-  if (!geometry) embree_failure(embree.device, "rtcNewGeometry");
-  rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned int>(prim_count));
-  rtcSetGeometryUserData(geometry, &ctx);
-  rtcSetGeometryBoundsFunction(geometry, bounds_callback, &ctx);
+  rtcSetSceneBuildQuality(out.scene, RTC_BUILD_QUALITY_LOW);
+  RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+  if (!geometry) embree_failure(device, "rtcNewGeometry");
+  rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned int>(clusters.count()));
+  rtcSetGeometryUserData(geometry, const_cast<Clusters*>(&clusters));
+  rtcSetGeometryBoundsFunction(geometry, bounds_callback, const_cast<Clusters*>(&clusters));
   rtcCommitGeometry(geometry);
-  rtcAttachGeometry(embree.scene, geometry);
+  rtcAttachGeometry(out.scene, geometry);
   rtcReleaseGeometry(geometry);
-  rtcCommitScene(embree.scene);
-  if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
-    embree_failure(embree.device, "building the BVH");
+  rtcCommitScene(out.scene);
+  if (rtcGetDeviceError(device) != RTC_ERROR_NONE) embree_failure(device, "building the BVH");
+}
+
+// The first scene (ctx.clusters) collided with the second (ctx.clusters1, or itself).
+void collide(CollideContext& ctx) {
+  const RTCDevice device = shared_embree_device();
+  EmbreeScene first, second;
+  build_scene(device, *ctx.clusters, first);
+  if (ctx.clusters1 != ctx.clusters) build_scene(device, *ctx.clusters1, second);
 #ifdef GRAVIFIX_SI_TIMING
   auto tick_ = std::chrono::steady_clock::now();
 #endif
-  rtcCollide(embree.scene, embree.scene, collide_callback, &ctx);
-  if (rtcGetDeviceError(embree.device) != RTC_ERROR_NONE)
-    embree_failure(embree.device, "rtcCollide");
+  rtcCollide(first.scene, second.scene ? second.scene : first.scene, collide_callback, &ctx);
+  if (rtcGetDeviceError(device) != RTC_ERROR_NONE) embree_failure(device, "rtcCollide");
   SI_TICK("(traversal)");
 }
 
@@ -571,11 +585,11 @@ std::vector<uint32_t> usable_faces(const IndexedMesh& mesh) {
   return prim_face;
 }
 
-// The usable faces' boxes, grouped into the BVH's clusters.
-void build_clusters(const IndexedMesh& mesh, Clusters& clusters) {
+// The usable faces' boxes, grouped into the BVH's clusters; `also`, when given, gets its faces'
+// clusters in the same frame (one robust box, so boxes of the two compare).
+void build_clusters(const IndexedMesh& mesh, Clusters& clusters, Clusters* also = nullptr) {
   const uint32_t* tris = mesh.triangles.data();
   const double* pos = mesh.positions.data();
-  const std::vector<uint32_t>& prim_face = clusters.face;
   // Centre and extent of the robust box of the vertices (vertex_extent.hpp), not of the bounding
   // box: a few vertices decoded as 1e38 would scale the scan itself below a float step, every
   // face's box would then be the same, and the candidates all pairs (a 4.6K-face file with 16
@@ -588,22 +602,27 @@ void build_clusters(const IndexedMesh& mesh, Clusters& clusters) {
   }
   // 2^-e with 2^e >= the extent: exact in double, and overlaps are invariant under it.
   const double scale = extent > 0 && std::isfinite(extent) ? std::ldexp(1.0, -std::ilogb(extent) - 1) : 1.0;
-  clusters.box.resize(prim_face.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_face.size(), 4096),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      for (std::size_t i = r.begin(); i != r.end(); ++i)
-                        clusters.box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale);
-                    });
-  form_clusters(clusters);
-  form_members(clusters, [&](std::size_t i) { return face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale); });
+  for (Clusters* c : {&clusters, also}) {
+    if (!c) continue;
+    const std::vector<uint32_t>& prim_face = c->face;
+    c->box.resize(prim_face.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, prim_face.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t i = r.begin(); i != r.end(); ++i)
+                          c->box[i] = face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale);
+                      });
+    form_clusters(*c);
+    form_members(*c, [&](std::size_t i) { return face_box(pos, tris + 3 * std::size_t{prim_face[i]}, centre, scale); });
+  }
 }
 
 // Pairs sharing a vertex: per vertex, its usable faces (each list in increasing face order) two
 // by two, each pair visited once, at its smallest shared vertex; none at a vertex whose fan
 // projects one-to-one (fan_projects_one_to_one). `prim_face` (the usable faces) is released once
 // the lists are built. Nothing, when the pairs at shared corners alone pass `candidate_cap`.
+// With `open`, only pairs with an open face, at vertices that have one.
 std::optional<std::vector<ChunkResult>> pairs_sharing_a_vertex(const IndexedMesh& mesh, std::vector<uint32_t> prim_face,
-                                                               uint64_t candidate_cap) {
+                                                               uint64_t candidate_cap, const std::vector<uint8_t>* open) {
   const std::size_t vertex_count = mesh.vertex_count();
   const uint32_t* tris = mesh.triangles.data();
   const double* pos = mesh.positions.data();
@@ -635,10 +654,12 @@ std::optional<std::vector<ChunkResult>> pairs_sharing_a_vertex(const IndexedMesh
           for (std::size_t v = c * kVertexChunk; v < end; ++v) {
             const uint32_t* first = incident.data() + incidence_offsets[v];
             const uint32_t* last = incident.data() + incidence_offsets[v + 1];
+            if (open && std::none_of(first, last, [&](uint32_t f) { return (*open)[f] != 0; })) continue;
             const bool proper = fan_projects_one_to_one(pos, tris, static_cast<uint32_t>(v), first, last);
             for (const uint32_t* i = first; i != last; ++i) {
               const uint32_t* a = tris + 3 * std::size_t{*i};
               for (const uint32_t* j = i + 1; j != last; ++j) {
+                if (open && !(*open)[*i] && !(*open)[*j]) continue;
                 const uint32_t* b = tris + 3 * std::size_t{*j};
                 // Visit the pair once, at its smallest shared vertex.
                 uint32_t smallest = std::numeric_limits<uint32_t>::max();
@@ -716,7 +737,8 @@ void gather_pairs(const std::vector<ChunkResult>& vertex_chunks, const std::vect
   std::sort(result.pairs.begin(), result.pairs.end());
 }
 
-SelfIntersectionResult find_in_order(const IndexedMesh& mesh, uint64_t candidate_cap) {
+// `open`: null, or a flag per face; then only pairs with an open face are searched.
+SelfIntersectionResult find_in_order(const IndexedMesh& mesh, uint64_t candidate_cap, const std::vector<uint8_t>* open) {
   SelfIntersectionResult result;
   const uint32_t* tris = mesh.triangles.data();
   if (mesh.face_count() < 2) return result;
@@ -725,27 +747,37 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh, uint64_t candidate
 #ifdef GRAVIFIX_SI_TIMING
   auto tick_ = std::chrono::steady_clock::now();
 #endif
-  Clusters clusters;
+  Clusters clusters, open_clusters;
   clusters.face = usable_faces(mesh);
   SI_TICK("usable flags");
   if (clusters.face.size() < 2) return result;
-  build_clusters(mesh, clusters);
+  if (open) {
+    for (uint32_t f : clusters.face)
+      if ((*open)[f]) open_clusters.face.push_back(f);
+    if (open_clusters.face.empty()) return result;
+  }
+  build_clusters(mesh, clusters, open ? &open_clusters : nullptr);
   SI_TICK("clusters");
 
   // Broad phase: candidate pairs without a shared vertex, from the BVH's cluster pairs and from
-  // the pairs inside each cluster.
-  CollideContext ctx{tris, &clusters, ++query_generation, {}};
+  // the pairs inside each cluster; with `open`, the open faces' scene collided with every face's
+  // (a pair inside one cluster of the second is then a pair of two clusters).
+  CollideContext ctx{tris, open ? &open_clusters : &clusters, &clusters, ++query_generation, {}};
   ctx.key_limit = 2 * candidate_cap;
-  collide(ctx, clusters.count());
+  collide(ctx);
   SI_TICK("rtcCollide");
   const std::size_t cluster_count = clusters.count();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
-                    [&](const tbb::blocked_range<std::size_t>& r) {
-                      PairBlocks& out = ctx.pairs.local();
-                      for (std::size_t c = r.begin(); c != r.end(); ++c) expand(ctx, out, c, c);
-                    });
-  Uninitialised<MemberBoxes>().swap(clusters.members);
-  Uninitialised<uint32_t>().swap(clusters.begin);
+  if (!open)
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_count, 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        PairBlocks& out = ctx.pairs.local();
+                        for (std::size_t c = r.begin(); c != r.end(); ++c) expand(ctx, out, c, c);
+                      });
+  for (Clusters* c : {&clusters, &open_clusters}) {
+    Uninitialised<MemberBoxes>().swap(c->members);
+    Uninitialised<uint32_t>().swap(c->begin);
+  }
+  std::vector<uint32_t>().swap(open_clusters.face);
   SI_TICK("collide");
   // Past the cap, nothing is decided (see the header): the result says only that.
   auto stop = [&] {
@@ -759,7 +791,7 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh, uint64_t candidate
   if (candidate_cap && keys.size() > candidate_cap) return stop();
 
   const std::optional<std::vector<ChunkResult>> vertex_chunks =
-      pairs_sharing_a_vertex(mesh, std::move(clusters.face), candidate_cap);
+      pairs_sharing_a_vertex(mesh, std::move(clusters.face), candidate_cap, open);
   if (!vertex_chunks) return stop();
   SI_TICK("adjacent");
   if (candidate_cap) {
@@ -779,17 +811,35 @@ SelfIntersectionResult find_in_order(const IndexedMesh& mesh, uint64_t candidate
 // in a numbering that jumps about (a shuffled file) they hold far-apart faces, and a 4.4M-face
 // shuffled scan took 4.4x the time and 2.7x the memory. Such a mesh is searched in canonical
 // order and the pairs mapped back (the pairs are the same; only their numbering differs).
-SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh, uint64_t candidate_cap) {
-  if (numbering_is_local(mesh)) return find_in_order(mesh, candidate_cap);
+namespace {
+
+SelfIntersectionResult find_any_order(const IndexedMesh& mesh, uint64_t candidate_cap, const std::vector<uint8_t>* open) {
+  if (numbering_is_local(mesh)) return find_in_order(mesh, candidate_cap, open);
   IndexedMesh canonical;
   const CanonicalMesh c = canonical_order(mesh, canonical);
-  SelfIntersectionResult r = find_in_order(canonical, candidate_cap);
+  std::vector<uint8_t> canonical_open;
+  if (open) {
+    canonical_open.resize(c.face_order.size());
+    for (std::size_t i = 0; i < canonical_open.size(); ++i) canonical_open[i] = (*open)[c.face_order[i]];
+  }
+  SelfIntersectionResult r = find_in_order(canonical, candidate_cap, open ? &canonical_open : nullptr);
   for (auto& pair : r.pairs) pair = std::minmax(c.face_order[pair.first], c.face_order[pair.second]);
   std::sort(r.pairs.begin(), r.pairs.end());
   return r;
 }
 
+}  // namespace
+
+SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh, uint64_t candidate_cap) {
+  return find_any_order(mesh, candidate_cap, nullptr);
+}
+
 SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh) { return find_self_intersections(mesh, 0); }
+
+SelfIntersectionResult find_self_intersections_touching(const IndexedMesh& mesh, const std::vector<uint8_t>& open) {
+  if (open.size() != mesh.face_count()) throw std::invalid_argument("find_self_intersections_touching: one flag per face");
+  return find_any_order(mesh, 0, &open);
+}
 
 uint64_t intersection_candidate_cap(uint64_t faces) { return (uint64_t{1} << 21) + 64 * faces; }
 

@@ -28,6 +28,12 @@ SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh);
 /// triangle soup). Whether the cap is passed does not depend on the thread count.
 SelfIntersectionResult find_self_intersections(const IndexedMesh& mesh, uint64_t candidate_cap);
 
+/// The pairs of find_self_intersections(mesh) with at least one face f that has open[f] != 0
+/// (one flag per face), found without testing any pair of two closed faces: for a caller that has
+/// proved the closed faces free of each other (`run`'s verification, docs/run.md). Costs about
+/// what the search of the open faces alone costs, plus the boxes of every face.
+SelfIntersectionResult find_self_intersections_touching(const IndexedMesh& mesh, const std::vector<uint8_t>& open);
+
 /// The cap `diagnose --intersections` and `clean` use for a mesh of `faces` faces:
 /// 2^21 + 64 per face. A scanned surface has 6 to 8 candidate pairs per face (its faces' boxes
 /// overlap their neighbours' and little else: 5.6 to 7.8 on the 15 meshes of ../shared/data), so
