@@ -20,6 +20,7 @@
 #include "simplify/qem_simplify.hpp"
 #include "core/errors.hpp"
 #include "core/memory.hpp"
+#include "proven_faces.hpp"
 #include "verify_output.hpp"
 
 namespace gravifix {
@@ -42,6 +43,15 @@ bool loop_may_have_left_holes(const CleanLog& log) {
   for (const CleanIteration& it : log.iterations)
     if (it.faces_undone) return true;
   return !log.iterations.empty() && log.iterations.back().faces_removed > 0;
+}
+
+// Whether the clean loop converged: its last iteration found nothing it could change (every pair,
+// fold or degenerate face left touches a frozen or deferred face, which go to the band) and undid
+// no fill. Then no two faces of the result that stay in the cluster's interior meet.
+bool loop_converged(const CleanLog& log) {
+  if (log.iterations.empty()) return false;
+  const CleanIteration& last = log.iterations.back();
+  return last.faces_removed == 0 && last.holes_filled == 0 && last.faces_undone == 0;
 }
 
 // The input faces (local ids) around the created holes a cluster's clean left open: the input
@@ -125,6 +135,7 @@ class ClusterWork {
   void clean();
   void write_created_and_natives();
   void split_band_and_interior();
+  void prove_interior();
   void pre_simplify();
   bool to_band(std::size_t f) const {
     const uint32_t o = r_.original_face[f];
@@ -334,6 +345,7 @@ void ClusterWork::split_band_and_interior() {
   }
   s_.interior_faces = full_.size();
   if (!full_.empty()) out_.full->append(c_, full_.data(), full_.size() * sizeof(OutFace));
+  prove_interior();
   locked_.assign(interior_gid_.size(), 0);
   std::vector<uint32_t> rim;
   for (std::size_t u = 0; u < rv; ++u)
@@ -343,6 +355,23 @@ void ClusterWork::split_band_and_interior() {
     }
   s_.rim_vertices = rim.size();
   if (!rim.empty()) out_.rim->append(c_, rim.data(), rim.size() * sizeof(uint32_t));
+}
+
+// The interior's input faces are proved free of intersections when the loop converged: with each
+// other by the loop's last search, and with every face of another cluster's interior that is an
+// input face too, because such a face that could meet one of them overlaps this cell's reach and
+// was here as a ghost (docs/run.md, stage 6). Filled faces are not: a patch may reach a patch
+// of the next cluster, which neither saw.
+void ClusterWork::prove_interior() {
+  if (!loop_converged(r_.log)) return;
+  const double* P = interior_.positions.data();
+  const uint32_t* T = interior_.triangles.data();
+  for (std::size_t f = 0; f < full_.size(); ++f) {
+    if (full_[f].filled) continue;
+    ++s_.proven_faces;
+    s_.proven_hash += face_geometry_hash(&P[3 * std::size_t(T[3 * f])], &P[3 * std::size_t(T[3 * f + 1])],
+                                         &P[3 * std::size_t(T[3 * f + 2])]);
+  }
 }
 
 // The interior's faces in global ids as the pre-simplified output: `m` is the interior itself

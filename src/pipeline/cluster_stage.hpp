@@ -49,6 +49,10 @@ struct ClusterSummary {
   bool pre_skipped_not_manifold = false;
   uint64_t pre_guarded_faces = 0;      // faces the intersection guard watched in a rerun (0: none needed)
   uint64_t pre_guard_rejections = 0;
+  /// The interior's input faces (not filled), proved free of intersections with each other and
+  /// with every face the cluster saw, when its clean loop converged (0: not proved); and the sum
+  /// of their face_geometry_hash (proven_faces.hpp), which the stitch checks.
+  uint64_t proven_faces = 0, proven_hash = 0;
   double seconds_load = 0, seconds_diagnose = 0, seconds_clean = 0, seconds_simplify = 0;
 };
 

@@ -90,6 +90,7 @@ JsonFields to_json(const ClusterSummary& s) {
   j.add("pre_guard_rejections", s.pre_guard_rejections).add("input_intersecting_pairs", s.input_intersecting_pairs);
   j.add("iterations", s.clean.iterations.size()).add("holes_filled", s.clean.created_holes_filled);
   j.add("seconds_load", s.seconds_load).add("seconds_diagnose", s.seconds_diagnose);
+  j.add("proven_faces", s.proven_faces);
   j.add("seconds_clean", s.seconds_clean).add("seconds_simplify", s.seconds_simplify);
   return j;
 }

@@ -88,11 +88,23 @@ VertexBits keep_largest_component(const OutputFaces& F, const ChunkStore& full, 
 
 // Clean vertex ids by first use in the output's face order (BandResult::cell_start); the writer
 // walks the faces again in the same order and writes each vertex at its first use.
+// Also marks the proven faces as they are numbered (ProvenFaces), and takes the dropped ones' hashes
+// off the clusters' sums.
 std::vector<uint32_t> number_by_first_use(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
-                                          StitchResult& R) {
+                                          const std::vector<ClusterSummary>& clusters, StitchResult& R) {
   std::vector<uint32_t> out_id(F.total, kNoVertex);
+  for (const ClusterSummary& s : clusters) R.proven.hash += s.proven_hash;
   F.for_each(full, [&](const OutFace& f, uint32_t c) {
-    if (!kept[F.resolve(f.v[0], c)]) return;
+    const bool proven = c < F.nc && clusters[c].proven_faces && !f.filled;
+    if (!kept[F.resolve(f.v[0], c)]) {
+      if (proven) {
+        double p[3][3];
+        for (int k = 0; k < 3; ++k) F.position(F.resolve(f.v[k], c), p[k]);
+        R.proven.hash -= face_geometry_hash(p[0], p[1], p[2]);
+      }
+      return;
+    }
+    if (proven) R.proven.set(R.clean_faces), ++R.proven.count;
     ++R.clean_faces;
     R.filled_faces += f.filled != 0;
     for (int k = 0; k < 3; ++k) {
@@ -296,7 +308,7 @@ StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& cluster
   if (F.total >= OutFace::kNewVertex) throw std::length_error(in.path() + ": too many vertices for 31-bit ids");
   auto t0 = Clock::now();
   const VertexBits kept = keep_largest_component(F, *st.full, R);
-  const std::vector<uint32_t> out_id = number_by_first_use(F, *st.full, kept, R);
+  const std::vector<uint32_t> out_id = number_by_first_use(F, *st.full, kept, clusters.summaries, R);
   R.seconds_components = since(t0);
   t0 = Clock::now();
   write_clean(F, *st.full, kept, out_id, clean_path, comments, R, run.plan.recompute_normals);

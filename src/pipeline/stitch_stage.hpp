@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "band_stage.hpp"
+#include "proven_faces.hpp"
 
 namespace gravifix {
 
@@ -19,6 +20,10 @@ struct StitchResult {
   /// Native boundary edges in clean-mesh vertex ids (those whose ends survived), as (lower id,
   /// higher id), sorted.
   std::vector<std::pair<uint32_t, uint32_t>> native_edges;
+  /// The faces of the clean file the clusters proved (their interiors' input faces, where the
+  /// loop converged), and the sum of their geometry hashes: the clusters' sums less the faces of
+  /// the components dropped here.
+  ProvenFaces proven;
   // the global pass's input
   IndexedMesh stitched;
   std::vector<uint32_t> stitched_clean_index;  // per stitched vertex: its index in the clean mesh

@@ -29,7 +29,7 @@ uint64_t count_edge_loops(const std::vector<std::pair<uint32_t, uint32_t>>& edge
 }
 
 OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const std::string& folder,
-                             const std::vector<std::pair<uint32_t, uint32_t>>& native_edges) {
+                             const std::vector<std::pair<uint32_t, uint32_t>>& native_edges, const ProvenFaces* proven) {
   const auto t0 = std::chrono::steady_clock::now();
   OutputCheck out;
   MappedPly mesh(path, folder);
@@ -45,6 +45,7 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
   d.faces = part.stats.triangles;
   std::mutex merge;
   std::vector<std::pair<uint32_t, uint32_t>> boundary;  // global ids
+  uint64_t proven_read = 0, proven_hash = 0;  // the file's proven faces, each counted in its owner cell
   // Each cell isolated: a thread waiting inside a cell's parallel loops must not start another
   // cell (the cells in memory at once are what the budget planned).
   tbb::parallel_for(uint32_t(0), nc, [&](uint32_t c) { tbb::this_task_arena::isolate([&] {
@@ -61,8 +62,29 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
     scope.counted_face = &cf;
     scope.boundary_edges = &be;
     const MeshDiagnosis x = diagnose_mesh(L.mesh, nullptr, &scope);
-    const uint64_t si = counted_pairs(L, find_self_intersections(L.mesh).pairs);
+    // Pairs of two proven faces are not searched; a pair with one is, wherever its other face is
+    // (a cell holds every face that could meet one of its own).
+    uint64_t cell_proven = 0, cell_hash = 0;
+    std::vector<uint8_t> open;
+    bool closed = false;
+    if (proven) {
+      open.resize(L.global_face.size());
+      const double* P = L.mesh.positions.data();
+      const uint32_t* T = L.mesh.triangles.data();
+      for (std::size_t f = 0; f < open.size(); ++f) {
+        open[f] = !(*proven)[L.global_face[f]];
+        closed |= !open[f];
+        if (open[f] || L.ghost[f]) continue;
+        ++cell_proven;
+        cell_hash += face_geometry_hash(&P[3 * std::size_t(T[3 * f])], &P[3 * std::size_t(T[3 * f + 1])],
+                                        &P[3 * std::size_t(T[3 * f + 2])]);
+      }
+    }
+    const uint64_t si = counted_pairs(L, closed ? find_self_intersections_touching(L.mesh, open).pairs
+                                               : find_self_intersections(L.mesh).pairs);
     std::lock_guard<std::mutex> lock(merge);
+    proven_read += cell_proven;
+    proven_hash += cell_hash;
     add_scoped_counts(d, x);
     out.intersecting_pairs += si;
     for (auto [a, b] : be) {
@@ -83,6 +105,17 @@ OutputCheck verify_mesh_file(const std::string& path, uint32_t clusters, const s
   out.native_edges = native_edges.size();
   for (const auto& e : native_edges) out.native_edges_missing += !std::binary_search(boundary.begin(), boundary.end(), e);
   mesh.release_pages();
+  if (proven) {
+    out.proof_matched = proven_read == proven->count && proven_hash == proven->hash;
+    if (!out.proof_matched) {
+      // The file does not hold the faces the clusters proved (or not as they proved them): the
+      // proof says nothing about it, and every pair is searched.
+      OutputCheck full = verify_mesh_file(path, clusters, folder, native_edges, nullptr);
+      full.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return full;
+    }
+    out.proven_faces = proven_read;
+  }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -27,7 +27,7 @@ void verify_written(const RunInput& run, uint32_t nc, StitchResult& st, CleanLog
   const std::string parked = (std::filesystem::path(run.temp_path()) / "stitched.bin").string();
   park_mesh(st.stitched, parked);
   trim_heap();
-  const OutputCheck check = verify_mesh_file(run.files.clean_path, cells, run.temp_path(), st.native_edges);
+  const OutputCheck check = verify_mesh_file(run.files.clean_path, cells, run.temp_path(), st.native_edges, &st.proven);
   trim_heap();
   st.stitched = unpark_mesh(parked);
   total.output = check.diagnosis;
@@ -42,7 +42,12 @@ void verify_written(const RunInput& run, uint32_t nc, StitchResult& st, CleanLog
                                      total.open_created_edges);
   total.success = total.remaining.empty();
   report.step("verify", since(t0),
-              JsonFields().add("clusters", check.clusters).add("remaining", total.remaining.size()), take_stage_peak());
+              JsonFields()
+                  .add("clusters", check.clusters)
+                  .add("remaining", total.remaining.size())
+                  .add("proven_faces", check.proven_faces)
+                  .add("proof_matched", check.proof_matched),
+              take_stage_peak());
   total.timings = report.timings();
 }
 
