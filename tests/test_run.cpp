@@ -109,6 +109,16 @@ TEST_CASE("run: tiny clusters on an injected-defect sample meet every guarantee 
   const Outcome one = run_in(tmp, "one", in, 0, {15000});
   const Outcome many = run_in(tmp, "many", in, 2000, {15000});
   REQUIRE(many.result.clusters >= 32);
+  // The verification took the clusters' proof for most faces (and still found the file clean,
+  // which require_clean confirms with every pair searched).
+  const std::string log = gftest::read_bytes(many.dir + "/sherd.log.jsonl");
+  const std::size_t verify = log.find("{\"routine\": \"verify\"");
+  REQUIRE(verify != std::string::npos);
+  const std::string line = log.substr(verify, log.find('\n', verify) - verify);
+  CHECK(line.find("\"proof_matched\": true") != std::string::npos);
+  const std::size_t at = line.find("\"proven_faces\": ");
+  REQUIRE(at != std::string::npos);
+  CHECK(std::stoull(line.substr(at + 16)) > many.clean.mesh.face_count() / 2);
   CHECK(one.result.clusters == 1);
   CHECK(one.result.clean_ok);
   CHECK(many.result.clean_ok);
