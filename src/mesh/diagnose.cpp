@@ -114,7 +114,7 @@ void Diagnoser::count_vertices() {
   if (d_.invalid_vertices < nv_)
     d_.bbox_diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                                  (hi[2] - lo[2]) * (hi[2] - lo[2]));
-  find_duplicate_vertices();
+  if (!scope_ || scope_->duplicate_vertices) find_duplicate_vertices();
   clock_.lap("duplicate vertices");
 }
 
@@ -183,31 +183,22 @@ void Diagnoser::count_face_shapes() {
   clock_.lap("degenerate faces");
 }
 
-// Duplicate faces (same vertex set, any winding) by sorting their sorted index triples: every
-// face with a scope, only the faces with a repeated index (which have no edges) without one;
-// the others are found on the edge map (count_edges), which costs less than a sort of every key.
+// Duplicate faces (same vertex set, any winding) among the faces with a repeated index (which
+// have no edges), by sorting their sorted index triples (ties by face, so the later face is the
+// duplicate); the others are found on the edge map (count_edges), which costs less than a sort
+// of every key. Both count a duplicate only when it is a counted face.
 void Diagnoser::count_duplicate_faces_by_key() {
-  if (cf_) {
-    std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys(nf_);
-    for (std::size_t f = 0; f < nf_; ++f) {
-      std::array<uint32_t, 3> k = {T_[3 * f], T_[3 * f + 1], T_[3 * f + 2]};
-      std::sort(k.begin(), k.end());
-      keys[f] = {k, static_cast<uint32_t>(f)};
-    }
-    std::sort(keys.begin(), keys.end());
-    for (std::size_t i = 1; i < keys.size(); ++i)
-      if (keys[i].first == keys[i - 1].first && face_counted(keys[i].second)) ++d_.duplicate_faces;
-  } else if (d_.repeated_index_faces) {
-    std::vector<std::array<uint32_t, 3>> keys;
+  if (d_.repeated_index_faces) {
+    std::vector<std::pair<std::array<uint32_t, 3>, uint32_t>> keys;
     for (std::size_t f = 0; f < nf_; ++f)
       if (has_repeated_index(T_ + 3 * f)) {
         std::array<uint32_t, 3> k = {T_[3 * f], T_[3 * f + 1], T_[3 * f + 2]};
         std::sort(k.begin(), k.end());
-        keys.push_back(k);
+        keys.push_back({k, static_cast<uint32_t>(f)});
       }
     std::sort(keys.begin(), keys.end());
     for (std::size_t i = 1; i < keys.size(); ++i)
-      if (keys[i] == keys[i - 1]) ++d_.duplicate_faces;
+      if (keys[i].first == keys[i - 1].first && face_counted(keys[i].second)) ++d_.duplicate_faces;
   }
   clock_.lap("duplicate faces");
 }
@@ -293,16 +284,16 @@ void Diagnoser::count_edge_run(const EdgeMap::Entries& edges, std::size_t begin,
     }
     // A face is a duplicate when an earlier face has its third vertex across one of its edges;
     // it is counted at its first edge (corner 0 to 1) only.
-    if (n == 2 && !cf_) {
+    if (n == 2) {
       const uint32_t h1 = edges[i + 1].he;  // entries are in half-edge order: h1's face is the later
-      s.duplicate_faces += T[prev_corner(h0)] == T[prev_corner(h1)] && h1 % 3 == 0;
-    } else if (n > 2 && !cf_) {
+      s.duplicate_faces += T[prev_corner(h0)] == T[prev_corner(h1)] && h1 % 3 == 0 && face_counted(h1 / 3);
+    } else if (n > 2) {
       by_third.clear();
       for (std::size_t k = i; k < j; ++k) by_third.push_back({T[prev_corner(edges[k].he)], edges[k].he / 3});
       std::sort(by_third.begin(), by_third.end());
       for (std::size_t k = i; k < j; ++k) {
         const uint32_t h = edges[k].he;
-        if (h % 3 != 0) continue;
+        if (h % 3 != 0 || !face_counted(h / 3)) continue;
         auto first = std::lower_bound(by_third.begin(), by_third.end(), std::pair<uint32_t, uint32_t>{T[prev_corner(h)], 0});
         s.duplicate_faces += first->second != h / 3;
       }
@@ -320,7 +311,7 @@ void Diagnoser::join_edge_runs(const std::vector<EdgeSums>& runs) {
     d_.boundary_edges += s.boundary;
     d_.nonmanifold_edges += s.nonmanifold;
     d_.inconsistent_edges += s.inconsistent;
-    if (!cf_) d_.duplicate_faces += s.duplicate_faces;
+    d_.duplicate_faces += s.duplicate_faces;
     for (auto [a, b] : s.boundary_pairs) {
       if (scope_ && scope_->boundary_edges) scope_->boundary_edges->push_back({a, b});
       on_boundary[a] = on_boundary[b] = 1;
@@ -361,6 +352,24 @@ MeshDiagnosis diagnose_in_order(const IndexedMesh& mesh, std::vector<StepTiming>
 }
 
 }  // namespace
+
+bool is_oriented_manifold(const IndexedMesh& mesh) {
+  const uint32_t* T = mesh.triangles.data();
+  EdgeMap edge_map;
+  edge_map.build(mesh.triangles);
+  const EdgeMap::Entries& edges = edge_map.entries();
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i + 1;
+    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+    if (j - i > 2 || (j - i == 2 && T[edges[i].he] == T[edges[i + 1].he])) return false;
+    i = j;
+  }
+  edge_map.clear();
+  return vertex_fans(
+             T, mesh.face_count(), mesh.vertex_count(), [&](std::size_t f) { return !has_repeated_index(T + 3 * f); },
+             [](uint32_t) { return true; })
+      .empty();
+}
 
 // Every count is a property of the surface, not of its numbering, but the passes sort and walk by
 // vertex id: a shuffled 4.4M-face scan took 2.6x the time. Such a mesh is diagnosed in canonical

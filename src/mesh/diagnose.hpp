@@ -48,6 +48,9 @@ struct DiagnoseScope {
   const std::vector<uint8_t>* counted_face = nullptr;
   /// Receives every counted boundary edge as (from, to) in its face's direction.
   std::vector<std::pair<uint32_t, uint32_t>>* boundary_edges = nullptr;
+  /// False: duplicate vertices are not searched (left 0), for a caller that counts them another
+  /// way (`run` counts the welds of its partition); the search sorts every vertex.
+  bool duplicate_vertices = true;
 };
 
 /// Adds the counts a DiagnoseScope restricts (per vertex, edge and face, and the area): summing
@@ -63,6 +66,11 @@ inline void add_scoped_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
   a.duplicate_faces += b.duplicate_faces;
   a.area += b.area;
 }
+
+/// Whether diagnose_mesh would count no non-manifold edge, no inconsistent edge and no
+/// non-manifold vertex (faces with a repeated index left out, as there): what QEM needs of its
+/// input, at the cost of the edge map and the vertex fans alone.
+bool is_oriented_manifold(const IndexedMesh& mesh);
 
 /// Computes every count of MeshDiagnosis. `timings`, when given, receives one entry per step.
 /// Faces must have in-range indices (the reader drops the others and counts them).

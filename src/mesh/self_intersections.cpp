@@ -620,17 +620,28 @@ void build_clusters(const IndexedMesh& mesh, Clusters& clusters, Clusters* also 
 // by two, each pair visited once, at its smallest shared vertex; none at a vertex whose fan
 // projects one-to-one (fan_projects_one_to_one). `prim_face` (the usable faces) is released once
 // the lists are built. Nothing, when the pairs at shared corners alone pass `candidate_cap`.
-// With `open`, only pairs with an open face, at vertices that have one.
+// With `open`, only pairs with an open face, at the open faces' corners (every shared vertex of
+// such a pair is one): only those vertices get their lists.
 std::optional<std::vector<ChunkResult>> pairs_sharing_a_vertex(const IndexedMesh& mesh, std::vector<uint32_t> prim_face,
                                                                uint64_t candidate_cap, const std::vector<uint8_t>* open) {
   const std::size_t vertex_count = mesh.vertex_count();
   const uint32_t* tris = mesh.triangles.data();
   const double* pos = mesh.positions.data();
+  std::vector<uint8_t> listed;  // with `open`: the vertices whose lists are built
+  if (open) {
+    listed.assign(vertex_count, 0);
+    for (uint32_t f : prim_face)
+      if ((*open)[f])
+        for (int k = 0; k < 3; ++k) listed[tris[3 * std::size_t{f} + k]] = 1;
+  }
   Uninitialised<uint32_t> incident;
   const std::vector<uint64_t> incidence_offsets =
       parallel_bucket<uint64_t>(prim_face.size(), vertex_count, incident, [&](std::size_t i, auto&& emit) {
         const uint32_t f = prim_face[i];
-        for (int k = 0; k < 3; ++k) emit(tris[3 * std::size_t{f} + k], f);
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t v = tris[3 * std::size_t{f} + k];
+          if (!open || listed[v]) emit(v, f);
+        }
       });
   std::vector<uint32_t>().swap(prim_face);
   if (candidate_cap) {

@@ -201,6 +201,7 @@ void ClusterWork::diagnose_input() {
   scope.counted_vertex = &cv_;
   scope.counted_face = &cf;
   scope.boundary_edges = &s_.input_boundary;
+  scope.duplicate_vertices = false;  // sum_clusters takes the partition's welds
   s_.input = diagnose_mesh(L_.mesh, nullptr, &scope);
   for (auto& [a, b] : s_.input_boundary) a = L_.global_vertex[a], b = L_.global_vertex[b];
   // Capped as clean's own search is: a cluster of a triangle soup would cost time quadratic in
@@ -399,8 +400,7 @@ void ClusterWork::pre_simplify() {
   std::vector<OutFace>().swap(full_);
   bool simplified = false;
   if (simplify) {
-    const MeshDiagnosis d = diagnose_mesh(interior_);
-    if (d.nonmanifold_edges || d.nonmanifold_vertices || d.inconsistent_edges) {
+    if (!is_oriented_manifold(interior_)) {
       s_.pre_skipped_not_manifold = true;  // QEM needs a manifold; the global pass gets it as is
     } else {
       SimplifyOptions so;

@@ -79,8 +79,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
         locked_count + static_cast<uint64_t>(std::llround(free_ratio * double(global.size() - locked_count)));
     bool simplified = false;
     if (piece_target < global.size()) {
-      const MeshDiagnosis d = diagnose_mesh(P);
-      if (d.nonmanifold_edges || d.nonmanifold_vertices || d.inconsistent_edges) {
+      if (!is_oriented_manifold(P)) {
         ++R.pieces_not_manifold;  // QEM needs a manifold: the global pass gets it as it is
       } else {
         SimplifyOptions so;
