@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
 #include "id_rank.hpp"
@@ -202,12 +203,14 @@ void ClusterWork::diagnose_input() {
   scope.counted_face = &cf;
   scope.boundary_edges = &s_.input_boundary;
   scope.duplicate_vertices = false;  // sum_clusters takes the partition's welds
-  s_.input = diagnose_mesh(L_.mesh, nullptr, &scope);
-  for (auto& [a, b] : s_.input_boundary) a = L_.global_vertex[a], b = L_.global_vertex[b];
   // Capped as clean's own search is: a cluster of a triangle soup would cost time quadratic in
   // its faces, and the run is refused as `clean` refuses the file.
   const uint64_t cap = intersection_candidate_cap(L_.mesh.face_count());
-  SelfIntersectionResult found = find_self_intersections(L_.mesh, cap);
+  SelfIntersectionResult found;
+  // Side by side: both only read the mesh, and each has serial passes the other's threads fill.
+  tbb::parallel_invoke([&] { s_.input = diagnose_mesh(L_.mesh, nullptr, &scope); },
+                       [&] { found = find_self_intersections(L_.mesh, cap); });
+  for (auto& [a, b] : s_.input_boundary) a = L_.global_vertex[a], b = L_.global_vertex[b];
   if (!found.complete) throw FaceSoupError(L_.mesh.face_count(), cap, "the cluster's");
   pairs_ = std::move(found.pairs);
   s_.input_intersecting_pairs = counted_pairs(L_, pairs_);
