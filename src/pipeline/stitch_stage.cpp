@@ -239,10 +239,12 @@ void add_face_normal(const OutputFaces& F, const uint32_t g[3], const uint32_t v
 // (VertexRecords), the `filled` flag, the input's extra elements. Clean vertex ids go by first
 // use in the output's face order, and each cell's new vertices are written as a block after its
 // faces are seen; with --recompute-normals all vertices wait until every face's normal is summed.
-// Returns the clean id per global id (kNoVertex: not in the clean mesh).
+// Also marks the proven faces as they are written (ProvenFaces), and takes the dropped ones'
+// hashes off the clusters' sums. Returns the clean id per global id (kNoVertex: not in the clean
+// mesh).
 std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
-                                  const std::string& clean_path, std::vector<std::string> comments,
-                                  const StitchResult& R, bool recompute_normals) {
+                                  const std::vector<ClusterSummary>& clusters, const std::string& clean_path,
+                                  std::vector<std::string> comments, StitchResult& R, bool recompute_normals) {
   const MappedPly& in = F.in;
   PlyLayout layout;
   layout.vertices = R.clean_vertices;
@@ -268,12 +270,23 @@ std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, 
   const VertexRecords records(F, w, va, sum);
   std::vector<uint32_t> out_id(F.total, kNoVertex);
   std::vector<uint32_t> fresh;  // global ids by clean id, from clean id `first` on
-  uint64_t next = 0, first = 0;
+  uint64_t next = 0, first = 0, face = 0;
+  for (const ClusterSummary& s : clusters) R.proven.hash += s.proven_hash;
   F.for_each(
       full,
       [&](const OutFace& f, uint32_t c) {
         const uint32_t g[3] = {F.resolve(f.v[0], c), F.resolve(f.v[1], c), F.resolve(f.v[2], c)};
-        if (!kept[g[0]]) return;
+        const bool proven = c < F.nc && clusters[c].proven_faces && !f.filled;
+        if (!kept[g[0]]) {
+          if (proven) {
+            double p[3][3];
+            for (int k = 0; k < 3; ++k) F.position(g[k], p[k]);
+            R.proven.hash -= face_geometry_hash(p[0], p[1], p[2]);
+          }
+          return;
+        }
+        if (proven) R.proven.set(face), ++R.proven.count;
+        ++face;
         uint32_t v[3];
         for (int k = 0; k < 3; ++k) {
           if (out_id[g[k]] == kNoVertex) out_id[g[k]] = static_cast<uint32_t>(next++), fresh.push_back(g[k]);
@@ -390,7 +403,8 @@ StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& cluster
   const VertexBits kept = keep_largest_component(F, *st.full, R);
   R.seconds_components = since(t0);
   t0 = Clock::now();
-  const std::vector<uint32_t> out_id = write_clean(F, *st.full, kept, clean_path, comments, R, run.plan.recompute_normals);
+  const std::vector<uint32_t> out_id =
+      write_clean(F, *st.full, kept, clusters.summaries, clean_path, comments, R, run.plan.recompute_normals);
   R.seconds_write = since(t0);
   native_edges_in_clean_ids(F, *st.native, out_id, R);
   t0 = Clock::now();
