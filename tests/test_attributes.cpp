@@ -208,6 +208,47 @@ void check_level(const std::string& path, const IndexedMesh& clean, const Indexe
   check_against_input(copy, in, path + " against the input");
 }
 
+// The face properties of `out` (a clean mesh, or a level with `orig` naming its clean vertices):
+// a face with a facet value is an input face that survived (facet = input face + 1), its bytes
+// the input's and its corners the input face's (by position: welding may have renumbered them);
+// a face made or changed has 0 in every property. Returns the faces that kept their values.
+std::size_t check_face_values(const IndexedMesh& out, const IndexedMesh& positions_of, const std::vector<int32_t>* orig,
+                              const IndexedMesh& in, const std::string& what) {
+  INFO(what);
+  const PropertyBlock& fa = out.face_attributes;
+  REQUIRE(fa.items() == out.face_count());
+  REQUIRE(fa.same_layout(in.face_attributes));
+  auto corner = [&](std::size_t v) {
+    const std::size_t c = orig ? std::size_t((*orig)[v]) : v;
+    return std::array<double, 3>{positions_of.positions[3 * c], positions_of.positions[3 * c + 1], positions_of.positions[3 * c + 2]};
+  };
+  std::size_t kept = 0, bad = 0;
+  for (std::size_t f = 0; f < out.face_count(); ++f) {
+    const double facet = value(fa, f, "facet");
+    if (facet == 0) {
+      bad += value(fa, f, "weight") != 0;
+      continue;
+    }
+    const auto i = static_cast<std::size_t>(facet) - 1;
+    if (facet < 1 || i >= in.face_count() || std::memcmp(fa.of(f), in.face_attributes.of(i), fa.stride) != 0) {
+      ++bad;
+      continue;
+    }
+    std::vector<std::array<double, 3>> a, b;
+    for (int k = 0; k < 3; ++k) {
+      a.push_back(corner(out.triangles[3 * f + k]));
+      const uint32_t v = in.triangles[3 * i + k];
+      b.push_back({in.positions[3 * v], in.positions[3 * v + 1], in.positions[3 * v + 2]});
+    }
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    bad += a != b;
+    ++kept;
+  }
+  CHECK(bad == 0);
+  return kept;
+}
+
 std::vector<char> element_bytes(const gravifix::PlyData& d, const std::string& name) {
   for (const auto& e : d.extra_elements)
     if (e.element.name == name) return e.bytes;
@@ -305,6 +346,21 @@ TEST_CASE("attributes: run keeps every input vertex's bytes in the clean mesh an
     CHECK(element_bytes(clean, "range_grid") == element_bytes(input_read, "range_grid"));
     REQUIRE(r.level_paths.size() == 2);
     for (const std::string& path : r.level_paths) check_level(path, clean.mesh, in);
+    // Face properties: kept on the faces that survived, 0 on made ones (filled) and changed ones.
+    const std::size_t kept = check_face_values(clean.mesh, clean.mesh, nullptr, in, r.clean_path);
+    CHECK(kept > clean.mesh.face_count() / 2);
+    std::size_t filled_with_values = 0;
+    for (std::size_t f = 0; f < clean.mesh.face_count(); ++f)
+      filled_with_values += clean.mesh.face_flags[f] && value(clean.mesh.face_attributes, f, "facet") != 0;
+    CHECK(filled_with_values == 0);
+    for (const std::string& path : r.level_paths) {
+      const gravifix::PlyData level = gravifix::read_ply(path);
+      std::vector<int32_t> orig;
+      level_orig_index(level, orig);
+      const std::size_t level_kept = check_face_values(level.mesh, clean.mesh, &orig, in, path);
+      CHECK(level_kept > 0);
+      CHECK(level_kept < level.mesh.face_count());  // collapses re-pointed the others
+    }
   }
 }
 

@@ -23,6 +23,7 @@ add_library(gravifix_pipeline
   piecewise_simplify.cpp
   test_pause.cpp
   run_lock.cpp
+  face_attribute_table.cpp
 )
 target_include_directories(gravifix_pipeline PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(gravifix_pipeline PUBLIC gravifix_simplify gravifix_mesh gravifix_stream PRIVATE TBB::tbb)

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "face_attribute_table.hpp"
 #include "local_mesh.hpp"
 #include "mesh/edge_map.hpp"
 #include "run_plan.hpp"
@@ -37,7 +38,9 @@ void gather_created(const ClusterStores& st, uint32_t nc, const std::vector<uint
 
 // The band's face records, global ids: every cluster's band faces, numbered in order, then as
 // ghosts the interior faces with a corner on the rim (a vertex the band shares with an interior).
-std::vector<FaceRecord> band_records(const MappedPly& in, uint32_t nc, const ClusterStores& st, BandResult& B) {
+// `source` (when not null) gets each band face's input triangle, by its number.
+std::vector<FaceRecord> band_records(const MappedPly& in, uint32_t nc, const ClusterStores& st, BandResult& B,
+                                     std::vector<uint32_t>* source) {
   const uint64_t nv = in.vertex_count();
   std::vector<FaceRecord> recs;
   std::vector<uint32_t> rim;
@@ -55,7 +58,10 @@ std::vector<FaceRecord> band_records(const MappedPly& in, uint32_t nc, const Clu
   B.rim_vertices = rim.size();
   if (recs.empty()) return recs;
   uint32_t serial = 0;
-  for (FaceRecord& f : recs) f.face = serial++;
+  for (FaceRecord& f : recs) {
+    if (source) source->push_back(f.index() == kMadeBandFace ? kNoSourceFace : f.index());
+    f.face = serial++;
+  }
   auto on_rim = [&](uint32_t v) { return std::binary_search(rim.begin(), rim.end(), v); };
   for (uint32_t c = 0; c < nc && !rim.empty(); ++c)
     for (const OutFace& f : read_records<OutFace>(*st.full, c)) {
@@ -86,7 +92,7 @@ void correct_native_edges(const LocalMesh& L, const CleanResult& r, const std::v
 // The band's own faces of the clean result (not the interior ghosts: those are written with their
 // cluster), each with the kd cell of its centroid.
 void collect_band_faces(const LocalMesh& L, const CleanResult& r, const std::vector<uint32_t>& gid, const KdCells& cells,
-                        std::vector<uint32_t>& cell_of_face, BandResult& B) {
+                        const std::vector<uint32_t>& source, std::vector<uint32_t>& cell_of_face, BandResult& B) {
   for (std::size_t f = 0; f < r.mesh.face_count(); ++f) {
     const uint32_t o = r.original_face[f];
     if (o != kNoVertex && L.ghost[o]) continue;
@@ -99,6 +105,7 @@ void collect_band_faces(const LocalMesh& L, const CleanResult& r, const std::vec
     }
     of.filled = r.mesh.face_flags.empty() ? 0 : r.mesh.face_flags[f];
     B.out.push_back(of);
+    if (!source.empty()) B.out_source.push_back(o != kNoVertex ? source[L.global_face[o]] : kNoSourceFace);
     cell_of_face.push_back(std::isfinite(centre[0] + centre[1] + centre[2]) ? cells.cell_of(centre) : 0);
   }
 }
@@ -112,11 +119,14 @@ void group_by_cell(uint32_t nc, const std::vector<uint32_t>& cell_of_face, BandR
   for (std::size_t i = 0; i < at.size(); ++i) at[i] = static_cast<uint32_t>(i);
   std::stable_sort(at.begin(), at.end(), [&](uint32_t a, uint32_t b) { return cell_of_face[a] < cell_of_face[b]; });
   std::vector<OutFace> sorted(B.out.size());
+  std::vector<uint32_t> source(B.out_source.size());
   for (std::size_t i = 0; i < at.size(); ++i) {
     sorted[i] = B.out[at[i]];
+    if (!source.empty()) source[i] = B.out_source[at[i]];
     ++B.cell_start[std::min(cell_of_face[at[i]], nc - 1) + 1];
   }
   B.out.swap(sorted);
+  B.out_source.swap(source);
   for (uint32_t c = 0; c < nc; ++c) B.cell_start[c + 1] += B.cell_start[c];
 }
 
@@ -135,7 +145,8 @@ BandResult clean_band(const RunInput& run, const KdCells& cells, const ClusterOu
   std::vector<uint32_t> cell_of_face;  // per B.out face
   std::vector<NewVertex> band_created;
   {
-    std::vector<FaceRecord> recs = band_records(in, nc, st, B);
+    std::vector<uint32_t> source;  // per band face number
+    std::vector<FaceRecord> recs = band_records(in, nc, st, B, run.face_attributes().empty() ? nullptr : &source);
     if (!recs.empty()) {
       LocalMesh L = local_mesh(in, recs.data(), recs.size(), &B.created, &B.created_attributes);
       std::vector<FaceRecord>().swap(recs);
@@ -151,7 +162,7 @@ BandResult clean_band(const RunInput& run, const KdCells& cells, const ClusterOu
       // goes after B.created.
       const std::vector<uint32_t> gid = result_vertex_ids(r, L.global_vertex, band_created, &B.created_attributes);
       correct_native_edges(L, r, gid, B);
-      collect_band_faces(L, r, gid, cells, cell_of_face, B);
+      collect_band_faces(L, r, gid, cells, source, cell_of_face, B);
     }
   }
   group_by_cell(nc, cell_of_face, B);

@@ -26,6 +26,7 @@ struct BandResult {
   /// [cell_start[c], cell_start[c + 1])). Their vertex ids are those of a cluster's output, the
   /// band counting as cluster number `clusters` (global_id resolves them).
   std::vector<OutFace> out;
+  std::vector<uint32_t> out_source;    // per `out` face, its input triangle or kNoSourceFace (input face attributes only)
   std::vector<std::size_t> cell_start;
   std::vector<uint32_t> native;        // native half-edges a pinch exposed in the band, ids as in `out`
   std::unordered_set<uint64_t> unnative;  // edges (global ids) of faces the band removed at pinches

@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "face_attribute_table.hpp"
 #include "id_rank.hpp"
 #include "simplify/guarded_simplify.hpp"
 #include "mesh/edge_map.hpp"
@@ -152,6 +153,7 @@ class ClusterWork {
   std::vector<uint32_t> interior_gid_;  // per interior vertex
   std::vector<uint8_t> locked_;   // per interior vertex: shared with the band
   std::vector<OutFace> full_;     // the interior at full resolution
+  std::vector<uint32_t> full_source_;  // per full_ face, when the stores take sources
 };
 
 void ClusterWork::load() {
@@ -303,7 +305,8 @@ void ClusterWork::split_band_and_interior() {
   for (std::size_t f = 0; f < rf; ++f) {
     const uint32_t o = r_.original_face[f];
     if (!to_band(f) || (o != kNoVertex && L_.ghost[o])) continue;
-    FaceRecord rec{o != kNoVertex ? L_.global_face[o] : 0, {gid_[m.triangles[3 * f]], gid_[m.triangles[3 * f + 1]], gid_[m.triangles[3 * f + 2]]}};
+    // A made face's record names no input face (the band reads the index as its source).
+    FaceRecord rec{o != kNoVertex ? L_.global_face[o] : kMadeBandFace, {gid_[m.triangles[3 * f]], gid_[m.triangles[3 * f + 1]], gid_[m.triangles[3 * f + 2]]}};
     out_.band->append(c_, &rec, sizeof rec);
     for (int k = 0; k < 3; ++k) in_band[m.triangles[3 * f + k]] = 1;
     ++s_.band_faces;
@@ -331,9 +334,25 @@ void ClusterWork::split_band_and_interior() {
     of.filled = m.face_flags.empty() ? 0 : m.face_flags[f];
     interior_.face_flags.push_back(static_cast<uint8_t>(of.filled));
     full_.push_back(of);
+    if (out_.full_source) {
+      const uint32_t o = r_.original_face[f];
+      full_source_.push_back(o != kNoVertex ? L_.global_face[o] : kNoSourceFace);
+    }
   }
   s_.interior_faces = full_.size();
   if (!full_.empty()) out_.full->append(c_, full_.data(), full_.size() * sizeof(OutFace));
+  if (!full_source_.empty()) {
+    out_.full_source->append(c_, full_source_.data(), full_source_.size() * sizeof(uint32_t));
+    // Each interior face tagged with its source + 1: a level of it keeps the tag of a face whose
+    // corners are its own, and 0 (none) for a face a collapse re-pointed (SimplifyLevel).
+    PropertyBlock& tag = interior_.face_attributes;
+    tag.add("source", PlyScalar::uint32);
+    tag.bytes.resize(full_source_.size() * sizeof(uint32_t));
+    for (std::size_t f = 0; f < full_source_.size(); ++f) {
+      const uint32_t t = full_source_[f] + 1;  // kNoSourceFace + 1 == 0
+      std::memcpy(tag.of(f), &t, sizeof t);
+    }
+  }
   locked_.assign(interior_gid_.size(), 0);
   std::vector<uint32_t> rim;
   for (std::size_t u = 0; u < rv; ++u)
@@ -357,6 +376,14 @@ void ClusterWork::append_pre(const IndexedMesh& m, const std::vector<uint32_t>* 
     pre[f].filled = m.face_flags.empty() ? 0 : m.face_flags[f];
   }
   if (!pre.empty()) out_.pre->append(c_, pre.data(), pre.size() * sizeof(OutFace));
+  if (out_.pre_source && !m.face_attributes.empty()) {
+    std::vector<uint32_t> source(m.face_count());
+    for (std::size_t f = 0; f < source.size(); ++f) {
+      std::memcpy(&source[f], m.face_attributes.of(f), sizeof(uint32_t));
+      --source[f];  // the tag is source + 1
+    }
+    if (!source.empty()) out_.pre_source->append(c_, source.data(), source.size() * sizeof(uint32_t));
+  }
 }
 
 // Pre-simplification of the interior, the shared vertices locked, to the plan's ratio.
@@ -367,7 +394,10 @@ void ClusterWork::pre_simplify() {
       s_.rim_vertices + 4, static_cast<uint64_t>(plan_.keep_ratio * double(interior_gid_.size())));
   const bool simplify = plan_.keep_ratio < 1.0 && target < interior_gid_.size();
   if (!simplify && !full_.empty()) out_.pre->append(c_, full_.data(), full_.size() * sizeof(OutFace));
+  if (!simplify && !full_source_.empty())
+    out_.pre_source->append(c_, full_source_.data(), full_source_.size() * sizeof(uint32_t));
   std::vector<OutFace>().swap(full_);
+  std::vector<uint32_t>().swap(full_source_);
   bool simplified = false;
   if (simplify) {
     const MeshDiagnosis d = diagnose_mesh(interior_);
@@ -486,6 +516,10 @@ ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter&
   o.created = std::make_unique<ChunkStore>(folder, "created", nc, 1 << 16);
   o.native = std::make_unique<ChunkStore>(folder, "native", nc, 1 << 16);
   o.created_attributes = std::make_unique<ChunkStore>(folder, "created_attributes", nc, 1 << 16);
+  if (!run.face_attributes().empty()) {
+    o.full_source = std::make_unique<ChunkStore>(folder, "full_source", nc, buf / 4);
+    o.pre_source = std::make_unique<ChunkStore>(folder, "pre_source", nc, buf / 4);
+  }
   const ClusterStores stores = o.stores();
   o.summaries.resize(nc);
   std::atomic<uint32_t> done{0};
@@ -512,8 +546,8 @@ ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter&
     });
   });
   for (ChunkStore* st : {o.full.get(), o.pre.get(), o.band.get(), o.rim.get(), o.created.get(), o.native.get(),
-                         o.created_attributes.get()})
-    st->flush();
+                         o.created_attributes.get(), o.full_source.get(), o.pre_source.get()})
+    if (st) st->flush();
   in.release_pages();
   in.check_unchanged();
   o.created_per_cluster.resize(nc);

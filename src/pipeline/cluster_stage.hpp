@@ -17,6 +17,10 @@
 
 namespace gravifix {
 
+/// The face index of a band record for a face a cluster's clean made (FaceRecord::face of the
+/// other band records is their input triangle).
+constexpr uint32_t kMadeBandFace = 0x7FFFFFFFu;
+
 /// Where the clusters' outputs go (one ChunkStore entry per cluster).
 struct ClusterStores {
   ChunkStore* full;      // OutFace: the cleaned interior at full resolution
@@ -27,6 +31,10 @@ struct ClusterStores {
   ChunkStore* native;    // pairs of uint32 global ids: the counted boundary edges of the input
   /// Per NewVertex, its attributes (run_attributes' stride), when the input has vertex attributes.
   ChunkStore* created_attributes = nullptr;
+  /// Per face of `full` and of `pre`, its source input triangle (kNoSourceFace for a face cleaning
+  /// or simplification made or changed), when the input has face attributes.
+  ChunkStore* full_source = nullptr;
+  ChunkStore* pre_source = nullptr;
 };
 
 struct ClusterPlan {
@@ -58,13 +66,14 @@ ClusterSummary process_cluster(const MappedPly& mesh, const Partition& part, uin
 /// What stage 3 leaves for the band and the stitch: the clusters' chunk stores and summaries, and
 /// the scan's clean log as far as the clusters and the partition know it.
 struct ClusterOutputs {
-  std::unique_ptr<ChunkStore> full, pre, band, rim, created, native, created_attributes;
+  std::unique_ptr<ChunkStore> full, pre, band, rim, created, native, created_attributes, full_source, pre_source;
   std::vector<ClusterSummary> summaries;
   std::vector<uint64_t> created_per_cluster;
   CleanLog log;
   double seconds = 0;
   ClusterStores stores() const {
-    return {full.get(), pre.get(), band.get(), rim.get(), created.get(), native.get(), created_attributes.get()};
+    return {full.get(), pre.get(), band.get(), rim.get(), created.get(), native.get(), created_attributes.get(),
+            full_source.get(), pre_source.get()};
   }
 };
 

@@ -52,9 +52,12 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
 
   std::vector<uint32_t> out_tris;  // input vertex ids
   std::vector<uint8_t> out_flags;
+  const PropertyBlock& fa = mesh.face_attributes;
+  PropertyBlock out_fa = fa.layout();
   std::vector<uint32_t> local(nv, kNone);
   for (uint32_t c = 0; c < nc; ++c) {
     IndexedMesh P;
+    P.face_attributes = fa.layout();
     std::vector<uint32_t> global;
     std::vector<uint8_t> locked;
     uint64_t locked_count = 0;
@@ -72,6 +75,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
         P.triangles.push_back(local[v]);
       }
       P.face_flags.push_back(mesh.face_flags.empty() ? 0 : mesh.face_flags[f]);
+      if (!fa.empty()) P.face_attributes.append_from(fa, f);
     }
     for (uint32_t v : global) local[v] = kNone;
     if (global.empty()) continue;
@@ -92,6 +96,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
           for (std::size_t f = 0; f < lv.mesh.face_count(); ++f) {
             for (int k = 0; k < 3; ++k) out_tris.push_back(global[lv.original_index[lv.mesh.triangles[3 * f + k]]]);
             out_flags.push_back(lv.mesh.face_flags.empty() ? 0 : lv.mesh.face_flags[f]);
+            if (!fa.empty()) out_fa.append_from(lv.mesh.face_attributes, f);  // the level's rule (SimplifyLevel)
           }
           simplified = true;
           ++R.pieces_simplified;
@@ -102,6 +107,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
       for (std::size_t f = 0; f < P.face_count(); ++f) {
         for (int k = 0; k < 3; ++k) out_tris.push_back(global[P.triangles[3 * f + k]]);
         out_flags.push_back(P.face_flags[f]);
+        if (!fa.empty()) out_fa.append_from(P.face_attributes, f);
       }
     }
   }
@@ -125,6 +131,7 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
   for (uint32_t& v : out_tris) v = id[v];
   M.triangles = std::move(out_tris);
   M.face_flags = std::move(out_flags);
+  M.face_attributes = std::move(out_fa);
   R.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return R;
 }

@@ -188,13 +188,18 @@ RunInput map_and_plan(const RunFiles& files, const RunOptions& opt, RunReporter&
   // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp).
   const VertexExtent extent = measure_vertex_extent(in.vertex_count(), [&](uint64_t v, double p[3]) { in.position(v, p); });
   if (extent.misread()) throw InputError(misread_message(input, extent));
-  run.plan = plan_run(in.vertex_count(), in.face_records(), opt, run_attributes(in).stride);
+  run.faces = std::make_unique<FaceAttributeTable>(in, run.temp->path());
+  // A face's attributes are held where its vertices' are (a cluster, the stitched mesh, a level),
+  // about two faces per vertex: counted as vertex bytes.
+  const uint64_t face_bytes = 2 * uint64_t(run.faces->layout().stride);
+  run.plan = plan_run(in.vertex_count(), in.face_records(), opt, run_attributes(in).stride + face_bytes);
   const RunPlan& p = run.plan;
   JsonFields j;
   j.add("vertices", p.vertices).add("face_records", p.face_records).add("spilled", in.spilled());
   j.add("clusters_planned", p.clusters).add("cluster_faces", p.cluster_faces).add("clusters_in_flight", p.in_flight);
   j.add("memory_budget", p.memory_budget);
   if (p.attribute_bytes) j.add("vertex_attribute_bytes", p.attribute_bytes);
+  if (face_bytes) j.add("face_attribute_bytes", run.faces->layout().stride);
   report.step("map", since(t0), j, take_stage_peak());
   return run;
 }

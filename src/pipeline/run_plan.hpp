@@ -13,6 +13,7 @@
 
 #include "chunk_store.hpp"
 #include "cluster_stage.hpp"
+#include "face_attribute_table.hpp"
 #include "run_lock.hpp"
 #include "run_pipeline.hpp"
 #include "stream/mapped_ply.hpp"
@@ -74,7 +75,9 @@ struct RunInput {
   std::unique_ptr<RunLock> lock_out, lock_temp;
   std::unique_ptr<TempFolder> temp;
   std::unique_ptr<MappedPly> mesh;
+  std::unique_ptr<FaceAttributeTable> faces;  // the input's face attributes (empty when it has none)
   const MappedPly& in() const { return *mesh; }
+  const FaceAttributeTable& face_attributes() const { return *faces; }
   const std::string& temp_path() const { return temp->path(); }
 };
 

@@ -8,6 +8,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "face_attribute_table.hpp"
 #include "id_rank.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/union_find.hpp"
@@ -37,6 +38,20 @@ struct OutputFaces {
   void position(uint32_t g, double p[3]) const {
     if (g < nv) in.position(g, p);
     else std::memcpy(p, band.created[g - nv].p, 3 * sizeof(double));
+  }
+  // As for_each, with each face's source input triangle from `sources` (the store's parallel one,
+  // or kNoSourceFace throughout when null): fn(face, cluster, source).
+  template <class Fn>
+  void for_each_with_source(const ChunkStore& store, const ChunkStore* sources, Fn&& fn) const {
+    for (uint32_t c = 0; c < nc; ++c) {
+      const std::vector<OutFace> faces = read_records<OutFace>(store, c);
+      const std::vector<uint32_t> src = sources ? read_records<uint32_t>(*sources, c) : std::vector<uint32_t>();
+      if (sources && src.size() != faces.size()) throw std::logic_error("run: face sources of a cluster are short");
+      for (std::size_t i = 0; i < faces.size(); ++i) fn(faces[i], c, sources ? src[i] : kNoSourceFace);
+      for (std::size_t i = band.cell_start[c]; i < band.cell_start[c + 1]; ++i)
+        fn(band.out[i], nc, band.out_source.empty() ? kNoSourceFace : band.out_source[i]);
+      in.release_pages();
+    }
   }
   template <class Fn>
   void for_each(const ChunkStore& store, Fn&& fn) const {
@@ -131,9 +146,9 @@ std::vector<float> clean_normal_sums(const OutputFaces& F, const ChunkStore& ful
 // The clean mesh, streamed: binary, the input's precision, colours and quality, the vertex
 // attributes (raw, with input_index and created; docs/attributes.md), the `filled` flag, the
 // input's extra elements.
-void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept, const std::vector<uint32_t>& out_id,
-                 const std::string& clean_path, std::vector<std::string> comments, const StitchResult& R,
-                 bool recompute_normals) {
+void write_clean(const OutputFaces& F, const ChunkStore& full, const ChunkStore* full_source, const FaceAttributeTable& fa,
+                 const VertexBits& kept, const std::vector<uint32_t>& out_id, const std::string& clean_path,
+                 std::vector<std::string> comments, const StitchResult& R, bool recompute_normals) {
   const MappedPly& in = F.in;
   PlyLayout layout;
   layout.vertices = R.clean_vertices;
@@ -142,6 +157,7 @@ void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits&
   layout.colors = in.has_colors();
   layout.quality = in.has_quality();
   layout.face_flags = true;
+  layout.face_attributes = fa.layout();
   const PropertyBlock& created_attributes = F.band.created_attributes;
   const uint32_t stride = created_attributes.stride;
   layout.vertex_attributes = created_attributes.layout();
@@ -195,11 +211,12 @@ void write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits&
       w.vertex(p, rgba, q, a.data());
     }
   });
-  F.for_each(full, [&](const OutFace& f, uint32_t c) {
+  F.for_each_with_source(full, full_source, [&](const OutFace& f, uint32_t c, uint32_t source) {
     if (!kept[F.resolve(f.v[0], c)]) return;
     const uint32_t v[3] = {out_id[F.resolve(f.v[0], c)], out_id[F.resolve(f.v[1], c)], out_id[F.resolve(f.v[2], c)]};
-    w.face(v, static_cast<uint8_t>(f.filled));
+    w.face(v, static_cast<uint8_t>(f.filled), fa.empty() ? nullptr : fa.of(source));
   });
+  fa.release_pages();
   in.check_unchanged();  // not renamed into place when made from a changed input
   w.commit();
   in.release_pages();
@@ -229,16 +246,20 @@ void native_edges_in_clean_ids(const OutputFaces& F, const ChunkStore& native, c
 
 // The pre-simplified interiors and the band joined in memory, vertices in ascending global id:
 // the global pass's input.
-void stitch_presimplified(const OutputFaces& F, const ChunkStore& pre, const VertexBits& kept,
-                          const std::vector<uint32_t>& out_id, StitchResult& R) {
+void stitch_presimplified(const OutputFaces& F, const ChunkStore& pre, const ChunkStore* pre_source,
+                          const FaceAttributeTable& fa, const VertexBits& kept, const std::vector<uint32_t>& out_id,
+                          StitchResult& R) {
   const MappedPly& in = F.in;
   std::vector<uint32_t> tris;  // global ids first
   std::vector<uint8_t> flags;
-  F.for_each(pre, [&](const OutFace& f, uint32_t c) {
+  R.stitched.face_attributes = fa.layout();
+  F.for_each_with_source(pre, pre_source, [&](const OutFace& f, uint32_t c, uint32_t source) {
     if (!kept[F.resolve(f.v[0], c)]) return;
     for (int k = 0; k < 3; ++k) tris.push_back(F.resolve(f.v[k], c));
     flags.push_back(static_cast<uint8_t>(f.filled));
+    if (!fa.empty()) fa.append(source, R.stitched.face_attributes);
   });
+  fa.release_pages();
   IdRank rank(tris.empty() ? 1 : *std::min_element(tris.begin(), tris.end()),
               tris.empty() ? 0 : *std::max_element(tris.begin(), tris.end()));
   for (uint32_t v : tris) rank.mark(v);
@@ -299,11 +320,12 @@ StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& cluster
   const std::vector<uint32_t> out_id = number_by_first_use(F, *st.full, kept, R);
   R.seconds_components = since(t0);
   t0 = Clock::now();
-  write_clean(F, *st.full, kept, out_id, clean_path, comments, R, run.plan.recompute_normals);
+  write_clean(F, *st.full, st.full_source, run.face_attributes(), kept, out_id, clean_path, comments, R,
+              run.plan.recompute_normals);
   R.seconds_write = since(t0);
   native_edges_in_clean_ids(F, *st.native, out_id, R);
   t0 = Clock::now();
-  stitch_presimplified(F, *st.pre, kept, out_id, R);
+  stitch_presimplified(F, *st.pre, st.pre_source, run.face_attributes(), kept, out_id, R);
   R.seconds_stitch = since(t0);
   trim_heap();
   clean.removed_components.insert(clean.removed_components.end(), R.dropped.begin(), R.dropped.end());

@@ -125,6 +125,12 @@ MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : pat
     face_list_ = face_list_property(header_.elements[face_element_]);
     if (face_list_ < 0 || !header_.elements[face_element_].properties[face_list_].is_list)
       throw PlyError(path, "header", "element face has no vertex_indices list");
+    const PlyElement& fe = header_.elements[face_element_];
+    int flag = fe.find("filled");  // the mark gravifix writes, not an attribute (as read_ply reads it)
+    if (flag >= 0 && fe.properties[flag].is_list) flag = -1;
+    const std::vector<ply_layout::Field> kept = kept_fields(fe, {face_list_, flag});
+    for (const auto& f : kept) face_kept_.push_back(copy(f));
+    face_attributes_ = block_layout(fe, kept);
   }
 }
 
@@ -279,6 +285,68 @@ FaceStreamStats MappedPly::for_each_triangle_block(
   if (!tris.empty()) fn(first, tris.data(), tris.size() / 3);
   st.triangles = first + tris.size() / 3;
   return st;
+}
+
+void MappedPly::for_each_face_attribute_block(const std::function<void(const uint8_t*, std::size_t)>& fn,
+                                              std::size_t block) const {
+  if (!has_face_element_ || face_attributes_.empty()) return;
+  const PlyElement& e = header_.elements[face_element_];
+  const char* d = file_->data();
+  const std::size_t size = file_->size();
+  const uint32_t stride = face_attributes_.stride;
+  std::vector<std::size_t> offs(e.properties.size());
+  std::vector<uint8_t> out, one(stride);
+  out.reserve(std::size_t(stride) * (block + 256));
+  std::size_t pos = face_begin_;
+  auto need = [&](std::size_t bytes, uint64_t r) {
+    if (pos + bytes > size || pos + bytes < pos)
+      throw PlyError(path_, at_byte(size), "body ends inside face record " + std::to_string(r));
+  };
+  for (uint64_t r = 0; r < e.count; ++r) {
+    uint64_t triangles = 0;
+    for (int k = 0; k < static_cast<int>(e.properties.size()); ++k) {
+      const PlyProperty& p = e.properties[k];
+      offs[k] = pos;
+      if (!p.is_list) {
+        need(scalar_size(p.type), r);
+        pos += scalar_size(p.type);
+        continue;
+      }
+      need(scalar_size(p.count_type), r);
+      const int64_t n = load_int(d + pos, p.count_type, swap_);
+      if (n < 0) throw PlyError(path_, at_byte(pos), "face record " + std::to_string(r) + ": negative list length");
+      pos += scalar_size(p.count_type);
+      const std::size_t is = scalar_size(p.type);
+      need(std::size_t(n) * is, r);
+      if (k == face_list_ && n >= 3) {  // the triangles for_each_triangle_block makes of it
+        bool ok = true;
+        for (int64_t i = 0; i < n && ok; ++i) {
+          const int64_t v = load_int(d + pos + std::size_t(i) * is, p.type, swap_);
+          ok = v >= 0 && uint64_t(v) < nv_;
+        }
+        if (ok) triangles = uint64_t(n) - 2;
+      }
+      pos += std::size_t(n) * is;
+    }
+    if (!triangles) continue;
+    uint8_t* to = one.data();
+    for (const Field& f : face_kept_) {
+      const std::size_t n = scalar_size(f.type);
+      const char* from = d + offs[f.property];
+      if (swap_)
+        for (std::size_t k = 0; k < n; ++k) to[k] = static_cast<uint8_t>(from[n - 1 - k]);
+      else
+        std::memcpy(to, from, n);
+      to += n;
+    }
+    for (uint64_t t = 0; t < triangles; ++t) out.insert(out.end(), one.begin(), one.end());
+    if (out.size() >= std::size_t(stride) * block) {
+      fn(out.data(), out.size() / stride);
+      out.clear();
+      release_range(face_begin_, pos - face_begin_);
+    }
+  }
+  if (!out.empty()) fn(out.data(), out.size() / stride);
 }
 
 void MappedPly::release_range(std::size_t offset, std::size_t bytes) const {

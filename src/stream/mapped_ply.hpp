@@ -51,6 +51,14 @@ class MappedPly {
   const PropertyBlock& attribute_layout() const { return attributes_; }
   /// Vertex v's kept properties, attribute_layout().stride bytes, little endian.
   void attributes(uint64_t v, uint8_t* out) const;
+  /// The layout of the face properties kept raw (IndexedMesh::face_attributes: the scalars other
+  /// than the corner list and `filled`), without bytes; empty when the faces have none.
+  const PropertyBlock& face_attribute_layout() const { return face_attributes_; }
+  /// Streams every triangle's face attributes (its record's, face_attribute_layout().stride bytes,
+  /// little endian; each triangle of a fanned polygon gets its polygon's) in the order and
+  /// numbering of for_each_triangle_block, `block` triangles at a time: fn(bytes, count).
+  void for_each_face_attribute_block(const std::function<void(const uint8_t* bytes, std::size_t n)>& fn,
+                                     std::size_t block = std::size_t(1) << 20) const;
   /// The elements other than vertex and face, as read_ply gives them (PlyData::extra_elements).
   std::vector<RawElement> extra_elements() const;
 
@@ -86,6 +94,8 @@ class MappedPly {
   Field xyz_[3], rgba_[4], q_;
   std::vector<Field> kept_;
   PropertyBlock attributes_;
+  std::vector<Field> face_kept_;  // offsets unused: face records vary in length
+  PropertyBlock face_attributes_;
   // x, y, z as three native-order floats (or doubles) side by side: positions are read with one
   // copy instead of a type switch per coordinate (they are read several times per face per pass).
   enum class Packed : uint8_t { no, float3, double3 } packed_ = Packed::no;
