@@ -514,12 +514,25 @@ TEST_CASE("attributes: run writes the same clean mesh from an ascii, little- or 
     for (int i = 0; i < n; ++i)
       v.records.push_back({{0.5 * i}, {0.5 * j}, {0.25 * ((i * 7 + j * 3) % 5)}, {0}, {0.5}, {0.75}, {1.0 / (1 + i + j)},
                            {double(1000 + i + n * j)}});
-  GenElement f{"face", {{"vertex_indices", "int", "uchar"}}, {}};
+  // Face properties around the corner list; one cell in four a quad (fanned into the same two
+  // triangles, which both get its values).
+  GenElement f{"face", {{"region", "short", ""}, {"vertex_indices", "int", "uchar"}, {"weight", "double", ""}}, {}};
+  std::vector<std::vector<std::array<uint32_t, 3>>> record_triangles;
   for (int j = 0; j + 1 < n; ++j)
     for (int i = 0; i + 1 < n; ++i) {
-      const double a = i + n * j, b = a + 1, c = a + n, d = c + 1;
-      f.records.push_back({{a, b, d}});
-      f.records.push_back({{a, d, c}});
+      const uint32_t a = i + n * j, b = a + 1, c = a + n, d = c + 1;
+      auto add = [&](std::vector<double> corners, std::vector<std::array<uint32_t, 3>> tris) {
+        const double r = double(f.records.size());
+        f.records.push_back({{r - 700}, corners, {0.5 * r}});
+        for (auto& t : tris) std::sort(t.begin(), t.end());
+        record_triangles.push_back(tris);
+      };
+      if ((i + j) % 4 == 0) {
+        add({double(a), double(b), double(d), double(c)}, {{a, b, d}, {a, d, c}});
+      } else {
+        add({double(a), double(b), double(d)}, {{a, b, d}});
+        add({double(a), double(d), double(c)}, {{a, d, c}});
+      }
     }
   GenElement cam{"camera", {{"focal", "float", ""}, {"k1", "double", ""}}, {{{0.5}, {-1e-3}}}};
   gftest::TempDir tmp;
@@ -548,6 +561,25 @@ TEST_CASE("attributes: run writes the same clean mesh from an ascii, little- or 
   }
   REQUIRE(d.extra_elements.size() == 1);
   CHECK(d.extra_elements[0].element.name == "camera");
+  // Every face is an input face here (nothing to clean): each has its record's values, and its
+  // corners are a triangle of that record.
+  REQUIRE(d.mesh.face_attributes.items() == d.mesh.face_count());
+  REQUIRE(d.mesh.face_count() == 2 * (n - 1) * (n - 1));
+  std::size_t wrong = 0;
+  for (std::size_t k = 0; k < d.mesh.face_count(); ++k) {
+    const double region = value(d.mesh.face_attributes, k, "region");
+    const auto r = static_cast<std::size_t>(region + 700);
+    if (r >= record_triangles.size() || value(d.mesh.face_attributes, k, "weight") != 0.5 * double(r)) {
+      ++wrong;
+      continue;
+    }
+    std::array<uint32_t, 3> t;
+    for (int c = 0; c < 3; ++c)
+      t[c] = static_cast<uint32_t>(value(d.mesh.attributes, d.mesh.triangles[3 * k + c], "input_index"));
+    std::sort(t.begin(), t.end());
+    wrong += std::find(record_triangles[r].begin(), record_triangles[r].end(), t) == record_triangles[r].end();
+  }
+  CHECK(wrong == 0);
 }
 
 TEST_CASE("attributes: an extra element without records is copied as an empty element", "[attributes]") {
