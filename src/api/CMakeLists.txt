@@ -3,6 +3,7 @@
 # consumer needs only the public headers and this one file. Exported as gravifix::gravifix.
 add_library(gravifix_api SHARED
   convert.cpp
+  mesh.cpp
   io.cpp
   diagnose.cpp
   clean.cpp

@@ -31,6 +31,7 @@ void write_ply(const std::string& path, const Mesh& mesh, const std::vector<uint
     WriteOptions wo;
     std::vector<int32_t> orig;
     if (orig_index) {
+      im.attributes = without_property(im.attributes, "orig_index");  // the given one replaces it
       orig.assign(orig_index->begin(), orig_index->end());
       wo.extra_vertex_ints.push_back({"orig_index", &orig});
     }

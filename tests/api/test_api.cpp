@@ -71,6 +71,168 @@ TEST_CASE("api: write then read gives the same arrays", "[api]") {
   CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 1);
 }
 
+namespace {
+
+// `m` with quality, vertex properties (normals, a double and a ushort field) and face properties
+// (a short before nothing else, a float): each value names its item, so a record shows where it
+// came from.
+void add_properties(gfx::Mesh& m) {
+  const std::size_t nv = m.vertex_count(), nf = m.face_count();
+  gfx::PropertyBlock& v = m.vertex_properties;
+  v.add("nx", gfx::ScalarType::float32);
+  v.add("ny", gfx::ScalarType::float32);
+  v.add("nz", gfx::ScalarType::float32);
+  v.add("confidence", gfx::ScalarType::float64);
+  v.add("segment", gfx::ScalarType::uint16);
+  v.bytes.resize(nv * v.stride);
+  for (std::size_t i = 0; i < nv; ++i) {
+    v.set(i, 0, 0.0), v.set(i, 1, 0.0), v.set(i, 2, 1.0);
+    v.set(i, 3, 1.0 / double(i + 1));
+    v.set(i, 4, double(i + 7));
+    m.quality.push_back(float(i) * 0.5f);
+  }
+  gfx::PropertyBlock& f = m.face_properties;
+  f.add("region", gfx::ScalarType::int16);
+  f.add("weight", gfx::ScalarType::float32);
+  f.bytes.resize(nf * f.stride);
+  for (std::size_t i = 0; i < nf; ++i) f.set(i, 0, double(i) - 300), f.set(i, 1, 0.25 * double(i + 1));
+}
+
+bool same_layout(const gfx::PropertyBlock& a, const gfx::PropertyBlock& b) {
+  if (a.properties.size() != b.properties.size() || a.stride != b.stride) return false;
+  for (std::size_t p = 0; p < a.properties.size(); ++p)
+    if (a.properties[p].name != b.properties[p].name || a.properties[p].type != b.properties[p].type ||
+        a.properties[p].offset != b.properties[p].offset)
+      return false;
+  return true;
+}
+
+// Face f of `out` (corners in input vertex ids `orig`) has 0s, or the record of the input face
+// with the same corners. Returns the faces that kept a record; counts the wrong ones in `bad`.
+std::size_t kept_face_records(const gfx::Mesh& out, const std::vector<uint32_t>& orig, const gfx::Mesh& in,
+                              std::size_t& bad) {
+  std::size_t kept = 0;
+  const gfx::PropertyBlock& fo = out.face_properties;
+  for (std::size_t f = 0; f < out.face_count(); ++f) {
+    const double weight = fo.get(f, 1);
+    if (weight == 0) {
+      bad += fo.get(f, 0) != 0;
+      continue;
+    }
+    const auto i = static_cast<std::size_t>(std::lround(weight / 0.25)) - 1;
+    std::multiset<uint32_t> a, b;
+    for (int k = 0; k < 3; ++k) a.insert(orig[out.triangles[3 * f + k]]), b.insert(in.triangles[3 * i + k]);
+    bad += i >= in.face_count() || a != b ||
+           !std::equal(fo.bytes.begin() + f * fo.stride, fo.bytes.begin() + (f + 1) * fo.stride,
+                       in.face_properties.bytes.begin() + i * fo.stride);
+    ++kept;
+  }
+  return kept;
+}
+
+}  // namespace
+
+TEST_CASE("api: vertex and face properties go in and out: files, clean, simplify", "[api][attributes]") {
+  TempDir dir;
+  gfx::Mesh m = grid(40);
+  // A bump, so simplification has an error to order its collapses by.
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+    const double x = m.positions[3 * v] - 20, y = m.positions[3 * v + 1] - 20;
+    m.positions[3 * v + 2] = 8 * std::exp(-(x * x + y * y) / 60);
+  }
+  add_properties(m);
+  gfx::write_ply(dir / "p.ply", m);
+  const gfx::Mesh back = gfx::read_ply(dir / "p.ply");
+  CHECK(back.quality == m.quality);
+  CHECK(same_layout(back.vertex_properties, m.vertex_properties));
+  CHECK(back.vertex_properties.bytes == m.vertex_properties.bytes);
+  CHECK(same_layout(back.face_properties, m.face_properties));
+  CHECK(back.face_properties.bytes == m.face_properties.bytes);
+
+  // clean: each vertex keeps its input vertex's record (nothing to repair on a grid).
+  const gfx::CleanResult c = gfx::clean(m);
+  REQUIRE(same_layout(c.mesh.vertex_properties, m.vertex_properties));
+  const gfx::PropertyBlock& cv = c.mesh.vertex_properties;
+  std::size_t wrong = 0;
+  for (std::size_t v = 0; v < c.mesh.vertex_count(); ++v) {
+    const uint32_t o = c.original_vertex[v];
+    wrong += o >= m.vertex_count() ||
+             !std::equal(cv.bytes.begin() + v * cv.stride, cv.bytes.begin() + (v + 1) * cv.stride,
+                         m.vertex_properties.bytes.begin() + o * cv.stride) ||
+             c.mesh.quality[v] != m.quality[o];
+  }
+  CHECK(wrong == 0);
+  std::size_t bad = 0;
+  CHECK(kept_face_records(c.mesh, c.original_vertex, m, bad) == m.face_count());
+  CHECK(bad == 0);
+
+  // simplify: a level vertex is an input vertex, with its record; a face keeps its record while
+  // its corners are its input face's, and has 0s once a collapse re-pointed it.
+  gfx::SimplifyOptions so;
+  so.targets = {400};
+  so.measure_error = false;
+  const std::vector<gfx::Level> levels = gfx::simplify(m, so);
+  REQUIRE(levels.size() == 1);
+  const gfx::Mesh& l = levels[0].mesh;
+  REQUIRE(same_layout(l.vertex_properties, m.vertex_properties));
+  REQUIRE(same_layout(l.face_properties, m.face_properties));
+  wrong = 0;
+  for (std::size_t v = 0; v < l.vertex_count(); ++v) {
+    const uint32_t o = levels[0].orig_index[v];
+    const gfx::PropertyBlock& lv = l.vertex_properties;
+    wrong += !std::equal(lv.bytes.begin() + v * lv.stride, lv.bytes.begin() + (v + 1) * lv.stride,
+                         m.vertex_properties.bytes.begin() + o * lv.stride);
+  }
+  CHECK(wrong == 0);
+  const std::size_t kept = kept_face_records(l, levels[0].orig_index, m, bad);
+  CHECK(bad == 0);
+  CHECK(kept > 0);
+  CHECK(kept < l.face_count());
+
+  // A level written with orig_index and read back: orig_index is one vertex property among them.
+  gfx::write_ply(dir / "l.ply", l, &levels[0].orig_index);
+  const gfx::Mesh lb = gfx::read_ply(dir / "l.ply");
+  const int oi = lb.vertex_properties.find("orig_index");
+  REQUIRE(oi == int(m.vertex_properties.properties.size()));
+  CHECK(lb.vertex_properties.get(7, oi) == double(levels[0].orig_index[7]));
+  gfx::write_ply(dir / "l2.ply", lb, &levels[0].orig_index);  // replaced, not written twice
+  CHECK(gfx::read_ply(dir / "l2.ply").vertex_properties.stride == lb.vertex_properties.stride);
+}
+
+TEST_CASE("api: a property block that does not fit its mesh is refused", "[api][attributes]") {
+  TempDir dir;
+  auto refused = [&](const gfx::Mesh& m, const std::string& words) {
+    try {
+      gfx::write_ply(dir / "x.ply", m);
+      FAIL("no error: " << words);
+    } catch (const std::invalid_argument& e) {
+      CHECK_THAT(e.what(), Catch::Matchers::Contains(words));
+    }
+    CHECK(!fs::exists(dir / "x.ply"));
+  };
+  gfx::Mesh m = grid(2);
+  add_properties(m);
+  gfx::Mesh short_bytes = m;
+  short_bytes.vertex_properties.bytes.pop_back();
+  refused(short_bytes, "vertex_properties: holds");
+  gfx::Mesh twice = m;
+  twice.face_properties.add("region", gfx::ScalarType::int8);
+  twice.face_properties.bytes.assign(twice.face_count() * twice.face_properties.stride, 0);
+  refused(twice, "region appears twice");
+  gfx::Mesh own = m;
+  own.vertex_properties.properties[3].name = "quality";
+  refused(own, "quality is written from the mesh's own field");
+  gfx::Mesh moved = m;
+  moved.vertex_properties.properties[1].offset = 2;
+  refused(moved, "ny is at offset 2, not 4");
+  gfx::Mesh spaced = m;
+  spaced.face_properties.properties[0].name = "my region";
+  refused(spaced, "has a space");
+  gfx::Mesh q = m;
+  q.quality.pop_back();
+  refused(q, "quality holds");
+}
+
 TEST_CASE("api: bad files and bad arrays throw the documented errors", "[api]") {
   TempDir dir;
   try {
