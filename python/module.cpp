@@ -80,11 +80,92 @@ std::vector<uint8_t> read_colors(const py::handle& h, std::size_t vertices, cons
   return out;
 }
 
-gfx::Mesh read_mesh(const py::handle& vertices, const py::handle& faces, const py::handle& colors) {
+// The numpy dtype of each scalar type, in ScalarType's order.
+const char* const kDtypes[] = {"int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+
+gfx::ScalarType scalar_type_of(const py::array& a, const std::string& name) {
+  const char kind = a.dtype().kind();
+  const auto size = a.dtype().itemsize();
+  using T = gfx::ScalarType;
+  if (kind == 'i' && size == 1) return T::int8;
+  if (kind == 'u' && size == 1) return T::uint8;
+  if (kind == 'i' && size == 2) return T::int16;
+  if (kind == 'u' && size == 2) return T::uint16;
+  if (kind == 'i' && size == 4) return T::int32;
+  if (kind == 'u' && size == 4) return T::uint32;
+  if (kind == 'f' && size == 4) return T::float32;
+  if (kind == 'f' && size == 8) return T::float64;
+  bad(name + ": expected a PLY scalar dtype (int8, uint8, int16, uint16, int32, uint32, float32, float64), got " +
+      std::string(py::str(a.dtype())));
+}
+
+// None, or a dict {name: (items,) array} -> one record per item, the properties in the dict's
+// order, each value in its array's type (native byte order).
+gfx::PropertyBlock read_properties(const py::handle& h, std::size_t items, const std::string& name) {
+  gfx::PropertyBlock b;
+  if (h.is_none()) return b;
+  if (!py::isinstance<py::dict>(h)) bad(name + ": expected a dict of numpy arrays (name -> one value per item)");
+  std::vector<py::array> columns;
+  for (const auto& [key, value] : py::reinterpret_borrow<py::dict>(h)) {
+    if (!py::isinstance<py::str>(key)) bad(name + ": property names must be strings");
+    const std::string prop = key.cast<std::string>();
+    const std::string what = name + "['" + prop + "']";
+    const py::array a = as_array(value, what);
+    if (a.ndim() != 1 || static_cast<std::size_t>(a.shape(0)) != items)
+      bad(what + ": expected shape (" + std::to_string(items) + ",), one value per item, got " + shape_text(a));
+    const gfx::ScalarType t = scalar_type_of(a, what);
+    b.add(prop, t);
+    columns.push_back(py::module_::import("numpy").attr("ascontiguousarray")(a, kDtypes[static_cast<int>(t)]));
+  }
+  b.bytes.resize(items * b.stride);
+  for (std::size_t p = 0; p < columns.size(); ++p) {
+    const std::size_t size = gfx::scalar_size(b.properties[p].type), offset = b.properties[p].offset;
+    const auto* from = static_cast<const uint8_t*>(columns[p].data());
+    for (std::size_t i = 0; i < items; ++i) std::memcpy(&b.bytes[i * b.stride + offset], from + i * size, size);
+  }
+  return b;
+}
+
+// One record per item -> {name: (items,) array}, in the block's order (copied out of the records).
+py::dict properties_dict(const gfx::PropertyBlock& b) {
+  py::dict d;
+  const std::size_t items = b.items();
+  for (const gfx::Property& p : b.properties) {
+    const std::size_t size = gfx::scalar_size(p.type);
+    const py::dtype type{std::string(kDtypes[static_cast<int>(p.type)])};
+    py::array a(type, std::vector<py::ssize_t>{static_cast<py::ssize_t>(items)});
+    auto* to = static_cast<uint8_t*>(a.mutable_data());
+    for (std::size_t i = 0; i < items; ++i) std::memcpy(to + i * size, &b.bytes[i * b.stride + p.offset], size);
+    d[py::str(p.name)] = a;
+  }
+  return d;
+}
+
+// None, or (n,) floating point -> float per vertex.
+std::vector<float> read_quality(const py::handle& h, std::size_t vertices) {
+  if (h.is_none()) return {};
+  const py::array a = as_array(h, "quality");
+  if (a.ndim() != 1 || static_cast<std::size_t>(a.shape(0)) != vertices)
+    bad("quality: expected shape (" + std::to_string(vertices) + ",), one per vertex, got " + shape_text(a));
+  if (a.dtype().kind() != 'f') bad("quality: expected a float array, got dtype " + std::string(py::str(a.dtype())));
+  auto d = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(a);
+  return std::vector<float>(d.data(), d.data() + d.size());
+}
+
+// The optional per-vertex and per-face values beyond positions, faces and colour.
+struct Extras {
+  py::handle quality = py::none(), vertex_properties = py::none(), face_properties = py::none();
+};
+
+gfx::Mesh read_mesh(const py::handle& vertices, const py::handle& faces, const py::handle& colors,
+                    const Extras& extras = {}) {
   gfx::Mesh m;
   m.positions = read_vertices(vertices, "vertices");
   m.triangles = read_faces(faces, m.vertex_count(), "faces");
   m.colors = read_colors(colors, m.vertex_count(), "colors");
+  m.quality = read_quality(extras.quality, m.vertex_count());
+  m.vertex_properties = read_properties(extras.vertex_properties, m.vertex_count(), "vertex_properties");
+  m.face_properties = read_properties(extras.face_properties, m.face_count(), "face_properties");
   return m;
 }
 
@@ -102,6 +183,9 @@ py::dict mesh_dict(gfx::Mesh&& m) {
   d["vertices"] = give(std::move(m.positions), {nv, 3});
   d["faces"] = give(std::move(m.triangles), {nf, 3});
   d["colors"] = m.colors.empty() ? py::object(py::none()) : py::object(give(std::move(m.colors), {nv, 4}));
+  d["quality"] = m.quality.empty() ? py::object(py::none()) : py::object(give(std::move(m.quality), {nv}));
+  d["vertex_properties"] = properties_dict(m.vertex_properties);
+  d["face_properties"] = properties_dict(m.face_properties);
   return d;
 }
 
@@ -215,8 +299,9 @@ PYBIND11_MODULE(_gravifix, m) {
   }, py::arg("path"));
 
   m.def("write_ply", [](const std::filesystem::path& path, const py::handle& vertices, const py::handle& faces,
-                        const py::handle& colors, const py::handle& orig_index) {
-    gfx::Mesh mesh = read_mesh(vertices, faces, colors);
+                        const py::handle& colors, const py::handle& orig_index, const py::handle& quality,
+                        const py::handle& vertex_properties, const py::handle& face_properties) {
+    gfx::Mesh mesh = read_mesh(vertices, faces, colors, Extras{quality, vertex_properties, face_properties});
     std::vector<uint32_t> orig;
     if (!orig_index.is_none()) {
       const py::array a = as_array(orig_index, "orig_index");
@@ -232,7 +317,8 @@ PYBIND11_MODULE(_gravifix, m) {
     py::gil_scoped_release free;
     gfx::write_ply(path.string(), mesh, orig_index.is_none() ? nullptr : &orig);
   }, py::arg("path"), py::arg("vertices"), py::arg("faces"), py::arg("colors") = py::none(),
-     py::arg("orig_index") = py::none());
+     py::arg("orig_index") = py::none(), py::arg("quality") = py::none(), py::arg("vertex_properties") = py::none(),
+     py::arg("face_properties") = py::none());
 
   m.def("diagnose_file", [](const std::string& path, bool intersections) {
     gfx::Diagnosis d;
@@ -254,8 +340,9 @@ PYBIND11_MODULE(_gravifix, m) {
   }, py::arg("vertices"), py::arg("faces"), py::arg("intersections") = false);
 
   m.def("clean", [](const py::handle& vertices, const py::handle& faces, const py::handle& colors,
-                    uint32_t max_iterations, double join_tolerance_edges, bool refine) {
-    gfx::Mesh mesh = read_mesh(vertices, faces, colors);
+                    uint32_t max_iterations, double join_tolerance_edges, bool refine, const py::handle& quality,
+                    const py::handle& vertex_properties, const py::handle& face_properties) {
+    gfx::Mesh mesh = read_mesh(vertices, faces, colors, Extras{quality, vertex_properties, face_properties});
     gfx::CleanOptions o;
     o.max_iterations = max_iterations;
     o.join_tolerance_edges = join_tolerance_edges;
@@ -275,13 +362,16 @@ PYBIND11_MODULE(_gravifix, m) {
     log["filled"] = give(std::move(r.mesh.filled), {nf});
     log["original_vertex"] = give(std::move(r.original_vertex), {nv});
     py::dict out = mesh_dict(std::move(r.mesh));
+    for (const char* k : {"quality", "vertex_properties", "face_properties"}) log[k] = out[k];
     return py::make_tuple(out["vertices"], out["faces"], out["colors"], log);
   }, py::arg("vertices"), py::arg("faces"), py::arg("colors") = py::none(), py::arg("max_iterations") = 10,
-     py::arg("join_tolerance_edges") = 0.25, py::arg("refine") = true);
+     py::arg("join_tolerance_edges") = 0.25, py::arg("refine") = true, py::arg("quality") = py::none(),
+     py::arg("vertex_properties") = py::none(), py::arg("face_properties") = py::none());
 
   m.def("simplify", [](const py::handle& vertices, const py::handle& faces, const std::vector<uint64_t>& targets,
-                       const py::handle& colors, bool measure_error) {
-    gfx::Mesh mesh = read_mesh(vertices, faces, colors);
+                       const py::handle& colors, bool measure_error, const py::handle& quality,
+                       const py::handle& vertex_properties, const py::handle& face_properties) {
+    gfx::Mesh mesh = read_mesh(vertices, faces, colors, Extras{quality, vertex_properties, face_properties});
     gfx::SimplifyOptions o;
     o.targets = targets;
     o.measure_error = measure_error;
@@ -307,7 +397,8 @@ PYBIND11_MODULE(_gravifix, m) {
     }
     return out;
   }, py::arg("vertices"), py::arg("faces"), py::arg("targets"), py::arg("colors") = py::none(),
-     py::arg("measure_error") = true);
+     py::arg("measure_error") = true, py::arg("quality") = py::none(), py::arg("vertex_properties") = py::none(),
+     py::arg("face_properties") = py::none());
 
   m.def("run", [](const std::string& path, const std::string& out_dir, uint64_t memory_budget, unsigned threads,
                   const std::vector<uint64_t>& targets, uint64_t min_vertices, uint32_t max_iterations,

@@ -1,7 +1,11 @@
 """gravifix: clean and simplify 3D scans of archaeological fragments.
 
 Meshes are numpy arrays: ``vertices`` (n, 3) float32/float64 in the scan's units, ``faces`` (m, 3)
-integer vertex indices (counter-clockwise), ``colors`` None or (n, 3)/(n, 4) uint8. Results own
+integer vertex indices (counter-clockwise), ``colors`` None or (n, 3)/(n, 4) uint8, ``quality``
+None or (n,) float, ``vertex_properties`` / ``face_properties`` None or a dict of the other scalar
+properties (normals ``nx ny nz``, ``confidence``, texture coordinates, custom fields: name -> (n,)
+or (m,) array of a PLY type, int8..uint32, float32, float64), kept bit for bit by read_ply,
+write_ply, clean and simplify (docs/attributes.md; the property arrays are copied). Results own
 the library's arrays (no copy); inputs are copied once into the library's layout. The GIL is
 released while gravifix works, so other Python threads run. Bad arrays raise ValueError; a bad
 file raises PlyError / IoError (both InputError, a RuntimeError), with the C++ library's messages.
@@ -27,28 +31,36 @@ def diagnose(path, intersections=False, *, faces=None):
     return _gravifix.diagnose_file(str(path), intersections)
 
 
-def clean(vertices, faces, colors=None, *, max_iterations=10, join_tolerance_edges=0.25, refine=True):
+def clean(vertices, faces, colors=None, *, max_iterations=10, join_tolerance_edges=0.25, refine=True,
+          quality=None, vertex_properties=None, face_properties=None):
     """Repairs a mesh as ``gravifix clean`` does; returns (vertices, faces, colors, log).
 
     ``log`` is a dict: ``success``, ``remaining`` (what still fails), ``status`` (the status
     string), ``text`` (the log gravifix clean writes), ``details`` (the JSON log as a dict),
     ``filled`` (per face, 1 on faces made by filling) and ``original_vertex`` (per vertex, its
-    input index, 4294967295 for a vertex made by filling)."""
-    v, f, c, log = _gravifix.clean(vertices, faces, colors, max_iterations, join_tolerance_edges, refine)
+    input index, 4294967295 for a vertex made by filling), and the clean mesh's ``quality``,
+    ``vertex_properties`` and ``face_properties`` (input vertices and faces keep their values;
+    what cleaning made follows docs/attributes.md)."""
+    v, f, c, log = _gravifix.clean(vertices, faces, colors, max_iterations, join_tolerance_edges, refine,
+                                   quality, vertex_properties, face_properties)
     log["details"] = json.loads(log.pop("json"))
     return v, f, c, log
 
 
-def simplify(vertices, faces, targets, colors=None, *, measure_error=True):
+def simplify(vertices, faces, targets, colors=None, *, measure_error=True, quality=None, vertex_properties=None,
+             face_properties=None):
     """Nested levels, finest first, the ones ``gravifix simplify`` writes for this mesh.
 
-    Each level is a dict with ``vertices``, ``faces``, ``colors`` and ``orig_index`` (per level
+    Each level is a dict with ``vertices``, ``faces``, ``colors``, ``quality``,
+    ``vertex_properties`` (each level vertex its input vertex's values), ``face_properties`` (a
+    face its input face's while its corners are that face's, else 0s) and ``orig_index`` (per level
     vertex, its index in the input), ``target``, ``name`` ("100K"), ``reached``, ``repaired``,
     ``clean``, ``max_error_percent`` / ``mean_error_percent`` (of the input's diagonal; None
     with measure_error=False) and ``log``. Targets at or above the vertex count are skipped."""
     if isinstance(targets, int):
         targets = [targets]
-    return _gravifix.simplify(vertices, faces, [int(t) for t in targets], colors, measure_error)
+    return _gravifix.simplify(vertices, faces, [int(t) for t in targets], colors, measure_error, quality,
+                              vertex_properties, face_properties)
 
 
 _SIZE = re.compile(r"^\s*(\d+(?:\.\d+)?)\s*([KMG]?)i?B?\s*$", re.IGNORECASE)

@@ -195,3 +195,79 @@ def test_run_cancel_and_callback_errors(tmp_path, sample):
         gravifix.run(sample, tmp_path / "boom", progress=boom)
     with pytest.raises(ValueError, match="not a size"):
         gravifix.run(sample, tmp_path / "x", memory_budget="lots")
+
+
+def bump_grid(n):
+    v, f = grid(n)
+    r2 = (v[:, 0] - n / 2) ** 2 + (v[:, 1] - n / 2) ** 2
+    v[:, 2] = 0.2 * n * np.exp(-r2 / (n * n / 10))
+    return v, f
+
+
+def properties(v, f):
+    """Vertex and face properties of several PLY types, each value naming its item."""
+    nv, nf = len(v), len(f)
+    normals = np.zeros((nv, 3), np.float32)
+    normals[:, 2] = 1
+    vp = {"nx": normals[:, 0], "ny": normals[:, 1], "nz": normals[:, 2],  # non-contiguous columns
+          "confidence": 1.0 / (1.0 + np.arange(nv, dtype=np.float64)),
+          "segment": (np.arange(nv) + 7).astype(">u2"),  # big-endian input: stored as the value
+          "flag": (np.arange(nv) % 3).astype(np.int8)}
+    fp = {"region": (np.arange(nf) - 300).astype(np.int16), "weight": 0.25 * (1 + np.arange(nf, dtype=np.float32))}
+    return vp, fp
+
+
+def test_properties_round_trip_clean_and_simplify(tmp_path):
+    v, f = bump_grid(40)
+    vp, fp = properties(v, f)
+    quality = np.linspace(0, 1, len(v))
+    out = tmp_path / "p.ply"
+    gravifix.write_ply(out, v, f, quality=quality, vertex_properties=vp, face_properties=fp)
+    back = gravifix.read_ply(out)
+    assert list(back["vertex_properties"]) == list(vp)
+    for k, a in vp.items():
+        got = back["vertex_properties"][k]
+        assert got.dtype == a.dtype.newbyteorder("=") and np.array_equal(got, a), k
+    assert list(back["face_properties"]) == list(fp)
+    for k, a in fp.items():
+        assert back["face_properties"][k].dtype == a.dtype and np.array_equal(back["face_properties"][k], a), k
+    assert back["quality"].dtype == np.float32 and np.array_equal(back["quality"], quality.astype(np.float32))
+
+    # clean: each vertex keeps its input vertex's values (a grid needs no repair).
+    cv, cf, _, log = gravifix.clean(v, f, quality=quality, vertex_properties=vp, face_properties=fp)
+    o = log["original_vertex"]
+    for k, a in vp.items():
+        assert np.array_equal(log["vertex_properties"][k], a[o]), k
+    src = np.rint(log["face_properties"]["weight"] / 0.25).astype(np.int64) - 1
+    assert len(cf) == len(f) and (src >= 0).all()
+    assert np.array_equal(np.sort(o[cf], axis=1), np.sort(f[src], axis=1))
+    assert np.array_equal(log["face_properties"]["region"], fp["region"][src])
+
+    # simplify: level vertices carry their input vertex's values; a face keeps its record while its
+    # corners are its input face's, else 0s.
+    levels = gravifix.simplify(v, f, [400], measure_error=False, vertex_properties=vp, face_properties=fp)
+    lv = levels[0]
+    oi = lv["orig_index"]
+    for k, a in vp.items():
+        assert np.array_equal(lv["vertex_properties"][k], a[oi]), k
+    w = lv["face_properties"]["weight"]
+    kept = w != 0
+    assert 0 < kept.sum() < len(w)
+    src = np.rint(w[kept] / 0.25).astype(np.int64) - 1
+    assert np.array_equal(np.sort(oi[lv["faces"][kept]], axis=1), np.sort(f[src], axis=1))
+    assert np.array_equal(lv["face_properties"]["region"][kept], fp["region"][src])
+    assert (lv["face_properties"]["region"][~kept] == 0).all()
+
+
+def test_bad_properties_raise_value_error():
+    v, f = grid(3)
+    with pytest.raises(ValueError, match=r"vertex_properties\['c'\]: expected shape \(16,\)"):
+        gravifix.clean(v, f, vertex_properties={"c": np.zeros(5, np.float32)})
+    with pytest.raises(ValueError, match="PLY scalar dtype"):
+        gravifix.clean(v, f, vertex_properties={"c": np.zeros(16, np.int64)})
+    with pytest.raises(ValueError, match="dict"):
+        gravifix.clean(v, f, face_properties=[1, 2])
+    with pytest.raises(ValueError, match="quality is written from the mesh's own field"):
+        gravifix.clean(v, f, vertex_properties={"quality": np.zeros(16, np.float32)})
+    with pytest.raises(ValueError, match="quality: expected shape"):
+        gravifix.clean(v, f, quality=np.zeros(3))
