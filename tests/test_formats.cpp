@@ -18,6 +18,7 @@
 
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
+#include "mesh/vertex_normals.hpp"
 #include "sample/scan_sample.hpp"
 #include "sample/mesh_exports.hpp"
 #include "simplify/qem_simplify.hpp"
@@ -294,6 +295,55 @@ TEST_CASE("formats: OBJ forms: colour, w, v/vt/vn corners, negative indices, pol
     const gravifix::PlyData late = gravifix::read_ply(p4);
     CHECK(late.mesh.double_precision);
     CHECK(late.mesh.positions == std::vector<double>{0.1, 0, 0, 1, 0.3, 0, 0, 1, 4123456.789});
+  }
+}
+
+TEST_CASE("formats: OBJ normals: vn read as nx ny nz per vertex", "[formats][attributes]") {
+  gftest::TempDir dir;
+  auto normal = [](const gravifix::PlyData& d, std::size_t v) {
+    const gravifix::NormalFields nf = gravifix::normal_fields(d.mesh.attributes);
+    REQUIRE(nf.present());
+    std::array<float, 3> n;
+    for (int a = 0; a < 3; ++a) n[a] = float(gravifix::get_value(d.mesh.attributes, d.mesh.attributes.of(v), nf.axis[a]));
+    return n;
+  };
+  SECTION("one normal per position: its floats as written; several: their unit mean; none: 0 0 0") {
+    const std::string path = dir.file("n.obj");
+    gftest::write_bytes(path,
+                        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 5 5 5\nvt 0.5 0.5\n"
+                        "vn 0.1 0.2 0.97467943\nvn 0 0 1\nvn 1 0 0\nvn 0 0 1\n"
+                        "f 1//1 2//2 3//4\n"     // vn 2 and 4 are the same value: vertex 2 has one normal
+                        "f 1//1 3//2 4//3\n"     // vertex 3 named vn 4 and vn 2 (one value); 4: vn 3
+                        "f 2/1/3 3/1 5\n");      // vertex 2 now also vn 3: two values; 5 none
+    const gravifix::PlyData d = gravifix::read_ply(path);
+    REQUIRE(d.mesh.vertex_count() == 5);
+    CHECK(normal(d, 0) == std::array<float, 3>{0.1f, 0.2f, 0.97467943f});
+    const float h = float(1 / std::sqrt(2.0));
+    CHECK(normal(d, 1) == std::array<float, 3>{h, 0, h});  // (0 0 1 + 1 0 0) / |..|
+    CHECK(normal(d, 2) == std::array<float, 3>{0, 0, 1});
+    CHECK(normal(d, 3) == std::array<float, 3>{1, 0, 0});
+    CHECK(normal(d, 4) == std::array<float, 3>{0, 0, 0});
+    const gravifix::PlyElement* v = d.header.element("vertex");
+    REQUIRE(v);
+    CHECK(v->find("texture_u") > v->find("nz"));  // x y z [colour] nx ny nz [texture_u texture_v]
+  }
+  SECTION("an OBJ written from a PLY with normals reads back the PLY's bytes") {
+    IndexedMesh m = sample(20000);
+    gravifix::add_normal_attributes(m);
+    gravifix::recompute_normals(m);
+    const Files f = write_all(dir, m);
+    const gravifix::PlyData ply = gravifix::read_ply(f.ply), obj = gravifix::read_ply(f.obj);
+    REQUIRE(obj.mesh.attributes.same_layout(ply.mesh.attributes));
+    CHECK(obj.mesh.attributes.bytes == ply.mesh.attributes.bytes);
+    CHECK(obj.mesh.positions == ply.mesh.positions);
+    CHECK(obj.mesh.triangles == ply.mesh.triangles);
+  }
+  SECTION("a normal that is not a number names the line") {
+    const std::string path = dir.file("badn.obj");
+    gftest::write_bytes(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 x 1\nf 1//1 2//1 3//1\n");
+    CHECK_THAT(read_error(dir, path), Contains("badn.obj: line 4: normal value \"x\" is not a number"));
+    gftest::write_bytes(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//z 3//1\n");
+    CHECK_THAT(read_error(dir, path), Contains("badn.obj: line 5: face corner \"2//z\" has a normal index that is not a number"));
   }
 }
 

@@ -109,6 +109,13 @@ void write_obj(const std::string& path, const IndexedMesh& mesh, const ObjExport
     if (colors)
       for (int a = 0; a < 3; ++a) out.number(mesh.colors[4 * v + a] / 255.0f), out.text(a < 2 ? " " : "\n");
   }
+  const NormalFields nf = normal_fields(mesh.attributes);
+  const bool normals = options.normals && nf.present();
+  for (std::size_t v = 0; normals && v < mesh.vertex_count(); ++v) {
+    out.text("vn ");
+    for (int a = 0; a < 3; ++a)
+      out.number(static_cast<float>(get_value(mesh.attributes, mesh.attributes.of(v), nf.axis[a]))), out.text(a < 2 ? " " : "\n");
+  }
   const long long nv = static_cast<long long>(mesh.vertex_count());
   for (std::size_t f = 0; f < mesh.face_count(); ++f) {
     out.text("f");
@@ -116,6 +123,7 @@ void write_obj(const std::string& path, const IndexedMesh& mesh, const ObjExport
       out.text(" ");
       const long long i = mesh.triangles[3 * f + k];
       out.integer(options.relative_indices ? i - nv : i + 1);
+      if (normals) out.text("//"), out.integer(options.relative_indices ? i - nv : i + 1);
     }
     out.text("\n");
   }

@@ -16,6 +16,7 @@ void write_stl_ascii(const std::string& path, const IndexedMesh& mesh);
 struct ObjExportOptions {
   bool colors = true;          // "v x y z r g b" (0..1) when the mesh has colour
   bool relative_indices = false;  // negative (relative) face indices instead of 1-based ones
+  bool normals = true;         // one "vn" per vertex and "f a//a ..." when the mesh has nx ny nz
 };
 /// Wavefront OBJ: "v" lines in vertex order, "f a b c" per triangle.
 void write_obj(const std::string& path, const IndexedMesh& mesh, const ObjExportOptions& options = {});

@@ -48,7 +48,8 @@ struct ConvertStats {
   uint64_t welded = 0;            // STL corners that became an existing vertex
   uint64_t seam_copies = 0;       // OBJ vertices added at texture seams
   uint64_t large_polygons = 0;    // OBJ polygons of more than 255 corners, fanned here
-  bool texture_coordinates = false, colors = false;
+  uint64_t normals_blended = 0;   // OBJ vertices whose corners name different normals (given their mean)
+  bool texture_coordinates = false, colors = false, normals = false;
 };
 
 /// Streams the STL or OBJ `path` into a binary PLY at `ply_path` (written under a temporary name

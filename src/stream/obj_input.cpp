@@ -1,4 +1,4 @@
-// Wavefront OBJ into a binary PLY spill: positions, the colour extension, faces, texture
+// Wavefront OBJ into a binary PLY spill: positions, the colour extension, faces, normals, texture
 // coordinates split at seams (mesh_formats.hpp).
 #include <unistd.h>
 
@@ -67,10 +67,15 @@ struct ObjData {
   float max_colour = 0;
   uint64_t expected_vertices = 0;  // `v` lines, counted before parsing to size the arrays
   std::vector<float> uv;      // 2 per `vt`
+  std::vector<float> vn;      // 3 per `vn`
   uint64_t face_records = 0;  // records in the side file
   bool alpha = false;
   bool any_vt_corner = false;
+  bool any_vn_corner = false;
 };
+
+// A side file record: the corner count n, then n corners of these three indices (kNone: none).
+constexpr std::size_t kCornerFields = 3;  // vertex, texture coordinate, normal
 
 // 10^k for the exponents a double can hold, so the resolution of a token costs a lookup.
 double power_of_ten(int k) {
@@ -165,32 +170,36 @@ bool resolve_index(std::string_view tok, uint64_t count, uint32_t& out) {
   return true;
 }
 
-// One `f` line into the side file: n, then n (vertex, texture coordinate) pairs.
+// One `f` line into the side file: n, then n (vertex, texture coordinate, normal) triples.
 void read_face(std::string_view rest, ObjData& d, BufferedFile& side, const ConvertOptions& opt,
                std::vector<uint32_t>& corners, const std::function<void(const std::string&)>& fail) {
-  const uint64_t nv = d.xyz.size(), nvt = d.uv.size() / 2;
+  const uint64_t nv = d.xyz.size(), nvt = d.uv.size() / 2, nvn = d.vn.size() / 3;
   corners.clear();
   for (std::string_view tok = spill::next_token(rest); !tok.empty(); tok = spill::next_token(rest)) {
     const std::size_t s1 = tok.find('/');
     const std::string_view vs = tok.substr(0, s1);
-    std::string_view ts;
+    std::string_view ts, ns;
     if (s1 != std::string_view::npos) {
       const std::size_t s2 = tok.find('/', s1 + 1);
       ts = tok.substr(s1 + 1, s2 == std::string_view::npos ? std::string_view::npos : s2 - s1 - 1);
+      if (s2 != std::string_view::npos) ns = tok.substr(s2 + 1);
     }
-    uint32_t v = kNone, t = kNone;
+    uint32_t v = kNone, t = kNone, n = kNone;
     if (!resolve_index(vs, nv, v)) fail("face corner " + spill::quoted(tok) + " is not v, v/vt, v//vn or v/vt/vn");
     if (!ts.empty() && !resolve_index(ts, nvt, t))
       fail("face corner " + spill::quoted(tok) + " has a texture index that is not a number");
+    if (!ns.empty() && !resolve_index(ns, nvn, n))
+      fail("face corner " + spill::quoted(tok) + " has a normal index that is not a number");
     if (opt.strict_indices && (v == kNone || v >= nv))
       fail("face corner " + spill::quoted(tok) + " refers to a vertex out of the " + std::to_string(nv) +
            " defined so far");
-    if (corners.size() >= 2 * kMaxCorners) fail("a face with more than " + std::to_string(kMaxCorners) + " corners");
-    corners.push_back(v);
-    corners.push_back(t);
+    if (corners.size() >= kCornerFields * kMaxCorners)
+      fail("a face with more than " + std::to_string(kMaxCorners) + " corners");
+    corners.insert(corners.end(), {v, t, n});
     d.any_vt_corner = d.any_vt_corner || !ts.empty();
+    d.any_vn_corner = d.any_vn_corner || !ns.empty();
   }
-  side.write_value(static_cast<uint32_t>(corners.size() / 2));
+  side.write_value(static_cast<uint32_t>(corners.size() / kCornerFields));
   side.write(corners.data(), corners.size() * sizeof(uint32_t));
   ++d.face_records;
 }
@@ -242,8 +251,14 @@ ObjData parse(const MappedFile& f, const std::string& path, BufferedFile& side, 
       if (!spill::parse_number(u, uv[0]) || (!v.empty() && !spill::parse_number(v, uv[1])))
         fail("texture coordinate " + spill::quoted(u) + " " + spill::quoted(v) + " is not a number");
       d.uv.insert(d.uv.end(), uv, uv + 2);
+    } else if (key == "vn") {
+      float n[3];
+      for (float& c : n)
+        if (const std::string_view tok = spill::next_token(rest); !spill::parse_number(tok, c))
+          fail("normal value " + spill::quoted(tok) + " is not a number");
+      d.vn.insert(d.vn.end(), n, n + 3);
     }
-    // Anything else (vn, vp, o, g, s, usemtl, mtllib, l, p, curves, comments) is not geometry we keep.
+    // Anything else (vp, o, g, s, usemtl, mtllib, l, p, curves, comments) is not geometry we keep.
   }
   if (d.xyz.size() >= kNone) throw InputError(path + ": more than 4294967294 vertices");
   stats.input_vertices = d.xyz.size();
@@ -285,7 +300,7 @@ void for_each_record(const std::string& side_path, uint64_t records, Fn&& fn) {
   for (uint64_t r = 0; r < records; ++r) {
     uint32_t n = 0;
     if (!in.read_value(n)) throw IoError(side_path + ": the side file of faces is shorter than written");
-    c.resize(2 * std::size_t(n));
+    c.resize(kCornerFields * std::size_t(n));
     if (n && !in.read(c.data(), c.size() * sizeof(uint32_t)))
       throw IoError(side_path + ": the side file of faces is shorter than written");
     fn(c.data(), n);
@@ -301,7 +316,7 @@ Seams find_seams(const ObjData& d, const std::string& side_path) {
   s.seam.assign(nv, 0);
   for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
     for (uint32_t k = 0; k < n; ++k) {
-      const uint32_t v = c[2 * k], t = valid_vt(c[2 * k + 1], nvt);
+      const uint32_t v = c[kCornerFields * k], t = valid_vt(c[kCornerFields * k + 1], nvt);
       if (v >= nv || t == kNone) continue;
       if (s.vt_of[v] == kNone) s.vt_of[v] = t;
       else if (s.vt_of[v] != t && uv_bits(d.uv, s.vt_of[v]) != uv_bits(d.uv, t)) s.seam[v] = 1;
@@ -309,7 +324,7 @@ Seams find_seams(const ObjData& d, const std::string& side_path) {
   });
   for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
     for (uint32_t k = 0; k < n; ++k) {
-      const uint32_t v = c[2 * k], t = valid_vt(c[2 * k + 1], nvt);
+      const uint32_t v = c[kCornerFields * k], t = valid_vt(c[kCornerFields * k + 1], nvt);
       if (v >= nv || t == kNone || !s.seam[v] || uv_bits(d.uv, t) == uv_bits(d.uv, s.vt_of[v])) continue;
       auto [it, inserted] = s.copy_of.try_emplace(CornerKey{v, uv_bits(d.uv, t)}, kNone);
       if (!inserted) continue;
@@ -320,6 +335,56 @@ Seams find_seams(const ObjData& d, const std::string& side_path) {
     }
   });
   return s;
+}
+
+// Each vertex's normal from the `vn` its corners name: that normal's floats as the file gives
+// them when every corner names the same value (the usual per-vertex normal: a measurement, kept
+// as it is); the unit-length mean of its corners' normals when they differ (a flat-shaded or
+// creased file: counted in `blended`); 0 0 0 when no corner names one.
+struct Normals {
+  std::vector<float> n;  // 3 per vertex
+  uint64_t blended = 0;
+};
+
+Normals vertex_normals(const ObjData& d, const std::string& side_path) {
+  const std::size_t nv = d.xyz.size(), nvn = d.vn.size() / 3;
+  Normals out;
+  out.n.assign(3 * nv, 0.0f);
+  std::vector<uint32_t> first(nv, kNone);
+  std::vector<uint8_t> several(nv, 0);
+  std::vector<double> sum;  // 3 per vertex, only once some vertex has several
+  auto same = [&](uint32_t a, uint32_t b) { return std::memcmp(&d.vn[3 * std::size_t(a)], &d.vn[3 * std::size_t(b)], 12) == 0; };
+  for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
+    for (uint32_t k = 0; k < n; ++k) {
+      const uint32_t v = c[kCornerFields * k], t = c[kCornerFields * k + 2];
+      if (v >= nv || t >= nvn) continue;
+      if (first[v] == kNone) first[v] = t;
+      else if (!several[v] && first[v] != t && !same(first[v], t)) several[v] = 1;
+    }
+  });
+  if (std::find(several.begin(), several.end(), 1) != several.end()) {
+    sum.assign(3 * nv, 0.0);
+    for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
+      for (uint32_t k = 0; k < n; ++k) {
+        const uint32_t v = c[kCornerFields * k], t = c[kCornerFields * k + 2];
+        if (v >= nv || t >= nvn || !several[v]) continue;
+        for (int a = 0; a < 3; ++a) sum[3 * std::size_t(v) + a] += d.vn[3 * std::size_t(t) + a];
+      }
+    });
+  }
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (first[v] == kNone) continue;
+    float* to = &out.n[3 * v];
+    if (!several[v]) {
+      std::memcpy(to, &d.vn[3 * std::size_t(first[v])], 12);
+      continue;
+    }
+    ++out.blended;
+    const double* m = &sum[3 * v];
+    const double len = std::sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]);
+    for (int a = 0; a < 3; ++a) to[a] = len > 0 && std::isfinite(len) ? static_cast<float>(m[a] / len) : 0.0f;
+  }
+  return out;
 }
 
 uint32_t corner_vertex(const Seams& s, const ObjData& d, uint32_t v, uint32_t t) {
@@ -333,8 +398,8 @@ uint32_t corner_vertex(const Seams& s, const ObjData& d, uint32_t v, uint32_t t)
   return v;
 }
 
-void write_spill(const ObjData& d, const Seams& s, const std::string& path, const std::string& side_path,
-                 const std::string& ply_path, ConvertStats& stats) {
+void write_spill(const ObjData& d, const Seams& s, const Normals& normals, const std::string& path,
+                 const std::string& side_path, const std::string& ply_path, ConvertStats& stats) {
   const std::size_t nv = d.xyz.size();
   spill::VertexLayout layout;
   layout.count = nv + s.copy_source.size();
@@ -342,6 +407,7 @@ void write_spill(const ObjData& d, const Seams& s, const std::string& path, cons
   layout.colors = !d.rgba.empty();
   layout.alpha = d.alpha;
   layout.texture = d.any_vt_corner && !d.uv.empty();
+  layout.normals = !normals.n.empty();
   uint64_t faces = 0;
   for_each_record(side_path, d.face_records, [&](const uint32_t*, uint32_t n) {
     faces += n > 255 ? n - 2 : 1;
@@ -362,7 +428,7 @@ void write_spill(const ObjData& d, const Seams& s, const std::string& path, cons
       if (layout.texture && t != kNone) uv[0] = d.uv[2 * std::size_t(t)], uv[1] = d.uv[2 * std::size_t(t) + 1];
       double p[3];
       d.xyz.get(v, p);
-      spill::write_vertex(out, layout, p, rgba, uv);
+      spill::write_vertex(out, layout, p, rgba, uv, layout.normals ? &normals.n[3 * v] : nullptr);
     };
     for (std::size_t v = 0; v < nv; ++v) vertex(v, s.vt_of.empty() ? kNone : s.vt_of[v]);
     for (std::size_t c = 0; c < s.copy_source.size(); ++c) vertex(s.copy_source[c], s.copy_vt[c]);
@@ -370,7 +436,7 @@ void write_spill(const ObjData& d, const Seams& s, const std::string& path, cons
     for_each_record(side_path, d.face_records, [&](const uint32_t* c, uint32_t n) {
       idx.resize(n);
       for (uint32_t k = 0; k < n; ++k) {
-        const uint32_t v = corner_vertex(s, d, c[2 * k], c[2 * k + 1]);
+        const uint32_t v = corner_vertex(s, d, c[kCornerFields * k], c[kCornerFields * k + 1]);
         idx[k] = v == kNone ? -1 : static_cast<int32_t>(v);
       }
       if (n <= 255) return spill::write_face(out, idx.data(), static_cast<uint8_t>(n));
@@ -386,6 +452,8 @@ void write_spill(const ObjData& d, const Seams& s, const std::string& path, cons
   stats.faces = faces;
   stats.seam_copies = s.copy_source.size();
   stats.texture_coordinates = layout.texture;
+  stats.normals = layout.normals;
+  stats.normals_blended = normals.blended;
   stats.colors = layout.colors;
 }
 
@@ -409,7 +477,9 @@ ConvertStats convert_obj(const MappedFile& f, const std::string& path, const std
   if (d.xyz.size() == 0) throw InputError(path + ": an OBJ with no vertices (no \"v\" line)");
   Seams s;
   if (d.any_vt_corner && !d.uv.empty()) s = find_seams(d, side.path);
-  write_spill(d, s, path, side.path, ply_path, stats);
+  Normals normals;
+  if (d.any_vn_corner && !d.vn.empty()) normals = vertex_normals(d, side.path);
+  write_spill(d, s, normals, path, side.path, ply_path, stats);
   return stats;
 }
 

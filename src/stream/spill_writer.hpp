@@ -106,6 +106,7 @@ struct VertexLayout {
   uint64_t count = 0;
   bool double_precision = false;
   bool colors = false, alpha = false;  // red green blue [alpha] uchar
+  bool normals = false;                // nx ny nz float
   bool texture = false;                // texture_u texture_v float
 };
 
@@ -118,6 +119,7 @@ inline std::string header_text(const VertexLayout& v, uint64_t faces, const std:
   for (const char* c : {"x", "y", "z"}) h += std::string("property ") + t + " " + c + "\n";
   if (v.colors) h += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   if (v.alpha) h += "property uchar alpha\n";
+  if (v.normals) h += "property float nx\nproperty float ny\nproperty float nz\n";
   if (v.texture) h += "property float texture_u\nproperty float texture_v\n";
   h += "element face " + std::to_string(faces) + "\nproperty list uchar int vertex_indices\nend_header\n";
   return h;
@@ -125,7 +127,7 @@ inline std::string header_text(const VertexLayout& v, uint64_t faces, const std:
 
 /// Writes one vertex record of `layout`.
 inline void write_vertex(BufferedFile& out, const VertexLayout& layout, const double p[3], const uint8_t* rgba,
-                         const float* uv) {
+                         const float* uv, const float* normal = nullptr) {
   if (layout.double_precision) {
     out.write(p, 3 * sizeof(double));
   } else {
@@ -133,6 +135,7 @@ inline void write_vertex(BufferedFile& out, const VertexLayout& layout, const do
     out.write(f, sizeof f);
   }
   if (layout.colors) out.write(rgba, layout.alpha ? 4 : 3);
+  if (layout.normals) out.write(normal, 3 * sizeof(float));
   if (layout.texture) out.write(uv, 2 * sizeof(float));
 }
 
