@@ -656,4 +656,17 @@ TEST_CASE("formats: batch over a folder mixing PLY, STL and OBJ", "[formats]") {
   int done = 0;
   while (std::getline(lines, line)) done += line.find(",done,") != std::string::npos;
   CHECK(done == 3);
+  // Each STL / OBJ was converted once, by its diagnose child: the run read that PLY, and wrote what
+  // a run converting for itself writes; the converted files are gone.
+  for (const std::string log : {"out/b/b.log.jsonl", "out/sub/c/c.log.jsonl"})
+    CHECK_THAT(gftest::read_bytes(dir.file(log)), Contains("\"converted\": \"reused\""));
+  CHECK_THAT(gftest::read_bytes(dir.file("out/a/a.log.jsonl")), !Contains("\"converted\""));
+  const Run direct = run_gravifix(dir.path().string(), "run in/sub/c.obj --out direct --targets 1000 --min-vertices 1000",
+                                  tmp.path().string(), scratch);
+  REQUIRE(direct.exit_code == 0);
+  CHECK_THAT(gftest::read_bytes(dir.file("direct/c.log.jsonl")), Contains("\"converted\": \"here\""));
+  for (const std::string f : {"c_clean.ply", "c_1K.ply"})
+    CHECK(gftest::read_bytes(dir.file("direct/" + f)) == gftest::read_bytes(dir.file("out/sub/c/" + f)));
+  for (const auto& e : fs::recursive_directory_iterator(dir.path() / "out"))
+    CHECK(e.path().filename().string().find("converted") == std::string::npos);
 }

@@ -29,6 +29,7 @@
 #include "pipeline/run_lock.hpp"
 #include "report/batch_report.hpp"
 #include "stream/atomic_write.hpp"
+#include "stream/mesh_formats.hpp"
 #include "core/errors.hpp"
 
 namespace gravifix::batch {
@@ -131,6 +132,12 @@ class Batch {
   void settle(std::size_t m, BatchRow row, bool settled, bool all_staged = false);
   int finish(bool nothing_to_do);
   fs::path staging(std::size_t m) const { return work_dir_ / std::to_string(m); }
+  // An STL or OBJ model's binary PLY, converted once by its diagnose child for its run child (beside
+  // the staging folders: not an output); empty for a PLY.
+  std::string converted(std::size_t m) const {
+    if (mesh_format_of(models_[m].rel) == MeshFormat::ply) return {};
+    return (work_dir_ / ("converted-" + std::to_string(m) + ".ply")).string();
+  }
 
   BatchOptions opt_;
   std::string options_;
@@ -259,7 +266,7 @@ bool Batch::diagnose(const std::vector<std::size_t>& todo, std::vector<std::size
   uint64_t bytes = 0;
   for (std::size_t m : todo) {
     tasks.push_back({m, diagnose_memory(models_[m].bytes, opt_.memory_budget),
-                     ChildSpec{diagnose_argv(opt_, models_[m].rel), in_dir_.string(), true, ""}});
+                     ChildSpec{diagnose_argv(opt_, models_[m].rel, converted(m)), in_dir_.string(), true, ""}});
     bytes += models_[m].bytes;
   }
   const std::string others = todo.size() < models_.size() ? " (the others are settled)" : "";
@@ -359,7 +366,10 @@ bool Batch::run_models(const std::vector<std::size_t>& todo) {
                              : memory * 2 > opt_.memory_budget ? cores_
                                                                : std::max(1u, cores_ / opt_.jobs);
     fs::create_directories(staging(m));
-    ChildSpec spec{run_argv(opt_, models_[m].rel, staging(m).string(), memory, threads), in_dir_.string(), false,
+    // Converted by this batch's diagnosis when there was one (a recorded diagnosis: not).
+    std::string from = converted(m);
+    if (!from.empty() && !fs::is_regular_file(from)) from.clear();
+    ChildSpec spec{run_argv(opt_, models_[m].rel, staging(m).string(), from, memory, threads), in_dir_.string(), false,
                    (staging(m) / (models_[m].stem + ".stderr")).string()};
     tasks.push_back({m, memory, std::move(spec)});
     faces += faces_[m];
@@ -416,6 +426,7 @@ void Batch::settle(std::size_t m, BatchRow row, bool settled, bool all_staged) {
   publish_model(models_[m], row, settled, staging(m), all_staged);
   std::error_code ec;
   fs::remove_all(staging(m), ec);
+  if (const std::string c = converted(m); !c.empty()) fs::remove(c, ec);
   final_[m] = std::move(row);
 }
 

@@ -103,12 +103,13 @@ uint64_t header_faces(const BatchRow& row) {
   return row.faces.empty() ? 0 : std::stoull(row.faces);
 }
 
-std::vector<std::string> diagnose_argv(const BatchOptions& o, const std::string& rel) {
-  return {o.gravifix, "diagnose", "--csv", as_operand(rel)};
+std::vector<std::string> diagnose_argv(const BatchOptions& o, const std::string& rel, const std::string& converted) {
+  if (converted.empty()) return {o.gravifix, "diagnose", "--csv", as_operand(rel)};
+  return {o.gravifix, "diagnose", "--csv", "--keep-converted", converted, as_operand(rel)};
 }
 
 std::vector<std::string> run_argv(const BatchOptions& o, const std::string& rel, const std::string& staging,
-                                  uint64_t memory, unsigned threads) {
+                                  const std::string& converted, uint64_t memory, unsigned threads) {
   std::vector<std::string> argv = {o.gravifix, "run", as_operand(rel), "--out", staging,
                                    "--memory-budget", std::to_string(memory), "--threads", std::to_string(threads),
                                    "--targets", targets_text(o.targets), "--min-vertices", std::to_string(o.min_vertices),
@@ -116,6 +117,7 @@ std::vector<std::string> run_argv(const BatchOptions& o, const std::string& rel,
   if (!o.measure_error) argv.push_back("--no-error");
   if (o.cluster_faces) argv.insert(argv.end(), {"--cluster-faces", std::to_string(o.cluster_faces)});
   if (o.report) argv.push_back("--report");
+  if (!converted.empty()) argv.insert(argv.end(), {"--converted", converted});
   return argv;
 }
 

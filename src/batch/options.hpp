@@ -82,8 +82,13 @@ uint64_t header_faces(const BatchRow& row);
 
 /// `gravifix diagnose --csv REL` and `gravifix run REL --out STAGING ...`, run in IN_DIR so that
 /// messages name the model by its relative path.
-std::vector<std::string> diagnose_argv(const BatchOptions& options, const std::string& rel);
+/// `converted`: for an STL or OBJ model, where its diagnose child leaves the converted PLY for its
+/// run child (`diagnose --keep-converted`, `run --converted`); empty for a PLY, or a run that
+/// converts for itself (no diagnosis this batch).
+std::vector<std::string> diagnose_argv(const BatchOptions& options, const std::string& rel,
+                                       const std::string& converted = {});
 std::vector<std::string> run_argv(const BatchOptions& options, const std::string& rel, const std::string& staging,
+                                  const std::string& converted,
                                   uint64_t memory, unsigned threads);
 
 }  // namespace gravifix::batch

@@ -49,8 +49,11 @@ int diagnose_command(const std::vector<std::string>& args) {
                                              .flag("--csv", [&] { format = kCsv; })
                                              .flag("--steps", steps)
                                              .flag("--strict", opt.read.strict_indices)
+                                             .text("--keep-converted", opt.read.keep_converted)
                                              .parse(args);
   if (paths.empty()) throw std::invalid_argument("diagnose: give at least one PLY file or folder");
+  if (!opt.read.keep_converted.empty() && (paths.size() != 1 || !std::filesystem::is_regular_file(paths[0])))
+    throw std::invalid_argument("diagnose: --keep-converted takes one STL or OBJ file");
 
   std::vector<DiagnoseRow> rows;
   for (const auto& path : collect_inputs(paths)) {

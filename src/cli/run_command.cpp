@@ -115,6 +115,7 @@ int run_command(const std::vector<std::string>& args) {
           .count("--cluster-faces", opt.cluster_faces, 1, 1u << 30)
           .count("--max-iterations", opt.max_iterations, 0, 1000)
           .text("--temp-dir", opt.temp_dir)
+          .text("--converted", opt.converted_input)
           .flag("--no-error", opt.measure_error, false)
           .flag("--recompute-normals", opt.recompute_normals)
           .flag("--quiet", quiet)

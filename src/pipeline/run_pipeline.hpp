@@ -34,6 +34,9 @@ struct RunOptions {
   bool measure_error = true;     // each level's distance to the clean mesh
   bool recompute_normals = false;  // nx ny nz of the clean mesh and the levels: their own area-weighted normals
   std::string temp_dir;          // for chunk files; empty: the output folder
+  /// For an STL or OBJ input: the binary PLY it was already converted to (`batch`: by its
+  /// diagnose child), read instead of converting it again; left in place. Empty: converted here.
+  std::string converted_input;
   std::function<void(const RunProgress&)> progress;
 };
 

@@ -8,6 +8,7 @@
 #include "kd_cells.hpp"
 #include "levels.hpp"
 #include "mesh/vertex_extent.hpp"
+#include "stream/mesh_formats.hpp"
 #include "run_report.hpp"
 #include "core/memory.hpp"
 #include "core/errors.hpp"
@@ -182,7 +183,7 @@ RunInput map_and_plan(const RunFiles& files, const RunOptions& opt, RunReporter&
   run.files = files;
   claim_temporaries(out_folder, files.temp_parent, run, report);
   run.temp = std::make_unique<TempFolder>(files.temp_parent.string(), "." + files.stem + ".gravifix-run");
-  run.mesh = std::make_unique<MappedPly>(input, run.temp->path());
+  run.mesh = std::make_unique<MappedPly>(input, run.temp->path(), opt.converted_input);
   const MappedPly& in = *run.mesh;
   if (!in.has_faces()) throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
   // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp).
@@ -198,6 +199,8 @@ RunInput map_and_plan(const RunFiles& files, const RunOptions& opt, RunReporter&
   j.add("vertices", p.vertices).add("face_records", p.face_records).add("spilled", in.spilled());
   j.add("clusters_planned", p.clusters).add("cluster_faces", p.cluster_faces).add("clusters_in_flight", p.in_flight);
   j.add("memory_budget", p.memory_budget);
+  // An STL or OBJ: converted by this run, or read from the PLY an earlier read left (batch).
+  if (mesh_format_of(input) != MeshFormat::ply) j.add("converted", std::string(opt.converted_input.empty() ? "here" : "reused"));
   if (p.attribute_bytes) j.add("vertex_attribute_bytes", p.attribute_bytes);
   if (face_bytes) j.add("face_attribute_bytes", run.faces->layout().stride);
   report.step("map", since(t0), j, take_stage_peak());

@@ -28,8 +28,13 @@ std::string at_byte(std::size_t b) { return "byte " + std::to_string(b); }
 
 void MappedPly::check_unchanged() const { file_->check_unchanged(); }
 
-MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : path_(path) {
-  if (const MeshFormat mf = mesh_format_of(path); mf != MeshFormat::ply) {
+MappedPly::MappedPly(const std::string& path, const std::string& temp_dir, const std::string& converted) : path_(path) {
+  if (mesh_format_of(path) != MeshFormat::ply && !converted.empty()) {
+    spill_ = converted;
+    keep_spill_ = true;
+    file_ = std::make_unique<MappedFile>(spill_);
+    header_ = parse_ply_header(file_->data(), file_->size(), path);
+  } else if (const MeshFormat mf = mesh_format_of(path); mf != MeshFormat::ply) {
     // An STL or OBJ is streamed once into a binary spill, which is what is read (mesh_formats.hpp).
     namespace fs = std::filesystem;
     const fs::path dir = temp_dir.empty() ? fs::temp_directory_path() : fs::path(temp_dir);
@@ -136,7 +141,7 @@ MappedPly::MappedPly(const std::string& path, const std::string& temp_dir) : pat
 
 MappedPly::~MappedPly() {
   file_.reset();
-  if (!spill_.empty()) {
+  if (!spill_.empty() && !keep_spill_) {
     std::error_code ec;
     std::filesystem::remove(spill_, ec);
   }

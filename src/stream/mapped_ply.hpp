@@ -28,7 +28,9 @@ class MappedPly {
  public:
   /// Maps `path`. An ascii body is first spilled to binary in `temp_dir`. Throws PlyError naming
   /// the file and position, IoError, or InputError for a vertex element with list properties.
-  MappedPly(const std::string& path, const std::string& temp_dir);
+  /// `converted` (an STL or OBJ `path` only): the binary PLY an earlier read_ply converted it to
+  /// (ReadOptions::keep_converted), mapped instead of converting again and left in place.
+  MappedPly(const std::string& path, const std::string& temp_dir, const std::string& converted = {});
   ~MappedPly();
   MappedPly(const MappedPly&) = delete;
   MappedPly& operator=(const MappedPly&) = delete;
@@ -80,6 +82,7 @@ class MappedPly {
  private:
   void release_range(std::size_t offset, std::size_t bytes) const;
   std::string path_, spill_;
+  bool keep_spill_ = false;  // a `converted` file: not this view's to remove
   std::unique_ptr<MappedFile> file_;
   PlyHeader header_;
   uint64_t nv_ = 0, nf_ = 0;

@@ -718,16 +718,20 @@ std::vector<RawElement> read_extra_elements(const char* data, std::size_t size, 
 
 PlyData read_ply(const std::string& path, const ReadOptions& options) {
   if (const MeshFormat mf = mesh_format_of(path); mf != MeshFormat::ply) {
-    FileRemover spill{spill_path(options)};
+    FileRemover spill{options.keep_converted.empty() ? spill_path(options) : options.keep_converted};
     ConvertOptions co;
     co.strict_indices = options.strict_indices;
     convert_to_ply(path, mf, spill.path, co);
     std::error_code ec;
     const uint64_t bytes = std::filesystem::file_size(path, ec);
-    MappedFile sf(spill.path);
-    PlyData out = read_mapped_ply(sf, path, options);  // a well-formed spill: errors would name the input
+    PlyData out;
+    {
+      MappedFile sf(spill.path);
+      out = read_mapped_ply(sf, path, options);  // a well-formed spill: errors would name the input
+    }
     out.stats.file_bytes = bytes;
     out.stats.converted_from = to_string(mf);
+    if (!options.keep_converted.empty()) spill.path.clear();  // read completely: it stays
     return out;
   }
   MappedFile f(path);

@@ -18,6 +18,9 @@ struct ReadOptions {
   uint64_t ascii_spill_bytes = uint64_t(256) << 20;
   /// Folder for spill files; empty means $TMPDIR or /tmp.
   std::string temp_dir;
+  /// An STL or OBJ is converted to this path and the PLY is left there once read (for `batch`:
+  /// its run child then maps it instead of converting again); empty: a spill removed after the read.
+  std::string keep_converted;
 };
 
 /// What the reader saw that is not in the mesh arrays.
