@@ -21,7 +21,9 @@
 #include "mesh/vertex_normals.hpp"
 #include "sample/scan_sample.hpp"
 #include "sample/mesh_exports.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
+#include "simplify/seam_locks.hpp"
 #include "core/errors.hpp"
 #include "stream/mapped_ply.hpp"
 #include "stream/mesh_formats.hpp"
@@ -508,6 +510,76 @@ TEST_CASE("formats: OBJ texture coordinates; a seam vertex is split, and clean a
     CHECK(d.boundary_edges == 0);
     CHECK(d.shells == 1);
   }
+}
+
+namespace {
+
+// `m` with coincident vertices made one (the lowest index): the surface a viewer sees once the
+// two sides of a texture seam meet.
+IndexedMesh welded_by_position(const IndexedMesh& m) {
+  std::map<std::array<double, 3>, uint32_t> first;
+  IndexedMesh w;
+  std::vector<uint32_t> id(m.vertex_count());
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+    const std::array<double, 3> p{m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]};
+    auto [it, added] = first.try_emplace(p, static_cast<uint32_t>(w.vertex_count()));
+    if (added) w.positions.insert(w.positions.end(), p.begin(), p.end());
+    id[v] = it->second;
+  }
+  for (uint32_t v : m.triangles) w.triangles.push_back(id[v]);
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("formats: a texture seam split in the spill does not tear in simplification: its copies are locked together",
+          "[formats][attributes]") {
+  gftest::TempDir dir;
+  const int rings = 24, sectors = 48;
+  const std::string obj = dir.file("sphere.obj");
+  gftest::write_bytes(obj, seam_sphere_obj(rings, sectors, true));
+  const IndexedMesh split = gravifix::read_ply(obj).mesh;  // the spill: seam copies not welded
+  const std::vector<uint8_t> seam = gravifix::seam_vertices(split);
+  REQUIRE(seam.size() == split.vertex_count());
+  // The seam column on both sides, and every copy of each pole (one per face around it).
+  CHECK(std::count(seam.begin(), seam.end(), 1) == 2 * (rings - 1) + 2 * sectors);
+  CHECK(gravifix::seam_vertices(gravifix::read_ply(dir.file("sphere.obj")).mesh) == seam);
+  IndexedMesh plain = split;
+  plain.attributes = gravifix::PropertyBlock();
+  CHECK(gravifix::seam_vertices(plain).empty());  // no texture coordinates: nothing to lock
+
+  const int tex = split.attributes.find("texture_u");
+  REQUIRE(tex >= 0);
+  auto levels_of = [&](bool lock) {
+    gravifix::SimplifyOptions so;
+    so.targets = {500, 300};
+    so.lock_seams = lock;
+    return gravifix::simplify_guarded(split, so);
+  };
+  const gravifix::SimplifyResult locked = levels_of(true);
+  REQUIRE(locked.levels.size() == 2);
+  for (const auto& l : locked.levels) {
+    INFO("level " << l.target);
+    // Every seam copy is still there, with its own texture coordinate...
+    std::size_t seam_kept = 0;
+    for (std::size_t v = 0; v < l.mesh.vertex_count(); ++v) {
+      const uint32_t o = l.original_index[v];
+      seam_kept += seam[o];
+      CHECK(std::memcmp(l.mesh.attributes.of(v), split.attributes.of(o), split.attributes.stride) == 0);
+    }
+    CHECK(seam_kept == std::size_t(2 * (rings - 1) + 2 * sectors));
+    // ...and the two sides meet: welded by position, the level is a closed surface.
+    const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(welded_by_position(l.mesh));
+    CHECK(d.boundary_edges == 0);
+    CHECK(d.shells == 1);
+    CHECK(d.nonmanifold_edges == 0);
+    CHECK(l.reached);
+  }
+  // Without the locks the sides are simplified each on its own and no longer meet: the check
+  // above sees the tear.
+  const gravifix::SimplifyResult torn = levels_of(false);
+  REQUIRE(torn.levels.size() == 2);
+  CHECK(gravifix::diagnose_mesh(welded_by_position(torn.levels.back().mesh)).boundary_edges > 0);
 }
 
 TEST_CASE("formats: bad STL and OBJ: errors name the file and the line or byte; bounded cost; nothing left",

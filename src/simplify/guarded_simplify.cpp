@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "mesh/self_intersections.hpp"
+#include "seam_locks.hpp"
 
 namespace gravifix {
 
@@ -124,6 +125,12 @@ void drop_inherited(const IndexedMesh& mesh, const SimplifyLevel& level, std::ve
 
 SimplifyResult simplify_guarded(const IndexedMesh& mesh, const SimplifyOptions& options, std::ostream* log) {
   SimplifyOptions so = options;
+  std::vector<uint8_t> locked = options.lock_seams ? seam_vertices(mesh) : std::vector<uint8_t>();
+  if (!locked.empty()) {
+    if (options.locked)
+      for (std::size_t v = 0; v < locked.size(); ++v) locked[v] |= (*options.locked)[v];
+    so.locked = &locked;
+  }
   std::vector<uint8_t> watch;
   if (options.watch) watch = *options.watch;
   for (int round = 0;; ++round) {

@@ -50,6 +50,9 @@ struct SimplifyOptions {
   /// rejected when the moved faces would cut through one (simplify/intersection_guard.hpp).
   /// simplify_guarded (guarded_simplify.hpp) sets it around the crossings of an unguarded run.
   const std::vector<uint8_t>* watch = nullptr;
+  /// simplify_guarded locks the copies of a vertex split at a texture seam (seam_locks.hpp) in
+  /// addition to `locked`, so that the seam does not tear.
+  bool lock_seams = true;
   /// Each level's nx ny nz are its own area-weighted normals (added as float when the input has
   /// none) instead of the input vertices' values (`--recompute-normals`).
   bool recompute_normals = false;
