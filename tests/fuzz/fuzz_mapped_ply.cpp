@@ -1,5 +1,6 @@
 // The out-of-core reader of `run` (random access to vertices, streamed faces) on arbitrary bytes:
-// a typed error or positions and triangles with indices in range.
+// a typed error or positions and triangles with indices in range, and one face attribute record
+// per triangle.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -23,11 +24,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
       m.attributes(v, a.data());
     }
     (void)m.extra_elements();
-    if (m.has_faces())
+    uint64_t triangles = 0, with_attributes = 0;
+    if (m.has_faces()) {
       m.for_each_triangle_block([&](uint64_t, const uint32_t* t, std::size_t n) {
         for (std::size_t i = 0; i < 3 * n; ++i)
           if (t[i] >= nv) __builtin_trap();
+        triangles += n;
       }, 64);
+      // The face attributes name the same triangles, one record each (run's FaceAttributeTable).
+      m.for_each_face_attribute_block([&](const uint8_t*, std::size_t n) { with_attributes += n; }, 64);
+      if (!m.face_attribute_layout().empty() && with_attributes != triangles) __builtin_trap();
+    }
     m.check_unchanged();
   } catch (const gravifix::InputError&) {
   }
