@@ -12,10 +12,11 @@
 //    some value exceeds 1) as red green blue [alpha] uchar; faces `f` with `v`, `v/vt`, `v//vn`,
 //    `v/vt/vn` corners, negative (relative) indices; texture coordinates as the vertex properties
 //    texture_u texture_v (float) when faces refer to `vt`: a vertex whose corners refer to several
-//    different texture coordinates is split into one copy per coordinate (a seam). Polygons are
-//    written as PLY polygons (the reader fan-triangulates them from their first corner); polygons
-//    of more than 255 corners are fanned here. `vn`, groups, materials, lines, points and curves
-//    are not read. Coordinates are float when every coordinate's text is what a writer of floats
+//    different texture coordinates is split into one copy per coordinate (a seam); normals as
+//    nx ny nz (float) when faces refer to `vn`: a vertex's normal is the one its corners name, or
+//    the unit mean of several. Polygons are written as PLY polygons (the reader fan-triangulates
+//    them from their first corner); polygons of more than 255 corners are fanned here. Groups,
+//    materials, lines, points and curves are not read. Coordinates are float when every coordinate's text is what a writer of floats
 //    prints (at most 9 significant digits; the nearest float rounds to the text at its digits, or
 //    prints back as it in the shortest form), else double (obj_input.cpp, fits_float).
 #include <cstdint>
