@@ -580,6 +580,23 @@ TEST_CASE("formats: a texture seam split in the spill does not tear in simplific
   const gravifix::SimplifyResult torn = levels_of(false);
   REQUIRE(torn.levels.size() == 2);
   CHECK(gravifix::diagnose_mesh(welded_by_position(torn.levels.back().mesh)).boundary_edges > 0);
+
+  // `simplify` of the OBJ: the level's checks see the sides touching along the seam as the one
+  // surface they make (no crossing to repair, which would weld them), so the file keeps them.
+  gftest::TempDir scratch;
+  const Run r = run_gravifix(dir.path().string(), "simplify sphere.obj --targets 500 --min-vertices 100 --out lv",
+                             dir.path().string(), scratch);
+  INFO(r.out << r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Contains("l500=500/"));
+  CHECK_THAT(r.out, !Contains("/r"));  // not repaired
+  const IndexedMesh level = gravifix::read_ply(dir.file("lv/sphere_500.ply")).mesh;
+  CHECK(level.vertex_count() == 500);
+  const std::vector<uint8_t> level_seam = gravifix::seam_vertices(level);
+  CHECK(std::count(level_seam.begin(), level_seam.end(), 1) == 2 * (rings - 1) + 2 * sectors);
+  const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(welded_by_position(level));
+  CHECK(d.boundary_edges == 0);
+  CHECK(d.shells == 1);
 }
 
 TEST_CASE("formats: bad STL and OBJ: errors name the file and the line or byte; bounded cost; nothing left",

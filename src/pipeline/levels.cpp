@@ -11,6 +11,7 @@
 #include "mesh/diagnose.hpp"
 #include "mesh/self_intersections.hpp"
 #include "mesh/surface_distance.hpp"
+#include "simplify/seam_locks.hpp"
 #include "stream/ply_writer.hpp"
 
 namespace gravifix {
@@ -83,9 +84,12 @@ LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level
   o.reached = level.reached;
   o.rejections = level.rejections;
   auto t0 = std::chrono::steady_clock::now();
-  const MeshDiagnosis d = diagnose_mesh(level.mesh);
+  // A textured level's seam copies are checked as the one surface they make (seam_locks.hpp).
+  const auto joined = seams_joined(level.mesh, seam_vertices(level.mesh));
+  const IndexedMesh& check = joined ? *joined : level.mesh;
+  const MeshDiagnosis d = diagnose_mesh(check);
   o.intersecting_pairs_found = level.intersecting_pairs >= 0 ? uint64_t(level.intersecting_pairs)
-                                                             : find_self_intersections(level.mesh).pairs.size();
+                                                             : find_self_intersections(check).pairs.size();
   o.nonmanifold_found = d.nonmanifold_edges + d.nonmanifold_vertices;
   if (o.nonmanifold_found || d.degenerate_faces || d.duplicate_faces || o.intersecting_pairs_found) {
     CleanOptions co;

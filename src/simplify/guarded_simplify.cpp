@@ -140,7 +140,10 @@ SimplifyResult simplify_guarded(const IndexedMesh& mesh, const SimplifyOptions& 
     uint64_t pairs = 0, made = 0, faces = 0;
     for (std::size_t i = 0; i < r.levels.size(); ++i) {
       faces += r.levels[i].mesh.face_count();
-      found[i] = find_self_intersections(r.levels[i].mesh).pairs;
+      {  // the sides of a texture seam touch along it: no crossing (seam_locks.hpp)
+        const auto joined = seams_joined(r.levels[i].mesh, seam_vertices(r.levels[i].mesh));
+        found[i] = find_self_intersections(joined ? *joined : r.levels[i].mesh).pairs;
+      }
       r.levels[i].intersecting_pairs = static_cast<int64_t>(found[i].size());
       pairs += found[i].size();
       if (!found[i].empty()) drop_inherited(mesh, r.levels[i], found[i]);

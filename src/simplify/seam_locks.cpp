@@ -37,4 +37,29 @@ std::vector<uint8_t> seam_vertices(const IndexedMesh& m) {
   return seam;
 }
 
+std::unique_ptr<IndexedMesh> seams_joined(const IndexedMesh& m, const std::vector<uint8_t>& seam) {
+  if (seam.empty()) return nullptr;
+  const double* P = m.positions.data();
+  std::vector<uint32_t> copies;
+  for (uint32_t v = 0; v < seam.size(); ++v)
+    if (seam[v]) copies.push_back(v);
+  auto less = [&](uint32_t x, uint32_t y) {
+    return std::lexicographical_compare(P + 3 * x, P + 3 * x + 3, P + 3 * y, P + 3 * y + 3);
+  };
+  std::stable_sort(copies.begin(), copies.end(), less);  // ascending index within a position
+  std::vector<uint32_t> to(m.vertex_count());
+  for (uint32_t v = 0; v < to.size(); ++v) to[v] = v;
+  for (std::size_t i = 0; i < copies.size();) {
+    std::size_t j = i + 1;
+    while (j < copies.size() && !less(copies[i], copies[j])) to[copies[j++]] = copies[i];
+    i = j;
+  }
+  auto out = std::make_unique<IndexedMesh>();
+  out->positions = m.positions;
+  out->double_precision = m.double_precision;
+  out->triangles.reserve(m.triangles.size());
+  for (uint32_t v : m.triangles) out->triangles.push_back(to[v]);
+  return out;
+}
+
 }  // namespace gravifix
