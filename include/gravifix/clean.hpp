@@ -22,7 +22,10 @@ struct CleanOptions {
 };
 
 struct CleanResult {
-  Mesh mesh;                          // `filled` set on faces made by hole filling
+  /// `filled` set on faces made by hole filling. An input vertex keeps its quality and
+  /// vertex_properties, an input face its face_properties; what cleaning made follows
+  /// docs/attributes.md (face properties 0, vertex properties the hole's rule).
+  Mesh mesh;
   bool success = false;               // every verification check passed
   std::vector<std::string> remaining; // what still fails, "check=count" each (empty on success)
   /// Per output vertex: its index in the input mesh, or 0xFFFFFFFF for a vertex made by filling.
@@ -35,7 +38,8 @@ struct CleanResult {
 /// Cleans `mesh` (pass it with std::move to avoid a copy). Bad geometry never throws: what
 /// cannot be fixed is in `remaining` and success is false.
 /// \throw InputError (no faces, or no face with three finite corners), std::invalid_argument (a
-///        face index out of range, arrays of inconsistent sizes), Cancelled.
+///        face index out of range, arrays of inconsistent sizes, a property block that does not fit
+///        the mesh), Cancelled.
 CleanResult clean(Mesh mesh, const CleanOptions& options = {}, const ProgressCallback& progress = {});
 
 }  // namespace gravifix::api

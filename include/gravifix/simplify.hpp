@@ -24,6 +24,8 @@ struct Level {
   uint64_t target = 0;
   std::string name;                   // "100K", as in the file names `simplify` writes
   bool reached = false;               // false: no valid collapse was left above the target
+  /// Its vertices' quality and vertex_properties are their input vertices' (bit for bit); a face's
+  /// face_properties are its input face's while its corners are that face's, else 0s.
   Mesh mesh;
   std::vector<uint32_t> orig_index;   // per level vertex: its index in the input mesh
   bool repaired = false;              // a collapse broke a check and the level was repaired
