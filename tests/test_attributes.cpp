@@ -335,10 +335,13 @@ TEST_CASE("attributes: run keeps every input vertex's bytes in the clean mesh an
     gravifix::RunOptions o;
     o.out_dir = dir;
     o.cluster_faces = cluster_faces;
-    o.targets = {6000, 3000};
+    // With tiny clusters, targets well under the mesh leave a stitched mesh above the plan.
+    o.targets = cluster_faces ? std::vector<uint64_t>{2000, 1000} : std::vector<uint64_t>{6000, 3000};
     o.min_vertices = 1000;
     const gravifix::RunResult r = gravifix::run_pipeline(input, o);
     if (cluster_faces) CHECK(r.clusters > 4);
+    // Tiny clusters leave a stitched mesh larger than the plan: the pieces pass carries them too.
+    if (cluster_faces) CHECK(r.log_text.find("simplify in pieces") != std::string::npos);
     const gravifix::PlyData clean = gravifix::read_ply(r.clean_path);
     CHECK(check_against_input(clean.mesh, in, r.clean_path) > 0);
     check_made_normals(clean.mesh);
