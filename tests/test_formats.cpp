@@ -18,9 +18,12 @@
 
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
+#include "mesh/vertex_normals.hpp"
 #include "sample/scan_sample.hpp"
 #include "sample/mesh_exports.hpp"
+#include "simplify/guarded_simplify.hpp"
 #include "simplify/qem_simplify.hpp"
+#include "simplify/seam_locks.hpp"
 #include "core/errors.hpp"
 #include "stream/mapped_ply.hpp"
 #include "stream/mesh_formats.hpp"
@@ -297,6 +300,55 @@ TEST_CASE("formats: OBJ forms: colour, w, v/vt/vn corners, negative indices, pol
   }
 }
 
+TEST_CASE("formats: OBJ normals: vn read as nx ny nz per vertex", "[formats][attributes]") {
+  gftest::TempDir dir;
+  auto normal = [](const gravifix::PlyData& d, std::size_t v) {
+    const gravifix::NormalFields nf = gravifix::normal_fields(d.mesh.attributes);
+    REQUIRE(nf.present());
+    std::array<float, 3> n;
+    for (int a = 0; a < 3; ++a) n[a] = float(gravifix::get_value(d.mesh.attributes, d.mesh.attributes.of(v), nf.axis[a]));
+    return n;
+  };
+  SECTION("one normal per position: its floats as written; several: their unit mean; none: 0 0 0") {
+    const std::string path = dir.file("n.obj");
+    gftest::write_bytes(path,
+                        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 5 5 5\nvt 0.5 0.5\n"
+                        "vn 0.1 0.2 0.97467943\nvn 0 0 1\nvn 1 0 0\nvn 0 0 1\n"
+                        "f 1//1 2//2 3//4\n"     // vn 2 and 4 are the same value: vertex 2 has one normal
+                        "f 1//1 3//2 4//3\n"     // vertex 3 named vn 4 and vn 2 (one value); 4: vn 3
+                        "f 2/1/3 3/1 5\n");      // vertex 2 now also vn 3: two values; 5 none
+    const gravifix::PlyData d = gravifix::read_ply(path);
+    REQUIRE(d.mesh.vertex_count() == 5);
+    CHECK(normal(d, 0) == std::array<float, 3>{0.1f, 0.2f, 0.97467943f});
+    const float h = float(1 / std::sqrt(2.0));
+    CHECK(normal(d, 1) == std::array<float, 3>{h, 0, h});  // (0 0 1 + 1 0 0) / |..|
+    CHECK(normal(d, 2) == std::array<float, 3>{0, 0, 1});
+    CHECK(normal(d, 3) == std::array<float, 3>{1, 0, 0});
+    CHECK(normal(d, 4) == std::array<float, 3>{0, 0, 0});
+    const gravifix::PlyElement* v = d.header.element("vertex");
+    REQUIRE(v);
+    CHECK(v->find("texture_u") > v->find("nz"));  // x y z [colour] nx ny nz [texture_u texture_v]
+  }
+  SECTION("an OBJ written from a PLY with normals reads back the PLY's bytes") {
+    IndexedMesh m = sample(20000);
+    gravifix::add_normal_attributes(m);
+    gravifix::recompute_normals(m);
+    const Files f = write_all(dir, m);
+    const gravifix::PlyData ply = gravifix::read_ply(f.ply), obj = gravifix::read_ply(f.obj);
+    REQUIRE(obj.mesh.attributes.same_layout(ply.mesh.attributes));
+    CHECK(obj.mesh.attributes.bytes == ply.mesh.attributes.bytes);
+    CHECK(obj.mesh.positions == ply.mesh.positions);
+    CHECK(obj.mesh.triangles == ply.mesh.triangles);
+  }
+  SECTION("a normal that is not a number names the line") {
+    const std::string path = dir.file("badn.obj");
+    gftest::write_bytes(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 x 1\nf 1//1 2//1 3//1\n");
+    CHECK_THAT(read_error(dir, path), Contains("badn.obj: line 4: normal value \"x\" is not a number"));
+    gftest::write_bytes(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//z 3//1\n");
+    CHECK_THAT(read_error(dir, path), Contains("badn.obj: line 5: face corner \"2//z\" has a normal index that is not a number"));
+  }
+}
+
 namespace {
 
 // A latitude-longitude sphere whose texture has a seam at longitude 0 (u = 0 on one side, 1 on the
@@ -460,6 +512,93 @@ TEST_CASE("formats: OBJ texture coordinates; a seam vertex is split, and clean a
   }
 }
 
+namespace {
+
+// `m` with coincident vertices made one (the lowest index): the surface a viewer sees once the
+// two sides of a texture seam meet.
+IndexedMesh welded_by_position(const IndexedMesh& m) {
+  std::map<std::array<double, 3>, uint32_t> first;
+  IndexedMesh w;
+  std::vector<uint32_t> id(m.vertex_count());
+  for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+    const std::array<double, 3> p{m.positions[3 * v], m.positions[3 * v + 1], m.positions[3 * v + 2]};
+    auto [it, added] = first.try_emplace(p, static_cast<uint32_t>(w.vertex_count()));
+    if (added) w.positions.insert(w.positions.end(), p.begin(), p.end());
+    id[v] = it->second;
+  }
+  for (uint32_t v : m.triangles) w.triangles.push_back(id[v]);
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("formats: a texture seam split in the spill does not tear in simplification: its copies are locked together",
+          "[formats][attributes]") {
+  gftest::TempDir dir;
+  const int rings = 24, sectors = 48;
+  const std::string obj = dir.file("sphere.obj");
+  gftest::write_bytes(obj, seam_sphere_obj(rings, sectors, true));
+  const IndexedMesh split = gravifix::read_ply(obj).mesh;  // the spill: seam copies not welded
+  const std::vector<uint8_t> seam = gravifix::seam_vertices(split);
+  REQUIRE(seam.size() == split.vertex_count());
+  // The seam column on both sides, and every copy of each pole (one per face around it).
+  CHECK(std::count(seam.begin(), seam.end(), 1) == 2 * (rings - 1) + 2 * sectors);
+  CHECK(gravifix::seam_vertices(gravifix::read_ply(dir.file("sphere.obj")).mesh) == seam);
+  IndexedMesh plain = split;
+  plain.attributes = gravifix::PropertyBlock();
+  CHECK(gravifix::seam_vertices(plain).empty());  // no texture coordinates: nothing to lock
+
+  const int tex = split.attributes.find("texture_u");
+  REQUIRE(tex >= 0);
+  auto levels_of = [&](bool lock) {
+    gravifix::SimplifyOptions so;
+    so.targets = {500, 300};
+    so.lock_seams = lock;
+    return gravifix::simplify_guarded(split, so);
+  };
+  const gravifix::SimplifyResult locked = levels_of(true);
+  REQUIRE(locked.levels.size() == 2);
+  for (const auto& l : locked.levels) {
+    INFO("level " << l.target);
+    // Every seam copy is still there, with its own texture coordinate...
+    std::size_t seam_kept = 0;
+    for (std::size_t v = 0; v < l.mesh.vertex_count(); ++v) {
+      const uint32_t o = l.original_index[v];
+      seam_kept += seam[o];
+      CHECK(std::memcmp(l.mesh.attributes.of(v), split.attributes.of(o), split.attributes.stride) == 0);
+    }
+    CHECK(seam_kept == std::size_t(2 * (rings - 1) + 2 * sectors));
+    // ...and the two sides meet: welded by position, the level is a closed surface.
+    const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(welded_by_position(l.mesh));
+    CHECK(d.boundary_edges == 0);
+    CHECK(d.shells == 1);
+    CHECK(d.nonmanifold_edges == 0);
+    CHECK(l.reached);
+  }
+  // Without the locks the sides are simplified each on its own and no longer meet: the check
+  // above sees the tear.
+  const gravifix::SimplifyResult torn = levels_of(false);
+  REQUIRE(torn.levels.size() == 2);
+  CHECK(gravifix::diagnose_mesh(welded_by_position(torn.levels.back().mesh)).boundary_edges > 0);
+
+  // `simplify` of the OBJ: the level's checks see the sides touching along the seam as the one
+  // surface they make (no crossing to repair, which would weld them), so the file keeps them.
+  gftest::TempDir scratch;
+  const Run r = run_gravifix(dir.path().string(), "simplify sphere.obj --targets 500 --min-vertices 100 --out lv",
+                             dir.path().string(), scratch);
+  INFO(r.out << r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Contains("l500=500/"));
+  CHECK_THAT(r.out, !Contains("/r"));  // not repaired
+  const IndexedMesh level = gravifix::read_ply(dir.file("lv/sphere_500.ply")).mesh;
+  CHECK(level.vertex_count() == 500);
+  const std::vector<uint8_t> level_seam = gravifix::seam_vertices(level);
+  CHECK(std::count(level_seam.begin(), level_seam.end(), 1) == 2 * (rings - 1) + 2 * sectors);
+  const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(welded_by_position(level));
+  CHECK(d.boundary_edges == 0);
+  CHECK(d.shells == 1);
+}
+
 TEST_CASE("formats: bad STL and OBJ: errors name the file and the line or byte; bounded cost; nothing left",
           "[formats]") {
   gftest::TempDir dir;
@@ -606,4 +745,17 @@ TEST_CASE("formats: batch over a folder mixing PLY, STL and OBJ", "[formats]") {
   int done = 0;
   while (std::getline(lines, line)) done += line.find(",done,") != std::string::npos;
   CHECK(done == 3);
+  // Each STL / OBJ was converted once, by its diagnose child: the run read that PLY, and wrote what
+  // a run converting for itself writes; the converted files are gone.
+  for (const std::string log : {"out/b/b.log.jsonl", "out/sub/c/c.log.jsonl"})
+    CHECK_THAT(gftest::read_bytes(dir.file(log)), Contains("\"converted\": \"reused\""));
+  CHECK_THAT(gftest::read_bytes(dir.file("out/a/a.log.jsonl")), !Contains("\"converted\""));
+  const Run direct = run_gravifix(dir.path().string(), "run in/sub/c.obj --out direct --targets 1000 --min-vertices 1000",
+                                  tmp.path().string(), scratch);
+  REQUIRE(direct.exit_code == 0);
+  CHECK_THAT(gftest::read_bytes(dir.file("direct/c.log.jsonl")), Contains("\"converted\": \"here\""));
+  for (const std::string f : {"c_clean.ply", "c_1K.ply"})
+    CHECK(gftest::read_bytes(dir.file("direct/" + f)) == gftest::read_bytes(dir.file("out/sub/c/" + f)));
+  for (const auto& e : fs::recursive_directory_iterator(dir.path() / "out"))
+    CHECK(e.path().filename().string().find("converted") == std::string::npos);
 }

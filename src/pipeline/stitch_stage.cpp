@@ -14,6 +14,7 @@
 #include <unordered_set>
 
 #include "concurrent_union_find.hpp"
+#include "face_attribute_table.hpp"
 #include "id_rank.hpp"
 #include "mesh/edge_map.hpp"
 #include "run_plan.hpp"
@@ -51,18 +52,28 @@ struct OutputFaces {
       in.release_pages();
     });
   }
-  /// fn(f, c) for every face of cell c (the band's with c = nc), c in order; then after_cell(c).
+  /// fn(f, c, source) for every face of cell c (the band's with c = nc), c in order, with the
+  /// face's source input triangle from `sources` (the store's parallel one, or kNoSourceFace
+  /// throughout when null); then after_cell(c).
   template <class Fn, class After>
-  void for_each(const ChunkStore& store, Fn&& fn, After&& after_cell) const {
+  void for_each_with_source(const ChunkStore& store, const ChunkStore* sources, Fn&& fn, After&& after_cell) const {
     for_each_cell(store, [&](uint32_t c, const std::vector<OutFace>& interior) {
-      for (const OutFace& f : interior) fn(f, c);
-      for (std::size_t i = band.cell_start[c]; i < band.cell_start[c + 1]; ++i) fn(band.out[i], nc);
+      const std::vector<uint32_t> src = sources ? read_records<uint32_t>(*sources, c) : std::vector<uint32_t>();
+      if (sources && src.size() != interior.size()) throw std::logic_error("run: face sources of a cluster are short");
+      for (std::size_t i = 0; i < interior.size(); ++i) fn(interior[i], c, sources ? src[i] : kNoSourceFace);
+      for (std::size_t i = band.cell_start[c]; i < band.cell_start[c + 1]; ++i)
+        fn(band.out[i], nc, band.out_source.empty() ? kNoSourceFace : band.out_source[i]);
       after_cell(c);
     });
   }
   template <class Fn>
+  void for_each_with_source(const ChunkStore& store, const ChunkStore* sources, Fn&& fn) const {
+    for_each_with_source(store, sources, std::forward<Fn>(fn), [](uint32_t) {});
+  }
+  /// fn(f, c) for every face of cell c (the band's with c = nc), c in order.
+  template <class Fn>
   void for_each(const ChunkStore& store, Fn&& fn) const {
-    for_each(store, std::forward<Fn>(fn), [](uint32_t) {});
+    for_each_with_source(store, nullptr, [&](const OutFace& f, uint32_t c, uint32_t) { fn(f, c); });
   }
   double area(const OutFace& f, uint32_t c) const {
     double p[3][3];
@@ -242,7 +253,8 @@ void add_face_normal(const OutputFaces& F, const uint32_t g[3], const uint32_t v
 // Also marks the proven faces as they are written (ProvenFaces), and takes the dropped ones'
 // hashes off the clusters' sums. Returns the clean id per global id (kNoVertex: not in the clean
 // mesh).
-std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, const VertexBits& kept,
+std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, const ChunkStore* full_source,
+                                  const FaceAttributeTable& fa, const VertexBits& kept,
                                   const std::vector<ClusterSummary>& clusters, const std::string& clean_path,
                                   std::vector<std::string> comments, StitchResult& R, bool recompute_normals) {
   const MappedPly& in = F.in;
@@ -253,6 +265,7 @@ std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, 
   layout.colors = in.has_colors();
   layout.quality = in.has_quality();
   layout.face_flags = true;
+  layout.face_attributes = fa.layout();
   layout.vertex_attributes = F.band.created_attributes.layout();
   PropertyBlock& va = layout.vertex_attributes;
   // --recompute-normals: float nx ny nz when the input has none; an integer nx is left as it is.
@@ -272,9 +285,9 @@ std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, 
   std::vector<uint32_t> fresh;  // global ids by clean id, from clean id `first` on
   uint64_t next = 0, first = 0, face = 0;
   for (const ClusterSummary& s : clusters) R.proven.hash += s.proven_hash;
-  F.for_each(
-      full,
-      [&](const OutFace& f, uint32_t c) {
+  F.for_each_with_source(
+      full, full_source,
+      [&](const OutFace& f, uint32_t c, uint32_t source) {
         const uint32_t g[3] = {F.resolve(f.v[0], c), F.resolve(f.v[1], c), F.resolve(f.v[2], c)};
         const bool proven = c < F.nc && clusters[c].proven_faces && !f.filled;
         if (!kept[g[0]]) {
@@ -292,7 +305,7 @@ std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, 
           if (out_id[g[k]] == kNoVertex) out_id[g[k]] = static_cast<uint32_t>(next++), fresh.push_back(g[k]);
           v[k] = out_id[g[k]];
         }
-        w.face(v, static_cast<uint8_t>(f.filled));
+        w.face(v, static_cast<uint8_t>(f.filled), fa.empty() ? nullptr : fa.of(source));
         if (!sum.empty()) add_face_normal(F, g, v, sum);
       },
       [&](uint32_t) {
@@ -303,6 +316,7 @@ std::vector<uint32_t> write_clean(const OutputFaces& F, const ChunkStore& full, 
       });
   if (!sum.empty()) write_vertex_block(records, w, in, 0, fresh);
   if (next != R.clean_vertices) throw std::logic_error("run: clean vertex count differs between passes");
+  fa.release_pages();
   in.check_unchanged();  // not renamed into place when made from a changed input
   w.commit();
   in.release_pages();
@@ -333,16 +347,20 @@ void native_edges_in_clean_ids(const OutputFaces& F, const ChunkStore& native, c
 
 // The pre-simplified interiors and the band joined in memory, vertices in ascending global id:
 // the global pass's input.
-void stitch_presimplified(const OutputFaces& F, const ChunkStore& pre, const VertexBits& kept,
-                          const std::vector<uint32_t>& out_id, StitchResult& R) {
+void stitch_presimplified(const OutputFaces& F, const ChunkStore& pre, const ChunkStore* pre_source,
+                          const FaceAttributeTable& fa, const VertexBits& kept, const std::vector<uint32_t>& out_id,
+                          StitchResult& R) {
   const MappedPly& in = F.in;
   std::vector<uint32_t> tris;  // global ids first
   std::vector<uint8_t> flags;
-  F.for_each(pre, [&](const OutFace& f, uint32_t c) {
+  R.stitched.face_attributes = fa.layout();
+  F.for_each_with_source(pre, pre_source, [&](const OutFace& f, uint32_t c, uint32_t source) {
     if (!kept[F.resolve(f.v[0], c)]) return;
     for (int k = 0; k < 3; ++k) tris.push_back(F.resolve(f.v[k], c));
     flags.push_back(static_cast<uint8_t>(f.filled));
+    if (!fa.empty()) fa.append(source, R.stitched.face_attributes);
   });
+  fa.release_pages();
   IdRank rank(tris.empty() ? 1 : *std::min_element(tris.begin(), tris.end()),
               tris.empty() ? 0 : *std::max_element(tris.begin(), tris.end()));
   for (uint32_t v : tris) rank.mark(v);
@@ -404,11 +422,12 @@ StitchResult stitch_and_write(const RunInput& run, const ClusterOutputs& cluster
   R.seconds_components = since(t0);
   t0 = Clock::now();
   const std::vector<uint32_t> out_id =
-      write_clean(F, *st.full, kept, clusters.summaries, clean_path, comments, R, run.plan.recompute_normals);
+      write_clean(F, *st.full, st.full_source, run.face_attributes(), kept, clusters.summaries, clean_path, comments, R,
+                  run.plan.recompute_normals);
   R.seconds_write = since(t0);
   native_edges_in_clean_ids(F, *st.native, out_id, R);
   t0 = Clock::now();
-  stitch_presimplified(F, *st.pre, kept, out_id, R);
+  stitch_presimplified(F, *st.pre, st.pre_source, run.face_attributes(), kept, out_id, R);
   R.seconds_stitch = since(t0);
   trim_heap();
   clean.removed_components.insert(clean.removed_components.end(), R.dropped.begin(), R.dropped.end());

@@ -28,7 +28,9 @@ class MappedPly {
  public:
   /// Maps `path`. An ascii body is first spilled to binary in `temp_dir`. Throws PlyError naming
   /// the file and position, IoError, or InputError for a vertex element with list properties.
-  MappedPly(const std::string& path, const std::string& temp_dir);
+  /// `converted` (an STL or OBJ `path` only): the binary PLY an earlier read_ply converted it to
+  /// (ReadOptions::keep_converted), mapped instead of converting again and left in place.
+  MappedPly(const std::string& path, const std::string& temp_dir, const std::string& converted = {});
   ~MappedPly();
   MappedPly(const MappedPly&) = delete;
   MappedPly& operator=(const MappedPly&) = delete;
@@ -51,6 +53,14 @@ class MappedPly {
   const PropertyBlock& attribute_layout() const { return attributes_; }
   /// Vertex v's kept properties, attribute_layout().stride bytes, little endian.
   void attributes(uint64_t v, uint8_t* out) const;
+  /// The layout of the face properties kept raw (IndexedMesh::face_attributes: the scalars other
+  /// than the corner list and `filled`), without bytes; empty when the faces have none.
+  const PropertyBlock& face_attribute_layout() const { return face_attributes_; }
+  /// Streams every triangle's face attributes (its record's, face_attribute_layout().stride bytes,
+  /// little endian; each triangle of a fanned polygon gets its polygon's) in the order and
+  /// numbering of for_each_triangle_block, `block` triangles at a time: fn(bytes, count).
+  void for_each_face_attribute_block(const std::function<void(const uint8_t* bytes, std::size_t n)>& fn,
+                                     std::size_t block = std::size_t(1) << 20) const;
   /// The elements other than vertex and face, as read_ply gives them (PlyData::extra_elements).
   std::vector<RawElement> extra_elements() const;
 
@@ -72,6 +82,7 @@ class MappedPly {
  private:
   void release_range(std::size_t offset, std::size_t bytes) const;
   std::string path_, spill_;
+  bool keep_spill_ = false;  // a `converted` file: not this view's to remove
   std::unique_ptr<MappedFile> file_;
   PlyHeader header_;
   uint64_t nv_ = 0, nf_ = 0;
@@ -86,6 +97,8 @@ class MappedPly {
   Field xyz_[3], rgba_[4], q_;
   std::vector<Field> kept_;
   PropertyBlock attributes_;
+  std::vector<Field> face_kept_;  // offsets unused: face records vary in length
+  PropertyBlock face_attributes_;
   // x, y, z as three native-order floats (or doubles) side by side: positions are read with one
   // copy instead of a type switch per coordinate (they are read several times per face per pass).
   enum class Packed : uint8_t { no, float3, double3 } packed_ = Packed::no;
