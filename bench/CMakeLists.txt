@@ -22,6 +22,12 @@ if(meshoptimizer_FOUND AND TARGET gravifix_simplify)
                         OpenMeshTools meshoptimizer::meshoptimizer)
   target_compile_definitions(bench_simplify PRIVATE _USE_MATH_DEFINES)
   target_compile_options(bench_simplify PRIVATE -Wno-maybe-uninitialized)
+  # CGAL's Lindstrom-Turk as a peer (--peer cgal), in its own object (CGAL's headers compile slowly).
+  if(CGAL_FOUND)
+    target_sources(bench_simplify PRIVATE cgal_lt_simplify.cpp)
+    target_link_libraries(bench_simplify PRIVATE CGAL::CGAL)
+    target_compile_definitions(bench_simplify PRIVATE GRAVIFIX_BENCH_CGAL)
+  endif()
 endif()
 
 # Streams a scan-like PLY of any size straight to disk (src/sample/streamed_sherd), for the scale runs.

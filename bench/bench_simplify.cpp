@@ -1,9 +1,10 @@
 // Simplification side by side: gravifix's QEM half-edge collapse, OpenMesh's Decimater
-// (ModQuadric + ModNormalFlipping, also a half-edge collapse) and meshoptimizer's
-// meshopt_simplify (keeps original vertices too), on the same clean input and the same target
+// (ModQuadric + ModNormalFlipping, also a half-edge collapse), meshoptimizer's
+// meshopt_simplify (keeps original vertices too) and CGAL's Lindstrom-Turk (full edge collapses
+// to new positions; built when CGAL is found), on the same clean input and the same target
 // vertex count. One peer per process (--peer), so peak RSS is the peer's own; bench/simplify_peers.sh
 // runs them all. Error: `compare` (symmetric, % of the input's bounding-box diagonal).
-// Usage: bench_simplify --peer gravifix|openmesh|meshopt --input FILE.ply | --faces N  --target V
+// Usage: bench_simplify --peer gravifix|openmesh|meshopt|cgal --input FILE.ply | --faces N  --target V
 #include <meshoptimizer.h>
 #include <sys/resource.h>
 
@@ -13,6 +14,9 @@
 #include <vector>
 
 #include "openmesh_decimate.hpp"
+#if defined(GRAVIFIX_BENCH_CGAL)
+#include "cgal_lt_simplify.hpp"
+#endif
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "sample/scan_sample.hpp"
@@ -125,6 +129,10 @@ int main(int argc, char** argv) {
     out = run_openmesh(in, target);
   } else if (peer == "meshopt") {
     out = run_meshopt(in, target);
+#if defined(GRAVIFIX_BENCH_CGAL)
+  } else if (peer == "cgal") {
+    out = cgal_lindstrom_turk(in, target);
+#endif
   } else {
     std::fprintf(stderr, "unknown peer %s\n", peer.c_str());
     return 1;

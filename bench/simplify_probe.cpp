@@ -16,6 +16,7 @@
 
 #include <meshoptimizer.h>
 
+#include "core/memory.hpp"
 #include "mesh/clean.hpp"
 #include "sample/scan_sample.hpp"
 #include "mesh/surface_distance.hpp"
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   bool clean = false, meshopt = false, time_only = false;
   uint64_t faces = 0, top = 0;
   std::vector<std::size_t> watch;  // sample ids (vertex id, or vertex count + face id) to report
+  gravifix::keep_freed_heap_memory();  // the heap policy of `gravifix simplify` and bench_simplify
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--clean") clean = true;
