@@ -846,6 +846,9 @@ Reject Simplifier::check(Ctx& c, uint32_t u, uint32_t v, bool& boundary_edge) {
     }
   }
   if (shared == 0 || shared > 2) return Reject::link;  // not an edge / non-manifold edge
+  // A collapse removes the edge's faces from the opposite corners' lists (remove_face_from),
+  // which nothing before has read: fetched now, they arrive while the checks run.
+  for (uint32_t k = 0; k < shared; ++k) __builtin_prefetch(&adj_[adj_off_[opp[k]]]);
   boundary_edge = shared == 1;
   // A boundary vertex leaving along an interior edge would pull the outline inwards, or (when v
   // is a boundary vertex too) pinch the surface into a non-manifold vertex.
@@ -1352,6 +1355,11 @@ void Simplifier::sweep(Ctx& c, const uint32_t* cand, std::size_t nc, uint32_t th
     for (uint32_t i = 0, n = adj_cnt_[a]; i < n; ++i)
       for (int j = 0; j < 3; ++j) __builtin_prefetch(X_.data() + 3 * std::size_t(T_[3 * std::size_t(f[i]) + j]));
   };
+  auto fetch_quadric = [&](uint32_t a) {
+    const char* q = reinterpret_cast<const char*>(&Q_[a]);
+    __builtin_prefetch(q);
+    __builtin_prefetch(q + sizeof(Quadric) - 1);
+  };
   auto target = [&](uint32_t a) {
     const uint32_t b = best_to_[a];
     return b != kNone && owns(c, b) ? b : kNone;
@@ -1368,7 +1376,18 @@ void Simplifier::sweep(Ctx& c, const uint32_t* cand, std::size_t nc, uint32_t th
       fetch_faces(a);
       if (b != kNone) fetch_faces(b);
     }
-    if (i + 4 < nc) fetch_corners(cand[i + 4]);
+    if (i + 4 < nc) {
+      const uint32_t a = cand[i + 4], b = target(a);
+      fetch_corners(a);
+      // What collapse() reads of u and v before anything else touches them: the quadrics (two
+      // lines each) and the slot capacities.
+      fetch_quadric(a);
+      __builtin_prefetch(&adj_cap_[a]);
+      if (b != kNone) {
+        fetch_quadric(b);
+        __builtin_prefetch(&adj_cap_[b]);
+      }
+    }
     sweep_one(c, cand[i], threshold);
   }
 }
