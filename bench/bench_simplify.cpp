@@ -7,6 +7,7 @@
 // Usage: bench_simplify --peer gravifix|openmesh|meshopt|cgal --input FILE.ply | --faces N  --target V
 #include <meshoptimizer.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include <chrono>
 #include <cstdio>
@@ -29,6 +30,14 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// CPU seconds of the whole process (every thread): on a shared machine the wall time of a run
+// depends on the others' load, its CPU time much less.
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 double peak_mib() {
   rusage ru{};
@@ -116,6 +125,7 @@ int main(int argc, char** argv) {
   in.colors.clear();
   const double rss_in = peak_mib();
   const auto t0 = Clock::now();
+  const double cpu0 = cpu_seconds();
   gravifix::IndexedMesh out;
   if (peer == "gravifix") {
     gravifix::SimplifyOptions so;
@@ -138,17 +148,18 @@ int main(int argc, char** argv) {
     return 1;
   }
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double cpu = cpu_seconds() - cpu0;
   const double rss = peak_mib();
   const auto c = gravifix::compare_surfaces(in, out);
   const auto d = gravifix::diagnose_mesh(out);
   const auto si = gravifix::find_self_intersections(out).pairs.size();
   const bool manifold = d.nonmanifold_edges == 0 && d.nonmanifold_vertices == 0 && d.degenerate_faces == 0;
   std::printf("%-9s in %zu tris -> %zu vertices (target %llu): %.4f s, %.0f tris/s, peak RSS %.0f MiB (input alone %.0f), "
-              "max err %.4f %%, mean err %.5f %%, manifold %s, intersecting pairs %zu, boundary loops %llu -> %llu\n",
+              "max err %.4f %%, mean err %.5f %%, manifold %s, intersecting pairs %zu, boundary loops %llu -> %llu, cpu %.4f s\n",
               peer.c_str(), in.face_count(), out.vertex_count(), static_cast<unsigned long long>(target), s,
               in.face_count() / s, rss, rss_in, 100 * c.hausdorff / c.diagonal_a,
               100 * std::max(c.a_to_b.mean, c.b_to_a.mean) / c.diagonal_a, manifold ? "yes" : "no", si,
               static_cast<unsigned long long>(gravifix::diagnose_mesh(in).boundary_loops),
-              static_cast<unsigned long long>(d.boundary_loops));
+              static_cast<unsigned long long>(d.boundary_loops), cpu);
   return 0;
 }
