@@ -2,10 +2,12 @@
 # Simplification on inputs the project did not number: the 4M-face sample and a 4.4M-face noisy
 # refinement of the Stanford bunny (three midpoint subdivisions, normal noise of 5 % of the edge),
 # each as made and as a shuffled copy (vertex and face order permuted, fixed seed), against
-# meshoptimizer and OpenMesh in the same run, one process per peer (its own peak RSS); then the
-# whole `gravifix simplify` process (read, simplify, check, measure, write) on each cleaned input.
+# meshoptimizer, CGAL's Lindstrom-Turk and OpenMesh in the same run, one process per peer (its own
+# peak RSS); then the whole `gravifix simplify` process (read, simplify, check, measure, write) on
+# each cleaned input.
 # Usage: bench/simplify_orders.sh [SHARED_DATA_DIR] [RUNS]   (inputs go to a temporary folder)
-# PEERS="gravifix meshopt openmesh" adds OpenMesh (about five minutes per input, one run).
+# CGAL runs once per input (about two minutes each on 4M faces). PEERS="gravifix meshopt cgal
+# openmesh" adds OpenMesh (about five minutes per input, one run); TARGET sets the vertex target.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${1:-../shared/data}
@@ -17,15 +19,17 @@ build/gravifix sample "$tmp/sample.ply" --faces 4000000 --clean >/dev/null
 $b/mesh_variants refine "$data/stanford_bunny/reconstruction/bun_zipper.ply" "$tmp/refined.ply" --levels 3 >/dev/null
 for m in sample refined; do $b/mesh_variants shuffle "$tmp/$m.ply" "$tmp/${m}_shuffled.ply" --seed 1 >/dev/null; done
 median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
-printf '%-18s %-9s %10s %10s %10s %10s\n' input peer "simplify_s" "max_err_%" "mean_err_%" "peak_MiB"
+target=${TARGET:-100000}
+printf '%-18s %-9s %10s %10s %10s %10s %10s\n' input peer "simplify_s" "cpu_s" "max_err_%" "mean_err_%" "peak_MiB"
 for m in sample sample_shuffled refined refined_shuffled; do
-  for peer in ${PEERS:-gravifix meshopt}; do
-    [ "$peer" = openmesh ] && r=1 || r=$runs
-    out=$(for i in $(seq "$r"); do $b/bench_simplify --peer $peer --input "$tmp/$m.ply" --target 100000 | tail -1; done)
+  for peer in ${PEERS:-gravifix meshopt cgal}; do
+    case $peer in openmesh|cgal) r=1 ;; *) r=$runs ;; esac
+    out=$(for i in $(seq "$r"); do $b/bench_simplify --peer $peer --input "$tmp/$m.ply" --target $target | tail -1; done)
     s=$(echo "$out" | sed -E 's/.*\): ([0-9.]+) s,.*/\1/' | median)
+    cpu=$(echo "$out" | sed -E 's/.*cpu ([0-9.]+) s.*/\1/' | median)
     e=$(echo "$out" | tail -1 | sed -E 's/.*max err ([0-9.]+) %, mean err ([0-9.]+) %.*/\1 \2/')
     rss=$(echo "$out" | sed -E 's/.*peak RSS ([0-9]+) MiB.*/\1/' | median)
-    printf '%-18s %-9s %10s %10s %10s %10s\n' "$m" "$peer" "$s" $e "$rss"
+    printf '%-18s %-9s %10s %10s %10s %10s %10s\n' "$m" "$peer" "$s" "$cpu" $e "$rss"
   done
   # The whole command on the cleaned input, against its own simplification time.
   build/gravifix clean "$tmp/$m.ply" -o "$tmp/${m}_clean.ply" >/dev/null || true
