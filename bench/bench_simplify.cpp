@@ -5,6 +5,9 @@
 // vertex count. One peer per process (--peer), so peak RSS is the peer's own; bench/simplify_peers.sh
 // runs them all. Error: `compare` (symmetric, % of the input's bounding-box diagonal).
 // Usage: bench_simplify --peer gravifix|openmesh|meshopt|cgal --input FILE.ply | --faces N  --target V
+//        [--as-is 1]
+// --as-is 1 takes an input that is already clean without cleaning it, so that the peak RSS is the
+// reader's and the peer's only (cleaning's freed memory stays in the process: the heap policy).
 #include <meshoptimizer.h>
 #include <sys/resource.h>
 #include <time.h>
@@ -106,17 +109,20 @@ gravifix::IndexedMesh run_meshopt(const gravifix::IndexedMesh& in, uint64_t targ
 int main(int argc, char** argv) {
   std::string peer = "gravifix", input;
   uint64_t faces = 0, target = 100000;
+  bool as_is = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--peer") peer = argv[i + 1];
     else if (a == "--input") input = argv[i + 1];
     else if (a == "--faces") faces = std::stoull(argv[i + 1]);
     else if (a == "--target") target = std::stoull(argv[i + 1]);
+    else if (a == "--as-is") as_is = std::string(argv[i + 1]) == "1";
   }
   gravifix::keep_freed_heap_memory();  // as the CLI command does (every peer alike)
   gravifix::IndexedMesh in;
   if (!input.empty()) {
-    in = gravifix::clean_mesh(gravifix::read_ply(input).mesh).mesh;  // peers need a clean manifold
+    in = as_is ? gravifix::read_ply(input).mesh
+               : gravifix::clean_mesh(gravifix::read_ply(input).mesh).mesh;  // peers need a clean manifold
   } else {
     auto o = gravifix::scan_sample_options_for_faces(faces ? faces : 4'000'000);
     o.defects = false;
