@@ -297,7 +297,6 @@ class Simplifier {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 
   uint32_t nv_ = 0, nf_ = 0;
-  std::vector<uint32_t> order_;       // working vertex id -> input vertex id (spatial_order.hpp)
   std::vector<uint32_t> rank_;        // input vertex id -> working vertex id
   std::vector<uint32_t> face_order_;  // working face id -> input face id (kept only for face flags)
   std::vector<double> X_;             // the input's positions, in working order
@@ -318,7 +317,6 @@ class Simplifier {
   std::vector<uint32_t> adj_off_;     //   adj_[adj_off_[v] .. adj_off_[v] + adj_cnt_[v])
   std::vector<uint32_t> adj_cnt_;
   std::vector<uint32_t> adj_cap_;     // slot size reserved at adj_off_[v]
-  std::vector<uint32_t> adj_spare_;   // the arena's other half for compaction
   std::size_t adj_used_ = 0;          // arena entries handed out (slots included)
   std::vector<uint32_t> best_to_;     // the neighbour a vertex's best collapse keeps, or kNone
   std::vector<double> best_cost_;     //   and its cost (exact, the queue key rounds it to float)
@@ -367,14 +365,16 @@ void Simplifier::build_faces_and_positions() {
   }
   // Work in the canonical spatial numbering (spatial_order.hpp): vertex ranges are surface
   // patches whatever the file's order, and ties fall the same way for every copy of a scan.
-  order_ = spatial_vertex_order(in_.positions.data(), nv_, alive_.data());
+  // The working -> input map is only needed here (4 bytes per vertex less for the whole run):
+  // snapshots go the other way, through rank_.
+  const std::vector<uint32_t> order = spatial_vertex_order(in_.positions.data(), nv_, alive_.data());
   rank_.resize(nv_);
-  for (uint32_t i = 0; i < nv_; ++i) rank_[order_[i]] = i;
+  for (uint32_t i = 0; i < nv_; ++i) rank_[order[i]] = i;
   advise_huge_pages(T_.data(), in_.triangles.size() * sizeof(uint32_t));
   face_order_ = canonical_face_order(in_t, nf_, rank_, T_);
   X_.resize(in_.positions.size());
   for (uint32_t i = 0; i < nv_; ++i) {
-    std::copy_n(&in_.positions[3 * std::size_t(order_[i])], 3, &X_[3 * std::size_t(i)]);
+    std::copy_n(&in_.positions[3 * std::size_t(order[i])], 3, &X_[3 * std::size_t(i)]);
     alive_[i] = 0;
   }
   fill_array(face_alive_, nf_, uint8_t(1));
@@ -388,7 +388,7 @@ void Simplifier::build_faces_and_positions() {
   }
   if (opt_.locked) {
     locked_.resize(nv_);
-    for (uint32_t i = 0; i < nv_; ++i) locked_[i] = (*opt_.locked)[order_[i]];
+    for (uint32_t i = 0; i < nv_; ++i) locked_[i] = (*opt_.locked)[order[i]];
   }
   live_faces_ = std::count(face_alive_.begin(), face_alive_.end(), uint8_t(1));
   live_vertices_ = std::count(alive_.begin(), alive_.end(), uint8_t(1));
@@ -477,21 +477,34 @@ void Simplifier::build_adjacency() {
 }
 
 void Simplifier::compact_arena(std::size_t extra) {
-  std::size_t total = 0;
-  for (uint32_t v = 0; v < nv_; ++v) total += adj_cnt_[v] ? adj_cnt_[v] + kSlotSlack : 0;
+  std::size_t total = 0, live = 0;
+  for (uint32_t v = 0; v < nv_; ++v) {
+    total += adj_cnt_[v] ? adj_cnt_[v] + kSlotSlack : 0;
+    live += adj_cnt_[v];
+  }
   const std::size_t capacity = std::max(adj_.size(), total + total / 16 + extra + 1024);
   if (capacity >= kNone) throw std::length_error("simplify_mesh: adjacency arena exceeds 32 bits");
-  std::vector<uint32_t>& fresh = adj_spare_;  // kept between compactions: no new pages each time
-  if (fresh.size() < capacity) fill_array(fresh, capacity, 0u);
+  // The live lists go out to a packed copy and back into the same arena at their new offsets:
+  // by the time the arena fills up most vertices are gone, so the copy is a fraction of a second
+  // arena, which would stay resident (about 70 MB on the 4.4M-face refinement). Only the slots'
+  // used entries are ever read, so what stays beyond them makes no difference.
+  std::vector<uint32_t> packed(live);
   std::size_t at = 0;
   for (uint32_t v = 0; v < nv_; ++v) {
+    std::copy_n(&adj_[adj_off_[v]], adj_cnt_[v], &packed[at]);
+    at += adj_cnt_[v];
+  }
+  if (adj_.size() < capacity) fill_array(adj_, capacity, 0u);
+  std::size_t from = 0;
+  at = 0;
+  for (uint32_t v = 0; v < nv_; ++v) {
     const uint32_t n = adj_cnt_[v];
-    std::copy_n(&adj_[adj_off_[v]], n, &fresh[at]);
+    std::copy_n(&packed[from], n, &adj_[at]);
+    from += n;
     adj_off_[v] = static_cast<uint32_t>(at);
     adj_cap_[v] = n ? n + kSlotSlack : 0;
     at += adj_cap_[v];
   }
-  adj_.swap(fresh);
   adj_used_ = at;
   for (Ctx& w : workers_) w.arena_at = w.arena_end = 0;  // their blocks were in the old arena
 }
@@ -1494,7 +1507,7 @@ void Simplifier::parallel_sweep(uint32_t threshold) {
 // after the last target: the sweeps stop there.
 void Simplifier::release_work() {
   auto drop = [](auto& a) { std::remove_reference_t<decltype(a)>().swap(a); };
-  drop(Q_); drop(area_); drop(adj_); drop(adj_spare_); drop(adj_off_); drop(adj_cnt_); drop(adj_cap_);
+  drop(Q_); drop(area_); drop(adj_); drop(adj_off_); drop(adj_cnt_); drop(adj_cap_);
   drop(best_to_); drop(best_cost_); drop(rejected_); drop(was_target_); drop(pass_cost_); drop(pass_sel_);
   drop(histogram_); drop(pass_cand_); drop(deferred_); drop(touched_); drop(live_list_); drop(heap_);
   drop(heap_pos_); drop(X_); drop(locked_);
