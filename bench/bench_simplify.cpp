@@ -1,11 +1,16 @@
 // Simplification side by side: gravifix's QEM half-edge collapse, OpenMesh's Decimater
-// (ModQuadric + ModNormalFlipping, also a half-edge collapse) and meshoptimizer's
-// meshopt_simplify (keeps original vertices too), on the same clean input and the same target
+// (ModQuadric + ModNormalFlipping, also a half-edge collapse), meshoptimizer's
+// meshopt_simplify (keeps original vertices too) and CGAL's Lindstrom-Turk (full edge collapses
+// to new positions; built when CGAL is found), on the same clean input and the same target
 // vertex count. One peer per process (--peer), so peak RSS is the peer's own; bench/simplify_peers.sh
 // runs them all. Error: `compare` (symmetric, % of the input's bounding-box diagonal).
-// Usage: bench_simplify --peer gravifix|openmesh|meshopt --input FILE.ply | --faces N  --target V
+// Usage: bench_simplify --peer gravifix|openmesh|meshopt|cgal --input FILE.ply | --faces N  --target V
+//        [--as-is 1]
+// --as-is 1 takes an input that is already clean without cleaning it, so that the peak RSS is the
+// reader's and the peer's only (cleaning's freed memory stays in the process: the heap policy).
 #include <meshoptimizer.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include <chrono>
 #include <cstdio>
@@ -13,6 +18,9 @@
 #include <vector>
 
 #include "openmesh_decimate.hpp"
+#if defined(GRAVIFIX_BENCH_CGAL)
+#include "cgal_lt_simplify.hpp"
+#endif
 #include "mesh/clean.hpp"
 #include "mesh/diagnose.hpp"
 #include "sample/scan_sample.hpp"
@@ -25,6 +33,14 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// CPU seconds of the whole process (every thread): on a shared machine the wall time of a run
+// depends on the others' load, its CPU time much less.
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 double peak_mib() {
   rusage ru{};
@@ -93,17 +109,20 @@ gravifix::IndexedMesh run_meshopt(const gravifix::IndexedMesh& in, uint64_t targ
 int main(int argc, char** argv) {
   std::string peer = "gravifix", input;
   uint64_t faces = 0, target = 100000;
+  bool as_is = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--peer") peer = argv[i + 1];
     else if (a == "--input") input = argv[i + 1];
     else if (a == "--faces") faces = std::stoull(argv[i + 1]);
     else if (a == "--target") target = std::stoull(argv[i + 1]);
+    else if (a == "--as-is") as_is = std::string(argv[i + 1]) == "1";
   }
   gravifix::keep_freed_heap_memory();  // as the CLI command does (every peer alike)
   gravifix::IndexedMesh in;
   if (!input.empty()) {
-    in = gravifix::clean_mesh(gravifix::read_ply(input).mesh).mesh;  // peers need a clean manifold
+    in = as_is ? gravifix::read_ply(input).mesh
+               : gravifix::clean_mesh(gravifix::read_ply(input).mesh).mesh;  // peers need a clean manifold
   } else {
     auto o = gravifix::scan_sample_options_for_faces(faces ? faces : 4'000'000);
     o.defects = false;
@@ -112,6 +131,7 @@ int main(int argc, char** argv) {
   in.colors.clear();
   const double rss_in = peak_mib();
   const auto t0 = Clock::now();
+  const double cpu0 = cpu_seconds();
   gravifix::IndexedMesh out;
   if (peer == "gravifix") {
     gravifix::SimplifyOptions so;
@@ -125,22 +145,27 @@ int main(int argc, char** argv) {
     out = run_openmesh(in, target);
   } else if (peer == "meshopt") {
     out = run_meshopt(in, target);
+#if defined(GRAVIFIX_BENCH_CGAL)
+  } else if (peer == "cgal") {
+    out = cgal_lindstrom_turk(in, target);
+#endif
   } else {
     std::fprintf(stderr, "unknown peer %s\n", peer.c_str());
     return 1;
   }
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double cpu = cpu_seconds() - cpu0;
   const double rss = peak_mib();
   const auto c = gravifix::compare_surfaces(in, out);
   const auto d = gravifix::diagnose_mesh(out);
   const auto si = gravifix::find_self_intersections(out).pairs.size();
   const bool manifold = d.nonmanifold_edges == 0 && d.nonmanifold_vertices == 0 && d.degenerate_faces == 0;
   std::printf("%-9s in %zu tris -> %zu vertices (target %llu): %.4f s, %.0f tris/s, peak RSS %.0f MiB (input alone %.0f), "
-              "max err %.4f %%, mean err %.5f %%, manifold %s, intersecting pairs %zu, boundary loops %llu -> %llu\n",
+              "max err %.4f %%, mean err %.5f %%, manifold %s, intersecting pairs %zu, boundary loops %llu -> %llu, cpu %.4f s\n",
               peer.c_str(), in.face_count(), out.vertex_count(), static_cast<unsigned long long>(target), s,
               in.face_count() / s, rss, rss_in, 100 * c.hausdorff / c.diagonal_a,
               100 * std::max(c.a_to_b.mean, c.b_to_a.mean) / c.diagonal_a, manifold ? "yes" : "no", si,
               static_cast<unsigned long long>(gravifix::diagnose_mesh(in).boundary_loops),
-              static_cast<unsigned long long>(d.boundary_loops));
+              static_cast<unsigned long long>(d.boundary_loops), cpu);
   return 0;
 }
