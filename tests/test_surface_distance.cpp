@@ -1,6 +1,8 @@
 // compare's metric: exact point-to-triangle distances through Embree's point query.
 #include <catch2/catch.hpp>
 
+#include <tbb/global_control.h>
+
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -193,9 +195,11 @@ TEST_CASE("compare: the bunny against its clean (only unreferenced vertices drop
   CHECK(c.diagonal_a == Approx(gravifix::surface_diagonal(r.mesh)));
 }
 
-TEST_CASE("compare: a reused comparer gives compare_surfaces' results bit for bit", "[compare]") {
-  // The clean mesh's index built once and its samples measured in blocks (here of 1000, so the
-  // sums cross many blocks): every figure must equal the one-shot comparison's.
+TEST_CASE("compare: a reused comparer gives compare_surfaces' results", "[compare]") {
+  // The clean mesh's index and sample order built once, the queries on all cores in a fixed
+  // reduction tree, B's vertices that are A's (b_in_a) taken as 0 without a search: the maxima,
+  // sample counts and per-vertex distances must equal the one-shot comparison's bit for bit, the
+  // means and rms up to the order of the sums.
   auto o = gravifix::scan_sample_options_for_faces(40000);
   o.defects = false;
   const gravifix::IndexedMesh a = gravifix::make_scan_sample(o);
@@ -210,21 +214,61 @@ TEST_CASE("compare: a reused comparer gives compare_surfaces' results bit for bi
   const gravifix::IndexedMesh* pairs[][2] = {{&a, &b}, {&b, &a}, {&a, &a}, {&with_nan, &b}, {&a, &nan_only}, {&nan_only, &a}};
   for (const auto& p : pairs) {
     const gravifix::SurfaceComparison one = gravifix::compare_surfaces(*p[0], *p[1]);
-    for (std::size_t block : {std::size_t(1000), std::size_t(1) << 20}) {
-      INFO("block " << block);
-      const gravifix::SurfaceComparer comparer(*p[0], block);
-      const gravifix::SurfaceComparison two = comparer.compare(*p[1]);
+    // B's vertex v is A's vertex v where the two share their vertex array (the moved one is not
+    // at its A position and must be searched).
+    std::vector<uint32_t> same(p[1]->vertex_count());
+    for (std::size_t v = 0; v < same.size(); ++v) same[v] = uint32_t(v);
+    const std::vector<uint32_t>* shared = p[0]->vertex_count() == p[1]->vertex_count() ? &same : nullptr;
+    const gravifix::SurfaceComparer comparer(*p[0]);
+    for (const std::vector<uint32_t>* b_in_a : {static_cast<const std::vector<uint32_t>*>(nullptr), shared}) {
+      INFO((b_in_a ? "with" : "without") << " b_in_a");
+      const gravifix::SurfaceComparison two = comparer.compare(*p[1], b_in_a);
       for (const auto& [x, y] : {std::pair{one.a_to_b, two.a_to_b}, std::pair{one.b_to_a, two.b_to_a}}) {
         CHECK(x.samples == y.samples);
         CHECK(gftest::same_bits(x.max, y.max));
-        CHECK(gftest::same_bits(x.mean, y.mean));
-        CHECK(gftest::same_bits(x.rms, y.rms));
+        CHECK(x.mean == Approx(y.mean).epsilon(1e-12).margin(1e-300));
+        CHECK(x.rms == Approx(y.rms).epsilon(1e-12).margin(1e-300));
       }
       CHECK(gftest::same_bits(one.hausdorff, two.hausdorff));
       CHECK(gftest::same_bits(one.diagonal_a, two.diagonal_a));
       CHECK(one.b_vertex_distance == two.b_vertex_distance);
     }
   }
+}
+
+TEST_CASE("compare: a comparer's figures are the same bits for any thread count", "[compare]") {
+  auto o = gravifix::scan_sample_options_for_faces(60000);
+  o.defects = false;
+  const gravifix::IndexedMesh a = gravifix::make_scan_sample(o);
+  gravifix::SimplifyOptions so;
+  so.targets = {3000};
+  const gravifix::SimplifyResult r = gravifix::simplify_mesh(a, so);
+  REQUIRE(r.levels.size() == 1);
+  std::vector<gravifix::SurfaceComparison> runs;
+  for (int threads : {1, 2, 3}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    const gravifix::SurfaceComparer comparer(a);
+    runs.push_back(comparer.compare(r.levels[0].mesh, &r.levels[0].original_index));
+  }
+  REQUIRE(runs[0].hausdorff > 0);
+  for (const auto& c : runs) {
+    CHECK(gftest::same_bits(c.a_to_b.mean, runs[0].a_to_b.mean));
+    CHECK(gftest::same_bits(c.b_to_a.mean, runs[0].b_to_a.mean));
+    CHECK(gftest::same_bits(c.a_to_b.rms, runs[0].a_to_b.rms));
+    CHECK(gftest::same_bits(c.hausdorff, runs[0].hausdorff));
+  }
+}
+
+TEST_CASE("compare: above its centroid limit a comparer samples the input's vertices only", "[compare]") {
+  const gravifix::IndexedMesh a = grid(10, 0.0), b = grid(10, 0.25);
+  const gravifix::SurfaceComparer all(a), vertices(a, a.face_count() - 1);
+  CHECK(all.centroids_sampled());
+  CHECK(all.samples() == a.vertex_count() + a.face_count());
+  CHECK_FALSE(vertices.centroids_sampled());
+  const gravifix::SurfaceComparison c = vertices.compare(b);
+  CHECK(c.a_to_b.samples == a.vertex_count());
+  CHECK(c.a_to_b.mean == Approx(0.25));
+  CHECK(c.b_to_a.samples == b.vertex_count() + b.face_count());
 }
 
 TEST_CASE("level errors: streamed in blocks, the same figures as compare_surfaces", "[compare]") {

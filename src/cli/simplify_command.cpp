@@ -72,6 +72,9 @@ int simplify_command(const std::vector<std::string>& args) {
   bool all_ok = true;
   std::string fields;
   const SurfaceComparer reference(mesh);  // the clean mesh's index, built once for every level
+  log << "error measure: the input's distance index and " << reference.samples() << " samples ("
+      << (reference.centroids_sampled() ? "vertices and face centroids" : "vertices") << ") in "
+      << reference.seconds().index << " s\n";
   const LevelOutput files{out_dir, stem, in_path.filename().string()};
   for (const LevelOutcome& o : make_levels(r, so, files, &reference)) {
     log << o.log_line() << "\n";

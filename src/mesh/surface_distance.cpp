@@ -8,6 +8,9 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <chrono>
 
 #include <algorithm>
 #include <memory>
@@ -201,6 +204,32 @@ SurfaceIndex::~SurfaceIndex() {
 // Below this many points the visit order is the caller's: sorting would cost more than it saves.
 constexpr std::size_t kSpatialFrom = 4096;
 
+double SurfaceIndex::distance(const double* p, uint32_t& hint, double limit) const {
+  if (!impl_->scene) return INFINITY;
+  Query q{&impl_->surface, {p[0], p[1], p[2]}};
+  const double* c = impl_->surface.centre;
+  const double k = impl_->surface.scale;  // float space = (p - c) * k
+  const double lx = (q.p.x - c[0]) * k, ly = (q.p.y - c[1]) * k, lz = (q.p.z - c[2]) * k;
+  RTCPointQuery pq;
+  pq.x = static_cast<float>(lx), pq.y = static_cast<float>(ly), pq.z = static_cast<float>(lz);
+  pq.time = 0;
+  // Rounding the point to float moves it by at most 2^-24 of each coordinate; 1e-6 of their
+  // sum is ample.
+  q.slack = up((std::abs(lx) + std::abs(ly) + std::abs(lz)) * 1e-6);
+  // The hint's face bounds the distance; a limit prunes the search (nothing beyond it is found).
+  double lim = limit;
+  if (hint != UINT32_MAX) {
+    const double d2 = distance2(q, hint);
+    if (std::sqrt(d2) <= lim) q.best2 = d2, q.prim = hint, lim = std::sqrt(d2);
+  }
+  pq.radius = std::isfinite(lim) ? search_radius(q, lim) : std::numeric_limits<float>::infinity();
+  RTCPointQueryContext ctx;
+  rtcInitPointQueryContext(&ctx);
+  rtcPointQuery(impl_->scene, &pq, &ctx, nullptr, &q);
+  if (q.prim != UINT32_MAX) hint = q.prim;
+  return std::sqrt(q.best2);
+}
+
 std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, const std::vector<double>* limit) const {
   const std::size_t n = points.size() / 3;
   std::vector<double> out(n, INFINITY);
@@ -212,31 +241,10 @@ std::vector<double> SurfaceIndex::distances(const std::vector<double>& points, c
   const std::vector<uint32_t> order =
       n >= kSpatialFrom ? spatial_vertex_order(points.data(), n, nullptr) : std::vector<uint32_t>{};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
-    uint32_t prev_prim = UINT32_MAX;
+    uint32_t hint = UINT32_MAX;
     for (std::size_t at = r.begin(); at < r.end(); ++at) {
       const std::size_t i = order.empty() ? at : order[at];
-      Query q{&impl_->surface, {points[3 * i], points[3 * i + 1], points[3 * i + 2]}};
-      const double* c = impl_->surface.centre;
-      const double k = impl_->surface.scale;  // float space = (p - c) * k
-      const double lx = (q.p.x - c[0]) * k, ly = (q.p.y - c[1]) * k, lz = (q.p.z - c[2]) * k;
-      RTCPointQuery pq;
-      pq.x = static_cast<float>(lx), pq.y = static_cast<float>(ly), pq.z = static_cast<float>(lz);
-      pq.time = 0;
-      // Rounding the point to float moves it by at most 2^-24 of each coordinate; 1e-6 of their
-      // sum is ample.
-      q.slack = up((std::abs(lx) + std::abs(ly) + std::abs(lz)) * 1e-6);
-      // A limit prunes the search: nothing beyond it is found (the result is then infinite).
-      double lim = limit ? (*limit)[i] : INFINITY;
-      if (prev_prim != UINT32_MAX) {
-        const double d2 = distance2(q, prev_prim);
-        if (std::sqrt(d2) <= lim) q.best2 = d2, q.prim = prev_prim, lim = std::sqrt(d2);
-      }
-      pq.radius = std::isfinite(lim) ? search_radius(q, lim) : std::numeric_limits<float>::infinity();
-      RTCPointQueryContext ctx;
-      rtcInitPointQueryContext(&ctx);
-      rtcPointQuery(impl_->scene, &pq, &ctx, nullptr, &q);
-      out[i] = std::sqrt(q.best2);
-      if (q.prim != UINT32_MAX) prev_prim = q.prim;
+      out[i] = distance(&points[3 * i], hint, limit ? (*limit)[i] : INFINITY);
     }
   });
   return out;
@@ -273,45 +281,155 @@ double surface_diagonal(const IndexedMesh& mesh) {
   return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
 }
 
-SurfaceComparer::SurfaceComparer(const IndexedMesh& a, std::size_t block_samples)
-    : a_(a), index_(a), diagonal_(surface_diagonal(a)), block_(std::max<std::size_t>(1, block_samples)) {}
+namespace {
 
-SurfaceComparison SurfaceComparer::compare(const IndexedMesh& b) const {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A surface's vertex samples along a space-filling curve (`used`: its surface vertices, which are
+// finite, so spatial_vertex_order puts them first), and, with `faces`, its finite faces by their
+// first corner's place on the curve (a counting sort): consecutive samples are then neighbours
+// whatever the file's order, and each search starts from the face the previous one found.
+void spatial_samples(const IndexedMesh& m, const std::vector<uint8_t>& used, std::vector<uint32_t>& vertices,
+                     std::vector<uint32_t>* faces) {
+  const std::size_t n_used = static_cast<std::size_t>(std::count(used.begin(), used.end(), uint8_t(1)));
+  vertices = spatial_vertex_order(m.positions.data(), m.vertex_count(), used.data());
+  vertices.resize(n_used);
+  if (!faces) return;
+  std::vector<uint32_t> start(m.vertex_count() + 1, 0);  // per vertex by rank: where its faces start
+  std::vector<uint32_t> rank(m.vertex_count(), 0);
+  for (std::size_t i = 0; i < vertices.size(); ++i) rank[vertices[i]] = static_cast<uint32_t>(i);
+  for (std::size_t f = 0; f < m.face_count(); ++f)
+    if (m.finite_face(f)) ++start[rank[m.triangles[3 * f]] + 1];
+  for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  faces->assign(start.back(), 0);
+  for (std::size_t f = 0; f < m.face_count(); ++f)
+    if (m.finite_face(f)) (*faces)[start[rank[m.triangles[3 * f]]]++] = static_cast<uint32_t>(f);
+}
+
+void centroid_of(const IndexedMesh& m, std::size_t f, double* c) {
+  const auto& P = m.positions;
+  const auto& T = m.triangles;
+  for (int k = 0; k < 3; ++k)
+    c[k] = (P[3 * std::size_t(T[3 * f]) + k] + P[3 * std::size_t(T[3 * f + 1]) + k] + P[3 * std::size_t(T[3 * f + 2]) + k]) / 3.0;
+}
+
+// Running max and sums of distances; joined in a fixed tree (parallel_deterministic_reduce), so
+// the sums are the same for any thread count.
+struct Accumulator {
+  double max = 0, sum = 0, sum2 = 0;
+  void add(double d) { max = std::max(max, d), sum += d, sum2 += d * d; }
+  static Accumulator join(Accumulator a, const Accumulator& b) {
+    a.max = std::max(a.max, b.max), a.sum += b.sum, a.sum2 += b.sum2;
+    return a;
+  }
+  DistanceStats stats(uint64_t samples) const {
+    DistanceStats s;
+    s.samples = samples;
+    s.max = max;
+    if (samples) s.mean = sum / double(samples), s.rms = std::sqrt(sum2 / double(samples));
+    return s;
+  }
+};
+
+// Samples per leaf of the reduction: one chain of hints, long enough that its first search
+// (without a hint) is a small part, short enough to spread over the cores.
+constexpr std::size_t kSampleGrain = 4096;
+
+// Sum of f(i) over [0, n), each leaf walking its samples in order with one hint.
+template <class F>
+Accumulator accumulate(std::size_t n, F&& f) {
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, n, kSampleGrain), Accumulator{},
+      [&](const tbb::blocked_range<std::size_t>& r, Accumulator acc) {
+        uint32_t hint = UINT32_MAX;
+        for (std::size_t i = r.begin(); i < r.end(); ++i) acc.add(f(i, hint));
+        return acc;
+      },
+      Accumulator::join);
+}
+
+}  // namespace
+
+SurfaceComparer::SurfaceComparer(const IndexedMesh& a, uint64_t centroid_face_limit)
+    : a_(a), start_(std::chrono::steady_clock::now()), index_(a), diagonal_(surface_diagonal(a)),
+      centroids_(surface_face_count(a) <= centroid_face_limit) {
+  a_surface_ = surface_vertices(a);
+  spatial_samples(a, a_surface_, vertex_samples_, centroids_ ? &face_samples_ : nullptr);
+  seconds_.index = since(start_);
+}
+
+SurfaceComparer::~SurfaceComparer() = default;
+
+SurfaceComparison SurfaceComparer::compare(const IndexedMesh& b, const std::vector<uint32_t>* b_in_a,
+                                           CompareSeconds* seconds) const {
+  CompareSeconds t;
+  auto t0 = std::chrono::steady_clock::now();
   SurfaceComparison r;
   r.diagonal_a = diagonal_;
-  {
-    // A's samples in samples_of's order, a block at a time; the sums run in the same order.
-    const SurfaceIndex ib(b);
-    const std::vector<uint8_t> used = surface_vertices(a_);
-    std::vector<double> pts;
-    double sum = 0, sum2 = 0;
-    auto flush = [&]() {
-      for (const double x : ib.distances(pts)) r.a_to_b.max = std::max(r.a_to_b.max, x), sum += x, sum2 += x * x;
-      r.a_to_b.samples += pts.size() / 3;
-      pts.clear();
-    };
-    for (std::size_t v = 0; v < used.size(); ++v) {
-      if (!used[v]) continue;
-      pts.insert(pts.end(), &a_.positions[3 * v], &a_.positions[3 * v] + 3);
-      if (pts.size() == 3 * block_) flush();
+  const SurfaceIndex ib(b);
+  const std::vector<uint8_t> b_used = surface_vertices(b);
+  // Vertices B shares with A (same position, on both surfaces): at distance 0 both ways.
+  std::vector<uint8_t> a_shared, b_shared;
+  if (b_in_a && b_in_a->size() == b.vertex_count()) {
+    a_shared.assign(a_.vertex_count(), 0);
+    b_shared.assign(b.vertex_count(), 0);
+    for (std::size_t v = 0; v < b.vertex_count(); ++v) {
+      const uint32_t w = (*b_in_a)[v];
+      if (!b_used[v] || w >= a_.vertex_count() || !a_surface_[w]) continue;
+      if (std::equal(&b.positions[3 * v], &b.positions[3 * v] + 3, &a_.positions[3 * std::size_t(w)]))
+        a_shared[w] = 1, b_shared[v] = 1;
     }
-    const auto& P = a_.positions;
-    const auto& T = a_.triangles;
-    for (std::size_t f = 0; f < a_.face_count(); ++f) {
-      if (!a_.finite_face(f)) continue;
-      for (int c = 0; c < 3; ++c)
-        pts.push_back((P[3 * std::size_t(T[3 * f]) + c] + P[3 * std::size_t(T[3 * f + 1]) + c] + P[3 * std::size_t(T[3 * f + 2]) + c]) / 3.0);
-      if (pts.size() == 3 * block_) flush();
-    }
-    flush();
-    if (r.a_to_b.samples) r.a_to_b.mean = sum / r.a_to_b.samples, r.a_to_b.rms = std::sqrt(sum2 / r.a_to_b.samples);
   }
-  std::vector<uint32_t> b_vertices;
-  const std::vector<double> bd = index_.distances(samples_of(b, &b_vertices));
-  r.b_to_a = stats(bd);
+  t.b_index = since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  const std::size_t nv = vertex_samples_.size();
+  const Accumulator ab = accumulate(nv + face_samples_.size(), [&](std::size_t i, uint32_t& hint) {
+    double p[3];
+    if (i < nv) {
+      const uint32_t v = vertex_samples_[i];
+      if (!a_shared.empty() && a_shared[v]) return 0.0;
+      std::copy_n(&a_.positions[3 * std::size_t(v)], 3, p);
+    } else {
+      centroid_of(a_, face_samples_[i - nv], p);
+    }
+    return ib.distance(p, hint);
+  });
+  r.a_to_b = ab.stats(nv + face_samples_.size());
+  t.a_to_b = since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  std::vector<uint32_t> bv, bf;
+  spatial_samples(b, b_used, bv, &bf);
   r.b_vertex_distance.assign(b.vertex_count(), 0.0);
-  for (std::size_t i = 0; i < b_vertices.size(); ++i) r.b_vertex_distance[b_vertices[i]] = bd[i];
+  const Accumulator ba = accumulate(bv.size() + bf.size(), [&](std::size_t i, uint32_t& hint) {
+    if (i < bv.size()) {
+      const uint32_t v = bv[i];
+      if (!b_shared.empty() && b_shared[v]) return 0.0;  // b_vertex_distance is 0 already
+      const double d = index_.distance(&b.positions[3 * std::size_t(v)], hint);
+      r.b_vertex_distance[v] = d;
+      return d;
+    }
+    const std::size_t f = bf[i - bv.size()];
+    double c[3];
+    centroid_of(b, f, c);
+    // A corner shared with A is a point of A's surface: the centroid is no farther from it.
+    double bound = INFINITY;
+    if (!b_shared.empty())
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t v = b.triangles[3 * f + std::size_t(k)];
+        if (!b_shared[v]) continue;
+        const double* q = &b.positions[3 * std::size_t(v)];
+        bound = std::min(bound, std::sqrt((c[0] - q[0]) * (c[0] - q[0]) + (c[1] - q[1]) * (c[1] - q[1]) + (c[2] - q[2]) * (c[2] - q[2])));
+      }
+    return std::min(bound, index_.distance(c, hint, bound));
+  });
+  r.b_to_a = ba.stats(bv.size() + bf.size());
   r.hausdorff = std::max(r.a_to_b.max, r.b_to_a.max);
+  t.b_to_a = since(t0);
+  if (seconds) *seconds = t;
   return r;
 }
 

@@ -6,6 +6,8 @@
 // directions. The surface is the faces whose three corners are finite (IndexedMesh::finite_face):
 // a vertex no such face uses (unreferenced, NaN/Inf, or only at faces with a NaN/Inf corner) is no
 // sample and does not count for the bounding box, and a face with a NaN/Inf corner is not searched.
+#include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -37,6 +39,10 @@ class SurfaceIndex {
   /// Closest distance from each point (xyz per point); infinity when there are no finite faces or, with
   /// `limit` (one per point), when nothing is within the limit.
   std::vector<double> distances(const std::vector<double>& points, const std::vector<double>* limit = nullptr) const;
+  /// The same for one point `p` (xyz). `hint`: a primitive found for a nearby point (UINT32_MAX for
+  /// none), set to the one found here: its distance bounds this one's, so a walk over points in
+  /// spatial order searches a small sphere each time. The result does not depend on the hint.
+  double distance(const double* p, uint32_t& hint, double limit = INFINITY) const;
 
  private:
   struct Impl;
@@ -58,20 +64,47 @@ double surface_diagonal(const IndexedMesh& mesh);
 /// A mesh without surface has no samples, and the other's samples are at infinity from it.
 SurfaceComparison compare_surfaces(const IndexedMesh& a, const IndexedMesh& b);
 
-/// compare_surfaces(a, b) for one A and several B (a clean mesh and its levels): A's index is
-/// built once, and A's samples are measured in blocks instead of being held all at once. The
-/// results are those of compare_surfaces, bit for bit. `a` must outlive it.
+/// Where a SurfaceComparer's time went: A's index and samples once, then per compared B.
+struct ComparerSeconds {
+  double index = 0;    // A's BVH and its samples' spatial order (once for every B)
+};
+struct CompareSeconds {
+  double b_index = 0;  // B's BVH
+  double a_to_b = 0;   // A's samples against B
+  double b_to_a = 0;   // B's samples against A
+  double total() const { return b_index + a_to_b + b_to_a; }
+};
+
+/// compare_surfaces(a, b) for one A and several B (a clean mesh and its levels): A's index and
+/// the spatial order of its samples are built once, and every query runs on all cores. Maxima are
+/// those of compare_surfaces bit for bit; means and rms the same sums in another order (fixed,
+/// whatever the thread count). `a` must outlive it.
 class SurfaceComparer {
  public:
-  /// `block_samples`: how many of A's samples are measured at a time (24 bytes each).
-  explicit SurfaceComparer(const IndexedMesh& a, std::size_t block_samples = std::size_t(1) << 20);
-  SurfaceComparison compare(const IndexedMesh& b) const;
+  /// `centroid_face_limit`: A's face centroids are samples only when A has at most this many
+  /// faces (as measure_level_errors does for `run`); above it its samples are its surface vertices.
+  explicit SurfaceComparer(const IndexedMesh& a, uint64_t centroid_face_limit = UINT64_MAX);
+  ~SurfaceComparer();
+  /// `b_in_a`, when given (one per vertex of B): the vertex of A each is a copy of (a level's
+  /// original_index). A vertex of B at exactly its A vertex's position, a surface vertex of both, is
+  /// at distance 0 both ways without a search; B's face centroids are searched only within their
+  /// nearest such corner. The results are the same as without it.
+  SurfaceComparison compare(const IndexedMesh& b, const std::vector<uint32_t>* b_in_a = nullptr,
+                            CompareSeconds* seconds = nullptr) const;
+  bool centroids_sampled() const { return centroids_; }
+  uint64_t samples() const { return vertex_samples_.size() + face_samples_.size(); }
+  const ComparerSeconds& seconds() const { return seconds_; }
 
  private:
   const IndexedMesh& a_;
+  std::chrono::steady_clock::time_point start_;  // before the index: its build is timed too
   SurfaceIndex index_;
   double diagonal_ = 0;
-  std::size_t block_;
+  bool centroids_ = true;
+  std::vector<uint8_t> a_surface_;        // per vertex of A: a surface vertex
+  std::vector<uint32_t> vertex_samples_;  // A's surface vertices along a space-filling curve
+  std::vector<uint32_t> face_samples_;    // A's finite faces by their first corner's place on it
+  ComparerSeconds seconds_;
 };
 
 }  // namespace gravifix

@@ -40,6 +40,9 @@ std::string LevelOutcome::log_line() const {
     << ", boundary loop " << rejections.boundary_loop << ", locked " << rejections.locked << ", intersection "
     << rejections.intersection << "; check "
     << check_seconds << " s, compare " << compare_seconds << " s";
+  if (compare_parts.total() > 0)
+    s << " (level index " << compare_parts.b_index << " s, input samples to level " << compare_parts.a_to_b
+      << " s, level samples to input " << compare_parts.b_to_a << " s)";
   if (!path.empty()) s << ", write " << write_seconds << " s; wrote " << path;
   return s.str();
 }
@@ -108,7 +111,7 @@ LevelOutcome finish_level(const SurfaceComparer* reference, SimplifyLevel& level
 
   if (reference) {
     t0 = std::chrono::steady_clock::now();
-    const SurfaceComparison cmp = reference->compare(level.mesh);
+    const SurfaceComparison cmp = reference->compare(level.mesh, &level.original_index, &o.compare_parts);
     o.compare_seconds = since(t0);
     o.set_error(100 * cmp.hausdorff / cmp.diagonal_a,
                 100 * std::max(cmp.a_to_b.mean, cmp.b_to_a.mean) / cmp.diagonal_a);

@@ -32,6 +32,7 @@ struct LevelOutcome {
   double max_error_percent = 0;            // symmetric Hausdorff to the reference, % of its diagonal
   double mean_error_percent = 0;           // larger of the two mean distances, %
   double check_seconds = 0, compare_seconds = 0, write_seconds = 0;
+  CompareSeconds compare_parts;            // when measured here against a SurfaceComparer
   SimplifyRejections rejections;
   StatusField status;                      // the level's status-string field (set with the error)
   std::string log_line() const;
