@@ -70,3 +70,7 @@ endif()
 # A copy of a scan with normals and two scalar fields, for bench/attributes_run.sh.
 add_executable(add_vertex_fields add_vertex_fields.cpp)
 target_link_libraries(add_vertex_fields PRIVATE gravifix_mesh gravifix_stream)
+
+# The run's error measure alone, on files a run wrote (docs/benchmarks.md, the run's measure error).
+add_executable(bench_level_error bench_level_error.cpp)
+target_link_libraries(bench_level_error PRIVATE gravifix_pipeline TBB::tbb)

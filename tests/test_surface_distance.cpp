@@ -301,9 +301,16 @@ TEST_CASE("level errors: streamed in blocks, the same figures as compare_surface
     const std::string path = dir.file("clean.ply");
     gravifix::write_ply(path, *clean);
     const gravifix::IndexedMesh back = gravifix::read_ply(path).mesh;
-    for (uint64_t block : {uint64_t(2500), uint64_t(1) << 20}) {
-      INFO((clean == &sample ? "in order" : "shuffled") << ", blocks of " << block << " faces");
-      const auto e = gravifix::measure_level_errors(path, ptrs, dir.path().string(), block);
+    // Each level vertex's clean id (the shuffle moves faces only), and one off by one: a wrong id
+    // is not at its vertex's position and must be searched, not taken as 0.
+    std::vector<std::vector<uint32_t>> level_ids = {r.levels[0].original_index, r.levels[1].original_index, r.levels[0].original_index};
+    for (uint32_t& id : level_ids[1]) id = id + 1 < sample.vertex_count() ? id + 1 : id;
+    const std::vector<std::vector<uint32_t>>& ids = level_ids;  // const, as the nullptr beside it
+    for (uint64_t block : {uint64_t(2500), uint64_t(1) << 20})
+    for (const auto* clean_ids : {static_cast<const std::vector<std::vector<uint32_t>>*>(nullptr), &ids}) {
+      INFO((clean == &sample ? "in order" : "shuffled") << ", blocks of " << block << " faces"
+                                                        << (clean_ids ? ", with clean ids" : ""));
+      const auto e = gravifix::measure_level_errors(path, ptrs, dir.path().string(), block, 1000000, clean_ids);
       REQUIRE(e.size() == levels.size());
       for (std::size_t l = 0; l < levels.size(); ++l) {
         const gravifix::SurfaceComparison c = gravifix::compare_surfaces(back, levels[l]);

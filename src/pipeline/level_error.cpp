@@ -1,11 +1,15 @@
 #include "level_error.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
 
 #include "id_rank.hpp"
+#include "mesh/spatial_order.hpp"
 #include "mesh/surface_distance.hpp"
 #include "stream/mapped_ply.hpp"
 #include "vertex_bits.hpp"
@@ -105,6 +109,7 @@ class LevelErrorPass {
                  uint64_t centroid_face_limit)
       : clean_(clean_path, temp_dir), levels_(levels), nl_(levels.size()), out_(nl_),
         centroids_(clean_.face_records() <= centroid_face_limit), sum_(nl_, 0.0), seen_(clean_.vertex_count()) {}
+  void mark_kept(const std::vector<std::vector<uint32_t>>& clean_ids);
   void prepare();
   void stream(uint64_t block_faces);
   std::vector<LevelError> finish();
@@ -112,7 +117,7 @@ class LevelErrorPass {
  private:
   // Level face centroids are computed where needed, not stored (24 B per face of the 1M level).
   void centroid(std::size_t l, std::size_t f, double c[3]) const { face_centroid(*levels_[l], f, c); }
-  std::vector<double> distances_to_level(std::size_t l, const std::vector<double>& pts) const;
+  std::vector<std::vector<double>> distances_to_levels(const std::vector<double>& pts, const std::vector<uint32_t>& ids) const;
   IndexedMesh block_mesh(std::vector<uint32_t>& ids) const;
   void process_block();
   void search_centroids(std::size_t l, const SurfaceIndex& block_index, const double* blo, const double* bhi);
@@ -128,6 +133,7 @@ class LevelErrorPass {
   std::vector<double> radius_;                // per level: the first search radius
   std::vector<double> sum_;                   // per level: the clean samples' distances
   VertexBits seen_;                           // clean vertices already sampled
+  std::vector<VertexBits> kept_;              // per level (or none): clean vertices it keeps, at distance 0
   double lo_[3] = {INFINITY, INFINITY, INFINITY}, hi_[3] = {-INFINITY, -INFINITY, -INFINITY};
   uint64_t samples_ = 0;
   std::vector<uint32_t> block_;               // the current block's corners (clean ids)
@@ -179,20 +185,50 @@ void LevelErrorPass::prepare() {
   }
 }
 
-std::vector<double> LevelErrorPass::distances_to_level(std::size_t l, const std::vector<double>& pts) const {
-  const std::vector<double> lim(pts.size() / 3, radius_[l]);
-  std::vector<double> d = index_[l]->distances(pts, radius_[l] > 0 ? &lim : nullptr);
-  std::vector<double> again;
-  std::vector<std::size_t> which;
-  for (std::size_t i = 0; i < d.size(); ++i)
-    if (!std::isfinite(d[i])) {
-      again.insert(again.end(), &pts[3 * i], &pts[3 * i] + 3);
-      which.push_back(i);
+// The clean vertices each level keeps: a level vertex on the level's surface at exactly its clean
+// vertex's position is a point of both surfaces.
+void LevelErrorPass::mark_kept(const std::vector<std::vector<uint32_t>>& clean_ids) {
+  if (clean_ids.size() != nl_) return;
+  kept_.assign(nl_, VertexBits(clean_.vertex_count()));
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const IndexedMesh& m = *levels_[l];
+    if (clean_ids[l].size() != m.vertex_count()) continue;
+    const std::vector<uint8_t> used = surface_vertices(m);
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+      const uint32_t id = clean_ids[l][v];
+      if (!used[v] || id >= clean_.vertex_count()) continue;
+      double p[3];
+      clean_.position(id, p);
+      if (std::equal(p, p + 3, &m.positions[3 * v])) kept_[l].set(id);
     }
-  if (!which.empty()) {
-    const std::vector<double> d2 = index_[l]->distances(again);
-    for (std::size_t k = 0; k < which.size(); ++k) d[which[k]] = d2[k];
   }
+  clean_.release_pages();
+}
+
+// Each sample's distance to every level (`ids`: the clean vertex of each, UINT32_MAX for a
+// centroid). The samples are walked along a space-filling curve, sorted once for all levels, each
+// level with its own hint; a search within the level's first radius that finds nothing is made
+// again without a bound, so each distance is the exact minimum.
+std::vector<std::vector<double>> LevelErrorPass::distances_to_levels(const std::vector<double>& pts,
+                                                                     const std::vector<uint32_t>& ids) const {
+  const std::size_t n = pts.size() / 3;
+  std::vector<std::vector<double>> d(nl_, std::vector<double>(n));
+  const std::vector<uint32_t> order = spatial_vertex_order(pts.data(), n, nullptr);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
+    std::vector<uint32_t> hint(nl_, UINT32_MAX);
+    for (std::size_t at = r.begin(); at < r.end(); ++at) {
+      const std::size_t i = order[at];
+      for (std::size_t l = 0; l < nl_; ++l) {
+        if (!kept_.empty() && ids[i] != UINT32_MAX && kept_[l][ids[i]]) {
+          d[l][i] = 0;
+          continue;
+        }
+        double x = index_[l]->distance(&pts[3 * i], hint[l], radius_[l] > 0 ? radius_[l] : INFINITY);
+        if (!std::isfinite(x)) x = index_[l]->distance(&pts[3 * i], hint[l]);
+        d[l][i] = x;
+      }
+    }
+  });
   return d;
 }
 
@@ -252,12 +288,14 @@ void LevelErrorPass::process_block() {
   double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
   // Samples of the clean mesh: vertices seen here first, and the block's face centroids.
   std::vector<double> pts;
+  std::vector<uint32_t> pt_ids;  // per sample: its clean vertex, UINT32_MAX for a centroid
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (!used[i]) continue;
     for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
     if (!seen_[ids[i]]) {
       seen_.set(ids[i]);
       pts.insert(pts.end(), &B.positions[3 * i], &B.positions[3 * i] + 3);
+      pt_ids.push_back(ids[i]);
     }
   }
   for (int c = 0; c < 3; ++c) lo_[c] = std::min(lo_[c], blo[c]), hi_[c] = std::max(hi_[c], bhi[c]);
@@ -269,10 +307,12 @@ void LevelErrorPass::process_block() {
       face_centroid(B, f, c);
       pts.insert(pts.end(), c, c + 3);
     }
+  pt_ids.resize(pts.size() / 3, UINT32_MAX);
   samples_ += pts.size() / 3;
   const SurfaceIndex block_index(B);
+  const std::vector<std::vector<double>> dist = distances_to_levels(pts, pt_ids);
   for (std::size_t l = 0; l < nl_; ++l) {
-    for (double d : distances_to_level(l, pts)) {
+    for (double d : dist[l]) {  // summed in the samples' order, whatever order they were searched in
       out_[l].max = std::max(out_[l].max, d);
       sum_[l] += d;
     }
@@ -315,8 +355,10 @@ std::vector<LevelError> LevelErrorPass::finish() {
 
 std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
                                              const std::string& temp_dir, uint64_t block_faces,
-                                             uint64_t centroid_face_limit) {
+                                             uint64_t centroid_face_limit,
+                                             const std::vector<std::vector<uint32_t>>* clean_ids) {
   LevelErrorPass pass(clean_path, levels, temp_dir, centroid_face_limit);
+  if (clean_ids) pass.mark_kept(*clean_ids);
   pass.prepare();
   pass.stream(block_faces);
   return pass.finish();

@@ -29,8 +29,12 @@ struct LevelError {
 };
 
 /// `centroid_face_limit`: clean meshes with at most this many faces also sample face centroids.
+/// `clean_ids`, when given (per level, per level vertex): its id in the clean file. A clean vertex
+/// a level keeps (at the same position, on the level's surface) is at distance 0 from that level
+/// and is not searched; the figures are the same as without it.
 std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
                                              const std::string& temp_dir, uint64_t block_faces = 500000,
-                                             uint64_t centroid_face_limit = 1000000);
+                                             uint64_t centroid_face_limit = 1000000,
+                                             const std::vector<std::vector<uint32_t>>* clean_ids = nullptr);
 
 }  // namespace gravifix

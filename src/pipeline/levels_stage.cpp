@@ -17,13 +17,19 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 
 // Each level's error against the clean mesh as written, streamed from the file.
-void measure_errors(const RunInput& run, const SimplifyResult& sr, std::vector<LevelOutcome>& outcomes,
-                    RunReporter& report) {
+void measure_errors(const RunInput& run, const SimplifyResult& sr, const StitchResult& st,
+                    std::vector<LevelOutcome>& outcomes, RunReporter& report) {
   report.progress("measure error", 0, 1);
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<const IndexedMesh*> meshes;
   for (const SimplifyLevel& l : sr.levels) meshes.push_back(&l.mesh);
-  const std::vector<LevelError> errs = measure_level_errors(run.files.clean_path, meshes, run.temp_path());
+  // Each level vertex's clean id, as its file's orig_index: the clean vertices a level keeps are
+  // at distance 0 from it and not searched.
+  std::vector<std::vector<uint32_t>> clean_ids(sr.levels.size());
+  for (std::size_t i = 0; i < sr.levels.size(); ++i)
+    for (const uint32_t v : sr.levels[i].original_index) clean_ids[i].push_back(st.stitched_clean_index[v]);
+  const std::vector<LevelError> errs =
+      measure_level_errors(run.files.clean_path, meshes, run.temp_path(), 500000, 1000000, &clean_ids);
   for (std::size_t i = 0; i < outcomes.size(); ++i) {
     outcomes[i].set_error(errs[i].max_percent(), errs[i].mean_percent());
     outcomes[i].compare_seconds = since(t0) / double(outcomes.size());
@@ -60,7 +66,7 @@ void make_run_levels(const RunInput& run, SimplifyResult& sr, const StitchResult
   };
   std::vector<LevelOutcome> outcomes = make_levels(sr, so, out, nullptr, hooks);
   if (!sr.levels.empty() && run.plan.measure_error) {
-    measure_errors(run, sr, outcomes, report);
+    measure_errors(run, sr, st, outcomes, report);
   } else {
     for (LevelOutcome& o : outcomes) o.set_error(-1, -1);
   }
