@@ -54,8 +54,9 @@ int main(int argc, char** argv) {
                                                    1000000, ids ? &clean_ids : nullptr);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   for (std::size_t i = 0; i < errs.size(); ++i)
-    std::printf("%s: max %.6g %% mean %.6g %% (%.17g / %.17g / %.17g)\n", level_paths[i].c_str(), errs[i].max_percent(),
-                errs[i].mean_percent(), errs[i].max, errs[i].mean_clean_to_level, errs[i].mean_level_to_clean);
+    std::printf("%s: max %.6g %% mean %.6g %% (%.17g / %.17g / %.17g), its searches %.3f s\n", level_paths[i].c_str(),
+                errs[i].max_percent(), errs[i].mean_percent(), errs[i].max, errs[i].mean_clean_to_level,
+                errs[i].mean_level_to_clean, errs[i].seconds);
   std::printf("measure_level_errors: %.3f s wall, %llu clean samples\n", s,
               static_cast<unsigned long long>(errs.empty() ? 0 : errs[0].clean_samples));
   return 0;

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -17,6 +18,10 @@
 namespace gravifix {
 
 namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 // Squared distance between the boxes [alo, ahi] and [blo, bhi] (0 when they overlap).
 double box_distance2(const double* alo, const double* ahi, const double* blo, const double* bhi) {
@@ -117,7 +122,7 @@ class LevelErrorPass {
  private:
   // Level face centroids are computed where needed, not stored (24 B per face of the 1M level).
   void centroid(std::size_t l, std::size_t f, double c[3]) const { face_centroid(*levels_[l], f, c); }
-  std::vector<std::vector<double>> distances_to_levels(const std::vector<double>& pts, const std::vector<uint32_t>& ids) const;
+  void distances_to_levels(const std::vector<double>& pts, const std::vector<uint32_t>& ids);
   IndexedMesh block_mesh(std::vector<uint32_t>& ids) const;
   void process_block();
   void search_centroids(std::size_t l, const SurfaceIndex& block_index, const double* blo, const double* bhi);
@@ -137,6 +142,11 @@ class LevelErrorPass {
   double lo_[3] = {INFINITY, INFINITY, INFINITY}, hi_[3] = {-INFINITY, -INFINITY, -INFINITY};
   uint64_t samples_ = 0;
   std::vector<uint32_t> block_;               // the current block's corners (clean ids)
+  // The current block's samples (xyz), their clean vertex (UINT32_MAX for a centroid) and, per
+  // level, their distances: kept from block to block, so their pages are faulted in once.
+  std::vector<double> pts_;
+  std::vector<uint32_t> pt_ids_;
+  std::vector<std::vector<double>> dist_;
 };
 
 void LevelErrorPass::prepare() {
@@ -167,7 +177,11 @@ void LevelErrorPass::prepare() {
   grid_.resize(nl_);
   for (std::size_t l = 0; l < nl_; ++l)
     grid_[l] = CentroidGrid(*levels_[l], best_[l], [&](std::size_t f, double* c) { centroid(l, f, c); });
-  for (const IndexedMesh* m : levels_) index_.push_back(std::make_unique<SurfaceIndex>(*m));
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const auto t0 = std::chrono::steady_clock::now();
+    index_.push_back(std::make_unique<SurfaceIndex>(*levels_[l]));
+    out_[l].seconds += since(t0);
+  }
   // A first search radius per level (twice its mean edge length, from a sample of faces): almost
   // every clean sample lies closer than that to the level, and a bounded search visits far fewer
   // BVH nodes; the few points with nothing inside it are searched again without a bound (exact).
@@ -206,30 +220,32 @@ void LevelErrorPass::mark_kept(const std::vector<std::vector<uint32_t>>& clean_i
 }
 
 // Each sample's distance to every level (`ids`: the clean vertex of each, UINT32_MAX for a
-// centroid). The samples are walked along a space-filling curve, sorted once for all levels, each
-// level with its own hint; a search within the level's first radius that finds nothing is made
-// again without a bound, so each distance is the exact minimum.
-std::vector<std::vector<double>> LevelErrorPass::distances_to_levels(const std::vector<double>& pts,
-                                                                     const std::vector<uint32_t>& ids) const {
+// centroid), each level's searches timed apart. The samples are walked along a space-filling
+// curve, sorted once for all levels; a search within the level's first radius that finds nothing
+// is made again without a bound, so each distance is the exact minimum.
+void LevelErrorPass::distances_to_levels(const std::vector<double>& pts, const std::vector<uint32_t>& ids) {
   const std::size_t n = pts.size() / 3;
-  std::vector<std::vector<double>> d(nl_, std::vector<double>(n));
+  dist_.resize(nl_);
   const std::vector<uint32_t> order = spatial_vertex_order(pts.data(), n, nullptr);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
-    std::vector<uint32_t> hint(nl_, UINT32_MAX);
-    for (std::size_t at = r.begin(); at < r.end(); ++at) {
-      const std::size_t i = order[at];
-      for (std::size_t l = 0; l < nl_; ++l) {
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<double>& d = dist_[l];
+    d.resize(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
+      uint32_t hint = UINT32_MAX;
+      for (std::size_t at = r.begin(); at < r.end(); ++at) {
+        const std::size_t i = order[at];
         if (!kept_.empty() && ids[i] != UINT32_MAX && kept_[l][ids[i]]) {
-          d[l][i] = 0;
+          d[i] = 0;
           continue;
         }
-        double x = index_[l]->distance(&pts[3 * i], hint[l], radius_[l] > 0 ? radius_[l] : INFINITY);
-        if (!std::isfinite(x)) x = index_[l]->distance(&pts[3 * i], hint[l]);
-        d[l][i] = x;
+        double x = index_[l]->distance(&pts[3 * i], hint, radius_[l] > 0 ? radius_[l] : INFINITY);
+        if (!std::isfinite(x)) x = index_[l]->distance(&pts[3 * i], hint);
+        d[i] = x;
       }
-    }
-  });
-  return d;
+    });
+    out_[l].seconds += since(t0);
+  }
 }
 
 // The block as a small mesh, its vertices in increasing clean id (`ids`: their clean ids); only
@@ -287,8 +303,9 @@ void LevelErrorPass::process_block() {
   const std::vector<uint8_t> used = surface_vertices(B);
   double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
   // Samples of the clean mesh: vertices seen here first, and the block's face centroids.
-  std::vector<double> pts;
-  std::vector<uint32_t> pt_ids;  // per sample: its clean vertex, UINT32_MAX for a centroid
+  std::vector<double>& pts = pts_;
+  std::vector<uint32_t>& pt_ids = pt_ids_;
+  pts.clear(), pt_ids.clear();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (!used[i]) continue;
     for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
@@ -310,13 +327,15 @@ void LevelErrorPass::process_block() {
   pt_ids.resize(pts.size() / 3, UINT32_MAX);
   samples_ += pts.size() / 3;
   const SurfaceIndex block_index(B);
-  const std::vector<std::vector<double>> dist = distances_to_levels(pts, pt_ids);
+  distances_to_levels(pts, pt_ids);
   for (std::size_t l = 0; l < nl_; ++l) {
-    for (double d : dist[l]) {  // summed in the samples' order, whatever order they were searched in
+    for (double d : dist_[l]) {  // summed in the samples' order, whatever order they were searched in
       out_[l].max = std::max(out_[l].max, d);
       sum_[l] += d;
     }
+    const auto t0 = std::chrono::steady_clock::now();
     search_centroids(l, block_index, blo, bhi);
+    out_[l].seconds += since(t0);
   }
 }
 

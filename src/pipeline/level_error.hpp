@@ -22,6 +22,8 @@ struct LevelError {
   double diagonal = 0;        // of the clean mesh's bounding box
   uint64_t clean_samples = 0, level_samples = 0;
   bool centroids_sampled = false;  // clean samples include face centroids, not only vertices
+  double seconds = 0;         // this level's own searches: its index, the clean samples against it,
+                              // its centroids against the clean blocks (not the shared reading)
   double max_percent() const { return diagonal > 0 ? 100 * max / diagonal : 0; }
   double mean_percent() const {
     return diagonal > 0 ? 100 * std::max(mean_clean_to_level, mean_level_to_clean) / diagonal : 0;

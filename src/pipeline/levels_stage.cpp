@@ -32,13 +32,17 @@ void measure_errors(const RunInput& run, const SimplifyResult& sr, const StitchR
       measure_level_errors(run.files.clean_path, meshes, run.temp_path(), 500000, 1000000, &clean_ids);
   for (std::size_t i = 0; i < outcomes.size(); ++i) {
     outcomes[i].set_error(errs[i].max_percent(), errs[i].mean_percent());
-    outcomes[i].compare_seconds = since(t0) / double(outcomes.size());
+    outcomes[i].compare_seconds = errs[i].seconds;
   }
   report.step("measure error", since(t0), JsonFields().add("levels", errs.size()), take_stage_peak());
-  if (!errs.empty())
+  if (!errs.empty()) {
+    double own = 0;
+    for (const LevelError& e : errs) own += e.seconds;
     report.log() << "level errors against the clean mesh as written: " << errs[0].clean_samples << " clean samples ("
                  << (errs[0].centroids_sampled ? "vertices and face centroids" : "vertices") << "), in " << since(t0)
-                 << " s\n";
+                 << " s (each level's own searches in its line, " << own << " s together; the rest reads the clean "
+                 << "file in blocks and indexes them)\n";
+  }
 }
 
 }  // namespace
