@@ -1,3 +1,4 @@
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
@@ -18,6 +19,14 @@
 namespace gravifix::cli {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
 
 int simplify_command(const std::vector<std::string>& args) {
   std::string out_dir;
@@ -40,7 +49,9 @@ int simplify_command(const std::vector<std::string>& args) {
   if (stem.size() > 6 && stem.ends_with("_clean")) stem.resize(stem.size() - 6);
 
   keep_freed_heap_memory();  // in core: reuse freed arrays (stream/heap_policy.hpp)
+  const auto t_start = std::chrono::steady_clock::now();
   PlyData data = read_ply(input);
+  const double read_seconds = since(t_start);
   const IndexedMesh& mesh = data.mesh;
   if (mesh.face_count() == 0) throw InputError(input + ": has no faces: nothing to simplify");
   if (mesh.vertex_count() < min_vertices) {
@@ -50,7 +61,9 @@ int simplify_command(const std::vector<std::string>& args) {
   }
   // The simplifier expects a clean manifold (the output of `clean`). On anything else it still
   // runs and each level is repaired, but the levels then measure against the defects too.
+  auto t0 = std::chrono::steady_clock::now();
   const MeshDiagnosis in = diagnose_mesh(mesh);
+  const double diagnose_seconds = since(t0);
   const uint64_t defects = in.nonmanifold_edges + in.nonmanifold_vertices + in.inconsistent_edges + in.degenerate_faces +
                            in.duplicate_faces;
   std::ostringstream log;
@@ -68,7 +81,7 @@ int simplify_command(const std::vector<std::string>& args) {
   log << "gravifix simplify " << input << ": " << mesh.vertex_count() << " vertices, " << mesh.face_count()
       << " faces; " << r.collapses << " collapses in " << r.seconds << " s (" << r.passes << " passes, "
       << r.parallel_passes << " of them on all cores, " << r.serial_leftovers << " candidates left to serial sweeps)\n"
-      << guard_log.str();
+      << guard_log.str() << "read " << read_seconds << " s, input checked in " << diagnose_seconds << " s\n";
   bool all_ok = true;
   std::string fields;
   const SurfaceComparer reference(mesh);  // the clean mesh's index, built once for every level
@@ -83,6 +96,7 @@ int simplify_command(const std::vector<std::string>& args) {
   }
   if (!fields.empty()) log << "status fields: " << fields << "\n";
   if (r.levels.empty()) log << "no target is below the input's vertex count: nothing written\n";
+  log << "whole process (read, check, simplify, levels checked, measured and written): " << since(t_start) << " s\n";
   std::cout << log.str();
   write_text_atomic((fs::path(out_dir) / (stem + "_simplify.log")).string(), log.str());
   return all_ok ? kOk : kNotClean;
