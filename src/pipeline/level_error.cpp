@@ -258,11 +258,19 @@ IndexedMesh LevelErrorPass::block_mesh(std::vector<uint32_t>& ids) const {
   ids = rank.ids();
   IndexedMesh B;
   B.triangles.resize(block_.size());
-  for (std::size_t i = 0; i < block_.size(); ++i) B.triangles[i] = rank(block_[i]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, block_.size(), 16384), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) B.triangles[i] = rank(block_[i]);
+  });
+  // The positions in runs of ids spanning at most 2^20 ids, the mapped pages given back before
+  // each (the resident set stays one run's pages), each run read on all cores.
   B.positions.resize(3 * ids.size());
-  for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
-    if (ids[i] >= next_release) clean_.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
-    clean_.position(ids[i], &B.positions[3 * i]);
+  for (std::size_t begin = 0, end = 0; begin < ids.size(); begin = end) {
+    clean_.release_pages();
+    const std::size_t stop = std::size_t(ids[begin]) + (std::size_t(1) << 20);
+    end = std::size_t(std::lower_bound(ids.begin() + std::ptrdiff_t(begin), ids.end(), stop) - ids.begin());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 4096), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) clean_.position(ids[i], &B.positions[3 * i]);
+    });
   }
   std::size_t kept = 0;
   for (std::size_t f = 0; f < B.face_count(); ++f)
