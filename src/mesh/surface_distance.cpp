@@ -13,6 +13,7 @@
 #include <chrono>
 
 #include <algorithm>
+#include <bit>
 #include <memory>
 #include <cmath>
 #include <limits>
@@ -53,13 +54,23 @@ struct Query {
   float slack = 0;  // covers the rounding of the query point to float (relative to the centre)
 };
 
+// std::nextafter(f, +INFINITY) for a float, inline: the library call was about 1.5 % of a level
+// error pass (six per primitive's bounds, two per search radius). Bit for bit the same result.
+float next_up(float f) {
+  if (std::isnan(f) || f == INFINITY) return f;
+  if (f == 0) return std::numeric_limits<float>::denorm_min();
+  const uint32_t b = std::bit_cast<uint32_t>(f);
+  return std::bit_cast<float>(f > 0 ? b + 1 : b - 1);
+}
+float next_down(float f) { return -next_up(-f); }
+
 float down(double x) {
   float f = static_cast<float>(x);
-  return f > x ? std::nextafter(f, -INFINITY) : f;
+  return f > x ? next_down(f) : f;
 }
 float up(double x) {
   float f = static_cast<float>(x);
-  return f < x ? std::nextafter(f, INFINITY) : f;
+  return f < x ? next_up(f) : f;
 }
 double distance2(const Query& q, uint32_t prim) {
   const Surface& s = *q.surface;
@@ -70,13 +81,13 @@ double distance2(const Query& q, uint32_t prim) {
 // The float search radius for a distance, rounded up and widened by the query point's rounding,
 // so nothing within it is culled (the box test is on float bounds padded outwards, see bounds()).
 float search_radius(const Query& q, double d) {
-  return std::nextafter(up(d * q.surface->scale) + q.slack, INFINITY);
+  return next_up(up(d * q.surface->scale) + q.slack);
 }
 
 // Conservative float bounds of (x - c) * scale: the subtraction's double rounding is far below the
 // extra float step, and the scaling is exact.
-float down_from(double x, double c, double scale) { return std::nextafter(down((x - c) * scale), -INFINITY); }
-float up_from(double x, double c, double scale) { return std::nextafter(up((x - c) * scale), INFINITY); }
+float down_from(double x, double c, double scale) { return next_down(down((x - c) * scale)); }
+float up_from(double x, double c, double scale) { return next_up(up((x - c) * scale)); }
 
 void bounds(const RTCBoundsFunctionArguments* args) {
   const Surface* s = static_cast<const Surface*>(args->geometryUserPtr);
@@ -108,7 +119,8 @@ bool point_query(RTCPointQueryFunctionArguments* args) {
   };
   const double gx = gap(q->p.x, a.x, b.x, c.x), gy = gap(q->p.y, a.y, b.y, c.y), gz = gap(q->p.z, a.z, b.z, c.z);
   if (gx * gx + gy * gy + gz * gz >= q->best2) return false;
-  const double d2 = distance2(*q, args->primID);
+  const Vec3 x = closest_on_triangle(q->p, a, b, c);  // distance2's, with the corners at hand
+  const double d2 = dot(q->p - x, q->p - x);
   if (d2 < q->best2) {
     q->best2 = d2;
     q->prim = args->primID;
