@@ -50,6 +50,10 @@ TEST_CASE("simplify CLI: nested levels named by target, with orig_index, colour 
   std::string log;
   REQUIRE(run("simplify " + in + " --targets 4000,2000 --min-vertices 0", &log) == 0);
   CHECK_THAT(log, Contains("level 4K") && Contains("level 2K"));
+  // The measure's time apart: the input's index once, each level's parts, the whole process.
+  CHECK_THAT(log, Contains("error measure: the input's distance index and") &&
+                      Contains("vertices and face centroids") && Contains("input samples to level") &&
+                      Contains("whole process (read, check, simplify"));
   const auto l4 = gravifix::read_ply(dir.file("frag_4K.ply"));
   const auto l2 = gravifix::read_ply(dir.file("frag_2K.ply"));
   CHECK(std::filesystem::exists(dir.file("frag_simplify.log")));
