@@ -209,6 +209,7 @@ void LevelErrorPass::mark_kept(const std::vector<std::vector<uint32_t>>& clean_i
     if (clean_ids[l].size() != m.vertex_count()) continue;
     const std::vector<uint8_t> used = surface_vertices(m);
     for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+      if (v % (std::size_t(1) << 20) == 0) clean_.release_pages();  // the resident set: about 1M reads' pages
       const uint32_t id = clean_ids[l][v];
       if (!used[v] || id >= clean_.vertex_count()) continue;
       double p[3];
