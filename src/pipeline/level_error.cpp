@@ -1,11 +1,16 @@
 #include "level_error.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
 
 #include "id_rank.hpp"
+#include "mesh/spatial_order.hpp"
 #include "mesh/surface_distance.hpp"
 #include "stream/mapped_ply.hpp"
 #include "vertex_bits.hpp"
@@ -13,6 +18,10 @@
 namespace gravifix {
 
 namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 // Squared distance between the boxes [alo, ahi] and [blo, bhi] (0 when they overlap).
 double box_distance2(const double* alo, const double* ahi, const double* blo, const double* bhi) {
@@ -105,6 +114,7 @@ class LevelErrorPass {
                  uint64_t centroid_face_limit)
       : clean_(clean_path, temp_dir), levels_(levels), nl_(levels.size()), out_(nl_),
         centroids_(clean_.face_records() <= centroid_face_limit), sum_(nl_, 0.0), seen_(clean_.vertex_count()) {}
+  void mark_kept(const std::vector<std::vector<uint32_t>>& clean_ids);
   void prepare();
   void stream(uint64_t block_faces);
   std::vector<LevelError> finish();
@@ -112,7 +122,7 @@ class LevelErrorPass {
  private:
   // Level face centroids are computed where needed, not stored (24 B per face of the 1M level).
   void centroid(std::size_t l, std::size_t f, double c[3]) const { face_centroid(*levels_[l], f, c); }
-  std::vector<double> distances_to_level(std::size_t l, const std::vector<double>& pts) const;
+  void distances_to_levels(const std::vector<double>& pts, const std::vector<uint32_t>& ids);
   IndexedMesh block_mesh(std::vector<uint32_t>& ids) const;
   void process_block();
   void search_centroids(std::size_t l, const SurfaceIndex& block_index, const double* blo, const double* bhi);
@@ -128,9 +138,15 @@ class LevelErrorPass {
   std::vector<double> radius_;                // per level: the first search radius
   std::vector<double> sum_;                   // per level: the clean samples' distances
   VertexBits seen_;                           // clean vertices already sampled
+  std::vector<VertexBits> kept_;              // per level (or none): clean vertices it keeps, at distance 0
   double lo_[3] = {INFINITY, INFINITY, INFINITY}, hi_[3] = {-INFINITY, -INFINITY, -INFINITY};
   uint64_t samples_ = 0;
   std::vector<uint32_t> block_;               // the current block's corners (clean ids)
+  // The current block's samples (xyz), their clean vertex (UINT32_MAX for a centroid) and, per
+  // level, their distances: kept from block to block, so their pages are faulted in once.
+  std::vector<double> pts_;
+  std::vector<uint32_t> pt_ids_;
+  std::vector<std::vector<double>> dist_;
 };
 
 void LevelErrorPass::prepare() {
@@ -161,7 +177,11 @@ void LevelErrorPass::prepare() {
   grid_.resize(nl_);
   for (std::size_t l = 0; l < nl_; ++l)
     grid_[l] = CentroidGrid(*levels_[l], best_[l], [&](std::size_t f, double* c) { centroid(l, f, c); });
-  for (const IndexedMesh* m : levels_) index_.push_back(std::make_unique<SurfaceIndex>(*m));
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const auto t0 = std::chrono::steady_clock::now();
+    index_.push_back(std::make_unique<SurfaceIndex>(*levels_[l]));
+    out_[l].seconds += since(t0);
+  }
   // A first search radius per level (twice its mean edge length, from a sample of faces): almost
   // every clean sample lies closer than that to the level, and a bounded search visits far fewer
   // BVH nodes; the few points with nothing inside it are searched again without a bound (exact).
@@ -179,21 +199,54 @@ void LevelErrorPass::prepare() {
   }
 }
 
-std::vector<double> LevelErrorPass::distances_to_level(std::size_t l, const std::vector<double>& pts) const {
-  const std::vector<double> lim(pts.size() / 3, radius_[l]);
-  std::vector<double> d = index_[l]->distances(pts, radius_[l] > 0 ? &lim : nullptr);
-  std::vector<double> again;
-  std::vector<std::size_t> which;
-  for (std::size_t i = 0; i < d.size(); ++i)
-    if (!std::isfinite(d[i])) {
-      again.insert(again.end(), &pts[3 * i], &pts[3 * i] + 3);
-      which.push_back(i);
+// The clean vertices each level keeps: a level vertex on the level's surface at exactly its clean
+// vertex's position is a point of both surfaces.
+void LevelErrorPass::mark_kept(const std::vector<std::vector<uint32_t>>& clean_ids) {
+  if (clean_ids.size() != nl_) return;
+  kept_.assign(nl_, VertexBits(clean_.vertex_count()));
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const IndexedMesh& m = *levels_[l];
+    if (clean_ids[l].size() != m.vertex_count()) continue;
+    const std::vector<uint8_t> used = surface_vertices(m);
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+      if (v % (std::size_t(1) << 20) == 0) clean_.release_pages();  // the resident set: about 1M reads' pages
+      const uint32_t id = clean_ids[l][v];
+      if (!used[v] || id >= clean_.vertex_count()) continue;
+      double p[3];
+      clean_.position(id, p);
+      if (std::equal(p, p + 3, &m.positions[3 * v])) kept_[l].set(id);
     }
-  if (!which.empty()) {
-    const std::vector<double> d2 = index_[l]->distances(again);
-    for (std::size_t k = 0; k < which.size(); ++k) d[which[k]] = d2[k];
   }
-  return d;
+  clean_.release_pages();
+}
+
+// Each sample's distance to every level (`ids`: the clean vertex of each, UINT32_MAX for a
+// centroid), each level's searches timed apart. The samples are walked along a space-filling
+// curve, sorted once for all levels; a search within the level's first radius that finds nothing
+// is made again without a bound, so each distance is the exact minimum.
+void LevelErrorPass::distances_to_levels(const std::vector<double>& pts, const std::vector<uint32_t>& ids) {
+  const std::size_t n = pts.size() / 3;
+  dist_.resize(nl_);
+  const std::vector<uint32_t> order = spatial_vertex_order(pts.data(), n, nullptr);
+  for (std::size_t l = 0; l < nl_; ++l) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<double>& d = dist_[l];
+    d.resize(n);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& r) {
+      uint32_t hint = UINT32_MAX;
+      for (std::size_t at = r.begin(); at < r.end(); ++at) {
+        const std::size_t i = order[at];
+        if (!kept_.empty() && ids[i] != UINT32_MAX && kept_[l][ids[i]]) {
+          d[i] = 0;
+          continue;
+        }
+        double x = index_[l]->distance(&pts[3 * i], hint, radius_[l] > 0 ? radius_[l] : INFINITY);
+        if (!std::isfinite(x)) x = index_[l]->distance(&pts[3 * i], hint);
+        d[i] = x;
+      }
+    });
+    out_[l].seconds += since(t0);
+  }
 }
 
 // The block as a small mesh, its vertices in increasing clean id (`ids`: their clean ids); only
@@ -206,11 +259,19 @@ IndexedMesh LevelErrorPass::block_mesh(std::vector<uint32_t>& ids) const {
   ids = rank.ids();
   IndexedMesh B;
   B.triangles.resize(block_.size());
-  for (std::size_t i = 0; i < block_.size(); ++i) B.triangles[i] = rank(block_[i]);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, block_.size(), 16384), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i) B.triangles[i] = rank(block_[i]);
+  });
+  // The positions in runs of ids spanning at most 2^20 ids, the mapped pages given back before
+  // each (the resident set stays one run's pages), each run read on all cores.
   B.positions.resize(3 * ids.size());
-  for (std::size_t i = 0, next_release = 0; i < ids.size(); ++i) {
-    if (ids[i] >= next_release) clean_.release_pages(), next_release = std::size_t(ids[i]) + (std::size_t(1) << 20);
-    clean_.position(ids[i], &B.positions[3 * i]);
+  for (std::size_t begin = 0, end = 0; begin < ids.size(); begin = end) {
+    clean_.release_pages();
+    const std::size_t stop = std::size_t(ids[begin]) + (std::size_t(1) << 20);
+    end = std::size_t(std::lower_bound(ids.begin() + std::ptrdiff_t(begin), ids.end(), stop) - ids.begin());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin, end, 4096), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) clean_.position(ids[i], &B.positions[3 * i]);
+    });
   }
   std::size_t kept = 0;
   for (std::size_t f = 0; f < B.face_count(); ++f)
@@ -251,13 +312,16 @@ void LevelErrorPass::process_block() {
   const std::vector<uint8_t> used = surface_vertices(B);
   double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
   // Samples of the clean mesh: vertices seen here first, and the block's face centroids.
-  std::vector<double> pts;
+  std::vector<double>& pts = pts_;
+  std::vector<uint32_t>& pt_ids = pt_ids_;
+  pts.clear(), pt_ids.clear();
   for (std::size_t i = 0; i < ids.size(); ++i) {
     if (!used[i]) continue;
     for (int c = 0; c < 3; ++c) blo[c] = std::min(blo[c], B.positions[3 * i + c]), bhi[c] = std::max(bhi[c], B.positions[3 * i + c]);
     if (!seen_[ids[i]]) {
       seen_.set(ids[i]);
       pts.insert(pts.end(), &B.positions[3 * i], &B.positions[3 * i] + 3);
+      pt_ids.push_back(ids[i]);
     }
   }
   for (int c = 0; c < 3; ++c) lo_[c] = std::min(lo_[c], blo[c]), hi_[c] = std::max(hi_[c], bhi[c]);
@@ -269,14 +333,18 @@ void LevelErrorPass::process_block() {
       face_centroid(B, f, c);
       pts.insert(pts.end(), c, c + 3);
     }
+  pt_ids.resize(pts.size() / 3, UINT32_MAX);
   samples_ += pts.size() / 3;
   const SurfaceIndex block_index(B);
+  distances_to_levels(pts, pt_ids);
   for (std::size_t l = 0; l < nl_; ++l) {
-    for (double d : distances_to_level(l, pts)) {
+    for (double d : dist_[l]) {  // summed in the samples' order, whatever order they were searched in
       out_[l].max = std::max(out_[l].max, d);
       sum_[l] += d;
     }
+    const auto t0 = std::chrono::steady_clock::now();
     search_centroids(l, block_index, blo, bhi);
+    out_[l].seconds += since(t0);
   }
 }
 
@@ -315,8 +383,10 @@ std::vector<LevelError> LevelErrorPass::finish() {
 
 std::vector<LevelError> measure_level_errors(const std::string& clean_path, const std::vector<const IndexedMesh*>& levels,
                                              const std::string& temp_dir, uint64_t block_faces,
-                                             uint64_t centroid_face_limit) {
+                                             uint64_t centroid_face_limit,
+                                             const std::vector<std::vector<uint32_t>>* clean_ids) {
   LevelErrorPass pass(clean_path, levels, temp_dir, centroid_face_limit);
+  if (clean_ids) pass.mark_kept(*clean_ids);
   pass.prepare();
   pass.stream(block_faces);
   return pass.finish();
