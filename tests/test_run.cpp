@@ -25,6 +25,7 @@
 #include "mesh/self_intersections.hpp"
 #include "mesh/status_string.hpp"
 #include "pipeline/run_pipeline.hpp"
+#include "pipeline/locked_fans.hpp"
 #include "pipeline/run_plan.hpp"
 #include "core/errors.hpp"
 #include "stream/ply_reader.hpp"
@@ -633,6 +634,92 @@ TEST_CASE("run: a created hole a cluster leaves open goes to the band (in core: 
     CHECK(o.result.clean_ok);
     CHECK(o.status.get("result") == "clean");
     if (o.result.clean_ok) require_clean(o.clean.mesh);
+  }
+}
+
+namespace {
+
+// The numbers a JSON lines log gives for `key`, in order (a flat search: the run's own fields).
+std::vector<double> json_numbers(const std::string& text, const std::string& key) {
+  std::vector<double> out;
+  const std::string k = "\"" + key + "\": ";
+  for (std::size_t at = text.find(k); at != std::string::npos; at = text.find(k, at + 1))
+    out.push_back(std::strtod(text.c_str() + at + k.size(), nullptr));
+  return out;
+}
+
+std::size_t occurrences(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("run: a locked vertex with two fans gets a copy per extra fan", "[run][fans]") {
+  // Two triangles touching at vertex 0 only (a wall vertex whose fan left the piece and came back).
+  gravifix::IndexedMesh m;
+  m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0};
+  m.colors = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20};
+  m.triangles = {0, 1, 2, 0, 3, 4};
+  REQUIRE(gravifix::diagnose_mesh(m).nonmanifold_vertices == 1);
+  std::vector<uint8_t> unlocked(5, 0);
+  gravifix::IndexedMesh same = m;
+  CHECK_FALSE(gravifix::split_locked_fans(same, unlocked).has_value());  // not a wall vertex: refused
+  CHECK(same.triangles == m.triangles);
+  CHECK(unlocked.size() == 5);
+  std::vector<uint8_t> locked = {1, 0, 0, 0, 0};
+  const auto copies = gravifix::split_locked_fans(m, locked);
+  REQUIRE(copies.has_value());
+  REQUIRE(*copies == std::vector<uint32_t>{0});
+  CHECK(m.vertex_count() == 6);
+  CHECK(locked == std::vector<uint8_t>{1, 0, 0, 0, 0, 1});
+  CHECK(m.triangles == std::vector<uint32_t>{0, 1, 2, 5, 3, 4});
+  CHECK(std::vector<double>(m.positions.begin() + 15, m.positions.end()) == std::vector<double>{0, 0, 0});
+  CHECK(std::vector<uint8_t>(m.colors.begin() + 20, m.colors.end()) == std::vector<uint8_t>{1, 2, 3, 4});
+  const gravifix::MeshDiagnosis d = gravifix::diagnose_mesh(m);
+  CHECK(d.nonmanifold_vertices == 0);
+  CHECK(d.nonmanifold_edges == 0);
+}
+
+TEST_CASE("run: pieces cut at cell walls are simplified whatever fans their wall vertices have", "[run][fans]") {
+  // Cut into 1000-face cells, the bunny has clusters and pieces where the surface leaves a cell
+  // and comes back at one wall vertex. Such a piece was left at full resolution ("not manifold"),
+  // and the global pass got 7567 vertices for its plan of 5000 (at 71M faces: 1.79M for 1.1M,
+  // and the largest peak of the run grew with them).
+  const std::string src = gftest::shared_file("stanford_bunny/reconstruction/bun_zipper.ply");
+  if (!gftest::shared_present(src)) return;
+  gftest::TempDir tmp;
+  const Outcome o = run_in(tmp, "c1000", src, 1000, {2000, 500}, 100);
+  CHECK(o.status.get("result") == "clean");
+  const std::string log = gftest::read_bytes(o.dir + "/bun_zipper.log.jsonl");
+  CHECK(occurrences(log, "\"pre_skipped_not_manifold\": true") == 0);
+  const std::vector<double> rim_copies = json_numbers(log, "pre_rim_vertex_copies");
+  double rim_total = 0;
+  for (double c : rim_copies) rim_total += c;
+  const std::vector<double> wall_copies = json_numbers(log, "wall_vertex_copies");
+  const std::vector<double> not_manifold = json_numbers(log, "pieces_not_manifold");
+  REQUIRE(wall_copies.size() == 1);  // the pieces pass ran
+  REQUIRE(not_manifold.size() == 1);
+  CHECK(not_manifold[0] == 0);
+  CHECK(rim_total + wall_copies[0] > 0);  // the case arose
+  // The global pass gets its plan: max(1.1 x 2000, min(2.5 x 2000, what the budget holds)) = 5000.
+  const std::vector<double> global_in = json_numbers(log, "input_vertices");
+  REQUIRE(global_in.size() == 1);
+  CHECK(global_in[0] <= 1.02 * 5000);
+  for (const char* key : {"l2k", "l500"}) {
+    INFO(key);
+    const std::string v = o.status.get(key);
+    CHECK(v.find("/r") == std::string::npos);  // no level needed a repair
+  }
+  CHECK(o.status.get("l2k").rfind("2000/", 0) == 0);
+  CHECK(o.status.get("l500").rfind("500/", 0) == 0);
+  if (o.result.clean_ok) {
+    require_clean(o.clean.mesh);
+    for (const char* level : {"bun_zipper_2K.ply", "bun_zipper_500.ply"}) {
+      INFO(level);
+      require_clean(gravifix::read_ply(o.dir + "/" + level).mesh);
+    }
   }
 }
 

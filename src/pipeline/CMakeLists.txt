@@ -21,6 +21,7 @@ add_library(gravifix_pipeline
   level_error.cpp
   parked_mesh.cpp
   piecewise_simplify.cpp
+  locked_fans.cpp
   test_pause.cpp
   run_lock.cpp
 )

@@ -6,12 +6,14 @@
 #include <cstring>
 #include <atomic>
 #include <mutex>
+#include <optional>
 #include <unordered_set>
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "id_rank.hpp"
+#include "locked_fans.hpp"
 #include "simplify/guarded_simplify.hpp"
 #include "mesh/edge_map.hpp"
 #include "mesh/self_intersections.hpp"
@@ -371,11 +373,17 @@ void ClusterWork::pre_simplify() {
   bool simplified = false;
   if (simplify) {
     const MeshDiagnosis d = diagnose_mesh(interior_);
-    if (d.nonmanifold_edges || d.nonmanifold_vertices || d.inconsistent_edges) {
+    // Fans of a rim vertex split apart (locked_fans.hpp); copies count as vertices in the target.
+    std::optional<std::vector<uint32_t>> copies;
+    if (!d.nonmanifold_edges && !d.inconsistent_edges)
+      copies = d.nonmanifold_vertices ? split_locked_fans(interior_, locked_) : std::vector<uint32_t>();
+    if (!copies) {
       s_.pre_skipped_not_manifold = true;  // QEM needs a manifold; the global pass gets it as is
     } else {
+      for (uint32_t v : *copies) interior_gid_.push_back(interior_gid_[v]);
+      s_.pre_rim_vertex_copies = copies->size();
       SimplifyOptions so;
-      so.targets = {target};
+      so.targets = {target + copies->size()};
       so.locked = &locked_;
       SimplifyResult sr = simplify_guarded(interior_, so);  // guarded where collapses would cross
       s_.pre_guarded_faces = sr.guarded_faces;

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "simplify/guarded_simplify.hpp"
+#include "locked_fans.hpp"
 #include "mesh/diagnose.hpp"
 #include "simplify/qem_simplify.hpp"
 
@@ -80,11 +82,17 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
     bool simplified = false;
     if (piece_target < global.size()) {
       const MeshDiagnosis d = diagnose_mesh(P);
-      if (d.nonmanifold_edges || d.nonmanifold_vertices || d.inconsistent_edges) {
+      // Fans of a wall vertex split apart (locked_fans.hpp); copies count as vertices in the target.
+      std::optional<std::vector<uint32_t>> copies;
+      if (!d.nonmanifold_edges && !d.inconsistent_edges)
+        copies = d.nonmanifold_vertices ? split_locked_fans(P, locked) : std::vector<uint32_t>();
+      if (!copies) {
         ++R.pieces_not_manifold;  // QEM needs a manifold: the global pass gets it as it is
       } else {
+        for (uint32_t v : *copies) global.push_back(global[v]);
+        R.wall_vertex_copies += copies->size();
         SimplifyOptions so;
-        so.targets = {std::max<uint64_t>(piece_target, locked_count + 4)};
+        so.targets = {std::max<uint64_t>(piece_target, locked_count + 4) + copies->size()};
         so.locked = &locked;
         SimplifyResult sr = simplify_guarded(P, so);  // guarded where collapses would cross
         if (!sr.levels.empty()) {

@@ -17,6 +17,7 @@ struct PiecewiseResult {
   IndexedMesh mesh;                     // positions, colours, quality, face flags copied exactly
   std::vector<uint32_t> original_index; // per vertex: its index in the input mesh
   uint64_t pieces = 0, pieces_simplified = 0, pieces_not_manifold = 0;
+  uint64_t wall_vertex_copies = 0;      // copies of wall vertices with several fans in a piece (locked_fans.hpp)
   double seconds = 0;
 };
 

@@ -50,6 +50,8 @@ constexpr uint64_t kVerifyBytesPerFace = 200;
 // into 77 clusters instead of 39: 18 % more time and a coarser 1M level (max error 0.0025 %
 // against 0.0013 %).
 constexpr uint64_t kPlannedInFlight = 2;
+// Vertices read between two hand-backs of the mapped input's pages while measuring its extent.
+constexpr uint64_t kExtentSlice = uint64_t(1) << 20;
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -185,8 +187,15 @@ RunInput map_and_plan(const RunFiles& files, const RunOptions& opt, RunReporter&
   run.mesh = std::make_unique<MappedPly>(input, run.temp->path());
   const MappedPly& in = *run.mesh;
   if (!in.has_faces()) throw InputError(input + ": is a point cloud (no faces): there is no surface to clean");
-  // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp).
-  const VertexExtent extent = measure_vertex_extent(in.vertex_count(), [&](uint64_t v, double p[3]) { in.position(v, p); });
+  // Refused before any stage spends quadratic time on garbage (mesh/vertex_extent.hpp). The pass
+  // reads every vertex record: their pages go back every 1M vertices, or the whole vertex section
+  // would stay resident (12 B per vertex: 1.2 GB at 100M vertices, more than any later stage).
+  uint64_t next_release = 0;  // two ascending passes: the sample's, then every vertex's
+  const VertexExtent extent = measure_vertex_extent(in.vertex_count(), [&](uint64_t v, double p[3]) {
+    if (v >= next_release || v + kExtentSlice < next_release) in.release_pages(), next_release = v + kExtentSlice;
+    in.position(v, p);
+  });
+  in.release_pages();
   if (extent.misread()) throw InputError(misread_message(input, extent));
   run.plan = plan_run(in.vertex_count(), in.face_records(), opt, run_attributes(in).stride);
   const RunPlan& p = run.plan;
