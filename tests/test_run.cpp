@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -703,6 +704,10 @@ TEST_CASE("run: pieces cut at cell walls are simplified whatever fans their wall
   REQUIRE(not_manifold.size() == 1);
   CHECK(not_manifold[0] == 0);
   CHECK(rim_total + wall_copies[0] > 0);  // the case arose
+  // Each cluster's pre-simplification was guarded with the faces around its interior in view.
+  const std::vector<double> context = json_numbers(log, "pre_context_faces");
+  REQUIRE(!context.empty());
+  CHECK(*std::min_element(context.begin(), context.end()) > 0);
   // The global pass gets its plan: max(1.1 x 2000, min(2.5 x 2000, what the budget holds)) = 5000.
   const std::vector<double> global_in = json_numbers(log, "input_vertices");
   REQUIRE(global_in.size() == 1);

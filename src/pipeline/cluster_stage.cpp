@@ -127,12 +127,16 @@ class ClusterWork {
   void clean();
   void write_created_and_natives();
   void split_band_and_interior();
+  void add_guard_context(const std::vector<uint32_t>& to_interior_before);
+  void drop_guard_context();
+  std::optional<std::vector<uint32_t>> manifold_copies();
   void pre_simplify();
   bool to_band(std::size_t f) const {
     const uint32_t o = r_.original_face[f];
     return (o != kNoVertex && frozen_[o]) || (!r_.face_deferred.empty() && r_.face_deferred[f]);
   }
-  void append_pre(const IndexedMesh& m, const std::vector<uint32_t>* original_index);
+  uint64_t append_pre(const IndexedMesh& m, const std::vector<uint32_t>* original_index,
+                      const std::vector<uint8_t>& context);
 
   const MappedPly& mesh_;
   const Partition& part_;
@@ -150,9 +154,10 @@ class ClusterWork {
   CleanResult r_;
   std::vector<uint32_t> gid_;     // per result vertex: global id or OutFace::kNewVertex | k
   std::vector<NewVertex> created_;
-  IndexedMesh interior_;
-  std::vector<uint32_t> interior_gid_;  // per interior vertex
-  std::vector<uint8_t> locked_;   // per interior vertex: shared with the band
+  IndexedMesh interior_;           // the interior, then the guard's context (add_guard_context)
+  std::vector<uint32_t> interior_gid_;  // per interior (and context) vertex
+  std::vector<uint8_t> locked_;   // per interior vertex: shared with the band; every context vertex
+  std::size_t interior_vertices_ = 0, interior_face_count_ = 0;  // before the context
   std::vector<OutFace> full_;     // the interior at full resolution
 };
 
@@ -345,61 +350,140 @@ void ClusterWork::split_band_and_interior() {
     }
   s_.rim_vertices = rim.size();
   if (!rim.empty()) out_.rim->append(c_, rim.data(), rim.size() * sizeof(uint32_t));
+  add_guard_context(to_interior);
+}
+
+// The cluster's other faces (its band faces, the ghosts) after the interior's, every vertex of
+// theirs locked: the pre-simplification's guard then sees what lies around the interior. Without
+// them a collapse near the rim could cut through a band face or a ghost, and that crossing went
+// into the stitched mesh, where no later pass can undo it (the 71M-face bunny refinement's stitched
+// mesh had 9, and its 1M level needed a repair). A context face has a corner off the interior
+// (so it is told apart from the interior's faces in the result) and none at a free vertex (so
+// no collapse changes it); faces with a repeated corner are left out.
+void ClusterWork::add_guard_context(const std::vector<uint32_t>& to_interior_before) {
+  const IndexedMesh& m = r_.mesh;
+  interior_vertices_ = interior_gid_.size();
+  interior_face_count_ = interior_.face_count();
+  std::vector<uint32_t> to = to_interior_before;
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    if (!to_band(f)) continue;
+    const uint32_t* t = &m.triangles[3 * f];
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) continue;
+    bool off_interior = false, at_free = false;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t i = to[t[k]];
+      off_interior |= i == kNoVertex || i >= interior_vertices_;
+      at_free |= i != kNoVertex && i < interior_vertices_ && !locked_[i];
+    }
+    if (!off_interior || at_free) continue;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = t[k];
+      if (to[u] == kNoVertex) {
+        to[u] = static_cast<uint32_t>(interior_gid_.size());
+        interior_gid_.push_back(gid_[u]);
+        interior_.positions.insert(interior_.positions.end(), &m.positions[3 * u], &m.positions[3 * u] + 3);
+        if (m.has_colors()) interior_.colors.insert(interior_.colors.end(), &m.colors[4 * u], &m.colors[4 * u] + 4);
+        if (!m.quality.empty()) interior_.quality.push_back(m.quality[u]);
+        locked_.push_back(1);
+      }
+      interior_.triangles.push_back(to[u]);
+    }
+    interior_.face_flags.push_back(0);
+  }
+}
+
+// Back to the interior alone (a context that is not a manifold where the interior is one).
+void ClusterWork::drop_guard_context() {
+  const std::size_t nv = interior_vertices_, nf = interior_face_count_;
+  interior_.positions.resize(3 * nv);
+  if (interior_.has_colors()) interior_.colors.resize(4 * nv);
+  if (!interior_.quality.empty()) interior_.quality.resize(nv);
+  interior_.triangles.resize(3 * nf);
+  interior_.face_flags.resize(nf);
+  interior_gid_.resize(nv);
+  locked_.resize(nv);
+}
+
+// The copies that make interior_ a manifold for QEM (locked_fans.hpp), or none when it cannot be.
+std::optional<std::vector<uint32_t>> ClusterWork::manifold_copies() {
+  const MeshDiagnosis d = diagnose_mesh(interior_);
+  if (d.nonmanifold_edges || d.inconsistent_edges) return std::nullopt;
+  return d.nonmanifold_vertices ? split_locked_fans(interior_, locked_) : std::vector<uint32_t>();
 }
 
 // The interior's faces in global ids as the pre-simplified output: `m` is the interior itself
-// (no `original_index`) or a level of it.
-void ClusterWork::append_pre(const IndexedMesh& m, const std::vector<uint32_t>* original_index) {
-  std::vector<OutFace> pre(m.face_count());
-  for (std::size_t f = 0; f < pre.size(); ++f) {
+// (no `original_index`) or a level of it; faces at a context vertex (`context`, per vertex of
+// interior_) are the guard's context, not output. Returns the faces written.
+uint64_t ClusterWork::append_pre(const IndexedMesh& m, const std::vector<uint32_t>* original_index,
+                                 const std::vector<uint8_t>& context) {
+  std::vector<OutFace> pre;
+  pre.reserve(m.face_count());
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    OutFace of{};
+    bool at_context = false;
     for (int k = 0; k < 3; ++k) {
       const uint32_t u = m.triangles[3 * f + k];
-      pre[f].v[k] = interior_gid_[original_index ? (*original_index)[u] : u];
+      const uint32_t i = original_index ? (*original_index)[u] : u;
+      at_context |= context[i] != 0;
+      of.v[k] = interior_gid_[i];
     }
-    pre[f].filled = m.face_flags.empty() ? 0 : m.face_flags[f];
+    if (at_context) continue;
+    of.filled = m.face_flags.empty() ? 0 : m.face_flags[f];
+    pre.push_back(of);
   }
   if (!pre.empty()) out_.pre->append(c_, pre.data(), pre.size() * sizeof(OutFace));
+  return pre.size();
 }
 
-// Pre-simplification of the interior, the shared vertices locked, to the plan's ratio.
+// Pre-simplification of the interior, the shared vertices locked, to the plan's ratio, guarded
+// with the cluster's other faces around it as a fixed context.
 void ClusterWork::pre_simplify() {
   const auto t0 = Clock::now();
-  s_.pre_vertices_in = s_.pre_vertices_out = interior_gid_.size();
-  const uint64_t target = std::max<uint64_t>(
-      s_.rim_vertices + 4, static_cast<uint64_t>(plan_.keep_ratio * double(interior_gid_.size())));
-  const bool simplify = plan_.keep_ratio < 1.0 && target < interior_gid_.size();
+  const std::size_t nv = interior_vertices_;
+  s_.pre_vertices_in = s_.pre_vertices_out = nv;
+  const uint64_t target = std::max<uint64_t>(s_.rim_vertices + 4, static_cast<uint64_t>(plan_.keep_ratio * double(nv)));
+  const bool simplify = plan_.keep_ratio < 1.0 && target < nv;
   if (!simplify && !full_.empty()) out_.pre->append(c_, full_.data(), full_.size() * sizeof(OutFace));
   std::vector<OutFace>().swap(full_);
   bool simplified = false;
+  std::vector<uint8_t> context;
   if (simplify) {
-    const MeshDiagnosis d = diagnose_mesh(interior_);
-    // Fans of a rim vertex split apart (locked_fans.hpp); copies count as vertices in the target.
-    std::optional<std::vector<uint32_t>> copies;
-    if (!d.nonmanifold_edges && !d.inconsistent_edges)
-      copies = d.nonmanifold_vertices ? split_locked_fans(interior_, locked_) : std::vector<uint32_t>();
+    std::optional<std::vector<uint32_t>> copies = manifold_copies();
+    if (!copies && interior_.face_count() > interior_face_count_) {
+      drop_guard_context();
+      copies = manifold_copies();
+    }
+    const std::size_t before_copies = interior_.vertex_count() - (copies ? copies->size() : 0);
+    context.assign(before_copies, 1);
+    std::fill(context.begin(), context.begin() + static_cast<std::ptrdiff_t>(nv), 0);
     if (!copies) {
       s_.pre_skipped_not_manifold = true;  // QEM needs a manifold; the global pass gets it as is
     } else {
-      for (uint32_t v : *copies) interior_gid_.push_back(interior_gid_[v]);
+      for (uint32_t v : *copies) {
+        interior_gid_.push_back(interior_gid_[v]);
+        context.push_back(context[v]);
+      }
       s_.pre_rim_vertex_copies = copies->size();
+      s_.pre_context_faces = interior_.face_count() - interior_face_count_;
       SimplifyOptions so;
-      so.targets = {target + copies->size()};
+      so.targets = {target + (interior_.vertex_count() - nv)};  // the context and the copies are locked
       so.locked = &locked_;
       SimplifyResult sr = simplify_guarded(interior_, so);  // guarded where collapses would cross
       s_.pre_guarded_faces = sr.guarded_faces;
       s_.pre_guard_rejections = sr.rejections.intersection;
       if (!sr.levels.empty()) {
         const SimplifyLevel& lv = sr.levels.front();
-        append_pre(lv.mesh, &lv.original_index);
-        s_.pre_vertices_out = lv.mesh.vertex_count();
-        s_.pre_faces = lv.mesh.face_count();
+        s_.pre_faces = append_pre(lv.mesh, &lv.original_index, context);
+        uint64_t kept = 0;
+        for (uint32_t i : lv.original_index) kept += context[i] == 0;
+        s_.pre_vertices_out = kept;
         simplified = true;
       }
     }
   }
   if (!simplified) {
     s_.pre_faces = s_.interior_faces;
-    if (simplify) append_pre(interior_, nullptr);  // not done after all: the interior as it is
+    if (simplify) append_pre(interior_, nullptr, context);  // not done after all: the interior as it is
   }
   s_.seconds_simplify = since(t0);
 }

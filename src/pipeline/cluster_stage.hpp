@@ -47,6 +47,7 @@ struct ClusterSummary {
   uint64_t handed_open_hole_faces = 0;  // input faces around a created hole its clean left open, to the band
   uint64_t pre_vertices_in = 0, pre_vertices_out = 0, pre_faces = 0;
   bool pre_skipped_not_manifold = false;
+  uint64_t pre_context_faces = 0;      // the cluster's other faces its pre-simplification's guard saw
   uint64_t pre_rim_vertex_copies = 0;  // rim vertices with several fans in the interior (locked_fans.hpp)
   uint64_t pre_guarded_faces = 0;      // faces the intersection guard watched in a rerun (0: none needed)
   uint64_t pre_guard_rejections = 0;

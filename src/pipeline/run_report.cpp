@@ -86,7 +86,7 @@ JsonFields to_json(const ClusterSummary& s) {
   j.add("frozen_faces", s.frozen_faces).add("interior_faces", s.interior_faces).add("band_faces", s.band_faces);
   j.add("open_hole_faces_to_band", s.handed_open_hole_faces).add("created_vertices", s.created_vertices);
   j.add("rim_vertices", s.rim_vertices).add("pre_vertices_in", s.pre_vertices_in).add("pre_vertices_out", s.pre_vertices_out);
-  j.add("pre_rim_vertex_copies", s.pre_rim_vertex_copies);
+  j.add("pre_rim_vertex_copies", s.pre_rim_vertex_copies).add("pre_context_faces", s.pre_context_faces);
   j.add("pre_skipped_not_manifold", s.pre_skipped_not_manifold).add("pre_guarded_faces", s.pre_guarded_faces);
   j.add("pre_guard_rejections", s.pre_guard_rejections).add("input_intersecting_pairs", s.input_intersecting_pairs);
   j.add("iterations", s.clean.iterations.size()).add("holes_filled", s.clean.created_holes_filled);
