@@ -1,5 +1,6 @@
 #include "locked_fans.hpp"
 
+#include "mesh/diagnose.hpp"
 #include "mesh/vertex_fans.hpp"
 
 namespace gravifix {
@@ -40,6 +41,11 @@ std::optional<std::vector<uint32_t>> split_locked_fans(IndexedMesh& m, std::vect
     locked.push_back(1);
   }
   return source;
+}
+
+std::optional<std::vector<uint32_t>> manifold_with_locked_copies(IndexedMesh& m, std::vector<uint8_t>& locked) {
+  if (!has_oriented_manifold_edges(m)) return std::nullopt;
+  return split_locked_fans(m, locked);
 }
 
 }  // namespace gravifix

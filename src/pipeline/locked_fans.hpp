@@ -22,4 +22,8 @@ namespace gravifix {
 /// than one fan (the piece is not what a wall cut makes of a manifold).
 std::optional<std::vector<uint32_t>> split_locked_fans(IndexedMesh& m, std::vector<uint8_t>& locked);
 
+/// What QEM needs of a piece: std::nullopt when an edge is not manifold or not consistently wound,
+/// else split_locked_fans (no copies when every vertex has one fan).
+std::optional<std::vector<uint32_t>> manifold_with_locked_copies(IndexedMesh& m, std::vector<uint8_t>& locked);
+
 }  // namespace gravifix

@@ -81,11 +81,8 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
         locked_count + static_cast<uint64_t>(std::llround(free_ratio * double(global.size() - locked_count)));
     bool simplified = false;
     if (piece_target < global.size()) {
-      const MeshDiagnosis d = diagnose_mesh(P);
       // Fans of a wall vertex split apart (locked_fans.hpp); copies count as vertices in the target.
-      std::optional<std::vector<uint32_t>> copies;
-      if (!d.nonmanifold_edges && !d.inconsistent_edges)
-        copies = d.nonmanifold_vertices ? split_locked_fans(P, locked) : std::vector<uint32_t>();
+      const std::optional<std::vector<uint32_t>> copies = manifold_with_locked_copies(P, locked);
       if (!copies) {
         ++R.pieces_not_manifold;  // QEM needs a manifold: the global pass gets it as it is
       } else {
