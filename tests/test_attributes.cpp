@@ -208,6 +208,47 @@ void check_level(const std::string& path, const IndexedMesh& clean, const Indexe
   check_against_input(copy, in, path + " against the input");
 }
 
+// The face properties of `out` (a clean mesh, or a level with `orig` naming its clean vertices):
+// a face with a facet value is an input face that survived (facet = input face + 1), its bytes
+// the input's and its corners the input face's (by position: welding may have renumbered them);
+// a face made or changed has 0 in every property. Returns the faces that kept their values.
+std::size_t check_face_values(const IndexedMesh& out, const IndexedMesh& positions_of, const std::vector<int32_t>* orig,
+                              const IndexedMesh& in, const std::string& what) {
+  INFO(what);
+  const PropertyBlock& fa = out.face_attributes;
+  REQUIRE(fa.items() == out.face_count());
+  REQUIRE(fa.same_layout(in.face_attributes));
+  auto corner = [&](std::size_t v) {
+    const std::size_t c = orig ? std::size_t((*orig)[v]) : v;
+    return std::array<double, 3>{positions_of.positions[3 * c], positions_of.positions[3 * c + 1], positions_of.positions[3 * c + 2]};
+  };
+  std::size_t kept = 0, bad = 0;
+  for (std::size_t f = 0; f < out.face_count(); ++f) {
+    const double facet = value(fa, f, "facet");
+    if (facet == 0) {
+      bad += value(fa, f, "weight") != 0;
+      continue;
+    }
+    const auto i = static_cast<std::size_t>(facet) - 1;
+    if (facet < 1 || i >= in.face_count() || std::memcmp(fa.of(f), in.face_attributes.of(i), fa.stride) != 0) {
+      ++bad;
+      continue;
+    }
+    std::vector<std::array<double, 3>> a, b;
+    for (int k = 0; k < 3; ++k) {
+      a.push_back(corner(out.triangles[3 * f + k]));
+      const uint32_t v = in.triangles[3 * i + k];
+      b.push_back({in.positions[3 * v], in.positions[3 * v + 1], in.positions[3 * v + 2]});
+    }
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    bad += a != b;
+    ++kept;
+  }
+  CHECK(bad == 0);
+  return kept;
+}
+
 std::vector<char> element_bytes(const gravifix::PlyData& d, const std::string& name) {
   for (const auto& e : d.extra_elements)
     if (e.element.name == name) return e.bytes;
@@ -294,10 +335,13 @@ TEST_CASE("attributes: run keeps every input vertex's bytes in the clean mesh an
     gravifix::RunOptions o;
     o.out_dir = dir;
     o.cluster_faces = cluster_faces;
-    o.targets = {6000, 3000};
+    // With tiny clusters, targets well under the mesh leave a stitched mesh above the plan.
+    o.targets = cluster_faces ? std::vector<uint64_t>{2000, 1000} : std::vector<uint64_t>{6000, 3000};
     o.min_vertices = 1000;
     const gravifix::RunResult r = gravifix::run_pipeline(input, o);
     if (cluster_faces) CHECK(r.clusters > 4);
+    // Tiny clusters leave a stitched mesh larger than the plan: the pieces pass carries them too.
+    if (cluster_faces) CHECK(r.log_text.find("simplify in pieces") != std::string::npos);
     const gravifix::PlyData clean = gravifix::read_ply(r.clean_path);
     CHECK(check_against_input(clean.mesh, in, r.clean_path) > 0);
     check_made_normals(clean.mesh);
@@ -305,6 +349,21 @@ TEST_CASE("attributes: run keeps every input vertex's bytes in the clean mesh an
     CHECK(element_bytes(clean, "range_grid") == element_bytes(input_read, "range_grid"));
     REQUIRE(r.level_paths.size() == 2);
     for (const std::string& path : r.level_paths) check_level(path, clean.mesh, in);
+    // Face properties: kept on the faces that survived, 0 on made ones (filled) and changed ones.
+    const std::size_t kept = check_face_values(clean.mesh, clean.mesh, nullptr, in, r.clean_path);
+    CHECK(kept > clean.mesh.face_count() / 2);
+    std::size_t filled_with_values = 0;
+    for (std::size_t f = 0; f < clean.mesh.face_count(); ++f)
+      filled_with_values += clean.mesh.face_flags[f] && value(clean.mesh.face_attributes, f, "facet") != 0;
+    CHECK(filled_with_values == 0);
+    for (const std::string& path : r.level_paths) {
+      const gravifix::PlyData level = gravifix::read_ply(path);
+      std::vector<int32_t> orig;
+      level_orig_index(level, orig);
+      const std::size_t level_kept = check_face_values(level.mesh, clean.mesh, &orig, in, path);
+      CHECK(level_kept > 0);
+      CHECK(level_kept < level.mesh.face_count());  // collapses re-pointed the others
+    }
   }
 }
 
@@ -458,12 +517,25 @@ TEST_CASE("attributes: run writes the same clean mesh from an ascii, little- or 
     for (int i = 0; i < n; ++i)
       v.records.push_back({{0.5 * i}, {0.5 * j}, {0.25 * ((i * 7 + j * 3) % 5)}, {0}, {0.5}, {0.75}, {1.0 / (1 + i + j)},
                            {double(1000 + i + n * j)}});
-  GenElement f{"face", {{"vertex_indices", "int", "uchar"}}, {}};
+  // Face properties around the corner list; one cell in four a quad (fanned into the same two
+  // triangles, which both get its values).
+  GenElement f{"face", {{"region", "short", ""}, {"vertex_indices", "int", "uchar"}, {"weight", "double", ""}}, {}};
+  std::vector<std::vector<std::array<uint32_t, 3>>> record_triangles;
   for (int j = 0; j + 1 < n; ++j)
     for (int i = 0; i + 1 < n; ++i) {
-      const double a = i + n * j, b = a + 1, c = a + n, d = c + 1;
-      f.records.push_back({{a, b, d}});
-      f.records.push_back({{a, d, c}});
+      const uint32_t a = i + n * j, b = a + 1, c = a + n, d = c + 1;
+      auto add = [&](std::vector<double> corners, std::vector<std::array<uint32_t, 3>> tris) {
+        const double r = double(f.records.size());
+        f.records.push_back({{r - 700}, corners, {0.5 * r}});
+        for (auto& t : tris) std::sort(t.begin(), t.end());
+        record_triangles.push_back(tris);
+      };
+      if ((i + j) % 4 == 0) {
+        add({double(a), double(b), double(d), double(c)}, {{a, b, d}, {a, d, c}});
+      } else {
+        add({double(a), double(b), double(d)}, {{a, b, d}});
+        add({double(a), double(d), double(c)}, {{a, d, c}});
+      }
     }
   GenElement cam{"camera", {{"focal", "float", ""}, {"k1", "double", ""}}, {{{0.5}, {-1e-3}}}};
   gftest::TempDir tmp;
@@ -492,6 +564,25 @@ TEST_CASE("attributes: run writes the same clean mesh from an ascii, little- or 
   }
   REQUIRE(d.extra_elements.size() == 1);
   CHECK(d.extra_elements[0].element.name == "camera");
+  // Every face is an input face here (nothing to clean): each has its record's values, and its
+  // corners are a triangle of that record.
+  REQUIRE(d.mesh.face_attributes.items() == d.mesh.face_count());
+  REQUIRE(d.mesh.face_count() == 2 * (n - 1) * (n - 1));
+  std::size_t wrong = 0;
+  for (std::size_t k = 0; k < d.mesh.face_count(); ++k) {
+    const double region = value(d.mesh.face_attributes, k, "region");
+    const auto r = static_cast<std::size_t>(region + 700);
+    if (r >= record_triangles.size() || value(d.mesh.face_attributes, k, "weight") != 0.5 * double(r)) {
+      ++wrong;
+      continue;
+    }
+    std::array<uint32_t, 3> t;
+    for (int c = 0; c < 3; ++c)
+      t[c] = static_cast<uint32_t>(value(d.mesh.attributes, d.mesh.triangles[3 * k + c], "input_index"));
+    std::sort(t.begin(), t.end());
+    wrong += std::find(record_triangles[r].begin(), record_triangles[r].end(), t) == record_triangles[r].end();
+  }
+  CHECK(wrong == 0);
 }
 
 TEST_CASE("attributes: an extra element without records is copied as an empty element", "[attributes]") {

@@ -13,6 +13,7 @@
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 
+#include "face_attribute_table.hpp"
 #include "id_rank.hpp"
 #include "locked_fans.hpp"
 #include "simplify/guarded_simplify.hpp"
@@ -171,6 +172,7 @@ class ClusterWork {
   std::vector<uint8_t> locked_;   // per interior vertex: shared with the band; every context vertex
   std::size_t interior_vertices_ = 0, interior_face_count_ = 0;  // before the context
   std::vector<OutFace> full_;     // the interior at full resolution
+  std::vector<uint32_t> full_source_;  // per full_ face, when the stores take sources
 };
 
 void ClusterWork::load() {
@@ -325,7 +327,8 @@ void ClusterWork::split_band_and_interior() {
   for (std::size_t f = 0; f < rf; ++f) {
     const uint32_t o = r_.original_face[f];
     if (!to_band(f) || (o != kNoVertex && L_.ghost[o])) continue;
-    FaceRecord rec{o != kNoVertex ? L_.global_face[o] : 0, {gid_[m.triangles[3 * f]], gid_[m.triangles[3 * f + 1]], gid_[m.triangles[3 * f + 2]]}};
+    // A made face's record names no input face (the band reads the index as its source).
+    FaceRecord rec{o != kNoVertex ? L_.global_face[o] : kMadeBandFace, {gid_[m.triangles[3 * f]], gid_[m.triangles[3 * f + 1]], gid_[m.triangles[3 * f + 2]]}};
     out_.band->append(c_, &rec, sizeof rec);
     for (int k = 0; k < 3; ++k) in_band[m.triangles[3 * f + k]] = 1;
     ++s_.band_faces;
@@ -353,9 +356,25 @@ void ClusterWork::split_band_and_interior() {
     of.filled = m.face_flags.empty() ? 0 : m.face_flags[f];
     interior_.face_flags.push_back(static_cast<uint8_t>(of.filled));
     full_.push_back(of);
+    if (out_.full_source) {
+      const uint32_t o = r_.original_face[f];
+      full_source_.push_back(o != kNoVertex ? L_.global_face[o] : kNoSourceFace);
+    }
   }
   s_.interior_faces = full_.size();
   if (!full_.empty()) out_.full->append(c_, full_.data(), full_.size() * sizeof(OutFace));
+  if (!full_source_.empty()) {
+    out_.full_source->append(c_, full_source_.data(), full_source_.size() * sizeof(uint32_t));
+    // Each interior face tagged with its source + 1: a level of it keeps the tag of a face whose
+    // corners are its own, and 0 (none) for a face a collapse re-pointed (SimplifyLevel).
+    PropertyBlock& tag = interior_.face_attributes;
+    tag.add("source", PlyScalar::uint32);
+    tag.bytes.resize(full_source_.size() * sizeof(uint32_t));
+    for (std::size_t f = 0; f < full_source_.size(); ++f) {
+      const uint32_t t = full_source_[f] + 1;  // kNoSourceFace + 1 == 0
+      std::memcpy(tag.of(f), &t, sizeof t);
+    }
+  }
   prove_interior();
   locked_.assign(interior_gid_.size(), 0);
   std::vector<uint32_t> rim;
@@ -405,6 +424,8 @@ void ClusterWork::add_guard_context(const std::vector<uint32_t>& to_interior_bef
       interior_.triangles.push_back(to[u]);
     }
     interior_.face_flags.push_back(0);
+    if (!interior_.face_attributes.empty())  // no source: dropped from the output anyway
+      interior_.face_attributes.bytes.resize(interior_.face_attributes.bytes.size() + interior_.face_attributes.stride, 0);
   }
 }
 
@@ -416,6 +437,7 @@ void ClusterWork::drop_guard_context() {
   if (!interior_.quality.empty()) interior_.quality.resize(nv);
   interior_.triangles.resize(3 * nf);
   interior_.face_flags.resize(nf);
+  if (!interior_.face_attributes.empty()) interior_.face_attributes.bytes.resize(nf * interior_.face_attributes.stride);
   interior_gid_.resize(nv);
   locked_.resize(nv);
 }
@@ -448,6 +470,8 @@ void ClusterWork::prove_interior() {
 uint64_t ClusterWork::append_pre(const IndexedMesh& m, const std::vector<uint32_t>* original_index,
                                  const std::vector<uint8_t>& context) {
   std::vector<OutFace> pre;
+  std::vector<uint32_t> source;  // per written face, with face attributes: its source (the tag - 1)
+  const bool sources = out_.pre_source && !m.face_attributes.empty();
   pre.reserve(m.face_count());
   for (std::size_t f = 0; f < m.face_count(); ++f) {
     OutFace of{};
@@ -461,8 +485,14 @@ uint64_t ClusterWork::append_pre(const IndexedMesh& m, const std::vector<uint32_
     if (at_context) continue;
     of.filled = m.face_flags.empty() ? 0 : m.face_flags[f];
     pre.push_back(of);
+    if (sources) {
+      uint32_t t;
+      std::memcpy(&t, m.face_attributes.of(f), sizeof t);
+      source.push_back(t - 1);  // the tag is source + 1
+    }
   }
   if (!pre.empty()) out_.pre->append(c_, pre.data(), pre.size() * sizeof(OutFace));
+  if (!source.empty()) out_.pre_source->append(c_, source.data(), source.size() * sizeof(uint32_t));
   return pre.size();
 }
 
@@ -475,7 +505,10 @@ void ClusterWork::pre_simplify() {
   const uint64_t target = std::max<uint64_t>(s_.rim_vertices + 4, static_cast<uint64_t>(plan_.keep_ratio * double(nv)));
   const bool simplify = plan_.keep_ratio < 1.0 && target < nv;
   if (!simplify && !full_.empty()) out_.pre->append(c_, full_.data(), full_.size() * sizeof(OutFace));
+  if (!simplify && !full_source_.empty())
+    out_.pre_source->append(c_, full_source_.data(), full_source_.size() * sizeof(uint32_t));
   std::vector<OutFace>().swap(full_);
+  std::vector<uint32_t>().swap(full_source_);
   bool simplified = false;
   std::vector<uint8_t> context;
   if (simplify) {
@@ -609,6 +642,10 @@ ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter&
   o.created = std::make_unique<ChunkStore>(folder, "created", nc, 1 << 16);
   o.native = std::make_unique<ChunkStore>(folder, "native", nc, 1 << 16);
   o.created_attributes = std::make_unique<ChunkStore>(folder, "created_attributes", nc, 1 << 16);
+  if (!run.face_attributes().empty()) {
+    o.full_source = std::make_unique<ChunkStore>(folder, "full_source", nc, buf / 4);
+    o.pre_source = std::make_unique<ChunkStore>(folder, "pre_source", nc, buf / 4);
+  }
   const ClusterStores stores = o.stores();
   o.summaries.resize(nc);
   std::atomic<uint32_t> done{0};
@@ -635,8 +672,8 @@ ClusterOutputs clean_clusters(const RunInput& run, Partition& part, RunReporter&
     });
   });
   for (ChunkStore* st : {o.full.get(), o.pre.get(), o.band.get(), o.rim.get(), o.created.get(), o.native.get(),
-                         o.created_attributes.get()})
-    st->flush();
+                         o.created_attributes.get(), o.full_source.get(), o.pre_source.get()})
+    if (st) st->flush();
   in.release_pages();
   in.check_unchanged();
   o.created_per_cluster.resize(nc);

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "mesh/self_intersections.hpp"
+#include "seam_locks.hpp"
 
 namespace gravifix {
 
@@ -124,6 +125,12 @@ void drop_inherited(const IndexedMesh& mesh, const SimplifyLevel& level, std::ve
 
 SimplifyResult simplify_guarded(const IndexedMesh& mesh, const SimplifyOptions& options, std::ostream* log) {
   SimplifyOptions so = options;
+  std::vector<uint8_t> locked = options.lock_seams ? seam_vertices(mesh) : std::vector<uint8_t>();
+  if (!locked.empty()) {
+    if (options.locked)
+      for (std::size_t v = 0; v < locked.size(); ++v) locked[v] |= (*options.locked)[v];
+    so.locked = &locked;
+  }
   std::vector<uint8_t> watch;
   if (options.watch) watch = *options.watch;
   for (int round = 0;; ++round) {
@@ -133,7 +140,10 @@ SimplifyResult simplify_guarded(const IndexedMesh& mesh, const SimplifyOptions& 
     uint64_t pairs = 0, made = 0, faces = 0;
     for (std::size_t i = 0; i < r.levels.size(); ++i) {
       faces += r.levels[i].mesh.face_count();
-      found[i] = find_self_intersections(r.levels[i].mesh).pairs;
+      {  // the sides of a texture seam touch along it: no crossing (seam_locks.hpp)
+        const auto joined = seams_joined(r.levels[i].mesh, seam_vertices(r.levels[i].mesh));
+        found[i] = find_self_intersections(joined ? *joined : r.levels[i].mesh).pairs;
+      }
       r.levels[i].intersecting_pairs = static_cast<int64_t>(found[i].size());
       pairs += found[i].size();
       if (!found[i].empty()) drop_inherited(mesh, r.levels[i], found[i]);
