@@ -353,7 +353,7 @@ MeshDiagnosis diagnose_in_order(const IndexedMesh& mesh, std::vector<StepTiming>
 
 }  // namespace
 
-bool is_oriented_manifold(const IndexedMesh& mesh) {
+bool has_oriented_manifold_edges(const IndexedMesh& mesh) {
   const uint32_t* T = mesh.triangles.data();
   EdgeMap edge_map;
   edge_map.build(mesh.triangles);
@@ -364,7 +364,12 @@ bool is_oriented_manifold(const IndexedMesh& mesh) {
     if (j - i > 2 || (j - i == 2 && T[edges[i].he] == T[edges[i + 1].he])) return false;
     i = j;
   }
-  edge_map.clear();
+  return true;
+}
+
+bool is_oriented_manifold(const IndexedMesh& mesh) {
+  const uint32_t* T = mesh.triangles.data();
+  if (!has_oriented_manifold_edges(mesh)) return false;
   return vertex_fans(
              T, mesh.face_count(), mesh.vertex_count(), [&](std::size_t f) { return !has_repeated_index(T + 3 * f); },
              [](uint32_t) { return true; })

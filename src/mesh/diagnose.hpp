@@ -71,6 +71,9 @@ inline void add_scoped_counts(MeshDiagnosis& a, const MeshDiagnosis& b) {
 /// non-manifold vertex (faces with a repeated index left out, as there): what QEM needs of its
 /// input, at the cost of the edge map and the vertex fans alone.
 bool is_oriented_manifold(const IndexedMesh& mesh);
+/// The edge half of is_oriented_manifold: no edge with more than two faces, none wound twice the
+/// same way (the vertices' fans not looked at).
+bool has_oriented_manifold_edges(const IndexedMesh& mesh);
 
 /// Computes every count of MeshDiagnosis. `timings`, when given, receives one entry per step.
 /// Faces must have in-range indices (the reader drops the others and counts them).

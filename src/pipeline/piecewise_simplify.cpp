@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "simplify/guarded_simplify.hpp"
+#include "locked_fans.hpp"
 #include "mesh/diagnose.hpp"
 #include "simplify/qem_simplify.hpp"
 
@@ -83,11 +85,15 @@ PiecewiseResult simplify_in_pieces(const IndexedMesh& mesh, const KdCells& cells
         locked_count + static_cast<uint64_t>(std::llround(free_ratio * double(global.size() - locked_count)));
     bool simplified = false;
     if (piece_target < global.size()) {
-      if (!is_oriented_manifold(P)) {
+      // Fans of a wall vertex split apart (locked_fans.hpp); copies count as vertices in the target.
+      const std::optional<std::vector<uint32_t>> copies = manifold_with_locked_copies(P, locked);
+      if (!copies) {
         ++R.pieces_not_manifold;  // QEM needs a manifold: the global pass gets it as it is
       } else {
+        for (uint32_t v : *copies) global.push_back(global[v]);
+        R.wall_vertex_copies += copies->size();
         SimplifyOptions so;
-        so.targets = {std::max<uint64_t>(piece_target, locked_count + 4)};
+        so.targets = {std::max<uint64_t>(piece_target, locked_count + 4) + copies->size()};
         so.locked = &locked;
         SimplifyResult sr = simplify_guarded(P, so);  // guarded where collapses would cross
         if (!sr.levels.empty()) {
