@@ -30,7 +30,8 @@ const std::map<std::string, std::string>& command_texts() {
        "  --json            JSON output: every count and every step's time\n"
        "  --csv             CSV output, one row per file\n"
        "  --steps           (table) the seconds of every step per file\n"
-       "  --strict          a face index out of range is an error, not a dropped face\n"},
+       "  --strict          a face index out of range is an error, not a dropped face\n"
+       "  --keep-converted PATH  (one STL or OBJ file; what `batch` passes) leave its converted PLY at PATH\n"},
       {"clean",
        "usage: gravifix clean SCAN.ply [options]\n"
        "Repairs the scan automatically, keeping native holes; writes SCAN_clean.ply and SCAN_clean.log.\n"
@@ -63,6 +64,8 @@ const std::map<std::string, std::string>& command_texts() {
        "  --recompute-normals    the clean mesh's and each level's own normals (default: the scanner's)\n"
        "  --report               also write the run's visual report (see `gravifix help report`)\n"
        "  --report-size WxH      size of the report's pictures (default 1024x768)\n"
+       "  --converted PATH       (an STL or OBJ input; what `batch` passes) read the PLY that\n"
+       "                         `diagnose --keep-converted` left at PATH instead of converting again\n"
        "  --quiet                no progress; print only the status string\n"},
       {"batch",
        "usage: gravifix batch IN_DIR --out OUT_DIR [options]\n"
